@@ -1,0 +1,116 @@
+#include "Mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace rqv
+{
+
+bool isSupportedVertexCount(std::int64_t count)
+{
+  return count == 4 || count == 5 || count == 6 || count == 8;
+}
+
+const char* cellTypeName(CellType type)
+{
+  switch (type)
+  {
+    case CellType::Tetra: return "tetra";
+    case CellType::Pyramid: return "pyramid";
+    case CellType::Wedge: return "wedge";
+    case CellType::Hexahedron: return "hexahedron";
+  }
+  return "unknown";
+}
+
+std::size_t Mesh::addCell(std::initializer_list<std::int64_t> ids)
+{
+  return addCell(ids.begin(), ids.size());
+}
+
+std::size_t Mesh::addCell(const std::int64_t* ids, std::size_t count)
+{
+  if (cellOffsets.empty())
+    cellOffsets.push_back(0);
+  connectivity.insert(connectivity.end(), ids, ids + count);
+  cellOffsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+  return cellOffsets.size() - 2;
+}
+
+std::size_t Mesh::addPoint(double x, double y, double z)
+{
+  points.insert(points.end(), { x, y, z });
+  return pointCount() - 1;
+}
+
+void Mesh::validate() const
+{
+  if (points.size() % 3 != 0)
+    throw InvalidMesh("mesh: the point array's length is not a multiple of 3");
+  if (cellCount() == 0)
+    throw InvalidMesh("mesh: the mesh is empty (no cells)");
+  if (pointCount() == 0)
+    throw InvalidMesh("mesh: the mesh has cells but no points");
+  if (pointCount() > std::numeric_limits<std::uint32_t>::max() ||
+    cellCount() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw InvalidMesh("mesh: more than 2^31 cells or 2^32 points is beyond the kernels' 32-bit ids");
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!std::isfinite(points[i]))
+    {
+      std::ostringstream s;
+      s << "mesh: point " << i / 3 << " has a non-finite coordinate (" << points[i] << ")";
+      throw InvalidMesh(s.str());
+    }
+  if (cellOffsets.front() != 0 || static_cast<std::size_t>(cellOffsets.back()) != connectivity.size())
+    throw InvalidMesh("mesh: cell offsets do not span the connectivity array");
+  const auto nPoints = static_cast<std::int64_t>(pointCount());
+  for (std::size_t c = 0; c < cellCount(); ++c)
+  {
+    const std::int64_t n = cellSize(c);
+    if (!isSupportedVertexCount(n))
+    {
+      std::ostringstream s;
+      s << "mesh: cell " << c << " has " << n
+        << " points; supported are 4 (tetra), 5 (pyramid), 6 (wedge) and 8 (hexahedron)";
+      throw InvalidMesh(s.str());
+    }
+    const std::int64_t* ids = cellPoints(c);
+    for (std::int64_t k = 0; k < n; ++k)
+      if (ids[k] < 0 || ids[k] >= nPoints)
+      {
+        std::ostringstream s;
+        s << "mesh: cell " << c << " refers to point " << ids[k] << ", outside 0.." << nPoints - 1;
+        throw InvalidMesh(s.str());
+      }
+  }
+  const std::size_t expected = association == ScalarAssociation::Points ? pointCount()
+    : association == ScalarAssociation::Cells                          ? cellCount()
+                                                                       : 0;
+  if (association != ScalarAssociation::None && scalars.size() != expected)
+  {
+    std::ostringstream s;
+    s << "mesh: " << scalars.size() << " scalars for " << expected
+      << (association == ScalarAssociation::Points ? " points" : " cells");
+    throw InvalidMesh(s.str());
+  }
+}
+
+Bounds meshBounds(const Mesh& mesh)
+{
+  Bounds b;
+  if (mesh.points.empty())
+    return b;
+  for (int a = 0; a < 3; ++a)
+    b.lo[a] = b.hi[a] = mesh.points[a];
+  for (std::size_t i = 0; i < mesh.pointCount(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      b.lo[a] = std::min(b.lo[a], mesh.points[3 * i + a]);
+      b.hi[a] = std::max(b.hi[a], mesh.points[3 * i + a]);
+    }
+  return b;
+}
+
+} // namespace rqv
