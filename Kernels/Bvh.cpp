@@ -1,0 +1,98 @@
+#include "Kernels/Bvh.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace rqv
+{
+namespace
+{
+
+struct Range
+{
+  std::uint32_t node, begin, end, depth;
+};
+
+Box emptyBox()
+{
+  const float inf = std::numeric_limits<float>::infinity();
+  return { { inf, inf, inf }, { -inf, -inf, -inf } };
+}
+
+void grow(Box& b, const Box& o)
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    b.lo[a] = std::min(b.lo[a], o.lo[a]);
+    b.hi[a] = std::max(b.hi[a], o.hi[a]);
+  }
+}
+
+float halfArea(const Box& b)
+{
+  const float x = b.hi[0] - b.lo[0], y = b.hi[1] - b.lo[1], z = b.hi[2] - b.lo[2];
+  return x * y + y * z + z * x;
+}
+
+} // namespace
+
+std::vector<gpu::BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSize)
+{
+  const auto n = static_cast<std::uint32_t>(boxes.size());
+  std::vector<gpu::BvhNode> nodes;
+  nodes.reserve(n ? 2 * (n / std::max(1u, maxLeafSize / 2)) + 1 : 1);
+  nodes.push_back({});
+  std::vector<Range> todo{ { 0, 0, n, 0 } };
+  std::vector<float> suffixArea(n + 1);
+  while (!todo.empty())
+  {
+    const Range r = todo.back();
+    todo.pop_back();
+    Box bounds = emptyBox();
+    for (std::uint32_t i = r.begin; i < r.end; ++i)
+      grow(bounds, boxes[i]);
+    const std::uint32_t count = r.end - r.begin;
+    std::copy(bounds.lo, bounds.lo + 3, nodes[r.node].lo);
+    std::copy(bounds.hi, bounds.hi + 3, nodes[r.node].hi);
+    if (count <= maxLeafSize)
+    {
+      nodes[r.node].leftOrFirst = r.begin;
+      nodes[r.node].count = count;
+      continue;
+    }
+    // Surface-area heuristic over every split position of the (spatially ordered) range; deep down,
+    // median splits, so that the depth never exceeds kBvhMaxDepth (the kernel's stack is fixed).
+    std::uint32_t split = r.begin + count / 2;
+    if (r.depth < kBvhMaxDepth - 32)
+    {
+      Box suffix = emptyBox();
+      for (std::uint32_t i = r.end; i-- > r.begin + 1;)
+      {
+        grow(suffix, boxes[i]);
+        suffixArea[i - r.begin] = halfArea(suffix) * float(r.end - i);
+      }
+      Box prefix = emptyBox();
+      float best = std::numeric_limits<float>::infinity();
+      for (std::uint32_t i = r.begin + 1; i < r.end; ++i)
+      {
+        grow(prefix, boxes[i - 1]);
+        const float cost = halfArea(prefix) * float(i - r.begin) + suffixArea[i - r.begin];
+        if (cost < best)
+        {
+          best = cost;
+          split = i;
+        }
+      }
+    }
+    const auto left = static_cast<std::uint32_t>(nodes.size());
+    nodes[r.node].leftOrFirst = left;
+    nodes[r.node].count = 0;
+    nodes.push_back({});
+    nodes.push_back({});
+    todo.push_back({ left + 1, split, r.end, r.depth + 1 });
+    todo.push_back({ left, r.begin, split, r.depth + 1 });
+  }
+  return nodes;
+}
+
+} // namespace rqv

@@ -1,0 +1,62 @@
+// Morton (Z-order) codes for spatial presorting. lavapipe's BVH builder splits primitives by their
+// input order, so every acceleration structure and the software BVH are built over Morton-sorted input.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+#include <vector>
+
+namespace rqv
+{
+
+// Spreads the low 21 bits of v so that two zero bits follow each.
+inline std::uint64_t spreadBits21(std::uint64_t v)
+{
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+// 63-bit code of a point given in [0, 1]^3 (clamped).
+inline std::uint64_t mortonCode(double x, double y, double z)
+{
+  auto quantise = [](double t) {
+    t = std::min(1.0, std::max(0.0, t));
+    return static_cast<std::uint64_t>(t * 2097151.0);
+  };
+  return spreadBits21(quantise(x)) << 2 | spreadBits21(quantise(y)) << 1 | spreadBits21(quantise(z));
+}
+
+// The permutation that sorts `centres` (xyz triples) along the Morton curve over their bounds.
+inline std::vector<std::uint32_t> mortonOrder(const std::vector<float>& centres)
+{
+  const std::size_t n = centres.size() / 3;
+  float lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const float v = centres[3 * i + a];
+      lo[a] = i == 0 ? v : std::min(lo[a], v);
+      hi[a] = i == 0 ? v : std::max(hi[a], v);
+    }
+  double scale[3];
+  for (int a = 0; a < 3; ++a)
+    scale[a] = hi[a] > lo[a] ? 1.0 / (double(hi[a]) - lo[a]) : 0.0;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+  for (std::size_t i = 0; i < n; ++i)
+    keyed[i] = { mortonCode((centres[3 * i] - lo[0]) * scale[0], (centres[3 * i + 1] - lo[1]) * scale[1],
+                   (centres[3 * i + 2] - lo[2]) * scale[2]),
+      static_cast<std::uint32_t>(i) };
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t i = 0; i < n; ++i)
+    order[i] = keyed[i].second;
+  return order;
+}
+
+} // namespace rqv

@@ -1,0 +1,545 @@
+#include "Kernels/Scene.h"
+
+#include "Kernels/Kernel.h"
+#include "Kernels/Morton.h"
+#include "Kernels/SceneData.h"
+#include "Kernels/methods/Method.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace rqv
+{
+
+// ---- names ----
+
+const char* methodName(Method method)
+{
+  switch (method)
+  {
+    case Method::Bvh: return "bvh";
+    case Method::RtBvh: return "rt-bvh";
+    case Method::RepFaces: return "rep-faces";
+    case Method::SharedFaces: return "shared-faces";
+    case Method::SharedBilinearFaces: return "shared-bilinear-faces";
+  }
+  return "?";
+}
+
+Method parseMethod(const std::string& name)
+{
+  for (Method m : kAllMethods)
+    if (name == methodName(m))
+      return m;
+  std::string list;
+  for (Method m : kAllMethods)
+    list += std::string(list.empty() ? "" : ", ") + methodName(m);
+  throw std::invalid_argument("unknown method '" + name + "'; methods are " + list);
+}
+
+std::string Specialisation::describe() const
+{
+  std::ostringstream s;
+  s << "cells:" << (tetra ? " tetra" : "") << (pyramid ? " pyramid" : "") << (wedge ? " wedge" : "")
+    << (hexahedron ? " hexahedron" : "") << "; layout: " << (cellStride ? "uniform stride " : "offsets");
+  if (cellStride)
+    s << cellStride;
+  s << "; output: "
+    << (output == Output::CellId ? "cell id" : output == Output::Scalar ? "scalar" : "cell id + parametric");
+  if (output == Output::Scalar)
+    s << (cellScalars ? " (per cell)" : " (interpolated)");
+  s << "; newton: " << (newton() ? "yes" : "no") << "; bilinear: " << (bilinear ? "yes" : "no")
+    << "; final test: " << (finalTest ? "yes" : "no");
+  return s.str();
+}
+
+std::string MemoryReport::describe() const
+{
+  std::ostringstream s;
+  s << "final " << finalBytes << " B (" << bytesPerCell() << " B/cell), peak " << peakBytes << " B:";
+  for (const auto& [name, bytes] : buffers)
+    s << " " << name << "=" << bytes;
+  return s.str();
+}
+
+// ---- SceneData ----
+
+namespace
+{
+
+// Every pair of a cell's points: the longest is the cell's diameter. A ray leaving a convex cell from
+// inside travels at most that far; the longest edge alone (the paper's bound) misses a hex's diagonal.
+double cellDiameter(const Mesh& mesh, std::size_t cell)
+{
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  const std::int64_t n = mesh.cellSize(cell);
+  double longest = 0;
+  for (std::int64_t a = 0; a < n; ++a)
+    for (std::int64_t b = a + 1; b < n; ++b)
+    {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k)
+      {
+        const double d = mesh.points[3 * ids[a] + k] - mesh.points[3 * ids[b] + k];
+        d2 += d * d;
+      }
+      longest = std::max(longest, d2);
+    }
+  return std::sqrt(longest);
+}
+
+int typeSlot(std::int64_t pointCount)
+{
+  return pointCount == 4 ? 0 : pointCount == 5 ? 1 : pointCount == 6 ? 2 : 3;
+}
+
+} // namespace
+
+SceneData SceneData::fromMesh(const Mesh& mesh)
+{
+  mesh.validate();
+  SceneData d;
+  const Bounds bounds = meshBounds(mesh);
+  for (int a = 0; a < 3; ++a)
+    d.origin[a] = d.statistics.origin[a] = bounds.center(a);
+  const std::size_t nPoints = mesh.pointCount(), nCells = mesh.cellCount();
+  // Recentre in double, then convert: float keeps 24 bits relative to the mesh's extent, not its offset.
+  d.vertices.resize(3 * nPoints);
+  for (std::size_t i = 0; i < nPoints; ++i)
+    for (int a = 0; a < 3; ++a)
+      d.vertices[3 * i + a] = static_cast<float>(mesh.points[3 * i + a] - d.origin[a]);
+
+  std::vector<float> centres(3 * nCells);
+  std::int64_t firstSize = mesh.cellSize(0);
+  bool uniform = true;
+  double longest = 0;
+  for (std::size_t c = 0; c < nCells; ++c)
+  {
+    const std::int64_t n = mesh.cellSize(c);
+    uniform = uniform && n == firstSize;
+    d.hasType[typeSlot(n)] = true;
+    ++d.statistics.cellsByType[typeSlot(n)];
+    const std::int64_t* ids = mesh.cellPoints(c);
+    for (int a = 0; a < 3; ++a)
+    {
+      double sum = 0;
+      for (std::int64_t k = 0; k < n; ++k)
+        sum += d.vertices[3 * ids[k] + a];
+      centres[3 * c + a] = static_cast<float>(sum / double(n));
+    }
+    longest = std::max(longest, cellDiameter(mesh, c));
+  }
+  d.longestEdge = static_cast<float>(longest);
+  d.statistics.longestEdge = longest;
+  d.statistics.cells = nCells;
+  d.statistics.points = nPoints;
+  d.cellStride = uniform ? static_cast<std::uint32_t>(firstSize) : 0;
+
+  const std::vector<std::uint32_t> order = mortonOrder(centres);
+  d.sortedToOriginal.resize(nCells);
+  d.cellIndices.reserve(mesh.connectivity.size());
+  if (!uniform)
+    d.cellOffsets.reserve(nCells + 1);
+  for (std::size_t s = 0; s < nCells; ++s)
+  {
+    const std::uint32_t c = order[s];
+    d.sortedToOriginal[s] = c;
+    if (!uniform)
+      d.cellOffsets.push_back(static_cast<std::uint32_t>(d.cellIndices.size()));
+    const std::int64_t* ids = mesh.cellPoints(c);
+    for (std::int64_t k = 0; k < mesh.cellSize(c); ++k)
+      d.cellIndices.push_back(static_cast<std::uint32_t>(ids[k]));
+  }
+  if (!uniform)
+    d.cellOffsets.push_back(static_cast<std::uint32_t>(d.cellIndices.size()));
+  if (d.cellIndices.size() > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidMesh("mesh: more than 2^32 connectivity entries");
+
+  d.association = mesh.association;
+  if (mesh.association == ScalarAssociation::Cells)
+  {
+    d.scalars.resize(nCells);
+    for (std::size_t s = 0; s < nCells; ++s)
+      d.scalars[s] = mesh.scalars[order[s]];
+  }
+  else if (mesh.association == ScalarAssociation::Points)
+    d.scalars = mesh.scalars;
+  return d;
+}
+
+std::vector<Box> SceneData::cellBoxes() const
+{
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<Box> boxes(cellCount());
+  for (std::size_t c = 0; c < cellCount(); ++c)
+  {
+    Box b{ { inf, inf, inf }, { -inf, -inf, -inf } };
+    const std::uint32_t first = cellFirst(c), n = cellSize(c);
+    for (std::uint32_t k = 0; k < n; ++k)
+    {
+      const float* v = vertex(cellIndices[first + k]);
+      for (int a = 0; a < 3; ++a)
+      {
+        b.lo[a] = std::min(b.lo[a], v[a]);
+        b.hi[a] = std::max(b.hi[a], v[a]);
+      }
+    }
+    boxes[c] = b;
+  }
+  return boxes;
+}
+
+// ---- SharedBuffers ----
+
+namespace
+{
+
+VkBufferUsageFlags sharedUsage(const Device& device)
+{
+  VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  if (device.info().accelerationStructure) // the point buffer is also the face methods' BLAS vertex input
+    usage |= VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR;
+  return usage;
+}
+
+template <typename T>
+const Buffer& uploadOnce(Buffer& buffer, Device& device, MemoryTracker& tracker, const char* name,
+  const std::vector<T>& values)
+{
+  if (!buffer && !values.empty())
+  {
+    buffer = Buffer(device, name, values.size() * sizeof(T), sharedUsage(device), MemoryUse::Device, &tracker);
+    buffer.upload(values.data(), values.size() * sizeof(T));
+  }
+  return buffer;
+}
+
+} // namespace
+
+const Buffer& SharedBuffers::vertices()
+{
+  return uploadOnce(vertices_, device_, memory_, "points", data_.vertices);
+}
+
+const Buffer& SharedBuffers::cellIndices()
+{
+  return uploadOnce(cellIndices_, device_, memory_, "cell point ids", data_.cellIndices);
+}
+
+const Buffer& SharedBuffers::cellOffsets()
+{
+  return uploadOnce(cellOffsets_, device_, memory_, "cell offsets", data_.cellOffsets);
+}
+
+const Buffer& SharedBuffers::scalars()
+{
+  const char* name = data_.association == ScalarAssociation::Cells ? "cell scalars" : "point scalars";
+  return uploadOnce(scalars_, device_, memory_, name, data_.scalars);
+}
+
+void SharedBuffers::report(const BufferNeeds& needs, MemoryReport& report) const
+{
+  auto add = [&](const Buffer& b) {
+    if (b)
+    {
+      report.buffers[b.name()] += b.allocated();
+      report.finalBytes += b.allocated();
+    }
+  };
+  if (needs.vertices)
+    add(vertices_);
+  if (needs.cells)
+  {
+    add(cellIndices_);
+    add(cellOffsets_);
+  }
+  if (needs.scalars)
+    add(scalars_);
+}
+
+// ---- Scene ----
+
+struct Scene::Impl
+{
+  std::shared_ptr<Device> device;
+  SceneData data;
+  SharedBuffers buffers;
+  Progress progress;
+  MethodContext context;
+  std::map<Method, std::unique_ptr<MethodImpl>> methods;
+  std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
+  double lastKernelSeconds = 0;
+
+  Impl(std::shared_ptr<Device> d, const Mesh& mesh)
+    : device(std::move(d))
+    , data(SceneData::fromMesh(mesh))
+    , buffers(*device, data)
+    , context{ *device, data, buffers, progress }
+  {
+  }
+
+  MethodImpl& methodImpl(Method m)
+  {
+    auto it = methods.find(m);
+    if (it != methods.end())
+      return *it->second;
+    std::unique_ptr<MethodImpl> impl;
+    switch (m)
+    {
+      case Method::Bvh: impl = createBvhMethod(context); break;
+      case Method::RtBvh: impl = createRtBvhMethod(context); break;
+      default: impl = createFaceMethod(m, context); break;
+    }
+    return *methods.emplace(m, std::move(impl)).first->second;
+  }
+
+  Specialisation specialisation(Method m, Output output)
+  {
+    Specialisation s;
+    s.tetra = data.hasType[0];
+    s.pyramid = data.hasType[1];
+    s.wedge = data.hasType[2];
+    s.hexahedron = data.hasType[3];
+    s.cellStride = data.cellStride;
+    s.output = output;
+    s.cellScalars = output == Output::Scalar && data.association == ScalarAssociation::Cells;
+    s.bilinear = false;
+    s.finalTest = true;
+    methodImpl(m).specialise(s);
+    return s;
+  }
+
+  void prepare(Method m, Output output)
+  {
+    if (output == Output::Scalar && data.association == ScalarAssociation::None)
+      throw std::invalid_argument("scalar queries on a scene without scalars");
+    MethodImpl& impl = methodImpl(m);
+    if (impl.usesRayTracing())
+      device->requireRayPath(methodName(m));
+    const BufferNeeds needs = impl.needs(output);
+    if (needs.vertices)
+      buffers.vertices();
+    if (needs.cells)
+    {
+      buffers.cellIndices();
+      buffers.cellOffsets();
+    }
+    if (needs.scalars)
+      buffers.scalars();
+    if (!impl.built)
+    {
+      impl.memory().resetPeak();
+      impl.build();
+      impl.built = true;
+    }
+  }
+
+  Kernel& kernel(Method m, Output output)
+  {
+    auto key = std::make_pair(m, output);
+    auto it = kernels.find(key);
+    if (it != kernels.end())
+      return *it->second;
+    MethodImpl& impl = methodImpl(m);
+    const Specialisation s = specialisation(m, output);
+    SpecialisationValues values{};
+    values[RQV_SC_LOCAL_SIZE] = 64;
+    values[RQV_SC_HAS_TETRA] = s.tetra;
+    values[RQV_SC_HAS_PYRAMID] = s.pyramid;
+    values[RQV_SC_HAS_WEDGE] = s.wedge;
+    values[RQV_SC_HAS_HEX] = s.hexahedron;
+    values[RQV_SC_CELL_STRIDE] = s.cellStride;
+    values[RQV_SC_OUTPUT] = output == Output::CellId ? RQV_OUTPUT_CELL_ID
+      : output == Output::Scalar                     ? RQV_OUTPUT_SCALAR
+                                                     : RQV_OUTPUT_PARAMETRIC;
+    values[RQV_SC_CELL_SCALARS] = s.cellScalars;
+    values[RQV_SC_BILINEAR] = s.bilinear;
+    values[RQV_SC_FINAL_TEST] = s.finalTest;
+    auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
+    if (impl.accelerationStructure())
+      k->bindAccelerationStructure(impl.accelerationStructure());
+    return *kernels.emplace(key, std::move(k)).first->second;
+  }
+
+  // Query input/output buffers, grown on demand and kept between calls (not part of any method's memory).
+  struct IoBuffer
+  {
+    Buffer buffer;
+    std::size_t capacity = 0;
+  };
+  IoBuffer ioQueries, ioCells, ioValues, ioParametric;
+
+  std::uint64_t ioAddress(IoBuffer& io, std::size_t n, std::size_t bytesEach, const char* name)
+  {
+    if (n > io.capacity)
+    {
+      io.buffer = Buffer(*device, name, n * bytesEach, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+      io.capacity = n;
+    }
+    return io.buffer.address();
+  }
+
+  void run(Method m, Output output, const double* xyz, std::size_t n, std::int64_t* cells, float* values,
+    double* pcoords)
+  {
+    lastKernelSeconds = 0;
+    if (n == 0)
+      return;
+    prepare(m, output);
+    MethodImpl& impl = methodImpl(m);
+    Kernel& k = kernel(m, output);
+    const BufferNeeds needs = impl.needs(output);
+    const std::size_t chunk = std::min<std::size_t>(n, std::min<std::size_t>(k.maxLaunch(), 1u << 22));
+    gpu::QueryParams params{};
+    params.queries = ioAddress(ioQueries, chunk, 12, "query points");
+    if (output == Output::Scalar)
+      params.outValues = ioAddress(ioValues, chunk, 4, "query values");
+    else
+      params.outCells = ioAddress(ioCells, chunk, 4, "query cells");
+    if (output == Output::Parametric)
+      params.outParametric = ioAddress(ioParametric, chunk, 12, "query parametric");
+    if (needs.vertices)
+      params.vertices = buffers.vertices().address();
+    if (needs.cells)
+    {
+      params.cellIndices = buffers.cellIndices().address();
+      params.cellOffsets = data.cellStride ? 0 : buffers.cellOffsets().address();
+    }
+    if (needs.scalars)
+      params.scalars = buffers.scalars().address();
+    params.rayLength = data.longestEdge;
+    impl.fill(params);
+
+    std::vector<float> points(3 * chunk);
+    std::vector<std::int32_t> ids(output == Output::Scalar ? 0 : chunk);
+    std::vector<float> parametric(output == Output::Parametric ? 3 * chunk : 0);
+    for (std::size_t first = 0; first < n; first += chunk)
+    {
+      const std::size_t count = std::min(chunk, n - first);
+      const double* p = xyz + 3 * first;
+      for (std::size_t i = 0; i < count; ++i)
+        for (int a = 0; a < 3; ++a)
+          points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
+      ioQueries.buffer.upload(points.data(), count * 12);
+      params.queryCount = static_cast<std::uint32_t>(count);
+      params.seed = static_cast<std::uint32_t>(first);
+      const auto start = std::chrono::steady_clock::now();
+      device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); });
+      lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (output == Output::Scalar)
+      {
+        ioValues.buffer.download(values + first, count * 4);
+        continue;
+      }
+      ioCells.buffer.download(ids.data(), count * 4);
+      for (std::size_t i = 0; i < count; ++i)
+        cells[first + i] = ids[i] < 0 ? -1 : data.sortedToOriginal[std::size_t(ids[i])];
+      if (output == Output::Parametric)
+      {
+        ioParametric.buffer.download(parametric.data(), count * 12);
+        for (std::size_t i = 0; i < 3 * count; ++i)
+          pcoords[3 * first + i] = parametric[i];
+      }
+    }
+  }
+};
+
+Scene::Scene(std::shared_ptr<Device> device, const Mesh& mesh)
+  : impl_(std::make_unique<Impl>(std::move(device), mesh))
+{
+}
+
+Scene::~Scene() = default;
+
+void Scene::setScalars(std::vector<float> scalars, ScalarAssociation association)
+{
+  SceneData& d = impl_->data;
+  const std::size_t expected = association == ScalarAssociation::Points ? d.pointCount()
+    : association == ScalarAssociation::Cells                            ? d.cellCount()
+                                                                         : 0;
+  if (scalars.size() != expected)
+    throw InvalidMesh("scene: " + std::to_string(scalars.size()) + " scalars for " + std::to_string(expected) +
+      (association == ScalarAssociation::Points ? " points" : " cells"));
+  if (association == ScalarAssociation::Cells)
+  {
+    d.scalars.resize(scalars.size());
+    for (std::size_t s = 0; s < scalars.size(); ++s)
+      d.scalars[s] = scalars[std::size_t(d.sortedToOriginal[s])];
+  }
+  else
+    d.scalars = std::move(scalars);
+  // Kernels specialised on the old association are stale; structures are not.
+  if (association != d.association)
+    impl_->kernels.clear();
+  d.association = association;
+  impl_->buffers.dropScalars();
+}
+
+void Scene::prepare(Method method, Output output)
+{
+  impl_->prepare(method, output);
+  impl_->kernel(method, output);
+}
+
+void Scene::locate(Method method, const double* xyz, std::size_t n, std::int64_t* cells)
+{
+  impl_->run(method, Output::CellId, xyz, n, cells, nullptr, nullptr);
+}
+
+void Scene::sample(Method method, const double* xyz, std::size_t n, float* values)
+{
+  impl_->run(method, Output::Scalar, xyz, n, nullptr, values, nullptr);
+}
+
+void Scene::locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords)
+{
+  impl_->run(method, Output::Parametric, xyz, n, cells, nullptr, pcoords);
+}
+
+MemoryReport Scene::memory(Method method, Output output)
+{
+  impl_->prepare(method, output);
+  MethodImpl& impl = impl_->methodImpl(method);
+  MemoryReport report;
+  report.cells = impl_->data.cellCount();
+  impl_->buffers.report(impl.needs(output), report);
+  const std::uint64_t shared = report.finalBytes;
+  for (const auto& [name, bytes] : impl.memory().live())
+  {
+    report.buffers[name] += bytes;
+    report.finalBytes += bytes;
+  }
+  report.peakBytes = shared + impl.memory().peak();
+  return report;
+}
+
+Specialisation Scene::specialisation(Method method, Output output) const
+{
+  return impl_->specialisation(method, output);
+}
+
+const SceneStatistics& Scene::statistics() const
+{
+  return impl_->data.statistics;
+}
+
+Device& Scene::device()
+{
+  return *impl_->device;
+}
+
+double Scene::lastKernelSeconds() const
+{
+  return impl_->lastKernelSeconds;
+}
+
+void Scene::setProgress(Progress progress)
+{
+  impl_->progress = std::move(progress);
+}
+
+} // namespace rqv

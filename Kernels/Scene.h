@@ -1,0 +1,112 @@
+// The kernel library's public API: a mesh prepared on a device, and point queries against it by any of
+// the paper's five methods. Preparation (sorting, faces, BVHs, acceleration structures) happens once per
+// method and stays until the scene is destroyed or its scalars change.
+#pragma once
+
+#include "Kernels/Device.h"
+#include "Kernels/Mesh.h"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace rqv
+{
+
+enum class Method
+{
+  Bvh,                // software BVH traversal (the paper's cuda-bvh)
+  RtBvh,              // acceleration structure over cell boxes, point-in-cell test per candidate
+  RepFaces,           // replicated inward faces, back-face culling, one final test
+  SharedFaces,        // unique faces with the cells in front and behind
+  SharedBilinearFaces // as shared-faces; non-planar quads as bounding tetrahedra + one patch test
+};
+constexpr std::array<Method, 5> kAllMethods = { Method::Bvh, Method::RtBvh, Method::RepFaces, Method::SharedFaces,
+  Method::SharedBilinearFaces };
+const char* methodName(Method method);
+// Accepts the names above ("bvh", "rt-bvh", ...); throws std::invalid_argument listing them otherwise.
+Method parseMethod(const std::string& name);
+bool methodIsImplemented(Method method);
+
+enum class Output
+{
+  CellId,    // cell id, -1 outside
+  Scalar,    // interpolated per-point or per-cell scalar, -inf outside
+  Parametric // cell id and VTK parametric coordinates (the probe filter interpolates every array)
+};
+
+// What a kernel was specialised to: the scene's contents, so it carries nothing the scene does not need.
+struct Specialisation
+{
+  bool tetra = false, pyramid = false, wedge = false, hexahedron = false;
+  std::uint32_t cellStride = 0; // points per cell when all cells have the same count, else 0 (offsets)
+  Output output = Output::CellId;
+  bool cellScalars = false; // scalar output reads per-cell values: no interpolation
+  bool bilinear = false;    // bounding tetrahedra and the bilinear-patch test
+  bool finalTest = true;    // face methods: final point-in-cell test
+  bool newton() const { return pyramid || wedge || hexahedron; }
+  std::string describe() const;
+};
+
+struct MemoryReport
+{
+  std::uint64_t finalBytes = 0; // device memory the method's queries read, after preparation
+  std::uint64_t peakBytes = 0;  // the high-water mark while preparing it
+  std::map<std::string, std::uint64_t> buffers; // final bytes by buffer name
+  std::size_t cells = 0;
+  double bytesPerCell() const { return cells ? double(finalBytes) / double(cells) : 0.0; }
+  std::string describe() const;
+};
+
+struct SceneStatistics
+{
+  std::size_t cells = 0, points = 0;
+  std::array<std::size_t, 4> cellsByType{}; // tetra, pyramid, wedge, hexahedron
+  double longestEdge = 0;                   // world units
+  double origin[3] = { 0, 0, 0 };           // the recentring shift (bounding-box centre)
+};
+
+class Scene
+{
+public:
+  // Validates the mesh (InvalidMesh on bad input) and keeps a device-ready copy, sorted along a Morton
+  // curve and recentred on the bounding-box centre in double before the conversion to float.
+  Scene(std::shared_ptr<Device> device, const Mesh& mesh);
+  ~Scene();
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  // Replaces the scalars (same association rules as Mesh::scalars); structures are kept.
+  void setScalars(std::vector<float> scalars, ScalarAssociation association);
+
+  // Builds what `method` needs for `output`; queries call it implicitly. Unsupported if the device lacks
+  // what the method needs.
+  void prepare(Method method, Output output);
+
+  // xyz holds n world-space points (double); results are per point, with the mesh's own cell ids.
+  void locate(Method method, const double* xyz, std::size_t n, std::int64_t* cells);
+  void sample(Method method, const double* xyz, std::size_t n, float* values);
+  void locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords);
+
+  MemoryReport memory(Method method, Output output);
+  Specialisation specialisation(Method method, Output output) const;
+  const SceneStatistics& statistics() const;
+  Device& device();
+  // Seconds spent in query kernels (device work, no transfers) by the last locate/sample call.
+  double lastKernelSeconds() const;
+
+  // Called with a fraction in [0, 1] and a stage name during long preparation steps.
+  using Progress = std::function<void(double fraction, const char* stage)>;
+  void setProgress(Progress progress);
+
+  struct Impl;
+
+private:
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace rqv

@@ -1,0 +1,75 @@
+// bvh: the software reference. Host-built binary BVH over the (Morton-sorted) cell boxes, uploaded as
+// 32-byte nodes; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
+#include "Kernels/methods/Method.h"
+
+namespace rqv
+{
+namespace
+{
+
+class BvhMethod final : public MethodImpl
+{
+public:
+  using MethodImpl::MethodImpl;
+  Method method() const override { return Method::Bvh; }
+  bool usesRayTracing() const override { return false; }
+
+  BufferNeeds needs(Output output) const override
+  {
+    BufferNeeds n;
+    n.vertices = n.cells = true; // the point-in-cell tests at the leaves
+    n.scalars = output == Output::Scalar;
+    return n;
+  }
+
+  void build() override
+  {
+    if (context_.progress)
+      context_.progress(0.0, "bvh: building");
+    const std::vector<gpu::BvhNode> tree = buildBvh(context_.data.cellBoxes());
+    nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhNode), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+      MemoryUse::Device, &memory_);
+    nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhNode));
+    if (context_.progress)
+      context_.progress(1.0, "bvh: built");
+  }
+
+  void fill(gpu::QueryParams& params) const override { params.bvhNodes = nodes_.address(); }
+
+  KernelShaders shaders(RayPath) const override
+  {
+    KernelShaders s;
+    s.main = "query_bvh";
+    return s;
+  }
+
+private:
+  Buffer nodes_;
+};
+
+} // namespace
+
+std::unique_ptr<MethodImpl> createBvhMethod(MethodContext& context)
+{
+  return std::make_unique<BvhMethod>(context);
+}
+
+KernelShaders rayTracedShaders(const char* stem, RayPath path, bool procedural)
+{
+  KernelShaders s;
+  s.usesAccelerationStructure = true;
+  if (path == RayPath::Pipeline)
+  {
+    s.pipeline = true;
+    s.main = std::string("query_") + stem + "_rgen";
+    s.miss = "miss_rmiss";
+    s.closestHit = procedural ? "cell_box_rchit" : "face_rchit";
+    if (procedural)
+      s.intersection = "cell_box_rint";
+  }
+  else
+    s.main = std::string("query_") + stem + "_rq";
+  return s;
+}
+
+} // namespace rqv

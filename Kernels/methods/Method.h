@@ -1,0 +1,57 @@
+// Internal: what each of the five methods provides on the host side. One file per method beside its
+// GLSL (methods/<name>.glsl); the query kernel (shaders/query.glsl) includes the method's locate().
+#pragma once
+
+#include "Kernels/Kernel.h"
+#include "Kernels/SceneData.h"
+
+#include <memory>
+
+namespace rqv
+{
+
+struct MethodContext
+{
+  Device& device;
+  const SceneData& data;
+  SharedBuffers& buffers;
+  const Scene::Progress& progress;
+};
+
+class MethodImpl
+{
+public:
+  explicit MethodImpl(MethodContext& context)
+    : context_(context)
+  {
+  }
+  virtual ~MethodImpl() = default;
+
+  virtual Method method() const = 0;
+  virtual bool usesRayTracing() const { return true; }
+  virtual BufferNeeds needs(Output output) const = 0;
+  // Builds the method's own structures (once); allocations count in memory().
+  virtual void build() = 0;
+  // Sets the method's own buffer addresses in the kernel's push constants.
+  virtual void fill(gpu::QueryParams& params) const = 0;
+  virtual VkAccelerationStructureKHR accelerationStructure() const { return VK_NULL_HANDLE; }
+  virtual KernelShaders shaders(RayPath path) const = 0;
+  // Face methods decide whether the final test and the bilinear-patch test are needed.
+  virtual void specialise(Specialisation& specialisation) const { (void)specialisation; }
+
+  MemoryTracker& memory() { return memory_; }
+  bool built = false;
+
+protected:
+  MethodContext& context_;
+  MemoryTracker memory_;
+};
+
+std::unique_ptr<MethodImpl> createBvhMethod(MethodContext& context);
+std::unique_ptr<MethodImpl> createRtBvhMethod(MethodContext& context);
+std::unique_ptr<MethodImpl> createFaceMethod(Method method, MethodContext& context); // part 2
+
+// The shader names of a ray-traced method: ray-query compute kernel, or raygen + hit shaders.
+KernelShaders rayTracedShaders(const char* stem, RayPath path, bool procedural);
+
+} // namespace rqv

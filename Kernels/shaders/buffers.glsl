@@ -1,0 +1,48 @@
+// Buffer declarations, specialisation constants and push constants every kernel shares.
+#ifndef RQV_BUFFERS_GLSL
+#define RQV_BUFFERS_GLSL
+
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_scalar_block_layout : require
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared.h"
+
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec3Buffer { vec3 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer { float v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhNodeBuffer { BvhNode v[]; };
+
+layout(constant_id = RQV_SC_HAS_TETRA) const bool HAS_TETRA = true;
+layout(constant_id = RQV_SC_HAS_PYRAMID) const bool HAS_PYRAMID = true;
+layout(constant_id = RQV_SC_HAS_WEDGE) const bool HAS_WEDGE = true;
+layout(constant_id = RQV_SC_HAS_HEX) const bool HAS_HEX = true;
+layout(constant_id = RQV_SC_CELL_STRIDE) const uint CELL_STRIDE = 0;
+layout(constant_id = RQV_SC_OUTPUT) const uint OUTPUT = RQV_OUTPUT_CELL_ID;
+layout(constant_id = RQV_SC_CELL_SCALARS) const bool CELL_SCALARS = false;
+layout(constant_id = RQV_SC_BILINEAR) const bool BILINEAR = false;
+layout(constant_id = RQV_SC_FINAL_TEST) const bool FINAL_TEST = true;
+
+layout(push_constant, scalar) uniform QueryParamsBlock
+{
+  RQV_QUERY_PARAMS;
+} params;
+
+#define RQV_INF uintBitsToFloat(0x7f800000u)
+
+vec3 meshVertex(uint point) { return params.vertices.v[point]; }
+
+uint cellFirstIndex(uint cell)
+{
+  return CELL_STRIDE != 0 ? cell * CELL_STRIDE : params.cellOffsets.v[cell];
+}
+
+uint cellPointCount(uint cell)
+{
+  return CELL_STRIDE != 0 ? CELL_STRIDE : params.cellOffsets.v[cell + 1] - params.cellOffsets.v[cell];
+}
+
+uint cellPoint(uint first, uint k) { return params.cellIndices.v[first + k]; }
+
+#endif

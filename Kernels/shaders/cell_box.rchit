@@ -1,0 +1,14 @@
+#version 460
+#extension GL_EXT_ray_tracing : require
+#extension GL_GOOGLE_include_directive : require
+#include "buffers.glsl"
+#include "payload.glsl"
+
+layout(location = 0) rayPayloadInEXT RayPayload payload;
+hitAttributeEXT vec3 hitParametric;
+
+void main()
+{
+  payload.primitive = int(globalPrimitive(gl_InstanceID, gl_PrimitiveID));
+  payload.pc = hitParametric;
+}

@@ -1,0 +1,12 @@
+#version 460
+#extension GL_EXT_ray_tracing : require
+#extension GL_GOOGLE_include_directive : require
+#include "buffers.glsl"
+#include "payload.glsl"
+
+layout(location = 0) rayPayloadInEXT RayPayload payload;
+
+void main()
+{
+  payload.primitive = -1;
+}

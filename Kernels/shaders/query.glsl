@@ -1,0 +1,61 @@
+#version 460
+// The query kernel: one invocation per point. Compiled once per method (RQV_METHOD) and dispatch path
+// (RQV_RAY_QUERY compute shader, RQV_RAY_PIPELINE ray-generation shader, or neither for bvh).
+#extension GL_GOOGLE_include_directive : require
+
+#include "buffers.glsl"
+#include "cells.glsl"
+
+#if defined(RQV_RAY_PIPELINE)
+#include "trace_pipeline.glsl"
+#elif defined(RQV_RAY_QUERY)
+#include "trace_query.glsl"
+#endif
+
+#define RQV_METHOD_BVH 1
+#define RQV_METHOD_RT_BVH 2
+#define RQV_METHOD_REP_FACES 3
+#define RQV_METHOD_SHARED_FACES 4
+#define RQV_METHOD_SHARED_BILINEAR_FACES 5
+
+#if RQV_METHOD == RQV_METHOD_BVH
+#include "../methods/bvh.glsl"
+#elif RQV_METHOD == RQV_METHOD_RT_BVH
+#include "../methods/rt_bvh.glsl"
+#elif RQV_METHOD == RQV_METHOD_REP_FACES
+#include "../methods/rep_faces.glsl"
+#elif RQV_METHOD == RQV_METHOD_SHARED_FACES
+#include "../methods/shared_faces.glsl"
+#elif RQV_METHOD == RQV_METHOD_SHARED_BILINEAR_FACES
+#include "../methods/shared_bilinear_faces.glsl"
+#else
+#error "RQV_METHOD names no method"
+#endif
+
+#if defined(RQV_RAY_PIPELINE)
+uint queryIndex() { return gl_LaunchIDEXT.y * gl_LaunchSizeEXT.x + gl_LaunchIDEXT.x; }
+#else
+layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
+uint queryIndex()
+{
+  return (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
+}
+#endif
+
+void main()
+{
+  const uint i = queryIndex();
+  if (i >= params.queryCount)
+    return;
+  const vec3 p = params.queries.v[i];
+  vec3 pc;
+  const int cell = locate(p, i, pc);
+  if (OUTPUT == RQV_OUTPUT_SCALAR)
+    params.outValues.v[i] = cell < 0 ? -RQV_INF : sampleScalar(uint(cell), pc);
+  else
+  {
+    params.outCells.v[i] = cell;
+    if (OUTPUT == RQV_OUTPUT_PARAMETRIC)
+      params.outParametric.v[i] = pc;
+  }
+}

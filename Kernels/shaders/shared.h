@@ -1,0 +1,94 @@
+// Shared between the host (C++) and the kernels (GLSL): constants, specialisation-constant ids, the
+// layout of the push constants and of the structures the kernels read. One definition, both sides.
+#ifndef RQV_SHARED_H
+#define RQV_SHARED_H
+
+#ifdef __cplusplus
+#include <cstdint>
+namespace rqv
+{
+namespace gpu
+{
+using uint = std::uint32_t;
+// A buffer reference is a 64-bit device address on the host side.
+#define RQV_REF(type) std::uint64_t
+#else
+#define RQV_REF(type) type
+#endif
+
+// ---- specialisation constants: what the scene holds, so the driver drops what it does not need ----
+#define RQV_SC_LOCAL_SIZE 0   // workgroup size of compute kernels
+#define RQV_SC_HAS_TETRA 1
+#define RQV_SC_HAS_PYRAMID 2
+#define RQV_SC_HAS_WEDGE 3
+#define RQV_SC_HAS_HEX 4
+#define RQV_SC_CELL_STRIDE 5  // 4, 5, 6 or 8 when every cell has that many points; 0 when mixed (offsets)
+#define RQV_SC_OUTPUT 6       // RQV_OUTPUT_*
+#define RQV_SC_CELL_SCALARS 7 // scalar output reads one value per cell (no interpolation)
+#define RQV_SC_BILINEAR 8     // the scene has non-planar quads (bounding tetrahedra, patch test)
+#define RQV_SC_FINAL_TEST 9   // face methods: confirm the found cell with a point-in-cell test
+#define RQV_SC_COUNT 10
+
+#define RQV_OUTPUT_CELL_ID 0    // cell id, -1 outside
+#define RQV_OUTPUT_SCALAR 1     // interpolated or per-cell scalar, -inf outside
+#define RQV_OUTPUT_PARAMETRIC 2 // cell id and VTK parametric coordinates (for probing every array)
+
+// Acceleration structures are split into groups of at most 2^20 primitives, one BLAS each
+// (the paper's pre-splitting); a primitive's global id is (instance << RQV_GROUP_BITS) | primitive.
+#define RQV_GROUP_BITS 20
+
+// ---- numerical tolerances, all parametric (relative to the cell's size) ----
+#define RQV_NEWTON_MAX_ITERATIONS 16
+#define RQV_NEWTON_CONVERGENCE 1e-6   // |delta pcoords| at which Newton has converged
+#define RQV_NEWTON_ACCEPT 1e-4        // a last step larger than this after all iterations: not converged
+#define RQV_INSIDE_TOLERANCE 1e-5     // how far outside the parametric domain still counts as inside
+
+// ---- structures in device buffers (scalar block layout: vec3 is 12 bytes) ----
+#ifdef __cplusplus
+struct BvhNode
+{
+  float lo[3];
+  uint leftOrFirst; // inner: index of the left child (the right one follows); leaf: first cell
+  float hi[3];
+  uint count;       // 0 for inner nodes, else cells in the leaf
+};
+static_assert(sizeof(BvhNode) == 32, "BvhNode must match its GLSL layout");
+#else
+struct BvhNode
+{
+  vec3 lo;
+  uint leftOrFirst;
+  vec3 hi;
+  uint count;
+};
+#endif
+
+// ---- push constants of the query kernels: every buffer by device address ----
+#define RQV_QUERY_PARAMS                                                                            \
+  RQV_REF(Vec3Buffer) queries;        /* points to locate, recentred, float */                   \
+  RQV_REF(IntBuffer) outCells;        /* cell id per query (sorted order), -1 outside */         \
+  RQV_REF(FloatBuffer) outValues;     /* scalar per query, -inf outside */                       \
+  RQV_REF(Vec3Buffer) outParametric;  /* parametric coordinates per query */                     \
+  RQV_REF(Vec3Buffer) vertices;       /* mesh points, recentred */                               \
+  RQV_REF(UintBuffer) cellIndices;    /* point ids of each cell, VTK order */                    \
+  RQV_REF(UintBuffer) cellOffsets;    /* first index of each cell (mixed meshes only) */         \
+  RQV_REF(FloatBuffer) scalars;       /* per point or per cell */                                \
+  RQV_REF(BvhNodeBuffer) bvhNodes;    /* software BVH (bvh method) */                            \
+  RQV_REF(IntBuffer) faceCells;       /* face methods: cell(s) on each triangle's sides */       \
+  RQV_REF(UintBuffer) faceQuads;      /* shared-bilinear-faces: the patch of tagged triangles */ \
+  uint queryCount;                                                                               \
+  uint seed;                          /* per-launch seed of the random ray directions */         \
+  float rayLength;                    /* face methods: tmax, the longest cell edge */            \
+  uint padding
+
+#ifdef __cplusplus
+struct QueryParams
+{
+  RQV_QUERY_PARAMS;
+};
+static_assert(sizeof(QueryParams) <= 128, "push constants must fit the guaranteed 128 bytes");
+} // namespace gpu
+} // namespace rqv
+#endif
+
+#endif
