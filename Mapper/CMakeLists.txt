@@ -1,1 +1,16 @@
+# Mapper/: the VTK module (ParaView 5.11's VTK), Python-wrapped as the package `rayqueryvolume`.
+set(classes
+  vtkRayQueryLocator
+  vtkRayQueryMeshSource)
+set(private_sources
+  vtkRayQueryMeshConversion.cxx)
+set(private_headers
+  vtkRayQueryLocatorInternals.h
+  vtkRayQueryMeshConversion.h)
 
+vtk_module_add_module(RayQueryVolume::RayQueryVolume
+  CLASSES ${classes}
+  SOURCES ${private_sources}
+  PRIVATE_HEADERS ${private_headers})
+vtk_module_link(RayQueryVolume::RayQueryVolume PRIVATE rqv_kernels rqv_procedural)
+vtk_module_include(RayQueryVolume::RayQueryVolume PRIVATE "${PROJECT_SOURCE_DIR}")

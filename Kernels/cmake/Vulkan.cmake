@@ -55,6 +55,7 @@ add_library(rqv_kernels SHARED
   AccelerationStructure.cpp
   Kernel.cpp
   Scene.cpp
+  MethodChoice.cpp
   methods/BvhMethod.cpp
   methods/RtBvhMethod.cpp
   methods/FaceMethods.cpp

@@ -1,0 +1,326 @@
+#include "vtkRayQueryLocator.h"
+
+#include "vtkRayQueryLocatorInternals.h"
+
+#include <vtkCellData.h>
+#include <vtkCommand.h>
+#include <vtkDataObject.h>
+#include <vtkDoubleArray.h>
+#include <vtkFloatArray.h>
+#include <vtkIdTypeArray.h>
+#include <vtkObjectFactory.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkUnstructuredGrid.h>
+
+#include "Kernels/MethodChoice.h"
+
+#include <sstream>
+
+vtkStandardNewMacro(vtkRayQueryLocator);
+
+vtkRayQueryLocator::vtkRayQueryLocator()
+  : ScalarAssociation(vtkDataObject::FIELD_ASSOCIATION_POINTS)
+  , Impl(new Internals)
+{
+  this->SetMethod("auto");
+}
+
+vtkRayQueryLocator::~vtkRayQueryLocator()
+{
+  this->SetDataSet(nullptr);
+  this->SetMethod(nullptr);
+  this->SetScalarArrayName(nullptr);
+}
+
+void vtkRayQueryLocator::SetDataSet(vtkUnstructuredGrid* grid)
+{
+  if (grid == this->DataSet)
+    return;
+  if (this->DataSet)
+    this->DataSet->UnRegister(this);
+  this->DataSet = grid;
+  if (grid)
+    grid->Register(this);
+  this->Modified();
+}
+
+const char* vtkRayQueryLocator::GetMethodNames()
+{
+  return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces";
+}
+
+namespace
+{
+
+vtkDataArray* selectArray(vtkUnstructuredGrid* grid, const char* name, int requested, rqv::ScalarAssociation& association)
+{
+  if (name && *name)
+  {
+    if (requested == vtkDataObject::FIELD_ASSOCIATION_CELLS)
+    {
+      association = rqv::ScalarAssociation::Cells;
+      return grid->GetCellData()->GetArray(name);
+    }
+    association = rqv::ScalarAssociation::Points;
+    return grid->GetPointData()->GetArray(name);
+  }
+  if (vtkDataArray* a = grid->GetPointData()->GetScalars())
+  {
+    association = rqv::ScalarAssociation::Points;
+    return a;
+  }
+  association = rqv::ScalarAssociation::Cells;
+  return grid->GetCellData()->GetScalars();
+}
+
+} // namespace
+
+int vtkRayQueryLocator::BuildLocator()
+{
+  Internals& impl = *this->Impl;
+  impl.LastError.clear();
+  if (!this->DataSet)
+  {
+    impl.LastError = "no data set";
+    return 0;
+  }
+  try
+  {
+    if (!impl.Device)
+      impl.Device = rqv::Device::shared();
+    if (!impl.Scene || impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime())
+    {
+      impl.Scene.reset();
+      impl.ScalarKey.clear();
+      this->InvokeEvent(vtkCommand::StartEvent);
+      vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(this->DataSet);
+      if (!converted.Error.empty())
+      {
+        impl.LastError = converted.Error;
+        return 0;
+      }
+      impl.Warnings.clear();
+      for (const std::string& w : converted.Warnings)
+      {
+        impl.Warnings += w + "\n";
+        vtkWarningMacro(<< w);
+      }
+      impl.VTKCellIds = std::move(converted.VTKCellIds);
+      impl.Scene = std::make_unique<rqv::Scene>(impl.Device, converted.Mesh);
+      impl.Scene->setProgress([this](double fraction, const char*) {
+        double f = fraction;
+        this->InvokeEvent(vtkCommand::ProgressEvent, &f);
+      });
+      impl.GridBuiltFrom = this->DataSet;
+      impl.GridTime = this->DataSet->GetMTime();
+      impl.HasResolvedMethod = false;
+      this->InvokeEvent(vtkCommand::EndEvent);
+    }
+    const std::string name = this->Method ? this->Method : "auto";
+    impl.ResolvedMethod = name == "auto" ? rqv::chooseMethod(*impl.Scene) : rqv::parseMethod(name);
+    impl.ResolvedName = rqv::methodName(impl.ResolvedMethod);
+    impl.HasResolvedMethod = true;
+    return 1;
+  }
+  catch (const std::exception& e)
+  {
+    impl.LastError = e.what();
+    impl.Scene.reset();
+    return 0;
+  }
+}
+
+const char* vtkRayQueryLocator::GetResolvedMethod()
+{
+  return this->Impl->HasResolvedMethod ? this->Impl->ResolvedName.c_str() : "";
+}
+
+namespace
+{
+
+std::vector<double> pointsToDoubles(vtkPoints* points)
+{
+  const vtkIdType n = points->GetNumberOfPoints();
+  std::vector<double> xyz(3 * std::size_t(n));
+  for (vtkIdType i = 0; i < n; ++i)
+    points->GetPoint(i, xyz.data() + 3 * i);
+  return xyz;
+}
+
+} // namespace
+
+#define RQV_TRY(body)                                                                                        \
+  try                                                                                                        \
+  {                                                                                                          \
+    body                                                                                                     \
+  }                                                                                                          \
+  catch (const std::exception& e)                                                                            \
+  {                                                                                                          \
+    this->Impl->LastError = e.what();                                                                        \
+    vtkErrorMacro(<< e.what());                                                                              \
+    return 0;                                                                                                \
+  }
+
+int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
+{
+  if (!points || !cellIds || !this->BuildLocator())
+    return 0;
+  RQV_TRY({
+    const std::vector<double> xyz = pointsToDoubles(points);
+    const std::size_t n = xyz.size() / 3;
+    std::vector<std::int64_t> cells(n);
+    this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
+    cellIds->SetNumberOfComponents(1);
+    cellIds->SetNumberOfTuples(vtkIdType(n));
+    for (std::size_t i = 0; i < n; ++i)
+      cellIds->SetValue(vtkIdType(i), cells[i] < 0 ? -1 : this->Impl->VTKCellIds[std::size_t(cells[i])]);
+  })
+  return 1;
+}
+
+int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
+  vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
+{
+  if (!points || !cellIds || !pcoords || !this->BuildLocator())
+    return 0;
+  RQV_TRY({
+    const std::vector<double> xyz = pointsToDoubles(points);
+    const std::size_t n = xyz.size() / 3;
+    std::vector<std::int64_t> cells(n);
+    pcoords->SetNumberOfComponents(3);
+    pcoords->SetNumberOfTuples(vtkIdType(n));
+    this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+    cellIds->SetNumberOfComponents(1);
+    cellIds->SetNumberOfTuples(vtkIdType(n));
+    for (std::size_t i = 0; i < n; ++i)
+      cellIds->SetValue(vtkIdType(i), cells[i] < 0 ? -1 : this->Impl->VTKCellIds[std::size_t(cells[i])]);
+  })
+  return 1;
+}
+
+int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
+{
+  if (!points || !values || !this->BuildLocator())
+    return 0;
+  Internals& impl = *this->Impl;
+  RQV_TRY({
+    rqv::ScalarAssociation association = rqv::ScalarAssociation::Points;
+    vtkDataArray* array = selectArray(this->DataSet, this->ScalarArrayName, this->ScalarAssociation, association);
+    if (!array)
+    {
+      impl.LastError = std::string("no scalar array") +
+        (this->ScalarArrayName ? std::string(" named ") + this->ScalarArrayName : std::string());
+      vtkErrorMacro(<< impl.LastError);
+      return 0;
+    }
+    std::ostringstream key;
+    key << array << ':' << int(association) << ':' << this->ScalarComponent << ':' << array->GetMTime();
+    if (key.str() != impl.ScalarKey)
+    {
+      std::vector<float> scalars;
+      std::string error;
+      if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, impl.VTKCellIds, scalars, error))
+      {
+        impl.LastError = error;
+        vtkErrorMacro(<< error);
+        return 0;
+      }
+      impl.Scene->setScalars(std::move(scalars), association);
+      impl.ScalarKey = key.str();
+    }
+    const std::vector<double> xyz = pointsToDoubles(points);
+    const std::size_t n = xyz.size() / 3;
+    values->SetNumberOfComponents(1);
+    values->SetNumberOfTuples(vtkIdType(n));
+    impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
+  })
+  return 1;
+}
+
+const char* vtkRayQueryLocator::GetLastError()
+{
+  return this->Impl->LastError.c_str();
+}
+
+const char* vtkRayQueryLocator::GetWarnings()
+{
+  return this->Impl->Warnings.c_str();
+}
+
+const char* vtkRayQueryLocator::GetMemoryReport()
+{
+  Internals& impl = *this->Impl;
+  impl.MemoryText.clear();
+  if (!this->BuildLocator())
+    return impl.MemoryText.c_str();
+  try
+  {
+    const rqv::Output output = impl.ScalarKey.empty() ? rqv::Output::CellId : rqv::Output::Scalar;
+    impl.Memory = impl.Scene->memory(impl.ResolvedMethod, output);
+    impl.MemoryText = impl.Memory.describe();
+  }
+  catch (const std::exception& e)
+  {
+    impl.LastError = e.what();
+  }
+  return impl.MemoryText.c_str();
+}
+
+vtkTypeUInt64 vtkRayQueryLocator::GetMemoryFinalBytes()
+{
+  this->GetMemoryReport();
+  return this->Impl->Memory.finalBytes;
+}
+
+vtkTypeUInt64 vtkRayQueryLocator::GetMemoryPeakBytes()
+{
+  this->GetMemoryReport();
+  return this->Impl->Memory.peakBytes;
+}
+
+const char* vtkRayQueryLocator::GetSpecialisation(int output)
+{
+  Internals& impl = *this->Impl;
+  impl.SpecialisationText.clear();
+  if (!this->BuildLocator())
+    return impl.SpecialisationText.c_str();
+  const rqv::Output o = output == SCALAR ? rqv::Output::Scalar
+    : output == PARAMETRIC               ? rqv::Output::Parametric
+                                         : rqv::Output::CellId;
+  impl.SpecialisationText = impl.Scene->specialisation(impl.ResolvedMethod, o).describe();
+  return impl.SpecialisationText.c_str();
+}
+
+const char* vtkRayQueryLocator::GetDeviceDescription()
+{
+  Internals& impl = *this->Impl;
+  try
+  {
+    if (!impl.Device)
+      impl.Device = rqv::Device::shared();
+    impl.DeviceText = impl.Device->info().describe() + ", " + rqv::rayPathName(impl.Device->rayPath());
+  }
+  catch (const std::exception& e)
+  {
+    impl.LastError = e.what();
+    impl.DeviceText.clear();
+  }
+  return impl.DeviceText.c_str();
+}
+
+double vtkRayQueryLocator::GetLastKernelSeconds()
+{
+  return this->Impl->Scene ? this->Impl->Scene->lastKernelSeconds() : 0.0;
+}
+
+void vtkRayQueryLocator::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "DataSet: " << this->DataSet << "\n";
+  os << indent << "Method: " << (this->Method ? this->Method : "(none)") << "\n";
+  os << indent << "ResolvedMethod: " << this->GetResolvedMethod() << "\n";
+  os << indent << "ScalarArrayName: " << (this->ScalarArrayName ? this->ScalarArrayName : "(active)") << "\n";
+  os << indent << "ScalarAssociation: " << this->ScalarAssociation << "\n";
+  os << indent << "ScalarComponent: " << this->ScalarComponent << "\n";
+}

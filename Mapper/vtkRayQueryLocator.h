@@ -1,0 +1,122 @@
+/**
+ * @class vtkRayQueryLocator
+ * @brief Locates points in a vtkUnstructuredGrid with Vulkan ray queries (or a software BVH).
+ *
+ * The VTK face of the kernel library: give it an unstructured grid of tetrahedra, pyramids, wedges and
+ * hexahedra (voxels and the corners of quadratic cells too), pick one of the five methods of Morrical et
+ * al., "Accelerating Unstructured Mesh Point Location with RT Cores" (TVCG 2020), and ask, for many points
+ * at once, which cell holds each (-1 outside), its parametric coordinates, or the value of a scalar array
+ * there (-inf outside). Preparation (faces, BVHs, acceleration structures) runs once and is kept until the
+ * grid, the scalar choice or the method changes; it fires vtkCommand::ProgressEvent.
+ *
+ * Methods: "bvh" (software BVH, runs on any Vulkan device), "rt-bvh", "rep-faces", "shared-faces",
+ * "shared-bilinear-faces", and "auto" (see GetResolvedMethod()).
+ * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
+ * the dispatch path.
+ */
+#ifndef vtkRayQueryLocator_h
+#define vtkRayQueryLocator_h
+
+#include "vtkObject.h"
+#include "vtkRayQueryVolumeModule.h" // for export macro
+
+#include <memory> // for std::unique_ptr
+
+class vtkDataArray;
+class vtkDoubleArray;
+class vtkFloatArray;
+class vtkIdTypeArray;
+class vtkPoints;
+class vtkUnstructuredGrid;
+
+class VTKRAYQUERYVOLUME_EXPORT vtkRayQueryLocator : public vtkObject
+{
+public:
+  static vtkRayQueryLocator* New();
+  vtkTypeMacro(vtkRayQueryLocator, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  ///@{
+  /** The grid to query. */
+  virtual void SetDataSet(vtkUnstructuredGrid* grid);
+  vtkGetObjectMacro(DataSet, vtkUnstructuredGrid);
+  ///@}
+
+  ///@{
+  /** Method name, default "auto". */
+  vtkSetStringMacro(Method);
+  vtkGetStringMacro(Method);
+  ///@}
+  /** The method "auto" resolves to for the current grid and device (empty before a successful build). */
+  const char* GetResolvedMethod();
+
+  ///@{
+  /**
+   * The scalar array for SampleScalars: its name and association
+   * (vtkDataObject::FIELD_ASSOCIATION_POINTS or FIELD_ASSOCIATION_CELLS). Without a name, the grid's
+   * active point scalars, else its active cell scalars.
+   */
+  vtkSetStringMacro(ScalarArrayName);
+  vtkGetStringMacro(ScalarArrayName);
+  vtkSetMacro(ScalarAssociation, int);
+  vtkGetMacro(ScalarAssociation, int);
+  /** Component of a multi-component array; -1 (default) takes the magnitude. */
+  vtkSetMacro(ScalarComponent, int);
+  vtkGetMacro(ScalarComponent, int);
+  ///@}
+
+  /** Prepares the method; 1 on success, 0 with GetLastError() set. Queries call it as needed. */
+  int BuildLocator();
+
+  /** Cell id (VTK's ids, -1 outside) of every point. Returns 1 on success. */
+  int FindCells(vtkPoints* points, vtkIdTypeArray* cellIds);
+  /** Cell ids and VTK parametric coordinates (3 components) of every point. */
+  int FindCellsAndParametricCoordinates(vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords);
+  /** The selected scalar at every point: interpolated, or the cell's value; -inf outside. */
+  int SampleScalars(vtkPoints* points, vtkFloatArray* values);
+
+  /** Why the last call failed (empty when it did not). */
+  const char* GetLastError();
+  /** Warnings of the last conversion (quadratic cells linearised, 2D cells ignored), one a line. */
+  const char* GetWarnings();
+  /** Device memory the method reads and the peak while preparing it, with each buffer. */
+  const char* GetMemoryReport();
+  vtkTypeUInt64 GetMemoryFinalBytes();
+  vtkTypeUInt64 GetMemoryPeakBytes();
+  /** What the kernel was specialised to (cell types, layout, output, Newton, bilinear test). */
+  const char* GetSpecialisation(int output);
+  /** "name (driver; Vulkan x.y.z), path" of the Vulkan device. */
+  const char* GetDeviceDescription();
+  /** Seconds spent in query kernels by the last query call. */
+  double GetLastKernelSeconds();
+
+  /** Output kinds for GetSpecialisation. */
+  enum
+  {
+    CELL_ID = 0,
+    SCALAR = 1,
+    PARAMETRIC = 2
+  };
+
+  /** The method names this build knows, comma separated. */
+  static const char* GetMethodNames();
+
+protected:
+  vtkRayQueryLocator();
+  ~vtkRayQueryLocator() override;
+
+  vtkUnstructuredGrid* DataSet = nullptr;
+  char* Method = nullptr;
+  char* ScalarArrayName = nullptr;
+  int ScalarAssociation;
+  int ScalarComponent = -1;
+
+private:
+  vtkRayQueryLocator(const vtkRayQueryLocator&) = delete;
+  void operator=(const vtkRayQueryLocator&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+#endif

@@ -1,0 +1,180 @@
+#include "vtkRayQueryMeshConversion.h"
+
+#include <vtkCellType.h>
+#include <vtkCellTypes.h>
+#include <vtkDataArray.h>
+#include <vtkPoints.h>
+#include <vtkUnstructuredGrid.h>
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace
+{
+
+// How many leading points of a VTK cell type are its linear corners, and into which linear type.
+// Higher-order VTK cells list their corners first.
+int linearCorners(int type, bool& higherOrder)
+{
+  higherOrder = false;
+  switch (type)
+  {
+    case VTK_TETRA: return 4;
+    case VTK_PYRAMID: return 5;
+    case VTK_WEDGE: return 6;
+    case VTK_HEXAHEDRON:
+    case VTK_VOXEL: return 8;
+    default: break;
+  }
+  higherOrder = true;
+  switch (type)
+  {
+    case VTK_QUADRATIC_TETRA:
+    case VTK_LAGRANGE_TETRAHEDRON:
+    case VTK_BEZIER_TETRAHEDRON: return 4;
+    case VTK_QUADRATIC_PYRAMID:
+    case VTK_TRIQUADRATIC_PYRAMID:
+    case VTK_LAGRANGE_PYRAMID:
+    case VTK_BEZIER_PYRAMID: return 5;
+    case VTK_QUADRATIC_WEDGE:
+    case VTK_QUADRATIC_LINEAR_WEDGE:
+    case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
+    case VTK_LAGRANGE_WEDGE:
+    case VTK_BEZIER_WEDGE: return 6;
+    case VTK_QUADRATIC_HEXAHEDRON:
+    case VTK_TRIQUADRATIC_HEXAHEDRON:
+    case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
+    case VTK_LAGRANGE_HEXAHEDRON:
+    case VTK_BEZIER_HEXAHEDRON: return 8;
+    default: break;
+  }
+  higherOrder = false;
+  return 0;
+}
+
+std::string typeName(int type)
+{
+  const char* name = vtkCellTypes::GetClassNameFromTypeId(type);
+  return name ? name : "type " + std::to_string(type);
+}
+
+} // namespace
+
+vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
+{
+  vtkRayQueryConvertedMesh result;
+  if (!grid || grid->GetNumberOfCells() == 0)
+  {
+    result.Error = "the unstructured grid is empty (no cells)";
+    return result;
+  }
+  rqv::Mesh& mesh = result.Mesh;
+  vtkPoints* points = grid->GetPoints();
+  const vtkIdType nPoints = points ? points->GetNumberOfPoints() : 0;
+  mesh.points.resize(3 * std::size_t(nPoints));
+  for (vtkIdType i = 0; i < nPoints; ++i)
+    points->GetPoint(i, mesh.points.data() + 3 * i);
+
+  std::map<int, vtkIdType> unsupported, linearised, ignored;
+  const vtkIdType nCells = grid->GetNumberOfCells();
+  mesh.cellOffsets.reserve(std::size_t(nCells) + 1);
+  mesh.connectivity.reserve(std::size_t(nCells) * 4);
+  result.VTKCellIds.reserve(std::size_t(nCells));
+  vtkIdType npts = 0;
+  const vtkIdType* ids = nullptr;
+  std::int64_t corner[8];
+  for (vtkIdType c = 0; c < nCells; ++c)
+  {
+    const int type = grid->GetCellType(c);
+    bool higherOrder = false;
+    const int corners = linearCorners(type, higherOrder);
+    if (corners == 0)
+    {
+      if (vtkCellTypes::GetDimension(type) < 3 && type != VTK_POLYHEDRON)
+        ++ignored[type];
+      else
+        ++unsupported[type];
+      continue;
+    }
+    if (higherOrder)
+      ++linearised[type];
+    grid->GetCellPoints(c, npts, ids);
+    if (npts < corners)
+    {
+      ++unsupported[type];
+      continue;
+    }
+    for (int k = 0; k < corners; ++k)
+      corner[k] = ids[k];
+    if (type == VTK_VOXEL) // voxel points go in x-fastest lattice order; a hexahedron goes around
+    {
+      std::swap(corner[2], corner[3]);
+      std::swap(corner[6], corner[7]);
+    }
+    mesh.addCell(corner, std::size_t(corners));
+    result.VTKCellIds.push_back(c);
+  }
+  if (!unsupported.empty())
+  {
+    std::ostringstream s;
+    s << "unsupported cells:";
+    for (const auto& [type, count] : unsupported)
+      s << " " << count << " " << typeName(type);
+    s << "; supported are tetra, pyramid, wedge, hexahedron and voxel cells (and quadratic or higher-order"
+         " forms of them, by their corners)";
+    result.Error = s.str();
+    return result;
+  }
+  for (const auto& [type, count] : linearised)
+    result.Warnings.push_back(std::to_string(count) + " " + typeName(type) +
+      " cells are rendered by their linear corners");
+  for (const auto& [type, count] : ignored)
+    result.Warnings.push_back(std::to_string(count) + " " + typeName(type) + " cells (not 3D) are ignored");
+  if (mesh.cellCount() == 0)
+    result.Error = "the unstructured grid has no 3D cells";
+  return result;
+}
+
+bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
+  const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error)
+{
+  if (!array)
+  {
+    error = "no scalar array";
+    return false;
+  }
+  const int components = array->GetNumberOfComponents();
+  if (component >= components)
+  {
+    error = std::string("array ") + (array->GetName() ? array->GetName() : "") + " has no component " +
+      std::to_string(component);
+    return false;
+  }
+  auto value = [&](vtkIdType tuple) -> float {
+    if (components == 1)
+      return static_cast<float>(array->GetComponent(tuple, 0));
+    if (component >= 0)
+      return static_cast<float>(array->GetComponent(tuple, component));
+    double sum = 0;
+    for (int k = 0; k < components; ++k)
+    {
+      const double v = array->GetComponent(tuple, k);
+      sum += v * v;
+    }
+    return static_cast<float>(std::sqrt(sum));
+  };
+  if (association == rqv::ScalarAssociation::Cells)
+  {
+    out.resize(vtkCellIds.size());
+    for (std::size_t c = 0; c < vtkCellIds.size(); ++c)
+      out[c] = value(vtkCellIds[c]);
+  }
+  else
+  {
+    out.resize(std::size_t(array->GetNumberOfTuples()));
+    for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i)
+      out[std::size_t(i)] = value(i);
+  }
+  return true;
+}

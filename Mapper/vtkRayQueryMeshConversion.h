@@ -1,0 +1,34 @@
+// VTK -> kernel adapter: a vtkUnstructuredGrid becomes an rqv::Mesh (linear cells of 4/5/6/8 points in
+// VTK order) plus the VTK id of each kept cell. Not wrapped: internal to the module.
+#ifndef vtkRayQueryMeshConversion_h
+#define vtkRayQueryMeshConversion_h
+
+#include "Kernels/Mesh.h"
+
+#include <vtkType.h>
+
+#include <string>
+#include <vector>
+
+class vtkDataArray;
+class vtkUnstructuredGrid;
+
+struct vtkRayQueryConvertedMesh
+{
+  rqv::Mesh Mesh;
+  std::vector<vtkIdType> VTKCellIds; // VTK cell id of each mesh cell (2D/1D cells are skipped)
+  std::vector<std::string> Warnings; // quadratic cells linearised, lower-dimensional cells ignored
+  std::string Error;                 // non-empty: the grid cannot be used (names the cell types at fault)
+};
+
+// Converts cells and points. Voxels become hexahedra (VTK's pixel ordering reordered); quadratic and
+// higher-order cells keep their linear corners (one warning); polyhedra, pentagonal and hexagonal prisms
+// and other 3D types are an error naming the type and count; 2D, 1D and 0D cells are ignored (warning).
+vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid);
+
+// Copies one component (or the magnitude when component < 0 and the array has several) as float.
+// NaN stays NaN. `association` is the mesh's: points, or cells (then mapped through VTKCellIds).
+bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
+  const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error);
+
+#endif

@@ -1,0 +1,41 @@
+# ParaView 5.11 carries its own VTK 9.2: the module, its Python wrapping and the plugin are all built
+# against that one VTK (never Debian's libvtk9, which cannot share a process with it).
+find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+# RemotingViews only: a bare find_package(ParaView) asks for Qt development files.
+find_package(ParaView 5.11 REQUIRED COMPONENTS RemotingViews)
+find_package(VTK REQUIRED
+  COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonSystem RenderingCore RenderingVolume
+             RenderingOpenGL2 WrappingPythonCore Python
+  PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
+set(BUILD_SHARED_LIBS ON)
+
+vtk_module_scan(
+  MODULE_FILES "${PROJECT_SOURCE_DIR}/Mapper/vtk.module"
+  REQUEST_MODULES RayQueryVolume::RayQueryVolume
+  PROVIDES_MODULES rqv_vtk_modules
+  ENABLE_TESTS OFF)
+vtk_module_build(
+  MODULES ${rqv_vtk_modules}
+  INSTALL_HEADERS OFF
+  LIBRARY_DESTINATION lib
+  ARCHIVE_DESTINATION lib
+  RUNTIME_DESTINATION bin
+  LICENSE_DESTINATION share/licenses/RayQueryVolume
+  CMAKE_DESTINATION lib/cmake/RayQueryVolume)
+
+# `import rayqueryvolume` with build/python on sys.path (./rqv python sets that up).
+set(RQV_PYTHON_DIR "${CMAKE_BINARY_DIR}/python")
+vtk_module_wrap_python(
+  MODULES ${rqv_vtk_modules}
+  PYTHON_PACKAGE rayqueryvolume
+  MODULE_DESTINATION python
+  LIBRARY_DESTINATION lib
+  BUILD_STATIC OFF
+  INSTALL_HEADERS OFF
+  TARGET RayQueryVolume::RayQueryVolumePythonModules)
+file(WRITE "${RQV_PYTHON_DIR}/rayqueryvolume/__init__.py"
+  "\"\"\"RayQueryVolume: point location and volume rendering of unstructured grids by ray queries.\"\"\"\n"
+  "import vtkmodules.all  # noqa: F401  (ParaView's VTK: registers the types our classes derive from)\n"
+  "from .vtkRayQueryVolume import *  # noqa: F401,F403\n")
+
+add_subdirectory(Plugin)
