@@ -1,0 +1,119 @@
+#include "KernelTestSupport.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+
+namespace rqv::testing
+{
+
+std::shared_ptr<Device> deviceFor(RayPath path)
+{
+  static std::map<RayPath, std::shared_ptr<Device>> devices;
+  auto& device = devices[path];
+  if (!device)
+  {
+    DeviceOptions options = DeviceOptions::fromEnvironment();
+    options.forcePath = path;
+    device = std::make_shared<Device>(options);
+  }
+  return device;
+}
+
+const std::vector<RayPath>& rayPaths()
+{
+  static const std::vector<RayPath> paths = { RayPath::RayQuery, RayPath::Pipeline };
+  return paths;
+}
+
+const std::vector<MeshCase>& meshCases()
+{
+  namespace p = procedural;
+  static const std::vector<MeshCase> cases = {
+    { "tetra", [] { return p::singleCell(CellType::Tetra); } },
+    { "pyramid", [] { return p::singleCell(CellType::Pyramid); } },
+    { "wedge", [] { return p::singleCell(CellType::Wedge); } },
+    { "hexahedron", [] { return p::singleCell(CellType::Hexahedron); } },
+    { "jittered_tets", [] { return p::tetGrid(6, 0.2, 7); } },
+    { "mixed", [] { return p::mixedMesh(6); } },
+    { "twisted_hexes", [] { return p::hexGrid(5, 5, 5, 0.8, 0.1, 3); } },
+    { "uneven_wedges", [] { return p::wedgeLayers(5, 4, 0.8, 5); } },
+  };
+  return cases;
+}
+
+namespace
+{
+
+bool clearlyOutside(const reference::ReferenceLocator& locator, const double p[3], double delta)
+{
+  if (locator.locate(p).cell >= 0)
+    return false;
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : { -1.0, 1.0 })
+    {
+      double q[3] = { p[0], p[1], p[2] };
+      q[axis] += sign * delta;
+      if (locator.locate(q).cell >= 0)
+        return false;
+    }
+  return true;
+}
+
+} // namespace
+
+Queries makeQueries(const Mesh& mesh, std::size_t insideCount, std::size_t outsideCount, unsigned seed)
+{
+  Queries q;
+  const reference::ReferenceLocator locator(mesh);
+  q.inside = procedural::pointsInCells(mesh, insideCount, 1e-4, seed, &q.insideCells);
+  for (std::size_t i = 0; i < insideCount; ++i)
+  {
+    reference::CellLocation where;
+    reference::evaluatePosition(mesh, std::size_t(q.insideCells[i]), &q.inside[3 * i], where);
+    q.insideValues.push_back(mesh.association == ScalarAssociation::None ? 0.0 : locator.interpolate(where));
+  }
+
+  double edge = 0;
+  for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+    edge = std::max(edge, reference::longestEdge(mesh, c));
+  const std::vector<double> candidates =
+    procedural::randomPointsInBox(meshBounds(mesh), 4 * outsideCount, seed + 1, 0.15);
+  for (std::size_t i = 0; i < candidates.size() / 3 && q.outside.size() < 3 * outsideCount; ++i)
+    if (clearlyOutside(locator, &candidates[3 * i], 1e-3 * edge))
+      q.outside.insert(q.outside.end(), &candidates[3 * i], &candidates[3 * i] + 3);
+
+  // Interior faces, matched by sorted point ids; the centre is the mean of the face's points, which lies
+  // on the face even for a non-planar quad (the bilinear patch at u = v = 1/2).
+  std::map<std::array<std::int64_t, 4>, std::array<std::int64_t, 2>> faces;
+  for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+  {
+    const reference::FaceTable& table = reference::faceTable(mesh.cellType(c));
+    for (int f = 0; f < table.faceCount; ++f)
+    {
+      std::array<std::int64_t, 4> key{ -1, -1, -1, -1 };
+      for (int k = 0; k < table.faceSize[f]; ++k)
+        key[k] = mesh.cellPoints(c)[table.vertex[f][k]];
+      std::sort(key.begin(), key.begin() + table.faceSize[f]);
+      auto [it, inserted] = faces.try_emplace(key, std::array<std::int64_t, 2>{ std::int64_t(c), -1 });
+      if (!inserted)
+        it->second[1] = std::int64_t(c);
+    }
+  }
+  for (const auto& [key, cells] : faces)
+  {
+    if (cells[1] < 0)
+      continue;
+    double centre[3] = { 0, 0, 0 };
+    const int n = key[3] < 0 ? 3 : 4;
+    for (int k = 0; k < n; ++k)
+      for (int a = 0; a < 3; ++a)
+        centre[a] += mesh.points[3 * key[k] + a] / n;
+    q.onFaces.insert(q.onFaces.end(), centre, centre + 3);
+    q.faceCells.push_back(cells);
+  }
+  return q;
+}
+
+} // namespace rqv::testing

@@ -1,0 +1,191 @@
+// Every method, on every dispatch path, against the double-precision CPU reference on the procedural
+// meshes: the same cell and scalar well inside cells, -1 / -inf outside, one of the two cells on faces.
+#include "KernelTestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+using namespace rqv;
+using namespace rqv::testing;
+
+namespace
+{
+
+struct MethodCase
+{
+  Method method;
+  RayPath path;
+  std::size_t mesh;
+};
+
+std::string caseName(const ::testing::TestParamInfo<MethodCase>& info)
+{
+  std::string name = std::string(methodName(info.param.method)) + "_" + rayPathName(info.param.path) + "_" +
+    meshCases()[info.param.mesh].name;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)))
+      c = '_';
+  return name;
+}
+
+std::vector<MethodCase> allCases()
+{
+  std::vector<MethodCase> cases;
+  for (Method m : kAllMethods)
+  {
+    if (!methodIsImplemented(m))
+      continue;
+    for (RayPath path : rayPaths())
+    {
+      // The software BVH never touches the ray path: one path is enough for it.
+      if (m == Method::Bvh && path != RayPath::RayQuery)
+        continue;
+      for (std::size_t i = 0; i < meshCases().size(); ++i)
+        cases.push_back({ m, path, i });
+    }
+  }
+  return cases;
+}
+
+class MethodsAgainstReference : public ::testing::TestWithParam<MethodCase>
+{
+};
+
+TEST_P(MethodsAgainstReference, SameCellsAndScalars)
+{
+  const MethodCase& param = GetParam();
+  std::shared_ptr<Device> device;
+  try
+  {
+    device = deviceFor(param.path);
+  }
+  catch (const Unsupported& e)
+  {
+    // lavapipe has both paths: only a GPU without one of them may get here.
+    ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
+    GTEST_SKIP() << e.what();
+  }
+  Mesh mesh = meshCases()[param.mesh].make();
+  procedural::addPointField(mesh, procedural::smoothField);
+  const Queries q = makeQueries(mesh, 3000, 1000, 11);
+  ASSERT_GT(q.outside.size(), 0u);
+  Scene scene(device, mesh);
+
+  // Inside: the reference's cell and value.
+  const std::size_t n = q.inside.size() / 3;
+  std::vector<std::int64_t> cells(n);
+  std::vector<float> values(n);
+  scene.locate(param.method, q.inside.data(), n, cells.data());
+  scene.sample(param.method, q.inside.data(), n, values.data());
+  std::size_t wrongCell = 0, wrongValue = 0;
+  std::ostringstream firstWrong;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (cells[i] != q.insideCells[i] && wrongCell++ == 0)
+      firstWrong << "point " << i << " (" << q.inside[3 * i] << ", " << q.inside[3 * i + 1] << ", "
+                 << q.inside[3 * i + 2] << "): cell " << cells[i] << ", expected " << q.insideCells[i];
+    const double expected = q.insideValues[i];
+    if (!(std::abs(values[i] - expected) <= 1e-5 * std::max(1.0, std::abs(expected))))
+      ++wrongValue;
+  }
+  EXPECT_EQ(wrongCell, 0u) << firstWrong.str();
+  EXPECT_EQ(wrongValue, 0u);
+
+  // Outside: -1 and -inf.
+  const std::size_t m = q.outside.size() / 3;
+  std::vector<std::int64_t> outCells(m);
+  std::vector<float> outValues(m);
+  scene.locate(param.method, q.outside.data(), m, outCells.data());
+  scene.sample(param.method, q.outside.data(), m, outValues.data());
+  for (std::size_t i = 0; i < m; ++i)
+  {
+    EXPECT_EQ(outCells[i], -1) << "outside point " << i;
+    EXPECT_EQ(outValues[i], -std::numeric_limits<float>::infinity());
+  }
+
+  // On interior faces: one of the two cells, never -1 (watertight).
+  const std::size_t f = q.onFaces.size() / 3;
+  std::vector<std::int64_t> faceResults(f);
+  scene.locate(param.method, q.onFaces.data(), f, faceResults.data());
+  for (std::size_t i = 0; i < f; ++i)
+    EXPECT_TRUE(faceResults[i] == q.faceCells[i][0] || faceResults[i] == q.faceCells[i][1])
+      << "face point " << i << ": " << faceResults[i] << " not " << q.faceCells[i][0] << " or " << q.faceCells[i][1];
+
+  // Parametric output: the same cells, and coordinates that map back to the point.
+  std::vector<std::int64_t> pcells(n);
+  std::vector<double> pcoords(3 * n);
+  scene.locateParametric(param.method, q.inside.data(), n, pcells.data(), pcoords.data());
+  EXPECT_EQ(pcells, cells);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    double x[3];
+    reference::evaluateLocation(mesh, std::size_t(pcells[i]), &pcoords[3 * i], x);
+    const double size = reference::longestEdge(mesh, std::size_t(pcells[i]));
+    for (int a = 0; a < 3; ++a)
+      worst = std::max(worst, std::abs(x[a] - q.inside[3 * i + a]) / size);
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, MethodsAgainstReference, ::testing::ValuesIn(allCases()), caseName);
+
+// Cell data: per-cell values, no interpolation.
+TEST(Methods, CellScalarsAreTheCellsValue)
+{
+  Mesh mesh = procedural::mixedMesh(5);
+  procedural::addCellField(mesh, procedural::smoothField);
+  const Queries q = makeQueries(mesh, 2000, 10, 3);
+  for (Method method : kAllMethods)
+  {
+    if (!methodIsImplemented(method))
+      continue;
+    Scene scene(deviceFor(RayPath::RayQuery), mesh);
+    const std::size_t n = q.inside.size() / 3;
+    std::vector<float> values(n);
+    scene.sample(method, q.inside.data(), n, values.data());
+    for (std::size_t i = 0; i < n; ++i)
+      ASSERT_EQ(values[i], mesh.scalars[std::size_t(q.insideCells[i])]) << methodName(method) << " point " << i;
+  }
+}
+
+// NaN scalars travel through as NaN (the transfer function treats them as transparent), NaN points
+// are in no cell.
+TEST(Methods, NaNScalarsAndPoints)
+{
+  Mesh mesh = procedural::tetGrid(3, 0.0, 1);
+  mesh.association = ScalarAssociation::Cells;
+  mesh.scalars.assign(mesh.cellCount(), std::numeric_limits<float>::quiet_NaN());
+  Scene scene(deviceFor(RayPath::RayQuery), mesh);
+  const double points[6] = { 0.5, 0.5, 0.5, std::nan(""), 0.5, 0.5 };
+  for (Method method : { Method::Bvh, Method::RtBvh })
+  {
+    float values[2];
+    std::int64_t cells[2];
+    scene.sample(method, points, 2, values);
+    scene.locate(method, points, 2, cells);
+    EXPECT_TRUE(std::isnan(values[0]));
+    EXPECT_EQ(values[1], -std::numeric_limits<float>::infinity());
+    EXPECT_GE(cells[0], 0);
+    EXPECT_EQ(cells[1], -1);
+  }
+}
+
+// Both dispatch paths give identical answers.
+TEST(Methods, DispatchPathsAgree)
+{
+  Mesh mesh = procedural::mixedMesh(5);
+  const std::vector<double> points = procedural::randomPointsInBox(meshBounds(mesh), 5000, 9, 0.05);
+  const std::size_t n = points.size() / 3;
+  Scene viaQuery(deviceFor(RayPath::RayQuery), mesh);
+  Scene viaPipeline(deviceFor(RayPath::Pipeline), mesh);
+  std::vector<std::int64_t> a(n), b(n);
+  viaQuery.locate(Method::RtBvh, points.data(), n, a.data());
+  viaPipeline.locate(Method::RtBvh, points.data(), n, b.data());
+  EXPECT_EQ(a, b);
+}
+
+} // namespace
