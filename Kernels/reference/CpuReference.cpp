@@ -1,0 +1,617 @@
+#include "Kernels/reference/CpuReference.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+namespace rqv::reference
+{
+namespace
+{
+
+// A Jacobian this small (relative to longestEdge^3) makes a Newton step meaningless. Tiny on purpose:
+// near a pyramid's apex the Jacobian legitimately shrinks like (1 - t)^2.
+constexpr double kSingularJacobian = 1e-20;
+// A Newton iterate this far outside the unit domain has diverged.
+constexpr double kDivergedPcoord = 1e3;
+// Restarts begin this far from a corner towards the parametric centre (a corner itself may be
+// singular, e.g. the pyramid's apex).
+constexpr double kRestartPull = 0.2;
+
+constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
+
+int vertexCount(CellType type) { return static_cast<int>(type); }
+
+const double* pointOf(const Mesh& mesh, std::int64_t id) { return mesh.points.data() + 3 * id; }
+
+void gatherPoints(const Mesh& mesh, std::size_t cell, double pts[8][3])
+{
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  const int n = static_cast<int>(mesh.cellSize(cell));
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      pts[i][a] = pointOf(mesh, ids[i])[a];
+}
+
+double det3(const double a[3], const double b[3], const double c[3])
+{
+  return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+    a[2] * (b[0] * c[1] - b[1] * c[0]);
+}
+
+// Signed volume * 6 of the tet (a, b, c, d).
+double tetDet(const double a[3], const double b[3], const double c[3], const double d[3])
+{
+  const double u[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+  const double v[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
+  const double w[3] = { d[0] - a[0], d[1] - a[1], d[2] - a[2] };
+  return det3(u, v, w);
+}
+
+double distance(const double a[3], const double b[3])
+{
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+double longestEdgeOf(CellType type, const double pts[8][3])
+{
+  const EdgeTable& edges = edgeTable(type);
+  double longest = 0;
+  for (int e = 0; e < edges.edgeCount; ++e)
+    longest = std::max(longest, distance(pts[edges.vertex[e][0]], pts[edges.vertex[e][1]]));
+  return longest;
+}
+
+double volumeOf(CellType type, const double pts[8][3])
+{
+  const int n = vertexCount(type);
+  double centre[3] = { 0, 0, 0 };
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      centre[a] += pts[i][a] / n;
+  const FaceTable& faces = faceTable(type);
+  double sixVolume = 0;
+  for (int f = 0; f < faces.faceCount; ++f)
+  {
+    const int* v = faces.vertex[f];
+    if (faces.faceSize[f] == 3)
+    {
+      sixVolume += tetDet(centre, pts[v[0]], pts[v[1]], pts[v[2]]);
+      continue;
+    }
+    double faceCentre[3];
+    for (int a = 0; a < 3; ++a)
+      faceCentre[a] = 0.25 * (pts[v[0]][a] + pts[v[1]][a] + pts[v[2]][a] + pts[v[3]][a]);
+    for (int e = 0; e < 4; ++e)
+      sixVolume += tetDet(centre, pts[v[e]], pts[v[(e + 1) % 4]], faceCentre);
+  }
+  return sixVolume / 6;
+}
+
+struct NewtonResult
+{
+  bool converged = false;
+  double pcoords[3] = { 0, 0, 0 };
+};
+
+// Solves x(pcoords) = p by Newton–Raphson from `start`.
+NewtonResult newton(CellType type, const double pts[8][3], const double p[3], const double start[3],
+  double cellScale)
+{
+  const int n = vertexCount(type);
+  NewtonResult result;
+  double pc[3] = { start[0], start[1], start[2] };
+  const double pMax = std::max({ std::abs(p[0]), std::abs(p[1]), std::abs(p[2]) });
+  // Below this the residual is rounding noise: further steps cannot improve pcoords.
+  const double residualFloor = 16 * kEpsilon * (pMax + cellScale);
+  const double singular = kSingularJacobian * cellScale * cellScale * cellScale;
+  for (int iteration = 0; iteration < kMaxNewtonIterations; ++iteration)
+  {
+    double w[8], d[3][8];
+    shapeFunctions(type, pc, w);
+    shapeDerivatives(type, pc, d);
+    double f[3] = { -p[0], -p[1], -p[2] };
+    double col[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } }; // col[a] = dx/dpcoord_a
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k)
+      {
+        f[k] += w[i] * pts[i][k];
+        for (int a = 0; a < 3; ++a)
+          col[a][k] += d[a][i] * pts[i][k];
+      }
+    const double det = det3(col[0], col[1], col[2]);
+    if (!(std::abs(det) > singular)) // also catches NaN
+      return result;
+    // Cramer's rule for J * step = f.
+    const double step[3] = { det3(f, col[1], col[2]) / det, det3(col[0], f, col[2]) / det,
+      det3(col[0], col[1], f) / det };
+    for (int a = 0; a < 3; ++a)
+    {
+      pc[a] -= step[a];
+      if (!(std::abs(pc[a]) <= kDivergedPcoord))
+        return result;
+    }
+    const double stepSize = std::max({ std::abs(step[0]), std::abs(step[1]), std::abs(step[2]) });
+    const double residual = std::max({ std::abs(f[0]), std::abs(f[1]), std::abs(f[2]) });
+    if (stepSize < kNewtonTolerance || residual <= residualFloor)
+    {
+      result.converged = true;
+      std::copy(pc, pc + 3, result.pcoords);
+      return result;
+    }
+  }
+  return result;
+}
+
+void finish(CellType type, std::size_t cell, CellLocation& out)
+{
+  shapeFunctions(type, out.pcoords, out.weights);
+  out.margin = parametricMargin(type, out.pcoords);
+  out.cell = out.margin >= -kInsideTolerance ? static_cast<std::int64_t>(cell) : -1;
+}
+
+} // namespace
+
+// ---- Parametric conventions ----
+
+void shapeFunctions(CellType type, const double pc[3], double w[8])
+{
+  const double r = pc[0], s = pc[1], t = pc[2];
+  switch (type)
+  {
+    case CellType::Tetra:
+      w[0] = 1 - r - s - t;
+      w[1] = r;
+      w[2] = s;
+      w[3] = t;
+      return;
+    case CellType::Pyramid: // VTK 9.2: a hexahedron whose top face collapses onto the apex
+      w[0] = (1 - r) * (1 - s) * (1 - t);
+      w[1] = r * (1 - s) * (1 - t);
+      w[2] = r * s * (1 - t);
+      w[3] = (1 - r) * s * (1 - t);
+      w[4] = t;
+      return;
+    case CellType::Wedge:
+      w[0] = (1 - r - s) * (1 - t);
+      w[1] = r * (1 - t);
+      w[2] = s * (1 - t);
+      w[3] = (1 - r - s) * t;
+      w[4] = r * t;
+      w[5] = s * t;
+      return;
+    case CellType::Hexahedron:
+      w[0] = (1 - r) * (1 - s) * (1 - t);
+      w[1] = r * (1 - s) * (1 - t);
+      w[2] = r * s * (1 - t);
+      w[3] = (1 - r) * s * (1 - t);
+      w[4] = (1 - r) * (1 - s) * t;
+      w[5] = r * (1 - s) * t;
+      w[6] = r * s * t;
+      w[7] = (1 - r) * s * t;
+      return;
+  }
+  throw std::invalid_argument("shapeFunctions: unsupported cell type");
+}
+
+void shapeDerivatives(CellType type, const double pc[3], double d[3][8])
+{
+  const double r = pc[0], s = pc[1], t = pc[2];
+  switch (type)
+  {
+    case CellType::Tetra:
+    {
+      const double dr[4] = { -1, 1, 0, 0 }, ds[4] = { -1, 0, 1, 0 }, dt[4] = { -1, 0, 0, 1 };
+      for (int i = 0; i < 4; ++i)
+      {
+        d[0][i] = dr[i];
+        d[1][i] = ds[i];
+        d[2][i] = dt[i];
+      }
+      return;
+    }
+    case CellType::Pyramid:
+    {
+      const double dr[5] = { -(1 - s) * (1 - t), (1 - s) * (1 - t), s * (1 - t), -s * (1 - t), 0 };
+      const double ds[5] = { -(1 - r) * (1 - t), -r * (1 - t), r * (1 - t), (1 - r) * (1 - t), 0 };
+      const double dt[5] = { -(1 - r) * (1 - s), -r * (1 - s), -r * s, -(1 - r) * s, 1 };
+      for (int i = 0; i < 5; ++i)
+      {
+        d[0][i] = dr[i];
+        d[1][i] = ds[i];
+        d[2][i] = dt[i];
+      }
+      return;
+    }
+    case CellType::Wedge:
+    {
+      const double dr[6] = { -(1 - t), 1 - t, 0, -t, t, 0 };
+      const double ds[6] = { -(1 - t), 0, 1 - t, -t, 0, t };
+      const double dt[6] = { -(1 - r - s), -r, -s, 1 - r - s, r, s };
+      for (int i = 0; i < 6; ++i)
+      {
+        d[0][i] = dr[i];
+        d[1][i] = ds[i];
+        d[2][i] = dt[i];
+      }
+      return;
+    }
+    case CellType::Hexahedron:
+    {
+      const double rm = 1 - r, sm = 1 - s, tm = 1 - t;
+      const double dr[8] = { -sm * tm, sm * tm, s * tm, -s * tm, -sm * t, sm * t, s * t, -s * t };
+      const double ds[8] = { -rm * tm, -r * tm, r * tm, rm * tm, -rm * t, -r * t, r * t, rm * t };
+      const double dt[8] = { -rm * sm, -r * sm, -r * s, -rm * s, rm * sm, r * sm, r * s, rm * s };
+      for (int i = 0; i < 8; ++i)
+      {
+        d[0][i] = dr[i];
+        d[1][i] = ds[i];
+        d[2][i] = dt[i];
+      }
+      return;
+    }
+  }
+  throw std::invalid_argument("shapeDerivatives: unsupported cell type");
+}
+
+void parametricCenter(CellType type, double pc[3])
+{
+  switch (type)
+  {
+    case CellType::Tetra: pc[0] = pc[1] = pc[2] = 0.25; return;
+    case CellType::Pyramid: pc[0] = pc[1] = 0.4; pc[2] = 0.2; return;
+    case CellType::Wedge: pc[0] = pc[1] = 1.0 / 3.0; pc[2] = 0.5; return;
+    case CellType::Hexahedron: pc[0] = pc[1] = pc[2] = 0.5; return;
+  }
+  throw std::invalid_argument("parametricCenter: unsupported cell type");
+}
+
+void parametricVertex(CellType type, int vertex, double pc[3])
+{
+  static const double tet[4][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } };
+  static const double pyramid[5][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 1, 1, 0 }, { 0, 1, 0 }, { 0, 0, 1 } };
+  static const double wedge[6][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 }, { 1, 0, 1 },
+    { 0, 1, 1 } };
+  static const double hex[8][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 1, 1, 0 }, { 0, 1, 0 }, { 0, 0, 1 },
+    { 1, 0, 1 }, { 1, 1, 1 }, { 0, 1, 1 } };
+  if (vertex < 0 || vertex >= vertexCount(type))
+    throw std::invalid_argument("parametricVertex: vertex out of range");
+  const double* v = type == CellType::Tetra ? tet[vertex]
+    : type == CellType::Pyramid             ? pyramid[vertex]
+    : type == CellType::Wedge               ? wedge[vertex]
+                                            : hex[vertex];
+  std::copy(v, v + 3, pc);
+}
+
+double parametricMargin(CellType type, const double pc[3])
+{
+  const double r = pc[0], s = pc[1], t = pc[2];
+  switch (type)
+  {
+    case CellType::Tetra: return std::min({ r, s, t, 1 - r - s - t });
+    case CellType::Wedge: return std::min({ r, s, 1 - r - s, t, 1 - t });
+    case CellType::Pyramid:
+    case CellType::Hexahedron: return std::min({ r, 1 - r, s, 1 - s, t, 1 - t });
+  }
+  throw std::invalid_argument("parametricMargin: unsupported cell type");
+}
+
+const FaceTable& faceTable(CellType type)
+{
+  // Copied from VTK 9.2 (vtkTetra::GetFaceArray etc.); checked against vtkCell::GetFace.
+  static const FaceTable tet = { 4, { 3, 3, 3, 3 }, { { 0, 1, 3 }, { 1, 2, 3 }, { 2, 0, 3 }, { 0, 2, 1 } } };
+  static const FaceTable pyramid = { 5, { 4, 3, 3, 3, 3 },
+    { { 0, 3, 2, 1 }, { 0, 1, 4 }, { 1, 2, 4 }, { 2, 3, 4 }, { 3, 0, 4 } } };
+  static const FaceTable wedge = { 5, { 3, 3, 4, 4, 4 },
+    { { 0, 1, 2 }, { 3, 5, 4 }, { 0, 3, 4, 1 }, { 1, 4, 5, 2 }, { 2, 5, 3, 0 } } };
+  static const FaceTable hex = { 6, { 4, 4, 4, 4, 4, 4 },
+    { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 }, { 0, 3, 2, 1 }, { 4, 5, 6, 7 } } };
+  switch (type)
+  {
+    case CellType::Tetra: return tet;
+    case CellType::Pyramid: return pyramid;
+    case CellType::Wedge: return wedge;
+    case CellType::Hexahedron: return hex;
+  }
+  throw std::invalid_argument("faceTable: unsupported cell type");
+}
+
+const EdgeTable& edgeTable(CellType type)
+{
+  static const EdgeTable tet = { 6, { { 0, 1 }, { 1, 2 }, { 2, 0 }, { 0, 3 }, { 1, 3 }, { 2, 3 } } };
+  static const EdgeTable pyramid = { 8,
+    { { 0, 1 }, { 1, 2 }, { 2, 3 }, { 3, 0 }, { 0, 4 }, { 1, 4 }, { 2, 4 }, { 3, 4 } } };
+  static const EdgeTable wedge = { 9,
+    { { 0, 1 }, { 1, 2 }, { 2, 0 }, { 3, 4 }, { 4, 5 }, { 5, 3 }, { 0, 3 }, { 1, 4 }, { 2, 5 } } };
+  static const EdgeTable hex = { 12, { { 0, 1 }, { 1, 2 }, { 3, 2 }, { 0, 3 }, { 4, 5 }, { 5, 6 }, { 7, 6 },
+                                       { 4, 7 }, { 0, 4 }, { 1, 5 }, { 3, 7 }, { 2, 6 } } };
+  switch (type)
+  {
+    case CellType::Tetra: return tet;
+    case CellType::Pyramid: return pyramid;
+    case CellType::Wedge: return wedge;
+    case CellType::Hexahedron: return hex;
+  }
+  throw std::invalid_argument("edgeTable: unsupported cell type");
+}
+
+// ---- One cell ----
+
+void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3], double x[3], double weights[8])
+{
+  const CellType type = mesh.cellType(cell);
+  double w[8];
+  shapeFunctions(type, pcoords, w);
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  x[0] = x[1] = x[2] = 0;
+  for (int i = 0; i < vertexCount(type); ++i)
+    for (int a = 0; a < 3; ++a)
+      x[a] += w[i] * pointOf(mesh, ids[i])[a];
+  if (weights)
+    std::copy(w, w + 8, weights);
+}
+
+bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)
+{
+  out = CellLocation{};
+  const CellType type = mesh.cellType(cell);
+  double pts[8][3];
+  gatherPoints(mesh, cell, pts);
+  const double scale = longestEdgeOf(type, pts);
+  const double volume = volumeOf(type, pts);
+  if (!(std::abs(volume) > kDegenerateVolume * scale * scale * scale))
+    return false;
+
+  if (type == CellType::Tetra)
+  {
+    // Barycentric: p - p0 = r (p1 - p0) + s (p2 - p0) + t (p3 - p0); either orientation.
+    double e[3][3], q[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      for (int k = 0; k < 3; ++k)
+        e[k][a] = pts[k + 1][a] - pts[0][a];
+      q[a] = p[a] - pts[0][a];
+    }
+    const double det = det3(e[0], e[1], e[2]);
+    out.pcoords[0] = det3(q, e[1], e[2]) / det;
+    out.pcoords[1] = det3(e[0], q, e[2]) / det;
+    out.pcoords[2] = det3(e[0], e[1], q) / det;
+    if (!std::isfinite(out.pcoords[0] + out.pcoords[1] + out.pcoords[2]))
+    {
+      out = CellLocation{};
+      return false;
+    }
+    finish(type, cell, out);
+    return out.cell >= 0;
+  }
+
+  if (type == CellType::Pyramid && distance(p, pts[4]) <= kInsideTolerance * scale)
+  {
+    // At the apex r and s are undefined (the Jacobian vanishes); VTK answers (0, 0, 1) too.
+    out.pcoords[0] = out.pcoords[1] = 0;
+    out.pcoords[2] = 1;
+    finish(type, cell, out);
+    return true;
+  }
+
+  double start[3];
+  parametricCenter(type, start);
+  NewtonResult solved = newton(type, pts, p, start, scale);
+  for (int corner = 0; !solved.converged && corner < vertexCount(type); ++corner)
+  {
+    double centre[3], vertex[3];
+    parametricCenter(type, centre);
+    parametricVertex(type, corner, vertex);
+    for (int a = 0; a < 3; ++a)
+      start[a] = vertex[a] + kRestartPull * (centre[a] - vertex[a]);
+    solved = newton(type, pts, p, start, scale);
+  }
+  if (!solved.converged)
+    return false;
+  std::copy(solved.pcoords, solved.pcoords + 3, out.pcoords);
+  finish(type, cell, out);
+  return out.cell >= 0;
+}
+
+double cellVolume(const Mesh& mesh, std::size_t cell)
+{
+  double pts[8][3];
+  gatherPoints(mesh, cell, pts);
+  return volumeOf(mesh.cellType(cell), pts);
+}
+
+double longestEdge(const Mesh& mesh, std::size_t cell)
+{
+  double pts[8][3];
+  gatherPoints(mesh, cell, pts);
+  return longestEdgeOf(mesh.cellType(cell), pts);
+}
+
+double minCornerJacobian(const Mesh& mesh, std::size_t cell)
+{
+  const CellType type = mesh.cellType(cell);
+  double pts[8][3];
+  gatherPoints(mesh, cell, pts);
+  const double scale = longestEdgeOf(type, pts);
+  if (!(scale > 0))
+    return 0;
+  // For each corner, its three neighbours in the order that makes the determinant positive for a
+  // cell whose faces are outward (see the header): derived from the face tables, e.g. the hex's
+  // corner 0 has edges to 1, 3, 4 like the parametric axes.
+  static const int tet[4][3] = { { 1, 2, 3 }, { 2, 0, 3 }, { 0, 1, 3 }, { 0, 2, 1 } };
+  static const int pyramid[4][3] = { { 1, 3, 4 }, { 2, 0, 4 }, { 3, 1, 4 }, { 0, 2, 4 } };
+  // VTK's valid wedge has triangle 0,1,2 wound clockwise seen from 3,4,5: corner 0 pairs 2, 1, 3.
+  static const int wedge[6][3] = { { 2, 1, 3 }, { 0, 2, 4 }, { 1, 0, 5 }, { 4, 5, 0 }, { 5, 3, 1 }, { 3, 4, 2 } };
+  static const int hex[8][3] = { { 1, 3, 4 }, { 2, 0, 5 }, { 3, 1, 6 }, { 0, 2, 7 }, { 7, 5, 0 }, { 4, 6, 1 },
+    { 5, 7, 2 }, { 6, 4, 3 } };
+  const int(*corners)[3] = type == CellType::Tetra ? tet
+    : type == CellType::Pyramid                    ? pyramid
+    : type == CellType::Wedge                      ? wedge
+                                                   : hex;
+  const int cornerCount = type == CellType::Pyramid ? 4 : vertexCount(type);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < cornerCount; ++c)
+    smallest = std::min(smallest, tetDet(pts[c], pts[corners[c][0]], pts[corners[c][1]], pts[corners[c][2]]));
+  return smallest / (scale * scale * scale);
+}
+
+// ---- Whole mesh ----
+
+ReferenceLocator::ReferenceLocator(const Mesh& mesh)
+  : mesh_(mesh)
+{
+  mesh_.validate();
+  const std::size_t cellCount = mesh_.cellCount();
+  if (cellCount > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidMesh("ReferenceLocator: too many cells");
+
+  // Boxes grown by the inside tolerance (in world units) so that points the parametric test accepts
+  // are never culled first.
+  cellBoxes_.resize(6 * cellCount);
+  for (int a = 0; a < 3; ++a)
+  {
+    bounds_.lo[a] = std::numeric_limits<double>::infinity();
+    bounds_.hi[a] = -std::numeric_limits<double>::infinity();
+  }
+  for (std::size_t c = 0; c < cellCount; ++c)
+  {
+    double* box = cellBoxes_.data() + 6 * c;
+    const std::int64_t* ids = mesh_.cellPoints(c);
+    for (int a = 0; a < 3; ++a)
+      box[a] = box[3 + a] = pointOf(mesh_, ids[0])[a];
+    for (std::int64_t i = 1; i < mesh_.cellSize(c); ++i)
+      for (int a = 0; a < 3; ++a)
+      {
+        box[a] = std::min(box[a], pointOf(mesh_, ids[i])[a]);
+        box[3 + a] = std::max(box[3 + a], pointOf(mesh_, ids[i])[a]);
+      }
+    double size = 0, magnitude = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      size = std::max(size, box[3 + a] - box[a]);
+      magnitude = std::max({ magnitude, std::abs(box[a]), std::abs(box[3 + a]) });
+    }
+    const double slack = 4 * kInsideTolerance * size + 16 * kEpsilon * magnitude;
+    for (int a = 0; a < 3; ++a)
+    {
+      box[a] -= slack;
+      box[3 + a] += slack;
+      bounds_.lo[a] = std::min(bounds_.lo[a], box[a]);
+      bounds_.hi[a] = std::max(bounds_.hi[a], box[3 + a]);
+    }
+  }
+
+  // About two cells per bin, bins as close to cubes as the bounds allow.
+  const double targetBins = std::max(1.0, static_cast<double>(cellCount) / 2);
+  double extent[3], largest = 0;
+  for (int a = 0; a < 3; ++a)
+    largest = std::max(largest, bounds_.extent(a));
+  for (int a = 0; a < 3; ++a)
+    extent[a] = std::max(bounds_.extent(a), 1e-6 * largest);
+  const double binEdge = std::cbrt(extent[0] * extent[1] * extent[2] / targetBins);
+  for (int a = 0; a < 3; ++a)
+  {
+    resolution_[a] = static_cast<int>(std::clamp(std::ceil(extent[a] / binEdge), 1.0, 1024.0));
+    binSize_[a] = std::max(bounds_.extent(a), std::numeric_limits<double>::min()) / resolution_[a];
+  }
+
+  // Compressed bin lists: count, prefix-sum, fill (cells land in ascending order).
+  const std::size_t binCount = static_cast<std::size_t>(resolution_[0]) * resolution_[1] * resolution_[2];
+  binStart_.assign(binCount + 1, 0);
+  auto binRange = [&](std::size_t c, int lo[3], int hi[3]) {
+    const double* box = cellBoxes_.data() + 6 * c;
+    for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = binCoordinate(box[a], a);
+      hi[a] = binCoordinate(box[3 + a], a);
+    }
+  };
+  auto binIndex = [&](int i, int j, int k) {
+    return static_cast<std::size_t>(i) + static_cast<std::size_t>(resolution_[0]) * (j + static_cast<std::size_t>(resolution_[1]) * k);
+  };
+  for (int pass = 0; pass < 2; ++pass)
+  {
+    std::vector<std::uint64_t> cursor;
+    if (pass == 1)
+    {
+      for (std::size_t b = 0; b < binCount; ++b)
+        binStart_[b + 1] += binStart_[b];
+      binCells_.resize(binStart_[binCount]);
+      cursor.assign(binStart_.begin(), binStart_.end() - 1);
+    }
+    for (std::size_t c = 0; c < cellCount; ++c)
+    {
+      int lo[3], hi[3];
+      binRange(c, lo, hi);
+      for (int k = lo[2]; k <= hi[2]; ++k)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+          for (int i = lo[0]; i <= hi[0]; ++i)
+          {
+            if (pass == 0)
+              ++binStart_[binIndex(i, j, k) + 1];
+            else
+              binCells_[cursor[binIndex(i, j, k)]++] = static_cast<std::uint32_t>(c);
+          }
+    }
+  }
+}
+
+int ReferenceLocator::binCoordinate(double value, int axis) const
+{
+  // Clamped as a double first: a cast of an out-of-range double to int is undefined.
+  const double index = std::floor((value - bounds_.lo[axis]) / binSize_[axis]);
+  return static_cast<int>(std::clamp(index, 0.0, static_cast<double>(resolution_[axis] - 1)));
+}
+
+std::size_t ReferenceLocator::binOf(const double p[3]) const
+{
+  int index[3];
+  for (int a = 0; a < 3; ++a)
+    index[a] = binCoordinate(p[a], a);
+  return static_cast<std::size_t>(index[0]) +
+    static_cast<std::size_t>(resolution_[0]) * (index[1] + static_cast<std::size_t>(resolution_[1]) * index[2]);
+}
+
+CellLocation ReferenceLocator::locate(const double p[3]) const
+{
+  CellLocation best;
+  for (int a = 0; a < 3; ++a)
+    if (!(p[a] >= bounds_.lo[a] && p[a] <= bounds_.hi[a])) // also rejects NaN
+      return best;
+  const std::size_t bin = binOf(p);
+  for (std::uint64_t i = binStart_[bin]; i < binStart_[bin + 1]; ++i)
+  {
+    const std::uint32_t c = binCells_[i];
+    const double* box = cellBoxes_.data() + 6 * static_cast<std::size_t>(c);
+    if (p[0] < box[0] || p[1] < box[1] || p[2] < box[2] || p[0] > box[3] || p[1] > box[4] || p[2] > box[5])
+      continue;
+    CellLocation candidate;
+    if (evaluatePosition(mesh_, c, p, candidate) && (best.cell < 0 || candidate.margin > best.margin))
+      best = candidate;
+  }
+  return best;
+}
+
+double ReferenceLocator::interpolate(const CellLocation& loc) const
+{
+  if (loc.cell < 0)
+    return -std::numeric_limits<double>::infinity();
+  const auto cell = static_cast<std::size_t>(loc.cell);
+  switch (mesh_.association)
+  {
+    case ScalarAssociation::Cells: return mesh_.scalars[cell];
+    case ScalarAssociation::Points:
+    {
+      const std::int64_t* ids = mesh_.cellPoints(cell);
+      double value = 0;
+      for (std::int64_t i = 0; i < mesh_.cellSize(cell); ++i)
+        value += loc.weights[i] * mesh_.scalars[static_cast<std::size_t>(ids[i])];
+      return value;
+    }
+    case ScalarAssociation::None: break;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+} // namespace rqv::reference

@@ -1,0 +1,136 @@
+// Double-precision CPU point location: the ground truth the GPU kernels are tested against.
+//
+// Everything here follows VTK 9.2's linear cells exactly (vtkTetra, vtkPyramid, vtkWedge,
+// vtkHexahedron): the same parametric coordinates, interpolation functions, derivatives and face
+// tables, so pcoords and interpolated values agree with vtkProbeFilter. It is written to be obviously
+// right rather than fast: plain Newton–Raphson in double, a uniform grid of cell bounding boxes.
+//
+// Orientation: a cell is "positive" when its faces, listed as in faceTable(), have outward normals by
+// the right-hand rule (what vtkCellValidator and vtkCellSizeFilter call valid). For tets, pyramids and
+// hexahedra that is also a positive Jacobian of the parametric map. VTK's wedge is the exception: its
+// valid orientation (triangle 0,1,2 wound so its normal points away from 3,4,5) has a NEGATIVE
+// parametric Jacobian, because r runs along edge 0-1 and s along 0-2. Nothing here depends on the
+// Jacobian's sign; cellVolume() and minCornerJacobian() use the face convention.
+#pragma once
+
+#include "Kernels/Mesh.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace rqv::reference
+{
+
+// A point is inside a cell when its parametric margin is >= -kInsideTolerance.
+constexpr double kInsideTolerance = 1e-9;
+// Newton–Raphson stops when every pcoord moves by less than this.
+constexpr double kNewtonTolerance = 1e-12;
+constexpr int kMaxNewtonIterations = 50;
+// A cell whose |volume| is below this times longestEdge^3 is degenerate and contains nothing.
+constexpr double kDegenerateVolume = 1e-12;
+
+// ---- Parametric conventions (VTK 9.2) ----
+
+// Interpolation weights at pcoords, one per cell vertex (only the first vertexCount are written).
+void shapeFunctions(CellType type, const double pcoords[3], double weights[8]);
+// d[a][i] = d weight_i / d pcoord_a.
+void shapeDerivatives(CellType type, const double pcoords[3], double derivatives[3][8]);
+// VTK's GetParametricCenter: tet (1/4,1/4,1/4), pyramid (0.4,0.4,0.2), wedge (1/3,1/3,1/2), hex 1/2.
+void parametricCenter(CellType type, double pcoords[3]);
+// Parametric coordinates of vertex `vertex` (VTK's GetParametricCoords).
+void parametricVertex(CellType type, int vertex, double pcoords[3]);
+// How deep inside the parametric domain pcoords is: the minimum over the cell's constraints
+// (tet: r, s, t, 1-r-s-t; pyramid and hex: r, 1-r, s, 1-s, t, 1-t; wedge: r, s, 1-r-s, t, 1-t).
+// Negative outside. The pyramid's domain is the unit cube collapsed to the apex at t = 1.
+double parametricMargin(CellType type, const double pcoords[3]);
+
+// VTK's face lists, outward by the right-hand rule for a positive cell. Triangles have size 3.
+struct FaceTable
+{
+  int faceCount;
+  int faceSize[6];
+  int vertex[6][4];
+};
+const FaceTable& faceTable(CellType type);
+
+struct EdgeTable
+{
+  int edgeCount;
+  int vertex[12][2];
+};
+const EdgeTable& edgeTable(CellType type);
+
+// ---- One cell ----
+
+struct CellLocation
+{
+  std::int64_t cell = -1;  // -1: in no cell
+  double pcoords[3] = { 0, 0, 0 };
+  double weights[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
+  // parametricMargin(pcoords); -infinity when the parametric inversion failed.
+  double margin = -std::numeric_limits<double>::infinity();
+};
+
+// World position of pcoords in `cell` (the forward map); weights optional (may be null).
+void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3], double x[3],
+  double weights[8] = nullptr);
+
+// Inverts the cell's parametric map at p. Returns true, with out.cell = cell, when p is inside
+// (margin >= -kInsideTolerance). When the inversion succeeded but p is outside, returns false with
+// out.cell = -1 and pcoords/weights/margin filled in (margin < 0). Degenerate cells (zero volume, or
+// a Newton solve that never converges) return false with margin = -infinity.
+// Tets: exact barycentric solve. Pyramid, wedge, hex: Newton–Raphson from the parametric centre,
+// restarted from points near each corner if it does not converge.
+bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
+
+// Signed volume: every face fanned into triangles (quads through their vertex mean) and joined to the
+// cell's vertex mean. Positive for a positive cell (see the orientation note above); exact for planar
+// faces and, for bilinear quad faces, exactly the volume the trilinear map encloses.
+double cellVolume(const Mesh& mesh, std::size_t cell);
+// Longest of the cell's edges.
+double longestEdge(const Mesh& mesh, std::size_t cell);
+// The smallest corner "Jacobian": at each vertex, the determinant of its three edges taken in the
+// face-outward order, so positive at every corner of a valid cell whatever its type. Scaled by
+// longestEdge^3, so 1 is a unit cube's corner and <= 0 means an inverted or degenerate corner.
+// The pyramid's apex (four edges) is skipped.
+double minCornerJacobian(const Mesh& mesh, std::size_t cell);
+
+// ---- Whole mesh ----
+
+// Point location over a whole mesh through a uniform grid of cell bounding boxes (about two cells
+// per bin). Holds a reference: the mesh must outlive the locator and stay unchanged.
+class ReferenceLocator
+{
+public:
+  // Validates the mesh (throws InvalidMesh).
+  explicit ReferenceLocator(const Mesh& mesh);
+  ReferenceLocator(Mesh&&) = delete; // it keeps a reference: a temporary mesh would dangle
+
+  // Among all cells that contain p, the one with the largest margin; ties go to the lowest cell id,
+  // so points on shared faces resolve deterministically. cell == -1 when p is in no cell.
+  CellLocation locate(const double p[3]) const;
+
+  // The point scalars interpolated with loc.weights, or the cell scalar; -infinity when loc.cell is
+  // -1; NaN when the mesh has no scalars.
+  double interpolate(const CellLocation& loc) const;
+
+  const Mesh& mesh() const { return mesh_; }
+  // Bin resolution of the grid, for tests and diagnostics.
+  const int* resolution() const { return resolution_; }
+
+private:
+  int binCoordinate(double value, int axis) const;
+  std::size_t binOf(const double p[3]) const;
+
+  const Mesh& mesh_;
+  Bounds bounds_;
+  int resolution_[3] = { 1, 1, 1 };
+  double binSize_[3] = { 1, 1, 1 };
+  std::vector<double> cellBoxes_;          // lo xyz, hi xyz per cell, grown by the inside tolerance
+  std::vector<std::uint64_t> binStart_;    // CSR offsets into binCells_, one per bin + 1
+  std::vector<std::uint32_t> binCells_;    // cell ids, ascending within each bin
+};
+
+} // namespace rqv::reference
