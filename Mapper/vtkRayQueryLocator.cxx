@@ -47,7 +47,7 @@ void vtkRayQueryLocator::SetDataSet(vtkUnstructuredGrid* grid)
 
 const char* vtkRayQueryLocator::GetMethodNames()
 {
-  return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces";
+  return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, reference";
 }
 
 namespace
@@ -87,12 +87,21 @@ int vtkRayQueryLocator::BuildLocator()
   }
   try
   {
-    if (!impl.Device)
-      impl.Device = rqv::Device::shared();
-    if (!impl.Scene || impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime())
+    const std::string name = this->Method ? this->Method : "auto";
+    impl.UseReference = name == "reference";
+    const bool gridChanged = impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime();
+    if (gridChanged)
     {
       impl.Scene.reset();
+      impl.Reference.reset();
+      impl.Mesh = rqv::Mesh();
       impl.ScalarKey.clear();
+      impl.HasResolvedMethod = false;
+      impl.GridBuiltFrom = nullptr;
+    }
+    const bool needMesh = (impl.UseReference && !impl.Reference) || (!impl.UseReference && !impl.Scene);
+    if (needMesh && impl.Mesh.cellCount() == 0)
+    {
       this->InvokeEvent(vtkCommand::StartEvent);
       vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(this->DataSet);
       if (!converted.Error.empty())
@@ -107,17 +116,35 @@ int vtkRayQueryLocator::BuildLocator()
         vtkWarningMacro(<< w);
       }
       impl.VTKCellIds = std::move(converted.VTKCellIds);
-      impl.Scene = std::make_unique<rqv::Scene>(impl.Device, converted.Mesh);
+      impl.Mesh = std::move(converted.Mesh);
+      impl.GridBuiltFrom = this->DataSet;
+      impl.GridTime = this->DataSet->GetMTime();
+      this->InvokeEvent(vtkCommand::EndEvent);
+    }
+    if (impl.UseReference)
+    {
+      if (!impl.Reference)
+      {
+        impl.Mesh.validate();
+        impl.Reference = std::make_unique<rqv::reference::ReferenceLocator>(impl.Mesh);
+      }
+      impl.ResolvedName = "reference";
+      impl.HasResolvedMethod = true;
+      return 1;
+    }
+    if (!impl.Scene)
+    {
+      if (!impl.Device)
+        impl.Device = rqv::Device::shared();
+      impl.Scene = std::make_unique<rqv::Scene>(impl.Device, impl.Mesh);
       impl.Scene->setProgress([this](double fraction, const char*) {
         double f = fraction;
         this->InvokeEvent(vtkCommand::ProgressEvent, &f);
       });
-      impl.GridBuiltFrom = this->DataSet;
-      impl.GridTime = this->DataSet->GetMTime();
-      impl.HasResolvedMethod = false;
-      this->InvokeEvent(vtkCommand::EndEvent);
+      impl.ScalarKey.clear();
+      if (!impl.Reference)
+        impl.Mesh = rqv::Mesh(); // the scene holds its own copy
     }
-    const std::string name = this->Method ? this->Method : "auto";
     impl.ResolvedMethod = name == "auto" ? rqv::chooseMethod(*impl.Scene) : rqv::parseMethod(name);
     impl.ResolvedName = rqv::methodName(impl.ResolvedMethod);
     impl.HasResolvedMethod = true;
@@ -126,7 +153,6 @@ int vtkRayQueryLocator::BuildLocator()
   catch (const std::exception& e)
   {
     impl.LastError = e.what();
-    impl.Scene.reset();
     return 0;
   }
 }
@@ -170,7 +196,10 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
     std::vector<std::int64_t> cells(n);
-    this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
+    if (this->Impl->UseReference)
+      this->Impl->ReferenceQuery(xyz, cells.data(), nullptr, nullptr);
+    else
+      this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
@@ -190,7 +219,10 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
     std::vector<std::int64_t> cells(n);
     pcoords->SetNumberOfComponents(3);
     pcoords->SetNumberOfTuples(vtkIdType(n));
-    this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+    if (this->Impl->UseReference)
+      this->Impl->ReferenceQuery(xyz, cells.data(), pcoords->GetPointer(0), nullptr);
+    else
+      this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
@@ -226,14 +258,23 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
         vtkErrorMacro(<< error);
         return 0;
       }
-      impl.Scene->setScalars(std::move(scalars), association);
+      if (impl.UseReference)
+      {
+        impl.Mesh.scalars = std::move(scalars);
+        impl.Mesh.association = association;
+      }
+      else
+        impl.Scene->setScalars(std::move(scalars), association);
       impl.ScalarKey = key.str();
     }
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
     values->SetNumberOfComponents(1);
     values->SetNumberOfTuples(vtkIdType(n));
-    impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
+    if (impl.UseReference)
+      impl.ReferenceQuery(xyz, nullptr, nullptr, values->GetPointer(0));
+    else
+      impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
   })
   return 1;
 }
@@ -252,7 +293,7 @@ const char* vtkRayQueryLocator::GetMemoryReport()
 {
   Internals& impl = *this->Impl;
   impl.MemoryText.clear();
-  if (!this->BuildLocator())
+  if (!this->BuildLocator() || impl.UseReference)
     return impl.MemoryText.c_str();
   try
   {
@@ -283,7 +324,7 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 {
   Internals& impl = *this->Impl;
   impl.SpecialisationText.clear();
-  if (!this->BuildLocator())
+  if (!this->BuildLocator() || impl.UseReference)
     return impl.SpecialisationText.c_str();
   const rqv::Output o = output == SCALAR ? rqv::Output::Scalar
     : output == PARAMETRIC               ? rqv::Output::Parametric
@@ -311,7 +352,7 @@ const char* vtkRayQueryLocator::GetDeviceDescription()
 
 double vtkRayQueryLocator::GetLastKernelSeconds()
 {
-  return this->Impl->Scene ? this->Impl->Scene->lastKernelSeconds() : 0.0;
+  return this->Impl->Scene && !this->Impl->UseReference ? this->Impl->Scene->lastKernelSeconds() : 0.0;
 }
 
 void vtkRayQueryLocator::PrintSelf(ostream& os, vtkIndent indent)

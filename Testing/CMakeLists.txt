@@ -12,3 +12,7 @@ function (rqv_add_gtest name)
 endfunction ()
 
 add_subdirectory(Kernels)
+
+if (RQV_WITH_VTK)
+  add_subdirectory(Python)
+endif ()

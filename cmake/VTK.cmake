@@ -6,6 +6,7 @@ find_package(ParaView 5.11 REQUIRED COMPONENTS RemotingViews)
 find_package(VTK REQUIRED
   COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonSystem RenderingCore RenderingVolume
              RenderingOpenGL2 WrappingPythonCore Python
+             IOLegacy IOXML IOExodus FiltersCore
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 set(BUILD_SHARED_LIBS ON)
 
@@ -38,4 +39,5 @@ file(WRITE "${RQV_PYTHON_DIR}/rayqueryvolume/__init__.py"
   "import vtkmodules.all  # noqa: F401  (ParaView's VTK: registers the types our classes derive from)\n"
   "from .vtkRayQueryVolume import *  # noqa: F401,F403\n")
 
+add_subdirectory(Mapper/Tools)
 add_subdirectory(Plugin)

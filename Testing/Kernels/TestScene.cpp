@@ -1,0 +1,184 @@
+// The scene's promises: bad input gets its error; the kernels are specialised to what the scene holds;
+// the memory report names exactly the buffers a method reads.
+#include "KernelTestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+using namespace rqv;
+using namespace rqv::testing;
+
+namespace
+{
+
+std::shared_ptr<Device> lavapipe()
+{
+  return deviceFor(RayPath::RayQuery);
+}
+
+template <typename F>
+std::string errorOf(F&& f)
+{
+  try
+  {
+    f();
+  }
+  catch (const std::exception& e)
+  {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(BadInput, EmptyMesh)
+{
+  EXPECT_NE(errorOf([] { Scene(lavapipe(), Mesh()); }).find("empty"), std::string::npos);
+}
+
+TEST(BadInput, PointIdOutOfRange)
+{
+  Mesh m = procedural::singleCell(CellType::Tetra);
+  m.connectivity[2] = 99;
+  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("refers to point 99"), std::string::npos);
+  m.connectivity[2] = -1;
+  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("refers to point -1"), std::string::npos);
+}
+
+TEST(BadInput, UnsupportedCellSize)
+{
+  Mesh m = procedural::singleCell(CellType::Hexahedron);
+  m.addCell({ 0, 1, 2, 3, 4, 5, 6 });
+  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("has 7 points"), std::string::npos);
+}
+
+TEST(BadInput, NonFinitePoint)
+{
+  Mesh m = procedural::singleCell(CellType::Wedge);
+  m.points[4] = std::nan("");
+  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("non-finite"), std::string::npos);
+}
+
+TEST(BadInput, ScalarCountMismatch)
+{
+  Mesh m = procedural::singleCell(CellType::Pyramid);
+  m.association = ScalarAssociation::Points;
+  m.scalars = { 1, 2 };
+  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("2 scalars for 5 points"), std::string::npos);
+}
+
+TEST(BadInput, ScalarQueryWithoutScalars)
+{
+  Scene scene(lavapipe(), procedural::singleCell(CellType::Tetra));
+  const double p[3] = { 0.2, 0.2, 0.2 };
+  float v;
+  EXPECT_NE(errorOf([&] { scene.sample(Method::Bvh, p, 1, &v); }).find("without scalars"), std::string::npos);
+}
+
+TEST(BadInput, UnknownMethodName)
+{
+  EXPECT_NE(errorOf([] { parseMethod("octree"); }).find("methods are bvh, rt-bvh"), std::string::npos);
+}
+
+// No GPU on this machine: asking for one is a clear NoDevice, not a crash. (On a machine with a GPU the
+// same request must give a GPU.)
+TEST(BadInput, GpuAskedForWhereThereIsNone)
+{
+  DeviceOptions options;
+  options.kind = DeviceOptions::Kind::Gpu;
+  try
+  {
+    Device device(options);
+    EXPECT_FALSE(device.info().isCpu);
+  }
+  catch (const NoDevice& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("no GPU device"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Specialisation, TetsOnlyHasNoNewton)
+{
+  Scene scene(lavapipe(), procedural::tetGrid(2));
+  for (Method m : { Method::Bvh, Method::RtBvh })
+  {
+    const Specialisation s = scene.specialisation(m, Output::Scalar);
+    EXPECT_TRUE(s.tetra);
+    EXPECT_FALSE(s.newton()) << s.describe();
+    EXPECT_EQ(s.cellStride, 4u);
+  }
+}
+
+TEST(Specialisation, MixedMeshHasEveryTypeAndOffsets)
+{
+  Mesh mesh = procedural::mixedMesh(4);
+  procedural::addCellField(mesh, procedural::smoothField);
+  Scene scene(lavapipe(), mesh);
+  const Specialisation s = scene.specialisation(Method::Bvh, Output::Scalar);
+  EXPECT_TRUE(s.tetra && s.pyramid && s.wedge && s.hexahedron);
+  EXPECT_TRUE(s.newton());
+  EXPECT_EQ(s.cellStride, 0u);
+  EXPECT_TRUE(s.cellScalars);
+  EXPECT_FALSE(scene.specialisation(Method::Bvh, Output::CellId).cellScalars);
+}
+
+TEST(Memory, CellDataUploadsNoPointScalarsAndIdsNoScalars)
+{
+  Mesh mesh = procedural::hexGrid(3, 3, 3);
+  procedural::addCellField(mesh, procedural::smoothField);
+  Scene scene(lavapipe(), mesh);
+  for (Method m : { Method::Bvh, Method::RtBvh })
+  {
+    const MemoryReport ids = scene.memory(m, Output::CellId);
+    EXPECT_EQ(ids.buffers.count("point scalars"), 0u) << ids.describe();
+    EXPECT_EQ(ids.buffers.count("cell scalars"), 0u) << ids.describe();
+    EXPECT_EQ(ids.buffers.count("cell offsets"), 0u) << "a uniform mesh needs no offsets: " << ids.describe();
+    const MemoryReport values = scene.memory(m, Output::Scalar);
+    EXPECT_EQ(values.buffers.count("point scalars"), 0u) << values.describe();
+    EXPECT_GE(values.buffers.at("cell scalars"), ids.cells * sizeof(float)) << values.describe();
+    EXPECT_LT(values.buffers.at("cell scalars"), ids.cells * sizeof(float) + 4096) << values.describe();
+  }
+}
+
+TEST(Memory, ReportAddsUpAndPeakBoundsFinal)
+{
+  Mesh mesh = procedural::mixedMesh(5);
+  Scene scene(lavapipe(), mesh);
+  for (Method m : { Method::Bvh, Method::RtBvh })
+  {
+    const MemoryReport r = scene.memory(m, Output::CellId);
+    std::uint64_t sum = 0;
+    for (const auto& [name, bytes] : r.buffers)
+      sum += bytes;
+    EXPECT_EQ(sum, r.finalBytes);
+    EXPECT_GE(r.peakBytes, r.finalBytes);
+    EXPECT_GT(r.buffers.at("points"), 0u);
+    EXPECT_GT(r.buffers.at("cell point ids"), 0u);
+    EXPECT_GT(r.buffers.at("cell offsets"), 0u);
+    if (m == Method::Bvh)
+      EXPECT_GT(r.buffers.at("bvh nodes"), 0u);
+    else
+    {
+      EXPECT_GT(r.buffers.at("blas"), 0u);
+      EXPECT_GT(r.peakBytes, r.finalBytes) << "the build's scratch and uncompacted BLAS count in the peak";
+      EXPECT_EQ(r.buffers.count("blas build scratch"), 0u) << "scratch is freed after the build";
+    }
+  }
+}
+
+// Acceleration structures are split into groups of 2^20 primitives: a mesh just over one group must
+// answer correctly in both groups.
+TEST(AccelerationStructure, TwoGroupsAnswerAcrossTheSplit)
+{
+  const int n = 56; // 6 * 56^3 = 1,053,696 tets: just over 2^20
+  Mesh mesh = procedural::tetGrid(n);
+  Scene scene(lavapipe(), mesh);
+  std::vector<std::int64_t> expected;
+  const std::vector<double> points = procedural::pointsInCells(mesh, 20000, 1e-3, 5, &expected);
+  std::vector<std::int64_t> cells(expected.size());
+  scene.locate(Method::RtBvh, points.data(), cells.size(), cells.data());
+  EXPECT_EQ(cells, expected);
+}
+
+} // namespace

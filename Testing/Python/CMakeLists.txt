@@ -1,0 +1,33 @@
+# Python (VTK) tests: /usr/bin/python3 with ParaView's VTK and the rayqueryvolume package.
+set(_rqv_python_env
+  "PYTHONPATH=${RQV_PYTHON_DIR}:${CMAKE_CURRENT_SOURCE_DIR}"
+  "RQV_DATA_DIR=${RQV_DATA_DIR}"
+  "XDG_RUNTIME_DIR=/tmp")
+
+# rqv_add_python_test(MODULE [LABELS ...]): one ctest entry running `python3 -m unittest MODULE`.
+function (rqv_add_python_test module)
+  cmake_parse_arguments(arg "" "" "LABELS" ${ARGN})
+  add_test(NAME python.${module}
+    COMMAND "${Python3_EXECUTABLE}" -m unittest -v ${module}
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(python.${module} PROPERTIES ENVIRONMENT "${_rqv_python_env}" LABELS "python;${arg_LABELS}")
+endfunction ()
+
+rqv_add_python_test(test_real_meshes)
+rqv_add_python_test(test_bad_input)
+
+# No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
+add_test(NAME cli.no_vulkan_device
+  COMMAND "${CMAKE_COMMAND}" -E env VK_DRIVER_FILES=/nonexistent VK_ICD_FILENAMES=/nonexistent
+          $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --random 3)
+set_tests_properties(cli.no_vulkan_device PROPERTIES
+  PASS_REGULAR_EXPRESSION "no instance could be created|no physical device"
+  FAIL_REGULAR_EXPRESSION "Segmentation|Aborted|terminate")
+add_test(NAME cli.query_disk_out_ref
+  COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/disk_out_ref.ex2" --array Temp --method bvh --point 0,0,0
+          --point 100,0,0)
+set_tests_properties(cli.query_disk_out_ref PROPERTIES
+  ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "0 0 0 [0-9]+ [0-9.]+\n100 0 0 -1 -inf")
+add_test(NAME demo.runs COMMAND $<TARGET_FILE:rqv-demo> 12 20000)
+set_tests_properties(demo.runs PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp")

@@ -1,0 +1,119 @@
+"""Bad input gets a clear error or a documented fallback, never a crash or a silently wrong answer."""
+import math
+import unittest
+
+import numpy as np
+import vtk
+
+import rqv_testing as t
+
+
+def first_point(grid):
+    """A point inside cell 0 of the grid (its parametric centre)."""
+    cell = grid.GetCell(0)
+    pc = [0.0, 0.0, 0.0]
+    cell.GetParametricCenter(pc)
+    x = [0.0, 0.0, 0.0]
+    w = [0.0] * cell.GetNumberOfPoints()
+    cell.EvaluateLocation(vtk.reference(0), pc, x, w)
+    return np.array([x])
+
+
+class BadInput(unittest.TestCase):
+    def locate_error(self, grid, method="bvh"):
+        loc = t.locator(grid, method)
+        loc.GlobalWarningDisplayOff()
+        ids = vtk.vtkIdTypeArray()
+        ok = loc.FindCells(t.to_vtk_points(np.zeros((1, 3))), ids)
+        return ok, loc.GetLastError(), loc
+
+    def test_polyhedra_are_refused_by_name(self):
+        ok, error, _ = self.locate_error(t.load("polyhedron2pieces.vtu"))
+        self.assertEqual(ok, 0)
+        self.assertIn("vtkPolyhedron", error)
+
+    def test_prisms_of_five_and_six_sides_are_refused_by_name(self):
+        ok, error, _ = self.locate_error(t.load("PentaHexa.vtk"))
+        self.assertEqual(ok, 0)
+        self.assertRegex(error, "vtkPentagonalPrism|vtkHexagonalPrism")
+
+    def test_quadratic_cells_use_their_corners_with_one_warning(self):
+        grid = t.load("kiefer_quadratic_tets.vtu")
+        loc = t.locator(grid, "bvh")
+        loc.GlobalWarningDisplayOff()
+        cells = t.find_cells(loc, first_point(grid))
+        self.assertEqual(cells[0], 0)
+        warnings = loc.GetWarnings().strip().splitlines()
+        self.assertEqual(len(warnings), 1)
+        self.assertIn("linear corners", warnings[0])
+
+    def test_lower_dimensional_cells_are_ignored_with_a_warning(self):
+        grid = t.load("biplane_rms_pressure_bs.exo")
+        loc = t.locator(grid, "bvh")
+        loc.GlobalWarningDisplayOff()
+        ids = t.find_cells(loc, first_point(grid))
+        self.assertIn("ignored", loc.GetWarnings())
+        self.assertGreaterEqual(ids[0], 0)
+
+    def test_empty_grid(self):
+        ok, error, _ = self.locate_error(vtk.vtkUnstructuredGrid())
+        self.assertEqual(ok, 0)
+        self.assertIn("empty", error)
+
+    def test_only_surface_cells(self):
+        grid = vtk.vtkUnstructuredGrid()
+        pts = vtk.vtkPoints()
+        for p in [(0, 0, 0), (1, 0, 0), (0, 1, 0)]:
+            pts.InsertNextPoint(p)
+        grid.SetPoints(pts)
+        grid.InsertNextCell(vtk.VTK_TRIANGLE, 3, [0, 1, 2])
+        ok, error, _ = self.locate_error(grid)
+        self.assertEqual(ok, 0)
+        self.assertIn("no 3D cells", error)
+
+    def test_unknown_method(self):
+        ok, error, _ = self.locate_error(t.procedural("tetra"), method="octree")
+        self.assertEqual(ok, 0)
+        self.assertIn("unknown method 'octree'", error)
+
+    def test_nan_point_coordinates(self):
+        grid = t.procedural("hex-grid", Resolution=2)
+        grid.GetPoints().SetPoint(3, math.nan, 0, 0)
+        ok, error, _ = self.locate_error(grid)
+        self.assertEqual(ok, 0)
+        self.assertIn("non-finite", error)
+
+    def test_nan_scalars_sample_as_nan(self):
+        grid = t.procedural("tet-grid", Resolution=3)
+        field = grid.GetPointData().GetArray("field")
+        for i in range(field.GetNumberOfTuples()):
+            field.SetValue(i, math.nan)
+        loc = t.locator(grid, "bvh", "field")
+        values = t.sample(loc, np.array([[0.5, 0.5, 0.5], [5, 5, 5]]))
+        self.assertTrue(math.isnan(values[0]))
+        self.assertEqual(values[1], -math.inf)
+
+    def test_missing_array(self):
+        loc = t.locator(t.procedural("tetra"), "bvh", "nope")
+        loc.GlobalWarningDisplayOff()
+        values = vtk.vtkFloatArray()
+        self.assertEqual(loc.SampleScalars(t.to_vtk_points(np.zeros((1, 3))), values), 0)
+        self.assertIn("no scalar array named nope", loc.GetLastError())
+
+    def test_voxels_are_hexahedra(self):
+        image = vtk.vtkImageData()
+        image.SetDimensions(3, 3, 3)
+        grid = vtk.vtkUnstructuredGrid()
+        append = vtk.vtkAppendFilter()
+        append.AddInputData(image)
+        append.Update()
+        grid.ShallowCopy(append.GetOutput())
+        self.assertEqual(grid.GetCellType(0), vtk.VTK_VOXEL)
+        xyz = np.random.default_rng(1).uniform(0.01, 1.99, (500, 3))
+        expected = (np.floor(xyz[:, 2]) * 4 + np.floor(xyz[:, 1]) * 2 + np.floor(xyz[:, 0])).astype(int)
+        for method in t.implemented_methods():
+            np.testing.assert_array_equal(t.find_cells(t.locator(grid, method), xyz), expected)
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,87 @@
+"""Every method on VTK's real meshes: the same cells as the double-precision CPU reference well inside
+cells, -1 outside, and the values of vtkProbeFilter (with vtkStaticCellLocator) within 1e-5 relative."""
+import unittest
+
+import numpy as np
+import vtk
+
+import rqv_testing as t
+
+# (file, point array or None for a generated field, component)
+DATASETS = [
+    ("disk_out_ref.ex2", "Temp", -1),
+    ("ironProt.vtk", "scalars", -1),
+    ("AngularSector.vtk", "PointId", -1),
+    ("mesh_fs8.exo", None, -1),
+    ("notch_stress_fixed.vtk", "Nodal Stress", 0),
+]
+METHODS = t.implemented_methods()
+
+
+class RealMeshes(unittest.TestCase):
+    grids = {}
+
+    @classmethod
+    def grid(cls, name):
+        if name not in cls.grids:
+            cls.grids[name] = t.load(name)
+        return cls.grids[name]
+
+    def check(self, name, array, component):
+        grid = self.grid(name)
+        if array is None:
+            array = t.add_point_field(grid)
+        elif not grid.GetPointData().GetArray(array):
+            self.fail(f"{name} has no point array {array}")
+        inside, expected = t.points_in_cells(grid, 2000, 1e-3, seed=3)
+        bounds = np.array(grid.GetBounds()).reshape(3, 2)
+        rng = np.random.default_rng(4)
+        extent = bounds[:, 1] - bounds[:, 0]
+        box = rng.uniform(bounds[:, 0] - 0.1 * extent, bounds[:, 1] + 0.1 * extent, (2000, 3))
+
+        reference = t.locator(grid, "reference", array, component=component)
+        ref_inside = t.find_cells(reference, inside)
+        ref_box = t.find_cells(reference, box)
+        # The reference must find the cell the point was made in (or an overlapping one in bad data).
+        self.assertGreater(np.mean(ref_inside == expected), 0.98, name)
+
+        probe_values, probe_mask = t.probe(grid, inside, array, component)
+        for method in METHODS:
+            with self.subTest(dataset=name, method=method):
+                loc = t.locator(grid, method, array, component=component)
+                cells = t.find_cells(loc, inside)
+                agree = cells == ref_inside
+                self.assertTrue(agree.all(), f"{(~agree).sum()} of {len(cells)} inside points in another cell")
+                box_cells = t.find_cells(loc, box)
+                outside = ref_box < 0
+                self.assertTrue((box_cells[outside] == -1).all(), "a point outside every cell got a cell")
+                # Box points inside: the reference's cell (points within 1e-5 of a face may pick either side).
+                same = np.mean(box_cells[~outside] == ref_box[~outside])
+                self.assertGreater(same, 0.995)
+
+                values = t.sample(loc, inside)
+                both = probe_mask & agree
+                self.assertGreater(both.mean(), 0.98)
+                err = t.relative_error(values[both], probe_values[both])
+                self.assertLess(err.max(), 1e-5, f"worst relative error {err.max():.3g} against vtkProbeFilter")
+                outside_values = t.sample(loc, box[outside])
+                self.assertTrue(np.all(outside_values == -np.inf))
+
+    def test_disk_out_ref_hexes(self):
+        self.check(*DATASETS[0])
+
+    def test_ironprot_tets(self):
+        self.check(*DATASETS[1])
+
+    def test_angular_sector_hexes_and_pyramids(self):
+        self.check(*DATASETS[2])
+
+    def test_mesh_fs8_wedges(self):
+        self.check(*DATASETS[3])
+
+    def test_notch_hexes_and_wedges(self):
+        self.check(*DATASETS[4])
+
+
+if __name__ == "__main__":
+    unittest.main()
