@@ -18,6 +18,9 @@ option(RQV_WITH_VTK "Build the VTK module, its Python wrapping and the ParaView 
 
 # The real VTK datasets live beside the checkout, never inside it.
 get_filename_component(_rqv_default_data "${CMAKE_SOURCE_DIR}/../shared/data/vtk-data" ABSOLUTE)
+if (DEFINED ENV{RQV_DATA_DIR})
+  set(_rqv_default_data "$ENV{RQV_DATA_DIR}")
+endif ()
 set(RQV_DATA_DIR "${_rqv_default_data}" CACHE PATH "VTK's example datasets and baselines")
 
 enable_testing()
