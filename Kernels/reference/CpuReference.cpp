@@ -297,45 +297,6 @@ double parametricMargin(CellType type, const double pc[3])
   throw std::invalid_argument("parametricMargin: unsupported cell type");
 }
 
-const FaceTable& faceTable(CellType type)
-{
-  // Copied from VTK 9.2 (vtkTetra::GetFaceArray etc.); checked against vtkCell::GetFace.
-  static const FaceTable tet = { 4, { 3, 3, 3, 3 }, { { 0, 1, 3 }, { 1, 2, 3 }, { 2, 0, 3 }, { 0, 2, 1 } } };
-  static const FaceTable pyramid = { 5, { 4, 3, 3, 3, 3 },
-    { { 0, 3, 2, 1 }, { 0, 1, 4 }, { 1, 2, 4 }, { 2, 3, 4 }, { 3, 0, 4 } } };
-  static const FaceTable wedge = { 5, { 3, 3, 4, 4, 4 },
-    { { 0, 1, 2 }, { 3, 5, 4 }, { 0, 3, 4, 1 }, { 1, 4, 5, 2 }, { 2, 5, 3, 0 } } };
-  static const FaceTable hex = { 6, { 4, 4, 4, 4, 4, 4 },
-    { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 }, { 0, 3, 2, 1 }, { 4, 5, 6, 7 } } };
-  switch (type)
-  {
-    case CellType::Tetra: return tet;
-    case CellType::Pyramid: return pyramid;
-    case CellType::Wedge: return wedge;
-    case CellType::Hexahedron: return hex;
-  }
-  throw std::invalid_argument("faceTable: unsupported cell type");
-}
-
-const EdgeTable& edgeTable(CellType type)
-{
-  static const EdgeTable tet = { 6, { { 0, 1 }, { 1, 2 }, { 2, 0 }, { 0, 3 }, { 1, 3 }, { 2, 3 } } };
-  static const EdgeTable pyramid = { 8,
-    { { 0, 1 }, { 1, 2 }, { 2, 3 }, { 3, 0 }, { 0, 4 }, { 1, 4 }, { 2, 4 }, { 3, 4 } } };
-  static const EdgeTable wedge = { 9,
-    { { 0, 1 }, { 1, 2 }, { 2, 0 }, { 3, 4 }, { 4, 5 }, { 5, 3 }, { 0, 3 }, { 1, 4 }, { 2, 5 } } };
-  static const EdgeTable hex = { 12, { { 0, 1 }, { 1, 2 }, { 3, 2 }, { 0, 3 }, { 4, 5 }, { 5, 6 }, { 7, 6 },
-                                       { 4, 7 }, { 0, 4 }, { 1, 5 }, { 3, 7 }, { 2, 6 } } };
-  switch (type)
-  {
-    case CellType::Tetra: return tet;
-    case CellType::Pyramid: return pyramid;
-    case CellType::Wedge: return wedge;
-    case CellType::Hexahedron: return hex;
-  }
-  throw std::invalid_argument("edgeTable: unsupported cell type");
-}
-
 // ---- One cell ----
 
 void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3], double x[3], double weights[8])

@@ -13,6 +13,7 @@
 // Jacobian's sign; cellVolume() and minCornerJacobian() use the face convention.
 #pragma once
 
+#include "Kernels/CellTopology.h"
 #include "Kernels/Mesh.h"
 
 #include <cstddef>
@@ -46,21 +47,11 @@ void parametricVertex(CellType type, int vertex, double pcoords[3]);
 // Negative outside. The pyramid's domain is the unit cube collapsed to the apex at t = 1.
 double parametricMargin(CellType type, const double pcoords[3]);
 
-// VTK's face lists, outward by the right-hand rule for a positive cell. Triangles have size 3.
-struct FaceTable
-{
-  int faceCount;
-  int faceSize[6];
-  int vertex[6][4];
-};
-const FaceTable& faceTable(CellType type);
-
-struct EdgeTable
-{
-  int edgeCount;
-  int vertex[12][2];
-};
-const EdgeTable& edgeTable(CellType type);
+// VTK's face and edge lists (Kernels/CellTopology.h): the kernels and the reference share them.
+using rqv::EdgeTable;
+using rqv::FaceTable;
+using rqv::edgeTable;
+using rqv::faceTable;
 
 // ---- One cell ----
 
