@@ -1,5 +1,6 @@
 #include "Kernels/Scene.h"
 
+#include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
 #include "Kernels/Morton.h"
 #include "Kernels/SceneData.h"
@@ -278,8 +279,24 @@ struct Scene::Impl
     : device(std::move(d))
     , data(SceneData::fromMesh(mesh))
     , buffers(*device, data)
-    , context{ *device, data, buffers, progress }
+    , context{ *device, data, buffers, progress, [this]() -> const FaceSet& { return faceSet(); } }
   {
+  }
+
+  std::unique_ptr<FaceSet> faces;
+  const FaceSet& faceSet()
+  {
+    if (!faces)
+    {
+      if (progress)
+        progress(0.0, "sharing faces");
+      faces = std::make_unique<FaceSet>(shareFaces(data));
+      data.statistics.boundaryFaces = faces->boundary;
+      data.statistics.interiorFaces = faces->interior;
+      data.statistics.nonPlanarQuads = faces->nonPlanarQuads;
+      data.statistics.worstQuadWarp = faces->worstWarp;
+    }
+    return *faces;
   }
 
   MethodImpl& methodImpl(Method m)
@@ -320,6 +337,13 @@ struct Scene::Impl
     MethodImpl& impl = methodImpl(m);
     if (impl.usesRayTracing())
       device->requireRayPath(methodName(m));
+    if (!impl.built)
+    {
+      impl.memory().resetPeak();
+      impl.build();
+      impl.built = true;
+    }
+    // After the build: what a face method reads depends on what its preprocess found (non-planar quads).
     const BufferNeeds needs = impl.needs(output);
     if (needs.vertices)
       buffers.vertices();
@@ -330,12 +354,6 @@ struct Scene::Impl
     }
     if (needs.scalars)
       buffers.scalars();
-    if (!impl.built)
-    {
-      impl.memory().resetPeak();
-      impl.build();
-      impl.built = true;
-    }
   }
 
   Kernel& kernel(Method m, Output output)
@@ -426,7 +444,7 @@ struct Scene::Impl
           points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);
-      params.seed = static_cast<std::uint32_t>(first);
+      params.queryBase = static_cast<std::uint32_t>(first);
       const auto start = std::chrono::steady_clock::now();
       device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); });
       lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -517,8 +535,9 @@ MemoryReport Scene::memory(Method method, Output output)
   return report;
 }
 
-Specialisation Scene::specialisation(Method method, Output output) const
+Specialisation Scene::specialisation(Method method, Output output)
 {
+  impl_->prepare(method, output); // what the face methods specialise to is known after their preprocess
   return impl_->specialisation(method, output);
 }
 

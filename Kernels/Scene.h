@@ -68,6 +68,9 @@ struct SceneStatistics
   std::array<std::size_t, 4> cellsByType{}; // tetra, pyramid, wedge, hexahedron
   double longestEdge = 0;                   // world units
   double origin[3] = { 0, 0, 0 };           // the recentring shift (bounding-box centre)
+  // Known once a face method has shared the faces:
+  std::size_t boundaryFaces = 0, interiorFaces = 0, nonPlanarQuads = 0;
+  double worstQuadWarp = 0; // distance between a quad's diagonals over their length, the worst quad
 };
 
 class Scene
@@ -93,7 +96,7 @@ public:
   void locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords);
 
   MemoryReport memory(Method method, Output output);
-  Specialisation specialisation(Method method, Output output) const;
+  Specialisation specialisation(Method method, Output output);
   const SceneStatistics& statistics() const;
   Device& device();
   // Seconds spent in query kernels (device work, no transfers) by the last locate/sample call.

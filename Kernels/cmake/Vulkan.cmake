@@ -23,7 +23,7 @@ endfunction ()
 
 # One kernel per method and dispatch path (RQV_METHOD numbers: see shaders/query.glsl).
 rqv_spirv(query_bvh comp shaders/query.glsl -DRQV_METHOD=1)
-set(_rqv_ray_methods "rt_bvh=2")
+set(_rqv_ray_methods "rt_bvh=2" "rep_faces=3" "shared_faces=4" "shared_bilinear_faces=5")
 foreach (entry IN LISTS _rqv_ray_methods)
   string(REPLACE "=" ";" entry "${entry}")
   list(GET entry 0 stem)
@@ -55,6 +55,7 @@ add_library(rqv_kernels SHARED
   AccelerationStructure.cpp
   Kernel.cpp
   Scene.cpp
+  FaceSharing.cpp
   MethodChoice.cpp
   methods/BvhMethod.cpp
   methods/RtBvhMethod.cpp

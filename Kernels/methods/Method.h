@@ -2,9 +2,11 @@
 // GLSL (methods/<name>.glsl); the query kernel (shaders/query.glsl) includes the method's locate().
 #pragma once
 
+#include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
 #include "Kernels/SceneData.h"
 
+#include <functional>
 #include <memory>
 
 namespace rqv
@@ -16,6 +18,8 @@ struct MethodContext
   const SceneData& data;
   SharedBuffers& buffers;
   const Scene::Progress& progress;
+  // The shared faces of the mesh, computed once for the methods that need them.
+  std::function<const FaceSet&()> faces;
 };
 
 class MethodImpl

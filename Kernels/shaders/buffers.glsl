@@ -13,6 +13,8 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer 
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhNodeBuffer { BvhNode v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
 
 layout(constant_id = RQV_SC_HAS_TETRA) const bool HAS_TETRA = true;
 layout(constant_id = RQV_SC_HAS_PYRAMID) const bool HAS_PYRAMID = true;

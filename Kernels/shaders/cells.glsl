@@ -8,21 +8,24 @@
 
 // ---- tetrahedra: barycentric coordinates by signed volumes (Cramer's rule, as Pineda's edge functions) ----
 
-// Orientation of (p, a, b, c): det(a - p, b - p, c - p), evaluated with a, b, c in ascending point-id
-// order and the sign of the permutation applied afterwards. Two cells sharing a face therefore compute
-// bit-identical values for it, with opposite signs: a point on the face is inside at least one of them,
-// never in a gap between them (a watertight test).
+// Orientation of (p, a, b, c): det(a - p, b - p, c - p), evaluated with a, b, c in lexicographic order of
+// their coordinates and the sign of the permutation applied afterwards. Two cells sharing a face therefore
+// compute bit-identical values for it, with opposite signs: a point on the face is inside at least one of
+// them, never in a gap between them (a watertight test). Ordering by position rather than by point id
+// keeps that true where a mesh repeats a point under two ids.
+bool pointBefore(vec3 a, vec3 b)
+{
+  return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
+}
+
 float faceOrientation(vec3 p, uint ia, uint ib, uint ic)
 {
+  vec3 a = meshVertex(ia), b = meshVertex(ib), c = meshVertex(ic), t;
   float parity = 1.0;
-  uint t;
-  if (ia > ib) { t = ia; ia = ib; ib = t; parity = -parity; }
-  if (ib > ic) { t = ib; ib = ic; ic = t; parity = -parity; }
-  if (ia > ib) { t = ia; ia = ib; ib = t; parity = -parity; }
-  const vec3 a = meshVertex(ia) - p;
-  const vec3 b = meshVertex(ib) - p;
-  const vec3 c = meshVertex(ic) - p;
-  return parity * dot(a, cross(b, c));
+  if (pointBefore(b, a)) { t = a; a = b; b = t; parity = -parity; }
+  if (pointBefore(c, b)) { t = b; b = c; c = t; parity = -parity; }
+  if (pointBefore(b, a)) { t = a; a = b; b = t; parity = -parity; }
+  return parity * dot(a - p, cross(b - p, c - p));
 }
 
 // pc = (l1, l2, l3): VTK's tetra parametric coordinates (weights 1 - r - s - t, r, s, t).
@@ -125,7 +128,8 @@ float parametricMargin(uint n, vec3 pc)
   return min(min(min(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
-bool pointInNewtonCell(uint n, uint first, vec3 p, out vec3 pc)
+// Newton-Raphson for the parametric coordinates of p; false when it diverges or does not converge.
+bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
 {
   // Work relative to the first corner: the residual then carries no cancellation from the mesh's extent.
   vec3 x[8];
@@ -161,9 +165,34 @@ bool pointInNewtonCell(uint n, uint first, vec3 p, out vec3 pc)
     if (max(max(abs(pc.x), abs(pc.y)), abs(pc.z)) > 4.0)
       return false; // diverging: far outside this cell
   }
-  if (!(lastStep < RQV_NEWTON_ACCEPT))
-    return false;
-  return parametricMargin(n, pc) >= -RQV_INSIDE_TOLERANCE;
+  return lastStep < RQV_NEWTON_ACCEPT;
+}
+
+bool pointInNewtonCell(uint n, uint first, vec3 p, out vec3 pc)
+{
+  return newtonSolve(n, first, p, pc) && parametricMargin(n, pc) >= -RQV_INSIDE_TOLERANCE;
+}
+
+// Parametric coordinates of p in a cell known to hold it (face methods, for interpolation). Returns
+// false only when they cannot be found (a degenerate cell).
+bool cellParametric(uint cell, vec3 p, out vec3 pc)
+{
+  const uint first = cellFirstIndex(cell);
+  const uint n = cellPointCount(cell);
+  pc = vec3(0.0);
+  if (HAS_TETRA && n == 4)
+  {
+    pointInTetra(first, p, pc);
+    return true;
+  }
+  // Newton's inside test with an unbounded tolerance is the coordinate solve alone.
+  if (HAS_PYRAMID && n == 5)
+    return newtonSolve(5, first, p, pc);
+  if (HAS_WEDGE && n == 6)
+    return newtonSolve(6, first, p, pc);
+  if (HAS_HEX && n == 8)
+    return newtonSolve(8, first, p, pc);
+  return false;
 }
 
 // True when p lies in the cell; pc gets its parametric coordinates.
@@ -181,6 +210,13 @@ bool pointInCell(uint cell, vec3 p, out vec3 pc)
   if (HAS_HEX && n == 8)
     return pointInNewtonCell(8, first, p, pc);
   return false;
+}
+
+// As pointInCell, with the parametric tolerance applied to tetrahedra too: for confirming a cell found
+// another way (rep-faces' final test), where a point on a face may have reached either side's copy.
+bool pointNearCell(uint cell, vec3 p, out vec3 pc)
+{
+  return cellParametric(cell, p, pc) && parametricMargin(cellPointCount(cell), pc) >= -RQV_INSIDE_TOLERANCE;
 }
 
 // The scalar at parametric coordinates pc of a cell: interpolated per-point data, or the cell's value.

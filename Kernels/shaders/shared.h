@@ -44,6 +44,38 @@ using uint = std::uint32_t;
 #define RQV_INSIDE_TOLERANCE 1e-5     // how far outside the parametric domain still counts as inside
 
 // ---- structures in device buffers (scalar block layout: vec3 is 12 bytes) ----
+// Query flags (push constant `flags`).
+#define RQV_FLAG_RETRY 1u // face methods: a second ray direction when the first finds no face (grazing)
+
+#ifdef __cplusplus
+struct FaceGroup
+{
+  float lo[3];
+  float rayLength; // the largest diameter of the cells whose faces are in this group
+  float hi[3];      // lo, hi: the box of those cells
+  uint unused;
+};
+struct BilinearQuad
+{
+  uint ids[4];      // the non-planar quad, counter-clockwise seen from inside cells[0]
+  int cells[2];     // the cell on each side (-1: none)
+};
+static_assert(sizeof(FaceGroup) == 32 && sizeof(BilinearQuad) == 24, "must match the GLSL layouts");
+#else
+struct FaceGroup
+{
+  vec3 lo;
+  float rayLength;
+  vec3 hi;
+  uint unused;
+};
+struct BilinearQuad
+{
+  uvec4 ids;
+  ivec2 cells;
+};
+#endif
+
 #ifdef __cplusplus
 struct BvhNode
 {
@@ -75,11 +107,13 @@ struct BvhNode
   RQV_REF(FloatBuffer) scalars;       /* per point or per cell */                                \
   RQV_REF(BvhNodeBuffer) bvhNodes;    /* software BVH (bvh method) */                            \
   RQV_REF(IntBuffer) faceCells;       /* face methods: cell(s) on each triangle's sides */       \
-  RQV_REF(UintBuffer) faceQuads;      /* shared-bilinear-faces: the patch of tagged triangles */ \
+  RQV_REF(BilinearQuadBuffer) faceQuads; /* shared-bilinear-faces: the non-planar quads */        \
+  RQV_REF(FaceGroupBuffer) faceGroups;   /* face methods: box and ray length per BLAS group */   \
   uint queryCount;                                                                               \
-  uint seed;                          /* per-launch seed of the random ray directions */         \
-  float rayLength;                    /* face methods: tmax, the longest cell edge */            \
-  uint padding
+  uint queryBase;                     /* index of the first query of this launch */              \
+  float rayLength;                    /* the longest cell diameter of the mesh */                \
+  uint faceGroupCount;                                                                           \
+  uint flags                          /* RQV_FLAG_* */
 
 #ifdef __cplusplus
 struct QueryParams

@@ -9,3 +9,6 @@ rqv_add_gtest(TestProcedural TestProcedural.cpp LIBS rqv_procedural rqv_referenc
 if (RQV_WITH_VULKAN)
   rqv_add_gtest(TestScene TestScene.cpp LIBS rqv_kernel_test_support)
 endif ()
+if (RQV_WITH_VULKAN)
+  rqv_add_gtest(TestBilinear TestBilinear.cpp LIBS rqv_kernel_test_support)
+endif ()

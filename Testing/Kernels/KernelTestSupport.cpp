@@ -1,5 +1,7 @@
 #include "KernelTestSupport.h"
 
+#include "Kernels/FaceSharing.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -114,6 +116,111 @@ Queries makeQueries(const Mesh& mesh, std::size_t insideCount, std::size_t outsi
     q.faceCells.push_back(cells);
   }
   return q;
+}
+
+namespace
+{
+
+struct Quad
+{
+  std::array<std::array<double, 3>, 4> corner;
+  double lo[3], hi[3], size;
+};
+
+std::vector<Quad> nonPlanarQuads(const Mesh& mesh)
+{
+  std::map<std::array<std::int64_t, 4>, Quad> quads;
+  for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+  {
+    const reference::FaceTable& table = reference::faceTable(mesh.cellType(c));
+    for (int f = 0; f < table.faceCount; ++f)
+    {
+      if (table.faceSize[f] != 4)
+        continue;
+      float v[4][3];
+      Quad q{};
+      std::array<std::int64_t, 4> key;
+      for (int k = 0; k < 4; ++k)
+      {
+        key[k] = mesh.cellPoints(c)[table.vertex[f][k]];
+        for (int a = 0; a < 3; ++a)
+        {
+          q.corner[k][a] = mesh.points[3 * key[k] + a];
+          v[k][a] = static_cast<float>(q.corner[k][a]);
+        }
+      }
+      if (quadWarp(v[0], v[1], v[2], v[3]) <= kPlanarTolerance)
+        continue;
+      for (int a = 0; a < 3; ++a)
+      {
+        q.lo[a] = q.hi[a] = q.corner[0][a];
+        for (int k = 1; k < 4; ++k)
+        {
+          q.lo[a] = std::min(q.lo[a], q.corner[k][a]);
+          q.hi[a] = std::max(q.hi[a], q.corner[k][a]);
+        }
+      }
+      q.size = 0;
+      for (int a = 0; a < 3; ++a)
+        q.size = std::max(q.size, q.hi[a] - q.lo[a]);
+      std::sort(key.begin(), key.end());
+      quads.emplace(key, q);
+    }
+  }
+  std::vector<Quad> list;
+  for (auto& [key, q] : quads)
+    list.push_back(q);
+  return list;
+}
+
+double orient(const std::array<double, 3>& a, const std::array<double, 3>& b, const std::array<double, 3>& c,
+  const double* p)
+{
+  const double u[3] = { a[0] - p[0], a[1] - p[1], a[2] - p[2] };
+  const double v[3] = { b[0] - p[0], b[1] - p[1], b[2] - p[2] };
+  const double w[3] = { c[0] - p[0], c[1] - p[1], c[2] - p[2] };
+  return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+}
+
+bool inHull(const Quad& q, const double* p, double grow)
+{
+  const double slack = grow * q.size;
+  for (int a = 0; a < 3; ++a)
+    if (p[a] < q.lo[a] - slack || p[a] > q.hi[a] + slack)
+      return false;
+  // The tetrahedron (q0, q1, q2, q3): p inside when the four sub-volumes share the sign of the whole,
+  // each allowed `slack` times the face's size past its face.
+  const auto& c = q.corner;
+  const double whole = orient(c[1], c[2], c[3], c[0].data());
+  const double sign = whole >= 0 ? 1.0 : -1.0;
+  const double parts[4] = { orient(c[1], c[2], c[3], p), -orient(c[0], c[2], c[3], p), orient(c[0], c[1], c[3], p),
+    -orient(c[0], c[1], c[2], p) };
+  const double tolerance = slack * q.size * q.size;
+  for (double part : parts)
+    if (sign * part < -tolerance)
+      return false;
+  return true;
+}
+
+} // namespace
+
+std::vector<bool> inBoundingTetrahedra(const Mesh& mesh, const std::vector<double>& points, double grow)
+{
+  const std::vector<Quad> quads = nonPlanarQuads(mesh);
+  std::vector<bool> inside(points.size() / 3, false);
+  for (std::size_t i = 0; i < inside.size(); ++i)
+    for (const Quad& q : quads)
+      if (inHull(q, &points[3 * i], grow))
+      {
+        inside[i] = true;
+        break;
+      }
+  return inside;
+}
+
+std::size_t nonPlanarQuadCount(const Mesh& mesh)
+{
+  return nonPlanarQuads(mesh).size();
 }
 
 } // namespace rqv::testing

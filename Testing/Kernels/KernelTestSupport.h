@@ -38,4 +38,10 @@ struct Queries
 };
 Queries makeQueries(const Mesh& mesh, std::size_t insideCount, std::size_t outsideCount, unsigned seed);
 
+// For each point: whether it lies in the bounding tetrahedron (the convex hull) of a non-planar quad of the
+// mesh (warp above the kernels' planar tolerance), grown by `grow` times the quad's size. There the
+// paper's triangle approximation of rep-faces and shared-faces may err; nowhere else.
+std::vector<bool> inBoundingTetrahedra(const Mesh& mesh, const std::vector<double>& points, double grow = 1e-4);
+std::size_t nonPlanarQuadCount(const Mesh& mesh);
+
 } // namespace rqv::testing

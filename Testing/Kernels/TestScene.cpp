@@ -100,14 +100,35 @@ TEST(BadInput, GpuAskedForWhereThereIsNone)
 
 TEST(Specialisation, TetsOnlyHasNoNewton)
 {
-  Scene scene(lavapipe(), procedural::tetGrid(2));
-  for (Method m : { Method::Bvh, Method::RtBvh })
+  Mesh mesh = procedural::tetGrid(2);
+  procedural::addPointField(mesh, procedural::smoothField);
+  Scene scene(lavapipe(), mesh);
+  for (Method m : kAllMethods)
   {
     const Specialisation s = scene.specialisation(m, Output::Scalar);
     EXPECT_TRUE(s.tetra);
     EXPECT_FALSE(s.newton()) << s.describe();
     EXPECT_EQ(s.cellStride, 4u);
+    EXPECT_FALSE(s.bilinear) << methodName(m);
+    // Only rep-faces needs a final test (its false positives outside the mesh); the shared methods
+    // read the cell from the face's side.
+    EXPECT_EQ(s.finalTest, m == Method::RepFaces || m == Method::Bvh || m == Method::RtBvh) << methodName(m);
   }
+}
+
+TEST(Memory, SharedFacesReadNoCellsForIds)
+{
+  Scene scene(lavapipe(), procedural::tetGrid(3));
+  for (Method m : { Method::SharedFaces, Method::SharedBilinearFaces })
+  {
+    const MemoryReport r = scene.memory(m, Output::CellId);
+    EXPECT_EQ(r.buffers.count("points"), 0u) << r.describe();
+    EXPECT_EQ(r.buffers.count("cell point ids"), 0u) << r.describe();
+    EXPECT_GT(r.buffers.at("triangle sides"), 0u);
+    EXPECT_EQ(r.buffers.count("blas input points"), 0u) << "build input is freed";
+  }
+  const MemoryReport rep = scene.memory(Method::RepFaces, Output::CellId);
+  EXPECT_EQ(rep.buffers.count("triangle cells"), 0u) << "a uniform mesh derives the cell from the triangle index";
 }
 
 TEST(Specialisation, MixedMeshHasEveryTypeAndOffsets)

@@ -188,7 +188,14 @@ def probe(grid, xyz, array, component=-1, association="points"):
     source = vtk.vtkUnstructuredGrid()
     source.ShallowCopy(grid)
     original = grid.GetPointData().GetArray(array)
-    if original is not None and original.GetDataType() not in (vtk.VTK_FLOAT, vtk.VTK_DOUBLE):
+    if original is not None and original.GetNumberOfComponents() > 1 and component < 0:
+        # The kernels interpolate each point's magnitude (as VTK's volume mappers colour by it), not the
+        # magnitude of the interpolated vector: probe the per-point magnitudes.
+        magnitude = numpy_to_vtk(np.linalg.norm(vtk_to_numpy(original).astype(float), axis=1), deep=1)
+        magnitude.SetName(array)
+        source.GetPointData().RemoveArray(array)
+        source.GetPointData().AddArray(magnitude)
+    elif original is not None and original.GetDataType() not in (vtk.VTK_FLOAT, vtk.VTK_DOUBLE):
         copy = vtk.vtkDoubleArray()
         copy.DeepCopy(original)
         copy.SetName(array)
@@ -209,3 +216,127 @@ def probe(grid, xyz, array, component=-1, association="points"):
 
 def relative_error(a, b):
     return np.abs(a - b) / np.maximum(1.0, np.abs(b))
+
+
+APPROXIMATE_METHODS = ("rep-faces", "shared-faces")  # two triangles per non-planar quad (paper §6)
+_QUAD_FACES = {
+    vtk.VTK_HEXAHEDRON: [[0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2], [0, 3, 2, 1], [4, 5, 6, 7]],
+    vtk.VTK_WEDGE: [[0, 3, 4, 1], [1, 4, 5, 2], [2, 5, 3, 0]],
+    vtk.VTK_PYRAMID: [[0, 3, 2, 1]],
+}
+PLANAR_TOLERANCE = 1e-6  # the kernels' kPlanarTolerance
+
+
+def non_planar_quads(grid):
+    """Corner coordinates (Q x 4 x 3) of the grid's quads that the kernels treat as non-planar."""
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64)
+    seen, quads = set(), []
+    for c in range(grid.GetNumberOfCells()):
+        faces = _QUAD_FACES.get(grid.GetCellType(c))
+        if not faces:
+            continue
+        ids = grid.GetCell(c).GetPointIds()
+        for f in faces:
+            q = [ids.GetId(k) for k in f]
+            key = tuple(sorted(q))
+            if key in seen:
+                continue
+            seen.add(key)
+            quads.append(q)
+    if not quads:
+        return np.zeros((0, 4, 3))
+    corners = pts[np.array(quads)]
+    d1 = corners[:, 2] - corners[:, 0]
+    d2 = corners[:, 3] - corners[:, 1]
+    n = np.cross(d1, d2)
+    nn = np.linalg.norm(n, axis=1)
+    mean = 0.5 * (np.linalg.norm(d1, axis=1) + np.linalg.norm(d2, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        warp = np.abs(np.einsum("ij,ij->i", corners[:, 1] - corners[:, 0], n)) / nn / mean
+    return corners[np.nan_to_num(warp) > PLANAR_TOLERANCE]
+
+
+def in_bounding_tetrahedra(grid, xyz, grow=1e-4):
+    """Whether each point lies in the convex hull of a non-planar quad (grown by `grow` of its size): where
+    rep-faces and shared-faces may err by design."""
+    quads = non_planar_quads(grid)
+    inside = np.zeros(len(xyz), dtype=bool)
+    for q in quads:
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        slack = grow * (hi - lo).max()
+        near = np.all((xyz >= lo - slack) & (xyz <= hi + slack), axis=1)
+        if not near.any():
+            continue
+        p = xyz[near]
+
+        def orient(a, b, c, x):
+            return np.einsum("ij,ij->i", a - x, np.cross(b - x, c - x))
+
+        whole = orient(q[1][None], q[2][None], q[3][None], q[0][None])[0]
+        sign = 1.0 if whole >= 0 else -1.0
+        parts = [orient(q[1][None], q[2][None], q[3][None], p), -orient(q[0][None], q[2][None], q[3][None], p),
+                 orient(q[0][None], q[1][None], q[3][None], p), -orient(q[0][None], q[1][None], q[2][None], p)]
+        tolerance = slack * (hi - lo).max() ** 2
+        ok = np.all([sign * part >= -tolerance for part in parts], axis=0)
+        idx = np.nonzero(near)[0]
+        inside[idx[ok]] = True
+    return inside
+
+
+def _margin(cell_type, pc):
+    r, s, u = pc
+    if cell_type == vtk.VTK_TETRA:
+        return min(r, s, u, 1 - r - s - u)
+    if cell_type == vtk.VTK_WEDGE:
+        return min(r, s, 1 - r - s, u, 1 - u)
+    return min(r, 1 - r, s, 1 - s, u, 1 - u)
+
+
+def cell_contains(grid, cells, xyz, tolerance=1e-4):
+    """Whether each point lies in the given cell (VTK's EvaluatePosition, parametric margin >= -tolerance):
+    in meshes whose cells overlap (a crushed can), any cell that holds the point is a right answer."""
+    result = np.zeros(len(cells), dtype=bool)
+    for i, c in enumerate(cells):
+        if c < 0:
+            continue
+        cell = grid.GetCell(int(c))
+        pc = [0.0, 0.0, 0.0]
+        closest = [0.0, 0.0, 0.0]
+        w = [0.0] * cell.GetNumberOfPoints()
+        status = cell.EvaluatePosition(xyz[i], closest, vtk.reference(0), pc, vtk.reference(0.0), w)
+        ctype = vtk.VTK_HEXAHEDRON if cell.GetCellType() == vtk.VTK_VOXEL else cell.GetCellType()
+        result[i] = status >= 0 and _margin(ctype, pc) >= -tolerance
+    return result
+
+
+def tangled_neighbourhood(grid, threshold=0.0):
+    """Cells whose Jacobian (vtkMeshQuality) is at most `threshold` somewhere (tangled or inverted corners),
+    and every cell sharing a point with one, as a boolean per cell; plus the bounding boxes of them. Faces of
+    tangled cells fold through each other: the face methods cannot be exact there (STABILITY.md)."""
+    q = vtk.vtkMeshQuality()
+    q.SetInputData(grid)
+    q.SetHexQualityMeasureToJacobian()
+    q.SetTetQualityMeasureToJacobian()
+    q.SetPyramidQualityMeasureToJacobian()
+    q.SetWedgeQualityMeasureToJacobian()
+    q.Update()
+    jac = vtk_to_numpy(q.GetOutput().GetCellData().GetArray("Quality"))
+    bad_points = set()
+    for c in np.nonzero(jac <= threshold)[0]:
+        ids = grid.GetCell(int(c)).GetPointIds()
+        bad_points.update(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
+    near = np.zeros(grid.GetNumberOfCells(), dtype=bool)
+    boxes = []
+    for c in range(grid.GetNumberOfCells()):
+        ids = grid.GetCell(c).GetPointIds()
+        if any(ids.GetId(k) in bad_points for k in range(ids.GetNumberOfIds())):
+            near[c] = True
+            boxes.append(np.array(grid.GetCell(c).GetBounds()).reshape(3, 2))
+    return near, boxes
+
+
+def in_boxes(xyz, boxes):
+    inside = np.zeros(len(xyz), dtype=bool)
+    for b in boxes:
+        inside |= np.all((xyz >= b[:, 0]) & (xyz <= b[:, 1]), axis=1)
+    return inside

@@ -14,6 +14,7 @@ DATASETS = [
     ("AngularSector.vtk", "PointId", -1),
     ("mesh_fs8.exo", None, -1),
     ("notch_stress_fixed.vtk", "Nodal Stress", 0),
+    ("can.vtk", "DISPL", -1),
 ]
 METHODS = t.implemented_methods()
 
@@ -43,26 +44,50 @@ class RealMeshes(unittest.TestCase):
         ref_inside = t.find_cells(reference, inside)
         ref_box = t.find_cells(reference, box)
         # The reference must find the cell the point was made in (or an overlapping one in bad data).
-        self.assertGreater(np.mean(ref_inside == expected), 0.98, name)
+        self.assertTrue(np.all((ref_inside == expected) | t.cell_contains(grid, ref_inside, inside)), name)
 
         probe_values, probe_mask = t.probe(grid, inside, array, component)
+        # rep-faces and shared-faces may err inside the bounding tetrahedra of non-planar quads, by design.
+        hull_inside = t.in_bounding_tetrahedra(grid, inside)
+        hull_box = t.in_bounding_tetrahedra(grid, box)
+        # Near tangled cells (negative Jacobians: the crushed can has 51) faces fold through each other.
+        tangled, tangled_boxes = t.tangled_neighbourhood(grid)
+        tangled_inside = tangled[expected] | t.in_boxes(inside, tangled_boxes)
+        tangled_box = t.in_boxes(box, tangled_boxes)
+        # Points away from tangled cells are held by one cell only: vtkProbeFilter cannot pick another.
+        unambiguous = ~tangled_inside
         for method in METHODS:
             with self.subTest(dataset=name, method=method):
+                exact = method not in t.APPROXIMATE_METHODS
+                face_method = method not in ("bvh", "rt-bvh")
+                held_inside = np.ones(len(inside), bool) if exact else ~hull_inside
+                held_box = np.ones(len(box), bool) if exact else ~hull_box
+                if face_method:
+                    held_inside &= ~tangled_inside
+                    held_box &= ~tangled_box
                 loc = t.locator(grid, method, array, component=component)
                 cells = t.find_cells(loc, inside)
                 agree = cells == ref_inside
-                self.assertTrue(agree.all(), f"{(~agree).sum()} of {len(cells)} inside points in another cell")
+                # Where cells overlap (bad data), another cell that holds the point is right too.
+                agree[~agree] = t.cell_contains(grid, cells[~agree], inside[~agree])
+                wrong = ~agree & held_inside
+                self.assertFalse(wrong.any(), f"{wrong.sum()} of {len(cells)} inside points in another cell")
                 box_cells = t.find_cells(loc, box)
-                outside = ref_box < 0
+                outside = (ref_box < 0) & held_box
                 self.assertTrue((box_cells[outside] == -1).all(), "a point outside every cell got a cell")
                 # Box points inside: the reference's cell (points within 1e-5 of a face may pick either side).
-                same = np.mean(box_cells[~outside] == ref_box[~outside])
+                within = (ref_box >= 0) & held_box
+                same_box = box_cells == ref_box
+                same_box[~same_box] = t.cell_contains(grid, box_cells[~same_box], box[~same_box])
+                same = np.mean(same_box[within])
                 self.assertGreater(same, 0.995)
 
                 values = t.sample(loc, inside)
-                both = probe_mask & agree
-                self.assertGreater(both.mean(), 0.98)
-                err = t.relative_error(values[both], probe_values[both])
+                # vtkProbeFilter is the reference where it picked the reference's cell: its value there is
+                # the reference cell's own interpolation (in overlapping cells of bad data it may not be).
+                same_cell = probe_mask & (cells == ref_inside) & held_inside & unambiguous
+                self.assertGreater(same_cell.sum(), 200, "too few points to compare values")
+                err = t.relative_error(values[same_cell], probe_values[same_cell])
                 self.assertLess(err.max(), 1e-5, f"worst relative error {err.max():.3g} against vtkProbeFilter")
                 outside_values = t.sample(loc, box[outside])
                 self.assertTrue(np.all(outside_values == -np.inf))
@@ -81,6 +106,9 @@ class RealMeshes(unittest.TestCase):
 
     def test_notch_hexes_and_wedges(self):
         self.check(*DATASETS[4])
+
+    def test_can_crushed_non_planar_hexes(self):
+        self.check(*DATASETS[5])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,56 @@
+// The face-sharing preprocess of the face methods (paper §6.2, §7): every cell's faces wound inward,
+// matched into unique faces with the cells in front and behind, quads judged planar or not.
+#pragma once
+
+#include "Kernels/SceneData.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace rqv
+{
+
+// A quad counts as planar when the distance between its two diagonals is below this fraction of their
+// mean length: two triangles then represent it to well within the kernels' float precision.
+constexpr double kPlanarTolerance = 1e-6;
+
+struct CellFace
+{
+  std::uint32_t ids[4];
+  std::uint8_t size; // 3 or 4
+};
+
+// The faces of a cell, each wound counter-clockwise seen from inside the cell, whatever the cell's own
+// orientation (inverted cells, as corner-point grids produce, have their faces flipped). Returns the count.
+int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6]);
+
+// Non-planarity of a quad: distance between its diagonals (as lines) over their mean length.
+double quadWarp(const float* a, const float* b, const float* c, const float* d);
+
+struct SharedFace
+{
+  std::uint32_t ids[4]; // counter-clockwise seen from inside `front`
+  std::uint8_t size;
+  bool nonPlanar;       // quads whose warp exceeds kPlanarTolerance
+  std::int32_t front;   // the cell that first claimed the face (sorted cell id)
+  std::int32_t back;    // the cell on the other side, -1 on the boundary
+};
+
+struct FaceSet
+{
+  std::vector<SharedFace> faces;
+  std::size_t boundary = 0, interior = 0, nonPlanarQuads = 0;
+  double worstWarp = 0;
+};
+
+// For each point, the smallest id of a point at exactly the same position: meshes that repeat points
+// (blocks written separately, cracks in the numbering) still share the faces across the seam.
+std::vector<std::uint32_t> weldedPointIds(const SceneData& data);
+
+// Matches faces by their full sorted (welded) point ids (no bit packing: the authors' public code packs three
+// 20-bit ids and collides above a million points). A bucket sort on the smallest id, then a sort within
+// each bucket: linear in the face count. Throws InvalidMesh naming the face and its cells when more than
+// two cells claim one face.
+FaceSet shareFaces(const SceneData& data, double planarTolerance = kPlanarTolerance);
+
+} // namespace rqv
