@@ -11,7 +11,6 @@ namespace rqv
 namespace
 {
 
-constexpr std::uint32_t kGroupSize = 1u << RQV_GROUP_BITS;
 constexpr VkBufferUsageFlags kBuildInput =
   VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 
@@ -158,14 +157,17 @@ void AccelerationStructure::release()
   tlasStorage_.reset();
 }
 
-AccelerationStructure AccelerationStructure::fromBoxes(Device& device, MemoryTracker* owner, const std::vector<Box>& boxes)
+AccelerationStructure AccelerationStructure::fromBoxes(
+  Device& device, MemoryTracker* owner, const std::vector<Box>& boxes, bool presplit)
 {
+  // One instance of everything keeps ids right: (0 << RQV_GROUP_BITS) | primitive is the primitive.
+  const std::size_t groupSize = presplit ? std::size_t(1) << RQV_GROUP_BITS : std::max<std::size_t>(1, boxes.size());
   static_assert(sizeof(Box) == sizeof(VkAabbPositionsKHR), "Box must be laid out as VkAabbPositionsKHR");
   AccelerationStructure result;
   result.device_ = &device;
-  for (std::size_t first = 0; first < boxes.size(); first += kGroupSize)
+  for (std::size_t first = 0; first < boxes.size(); first += groupSize)
   {
-    const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(kGroupSize, boxes.size() - first));
+    const auto count = static_cast<std::uint32_t>(std::min(groupSize, boxes.size() - first));
     // Only this group's boxes are on the device at a time: the input is build-only data.
     Buffer input(device, "blas input boxes", count * sizeof(Box), kBuildInput, MemoryUse::Device, owner);
     input.upload(boxes.data() + first, count * sizeof(Box));
@@ -184,14 +186,15 @@ AccelerationStructure AccelerationStructure::fromBoxes(Device& device, MemoryTra
 }
 
 AccelerationStructure AccelerationStructure::fromTriangles(Device& device, MemoryTracker* owner,
-  const Buffer& vertices, std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices)
+  const Buffer& vertices, std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit)
 {
   AccelerationStructure result;
   result.device_ = &device;
   const std::size_t triangles = triangleIndices.size() / 3;
-  for (std::size_t first = 0; first < triangles; first += kGroupSize)
+  const std::size_t groupSize = presplit ? std::size_t(1) << RQV_GROUP_BITS : std::max<std::size_t>(1, triangles);
+  for (std::size_t first = 0; first < triangles; first += groupSize)
   {
-    const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(kGroupSize, triangles - first));
+    const auto count = static_cast<std::uint32_t>(std::min(groupSize, triangles - first));
     Buffer input(device, "blas input triangles", count * 3 * sizeof(std::uint32_t), kBuildInput, MemoryUse::Device, owner);
     input.upload(triangleIndices.data() + 3 * first, count * 3 * sizeof(std::uint32_t));
     VkAccelerationStructureGeometryKHR geometry{ VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_KHR };

@@ -21,10 +21,12 @@ public:
   AccelerationStructure& operator=(AccelerationStructure&& other) noexcept;
 
   // Procedural boxes (rt-bvh): primitive i of the whole list is box i.
-  static AccelerationStructure fromBoxes(Device& device, MemoryTracker* owner, const std::vector<Box>& boxes);
+  // `presplit` false builds one BLAS for everything (measurements of what pre-splitting saves).
+  static AccelerationStructure fromBoxes(
+    Device& device, MemoryTracker* owner, const std::vector<Box>& boxes, bool presplit = true);
   // Triangles (face methods): 3 point ids each into `vertices` (float xyz); primitive i is triangle i.
   static AccelerationStructure fromTriangles(Device& device, MemoryTracker* owner, const Buffer& vertices,
-    std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices);
+    std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit = true);
 
   explicit operator bool() const { return tlas_ != VK_NULL_HANDLE; }
   VkAccelerationStructureKHR tlas() const { return tlas_; }

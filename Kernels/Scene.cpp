@@ -266,6 +266,8 @@ void SharedBuffers::report(const BufferNeeds& needs, MemoryReport& report) const
 
 struct Scene::Impl
 {
+  BuildOptions buildOptions;
+  QueryOptions queryOptions;
   std::shared_ptr<Device> device;
   SceneData data;
   SharedBuffers buffers;
@@ -275,11 +277,12 @@ struct Scene::Impl
   std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
   double lastKernelSeconds = 0;
 
-  Impl(std::shared_ptr<Device> d, const Mesh& mesh)
-    : device(std::move(d))
+  Impl(std::shared_ptr<Device> d, const Mesh& mesh, const BuildOptions& build)
+    : buildOptions(build)
+    , device(std::move(d))
     , data(SceneData::fromMesh(mesh))
     , buffers(*device, data)
-    , context{ *device, data, buffers, progress, [this]() -> const FaceSet& { return faceSet(); } }
+    , context{ *device, data, buffers, progress, [this]() -> const FaceSet& { return faceSet(); }, buildOptions }
   {
   }
 
@@ -431,6 +434,12 @@ struct Scene::Impl
       params.scalars = buffers.scalars().address();
     params.rayLength = data.longestEdge;
     impl.fill(params);
+    if (!queryOptions.secondRay)
+      params.flags &= ~RQV_FLAG_RETRY;
+    if (queryOptions.direction != QueryOptions::Direction::Random)
+      params.flags |= RQV_FLAG_FIXED_DIRECTION |
+        (std::uint32_t(queryOptions.direction) - std::uint32_t(QueryOptions::Direction::Diagonal))
+          << RQV_FIXED_DIRECTION_SHIFT;
 
     std::vector<float> points(3 * chunk);
     std::vector<std::int32_t> ids(output == Output::Scalar ? 0 : chunk);
@@ -466,9 +475,19 @@ struct Scene::Impl
   }
 };
 
-Scene::Scene(std::shared_ptr<Device> device, const Mesh& mesh)
-  : impl_(std::make_unique<Impl>(std::move(device), mesh))
+Scene::Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build)
+  : impl_(std::make_unique<Impl>(std::move(device), mesh, build))
 {
+}
+
+void Scene::setQueryOptions(const QueryOptions& options)
+{
+  impl_->queryOptions = options;
+}
+
+const QueryOptions& Scene::queryOptions() const
+{
+  return impl_->queryOptions;
 }
 
 Scene::~Scene() = default;

@@ -73,12 +73,38 @@ struct SceneStatistics
   double worstQuadWarp = 0; // distance between a quad's diagonals over their length, the worst quad
 };
 
+// How face methods cast their rays; the defaults are what users get. The others exist to measure what
+// the defaults buy (STABILITY.md: false answers of grazing rays with and without the second ray).
+struct QueryOptions
+{
+  enum class Direction
+  {
+    Random,   // a random direction per query (the paper's choice for its ray marcher)
+    Diagonal, // (1, 1, 1) for every query (the paper's point queries)
+    AxisX,
+    AxisY,
+    AxisZ
+  };
+  Direction direction = Direction::Random;
+  // When a ray finds no face (or rep-faces' test fails): a second ray the opposite way, a third towards
+  // the mesh's centre.
+  bool secondRay = true;
+};
+
+// How preparation builds acceleration structures.
+struct BuildOptions
+{
+  // The paper's pre-splitting: one BLAS per 2^20 primitives under one TLAS, which bounds the build's
+  // scratch memory. Off: one BLAS for everything (to measure the peak it saves).
+  bool presplit = true;
+};
+
 class Scene
 {
 public:
   // Validates the mesh (InvalidMesh on bad input) and keeps a device-ready copy, sorted along a Morton
   // curve and recentred on the bounding-box centre in double before the conversion to float.
-  Scene(std::shared_ptr<Device> device, const Mesh& mesh);
+  Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build = BuildOptions());
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -94,6 +120,9 @@ public:
   void locate(Method method, const double* xyz, std::size_t n, std::int64_t* cells);
   void sample(Method method, const double* xyz, std::size_t n, float* values);
   void locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords);
+
+  void setQueryOptions(const QueryOptions& options);
+  const QueryOptions& queryOptions() const;
 
   MemoryReport memory(Method method, Output output);
   Specialisation specialisation(Method method, Output output);

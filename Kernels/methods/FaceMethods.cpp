@@ -230,7 +230,7 @@ public:
         MemoryUse::Device, &memory_);
       vertices.upload(data.vertices.data(), data.vertices.size() * sizeof(float));
       structure_ = AccelerationStructure::fromTriangles(
-        context_.device, &memory_, vertices, static_cast<std::uint32_t>(data.pointCount()), triangles);
+        context_.device, &memory_, vertices, static_cast<std::uint32_t>(data.pointCount()), triangles, context_.build.presplit);
     }
     triangles.clear();
     triangles.shrink_to_fit();

@@ -20,6 +20,7 @@ struct MethodContext
   const Scene::Progress& progress;
   // The shared faces of the mesh, computed once for the methods that need them.
   std::function<const FaceSet&()> faces;
+  const BuildOptions& build;
 };
 
 class MethodImpl

@@ -22,7 +22,7 @@ int locate(vec3 p, uint query, out vec3 pc)
     return -1;
   for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
   {
-    const FaceHit hit = traceFaces(p, queryDirection(query, attempt), tmax, true);
+    const FaceHit hit = traceFaces(p, queryDirection(query, attempt, p), tmax, true);
     if (hit.primitive < 0)
       continue;
     const int cell = repFaceCell(hit.primitive);

@@ -42,11 +42,15 @@ int locate(vec3 p, uint query, out vec3 pc)
     return -1;
   for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
   {
-    const vec3 direction = queryDirection(query, attempt);
+    const vec3 direction = queryDirection(query, attempt, p);
     const FaceHit hit = traceFaces(p, direction, tmax, false);
     if (hit.primitive < 0)
       continue; // no face within reach: outside, or a ray that slipped along an edge
-    const int cell = sharedFaceCell(hit, p, direction);
+    int cell = sharedFaceCell(hit, p, direction);
+    // A boundary face hit from outside at distance ~0: p lies on the mesh's boundary, in the face's cell
+    // (the ray merely started out of the mesh).
+    if (cell < 0 && hit.t <= RQV_INSIDE_TOLERANCE * tmax && params.faceCells.v[2 * hit.primitive] >= 0)
+      cell = params.faceCells.v[2 * hit.primitive];
     if (cell >= 0 && outputNeedsParametric())
       cellParametric(uint(cell), p, pc);
     return cell;

@@ -117,7 +117,8 @@ vec3 parametricCentre(uint n)
   return n == 5 ? vec3(0.4, 0.4, 0.2) : n == 6 ? vec3(1.0 / 3.0, 1.0 / 3.0, 0.5) : vec3(0.5);
 }
 
-// How far inside the parametric domain pc is (negative outside), in parametric units.
+// How far inside the parametric domain pc is (negative outside), in parametric units. A pyramid's r and s
+// shrink to nothing at the apex: they count scaled by 1 - t, which is the distance to the side faces.
 float parametricMargin(uint n, vec3 pc)
 {
   const vec3 lo = pc, hi = 1.0 - pc;
@@ -125,6 +126,8 @@ float parametricMargin(uint n, vec3 pc)
     return min(min(pc.x, pc.y), min(pc.z, 1.0 - pc.x - pc.y - pc.z));
   if (n == 6)
     return min(min(min(pc.x, pc.y), 1.0 - pc.x - pc.y), min(lo.z, hi.z));
+  if (n == 5)
+    return min(min(min(lo.x, lo.y), min(hi.x, hi.y)) * max(hi.z, 0.0), min(lo.z, hi.z));
   return min(min(min(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
@@ -137,6 +140,18 @@ bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
   for (uint k = 0; k < 8; ++k)
     x[k] = k < n ? meshVertex(cellPoint(first, k)) - x0 : vec3(0.0);
   const vec3 q = p - x0;
+  // The pyramid's Jacobian vanishes at its apex: a point there (within the tolerance of the cell's size)
+  // takes VTK's apex coordinates (0, 0, 1) instead of a Newton solve that cannot converge.
+  if (n == 5)
+  {
+    const vec3 toApex = x[4] - q;
+    const float size = max(max(length(x[1]), length(x[2])), max(length(x[3]), length(x[4])));
+    if (dot(toApex, toApex) <= RQV_INSIDE_TOLERANCE * RQV_INSIDE_TOLERANCE * size * size)
+    {
+      pc = vec3(0.0, 0.0, 1.0);
+      return true;
+    }
+  }
   pc = parametricCentre(n);
   float lastStep = 1e30;
   for (int iteration = 0; iteration < RQV_NEWTON_MAX_ITERATIONS; ++iteration)

@@ -29,12 +29,19 @@ uint hashUint(uint x)
   return x;
 }
 
-// A random direction per query (and per attempt), uniform on the sphere: a fixed direction grazes the
-// edges of axis-aligned meshes far more often (the paper saw artifacts with (1, 1, 1)).
-vec3 queryDirection(uint query, uint attempt)
+// A random direction per query, uniform on the sphere: a fixed direction grazes the edges of axis-aligned
+// meshes far more often (the paper saw artifacts with (1, 1, 1)). When a ray finds nothing, the second
+// goes the opposite way (from a point on a boundary face one of the two points into the mesh), the third
+// towards the mesh's centre, the origin of the recentred coordinates (from a boundary edge or corner).
+vec3 firstDirection(uint query)
 {
+  if ((params.flags & RQV_FLAG_FIXED_DIRECTION) != 0u)
+  {
+    const uint axis = (params.flags >> RQV_FIXED_DIRECTION_SHIFT) & 3u;
+    return axis == 0u ? vec3(0.57735027) : axis == 1u ? vec3(1, 0, 0) : axis == 2u ? vec3(0, 1, 0) : vec3(0, 0, 1);
+  }
   const uint global = params.queryBase + query;
-  const uint h1 = hashUint(global * 2u + attempt * 0x68e31da4u + 0x1b873593u);
+  const uint h1 = hashUint(global * 0x9e3779b9u + 0x1b873593u);
   const uint h2 = hashUint(h1 ^ 0x85ebca6bu);
   const float z = 1.0 - 2.0 * (float(h1 >> 8) * (1.0 / 16777216.0));
   const float phi = 6.28318530718 * (float(h2 >> 8) * (1.0 / 16777216.0));
@@ -42,9 +49,19 @@ vec3 queryDirection(uint query, uint attempt)
   return vec3(r * cos(phi), r * sin(phi), z);
 }
 
+vec3 queryDirection(uint query, uint attempt, vec3 p)
+{
+  const vec3 d = firstDirection(query);
+  // Towards the centre, tilted by the random direction so that it does not run along a lattice of
+  // points (structured grids put their centre on one).
+  if (attempt == 2u && dot(p, p) > 0.0)
+    return normalize(-normalize(p) + 0.3 * d);
+  return attempt == 0u ? d : -d;
+}
+
 uint rayAttempts()
 {
-  return (params.flags & RQV_FLAG_RETRY) != 0u ? 2u : 1u;
+  return (params.flags & RQV_FLAG_RETRY) != 0u ? 3u : 1u;
 }
 
 // Whether the output needs the parametric coordinates of the found cell (interpolation, probing).

@@ -45,7 +45,9 @@ using uint = std::uint32_t;
 
 // ---- structures in device buffers (scalar block layout: vec3 is 12 bytes) ----
 // Query flags (push constant `flags`).
-#define RQV_FLAG_RETRY 1u // face methods: a second ray direction when the first finds no face (grazing)
+#define RQV_FLAG_RETRY 1u           // face methods: more rays (opposite, to the centre) when one finds nothing
+#define RQV_FLAG_FIXED_DIRECTION 2u // first ray along a fixed direction (measurements of grazing rays)
+#define RQV_FIXED_DIRECTION_SHIFT 2 // two bits: 0 (1,1,1)/sqrt(3), 1 +x, 2 +y, 3 +z
 
 #ifdef __cplusplus
 struct FaceGroup
