@@ -207,7 +207,9 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     std::copy(face.ids, face.ids + 4, shared.ids);
     shared.size = face.size;
     shared.front = static_cast<std::int32_t>(r.cell);
+    shared.frontFace = r.local;
     shared.back = j - i == 2 ? static_cast<std::int32_t>(sorted[i + 1].cell) : -1;
+    shared.backFace = j - i == 2 ? sorted[i + 1].local : 0;
     if (face.size == 4)
     {
       const double warp =
@@ -221,6 +223,20 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     i = j;
   }
   return set;
+}
+
+CellNeighbours cellNeighbours(const SceneData& data, const FaceSet& faces)
+{
+  CellNeighbours n;
+  n.stride = data.hasType[3] ? 6 : (data.hasType[1] || data.hasType[2]) ? 5 : 4;
+  n.cells.assign(data.cellCount() * n.stride, -1);
+  for (const SharedFace& f : faces.faces)
+    if (f.back >= 0)
+    {
+      n.cells[std::size_t(f.front) * n.stride + f.frontFace] = f.back;
+      n.cells[std::size_t(f.back) * n.stride + f.backFace] = f.front;
+    }
+  return n;
 }
 
 } // namespace rqv

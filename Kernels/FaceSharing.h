@@ -31,9 +31,11 @@ struct SharedFace
 {
   std::uint32_t ids[4]; // counter-clockwise seen from inside `front`
   std::uint8_t size;
-  bool nonPlanar;       // quads whose warp exceeds kPlanarTolerance
-  std::int32_t front;   // the cell that first claimed the face (sorted cell id)
-  std::int32_t back;    // the cell on the other side, -1 on the boundary
+  bool nonPlanar;        // quads whose warp exceeds kPlanarTolerance
+  std::uint8_t frontFace; // the face's index in the front cell's VTK face list
+  std::uint8_t backFace;  // ... in the back cell's (undefined on the boundary)
+  std::int32_t front;    // the cell that first claimed the face (sorted cell id)
+  std::int32_t back;     // the cell on the other side, -1 on the boundary
 };
 
 struct FaceSet
@@ -52,5 +54,14 @@ std::vector<std::uint32_t> weldedPointIds(const SceneData& data);
 // each bucket: linear in the face count. Throws InvalidMesh naming the face and its cells when more than
 // two cells claim one face.
 FaceSet shareFaces(const SceneData& data, double planarTolerance = kPlanarTolerance);
+
+// The cell across each face of every cell (-1 on the boundary), `stride` entries a cell in VTK's face
+// order: what the ray marcher walks along instead of locating every sample from scratch.
+struct CellNeighbours
+{
+  std::uint32_t stride = 0; // the most faces any cell type present has: 4, 5 or 6
+  std::vector<std::int32_t> cells;
+};
+CellNeighbours cellNeighbours(const SceneData& data, const FaceSet& faces);
 
 } // namespace rqv

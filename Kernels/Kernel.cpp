@@ -29,18 +29,22 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   const VkShaderStageFlags stages = shaders.pipeline
     ? (kAllStages & ~VK_SHADER_STAGE_COMPUTE_BIT)
     : VK_SHADER_STAGE_COMPUTE_BIT;
-  if (shaders.usesAccelerationStructure)
+  if (shaders.accelerationStructures > 0)
   {
-    VkDescriptorSetLayoutBinding binding{};
-    binding.binding = 0;
-    binding.descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
-    binding.descriptorCount = 1;
-    binding.stageFlags = stages;
+    std::vector<VkDescriptorSetLayoutBinding> bindings(shaders.accelerationStructures);
+    for (std::uint32_t b = 0; b < shaders.accelerationStructures; ++b)
+    {
+      bindings[b] = {};
+      bindings[b].binding = b;
+      bindings[b].descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
+      bindings[b].descriptorCount = 1;
+      bindings[b].stageFlags = stages;
+    }
     VkDescriptorSetLayoutCreateInfo info{ VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO };
-    info.bindingCount = 1;
-    info.pBindings = &binding;
+    info.bindingCount = shaders.accelerationStructures;
+    info.pBindings = bindings.data();
     checkVk(vkCreateDescriptorSetLayout(device.handle(), &info, nullptr, &setLayout_), "create set layout");
-    VkDescriptorPoolSize size{ VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 1 };
+    VkDescriptorPoolSize size{ VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, shaders.accelerationStructures };
     VkDescriptorPoolCreateInfo poolInfo{ VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO };
     poolInfo.maxSets = 1;
     poolInfo.poolSizeCount = 1;
@@ -79,7 +83,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
     return;
   }
 
-  // Ray-tracing pipeline: stages raygen, miss, closest hit (+ intersection), three groups.
+  // Ray-tracing pipeline: raygen, miss, then one hit group per entry of hitGroups.
   std::vector<VkPipelineShaderStageCreateInfo> stageInfos;
   auto addStage = [&](VkShaderStageFlagBits stage, const std::string& name) {
     VkPipelineShaderStageCreateInfo s{ VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO };
@@ -96,16 +100,19 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
     g.generalShader = g.closestHitShader = g.anyHitShader = g.intersectionShader = VK_SHADER_UNUSED_KHR;
     return g;
   };
-  std::array<VkRayTracingShaderGroupCreateInfoKHR, 3> groups{
-    group(VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR), group(VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR),
-    group(shaders.intersection.empty() ? VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR
-                                       : VK_RAY_TRACING_SHADER_GROUP_TYPE_PROCEDURAL_HIT_GROUP_KHR)
-  };
+  std::vector<VkRayTracingShaderGroupCreateInfoKHR> groups{ group(VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR),
+    group(VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR) };
   groups[0].generalShader = addStage(VK_SHADER_STAGE_RAYGEN_BIT_KHR, shaders.main);
   groups[1].generalShader = addStage(VK_SHADER_STAGE_MISS_BIT_KHR, shaders.miss);
-  groups[2].closestHitShader = addStage(VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR, shaders.closestHit);
-  if (!shaders.intersection.empty())
-    groups[2].intersectionShader = addStage(VK_SHADER_STAGE_INTERSECTION_BIT_KHR, shaders.intersection);
+  for (const HitGroup& hitGroup : shaders.hitGroups)
+  {
+    auto g = group(hitGroup.intersection.empty() ? VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR
+                                                 : VK_RAY_TRACING_SHADER_GROUP_TYPE_PROCEDURAL_HIT_GROUP_KHR);
+    g.closestHitShader = addStage(VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR, hitGroup.closestHit);
+    if (!hitGroup.intersection.empty())
+      g.intersectionShader = addStage(VK_SHADER_STAGE_INTERSECTION_BIT_KHR, hitGroup.intersection);
+    groups.push_back(g);
+  }
 
   VkRayTracingPipelineCreateInfoKHR info{ VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR };
   info.stageCount = static_cast<std::uint32_t>(stageInfos.size());
@@ -118,18 +125,22 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
             &pipeline_),
     ("create ray-tracing pipeline " + shaders.main).c_str());
 
-  // Shader binding table: one record per group, no per-record data.
+  // Shader binding table: raygen, miss, and the hit groups one after another; no per-record data.
   const DeviceInfo& di = device.info();
   const std::uint32_t handleSize = di.shaderGroupHandleSize;
   const std::uint32_t stride = alignUp(handleSize, di.shaderGroupHandleAlignment);
   const std::uint32_t regionSize = alignUp(stride, di.shaderGroupBaseAlignment);
+  const auto hitGroups = static_cast<std::uint32_t>(shaders.hitGroups.size());
+  const std::uint32_t hitRegionSize = alignUp(stride * hitGroups, di.shaderGroupBaseAlignment);
   std::vector<std::uint8_t> handles(groups.size() * handleSize);
   checkVk(device.rt().getShaderGroupHandles(device.handle(), pipeline_, 0, static_cast<std::uint32_t>(groups.size()),
             handles.size(), handles.data()),
     "get shader group handles");
-  std::vector<std::uint8_t> table(3 * regionSize, 0);
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    std::memcpy(table.data() + g * regionSize, handles.data() + g * handleSize, handleSize);
+  std::vector<std::uint8_t> table(2 * regionSize + hitRegionSize, 0);
+  std::memcpy(table.data(), handles.data(), handleSize);
+  std::memcpy(table.data() + regionSize, handles.data() + handleSize, handleSize);
+  for (std::uint32_t g = 0; g < hitGroups; ++g)
+    std::memcpy(table.data() + 2 * regionSize + g * stride, handles.data() + (2 + g) * handleSize, handleSize);
   shaderBindingTable_ = Buffer(device, "shader binding table", table.size() + di.shaderGroupBaseAlignment,
     VK_BUFFER_USAGE_SHADER_BINDING_TABLE_BIT_KHR, MemoryUse::Device);
   const VkDeviceAddress base = (shaderBindingTable_.address() + di.shaderGroupBaseAlignment - 1) /
@@ -137,7 +148,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   shaderBindingTable_.upload(table.data(), table.size(), base - shaderBindingTable_.address());
   raygenRegion_ = { base, regionSize, regionSize };
   missRegion_ = { base + regionSize, stride, stride };
-  hitRegion_ = { base + 2 * regionSize, stride, stride };
+  hitRegion_ = { base + 2 * regionSize, stride, stride * hitGroups };
 }
 
 Kernel::~Kernel()
@@ -167,16 +178,16 @@ VkShaderModule Kernel::module(const std::string& name)
   return m;
 }
 
-void Kernel::bindAccelerationStructure(VkAccelerationStructureKHR structure)
+void Kernel::bindAccelerationStructure(std::uint32_t binding, VkAccelerationStructureKHR structure)
 {
-  if (!set_)
+  if (!set_ || binding >= shaders_.accelerationStructures)
     return;
   VkWriteDescriptorSetAccelerationStructureKHR as{ VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR };
   as.accelerationStructureCount = 1;
   as.pAccelerationStructures = &structure;
   VkWriteDescriptorSet write{ VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, &as };
   write.dstSet = set_;
-  write.dstBinding = 0;
+  write.dstBinding = binding;
   write.descriptorCount = 1;
   write.descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
   vkUpdateDescriptorSets(device_.handle(), 1, &write, 0, nullptr);
@@ -186,7 +197,7 @@ std::uint32_t Kernel::maxLaunch() const
 {
   if (shaders_.pipeline)
     return std::min<std::uint32_t>(device_.info().maxRayDispatchInvocations, 1u << 24);
-  return std::min<std::uint64_t>(1u << 24, std::uint64_t(localSize_) * 65535u);
+  return 1u << 24; // the compute index spans a 2D grid of workgroups
 }
 
 void Kernel::record(VkCommandBuffer cmd, const gpu::QueryParams& params, std::uint32_t count) const

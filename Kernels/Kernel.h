@@ -18,14 +18,19 @@ const std::vector<std::uint32_t>& spirv(const std::string& name);
 
 using SpecialisationValues = std::array<std::uint32_t, RQV_SC_COUNT>;
 
+struct HitGroup
+{
+  std::string closestHit;
+  std::string intersection; // procedural boxes only
+};
+
 struct KernelShaders
 {
-  std::string main;         // compute shader, or ray-generation shader on the pipeline path
-  std::string miss;         // pipeline path only
-  std::string closestHit;   // pipeline path only
-  std::string intersection; // pipeline path with procedural boxes only
+  std::string main;               // compute shader, or ray-generation shader on the pipeline path
+  std::string miss;               // pipeline path only
+  std::vector<HitGroup> hitGroups; // pipeline path: group i answers traces with sbtRecordOffset i
   bool pipeline = false;
-  bool usesAccelerationStructure = false;
+  std::uint32_t accelerationStructures = 0; // bound at set 0, bindings 0 .. n - 1
 };
 
 class Kernel
@@ -36,7 +41,7 @@ public:
   Kernel(const Kernel&) = delete;
   Kernel& operator=(const Kernel&) = delete;
 
-  void bindAccelerationStructure(VkAccelerationStructureKHR structure);
+  void bindAccelerationStructure(std::uint32_t binding, VkAccelerationStructureKHR structure);
   // Records one launch of `count` invocations (count <= maxLaunch()).
   void record(VkCommandBuffer cmd, const gpu::QueryParams& params, std::uint32_t count) const;
   std::uint32_t maxLaunch() const;

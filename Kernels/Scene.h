@@ -71,6 +71,8 @@ struct SceneStatistics
   // Known once a face method has shared the faces:
   std::size_t boundaryFaces = 0, interiorFaces = 0, nonPlanarQuads = 0;
   double worstQuadWarp = 0; // distance between a quad's diagonals over their length, the worst quad
+  // Known once the ray marcher has built the boundary shell (0 and 0: a closed 2-manifold):
+  std::size_t boundaryShellOpenEdges = 0, boundaryShellNonManifoldFaces = 0;
 };
 
 // How face methods cast their rays; the defaults are what users get. The others exist to measure what
@@ -99,6 +101,31 @@ struct BuildOptions
   bool presplit = true;
 };
 
+// One frame of the volume ray marcher. Rays leave `eye` through the pixel centres (perspective), or go
+// along viewDirection from them (parallel); pixel (x, y) is pixel00 + x pixelDx + y pixelDy, rows bottom-up.
+struct RenderRequest
+{
+  std::uint32_t width = 0, height = 0;
+  double eye[3] = { 0, 0, 0 };
+  double pixel00[3] = { 0, 0, 0 };
+  double pixelDx[3] = { 0, 0, 0 };
+  double pixelDy[3] = { 0, 0, 0 };
+  bool parallel = false;
+  double viewDirection[3] = { 0, 0, -1 };
+  // Per pixel, the distance along the unit ray to the opaque geometry in front of the volume (VTK's
+  // depth buffer); null for none.
+  const float* maxDistance = nullptr;
+  double sampleDistance = 0; // world units, > 0
+  // RGBA per entry over [scalarMin, scalarMax], linearly interpolated, clamped beyond; alpha is the
+  // opacity of one sample (already corrected for sampleDistance). At least two entries.
+  std::vector<float> transfer;
+  double scalarMin = 0, scalarMax = 1;
+  // Walk from cell to neighbour and enter by the boundary shell (the default), or locate every sample
+  // from scratch (the paper's marcher): the same image either way.
+  bool coherent = true;
+  std::uint32_t seed = 0; // of the per-pixel jitter
+};
+
 class Scene
 {
 public:
@@ -122,7 +149,16 @@ public:
   void locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords);
 
   void setQueryOptions(const QueryOptions& options);
+  // Kernels specialised to nothing (every cell type, offsets, interpolation): to measure what the
+  // specialisation buys. Off by default.
+  void setGenericKernels(bool generic);
   const QueryOptions& queryOptions() const;
+
+  // Renders one frame into `rgba` (width * height premultiplied RGBA8, rows bottom-up). The scene needs
+  // scalars. lastKernelSeconds() then holds the marcher's time.
+  void render(Method method, const RenderRequest& request, std::uint32_t* rgba);
+  // Device memory of the marcher's own structures (walk table, boundary shell, frame buffers).
+  MemoryReport renderMemory();
 
   MemoryReport memory(Method method, Output output);
   Specialisation specialisation(Method method, Output output);

@@ -1,5 +1,6 @@
 # The Vulkan kernel library: host code, GLSL compiled to SPIR-V at build time and embedded.
 find_package(Vulkan REQUIRED)
+find_package(OpenMesh REQUIRED)
 find_program(RQV_GLSLANG glslangValidator REQUIRED)
 
 set(_rqv_kernels "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -30,7 +31,10 @@ foreach (entry IN LISTS _rqv_ray_methods)
   list(GET entry 1 number)
   rqv_spirv(query_${stem}_rq comp shaders/query.glsl -DRQV_METHOD=${number} -DRQV_RAY_QUERY)
   rqv_spirv(query_${stem}_rgen rgen shaders/query.glsl -DRQV_METHOD=${number} -DRQV_RAY_PIPELINE)
+  rqv_spirv(march_${stem}_rq comp shaders/march.glsl -DRQV_METHOD=${number} -DRQV_RAY_QUERY)
+  rqv_spirv(march_${stem}_rgen rgen shaders/march.glsl -DRQV_METHOD=${number} -DRQV_RAY_PIPELINE)
 endforeach ()
+rqv_spirv(march_bvh comp shaders/march.glsl -DRQV_METHOD=1)
 rqv_spirv(cell_box_rint rint shaders/cell_box.rint)
 rqv_spirv(cell_box_rchit rchit shaders/cell_box.rchit)
 rqv_spirv(face_rchit rchit shaders/face.rchit)
@@ -55,7 +59,9 @@ add_library(rqv_kernels SHARED
   AccelerationStructure.cpp
   Kernel.cpp
   Scene.cpp
+  Render.cpp
   FaceSharing.cpp
+  BoundaryShell.cpp
   MethodChoice.cpp
   methods/BvhMethod.cpp
   methods/RtBvhMethod.cpp
@@ -63,5 +69,5 @@ add_library(rqv_kernels SHARED
   "${_rqv_registry}"
   ${_rqv_spirv_headers})
 target_include_directories(rqv_kernels PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/.." PRIVATE "${_rqv_spirv_dir}")
-target_link_libraries(rqv_kernels PUBLIC rqv_mesh Vulkan::Vulkan)
+target_link_libraries(rqv_kernels PUBLIC rqv_mesh Vulkan::Vulkan PRIVATE OpenMeshCore)
 target_compile_features(rqv_kernels PUBLIC cxx_std_17)

@@ -57,15 +57,14 @@ std::unique_ptr<MethodImpl> createBvhMethod(MethodContext& context)
 KernelShaders rayTracedShaders(const char* stem, RayPath path, bool procedural)
 {
   KernelShaders s;
-  s.usesAccelerationStructure = true;
+  s.accelerationStructures = 1;
   if (path == RayPath::Pipeline)
   {
     s.pipeline = true;
     s.main = std::string("query_") + stem + "_rgen";
     s.miss = "miss_rmiss";
-    s.closestHit = procedural ? "cell_box_rchit" : "face_rchit";
-    if (procedural)
-      s.intersection = "cell_box_rint";
+    s.hitGroups.push_back(
+      procedural ? HitGroup{ "cell_box_rchit", "cell_box_rint" } : HitGroup{ "face_rchit", "" });
   }
   else
     s.main = std::string("query_") + stem + "_rq";

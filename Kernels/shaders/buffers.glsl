@@ -6,15 +6,29 @@
 #extension GL_EXT_scalar_block_layout : require
 #extension GL_GOOGLE_include_directive : require
 
+// Forward declarations: shared.h's structures and push constants refer to these.
+layout(buffer_reference) buffer Vec3Buffer;
+layout(buffer_reference) buffer Vec4Buffer;
+layout(buffer_reference) buffer FloatBuffer;
+layout(buffer_reference) buffer IntBuffer;
+layout(buffer_reference) buffer UintBuffer;
+layout(buffer_reference) buffer BvhNodeBuffer;
+layout(buffer_reference) buffer FaceGroupBuffer;
+layout(buffer_reference) buffer BilinearQuadBuffer;
+layout(buffer_reference) buffer RenderFrameBuffer;
+
 #include "shared.h"
 
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec3Buffer { vec3 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer { float v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec4Buffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhNodeBuffer { BvhNode v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
+
+layout(buffer_reference, scalar, buffer_reference_align = 8) buffer RenderFrameBuffer { RenderFrame f; };
 
 layout(constant_id = RQV_SC_HAS_TETRA) const bool HAS_TETRA = true;
 layout(constant_id = RQV_SC_HAS_PYRAMID) const bool HAS_PYRAMID = true;

@@ -4,6 +4,7 @@
 #define RQV_SHARED_H
 
 #ifdef __cplusplus
+#include <cstddef>
 #include <cstdint>
 namespace rqv
 {
@@ -78,6 +79,68 @@ struct BilinearQuad
 };
 #endif
 
+// ---- the ray marcher's frame: camera, transfer function, buffers it alone reads ----
+#define RQV_RENDER_PARALLEL 1u   // parallel projection: rays share viewDirection, start on the image plane
+#define RQV_RENDER_COHERENT 2u   // test the previous sample's cell, walk to neighbours, enter by the shell
+#define RQV_RENDER_DEPTH 4u      // stop each ray at maxDistance (the opaque geometry's depth)
+#define RQV_RENDER_SHELL 8u      // a boundary-shell acceleration structure is bound (entries by one ray)
+#define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
+
+#ifdef __cplusplus
+struct RenderFrame
+{
+  std::uint64_t transfer;    // vec4 per entry: colour, opacity corrected for the sample distance
+  std::uint64_t maxDistance; // float per pixel (RQV_RENDER_DEPTH)
+  std::uint64_t image;       // uint per pixel: premultiplied RGBA8
+  std::uint64_t neighbours;  // int per cell face (RQV_RENDER_COHERENT)
+  std::uint64_t shellCells;  // int per shell triangle: the cell behind it
+  float eye[3];
+  uint width;
+  float pixel00[3];          // the centre of pixel (0, 0), bottom left
+  uint height;
+  float pixelDx[3];
+  float sampleDistance;
+  float pixelDy[3];
+  float scalarMin;
+  float viewDirection[3];
+  float scalarScale;         // (entries - 1) / (max - min)
+  float boxLo[3];
+  uint entries;
+  float boxHi[3];
+  uint flags;                // RQV_RENDER_*
+  uint neighbourStride;
+  uint seed;
+  uint unused[2];
+};
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 16, "must match the GLSL layout");
+#else
+struct RenderFrame
+{
+  Vec4Buffer transfer;
+  FloatBuffer maxDistance;
+  UintBuffer image;
+  IntBuffer neighbours;
+  IntBuffer shellCells;
+  vec3 eye;
+  uint width;
+  vec3 pixel00;
+  uint height;
+  vec3 pixelDx;
+  float sampleDistance;
+  vec3 pixelDy;
+  float scalarMin;
+  vec3 viewDirection;
+  float scalarScale;
+  vec3 boxLo;
+  uint entries;
+  vec3 boxHi;
+  uint flags;
+  uint neighbourStride;
+  uint seed;
+  uint unused[2];
+};
+#endif
+
 #ifdef __cplusplus
 struct BvhNode
 {
@@ -115,7 +178,8 @@ struct BvhNode
   uint queryBase;                     /* index of the first query of this launch */              \
   float rayLength;                    /* the longest cell diameter of the mesh */                \
   uint faceGroupCount;                                                                           \
-  uint flags                          /* RQV_FLAG_* */
+  uint flags;                         /* RQV_FLAG_* */                                           \
+  RQV_REF(RenderFrameBuffer) frame    /* the ray marcher's frame (rendering only) */
 
 #ifdef __cplusplus
 struct QueryParams
@@ -123,6 +187,7 @@ struct QueryParams
   RQV_QUERY_PARAMS;
 };
 static_assert(sizeof(QueryParams) <= 128, "push constants must fit the guaranteed 128 bytes");
+static_assert(offsetof(QueryParams, frame) % 8 == 0, "buffer references are 8-byte aligned");
 } // namespace gpu
 } // namespace rqv
 #endif

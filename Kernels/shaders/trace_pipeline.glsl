@@ -33,4 +33,22 @@ FaceHit traceFaces(vec3 origin, vec3 direction, float tmax, bool cullBackFaces)
   return hit;
 }
 
+#ifdef RQV_MARCHER
+layout(set = 0, binding = 1) uniform accelerationStructureEXT shellStructure;
+
+// As in trace_query.glsl. The shell's triangles use the pipeline's second hit group (a triangle group
+// whatever the method's own geometry is).
+FaceHit traceShell(vec3 origin, vec3 direction, float tmin, float tmax)
+{
+  payload.primitive = -1;
+  traceRayEXT(shellStructure, gl_RayFlagsOpaqueEXT | gl_RayFlagsCullBackFacingTrianglesEXT, 0xFF, 1, 0, 0, origin,
+    tmin, direction, tmax, 0);
+  FaceHit hit;
+  hit.primitive = payload.primitive;
+  hit.frontFace = true;
+  hit.t = payload.primitive >= 0 ? payload.t : tmax;
+  return hit;
+}
+#endif
+
 #endif

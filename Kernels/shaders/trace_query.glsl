@@ -58,4 +58,31 @@ FaceHit traceFaces(vec3 origin, vec3 direction, float tmax, bool cullBackFaces)
   return hit;
 }
 
+#ifdef RQV_MARCHER
+layout(set = 0, binding = 1) uniform accelerationStructureEXT shellStructure;
+
+// The next place, within (tmin, tmax), where the ray enters the mesh: the shell's triangles face
+// outwards, so only front faces (entries) count.
+FaceHit traceShell(vec3 origin, vec3 direction, float tmin, float tmax)
+{
+  rayQueryEXT query;
+  rayQueryInitializeEXT(query, shellStructure, gl_RayFlagsOpaqueEXT | gl_RayFlagsCullBackFacingTrianglesEXT, 0xFF,
+    origin, tmin, direction, tmax);
+  while (rayQueryProceedEXT(query))
+  {
+  }
+  FaceHit hit;
+  hit.primitive = -1;
+  hit.frontFace = true;
+  hit.t = tmax;
+  if (rayQueryGetIntersectionTypeEXT(query, true) == gl_RayQueryCommittedIntersectionTriangleEXT)
+  {
+    hit.primitive = int(globalPrimitive(rayQueryGetIntersectionInstanceIdEXT(query, true),
+      rayQueryGetIntersectionPrimitiveIndexEXT(query, true)));
+    hit.t = rayQueryGetIntersectionTEXT(query, true);
+  }
+  return hit;
+}
+#endif
+
 #endif

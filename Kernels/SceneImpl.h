@@ -1,0 +1,251 @@
+// Internal: the scene's state, shared by Scene.cpp (queries) and Render.cpp (the ray marcher).
+#pragma once
+
+#include "Kernels/BoundaryShell.h"
+#include "Kernels/AccelerationStructure.h"
+#include "Kernels/FaceSharing.h"
+#include "Kernels/Kernel.h"
+#include "Kernels/Scene.h"
+#include "Kernels/SceneData.h"
+#include "Kernels/methods/Method.h"
+
+#include <chrono>
+#include <map>
+#include <memory>
+
+namespace rqv
+{
+
+struct Scene::Impl
+{
+  BuildOptions buildOptions;
+  QueryOptions queryOptions;
+  bool genericKernels = false;
+  std::shared_ptr<Device> device;
+  SceneData data;
+  SharedBuffers buffers;
+  Progress progress;
+  MethodContext context;
+  std::map<Method, std::unique_ptr<MethodImpl>> methods;
+  std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
+  double lastKernelSeconds = 0;
+
+  // The ray marcher's own state (Render.cpp): walk table, boundary shell, per-frame buffers, kernels.
+  struct RenderState
+  {
+    MemoryTracker memory;
+    Buffer neighbours;
+    std::uint32_t neighbourStride = 0;
+    AccelerationStructure shell;
+    Buffer shellCells;
+    bool shellBuilt = false;
+    Buffer frame, transfer, depth, image;
+    std::map<Method, std::unique_ptr<Kernel>> kernels;
+  } render;
+
+  Impl(std::shared_ptr<Device> d, const Mesh& mesh, const BuildOptions& build)
+    : buildOptions(build)
+    , device(std::move(d))
+    , data(SceneData::fromMesh(mesh))
+    , buffers(*device, data)
+    , context{ *device, data, buffers, progress, [this]() -> const FaceSet& { return faceSet(); }, buildOptions }
+  {
+  }
+
+  std::unique_ptr<FaceSet> faces;
+  const FaceSet& faceSet()
+  {
+    if (!faces)
+    {
+      if (progress)
+        progress(0.0, "sharing faces");
+      faces = std::make_unique<FaceSet>(shareFaces(data));
+      data.statistics.boundaryFaces = faces->boundary;
+      data.statistics.interiorFaces = faces->interior;
+      data.statistics.nonPlanarQuads = faces->nonPlanarQuads;
+      data.statistics.worstQuadWarp = faces->worstWarp;
+    }
+    return *faces;
+  }
+
+  MethodImpl& methodImpl(Method m)
+  {
+    auto it = methods.find(m);
+    if (it != methods.end())
+      return *it->second;
+    std::unique_ptr<MethodImpl> impl;
+    switch (m)
+    {
+      case Method::Bvh: impl = createBvhMethod(context); break;
+      case Method::RtBvh: impl = createRtBvhMethod(context); break;
+      default: impl = createFaceMethod(m, context); break;
+    }
+    return *methods.emplace(m, std::move(impl)).first->second;
+  }
+
+  Specialisation specialisation(Method m, Output output)
+  {
+    Specialisation s;
+    s.tetra = data.hasType[0];
+    s.pyramid = data.hasType[1];
+    s.wedge = data.hasType[2];
+    s.hexahedron = data.hasType[3];
+    s.cellStride = data.cellStride;
+    s.output = output;
+    s.cellScalars = output == Output::Scalar && data.association == ScalarAssociation::Cells;
+    s.bilinear = false;
+    s.finalTest = true;
+    methodImpl(m).specialise(s);
+    if (genericKernels)
+    {
+      // Everything on; the layout stays (offsets exist only for mixed meshes), the association too.
+      s.tetra = s.pyramid = s.wedge = s.hexahedron = true;
+      s.bilinear = s.bilinear || m == Method::SharedBilinearFaces;
+    }
+    return s;
+  }
+
+  void prepare(Method m, Output output)
+  {
+    if (output == Output::Scalar && data.association == ScalarAssociation::None)
+      throw std::invalid_argument("scalar queries on a scene without scalars");
+    MethodImpl& impl = methodImpl(m);
+    if (impl.usesRayTracing())
+      device->requireRayPath(methodName(m));
+    if (!impl.built)
+    {
+      impl.memory().resetPeak();
+      impl.build();
+      impl.built = true;
+    }
+    // After the build: what a face method reads depends on what its preprocess found (non-planar quads).
+    const BufferNeeds needs = impl.needs(output);
+    if (needs.vertices)
+      buffers.vertices();
+    if (needs.cells)
+    {
+      buffers.cellIndices();
+      buffers.cellOffsets();
+    }
+    if (needs.scalars)
+      buffers.scalars();
+  }
+
+  Kernel& kernel(Method m, Output output)
+  {
+    auto key = std::make_pair(m, output);
+    auto it = kernels.find(key);
+    if (it != kernels.end())
+      return *it->second;
+    MethodImpl& impl = methodImpl(m);
+    const Specialisation s = specialisation(m, output);
+    SpecialisationValues values{};
+    values[RQV_SC_LOCAL_SIZE] = 64;
+    values[RQV_SC_HAS_TETRA] = s.tetra;
+    values[RQV_SC_HAS_PYRAMID] = s.pyramid;
+    values[RQV_SC_HAS_WEDGE] = s.wedge;
+    values[RQV_SC_HAS_HEX] = s.hexahedron;
+    values[RQV_SC_CELL_STRIDE] = s.cellStride;
+    values[RQV_SC_OUTPUT] = output == Output::CellId ? RQV_OUTPUT_CELL_ID
+      : output == Output::Scalar                     ? RQV_OUTPUT_SCALAR
+                                                     : RQV_OUTPUT_PARAMETRIC;
+    values[RQV_SC_CELL_SCALARS] = s.cellScalars;
+    values[RQV_SC_BILINEAR] = s.bilinear;
+    values[RQV_SC_FINAL_TEST] = s.finalTest;
+    auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
+    if (impl.accelerationStructure())
+      k->bindAccelerationStructure(0, impl.accelerationStructure());
+    return *kernels.emplace(key, std::move(k)).first->second;
+  }
+
+  // Query input/output buffers, grown on demand and kept between calls (not part of any method's memory).
+  struct IoBuffer
+  {
+    Buffer buffer;
+    std::size_t capacity = 0;
+  };
+  IoBuffer ioQueries, ioCells, ioValues, ioParametric;
+
+  std::uint64_t ioAddress(IoBuffer& io, std::size_t n, std::size_t bytesEach, const char* name)
+  {
+    if (n > io.capacity)
+    {
+      io.buffer = Buffer(*device, name, n * bytesEach, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+      io.capacity = n;
+    }
+    return io.buffer.address();
+  }
+
+  void run(Method m, Output output, const double* xyz, std::size_t n, std::int64_t* cells, float* values,
+    double* pcoords)
+  {
+    lastKernelSeconds = 0;
+    if (n == 0)
+      return;
+    prepare(m, output);
+    MethodImpl& impl = methodImpl(m);
+    Kernel& k = kernel(m, output);
+    const BufferNeeds needs = impl.needs(output);
+    const std::size_t chunk = std::min<std::size_t>(n, std::min<std::size_t>(k.maxLaunch(), 1u << 22));
+    gpu::QueryParams params{};
+    params.queries = ioAddress(ioQueries, chunk, 12, "query points");
+    if (output == Output::Scalar)
+      params.outValues = ioAddress(ioValues, chunk, 4, "query values");
+    else
+      params.outCells = ioAddress(ioCells, chunk, 4, "query cells");
+    if (output == Output::Parametric)
+      params.outParametric = ioAddress(ioParametric, chunk, 12, "query parametric");
+    if (needs.vertices)
+      params.vertices = buffers.vertices().address();
+    if (needs.cells)
+    {
+      params.cellIndices = buffers.cellIndices().address();
+      params.cellOffsets = data.cellStride ? 0 : buffers.cellOffsets().address();
+    }
+    if (needs.scalars)
+      params.scalars = buffers.scalars().address();
+    params.rayLength = data.longestEdge;
+    impl.fill(params);
+    if (!queryOptions.secondRay)
+      params.flags &= ~RQV_FLAG_RETRY;
+    if (queryOptions.direction != QueryOptions::Direction::Random)
+      params.flags |= RQV_FLAG_FIXED_DIRECTION |
+        (std::uint32_t(queryOptions.direction) - std::uint32_t(QueryOptions::Direction::Diagonal))
+          << RQV_FIXED_DIRECTION_SHIFT;
+
+    std::vector<float> points(3 * chunk);
+    std::vector<std::int32_t> ids(output == Output::Scalar ? 0 : chunk);
+    std::vector<float> parametric(output == Output::Parametric ? 3 * chunk : 0);
+    for (std::size_t first = 0; first < n; first += chunk)
+    {
+      const std::size_t count = std::min(chunk, n - first);
+      const double* p = xyz + 3 * first;
+      for (std::size_t i = 0; i < count; ++i)
+        for (int a = 0; a < 3; ++a)
+          points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
+      ioQueries.buffer.upload(points.data(), count * 12);
+      params.queryCount = static_cast<std::uint32_t>(count);
+      params.queryBase = static_cast<std::uint32_t>(first);
+      const auto start = std::chrono::steady_clock::now();
+      device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); });
+      lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (output == Output::Scalar)
+      {
+        ioValues.buffer.download(values + first, count * 4);
+        continue;
+      }
+      ioCells.buffer.download(ids.data(), count * 4);
+      for (std::size_t i = 0; i < count; ++i)
+        cells[first + i] = ids[i] < 0 ? -1 : data.sortedToOriginal[std::size_t(ids[i])];
+      if (output == Output::Parametric)
+      {
+        ioParametric.buffer.download(parametric.data(), count * 12);
+        for (std::size_t i = 0; i < 3 * count; ++i)
+          pcoords[3 * first + i] = parametric[i];
+      }
+    }
+  }
+};
+
+
+} // namespace rqv

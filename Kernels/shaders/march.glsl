@@ -1,0 +1,214 @@
+#version 460
+// The volume ray marcher: one invocation per pixel, fixed steps from a per-pixel jittered start, the
+// scalar through the transfer function, front-to-back compositing, early termination at 99 % opacity,
+// stopped at the opaque geometry's depth. Compiled per method (RQV_METHOD) and dispatch path, like the
+// query kernel: a fresh point query is the method's locate().
+//
+// Coherence, beyond the paper (which locates every sample from scratch): the previous sample's cell is
+// tested first, then the walk goes to the neighbour across the face the point lies beyond, and only when
+// the walk fails (a boundary, a degenerate cell, too many steps) does a sample cost a point query. Where
+// the ray is outside the mesh, one ray against the boundary shell finds where it enters next, instead of
+// stepping through empty space. Sample positions are the same either way: the images agree.
+#extension GL_GOOGLE_include_directive : require
+
+#define RQV_MARCHER
+#include "buffers.glsl"
+#include "cells.glsl"
+
+#if defined(RQV_RAY_PIPELINE)
+#include "trace_pipeline.glsl"
+#elif defined(RQV_RAY_QUERY)
+#include "trace_query.glsl"
+#endif
+
+#define RQV_METHOD_BVH 1
+#define RQV_METHOD_RT_BVH 2
+#define RQV_METHOD_REP_FACES 3
+#define RQV_METHOD_SHARED_FACES 4
+#define RQV_METHOD_SHARED_BILINEAR_FACES 5
+
+#if RQV_METHOD == RQV_METHOD_BVH
+#include "../methods/bvh.glsl"
+#elif RQV_METHOD == RQV_METHOD_RT_BVH
+#include "../methods/rt_bvh.glsl"
+#elif RQV_METHOD == RQV_METHOD_REP_FACES
+#include "../methods/rep_faces.glsl"
+#elif RQV_METHOD == RQV_METHOD_SHARED_FACES
+#include "../methods/shared_faces.glsl"
+#elif RQV_METHOD == RQV_METHOD_SHARED_BILINEAR_FACES
+#include "../methods/shared_bilinear_faces.glsl"
+#endif
+
+#if defined(RQV_RAY_PIPELINE)
+uint pixelIndex() { return gl_LaunchIDEXT.y * gl_LaunchSizeEXT.x + gl_LaunchIDEXT.x; }
+#else
+layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
+uint pixelIndex()
+{
+  return (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
+}
+#endif
+
+// The face a point with parametric coordinates pc lies beyond (VTK's face order), and by how much
+// (negative: outside; the most violated constraint wins).
+float exitFace(uint n, vec3 pc, out uint face)
+{
+  const float r = pc.x, s = pc.y, t = pc.z;
+  float worst;
+  if (n == 4)
+  {
+    // Faces 1, 2, 0, 3 lie opposite vertices 0, 1, 2, 3.
+    worst = 1.0 - r - s - t; face = 1u;
+    if (r < worst) { worst = r; face = 2u; }
+    if (s < worst) { worst = s; face = 0u; }
+    if (t < worst) { worst = t; face = 3u; }
+    return worst;
+  }
+  if (n == 6)
+  {
+    worst = t; face = 0u;
+    if (1.0 - t < worst) { worst = 1.0 - t; face = 1u; }
+    if (s < worst) { worst = s; face = 2u; }
+    if (1.0 - r - s < worst) { worst = 1.0 - r - s; face = 3u; }
+    if (r < worst) { worst = r; face = 4u; }
+    return worst;
+  }
+  if (n == 5)
+  {
+    const float side = max(1.0 - t, 0.0); // r and s shrink towards the apex
+    worst = t; face = 0u;
+    if (s * side < worst) { worst = s * side; face = 1u; }
+    if ((1.0 - r) * side < worst) { worst = (1.0 - r) * side; face = 2u; }
+    if ((1.0 - s) * side < worst) { worst = (1.0 - s) * side; face = 3u; }
+    if (r * side < worst) { worst = r * side; face = 4u; }
+    if (1.0 - t < worst)
+    {
+      // Beyond the apex: out through the side face that r and s point to.
+      worst = 1.0 - t;
+      float least = s; face = 1u;
+      if (1.0 - r < least) { least = 1.0 - r; face = 2u; }
+      if (1.0 - s < least) { least = 1.0 - s; face = 3u; }
+      if (r < least) { face = 4u; }
+    }
+    return worst;
+  }
+  worst = r; face = 0u;
+  if (1.0 - r < worst) { worst = 1.0 - r; face = 1u; }
+  if (s < worst) { worst = s; face = 2u; }
+  if (1.0 - s < worst) { worst = 1.0 - s; face = 3u; }
+  if (t < worst) { worst = t; face = 4u; }
+  if (1.0 - t < worst) { worst = 1.0 - t; face = 5u; }
+  return worst;
+}
+
+// From the cell that held the previous sample to the one holding p, across faces; -1 when that fails.
+int walk(RenderFrameBuffer frame, int start, vec3 p, out vec3 pc)
+{
+  pc = vec3(0.0);
+  int cell = start;
+  for (int step = 0; step < RQV_RENDER_MAX_WALK && cell >= 0; ++step)
+  {
+    vec3 q;
+    if (!cellParametric(uint(cell), p, q))
+      return -1;
+    uint face;
+    if (exitFace(cellPointCount(uint(cell)), q, face) >= -RQV_INSIDE_TOLERANCE)
+    {
+      pc = q;
+      return cell;
+    }
+    cell = frame.f.neighbours.v[uint(cell) * frame.f.neighbourStride + face];
+  }
+  return -1;
+}
+
+vec4 transferFunction(RenderFrameBuffer frame, float scalar)
+{
+  const float x = clamp((scalar - frame.f.scalarMin) * frame.f.scalarScale, 0.0, float(frame.f.entries - 1u));
+  const uint i = min(uint(x), frame.f.entries - 2u);
+  return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i));
+}
+
+float hashUnit(uint x)
+{
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return float(x >> 8) * (1.0 / 16777216.0);
+}
+
+void main()
+{
+  RenderFrameBuffer frame = params.frame;
+  const uint index = pixelIndex();
+  if (index >= frame.f.width * frame.f.height)
+    return;
+  const uint x = index % frame.f.width, y = index / frame.f.width;
+  const vec3 target = frame.f.pixel00 + float(x) * frame.f.pixelDx + float(y) * frame.f.pixelDy;
+  const bool parallel = (frame.f.flags & RQV_RENDER_PARALLEL) != 0u;
+  const vec3 origin = parallel ? target : frame.f.eye;
+  const vec3 direction = parallel ? frame.f.viewDirection : normalize(target - frame.f.eye);
+  const bool walking = (frame.f.flags & RQV_RENDER_COHERENT) != 0u;
+
+  // The ray's stretch inside the mesh's box, and before the opaque geometry.
+  const vec3 inverse = 1.0 / direction;
+  const vec3 t0 = (frame.f.boxLo - origin) * inverse, t1 = (frame.f.boxHi - origin) * inverse;
+  const vec3 tNear = min(t0, t1), tFar = max(t0, t1);
+  const float enter = max(max(max(tNear.x, tNear.y), tNear.z), 0.0);
+  float leave = min(min(tFar.x, tFar.y), tFar.z);
+  if ((frame.f.flags & RQV_RENDER_DEPTH) != 0u)
+    leave = min(leave, frame.f.maxDistance.v[index]);
+
+  vec4 colour = vec4(0.0);
+  const float step = frame.f.sampleDistance;
+  // Sample k sits at first + k * step, the same positions whichever path is taken.
+  const float first = enter + hashUnit(index * 747796405u + frame.f.seed) * step;
+  int cell = -1;
+  float k = 0.0;
+#if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
+  const bool shell = walking && (frame.f.flags & RQV_RENDER_SHELL) != 0u;
+#else
+  const bool shell = false;
+#endif
+  bool findEntry = shell;
+  while (first + k * step <= leave && colour.a < 0.99)
+  {
+#if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
+    if (findEntry)
+    {
+      const float from = first + k * step;
+      const FaceHit entry = traceShell(origin, direction, max(from - step, 0.0), leave);
+      if (entry.primitive < 0)
+        break;
+      // The first sample at or past the entry; the entered cell starts the walk.
+      k = max(k, ceil((entry.t - first) / step));
+      cell = frame.f.shellCells.v[entry.primitive];
+      findEntry = false;
+      continue;
+    }
+#endif
+    const float t = first + k * step;
+    const vec3 p = origin + t * direction;
+    vec3 pc;
+    int found = walking ? walk(frame, cell, p, pc) : -1;
+    if (found < 0)
+      found = locate(p, index * 4096u + uint(k), pc);
+    if (found >= 0)
+    {
+      const float scalar = sampleScalar(uint(found), pc);
+      if (!isnan(scalar))
+      {
+        const vec4 c = transferFunction(frame, scalar);
+        colour.rgb += (1.0 - colour.a) * c.a * c.rgb;
+        colour.a += (1.0 - colour.a) * c.a;
+      }
+    }
+    else if (shell)
+      findEntry = true; // out of the mesh: one ray to where it enters again
+    cell = found;
+    k += 1.0;
+  }
+  frame.f.image.v[index] = packUnorm4x8(colour);
+}
