@@ -12,6 +12,9 @@ function (rqv_add_gtest name)
 endfunction ()
 
 add_subdirectory(Kernels)
+if (RQV_WITH_VULKAN)
+  add_subdirectory(Benchmarks)
+endif ()
 
 if (RQV_WITH_VTK)
   add_subdirectory(Python)

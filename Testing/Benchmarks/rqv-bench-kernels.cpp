@@ -1,0 +1,241 @@
+// rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
+// meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
+//   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
+//                     [--repeat R] [--no-presplit] [--generic] [--seed S] [--face-stats]
+//                     [--no-queries] [--dump-points FILE]
+//   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
+//                     datasets and gmsh meshes; the format is below, next to readMeshFile)
+// Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
+// Random: a random cell and a random point inside it ("synthetic random").
+#include "Data/Procedural/ProceduralMeshes.h"
+#include "Kernels/Scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace rqv;
+
+namespace
+{
+
+Mesh makeMesh(const std::string& kind, int n)
+{
+  namespace p = procedural;
+  if (kind == "tets")
+    return p::tetGrid(n, 0.2, 1);
+  if (kind == "hexes")
+    return p::hexGrid(n, n, n, 0.0, 0.2, 1);
+  if (kind == "twisted")
+    return p::hexGrid(n, n, n, 0.6, 0.1, 1);
+  if (kind == "mixed")
+    return p::mixedMesh(n);
+  if (kind == "wedges")
+    return p::wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
+  throw std::invalid_argument("unknown mesh " + kind + " (tets, hexes, twisted, mixed, wedges)");
+}
+
+// The driver's exchange format (Testing/Benchmarks/meshes.py write_rqvmesh), little-endian:
+//   char[8] "RQVMESH1"; uint64 points, cells, connectivity, association (0 none, 1 points, 2 cells);
+//   double[3 points] coordinates; int64[cells + 1] offsets; int64[connectivity] ids (VTK order);
+//   float[points or cells] scalars.
+Mesh readMeshFile(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw std::runtime_error("cannot open " + path);
+  char magic[8];
+  std::uint64_t header[4];
+  in.read(magic, 8);
+  in.read(reinterpret_cast<char*>(header), sizeof header);
+  if (!in || std::memcmp(magic, "RQVMESH1", 8) != 0 || header[3] > 2)
+    throw std::runtime_error(path + " is not an RQVMESH1 file");
+  Mesh m;
+  m.points.resize(3 * header[0]);
+  m.cellOffsets.resize(header[1] + 1);
+  m.connectivity.resize(header[2]);
+  in.read(reinterpret_cast<char*>(m.points.data()), std::streamsize(m.points.size() * sizeof(double)));
+  in.read(reinterpret_cast<char*>(m.cellOffsets.data()), std::streamsize(m.cellOffsets.size() * 8));
+  in.read(reinterpret_cast<char*>(m.connectivity.data()), std::streamsize(m.connectivity.size() * 8));
+  m.association = header[3] == 1 ? ScalarAssociation::Points : header[3] == 2 ? ScalarAssociation::Cells
+                                                                                : ScalarAssociation::None;
+  if (m.association != ScalarAssociation::None)
+  {
+    m.scalars.resize(m.association == ScalarAssociation::Points ? header[0] : header[1]);
+    in.read(reinterpret_cast<char*>(m.scalars.data()), std::streamsize(m.scalars.size() * sizeof(float)));
+  }
+  if (!in)
+    throw std::runtime_error(path + " is truncated");
+  return m;
+}
+
+// Faces rep-faces traces: every cell's own faces (tetra 4, pyramid 5, wedge 5, hexahedron 6).
+std::size_t replicatedFaces(const Mesh& m)
+{
+  std::size_t n = 0;
+  for (std::size_t c = 0; c < m.cellCount(); ++c)
+    n += m.cellSize(c) == 4 ? 4 : m.cellSize(c) == 8 ? 6 : 5;
+  return n;
+}
+
+double seconds(std::chrono::steady_clock::time_point since)
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+std::string jsonString(const std::string& s)
+{
+  std::string out = "\"";
+  for (char c : s)
+    out += c == '"' ? std::string("\\\"") : c == '\\' ? std::string("\\\\") : std::string(1, c);
+  return out + "\"";
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  std::string mesh = "tets", meshFile, methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
+  int size = 20, repeat = 3;
+  std::size_t count = 0;
+  BuildOptions build;
+  bool generic = false, withFaceStats = false, runQueries = true;
+  std::string dumpPoints;
+  unsigned seed = 7;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto next = [&]() { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
+    if (a == "--mesh")
+      mesh = next();
+    else if (a == "--size")
+      size = std::stoi(next());
+    else if (a == "--methods")
+      methods = next();
+    else if (a == "--count")
+      count = std::stoul(next());
+    else if (a == "--repeat")
+      repeat = std::stoi(next());
+    else if (a == "--no-presplit")
+      build.presplit = false;
+    else if (a == "--generic")
+      generic = true;
+    else if (a == "--mesh-file")
+      meshFile = next();
+    else if (a == "--seed")
+      seed = unsigned(std::stoul(next()));
+    else if (a == "--face-stats")
+      withFaceStats = true;
+    else if (a == "--no-queries")
+      runQueries = false; // preparation and memory only; the rates print as 0
+    else if (a == "--dump-points")
+      dumpPoints = next(); // the query points, for peers to probe the same ones
+    else
+    {
+      std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R]"
+                   " [--no-presplit] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
+      return 2;
+    }
+  }
+  try
+  {
+    auto t0 = std::chrono::steady_clock::now();
+    Mesh m;
+    if (meshFile.empty())
+    {
+      m = makeMesh(mesh, size);
+      procedural::addPointField(m, procedural::smoothField);
+    }
+    else
+    {
+      m = readMeshFile(meshFile);
+      mesh = meshFile.substr(meshFile.find_last_of('/') + 1);
+      if (m.association == ScalarAssociation::None)
+        procedural::addPointField(m, procedural::smoothField);
+    }
+    const double generate = seconds(t0);
+    const std::size_t queries = count ? count : m.cellCount();
+    const std::vector<double> uniform = procedural::cellCentres(m);
+    const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed);
+    if (!dumpPoints.empty())
+    {
+      // uint64 uniform count, uint64 random count, then the points (double xyz), uniform first.
+      std::ofstream out(dumpPoints, std::ios::binary);
+      const std::uint64_t counts[2] = { std::min<std::uint64_t>(uniform.size() / 3, queries), random.size() / 3 };
+      out.write(reinterpret_cast<const char*>(counts), sizeof counts);
+      out.write(reinterpret_cast<const char*>(uniform.data()), std::streamsize(counts[0] * 3 * sizeof(double)));
+      out.write(reinterpret_cast<const char*>(random.data()), std::streamsize(counts[1] * 3 * sizeof(double)));
+      if (!out)
+        throw std::runtime_error("cannot write " + dumpPoints);
+    }
+    std::string extra = ", \"replicated_faces\": " + std::to_string(replicatedFaces(m));
+    if (withFaceStats)
+    {
+      const procedural::FaceStats f = procedural::faceStats(m, 1e-6);
+      extra += ", \"face_stats\": {\"boundary\": " + std::to_string(f.boundary) +
+        ", \"interior\": " + std::to_string(f.interior) + ", \"over_shared\": " + std::to_string(f.overShared) +
+        ", \"nonplanar_quads\": " + std::to_string(f.nonPlanarQuads) +
+        ", \"same_winding\": " + std::to_string(f.sameWinding) + "}";
+    }
+    auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
+    std::stringstream list(methods);
+    std::string name;
+    while (std::getline(list, name, ','))
+    {
+      const Method method = parseMethod(name);
+      t0 = std::chrono::steady_clock::now();
+      Scene scene(device, m, build);
+      scene.setGenericKernels(generic);
+      const double sceneSeconds = seconds(t0);
+      t0 = std::chrono::steady_clock::now();
+      scene.prepare(method, Output::Scalar);
+      const double prepareSeconds = seconds(t0);
+      const MemoryReport memory = scene.memory(method, Output::CellId);
+      std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
+      std::vector<float> values(cells.size());
+      auto best = [&](const std::vector<double>& points, bool scalar) {
+        if (!runQueries)
+          return 0.0;
+        double fastest = 1e30;
+        const std::size_t n = std::min(points.size() / 3, queries);
+        for (int r = 0; r < repeat; ++r)
+        {
+          if (scalar)
+            scene.sample(method, points.data(), n, values.data());
+          else
+            scene.locate(method, points.data(), n, cells.data());
+          fastest = std::min(fastest, scene.lastKernelSeconds());
+        }
+        return double(n) / fastest;
+      };
+      const double uniformIds = best(uniform, false), uniformScalars = best(uniform, true);
+      const double randomIds = best(random, false), randomScalars = best(random, true);
+      std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
+                  " \"presplit\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                  " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
+                  " \"faces\": %zu, \"nonplanar_quads\": %zu,"
+                  " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
+                  " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g, \"queries\": %zu%s}\n",
+        jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
+        jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
+        build.presplit ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+        static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
+        memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
+        scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, queries, extra.c_str());
+      std::fflush(stdout);
+    }
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "rqv-bench-kernels: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
