@@ -1,6 +1,7 @@
 #include "Kernels/BoundaryShell.h"
 
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
 
@@ -37,6 +38,9 @@ BoundaryShell boundaryShell(const SceneData& data, const FaceSet& faces)
     }
     return vertexOf[w];
   };
+  // Non-manifold spots are counted, not printed: OpenMesh would report each on standard error.
+  const bool wasReporting = omerr().is_enabled();
+  omerr().disable();
   for (const SharedFace& face : faces.faces)
   {
     if (face.back >= 0)
@@ -65,6 +69,8 @@ BoundaryShell boundaryShell(const SceneData& data, const FaceSet& faces)
         shell.triangles.end(), { outward[0], outward[1], outward[3], outward[1], outward[2], outward[3] });
     shell.cells.insert(shell.cells.end(), face.size == 3 ? 1 : 2, face.front);
   }
+  if (wasReporting)
+    omerr().enable();
   for (auto edge : mesh.edges())
     shell.openEdges += mesh.is_boundary(edge) ? 1 : 0;
   return shell;

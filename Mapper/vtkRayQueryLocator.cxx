@@ -231,42 +231,63 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
   return 1;
 }
 
+int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociation)
+{
+  if (!this->BuildLocator())
+    return 0;
+  Internals& impl = *this->Impl;
+  if (!array)
+  {
+    impl.LastError = "no scalar array";
+    return 0;
+  }
+  const rqv::ScalarAssociation association = requestedAssociation == vtkDataObject::FIELD_ASSOCIATION_CELLS
+    ? rqv::ScalarAssociation::Cells
+    : rqv::ScalarAssociation::Points;
+  RQV_TRY({
+    std::ostringstream key;
+    key << array << ':' << int(association) << ':' << this->ScalarComponent << ':' << array->GetMTime();
+    if (key.str() == impl.ScalarKey)
+      return 1;
+    std::vector<float> scalars;
+    std::string error;
+    if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, impl.VTKCellIds, scalars, error))
+    {
+      impl.LastError = error;
+      vtkErrorMacro(<< error);
+      return 0;
+    }
+    if (impl.UseReference)
+    {
+      impl.Mesh.scalars = std::move(scalars);
+      impl.Mesh.association = association;
+    }
+    else
+      impl.Scene->setScalars(std::move(scalars), association);
+    impl.ScalarKey = key.str();
+  })
+  return 1;
+}
+
 int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
 {
   if (!points || !values || !this->BuildLocator())
     return 0;
   Internals& impl = *this->Impl;
+  rqv::ScalarAssociation association = rqv::ScalarAssociation::Points;
+  vtkDataArray* array = selectArray(this->DataSet, this->ScalarArrayName, this->ScalarAssociation, association);
+  if (!array)
+  {
+    impl.LastError = std::string("no scalar array") +
+      (this->ScalarArrayName ? std::string(" named ") + this->ScalarArrayName : std::string());
+    vtkErrorMacro(<< impl.LastError);
+    return 0;
+  }
+  if (!this->UpdateScalars(array,
+        association == rqv::ScalarAssociation::Cells ? vtkDataObject::FIELD_ASSOCIATION_CELLS
+                                                     : vtkDataObject::FIELD_ASSOCIATION_POINTS))
+    return 0;
   RQV_TRY({
-    rqv::ScalarAssociation association = rqv::ScalarAssociation::Points;
-    vtkDataArray* array = selectArray(this->DataSet, this->ScalarArrayName, this->ScalarAssociation, association);
-    if (!array)
-    {
-      impl.LastError = std::string("no scalar array") +
-        (this->ScalarArrayName ? std::string(" named ") + this->ScalarArrayName : std::string());
-      vtkErrorMacro(<< impl.LastError);
-      return 0;
-    }
-    std::ostringstream key;
-    key << array << ':' << int(association) << ':' << this->ScalarComponent << ':' << array->GetMTime();
-    if (key.str() != impl.ScalarKey)
-    {
-      std::vector<float> scalars;
-      std::string error;
-      if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, impl.VTKCellIds, scalars, error))
-      {
-        impl.LastError = error;
-        vtkErrorMacro(<< error);
-        return 0;
-      }
-      if (impl.UseReference)
-      {
-        impl.Mesh.scalars = std::move(scalars);
-        impl.Mesh.association = association;
-      }
-      else
-        impl.Scene->setScalars(std::move(scalars), association);
-      impl.ScalarKey = key.str();
-    }
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
     values->SetNumberOfComponents(1);

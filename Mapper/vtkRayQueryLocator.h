@@ -101,6 +101,19 @@ public:
   /** The method names this build knows, comma separated. */
   static const char* GetMethodNames();
 
+  /**
+   * Makes `array` (point or cell data of the grid, by `association`: vtkDataObject's
+   * FIELD_ASSOCIATION_POINTS or FIELD_ASSOCIATION_CELLS) the scalars of SampleScalars and of rendering,
+   * converting and uploading it only when it changed. Builds the locator first. 1 on success.
+   */
+  int UpdateScalars(vtkDataArray* array, int association);
+
+#ifndef __VTK_WRAP__
+  /** The module's own classes (mapper, probe filter) reach the kernel scene through this. */
+  struct Internals;
+  Internals& GetInternals() { return *this->Impl; }
+#endif
+
 protected:
   vtkRayQueryLocator();
   ~vtkRayQueryLocator() override;
@@ -115,7 +128,6 @@ private:
   vtkRayQueryLocator(const vtkRayQueryLocator&) = delete;
   void operator=(const vtkRayQueryLocator&) = delete;
 
-  struct Internals;
   std::unique_ptr<Internals> Impl;
 };
 

@@ -1,0 +1,355 @@
+#include "vtkUnstructuredGridVolumeRayQueryMapper.h"
+
+#include "vtkRayQueryLocator.h"
+#include "vtkRayQueryLocatorInternals.h"
+
+#include <vtkAutoInit.h>
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkCellData.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkCommand.h>
+#include <vtkDataArray.h>
+#include <vtkDataObject.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
+#include <vtkRayCastImageDisplayHelper.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkTimerLog.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+// The OpenGL implementation of the image display helper (and of the render window) register by factory.
+VTK_MODULE_INIT(vtkRenderingOpenGL2);
+VTK_MODULE_INIT(vtkRenderingVolumeOpenGL2);
+
+vtkStandardNewMacro(vtkUnstructuredGridVolumeRayQueryMapper);
+
+struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
+{
+  vtkNew<vtkRayQueryLocator> Locator;
+  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+  vtkNew<vtkTimerLog> Timer;
+  std::vector<std::uint32_t> Image;
+  std::vector<float> Depth;
+  std::string LastError, MemoryText;
+  vtkMTimeType CellSizeTime = 0;
+  vtkUnstructuredGrid* CellSizeGrid = nullptr;
+  double MeanCellSize = 0;
+};
+
+vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
+  : Impl(new Internals)
+{
+  this->SetMethod("auto");
+  this->Impl->Display = vtkSmartPointer<vtkRayCastImageDisplayHelper>::Take(vtkRayCastImageDisplayHelper::New());
+  // The marcher composites front to back into premultiplied colour, as VTK's unstructured ray caster does.
+  if (this->Impl->Display)
+    this->Impl->Display->PreMultipliedColorsOn();
+  // Preparation progress reaches observers of the mapper.
+  vtkNew<vtkCallbackCommand> forward;
+  forward->SetClientData(this);
+  forward->SetCallback([](vtkObject*, unsigned long, void* client, void* data) {
+    auto* self = static_cast<vtkUnstructuredGridVolumeRayQueryMapper*>(client);
+    self->UpdateProgress(data ? *static_cast<double*>(data) : 0.0);
+  });
+  this->Impl->Locator->AddObserver(vtkCommand::ProgressEvent, forward);
+}
+
+vtkUnstructuredGridVolumeRayQueryMapper::~vtkUnstructuredGridVolumeRayQueryMapper()
+{
+  this->SetMethod(nullptr);
+}
+
+const char* vtkUnstructuredGridVolumeRayQueryMapper::GetResolvedMethod()
+{
+  return this->Impl->Locator->GetResolvedMethod();
+}
+
+double vtkUnstructuredGridVolumeRayQueryMapper::GetLastKernelSeconds()
+{
+  return this->Impl->Locator->GetLastKernelSeconds();
+}
+
+const char* vtkUnstructuredGridVolumeRayQueryMapper::GetDeviceDescription()
+{
+  return this->Impl->Locator->GetDeviceDescription();
+}
+
+const char* vtkUnstructuredGridVolumeRayQueryMapper::GetLastError()
+{
+  return this->Impl->LastError.c_str();
+}
+
+const char* vtkUnstructuredGridVolumeRayQueryMapper::GetMemoryReport()
+{
+  Internals& impl = *this->Impl;
+  impl.MemoryText.clear();
+  auto& locator = impl.Locator->GetInternals();
+  if (!locator.Scene || !locator.HasResolvedMethod)
+    return impl.MemoryText.c_str();
+  try
+  {
+    impl.MemoryText = "method: " + locator.Scene->memory(locator.ResolvedMethod, rqv::Output::Scalar).describe() +
+      "\nmarcher: " + locator.Scene->renderMemory().describe();
+  }
+  catch (const std::exception& e)
+  {
+    impl.LastError = e.what();
+  }
+  return impl.MemoryText.c_str();
+}
+
+void vtkUnstructuredGridVolumeRayQueryMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  if (this->Impl->Display)
+    this->Impl->Display->ReleaseGraphicsResources(window);
+}
+
+namespace
+{
+
+struct Projection
+{
+  vtkNew<vtkMatrix4x4> toWorld; // NDC (x, y, z in [-1, 1]) to world
+  void unproject(double x, double y, double z, double out[3]) const
+  {
+    const double in[4] = { x, y, z, 1.0 };
+    double o[4];
+    toWorld->MultiplyPoint(in, o);
+    for (int a = 0; a < 3; ++a)
+      out[a] = o[a] / o[3];
+  }
+};
+
+// The transfer functions as one table over their joint range: colour, and the opacity of one sample of
+// length `step` (the scalar opacity is per ScalarOpacityUnitDistance).
+void buildTransferTable(vtkVolumeProperty* property, double step, rqv::RenderRequest& request)
+{
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
+  vtkColorTransferFunction* colour = property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* gray = property->GetColorChannels(0) == 1 ? property->GetGrayTransferFunction(0) : nullptr;
+  double range[2] = { 0, 1 };
+  opacity->GetRange(range);
+  double colourRange[2] = { range[0], range[1] };
+  if (colour)
+    colour->GetRange(colourRange);
+  else if (gray)
+    gray->GetRange(colourRange);
+  const double lo = std::min(range[0], colourRange[0]), hi = std::max(range[1], colourRange[1]);
+  const double unit = property->GetScalarOpacityUnitDistance(0) > 0 ? property->GetScalarOpacityUnitDistance(0) : 1.0;
+  const int entries = 1024;
+  request.transfer.resize(4 * entries);
+  for (int i = 0; i < entries; ++i)
+  {
+    const double v = hi > lo ? lo + (hi - lo) * i / (entries - 1) : lo;
+    double rgb[3] = { 1, 1, 1 };
+    if (colour)
+      colour->GetColor(v, rgb);
+    else if (gray)
+      rgb[0] = rgb[1] = rgb[2] = gray->GetValue(v);
+    const double a = std::min(1.0, std::max(0.0, opacity->GetValue(v)));
+    request.transfer[4 * i + 0] = static_cast<float>(rgb[0]);
+    request.transfer[4 * i + 1] = static_cast<float>(rgb[1]);
+    request.transfer[4 * i + 2] = static_cast<float>(rgb[2]);
+    request.transfer[4 * i + 3] = static_cast<float>(1.0 - std::pow(1.0 - a, step / unit));
+  }
+  request.scalarMin = lo;
+  request.scalarMax = hi > lo ? hi : lo + 1;
+}
+
+// The nearest depth (0 to 1) of the volume's bounds, where the image quad is drawn.
+double minimumBoundsDepth(vtkRenderer* ren, vtkVolume* vol)
+{
+  double bounds[6];
+  vol->GetBounds(bounds);
+  ren->ComputeAspect();
+  const double* aspect = ren->GetAspect();
+  vtkCamera* cam = ren->GetActiveCamera();
+  vtkNew<vtkMatrix4x4> m;
+  m->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], 0.0, 1.0));
+  double depth = 1.0;
+  for (int k = 0; k < 8; ++k)
+  {
+    const double p[4] = { bounds[k & 1], bounds[2 + ((k >> 1) & 1)], bounds[4 + ((k >> 2) & 1)], 1.0 };
+    double q[4];
+    m->MultiplyPoint(p, q);
+    depth = std::min(depth, q[2] / q[3]);
+  }
+  return depth;
+}
+
+} // namespace
+
+void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume* vol)
+{
+  Internals& impl = *this->Impl;
+  impl.Timer->StartTimer();
+  impl.LastError.clear();
+  auto fail = [&](const std::string& why) {
+    impl.LastError = why;
+    vtkErrorMacro(<< why);
+  };
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  if (!grid)
+    return fail("the input is not a vtkUnstructuredGrid");
+  if (!impl.Display)
+    return fail("no image display helper (is VTK's RenderingVolumeOpenGL2 module available?)");
+  int cellFlag = 0;
+  vtkDataArray* scalars =
+    this->GetScalars(grid, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
+  if (!scalars)
+    return fail("no scalars to render (set them with SelectScalarArray and a ScalarMode)");
+  if (cellFlag == 2)
+    return fail("field data cannot be volume rendered");
+
+  vtkRayQueryLocator* locator = impl.Locator;
+  locator->SetDataSet(grid);
+  locator->SetMethod(this->Method);
+  locator->SetScalarComponent(this->VectorComponent);
+  if (!locator->BuildLocator() ||
+    !locator->UpdateScalars(
+      scalars, cellFlag ? vtkDataObject::FIELD_ASSOCIATION_CELLS : vtkDataObject::FIELD_ASSOCIATION_POINTS))
+    return fail(locator->GetLastError());
+  auto& internals = locator->GetInternals();
+
+  // Half the mean cell size by default: about two samples a cell.
+  if (impl.CellSizeGrid != grid || impl.CellSizeTime < grid->GetMTime())
+  {
+    const vtkIdType n = grid->GetNumberOfCells();
+    const vtkIdType stride = std::max<vtkIdType>(1, n / 100000);
+    double sum = 0;
+    vtkIdType counted = 0;
+    for (vtkIdType c = 0; c < n; c += stride)
+    {
+      double b[6];
+      grid->GetCellBounds(c, b);
+      sum += std::max(std::max(b[1] - b[0], b[3] - b[2]), b[5] - b[4]);
+      ++counted;
+    }
+    impl.MeanCellSize = counted ? sum / counted : 1.0;
+    impl.CellSizeGrid = grid;
+    impl.CellSizeTime = grid->GetMTime();
+  }
+  this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * impl.MeanCellSize;
+
+  // One ray per (image sample distance) pixel of the viewport, from the camera's inverse projection.
+  int viewportWidth = 0, viewportHeight = 0;
+  ren->GetTiledSize(&viewportWidth, &viewportHeight);
+  const int width = std::max(1, static_cast<int>(viewportWidth / this->ImageSampleDistance));
+  const int height = std::max(1, static_cast<int>(viewportHeight / this->ImageSampleDistance));
+  ren->ComputeAspect();
+  const double* aspect = ren->GetAspect();
+  vtkCamera* cam = ren->GetActiveCamera();
+  Projection projection;
+  projection.toWorld->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], -1.0, 1.0));
+  projection.toWorld->Invert();
+
+  rqv::RenderRequest request;
+  request.width = static_cast<std::uint32_t>(width);
+  request.height = static_cast<std::uint32_t>(height);
+  const double x0 = 1.0 / width - 1.0, y0 = 1.0 / height - 1.0; // NDC of pixel (0, 0)'s centre
+  double p00[3], p10[3], p01[3];
+  projection.unproject(x0, y0, -1.0, p00);
+  projection.unproject(x0 + 2.0 / width, y0, -1.0, p10);
+  projection.unproject(x0, y0 + 2.0 / height, -1.0, p01);
+  for (int a = 0; a < 3; ++a)
+  {
+    request.pixel00[a] = p00[a];
+    request.pixelDx[a] = p10[a] - p00[a];
+    request.pixelDy[a] = p01[a] - p00[a];
+  }
+  request.parallel = cam->GetParallelProjection() != 0;
+  cam->GetPosition(request.eye);
+  cam->GetDirectionOfProjection(request.viewDirection);
+  request.sampleDistance = this->EffectiveSampleDistance;
+  request.coherent = this->Coherent != 0;
+  request.seed = static_cast<std::uint32_t>(this->JitterSeed);
+  buildTransferTable(vol->GetProperty(), request.sampleDistance, request);
+
+  // Opaque geometry already drawn: march each ray only up to the depth it left.
+  if (this->IntermixIntersectingGeometry && ren->GetNumberOfPropsRendered() > 0)
+  {
+    const double* viewport = ren->GetViewport();
+    const int* windowSize = ren->GetRenderWindow()->GetSize();
+    const int x1 = static_cast<int>(viewport[0] * windowSize[0]);
+    const int y1 = static_cast<int>(viewport[1] * windowSize[1]);
+    float* z = ren->GetRenderWindow()->GetZbufferData(x1, y1, x1 + viewportWidth - 1, y1 + viewportHeight - 1);
+    if (z)
+    {
+      impl.Depth.assign(std::size_t(width) * height, std::numeric_limits<float>::infinity());
+      for (int j = 0; j < height; ++j)
+        for (int i = 0; i < width; ++i)
+        {
+          const int zx = std::min(viewportWidth - 1, static_cast<int>(i * this->ImageSampleDistance));
+          const int zy = std::min(viewportHeight - 1, static_cast<int>(j * this->ImageSampleDistance));
+          const double depth = z[std::size_t(zy) * viewportWidth + zx];
+          if (depth >= 1.0)
+            continue; // background
+          const double ndcX = x0 + 2.0 * i / width, ndcY = y0 + 2.0 * j / height;
+          double world[3], near[3];
+          projection.unproject(ndcX, ndcY, 2.0 * depth - 1.0, world);
+          double distance = 0;
+          if (request.parallel)
+          {
+            projection.unproject(ndcX, ndcY, -1.0, near);
+            for (int a = 0; a < 3; ++a)
+              distance += (world[a] - near[a]) * request.viewDirection[a];
+          }
+          else
+          {
+            for (int a = 0; a < 3; ++a)
+              distance += (world[a] - request.eye[a]) * (world[a] - request.eye[a]);
+            distance = std::sqrt(distance);
+          }
+          impl.Depth[std::size_t(j) * width + i] = static_cast<float>(distance);
+        }
+      delete[] z;
+      request.maxDistance = impl.Depth.data();
+    }
+  }
+
+  impl.Image.resize(std::size_t(width) * height);
+  try
+  {
+    internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
+  }
+  catch (const std::exception& e)
+  {
+    return fail(e.what());
+  }
+  if (ren->GetRenderWindow()->GetAbortRender())
+    return;
+  int memorySize[2] = { width, height }, viewportSize[2] = { width, height }, inUse[2] = { width, height };
+  int origin[2] = { 0, 0 };
+  impl.Display->RenderTexture(vol, ren, memorySize, viewportSize, inUse, origin,
+    static_cast<float>(this->IntermixIntersectingGeometry ? minimumBoundsDepth(ren, vol) : -1.0),
+    reinterpret_cast<unsigned char*>(impl.Image.data()));
+  impl.Timer->StopTimer();
+  this->TimeToDraw = impl.Timer->GetElapsedTime();
+}
+
+void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "Method: " << (this->Method ? this->Method : "(none)") << "\n";
+  os << indent << "ResolvedMethod: " << this->GetResolvedMethod() << "\n";
+  os << indent << "SampleDistance: " << this->SampleDistance << " (effective " << this->EffectiveSampleDistance << ")\n";
+  os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << "\n";
+  os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";
+  os << indent << "IntermixIntersectingGeometry: " << (this->IntermixIntersectingGeometry ? "On" : "Off") << "\n";
+  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "JitterSeed: " << this->JitterSeed << "\n";
+  os << indent << "LastRenderTime: " << this->TimeToDraw << "\n";
+}

@@ -1,0 +1,129 @@
+/**
+ * @class vtkUnstructuredGridVolumeRayQueryMapper
+ * @brief Volume rendering of unstructured grids with mixed cells by Vulkan ray queries.
+ *
+ * A drop-in for vtkUnstructuredGridVolumeRayCastMapper or vtkProjectedTetrahedraMapper that takes
+ * tetrahedra, pyramids, wedges and hexahedra as they are (no tetrahedralisation). One ray per pixel from
+ * the active camera (perspective or parallel), fixed steps from a per-pixel jittered start, colour and
+ * opacity from the vtkVolumeProperty (colour or grey transfer function, scalar opacity corrected for
+ * ScalarOpacityUnitDistance), front-to-back compositing with early termination at 99 % opacity, stopped at
+ * the depth the opaque geometry left in the depth buffer. The image is composited into the render window
+ * the way VTK's own unstructured volume mappers do it (vtkRayCastImageDisplayHelper).
+ *
+ * Sample points are located by one of the five methods of Morrical et al. (TVCG 2020): SetMethod("bvh" |
+ * "rt-bvh" | "rep-faces" | "shared-faces" | "shared-bilinear-faces" | "auto"). With Coherent on (the
+ * default) each sample first tries the previous sample's cell and walks to face neighbours, and a ray
+ * outside the mesh finds its next entry with one ray against the boundary faces; only when that fails
+ * does a sample cost a point query. The image is the same either way.
+ *
+ * Preprocessing (faces, BVHs, acceleration structures) is kept between renders and redone only when the
+ * grid or the chosen array changes; it fires progress events.
+ */
+#ifndef vtkUnstructuredGridVolumeRayQueryMapper_h
+#define vtkUnstructuredGridVolumeRayQueryMapper_h
+
+#include "vtkRayQueryVolumeModule.h" // for export macro
+#include "vtkUnstructuredGridVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+
+class vtkRayCastImageDisplayHelper;
+class vtkRayQueryLocator;
+class vtkRenderer;
+class vtkTimerLog;
+class vtkVolume;
+
+class VTKRAYQUERYVOLUME_EXPORT vtkUnstructuredGridVolumeRayQueryMapper : public vtkUnstructuredGridVolumeMapper
+{
+public:
+  static vtkUnstructuredGridVolumeRayQueryMapper* New();
+  vtkTypeMacro(vtkUnstructuredGridVolumeRayQueryMapper, vtkUnstructuredGridVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  ///@{
+  /** Point-location method, default "auto" (see GetResolvedMethod()). */
+  vtkSetStringMacro(Method);
+  vtkGetStringMacro(Method);
+  ///@}
+  /** The method actually used by the last render ("auto" resolved). */
+  const char* GetResolvedMethod();
+
+  ///@{
+  /**
+   * Distance between samples along a ray, in world units. Zero or less (the default): half the mean cell
+   * size (the mean extent of the cells' bounding boxes).
+   */
+  vtkSetMacro(SampleDistance, double);
+  vtkGetMacro(SampleDistance, double);
+  ///@}
+  /** The sample distance the last render used. */
+  vtkGetMacro(EffectiveSampleDistance, double);
+
+  ///@{
+  /** Render one ray per ImageSampleDistance x ImageSampleDistance pixels (default 1). */
+  vtkSetClampMacro(ImageSampleDistance, double, 1.0, 32.0);
+  vtkGetMacro(ImageSampleDistance, double);
+  ///@}
+
+  ///@{
+  /** Walk from cell to neighbour along each ray (default on); off locates every sample from scratch. */
+  vtkSetMacro(Coherent, vtkTypeBool);
+  vtkGetMacro(Coherent, vtkTypeBool);
+  vtkBooleanMacro(Coherent, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /** Stop rays at the opaque geometry rendered before the volume (default on). */
+  vtkSetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkGetMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /** Multi-component arrays: the magnitude (VectorComponent -1, the default) or one component. */
+  vtkSetMacro(VectorComponent, int);
+  vtkGetMacro(VectorComponent, int);
+  ///@}
+
+  ///@{
+  /** Seed of the per-pixel jitter of the first sample (default 0). */
+  vtkSetMacro(JitterSeed, int);
+  vtkGetMacro(JitterSeed, int);
+  ///@}
+
+  /** Seconds the last Render() took, all of it, and the ray marcher's own share. */
+  double GetLastRenderTime() { return this->TimeToDraw; }
+  double GetLastKernelSeconds();
+  /** Device memory: the method's structures and the marcher's (walk table, boundary shell, frame). */
+  const char* GetMemoryReport();
+  /** The Vulkan device and dispatch path. */
+  const char* GetDeviceDescription();
+  /** Why the last render drew nothing (empty when it drew). */
+  const char* GetLastError();
+
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  void ReleaseGraphicsResources(vtkWindow*) override;
+
+protected:
+  vtkUnstructuredGridVolumeRayQueryMapper();
+  ~vtkUnstructuredGridVolumeRayQueryMapper() override;
+
+  char* Method = nullptr;
+  double SampleDistance = 0.0;
+  double EffectiveSampleDistance = 0.0;
+  double ImageSampleDistance = 1.0;
+  vtkTypeBool Coherent = 1;
+  vtkTypeBool IntermixIntersectingGeometry = 1;
+  int VectorComponent = -1;
+  int JitterSeed = 0;
+  double TimeToDraw = 0.0;
+
+private:
+  vtkUnstructuredGridVolumeRayQueryMapper(const vtkUnstructuredGridVolumeRayQueryMapper&) = delete;
+  void operator=(const vtkUnstructuredGridVolumeRayQueryMapper&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Impl;
+};
+
+#endif
