@@ -204,6 +204,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
   if (!grid)
     return fail("the input is not a vtkUnstructuredGrid");
+  if (grid->GetNumberOfCells() == 0)
+    return fail("the unstructured grid is empty (no cells)");
   if (!impl.Display)
     return fail("no image display helper (is VTK's RenderingVolumeOpenGL2 module available?)");
   int cellFlag = 0;

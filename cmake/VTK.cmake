@@ -6,7 +6,7 @@ find_package(ParaView 5.11 REQUIRED COMPONENTS RemotingViews)
 find_package(VTK REQUIRED
   COMPONENTS CommonCore CommonDataModel CommonExecutionModel CommonSystem RenderingCore RenderingVolume
              RenderingOpenGL2 RenderingVolumeOpenGL2 WrappingPythonCore Python
-             IOLegacy IOXML IOExodus FiltersCore
+             IOLegacy IOXML IOExodus IOImage FiltersCore
   PATHS "${ParaView_DIR}/vtk" NO_DEFAULT_PATH)
 set(BUILD_SHARED_LIBS ON)
 

@@ -131,8 +131,9 @@ float parametricMargin(uint n, vec3 pc)
   return min(min(min(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
-// Newton-Raphson for the parametric coordinates of p; false when it diverges or does not converge.
-bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
+// Newton-Raphson for the parametric coordinates of p from `start`; false when it diverges or does not
+// converge. The ray marcher starts from the previous sample's coordinates: one or two steps then suffice.
+bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
 {
   // Work relative to the first corner: the residual then carries no cancellation from the mesh's extent.
   vec3 x[8];
@@ -152,7 +153,7 @@ bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
       return true;
     }
   }
-  pc = parametricCentre(n);
+  pc = start;
   float lastStep = 1e30;
   for (int iteration = 0; iteration < RQV_NEWTON_MAX_ITERATIONS; ++iteration)
   {
@@ -183,14 +184,19 @@ bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
   return lastStep < RQV_NEWTON_ACCEPT;
 }
 
+bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
+{
+  return newtonSolveFrom(n, first, p, parametricCentre(n), pc);
+}
+
 bool pointInNewtonCell(uint n, uint first, vec3 p, out vec3 pc)
 {
   return newtonSolve(n, first, p, pc) && parametricMargin(n, pc) >= -RQV_INSIDE_TOLERANCE;
 }
 
-// Parametric coordinates of p in a cell known to hold it (face methods, for interpolation). Returns
-// false only when they cannot be found (a degenerate cell).
-bool cellParametric(uint cell, vec3 p, out vec3 pc)
+// Parametric coordinates of p in a cell (for interpolation, or to see which face p lies beyond), Newton
+// starting from `start`. Returns false only when they cannot be found (a degenerate cell, divergence).
+bool cellParametricFrom(uint cell, vec3 p, vec3 start, out vec3 pc)
 {
   const uint first = cellFirstIndex(cell);
   const uint n = cellPointCount(cell);
@@ -200,14 +206,18 @@ bool cellParametric(uint cell, vec3 p, out vec3 pc)
     pointInTetra(first, p, pc);
     return true;
   }
-  // Newton's inside test with an unbounded tolerance is the coordinate solve alone.
   if (HAS_PYRAMID && n == 5)
-    return newtonSolve(5, first, p, pc);
+    return newtonSolveFrom(5, first, p, start, pc);
   if (HAS_WEDGE && n == 6)
-    return newtonSolve(6, first, p, pc);
+    return newtonSolveFrom(6, first, p, start, pc);
   if (HAS_HEX && n == 8)
-    return newtonSolve(8, first, p, pc);
+    return newtonSolveFrom(8, first, p, start, pc);
   return false;
+}
+
+bool cellParametric(uint cell, vec3 p, out vec3 pc)
+{
+  return cellParametricFrom(cell, p, parametricCentre(cellPointCount(cell)), pc);
 }
 
 // True when p lies in the cell; pc gets its parametric coordinates.

@@ -102,14 +102,16 @@ float exitFace(uint n, vec3 pc, out uint face)
 }
 
 // From the cell that held the previous sample to the one holding p, across faces; -1 when that fails.
-int walk(RenderFrameBuffer frame, int start, vec3 p, out vec3 pc)
+// Newton starts from the previous sample's coordinates in its own cell, from the centre in a neighbour.
+int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
 {
   pc = vec3(0.0);
   int cell = start;
   for (int step = 0; step < RQV_RENDER_MAX_WALK && cell >= 0; ++step)
   {
     vec3 q;
-    if (!cellParametric(uint(cell), p, q))
+    const vec3 guess = step == 0 ? previous : parametricCentre(cellPointCount(uint(cell)));
+    if (!cellParametricFrom(uint(cell), p, guess, q))
       return -1;
     uint face;
     if (exitFace(cellPointCount(uint(cell)), q, face) >= -RQV_INSIDE_TOLERANCE)
@@ -166,6 +168,7 @@ void main()
   // Sample k sits at first + k * step, the same positions whichever path is taken.
   const float first = enter + hashUnit(index * 747796405u + frame.f.seed) * step;
   int cell = -1;
+  vec3 previousPc = vec3(0.5);
   float k = 0.0;
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
   const bool shell = walking && (frame.f.flags & RQV_RENDER_SHELL) != 0u;
@@ -185,6 +188,7 @@ void main()
       // The first sample at or past the entry; the entered cell starts the walk.
       k = max(k, ceil((entry.t - first) / step));
       cell = frame.f.shellCells.v[entry.primitive];
+      previousPc = parametricCentre(cellPointCount(uint(cell)));
       findEntry = false;
       continue;
     }
@@ -192,7 +196,7 @@ void main()
     const float t = first + k * step;
     const vec3 p = origin + t * direction;
     vec3 pc;
-    int found = walking ? walk(frame, cell, p, pc) : -1;
+    int found = walking ? walk(frame, cell, previousPc, p, pc) : -1;
     if (found < 0)
       found = locate(p, index * 4096u + uint(k), pc);
     if (found >= 0)
@@ -208,6 +212,7 @@ void main()
     else if (shell)
       findEntry = true; // out of the mesh: one ray to where it enters again
     cell = found;
+    previousPc = pc;
     k += 1.0;
   }
   frame.f.image.v[index] = packUnorm4x8(colour);

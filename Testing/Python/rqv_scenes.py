@@ -1,0 +1,209 @@
+"""The image-test scenes, one function each, shared by the image tests, the baseline generator and the
+benchmarks. Each returns a Scene: the grid, the array, the volume property, optional opaque actors, and
+the camera set-up, so that any volume mapper (ours, VTK's, the reference renderer) renders the same thing."""
+import dataclasses
+from typing import Callable, List, Optional
+
+import vtk
+
+import rqv_testing as t
+
+
+@dataclasses.dataclass
+class Scene:
+    name: str
+    grid: vtk.vtkUnstructuredGrid
+    array: str
+    cell_data: bool
+    prop: vtk.vtkVolumeProperty
+    actors: List[vtk.vtkProp] = dataclasses.field(default_factory=list)
+    size: int = 300
+    camera: Callable[[vtk.vtkCamera], None] = lambda cam: None
+    # how the renderer frames the view after ResetCamera
+    tetrahedra: bool = False  # whether the grid holds tets only (VTK's tet-only mappers can take it)
+
+
+def _property(points, colours, unit=1.0):
+    otf = vtk.vtkPiecewiseFunction()
+    for v, a in points:
+        otf.AddPoint(v, a)
+    ctf = vtk.vtkColorTransferFunction()
+    for v, c in colours:
+        ctf.AddRGBPoint(v, *c)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.SetScalarOpacityUnitDistance(unit)
+    prop.ShadeOff()
+    prop.SetInterpolationTypeToLinear()
+    return prop
+
+
+def _rainbow(lo, hi):
+    span = hi - lo
+    return [(lo, (0.1, 0.1, 0.6)), (lo + 0.35 * span, (0.1, 0.7, 0.9)), (lo + 0.6 * span, (0.2, 0.9, 0.2)),
+            (lo + 0.8 * span, (1.0, 0.8, 0.1)), (hi, (0.9, 0.1, 0.1))]
+
+
+def iron_protein():
+    """VTK's TestProjectedTetrahedra / TestBunykRayCastFunction scene: ironProt.vtk above 80 (any point,
+    AllScalarsOff as VTK's test), tetrahedralised; the opaque isosurface of neghip.slc at 80."""
+    reader = vtk.vtkStructuredPointsReader()
+    reader.SetFileName(t.data_file("ironProt.vtk"))
+    threshold = vtk.vtkThreshold()
+    threshold.SetInputConnection(reader.GetOutputPort())
+    threshold.SetUpperThreshold(80)
+    threshold.SetThresholdFunction(vtk.vtkThreshold.THRESHOLD_UPPER)
+    threshold.AllScalarsOff()
+    tets = vtk.vtkDataSetTriangleFilter()
+    tets.SetInputConnection(threshold.GetOutputPort())
+    tets.Update()
+    slc = vtk.vtkSLCReader()
+    slc.SetFileName(t.data_file("neghip.slc"))
+    contour = vtk.vtkContourFilter()
+    contour.SetInputConnection(slc.GetOutputPort())
+    contour.SetValue(0, 80)
+    surface = vtk.vtkPolyDataMapper()
+    surface.SetInputConnection(contour.GetOutputPort())
+    surface.ScalarVisibilityOff()
+    actor = vtk.vtkActor()
+    actor.SetMapper(surface)
+    prop = _property([(80, 0.0), (120, 0.2), (255, 0.2)],
+                     [(80, (0, 0, 0)), (120, (0, 0, 1)), (160, (1, 0, 0)), (200, (0, 1, 0)), (255, (0, 1, 1))])
+
+    def camera(cam):
+        cam.Azimuth(20)
+        cam.Elevation(10)
+        cam.Zoom(1.5)
+
+    return Scene("iron_protein", tets.GetOutput(), "scalars", False, prop, [actor], 300, camera, True)
+
+
+def _field_scene(name, grid, array, cell_data=False, azimuth=30, elevation=20, unit=None, density=1.0):
+    values = (grid.GetCellData() if cell_data else grid.GetPointData()).GetArray(array)
+    lo, hi = values.GetRange(-1)
+    b = grid.GetBounds()
+    diagonal = ((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2) ** 0.5
+    prop = _property([(lo, 0.0), (lo + 0.3 * (hi - lo), 0.15 * density), (hi, 0.6 * density)], _rainbow(lo, hi),
+                     unit or diagonal / 20)
+
+    def camera(cam):
+        cam.Azimuth(azimuth)
+        cam.Elevation(elevation)
+        cam.Zoom(1.2)
+
+    return Scene(name, grid, array, cell_data, prop, [], 256, camera)
+
+
+def disk_hexes():
+    """disk_out_ref.ex2: 7,472 hexes, 14 % with non-planar faces; point array Temp."""
+    return _field_scene("disk_hexes", t.load("disk_out_ref.ex2"), "Temp")
+
+
+def fs8_wedges():
+    """mesh_fs8.exo: 1,344 wedges in three blocks; a generated smooth point field."""
+    grid = t.load("mesh_fs8.exo")
+    t.add_point_field(grid, "generated")
+    return _field_scene("fs8_wedges", grid, "generated")
+
+
+def angular_sector():
+    """AngularSector.vtk: 7,632 hexes and 144 pyramids (points repeated along a seam); point PointId."""
+    return _field_scene("angular_sector", t.load("AngularSector.vtk"), "PointId", azimuth=-40, elevation=35)
+
+
+def can_cell_data():
+    """can.vtk (crushed can, every face non-planar) coloured by the cell array EQPS."""
+    return _field_scene("can_cell_data", t.load("can.vtk"), "EQPS", cell_data=True)
+
+
+def mixed_mesh():
+    """The project's generated mixed mesh (hexes, wedges, pyramids, tets) with its smooth field: the demo."""
+    return _field_scene("mixed_mesh", t.procedural("mixed", Resolution=12), "field", azimuth=35, elevation=25,
+                        density=1.5)
+
+
+def mixed_mesh_parallel():
+    """The mixed mesh through a parallel projection."""
+    scene = mixed_mesh()
+    moves = scene.camera
+
+    def camera(cam):
+        cam.ParallelProjectionOn()
+        moves(cam)
+
+    scene.name = "mixed_mesh_parallel"
+    scene.camera = camera
+    return scene
+
+
+ALL = [iron_protein, disk_hexes, fs8_wedges, angular_sector, can_cell_data, mixed_mesh, mixed_mesh_parallel]
+
+
+def render(scene, mapper, offscreen=True):
+    """Renders the scene with `mapper` (a vtkUnstructuredGridVolumeMapper); returns (vtkImageData RGB, window)."""
+    mapper.SetInputData(scene.grid)
+    if scene.cell_data:
+        mapper.SetScalarModeToUseCellFieldData()
+    else:
+        mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectScalarArray(scene.array)
+    volume = vtk.vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(scene.prop)
+    ren = vtk.vtkRenderer()
+    for actor in scene.actors:
+        ren.AddActor(actor)
+    ren.AddVolume(volume)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1 if offscreen else 0)
+    win.SetSize(scene.size, scene.size)
+    win.AddRenderer(ren)
+    ren.ResetCamera()
+    scene.camera(ren.GetActiveCamera())
+    ren.ResetCameraClippingRange()
+    win.Render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    image = vtk.vtkImageData()
+    image.DeepCopy(grab.GetOutput())
+    return image, win
+
+
+def image_error(image, baseline_png):
+    """vtkImageDifference's thresholded error (VTK's regression metric; tests pass below 10)."""
+    reader = vtk.vtkPNGReader()
+    reader.SetFileName(baseline_png)
+    reader.Update()
+    diff = vtk.vtkImageDifference()
+    diff.SetInputData(image)
+    diff.SetImageConnection(reader.GetOutputPort())
+    diff.Update()
+    return diff.GetThresholdedError()
+
+
+def write_png(image, path):
+    w = vtk.vtkPNGWriter()
+    w.SetInputData(image)
+    w.SetFileName(path)
+    w.Write()
+
+
+def rgb_array(image):
+    """The image's RGB as a float array in [0, 1], shape (height, width, 3), row 0 at the bottom."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    w, h, _ = image.GetDimensions()
+    a = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
+    return a.astype(np.float64) / 255.0
+
+
+def read_png(path):
+    reader = vtk.vtkPNGReader()
+    reader.SetFileName(path)
+    reader.Update()
+    image = vtk.vtkImageData()
+    image.DeepCopy(reader.GetOutput())
+    return image

@@ -1,0 +1,151 @@
+"""Image tests of vtkUnstructuredGridVolumeRayQueryMapper.
+
+- VTK's own scene of TestProjectedTetrahedra / TestBunykRayCastFunction (with its opaque isosurface) against
+  VTK's baselines, for every method.
+- Hexes, wedges, hexes with pyramids, cell data and a generated mixed mesh (perspective and parallel)
+  against the project's baselines (Testing/Data/Baseline, made by make_baselines.py with the reference
+  renderer: vtkProbeFilter in double at 1/8 of the default step).
+Images pass at VTK's regression threshold (vtkImageDifference's thresholded error below 10), and their RMSE
+against the baseline must stay below RMSE_TOLERANCE (the jittered fixed step leaves noise; the reference
+has none).
+"""
+import os
+import unittest
+
+import numpy as np
+import vtk
+
+import rayqueryvolume as rqv
+import rqv_scenes as s
+import rqv_testing as t
+
+BASELINES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Data", "Baseline")
+VTK_BASELINES = os.path.join(t.DATA, "Baseline")
+VTK_THRESHOLD = 10.0
+RMSE_TOLERANCE = 0.03  # of full intensity, against the reference renderer
+# Methods against each other, and the coherent path against the plain one: the same cells and values at
+# the same sample positions, up to points on faces (either side) and float rounding.
+SAME_IMAGE_MAX = 3.0 / 255.0
+SAME_IMAGE_FRACTION = 0.999
+METHODS = t.implemented_methods()
+
+
+def mapper(method="auto", coherent=True):
+    m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+    m.SetMethod(method)
+    m.SetCoherent(coherent)
+    return m
+
+
+class VtkScene(unittest.TestCase):
+    def test_iron_protein_every_method(self):
+        scene = s.iron_protein()
+        images = {}
+        for method in METHODS:
+            with self.subTest(method=method):
+                m = mapper(method)
+                image, _ = s.render(scene, m)
+                self.assertEqual(m.GetLastError(), "")
+                self.assertEqual(m.GetResolvedMethod(), method)
+                for base in ("VolumeRendering__TestProjectedTetrahedra.png",
+                             "VolumeRendering__TestBunykRayCastFunction.png"):
+                    error = s.image_error(image, os.path.join(VTK_BASELINES, base))
+                    self.assertLess(error, VTK_THRESHOLD, f"{base}: {error}")
+                images[method] = s.rgb_array(image)
+        reference = images[METHODS[0]]
+        for method, image in images.items():
+            d = np.abs(image - reference).max(axis=2)
+            self.assertGreaterEqual(np.mean(d <= SAME_IMAGE_MAX), SAME_IMAGE_FRACTION, method)
+
+
+class OwnBaselines(unittest.TestCase):
+    def check(self, make_scene, methods=("auto",)):
+        scene = make_scene()
+        baseline = os.path.join(BASELINES, scene.name + ".png")
+        reference = s.rgb_array(s.read_png(baseline))
+        for method in methods:
+            with self.subTest(scene=scene.name, method=method):
+                m = mapper(method)
+                image, _ = s.render(scene, m)
+                self.assertEqual(m.GetLastError(), "")
+                error = s.image_error(image, baseline)
+                self.assertLess(error, VTK_THRESHOLD)
+                rmse = float(np.sqrt(np.mean((s.rgb_array(image) - reference) ** 2)))
+                self.assertLess(rmse, RMSE_TOLERANCE)
+                self.assertGreater(reference.max(), 0.2, "the baseline shows something")
+
+    def test_disk_hexes(self):
+        self.check(s.disk_hexes)
+
+    def test_fs8_wedges(self):
+        self.check(s.fs8_wedges)
+
+    def test_angular_sector_hexes_and_pyramids(self):
+        self.check(s.angular_sector)
+
+    def test_can_cell_data(self):
+        self.check(s.can_cell_data)
+
+    def test_mixed_mesh_every_method(self):
+        self.check(s.mixed_mesh, METHODS)
+
+    def test_mixed_mesh_parallel_projection(self):
+        self.check(s.mixed_mesh_parallel)
+
+
+class Paths(unittest.TestCase):
+    def test_coherent_path_gives_the_plain_image(self):
+        for make_scene in (s.mixed_mesh, s.disk_hexes):
+            scene = make_scene()
+            for method in ("bvh", "shared-bilinear-faces"):
+                with self.subTest(scene=scene.name, method=method):
+                    coherent, _ = s.render(scene, mapper(method, True))
+                    plain, _ = s.render(scene, mapper(method, False))
+                    d = np.abs(s.rgb_array(coherent) - s.rgb_array(plain)).max(axis=2)
+                    self.assertGreaterEqual(np.mean(d <= SAME_IMAGE_MAX), SAME_IMAGE_FRACTION)
+
+    def test_preprocessing_is_kept_between_renders(self):
+        scene = s.mixed_mesh()
+        m = mapper("shared-faces")
+        progress = []
+        m.AddObserver("ProgressEvent", lambda caller, event: progress.append(caller.GetProgress()))
+        _, win = s.render(scene, m)
+        self.assertGreater(len(progress), 0, "preparation reports progress")
+        progress.clear()
+        win.Render()
+        self.assertEqual(progress, [], "a second frame of the same grid and array prepares nothing")
+        scene.grid.GetPointData().GetArray("field").Modified()
+        win.Render()
+        self.assertIn("marcher:", m.GetMemoryReport())
+
+
+class BadInput(unittest.TestCase):
+    def render_error(self, grid, array="field", cell=False):
+        scene = s.mixed_mesh()
+        scene.grid = grid
+        scene.array = array
+        scene.cell_data = cell
+        m = mapper("bvh")
+        m.GlobalWarningDisplayOff()
+        s.render(scene, m)
+        return m.GetLastError()
+
+    def test_polyhedra_name_their_type(self):
+        grid = t.load("polyhedron2pieces.vtu")
+        grid.GetPointData().SetScalars(vtk.vtkFloatArray())  # replaced below
+        values = vtk.vtkFloatArray()
+        values.SetName("field")
+        values.SetNumberOfTuples(grid.GetNumberOfPoints())
+        values.Fill(1.0)
+        grid.GetPointData().AddArray(values)
+        self.assertIn("vtkPolyhedron", self.render_error(grid))
+
+    def test_missing_array(self):
+        self.assertIn("no scalars", self.render_error(t.procedural("mixed", Resolution=4), array="nope"))
+
+    def test_empty_grid(self):
+        self.assertIn("empty", self.render_error(vtk.vtkUnstructuredGrid()))
+
+
+if __name__ == "__main__":
+    unittest.main()
