@@ -1,0 +1,162 @@
+// rqv-bench-render: frames of the ray marcher on the procedural meshes, without VTK (so it runs on a bare
+// GPU machine too): one JSON object per method with the frame time of the coherent path (walk + shell
+// entries) and of the plain path (every sample located from scratch, as the paper's marcher does).
+//   rqv-bench-render --mesh tets|hexes|twisted|mixed|wedges --size N [--image 1024] [--methods a,b]
+//                    [--frames 3] [--step-cells 0.5] [--no-plain]
+#include "Data/Procedural/ProceduralMeshes.h"
+#include "Kernels/Scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace rqv;
+
+namespace
+{
+
+Mesh makeMesh(const std::string& kind, int n)
+{
+  namespace p = procedural;
+  if (kind == "tets")
+    return p::tetGrid(n, 0.2, 1);
+  if (kind == "hexes")
+    return p::hexGrid(n, n, n, 0.0, 0.2, 1);
+  if (kind == "twisted")
+    return p::hexGrid(n, n, n, 0.6, 0.1, 1);
+  if (kind == "mixed")
+    return p::mixedMesh(n);
+  if (kind == "wedges")
+    return p::wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
+  throw std::invalid_argument("unknown mesh " + kind);
+}
+
+// A perspective view of the unit cube from above a corner, 30 degrees vertical.
+RenderRequest frame(std::uint32_t size, double step)
+{
+  RenderRequest r;
+  r.width = r.height = size;
+  const double eye[3] = { 2.3, 1.7, 1.9 }, at[3] = { 0.5, 0.5, 0.5 }, up[3] = { 0, 0, 1 };
+  double f[3], right[3], u[3];
+  for (int a = 0; a < 3; ++a)
+    f[a] = at[a] - eye[a];
+  const double fl = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  for (double& v : f)
+    v /= fl;
+  right[0] = f[1] * up[2] - f[2] * up[1];
+  right[1] = f[2] * up[0] - f[0] * up[2];
+  right[2] = f[0] * up[1] - f[1] * up[0];
+  const double rl = std::sqrt(right[0] * right[0] + right[1] * right[1] + right[2] * right[2]);
+  for (double& v : right)
+    v /= rl;
+  u[0] = right[1] * f[2] - right[2] * f[1];
+  u[1] = right[2] * f[0] - right[0] * f[2];
+  u[2] = right[0] * f[1] - right[1] * f[0];
+  const double h = std::tan(15.0 * M_PI / 180.0);
+  for (int a = 0; a < 3; ++a)
+  {
+    r.eye[a] = eye[a];
+    r.pixelDx[a] = 2 * h / size * right[a];
+    r.pixelDy[a] = 2 * h / size * u[a];
+    r.pixel00[a] = eye[a] + f[a] - h * right[a] - h * u[a] + 0.5 * (r.pixelDx[a] + r.pixelDy[a]);
+  }
+  r.sampleDistance = step;
+  r.scalarMin = 0;
+  r.scalarMax = 1;
+  for (int i = 0; i < 64; ++i)
+  {
+    const float x = i / 63.0f;
+    const float opacity = x < 0.15f ? 0.0f : std::min(1.0f, (x - 0.15f) * 1.5f);
+    r.transfer.insert(r.transfer.end(),
+      { x, 0.3f + 0.5f * (1 - x), 1 - x, 1 - std::pow(1 - opacity, float(step / 0.1)) });
+  }
+  return r;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  std::string mesh = "mixed", methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
+  int size = 24, frames = 3;
+  std::uint32_t image = 1024;
+  double stepCells = 0.5;
+  bool plain = true;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto next = [&]() { return i + 1 < argc ? std::string(argv[++i]) : std::string(); };
+    if (a == "--mesh")
+      mesh = next();
+    else if (a == "--size")
+      size = std::stoi(next());
+    else if (a == "--image")
+      image = static_cast<std::uint32_t>(std::stoul(next()));
+    else if (a == "--methods")
+      methods = next();
+    else if (a == "--frames")
+      frames = std::stoi(next());
+    else if (a == "--step-cells")
+      stepCells = std::stod(next());
+    else if (a == "--no-plain")
+      plain = false;
+    else
+    {
+      std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
+                   " [--step-cells 0.5] [--no-plain]\n";
+      return 2;
+    }
+  }
+  try
+  {
+    Mesh m = makeMesh(mesh, size);
+    procedural::addPointField(m, procedural::smoothField);
+    auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
+    const double cellSize = 1.0 / size;
+    RenderRequest request = frame(image, stepCells * cellSize);
+    std::vector<std::uint32_t> pixels(std::size_t(image) * image);
+    std::stringstream list(methods);
+    std::string name;
+    while (std::getline(list, name, ','))
+    {
+      const Method method = parseMethod(name);
+      Scene scene(device, m);
+      auto timeFrames = [&](bool coherent) {
+        request.coherent = coherent;
+        const auto start = std::chrono::steady_clock::now();
+        scene.render(method, request, pixels.data()); // the first frame prepares
+        const double first = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        double best = 1e30;
+        for (int f = 0; f < frames; ++f)
+        {
+          scene.render(method, request, pixels.data());
+          best = std::min(best, scene.lastKernelSeconds());
+        }
+        return std::make_pair(first, best);
+      };
+      const auto coherent = timeFrames(true);
+      const auto plainTimes = plain ? timeFrames(false) : std::make_pair(0.0, 0.0);
+      double alpha = 0;
+      for (std::uint32_t p : pixels)
+        alpha += double(p >> 24) / 255.0;
+      std::printf("{\"mesh\": \"%s\", \"cells\": %zu, \"method\": \"%s\", \"device\": \"%s\", \"path\": \"%s\","
+                  " \"image\": %u, \"step\": %.5g, \"first_frame_s\": %.4f, \"coherent_frame_s\": %.4f,"
+                  " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"mean_alpha\": %.4f}\n",
+        mesh.c_str(), m.cellCount(), name.c_str(), device->info().describe().c_str(), rayPathName(device->rayPath()),
+        image, request.sampleDistance, coherent.first, coherent.second, plainTimes.second, 1.0 / coherent.second,
+        alpha / pixels.size());
+      std::fflush(stdout);
+    }
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "rqv-bench-render: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
