@@ -13,3 +13,5 @@ if (RQV_WITH_VTK)
     ENVIRONMENT "PYTHONPATH=${RQV_PYTHON_DIR};RQV_BUILD_DIR=${CMAKE_BINARY_DIR};RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_BENCH_CACHE=${CMAKE_CURRENT_BINARY_DIR}/bench-smoke/cache"
     LABELS "bench" TIMEOUT 120)
 endif ()
+add_executable(rqv-bench-render rqv-bench-render.cpp)
+target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
