@@ -92,6 +92,11 @@ const char* vtkUnstructuredGridVolumeRayQueryMapper::GetLastError()
   return this->Impl->LastError.c_str();
 }
 
+const char* vtkUnstructuredGridVolumeRayQueryMapper::GetWarnings()
+{
+  return this->Impl->Locator->GetWarnings();
+}
+
 const char* vtkUnstructuredGridVolumeRayQueryMapper::GetMemoryReport()
 {
   Internals& impl = *this->Impl;

@@ -100,6 +100,8 @@ public:
   const char* GetDeviceDescription();
   /** Why the last render drew nothing (empty when it drew). */
   const char* GetLastError();
+  /** Warnings of the grid's conversion (quadratic cells linearised, 2D cells ignored), one a line. */
+  const char* GetWarnings();
 
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
   void ReleaseGraphicsResources(vtkWindow*) override;

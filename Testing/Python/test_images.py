@@ -146,6 +146,36 @@ class BadInput(unittest.TestCase):
     def test_empty_grid(self):
         self.assertIn("empty", self.render_error(vtk.vtkUnstructuredGrid()))
 
+    def test_quadratic_cells_render_by_their_corners(self):
+        grid = t.load("kiefer_quadratic_tets.vtu")
+        array = grid.GetCellData().GetArrayName(0)
+        scene = s.Scene("quadratic", grid, array, True, s.can_cell_data().prop)
+        m = mapper("bvh")
+        m.GlobalWarningDisplayOff()
+        image, _ = s.render(scene, m)
+        self.assertEqual(m.GetLastError(), "")
+        self.assertIn("linear corners", m.GetWarnings())
+        self.assertGreater(s.rgb_array(image).max(), 0.0, "something was drawn")
+
+    def test_image_data_input_is_refused_without_a_crash(self):
+        image = vtk.vtkImageData()
+        image.SetDimensions(4, 4, 4)
+        m = mapper("bvh")
+        m.GlobalWarningDisplayOff()
+        out = vtk.vtkOutputWindow.GetInstance()
+        out.SetDisplayModeToNever() if hasattr(out, "SetDisplayModeToNever") else None
+        m.SetInputData(image)  # the pipeline refuses the type: VTK's usual error, no render
+        volume = vtk.vtkVolume()
+        volume.SetMapper(m)
+        ren = vtk.vtkRenderer()
+        ren.AddVolume(volume)
+        win = vtk.vtkRenderWindow()
+        win.SetOffScreenRendering(1)
+        win.SetSize(64, 64)
+        win.AddRenderer(ren)
+        win.Render()
+        self.assertIsNone(m.GetInput())
+
 
 if __name__ == "__main__":
     unittest.main()
