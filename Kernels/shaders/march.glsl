@@ -124,6 +124,18 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
   return -1;
 }
 
+// Along a ray, barycentric coordinates are affine in t: in a tetrahedron they advance by a constant per
+// step, so a tet that holds several samples costs one 3x3 solve, then four additions a sample.
+vec4 tetraStepChange(uint cell, vec3 stepVector)
+{
+  const uint first = cellFirstIndex(cell);
+  const vec3 v0 = meshVertex(cellPoint(first, 0));
+  const mat3 edges = mat3(meshVertex(cellPoint(first, 1)) - v0, meshVertex(cellPoint(first, 2)) - v0,
+    meshVertex(cellPoint(first, 3)) - v0);
+  const vec3 d = inverse(edges) * stepVector;
+  return vec4(-(d.x + d.y + d.z), d);
+}
+
 vec4 transferFunction(RenderFrameBuffer frame, float scalar)
 {
   const float x = clamp((scalar - frame.f.scalarMin) * frame.f.scalarScale, 0.0, float(frame.f.entries - 1u));
@@ -168,6 +180,8 @@ void main()
   // Sample k sits at first + k * step, the same positions whichever path is taken.
   const float first = enter + hashUnit(index * 747796405u + frame.f.seed) * step;
   int cell = -1;
+  int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
+  vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0);
   vec3 previousPc = vec3(0.5);
   float k = 0.0;
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
@@ -195,10 +209,38 @@ void main()
 #endif
     const float t = first + k * step;
     const vec3 p = origin + t * direction;
-    vec3 pc;
-    int found = walking ? walk(frame, cell, previousPc, p, pc) : -1;
+    vec3 pc = vec3(0.0);
+    int found = -1;
+    if (walking && HAS_TETRA && tetraCell >= 0 && tetraCell == cell)
+    {
+      lambda += lambdaStep;
+      if (min(min(lambda.x, lambda.y), min(lambda.z, lambda.w)) >= -RQV_INSIDE_TOLERANCE)
+      {
+        found = cell;
+        pc = lambda.yzw;
+      }
+      else
+      {
+        // Out across the face opposite the most negative coordinate (faces 1, 2, 0, 3 face vertices 0-3).
+        uint face = 1u;
+        float least = lambda.x;
+        if (lambda.y < least) { least = lambda.y; face = 2u; }
+        if (lambda.z < least) { least = lambda.z; face = 0u; }
+        if (lambda.w < least) { face = 3u; }
+        cell = frame.f.neighbours.v[uint(cell) * frame.f.neighbourStride + face];
+        tetraCell = -1;
+      }
+    }
+    if (found < 0 && walking)
+      found = walk(frame, cell, previousPc, p, pc);
     if (found < 0)
       found = locate(p, index * 4096u + uint(k), pc);
+    if (walking && HAS_TETRA && found >= 0 && found != tetraCell && cellPointCount(uint(found)) == 4)
+    {
+      tetraCell = found;
+      lambda = vec4(1.0 - pc.x - pc.y - pc.z, pc);
+      lambdaStep = tetraStepChange(uint(found), step * direction);
+    }
     if (found >= 0)
     {
       const float scalar = sampleScalar(uint(found), pc);
@@ -211,6 +253,8 @@ void main()
     }
     else if (shell)
       findEntry = true; // out of the mesh: one ray to where it enters again
+    if (found < 0)
+      tetraCell = -1;
     cell = found;
     previousPc = pc;
     k += 1.0;
