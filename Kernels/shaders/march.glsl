@@ -181,7 +181,7 @@ void main()
   const float first = enter + hashUnit(index * 747796405u + frame.f.seed) * step;
   int cell = -1;
   int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
-  vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0);
+  vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0), tetraScalars = vec4(0.0);
   vec3 previousPc = vec3(0.5);
   float k = 0.0;
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
@@ -211,6 +211,7 @@ void main()
     const vec3 p = origin + t * direction;
     vec3 pc = vec3(0.0);
     int found = -1;
+    bool cachedScalar = false;
     if (walking && HAS_TETRA && tetraCell >= 0 && tetraCell == cell)
     {
       lambda += lambdaStep;
@@ -218,6 +219,7 @@ void main()
       {
         found = cell;
         pc = lambda.yzw;
+        cachedScalar = true;
       }
       else
       {
@@ -240,10 +242,16 @@ void main()
       tetraCell = found;
       lambda = vec4(1.0 - pc.x - pc.y - pc.z, pc);
       lambdaStep = tetraStepChange(uint(found), step * direction);
+      // The tet's four point scalars (or its one cell scalar), kept while the ray stays in it.
+      const uint first = cellFirstIndex(uint(found));
+      tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
+        params.scalars.v[cellPoint(first, 1)], params.scalars.v[cellPoint(first, 2)], params.scalars.v[cellPoint(first, 3)]);
+      cachedScalar = true;
     }
     if (found >= 0)
     {
-      const float scalar = sampleScalar(uint(found), pc);
+      const float scalar = cachedScalar ? (CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars))
+                                        : sampleScalar(uint(found), pc);
       if (!isnan(scalar))
       {
         const vec4 c = transferFunction(frame, scalar);
