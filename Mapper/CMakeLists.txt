@@ -1,7 +1,8 @@
 # Mapper/: the VTK module (ParaView 5.11's VTK), Python-wrapped as the package `rayqueryvolume`.
 set(classes
   vtkRayQueryLocator
-  vtkRayQueryMeshSource)
+  vtkRayQueryMeshSource
+  vtkRayQueryProbeFilter)
 set(private_sources
   vtkRayQueryMeshConversion.cxx)
 set(private_headers

@@ -15,6 +15,7 @@ endfunction ()
 
 rqv_add_python_test(test_real_meshes)
 rqv_add_python_test(test_bad_input)
+rqv_add_python_test(test_probe_filter)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
 add_test(NAME cli.no_vulkan_device
