@@ -2,7 +2,8 @@
 set(classes
   vtkRayQueryLocator
   vtkRayQueryMeshSource
-  vtkRayQueryProbeFilter)
+  vtkRayQueryProbeFilter
+  vtkUnstructuredGridVolumeRayQueryMapper)
 set(private_sources
   vtkRayQueryMeshConversion.cxx)
 set(private_headers

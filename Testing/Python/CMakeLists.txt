@@ -15,6 +15,7 @@ endfunction ()
 
 rqv_add_python_test(test_real_meshes)
 rqv_add_python_test(test_bad_input)
+rqv_add_python_test(test_images LABELS rendering)
 rqv_add_python_test(test_probe_filter)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
@@ -30,5 +31,16 @@ add_test(NAME cli.query_disk_out_ref
 set_tests_properties(cli.query_disk_out_ref PROPERTIES
   ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
   PASS_REGULAR_EXPRESSION "0 0 0 [0-9]+ [0-9.]+\n100 0 0 -1 -inf")
-add_test(NAME demo.runs COMMAND $<TARGET_FILE:rqv-demo> 12 20000)
-set_tests_properties(demo.runs PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp")
+add_test(NAME demo.runs COMMAND $<TARGET_FILE:rqv-demo> --output ${CMAKE_CURRENT_BINARY_DIR}/demo-smoke.png
+  --size 256 --resolution 8 --points 20000)
+set_tests_properties(demo.runs PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "rendered .*demo-smoke.png.*points where a method picked another cell than bvh: [0-9]+ of 20000")
+
+# The ray-tracing-pipeline path (what a GPU without ray queries runs), forced on lavapipe: the marcher's
+# ray-generation shaders must give the images the compute path gives.
+add_test(NAME python.test_images_pipeline_path
+  COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_images.VtkScene test_images.OwnBaselines.test_mixed_mesh_every_method
+  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+set_tests_properties(python.test_images_pipeline_path PROPERTIES
+  ENVIRONMENT "${_rqv_python_env};RQV_DISPATCH=pipeline" LABELS "python;rendering")
+
