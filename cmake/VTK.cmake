@@ -40,4 +40,18 @@ file(WRITE "${RQV_PYTHON_DIR}/rayqueryvolume/__init__.py"
   "from .vtkRayQueryVolume import *  # noqa: F401,F403\n")
 
 add_subdirectory(Mapper/Tools)
-add_subdirectory(Plugin)
+# The ParaView plugin: Plugin/paraview.plugin, built in Plugin/ (paraview_add_plugin), as in ParaView's
+# Examples/Plugins/Representation. The library lands in lib/paraview-5.11/plugins/RayQueryVolumePlugin/.
+paraview_plugin_scan(
+  PLUGIN_FILES "${PROJECT_SOURCE_DIR}/Plugin/paraview.plugin"
+  PROVIDES_PLUGINS rqv_paraview_plugins
+  ENABLE_BY_DEFAULT ON
+  HIDE_PLUGINS_FROM_CACHE ON)
+paraview_plugin_build(
+  PLUGINS ${rqv_paraview_plugins}
+  HEADERS_DESTINATION include
+  RUNTIME_DESTINATION bin
+  LIBRARY_DESTINATION lib
+  LIBRARY_SUBDIRECTORY "paraview-5.11/plugins"
+  INSTALL_HEADERS OFF
+  DISABLE_XML_DOCUMENTATION ON)

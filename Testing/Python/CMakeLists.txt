@@ -44,3 +44,34 @@ add_test(NAME python.test_images_pipeline_path
 set_tests_properties(python.test_images_pipeline_path PROPERTIES
   ENVIRONMENT "${_rqv_python_env};RQV_DISPATCH=pipeline" LABELS "python;rendering")
 
+# The ParaView plugin: pvpython / pvbatch load it from RQV_PARAVIEW_PLUGIN and render offscreen on the X display
+# ctest inherits (./rqv test starts Xvfb). LD_PRELOAD: Plugin/rqv_expat_reparse_fix.c, where the build made it
+# (as ./rqv pvpython does; the MPI test passes it to the ranks itself).
+if (TARGET RayQueryVolumePlugin)
+  find_program(RQV_PVPYTHON pvpython HINTS /usr/bin)
+  find_program(RQV_PVBATCH pvbatch HINTS /usr/bin)
+  find_program(RQV_MPIEXEC NAMES mpirun mpiexec HINTS /usr/bin)
+  set(_rqv_paraview_preload "")
+  if (TARGET rqv_expat_reparse_fix)
+    set(_rqv_paraview_preload "$<TARGET_FILE:rqv_expat_reparse_fix>")
+  endif ()
+  set(_rqv_paraview_env ${_rqv_python_env} "RQV_PARAVIEW_PLUGIN=$<TARGET_FILE:RayQueryVolumePlugin>")
+  foreach (_rqv_test IN ITEMS plugin probe)
+    add_test(NAME paraview.${_rqv_test}
+      COMMAND "${RQV_PVPYTHON}" --force-offscreen-rendering "${CMAKE_CURRENT_SOURCE_DIR}/test_paraview_${_rqv_test}.py"
+      WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+    set_tests_properties(paraview.${_rqv_test} PROPERTIES
+      ENVIRONMENT "${_rqv_paraview_env};LD_PRELOAD=${_rqv_paraview_preload}"
+      LABELS "python;paraview;rendering")
+  endforeach ()
+  set_tests_properties(paraview.probe PROPERTIES LABELS "python;paraview")
+  if (RQV_PVBATCH AND RQV_MPIEXEC)
+    add_test(NAME paraview.mpi
+      COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_paraview_mpi
+      WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+    set_tests_properties(paraview.mpi PROPERTIES
+      ENVIRONMENT "${_rqv_paraview_env};RQV_PVBATCH=${RQV_PVBATCH};RQV_MPIEXEC=${RQV_MPIEXEC};RQV_PARAVIEW_PRELOAD=${_rqv_paraview_preload}"
+      PROCESSORS 2
+      LABELS "python;paraview;rendering;mpi")
+  endif ()
+endif ()

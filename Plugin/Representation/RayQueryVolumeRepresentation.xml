@@ -1,0 +1,92 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="representations">
+    <!-- Everything of ParaView's unstructured-grid volume representation (colour and opacity maps,
+         scalar choice, unit distance, block selection, ordered compositing in parallel), with our
+         subclass as the VTK object and two properties of the ray-query mapper. -->
+    <RepresentationProxy name="RayQueryVolumeRepresentation"
+      class="vtkRayQueryVolumeRepresentation"
+      processes="client|renderserver|dataserver"
+      base_proxygroup="representations"
+      base_proxyname="UnstructuredGridVolumeRepresentation">
+      <Documentation short_help="Volume rendering of mixed-cell unstructured grids by ray queries.">
+        Volume rendering of unstructured grids with tetrahedra, pyramids, wedges and hexahedra as
+        they are (no tetrahedralisation), by vtkUnstructuredGridVolumeRayQueryMapper: point location
+        by Vulkan ray queries (Morrical et al., TVCG 2020).
+      </Documentation>
+
+      <!-- The mapper list of the base proxy is filled by its SI class with ParaView's four mappers;
+           the subclass registers ours as "Ray Query". Redefining an inherited property needs
+           override="1". Hidden: this representation is the ray-query one. -->
+      <StringVectorProperty name="SelectMapper"
+        command="SetActiveVolumeMapper"
+        number_of_elements="1"
+        default_values="Ray Query"
+        override="1"
+        panel_visibility="never">
+        <StringListDomain name="list">
+          <String value="Ray Query" />
+        </StringListDomain>
+        <Documentation>The volume mapper: the ray-query mapper.</Documentation>
+      </StringVectorProperty>
+
+      <StringVectorProperty name="Method"
+        command="SetMethod"
+        number_of_elements="1"
+        default_values="auto">
+        <StringListDomain name="list">
+          <String value="auto" />
+          <String value="bvh" />
+          <String value="rt-bvh" />
+          <String value="rep-faces" />
+          <String value="shared-faces" />
+          <String value="shared-bilinear-faces" />
+        </StringListDomain>
+        <Documentation>
+          Point-location method: bvh (software BVH over cell boxes), rt-bvh (acceleration structure
+          over cell boxes), rep-faces, shared-faces, shared-bilinear-faces (cell faces traced by
+          rays); auto picks one from the mesh and the Vulkan device.
+        </Documentation>
+      </StringVectorProperty>
+
+      <DoubleVectorProperty name="SampleDistance"
+        command="SetSampleDistance"
+        number_of_elements="1"
+        default_values="0">
+        <DoubleRangeDomain name="range" min="0" />
+        <Documentation>
+          Distance between samples along a ray, in world units; 0: half the mean cell size.
+        </Documentation>
+      </DoubleVectorProperty>
+    </RepresentationProxy>
+
+    <!-- "Ray Query Volume" in the representation list of unstructured grids, as Surface LIC adds
+         "Surface LIC": a sub-representation whose common properties follow the surface and volume
+         representations' (colouring, colour and opacity maps, unit distance, ...). -->
+    <Extension name="UnstructuredGridRepresentation">
+      <RepresentationType subproxy="RayQueryVolumeRepresentation" text="Ray Query Volume" />
+      <SubProxy>
+        <Proxy name="RayQueryVolumeRepresentation"
+          proxygroup="representations" proxyname="RayQueryVolumeRepresentation" />
+        <ShareProperties subproxy="SurfaceRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+        </ShareProperties>
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="SelectMapper" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Ray Query Volume">
+            <Property name="Method" />
+            <Property name="SampleDistance" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                property="Representation" value="Ray Query Volume" />
+            </Hints>
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>

@@ -1,0 +1,201 @@
+#include "vtkRayQueryVolumeRepresentation.h"
+
+#include "vtkAlgorithmOutput.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkCompositeDataSet.h"
+#include "vtkDataObject.h"
+#include "vtkExtractBlockUsingDataAssembly.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMath.h"
+#include "vtkMergeBlocks.h"
+#include "vtkObjectFactory.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPVRenderView.h"
+#include "vtkScalarsToColors.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkUnstructuredGridVolumeRayQueryMapper.h"
+#include "vtkVolumeProperty.h"
+#include "vtkVolumeRepresentationPreprocessor.h"
+
+vtkStandardNewMacro(vtkRayQueryVolumeRepresentation);
+
+vtkRayQueryVolumeRepresentation::vtkRayQueryVolumeRepresentation()
+{
+  this->AddVolumeMapper(GetRayQueryMapperName(), this->RayQueryMapper);
+  this->SetActiveVolumeMapper(GetRayQueryMapperName());
+  // The whole hierarchy until the BlockSelectors property says otherwise (its default is "/" too).
+  this->BlockExtractor->AddSelector("/");
+}
+
+vtkRayQueryVolumeRepresentation::~vtkRayQueryVolumeRepresentation() = default;
+
+bool vtkRayQueryVolumeRepresentation::UsingRayQueryMapper()
+{
+  return this->GetActiveVolumeMapper() == this->RayQueryMapper.GetPointer();
+}
+
+void vtkRayQueryVolumeRepresentation::SetMethod(const char* method)
+{
+  // Rendering only: the next render uses it (the mapper keeps what it has prepared per method).
+  this->RayQueryMapper->SetMethod(method);
+}
+
+const char* vtkRayQueryVolumeRepresentation::GetMethod()
+{
+  return this->RayQueryMapper->GetMethod();
+}
+
+void vtkRayQueryVolumeRepresentation::SetSampleDistance(double distance)
+{
+  this->RayQueryMapper->SetSampleDistance(distance);
+}
+
+double vtkRayQueryVolumeRepresentation::GetSampleDistance()
+{
+  return this->RayQueryMapper->GetSampleDistance();
+}
+
+void vtkRayQueryVolumeRepresentation::SetActiveAssembly(const char* name)
+{
+  this->BlockExtractor->SetAssemblyName(name);
+  this->Superclass::SetActiveAssembly(name); // marks the representation modified
+}
+
+void vtkRayQueryVolumeRepresentation::AddBlockSelector(const char* selector)
+{
+  this->BlockExtractor->AddSelector(selector);
+  this->Superclass::AddBlockSelector(selector);
+}
+
+void vtkRayQueryVolumeRepresentation::RemoveAllBlockSelectors()
+{
+  this->BlockExtractor->ClearSelectors();
+  this->Superclass::RemoveAllBlockSelectors();
+}
+
+bool vtkRayQueryVolumeRepresentation::PrepareMixedGrid(vtkDataObject* input, vtkUnstructuredGrid* output)
+{
+  output->Initialize();
+  if (!input)
+  {
+    return true;
+  }
+  vtkSmartPointer<vtkDataObject> data = input;
+  if (auto composite = vtkCompositeDataSet::SafeDownCast(input))
+  {
+    this->BlockExtractor->SetInputData(composite);
+    this->BlockExtractor->Update();
+    this->BlockExtractor->SetInputData(nullptr);
+    // One grid for the mapper, as the superclass makes it: blocks appended, points not merged (coincident
+    // points may carry different values, e.g. across a material interface). Rays that leave one block
+    // find the next by a point query, so the picture does not depend on it.
+    vtkNew<vtkMergeBlocks> merge;
+    merge->SetInputData(this->BlockExtractor->GetOutputDataObject(0));
+    merge->SetMergePoints(false);
+    merge->Update();
+    data = merge->GetOutputDataObject(0);
+  }
+  if (auto grid = vtkUnstructuredGrid::SafeDownCast(data))
+  {
+    output->ShallowCopy(grid);
+    output->RemoveGhostCells(); // a ghost cell is drawn by the rank that owns it
+    return true;
+  }
+  if (data && vtkDataSet::SafeDownCast(data) && vtkDataSet::SafeDownCast(data)->GetNumberOfCells() == 0)
+  {
+    return true; // e.g. an empty composite dataset: nothing to draw
+  }
+  vtkErrorMacro("Ray Query Volume renders unstructured grids (or composite datasets of them), not "
+    << (data ? data->GetClassName() : "nothing"));
+  return false;
+}
+
+int vtkRayQueryVolumeRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  if (!this->UsingRayQueryMapper())
+  {
+    // ParaView's tetrahedra-only mappers: the superclass tetrahedralises, as they need.
+    return this->Superclass::RequestData(request, inputVector, outputVector);
+  }
+
+  vtkMath::UninitializeBounds(this->DataBounds);
+  vtkNew<vtkUnstructuredGrid> grid;
+  if (inputVector[0]->GetNumberOfInformationObjects() == 1)
+  {
+    if (!this->PrepareMixedGrid(vtkDataObject::GetData(inputVector[0], 0), grid))
+    {
+      return 0;
+    }
+    if (grid->GetNumberOfCells() > 0)
+    {
+      grid->GetBounds(this->DataBounds);
+    }
+    if (this->UseSeparateOpacityArray)
+    {
+      this->AppendOpacityComponent(grid);
+    }
+  }
+
+  // The superclass's view requests read the prepared data from the preprocessor's output (SetPiece in
+  // REQUEST_UPDATE): put the mixed grid there. The preprocessor itself does not run on this path.
+  vtkUnstructuredGrid* prepared = vtkUnstructuredGrid::SafeDownCast(this->Preprocessor->GetOutputDataObject(0));
+  if (!prepared)
+  {
+    vtkErrorMacro("the volume representation's preprocessor has no unstructured-grid output");
+    return 0;
+  }
+  prepared->ShallowCopy(grid);
+
+  // Skip vtkUnstructuredGridVolumeRepresentation::RequestData (it would tetrahedralise).
+  return this->vtkVolumeRepresentation::RequestData(request, inputVector, outputVector);
+}
+
+int vtkRayQueryVolumeRepresentation::ProcessViewRequest(
+  vtkInformationRequestKey* request_type, vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  if (!this->Superclass::ProcessViewRequest(request_type, inInfo, outInfo))
+  {
+    return 0;
+  }
+  if (request_type == vtkPVView::REQUEST_RENDER() && this->UsingRayQueryMapper())
+  {
+    // A rank whose piece has no cells (in parallel, or an empty selection) draws nothing, rather than
+    // asking the mapper, which reports an empty grid as an error.
+    vtkAlgorithmOutput* producer = vtkPVRenderView::GetPieceProducer(inInfo, this);
+    auto grid =
+      producer ? vtkUnstructuredGrid::SafeDownCast(producer->GetProducer()->GetOutputDataObject(producer->GetIndex()))
+               : nullptr;
+    if (!grid || grid->GetNumberOfCells() == 0)
+    {
+      this->Actor->SetMapper(nullptr);
+    }
+  }
+  return 1;
+}
+
+void vtkRayQueryVolumeRepresentation::UpdateMapperParameters()
+{
+  this->Superclass::UpdateMapperParameters();
+  if (!this->UsingRayQueryMapper())
+  {
+    return;
+  }
+  // The superclass passes the colour map's vector mode only to ParaView's own mappers: a map by one
+  // component of a vector array renders that component, a map by magnitude the magnitude.
+  int component = -1;
+  vtkColorTransferFunction* lut = this->Property->GetRGBTransferFunction(0);
+  if (lut && this->Property->GetIndependentComponents() && lut->GetVectorMode() == vtkScalarsToColors::COMPONENT)
+  {
+    component = lut->GetVectorComponent();
+  }
+  this->RayQueryMapper->SetVectorComponent(component);
+}
+
+void vtkRayQueryVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "RayQueryMapper:\n";
+  this->RayQueryMapper->PrintSelf(os, indent.GetNextIndent());
+}

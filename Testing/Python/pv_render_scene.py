@@ -1,0 +1,46 @@
+"""pvbatch script: renders one of rqv_scenes' scenes with the "Ray Query Volume" representation, serial or on
+several ranks, and prints what each part of the run saw as one JSON line. Used by test_paraview_mpi.py.
+
+    [mpirun -np N] pvbatch --force-offscreen-rendering pv_render_scene.py SCENE OUT.png [--redistribute]
+
+With --redistribute the data is distributed over the ranks first (RedistributeDataSet: each rank then holds
+a spatial part of the mesh), so what reaches the representation is a distributed mesh; the render view then
+redistributes it again for ordered compositing and composites the ranks' images in visibility order.
+The script runs on rank 0 (pvbatch's default); the other ranks serve its proxies.
+"""
+import json
+import sys
+import tempfile
+
+import rayqueryvolume  # noqa: F401  (the mapper then reaches Python with its own class)
+from paraview import servermanager as sm
+from paraview import simple
+
+import rqv_paraview as pv
+
+
+def main():
+    name, out = sys.argv[1], sys.argv[2]
+    redistribute = "--redistribute" in sys.argv[3:]
+    pv.load_plugin()
+    pm = sm.vtkProcessModule.GetProcessModule()
+    ranks = pm.GetNumberOfLocalPartitions()
+    sc = pv.scene(name)
+    with tempfile.TemporaryDirectory(prefix="rqv-pvbatch-") as tmp:
+        source = pv.open_scene_data(sc, tmp)
+        if redistribute:
+            source = simple.RedistributeDataSet(Input=source)
+        view, display = pv.show_scene(sc, source)
+        pv.save(view, sc, out)
+        mapper = pv.mapper_of(display)
+        local = mapper.GetInput()
+        info = {
+            "ranks": ranks,
+            "cells": source.GetDataInformation().GetNumberOfCells(),  # over all ranks
+            "rank0_cells": local.GetNumberOfCells() if local else 0,  # what rank 0's mapper rendered
+            "error": mapper.GetLastError(),
+        }
+        print("RQV-RESULT " + json.dumps(info), flush=True)
+
+
+main()  # pvbatch: let the script end (no sys.exit), so that ParaView finalizes before the process exits
