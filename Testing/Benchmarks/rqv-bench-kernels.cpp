@@ -144,6 +144,7 @@ int main(int argc, char** argv)
       return 2;
     }
   }
+  int failures = 0;
   try
   {
     auto t0 = std::chrono::steady_clock::now();
@@ -190,46 +191,60 @@ int main(int argc, char** argv)
     while (std::getline(list, name, ','))
     {
       const Method method = parseMethod(name);
-      t0 = std::chrono::steady_clock::now();
-      Scene scene(device, m, build);
-      scene.setGenericKernels(generic);
-      const double sceneSeconds = seconds(t0);
-      t0 = std::chrono::steady_clock::now();
-      scene.prepare(method, Output::Scalar);
-      const double prepareSeconds = seconds(t0);
-      const MemoryReport memory = scene.memory(method, Output::CellId);
-      std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
-      std::vector<float> values(cells.size());
-      auto best = [&](const std::vector<double>& points, bool scalar) {
-        if (!runQueries)
-          return 0.0;
-        double fastest = 1e30;
-        const std::size_t n = std::min(points.size() / 3, queries);
-        for (int r = 0; r < repeat; ++r)
-        {
-          if (scalar)
-            scene.sample(method, points.data(), n, values.data());
-          else
-            scene.locate(method, points.data(), n, cells.data());
-          fastest = std::min(fastest, scene.lastKernelSeconds());
-        }
-        return double(n) / fastest;
-      };
-      const double uniformIds = best(uniform, false), uniformScalars = best(uniform, true);
-      const double randomIds = best(random, false), randomScalars = best(random, true);
-      std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                  " \"presplit\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
-                  " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
-                  " \"faces\": %zu, \"nonplanar_quads\": %zu,"
-                  " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
-                  " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g, \"queries\": %zu%s}\n",
-        jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
-        jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-        build.presplit ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
-        static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
-        memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
-        scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, queries, extra.c_str());
-      std::fflush(stdout);
+      // A method that refuses the mesh (an over-shared face, say) prints a row with "error" and the others
+      // still run; the exit status is then 3.
+      try
+      {
+        t0 = std::chrono::steady_clock::now();
+        Scene scene(device, m, build);
+        scene.setGenericKernels(generic);
+        const double sceneSeconds = seconds(t0);
+        t0 = std::chrono::steady_clock::now();
+        scene.prepare(method, Output::Scalar);
+        const double prepareSeconds = seconds(t0);
+        const MemoryReport memory = scene.memory(method, Output::CellId);
+        std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
+        std::vector<float> values(cells.size());
+        auto best = [&](const std::vector<double>& points, bool scalar) {
+          if (!runQueries)
+            return 0.0;
+          double fastest = 1e30;
+          const std::size_t n = std::min(points.size() / 3, queries);
+          for (int r = 0; r < repeat; ++r)
+          {
+            if (scalar)
+              scene.sample(method, points.data(), n, values.data());
+            else
+              scene.locate(method, points.data(), n, cells.data());
+            fastest = std::min(fastest, scene.lastKernelSeconds());
+          }
+          return double(n) / fastest;
+        };
+        const double uniformIds = best(uniform, false), uniformScalars = best(uniform, true);
+        const double randomIds = best(random, false), randomScalars = best(random, true);
+        std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
+                    " \"presplit\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
+                    " \"faces\": %zu, \"nonplanar_quads\": %zu,"
+                    " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
+                    " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g, \"queries\": %zu%s}\n",
+          jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
+          jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
+          build.presplit ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
+          memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
+          scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, queries, extra.c_str());
+        std::fflush(stdout);
+      }
+      catch (const std::exception& e)
+      {
+        std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"error\": %s}\n",
+          jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
+          jsonString(e.what()).c_str());
+        std::fflush(stdout);
+        std::cerr << "rqv-bench-kernels: " << name << ": " << e.what() << "\n";
+        failures++;
+      }
     }
   }
   catch (const std::exception& e)
@@ -237,5 +252,5 @@ int main(int argc, char** argv)
     std::cerr << "rqv-bench-kernels: " << e.what() << "\n";
     return 1;
   }
-  return 0;
+  return failures ? 3 : 0;
 }

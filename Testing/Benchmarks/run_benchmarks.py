@@ -51,6 +51,7 @@ METHODS = ["bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"
 PROCEDURAL = {  # name -> (rqv-bench-kernels --mesh, --size, vtkRayQueryMeshSource shape and options)
     "proc-tets": ("tets", 55, "tet-grid", {"Resolution": 55, "Jitter": 0.2}),
     "proc-twisted-hexes": ("twisted", 100, "hex-grid", {"Resolution": 100, "Twist": 0.6, "Jitter": 0.1}),
+    "proc-mixed": ("mixed", 55, "mixed", {"Resolution": 55}),  # about 1 M cells, conforming, with pyramids
 }
 QUICK_PROCEDURAL = {
     "proc-tets": ("tets", 8, "tet-grid", {"Resolution": 8, "Jitter": 0.2}),
@@ -93,14 +94,36 @@ def tool_path():
     return os.path.join(meshes.build_dir(), "bin", "rqv-bench-kernels")
 
 
-def run_tool(args, timeout=3600):
+REFUSED = []  # (dataset, method, message): methods that refused a mesh
+
+
+def run_tool(args, timeout=3600, dataset=None):
+    """rqv-bench-kernels' JSON rows. A method that fails (an over-shared face, say) is run again alone, so
+    one refusal does not lose the others; its message goes to REFUSED (rows with "error" never come back)."""
     cmd = [tool_path()] + args
     env = dict(os.environ, XDG_RUNTIME_DIR=os.environ.get("XDG_RUNTIME_DIR", "/tmp"))
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     rows = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
     if p.returncode != 0:
         log("rqv-bench-kernels failed:", " ".join(cmd), p.stderr.strip()[-2000:])
-    return rows, p.stderr
+        i = args.index("--methods")
+        asked = args[i + 1].split(",")
+        done = {r["method"] for r in rows}
+        for m in asked:
+            if m in done:
+                continue
+            one = args[:i + 1] + [m] + args[i + 2:]
+            q = subprocess.run([tool_path()] + one, capture_output=True, text=True, timeout=timeout, env=env)
+            got = [json.loads(l) for l in q.stdout.splitlines() if l.startswith("{")]
+            rows += got
+            if q.returncode != 0 and not got:
+                msg = (q.stderr.strip().splitlines() or ["failed"])[-1].replace("rqv-bench-kernels: ", "")
+                rows.append({"method": m, "error": msg})
+    ok = [r for r in rows if "error" not in r]
+    for r in rows:
+        if "error" in r and dataset and (dataset, r["method"], r["error"]) not in REFUSED:
+            REFUSED.append((dataset, r["method"], r["error"]))
+    return ok, p.stderr
 
 
 def read_points(path):
@@ -479,8 +502,11 @@ def stamp(ctx):
             (ctx["machine"], ctx["device"], ctx["date"], ctx["command"]))
 
 
-def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, plots_rel):
+def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, plots_rel,
+                 refused=()):
     s = {}
+    refused_lines = ["", "Refused (the method declined the mesh; no numbers): " + "; ".join(
+        "%s on %s: %s" % (m, d, e) for d, m, e in refused) + "."] if refused else []
     s["machine"] = "\n".join([
         "## How these were measured", "",
         stamp(ctx), "",
@@ -490,14 +516,16 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "dumps them), best of 1 run, under VTK's Sequential and STDThread SMP backends. Generated meshes come from "
         "gmsh %s at benchmark time (cached in the build folder, never committed); the generation seconds are in "
         "the datasets table. Plots: [`%s`](%s)." % (ctx["repeat"], ctx.get("gmsh", "?"), plots_rel, plots_rel),
-    ])
+    ] + [""] + ["**Note:** " + n for n in ctx.get("notes", [])])
     # datasets
     drows = []
     for d in ctx["datasets"]:
         drows.append([d["name"], d["kind"], "{:,}".format(d["cells"]), d.get("types", ""), d.get("nonplanar", "–"),
-                      "%.1f" % d["generate_s"] if d.get("generate_s") else "–", d["note"]])
+                      "%.1f" % d["generate_s"] if d.get("generate_s") else "–",
+                      "%.1f" % d["load1"] if d.get("load1") is not None else "–", d["note"]])
     s["datasets"] = "\n".join(["## Datasets", "", stamp(ctx), "",
-                               table(["dataset", "source", "cells", "types", "non-planar quads", "generated (s)", "note"], drows)])
+                               table(["dataset", "source", "cells", "types", "non-planar quads", "generated (s)",
+                                      "load after (1 min avg, 2 cores)", "note"], drows)])
     # queries (Tables 2 and 3)
     qrows = []
     for r in kernel_rows:
@@ -535,7 +563,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "random points (the VTK layer), *missed*: points inside a cell that came back outside." % ctx["error_points"], "",
         goal_line, "",
         table(["dataset", "cells", "method", "uniform ids", "uniform scalars", "random ids", "random scalars",
-               "vs probe", "sample error", "missed"], qrows), "",
+               "vs probe", "sample error", "missed"], qrows)] + refused_lines + ["",
         "vtkProbeFilter + vtkStaticCellLocator (probe wall time, locator prebuilt):", "",
         table(["dataset", "SMP backend", "uniform", "random", "locator build (s)"], prow), "",
         "![random queries](%s/queries.png)" % plots_rel,
@@ -555,7 +583,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "with the default pre-splitting (one BLAS per 2^20 primitives under one TLAS) and without it (one BLAS). "
         "Faces: replicated faces for rep-faces, unique faces for the shared-face methods.", "",
         table(["dataset", "method", "faces", "non-planar quads", "final MiB", "peak MiB", "B/cell",
-               "final MiB, no pre-split", "peak MiB, no pre-split"], mrows), "",
+               "final MiB, no pre-split", "peak MiB, no pre-split"], mrows)] + refused_lines + ["",
         "![memory](%s/memory.png)" % plots_rel,
     ])
     prows = []
@@ -636,6 +664,25 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
 
 # ---------------------------------------------------------------- main
 
+def merge_results(parts):
+    """results.json contents merged: each later part's datasets replace the earlier parts' rows of the same name."""
+    out = json.loads(json.dumps(parts[0]))
+    for part in parts[1:]:
+        names = {d["name"] for d in part["context"]["datasets"]}
+        frame_names = {f["dataset"] for f in part["frames"]}
+        for key in ("kernels", "no_presplit", "generic"):
+            out[key] = [r for r in out[key] if r["dataset"] not in names] + part[key]
+        out["refused"] = [r for r in out.get("refused", []) if r[0] not in names] + part.get("refused", [])
+        for key in ("probe", "sample_errors"):
+            out[key] = {k: v for k, v in out[key].items() if k not in names} | part[key]
+        out["frames"] = [f for f in out["frames"] if f["dataset"] not in frame_names] + part["frames"]
+        ctx = out["context"]
+        ctx["datasets"] = [d for d in ctx["datasets"] if d["name"] not in names] + part["context"]["datasets"]
+        ctx["command"] += "`, then `" + part["context"]["command"]
+        ctx["notes"] = ctx.get("notes", []) + part["context"].get("notes", [])
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smoke run: tiny procedural meshes, tiny frames")
@@ -661,6 +708,10 @@ def main():
     ap.add_argument("--error-points", type=int, default=100000)
     ap.add_argument("--generic-datasets", default="gmsh-tet-part,gmsh-warped-hex,gmsh-mixed",
                     help="datasets (name prefixes) for specialised vs generic")
+    ap.add_argument("--note", action="append", default=[], help="a line for the report's first section")
+    ap.add_argument("--report-only", metavar="RESULTS_JSON", nargs="+",
+                    help="rewrite BENCHMARKS.md and the summary plots from results.json files (merged in order; "
+                         "a later file's dataset replaces an earlier one's), measuring nothing")
     ap.add_argument("--probe-worker", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.probe_worker:
@@ -674,6 +725,21 @@ def main():
     plots = os.path.join(out, "docs", "benchmarks")
     os.makedirs(plots, exist_ok=True)
     md_path = os.path.join(out, "BENCHMARKS.md")
+    if args.report_only:
+        res = merge_results([json.load(open(p)) for p in args.report_only])
+        ctx = res["context"]
+        ctx["notes"] = ctx.get("notes", []) + args.note
+        kernel_rows = res["kernels"]
+        plot_queries([r for r in kernel_rows if not r.get("memory_only")], res["probe"], os.path.join(plots, "queries.png"))
+        plot_memory(kernel_rows, os.path.join(plots, "memory.png"))
+        if res["frames"]:
+            plot_error_vs_time(res["frames"], os.path.join(plots, "error_vs_time.png"))
+        write_report(ctx, kernel_rows, res["no_presplit"], res["generic"], res["probe"], res["sample_errors"],
+                     res["frames"], md_path, os.path.relpath(plots, os.path.dirname(md_path)),
+                     [tuple(r) for r in res.get("refused", [])])
+        res["context"] = ctx
+        json.dump(res, open(os.path.join(plots, "results.json"), "w"), indent=1, default=str)
+        return 0
     workdir = tempfile.mkdtemp(prefix="rqv-bench-")
     started = time.perf_counter()
 
@@ -727,7 +793,7 @@ def main():
         margs = ds.mesh_args(workdir)
         points = os.path.join(workdir, ds.name + ".points")
         rows, _ = run_tool(margs + ["--methods", ",".join(methods), "--count", str(count), "--repeat", str(args.repeat),
-                                    "--dump-points", points, "--face-stats"])
+                                    "--dump-points", points, "--face-stats"], dataset=ds.name)
         for r in rows:
             r["dataset"] = ds.name
             device = "%s, %s path" % (r["device"], r["path"])
@@ -744,13 +810,13 @@ def main():
         dinfo.append(info)
         rt = [m for m in methods if m != "bvh"]
         if rt:
-            nrows, _ = run_tool(margs + ["--methods", ",".join(rt), "--no-presplit", "--no-queries"])
+            nrows, _ = run_tool(margs + ["--methods", ",".join(rt), "--no-presplit", "--no-queries"], dataset=ds.name)
             for r in nrows:
                 r["dataset"] = ds.name
             presplit_rows += nrows
         if args.quick or any(ds.name.startswith(p) for p in args.generic_datasets.split(",") if p):
             grows, _ = run_tool(margs + ["--methods", ",".join(methods), "--generic", "--count", str(count),
-                                         "--repeat", "1"])
+                                         "--repeat", "1"], dataset=ds.name)
             for r in grows:
                 r["dataset"] = ds.name
             generic_rows += grows
@@ -763,6 +829,7 @@ def main():
         if os.path.exists(points):
             os.remove(points)
         ds.release()
+        info["load1"] = os.getloadavg()[0]
         log("  done at %.0f s" % (time.perf_counter() - started))
     if args.large:
         ds = generated_dataset("gmsh-tet-part", args.large)
@@ -774,8 +841,9 @@ def main():
                       "cells": g.GetNumberOfCells(), "generate_s": ds.generate_s,
                       "types": ", ".join("%s %s" % (v, k) for k, v in meshes.cell_type_counts(g).items())})
         ds.release()
-        rows, _ = run_tool(margs + ["--methods", ",".join(methods), "--no-queries"])
-        nrows, _ = run_tool(margs + ["--methods", ",".join(m for m in methods if m != "bvh"), "--no-presplit", "--no-queries"])
+        rows, _ = run_tool(margs + ["--methods", ",".join(methods), "--no-queries"], dataset=ds.name)
+        nrows, _ = run_tool(margs + ["--methods", ",".join(m for m in methods if m != "bvh"), "--no-presplit",
+                                     "--no-queries"], dataset=ds.name)
         for r in rows + nrows:
             r["dataset"] = ds.name
             r["memory_only"] = True
@@ -809,11 +877,11 @@ def main():
     ctx = {"machine": machine_description(), "device": device, "date": datetime.date.today().isoformat(),
            "command": "./rqv bench " + " ".join(sys.argv[1:]), "repeat": args.repeat, "datasets": dinfo,
            "frame_size": (args.frame_size, args.frame_size), "frames": args.frames, "gmsh": gm,
-           "error_points": args.error_points}
+           "error_points": args.error_points, "notes": args.note}
     rel = os.path.relpath(plots, os.path.dirname(md_path))
-    write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, rel)
+    write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, rel, REFUSED)
     json.dump({"context": ctx, "kernels": kernel_rows, "no_presplit": presplit_rows, "generic": generic_rows,
-               "probe": probes, "sample_errors": errors, "frames": frames},
+               "probe": probes, "sample_errors": errors, "frames": frames, "refused": REFUSED},
               open(os.path.join(plots, "results.json"), "w"), indent=1, default=str)
     shutil.rmtree(workdir, ignore_errors=True)
     log("wrote %s and %s in %.0f s" % (md_path, plots, time.perf_counter() - started))
