@@ -113,6 +113,16 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const std::size_t pixels = std::size_t(request.width) * request.height;
   const std::size_t entries = request.transfer.size() / 4;
   uploadInto(device, state.transfer, &state.memory, "transfer function", request.transfer.data(), request.transfer.size());
+  // For empty-space skipping: from each entry, the first one ahead that is not fully transparent.
+  std::vector<std::uint32_t> opaqueFrom(entries);
+  std::uint32_t next = static_cast<std::uint32_t>(entries);
+  for (std::size_t i = entries; i-- > 0;)
+  {
+    if (request.transfer[4 * i + 3] > 0.0f)
+      next = static_cast<std::uint32_t>(i);
+    opaqueFrom[i] = next;
+  }
+  uploadInto(device, state.opaqueFrom, &state.memory, "transfer opacity runs", opaqueFrom.data(), opaqueFrom.size());
   if (request.maxDistance)
     uploadInto(device, state.depth, &state.memory, "depth", request.maxDistance, pixels);
   if (!state.image || state.image.size() < pixels * 4)
@@ -163,6 +173,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
+  frame.opaqueFrom = state.opaqueFrom.address();
   uploadInto(device, state.frame, &state.memory, "frame", &frame, 1);
 
   gpu::QueryParams params{};

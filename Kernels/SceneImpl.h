@@ -39,7 +39,7 @@ struct Scene::Impl
     AccelerationStructure shell;
     Buffer shellCells;
     bool shellBuilt = false;
-    Buffer frame, transfer, depth, image;
+    Buffer frame, transfer, opaqueFrom, depth, image;
     std::map<Method, std::unique_ptr<Kernel>> kernels;
   } render;
 

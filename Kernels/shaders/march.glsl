@@ -136,6 +136,18 @@ vec4 tetraStepChange(uint cell, vec3 stepVector)
   return vec4(-(d.x + d.y + d.z), d);
 }
 
+// Whether every scalar in [lo, hi] maps to zero opacity (the table is linear between entries, so the
+// entries around both ends count too).
+bool transparentRange(RenderFrameBuffer frame, float lo, float hi)
+{
+  if (!(lo <= hi))
+    return false; // NaN among the values: no skipping
+  const float last = float(frame.f.entries - 1u);
+  const uint a = uint(clamp((lo - frame.f.scalarMin) * frame.f.scalarScale, 0.0, last));
+  const uint b = uint(ceil(clamp((hi - frame.f.scalarMin) * frame.f.scalarScale, 0.0, last)));
+  return frame.f.opaqueFrom.v[a] > b;
+}
+
 vec4 transferFunction(RenderFrameBuffer frame, float scalar)
 {
   const float x = clamp((scalar - frame.f.scalarMin) * frame.f.scalarScale, 0.0, float(frame.f.entries - 1u));
@@ -247,6 +259,23 @@ void main()
       tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
         params.scalars.v[cellPoint(first, 1)], params.scalars.v[cellPoint(first, 2)], params.scalars.v[cellPoint(first, 3)]);
       cachedScalar = true;
+      // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples
+      // are skipped up to the last one still inside it (the coordinates tell which that is).
+      const float lo = min(min(tetraScalars.x, tetraScalars.y), min(tetraScalars.z, tetraScalars.w));
+      const float hi = max(max(tetraScalars.x, tetraScalars.y), max(tetraScalars.z, tetraScalars.w));
+      if (transparentRange(frame, lo, hi))
+      {
+        float inside = 1e30; // samples ahead that stay in the tet
+        for (int c = 0; c < 4; ++c)
+          if (lambdaStep[c] < 0.0)
+            inside = min(inside, floor((lambda[c] + RQV_INSIDE_TOLERANCE) / -lambdaStep[c]));
+        const float skip = min(inside, max(0.0, ceil((leave - t) / step)));
+        if (skip >= 1.0)
+        {
+          k += skip;
+          lambda += skip * lambdaStep;
+        }
+      }
     }
     if (found >= 0)
     {

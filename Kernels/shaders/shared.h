@@ -110,7 +110,7 @@ struct RenderFrame
   uint flags;                // RQV_RENDER_*
   uint neighbourStride;
   uint seed;
-  uint unused[2];
+  std::uint64_t opaqueFrom;  // uint per transfer entry: the first entry at or after it with opacity > 0
 };
 static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 16, "must match the GLSL layout");
 #else
@@ -137,7 +137,7 @@ struct RenderFrame
   uint flags;
   uint neighbourStride;
   uint seed;
-  uint unused[2];
+  UintBuffer opaqueFrom;
 };
 #endif
 
