@@ -191,7 +191,8 @@ def check_orientation(grid):
 def cell_type_counts(grid):
     t = vtk_to_numpy(grid.GetCellTypesArray())
     names = {vtk.VTK_TETRA: "tet", vtk.VTK_PYRAMID: "pyr", vtk.VTK_WEDGE: "wedge", vtk.VTK_HEXAHEDRON: "hex",
-             vtk.VTK_VOXEL: "hex"}
+             vtk.VTK_VOXEL: "hex", vtk.VTK_QUADRATIC_TETRA: "quadratic tet", vtk.VTK_QUADRATIC_HEXAHEDRON: "quadratic hex",
+             vtk.VTK_QUADRATIC_WEDGE: "quadratic wedge", vtk.VTK_QUADRATIC_PYRAMID: "quadratic pyr"}
     out = {}
     for k, n in zip(*np.unique(t, return_counts=True)):
         out[names.get(int(k), "other")] = out.get(names.get(int(k), "other"), 0) + int(n)
@@ -452,7 +453,7 @@ GENERATED = {
     "gmsh-tet-part": (gen_tet_part, "tetrahedral CAD part (HXT), dense like Jets"),
     "gmsh-wedge-ocean": (gen_wedge_ocean, "extruded triangulated layer, uneven leaning layers (non-planar side quads), like Agulhas"),
     "gmsh-warped-hex": (gen_warped_hex, "warped structured hex block, non-planar faces, like Japan"),
-    "gmsh-mixed": (gen_mixed, "hexes | tets + pyramids at the interface | extruded wedges"),
+    "gmsh-mixed": (gen_mixed, "hexes / tets + pyramids at the interface / extruded wedges"),
 }
 
 

@@ -454,6 +454,7 @@ def plot_error_vs_time(frames, path):
             ax.text(0.02, 0.02, "rqv mapper: not measured yet", transform=ax.transAxes, fontsize=6)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.margins(0.25)
         ax.set_xlabel("frame time (s), %dx%d" % tuple(f["size"]), fontsize=7)
         ax.set_ylabel("image RMSE vs reference", fontsize=7)
         ax.set_title(f["dataset"], fontsize=8)
@@ -493,7 +494,7 @@ def mb(b):
 
 def table(header, rows):
     out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    out += ["| " + " | ".join(str(c).replace("|", "/") for c in r) + " |" for r in rows]
     return "\n".join(out)
 
 
@@ -631,7 +632,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         else:
             frows.append([f["dataset"], "{:,}".format(f["cells"]), "rqv mapper", "not measured: the mapper does not exist yet",
                           "", "", "", ""])
-    refs = ["%s: step %.2g of the diagonal, %s; same scene at twice the step differs by RMSE %.1e (a quarter-size image)"
+    refs = ["%s: step 1/%.0f of the diagonal, %s; same scene at twice the step differs by RMSE %.1e (a quarter-size image)"
             % (f["dataset"], 1 / f["reference_step_rel"], "%.0f s" % f["reference_s"] if f.get("reference_s") else "cached",
                f["reference_self_rmse_2x_step"]) for f in frames]
     s["frames"] = "\n".join([
