@@ -125,15 +125,29 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
 }
 
 // Along a ray, barycentric coordinates are affine in t: in a tetrahedron they advance by a constant per
-// step, so a tet that holds several samples costs one 3x3 solve, then four additions a sample.
-vec4 tetraStepChange(uint cell, vec3 stepVector)
+// step, so a tet that holds several samples costs one 3x3 inverse (for the coordinates of p and their
+// change per step together), then four additions a sample.
+void tetraEnter(uint cell, vec3 p, vec3 stepVector, out vec4 lambda, out vec4 lambdaStep)
 {
   const uint first = cellFirstIndex(cell);
   const vec3 v0 = meshVertex(cellPoint(first, 0));
-  const mat3 edges = mat3(meshVertex(cellPoint(first, 1)) - v0, meshVertex(cellPoint(first, 2)) - v0,
-    meshVertex(cellPoint(first, 3)) - v0);
-  const vec3 d = inverse(edges) * stepVector;
-  return vec4(-(d.x + d.y + d.z), d);
+  const mat3 toBarycentric = inverse(mat3(meshVertex(cellPoint(first, 1)) - v0,
+    meshVertex(cellPoint(first, 2)) - v0, meshVertex(cellPoint(first, 3)) - v0));
+  const vec3 l = toBarycentric * (p - v0), d = toBarycentric * stepVector;
+  lambda = vec4(1.0 - l.x - l.y - l.z, l);
+  lambdaStep = vec4(-(d.x + d.y + d.z), d);
+}
+
+// The face of a tet that barycentric coordinates lambda lie beyond: the one opposite the most negative
+// coordinate (faces 1, 2, 0, 3 lie opposite vertices 0, 1, 2, 3).
+uint tetraExitFace(vec4 lambda)
+{
+  uint face = 1u;
+  float least = lambda.x;
+  if (lambda.y < least) { least = lambda.y; face = 2u; }
+  if (lambda.z < least) { least = lambda.z; face = 0u; }
+  if (lambda.w < least) { face = 3u; }
+  return face;
 }
 
 // Whether every scalar in [lo, hi] maps to zero opacity (the table is linear between entries, so the
@@ -226,34 +240,38 @@ void main()
     bool cachedScalar = false;
     if (walking && HAS_TETRA && tetraCell >= 0 && tetraCell == cell)
     {
+      // Still in the tet of the previous sample, or across its faces into neighbouring tets.
       lambda += lambdaStep;
-      if (min(min(lambda.x, lambda.y), min(lambda.z, lambda.w)) >= -RQV_INSIDE_TOLERANCE)
+      for (int hop = 0; hop <= RQV_RENDER_MAX_WALK; ++hop)
       {
-        found = cell;
-        pc = lambda.yzw;
-        cachedScalar = true;
-      }
-      else
-      {
-        // Out across the face opposite the most negative coordinate (faces 1, 2, 0, 3 face vertices 0-3).
-        uint face = 1u;
-        float least = lambda.x;
-        if (lambda.y < least) { least = lambda.y; face = 2u; }
-        if (lambda.z < least) { least = lambda.z; face = 0u; }
-        if (lambda.w < least) { face = 3u; }
-        cell = frame.f.neighbours.v[uint(cell) * frame.f.neighbourStride + face];
-        tetraCell = -1;
+        if (min(min(lambda.x, lambda.y), min(lambda.z, lambda.w)) >= -RQV_INSIDE_TOLERANCE)
+        {
+          found = tetraCell;
+          pc = lambda.yzw;
+          cachedScalar = hop == 0;
+          break;
+        }
+        const int next = frame.f.neighbours.v[uint(tetraCell) * frame.f.neighbourStride + tetraExitFace(lambda)];
+        if (next < 0 || hop == RQV_RENDER_MAX_WALK || cellPointCount(uint(next)) != 4)
+        {
+          cell = next; // a boundary, a far jump or another cell type: the general walk takes over
+          tetraCell = -1;
+          break;
+        }
+        tetraCell = next;
+        tetraEnter(uint(next), p, step * direction, lambda, lambdaStep);
       }
     }
     if (found < 0 && walking)
       found = walk(frame, cell, previousPc, p, pc);
     if (found < 0)
       found = locate(p, index * 4096u + uint(k), pc);
-    if (walking && HAS_TETRA && found >= 0 && found != tetraCell && cellPointCount(uint(found)) == 4)
+    if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
+      // A tet reached another way (or a new one of the hops above): its state and scalars.
+      if (found != tetraCell)
+        tetraEnter(uint(found), p, step * direction, lambda, lambdaStep);
       tetraCell = found;
-      lambda = vec4(1.0 - pc.x - pc.y - pc.z, pc);
-      lambdaStep = tetraStepChange(uint(found), step * direction);
       // The tet's four point scalars (or its one cell scalar), kept while the ray stays in it.
       const uint first = cellFirstIndex(uint(found));
       tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
