@@ -111,10 +111,13 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
   {
     vec3 q;
     const vec3 guess = step == 0 ? previous : parametricCentre(cellPointCount(uint(cell)));
-    if (!cellParametricFrom(uint(cell), p, guess, q))
+    // Newton may not converge for a point well outside a warped cell; its last iterate still points
+    // towards the face the ray left through, which is all the walk needs from a cell that lost p.
+    const bool solved = cellParametricFrom(uint(cell), p, guess, q);
+    if (!solved && !(all(lessThan(abs(q), vec3(1e6)))))
       return -1;
     uint face;
-    if (exitFace(cellPointCount(uint(cell)), q, face) >= -RQV_INSIDE_TOLERANCE)
+    if (exitFace(cellPointCount(uint(cell)), q, face) >= -RQV_INSIDE_TOLERANCE && solved)
     {
       pc = q;
       return cell;
