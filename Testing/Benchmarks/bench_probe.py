@@ -10,7 +10,9 @@ backend (Sequential in ParaView's VTK here) and VTK_SMP_BACKEND_IN_USE=STDThread
 with every method, in this process. Each filter runs twice on the same points: "cold" (the first Update:
 the peer builds its cell locator, ours converts the grid and prepares the method) and "warm" (Modified() and
 Update() again: what a pipeline pays for new points on the same source; the fastest of --repeat runs, which
-keeps other load on the machine out of the numbers as far as it can). Probes/s are of the warm runs.
+keeps other load on the machine out of the numbers as far as it can). Probes/s are of the warm runs. The CPU
+seconds (user + system, all threads of the process, lavapipe's included) are the work done, which other load on
+the machine changes far less than the wall time.
 Every point array and cell array of the source (here "field" and "cellField") is probed by both.
 
 Prints a Markdown table, with the Vulkan device and the machine; --markdown writes it to a file as well.
@@ -20,12 +22,26 @@ import datetime
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"]
+
+
+def cpu_seconds():
+    """User + system CPU seconds of this process, every thread (lavapipe's and VTK's) included."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def timed_update(f):
+    """(wall, CPU) seconds of one Update()."""
+    c0, t0 = cpu_seconds(), time.perf_counter()
+    f.Update()
+    return time.perf_counter() - t0, cpu_seconds() - c0
 
 
 def make_mesh(spec):
@@ -69,22 +85,19 @@ def run_peer(spec, count, repeat):
     f.SetInputData(poly)
     f.SetSourceData(grid)
     f.SetCellLocatorPrototype(vtk.vtkStaticCellLocator())
-    t0 = time.perf_counter()
-    f.Update()
-    cold = time.perf_counter() - t0
-    warm = float("inf")
+    cold, _ = timed_update(f)
+    warm = cpu = float("inf")
     for _ in range(repeat):
         f.Modified()
-        t0 = time.perf_counter()
-        f.Update()
-        warm = min(warm, time.perf_counter() - t0)
+        seconds, used = timed_update(f)
+        warm, cpu = min(warm, seconds), min(cpu, used)
     locator = vtk.vtkStaticCellLocator()
     locator.SetDataSet(grid)
     t0 = time.perf_counter()
     locator.BuildLocator()
     build = time.perf_counter() - t0
     json.dump({"backend": vtk.vtkSMPTools.GetBackend(), "threads": vtk.vtkSMPTools.GetEstimatedNumberOfThreads(),
-               "cold": cold, "warm": warm, "locator_build": build, "valid": valid_count(f.GetOutput())},
+               "cold": cold, "warm": warm, "cpu": cpu, "locator_build": build, "valid": valid_count(f.GetOutput())},
               sys.stdout)
 
 
@@ -108,20 +121,17 @@ def ours(grid, poly, method, repeat):
     f.SetMethod(method)
     f.SetSortPoints("unsorted" not in switches)
     f.SetRefineParametricCoordinates("unrefined" not in switches)
-    t0 = time.perf_counter()
-    f.Update()
-    cold = time.perf_counter() - t0
+    cold, _ = timed_update(f)
     preparation = f.GetLastPreparationSeconds()
-    warm, best = float("inf"), None
+    warm, best, cpu = float("inf"), None, float("inf")
     for _ in range(repeat):
         f.Modified()
-        t0 = time.perf_counter()
-        f.Update()
-        seconds = time.perf_counter() - t0
+        seconds, used = timed_update(f)
+        cpu = min(cpu, used)
         if seconds < warm:
             warm = seconds
             best = (f.GetLastKernelSeconds(), f.GetLastLocateSeconds(), f.GetLastInterpolationSeconds())
-    return {"cold": cold, "warm": warm, "preparation": preparation, "kernel": best[0],
+    return {"cold": cold, "warm": warm, "cpu": cpu, "preparation": preparation, "kernel": best[0],
             "locate": best[1], "interpolation": best[2],
             "resolved": f.GetResolvedMethod(), "valid": valid_count(f.GetOutput()),
             "device": f.GetLocator().GetDeviceDescription()}
@@ -167,8 +177,10 @@ def main():
         for p in (sequential, threaded):
             rows.append([spec, cells, "vtkProbeFilter (%s, %d thread%s)" % (p["backend"], p["threads"],
                                                                         "s" if p["threads"] > 1 else ""),
-                         "%.2f" % p["cold"], "%.2f" % p["warm"], fmt_rate(rate(args.points, p["warm"])),
+                         "%.2f" % p["cold"], "%.2f" % p["warm"], "%.2f" % p["cpu"],
+                         fmt_rate(rate(args.points, p["warm"])),
                          "1" if p is sequential else "%.2f" % (sequential["warm"] / p["warm"]),
+                         "1" if p is sequential else "%.2f" % (sequential["cpu"] / p["cpu"]),
                          "–", "–", "–", "locator %.2f" % p["locator_build"], str(p["valid"])])
         poly = make_points(grid, args.points)
         for method in methods:
@@ -176,10 +188,13 @@ def main():
             device = r["device"]
             print(f"  {method}: {r}", file=sys.stderr, flush=True)
             ratios = "%.1f / %.1f" % (sequential["warm"] / r["warm"], threaded["warm"] / r["warm"])
+            cpu_ratios = "%.1f / %.1f" % (sequential["cpu"] / r["cpu"], threaded["cpu"] / r["cpu"])
             rows.append([spec, cells, "vtkRayQueryProbeFilter %s" % method, "%.2f" % r["cold"], "%.2f" % r["warm"],
-                         fmt_rate(rate(args.points, r["warm"])), ratios, "%.2f" % r["kernel"], "%.2f" % r["locate"],
+                         "%.2f" % r["cpu"], fmt_rate(rate(args.points, r["warm"])), ratios, cpu_ratios,
+                         "%.2f" % r["kernel"], "%.2f" % r["locate"],
                          "%.2f" % r["interpolation"], "%.2f" % r["preparation"], str(r["valid"])])
-    head = ["mesh", "cells", "filter", "cold s", "warm s", "probes/s (warm)", "× peer Sequential / STDThread (warm)",
+    head = ["mesh", "cells", "filter", "cold s", "warm s", "warm CPU s", "probes/s (warm)",
+            "× peer Sequential / STDThread (warm)", "× (CPU time)",
             "kernel s", "locate s", "interpolation s", "preparation s", "valid points"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
