@@ -1,0 +1,236 @@
+// The numerical-stability suite (STABILITY.md): every stiff and extreme case of StiffMeshes through all five
+// methods, judged against the double-precision reference with the tolerances StiffMeshes.h states. Each case
+// prints its row of the table (misclassified fraction / worst scalar error per method); with
+// RQV_STABILITY_TABLE=<file> the rows are appended to that file as Markdown.
+#include "KernelTestSupport.h"
+#include "StiffMeshes.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <sstream>
+
+using namespace rqv;
+using namespace rqv::testing;
+using namespace rqv::stiff;
+
+namespace
+{
+
+bool approximateNearNonPlanar(Method m)
+{
+  return m == Method::RepFaces || m == Method::SharedFaces;
+}
+
+// Where a method cannot be exact (STABILITY.md says why): its misclassified fraction stays below `bound`.
+// Everything else must be exact.
+struct Limit
+{
+  const char* caseName;
+  Method method;
+  double bound;
+  const char* why;
+};
+const std::vector<Limit>& limits()
+{
+  static const std::vector<Limit> list = {
+    // A ray exactly along a mesh edge meets every face around that edge edge-on; the face it reports may
+    // belong to a cell beyond the edge. Fixed directions are a measuring option; the default (random
+    // directions) is exact on the same lattices (checked below).
+    { "grazing_mixed_z", Method::SharedFaces, 0.05, "rays along mesh edges" },
+    { "grazing_mixed_z", Method::SharedBilinearFaces, 0.05, "rays along mesh edges" },
+    { "grazing_tets_diagonal", Method::SharedFaces, 0.05, "rays along mesh edges" },
+    { "grazing_tets_diagonal", Method::SharedBilinearFaces, 0.05, "rays along mesh edges" },
+    // Cells thinner than float resolves along a ray: two faces 1e-9 apart are one hit for the traversal.
+    { "sliver_1e-9", Method::RepFaces, 0.05, "cell thinner than float along a ray" },
+    { "sliver_1e-9", Method::SharedFaces, 0.1, "cell thinner than float along a ray" },
+    { "sliver_1e-9", Method::SharedBilinearFaces, 0.1, "cell thinner than float along a ray" },
+    { "flat_pyramids_1e-7", Method::RepFaces, 0.02, "cell thinner than float along a ray" },
+    { "flat_pyramids_1e-7", Method::SharedFaces, 0.02, "cell thinner than float along a ray" },
+    { "flat_pyramids_1e-7", Method::SharedBilinearFaces, 0.02, "cell thinner than float along a ray" },
+    // rep-faces: coincident copies of a face from two overlapping cells on the same side, and the knife edge
+    // of a pinch-out, where its final test refuses the cell every ray named.
+    { "over_shared_face", Method::RepFaces, 0.02, "overlapping cells" },
+    { "pinched_hexes", Method::RepFaces, 0.005, "knife edge of a pinch-out" },
+  };
+  return list;
+}
+
+const Limit* limitFor(const std::string& caseName, Method m)
+{
+  for (const Limit& l : limits())
+    if (caseName == l.caseName && m == l.method)
+      return &l;
+  return nullptr;
+}
+
+QueryOptions optionsFor(Rays rays)
+{
+  QueryOptions o;
+  using D = QueryOptions::Direction;
+  o.direction = rays == Rays::AxisX ? D::AxisX : rays == Rays::AxisZ ? D::AxisZ : rays == Rays::Diagonal ? D::Diagonal : D::Random;
+  o.secondRay = true;
+  return o;
+}
+
+struct Outcome
+{
+  std::string error; // the method refused the mesh
+  Score all;         // every query
+  Score judged;      // without the queries near non-planar quads, for rep-faces and shared-faces
+};
+
+Outcome run(Scene& scene, const StiffCase& c, Method m)
+{
+  Outcome o;
+  try
+  {
+    const std::size_t n = c.count();
+    std::vector<std::int64_t> cells(n);
+    std::vector<float> values(n);
+    scene.locate(m, c.points.data(), n, cells.data());
+    scene.sample(m, c.points.data(), n, values.data());
+    o.all = score(c, cells, &values, false);
+    o.judged = approximateNearNonPlanar(m) ? score(c, cells, &values, true) : o.all;
+  }
+  catch (const InvalidMesh& e)
+  {
+    o.error = e.what();
+  }
+  return o;
+}
+
+std::string cellText(const Outcome& o)
+{
+  if (!o.error.empty())
+    return "InvalidMesh";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.4f / %.1e", o.all.misclassified(), o.all.worstScalar);
+  std::string s = text;
+  if (o.judged.excluded && o.judged.wrong != o.all.wrong)
+  {
+    std::snprintf(text, sizeof text, " (%.4f)", o.judged.misclassified());
+    s += text;
+  }
+  return s;
+}
+
+void record(const std::string& row)
+{
+  std::printf("%s\n", row.c_str());
+  if (const char* path = std::getenv("RQV_STABILITY_TABLE"))
+    if (std::FILE* f = std::fopen(path, "a"))
+    {
+      std::fprintf(f, "%s\n", row.c_str());
+      std::fclose(f);
+    }
+}
+
+class Stability : public ::testing::TestWithParam<std::string>
+{
+};
+
+TEST_P(Stability, EveryMethod)
+{
+  const StiffCase c = makeStiffCase(GetParam());
+  std::unique_ptr<Scene> scene;
+  std::string sceneError;
+  try
+  {
+    scene = std::make_unique<Scene>(deviceFor(RayPath::RayQuery), c.mesh);
+  }
+  catch (const InvalidMesh& e)
+  {
+    sceneError = e.what();
+  }
+  if (!c.meshError.empty())
+  {
+    EXPECT_NE(sceneError.find(c.meshError), std::string::npos) << "expected an error naming '" << c.meshError
+                                                               << "', got '" << sceneError << "'";
+    record("| " + c.name + " | " + std::to_string(c.count()) +
+      " | InvalidMesh | InvalidMesh | InvalidMesh | InvalidMesh | InvalidMesh | - |");
+    return;
+  }
+  ASSERT_TRUE(scene) << sceneError;
+  EXPECT_TRUE(c.meshError.empty());
+  scene->setQueryOptions(optionsFor(c.rays));
+  std::size_t inside = 0, band = 0, outside = 0;
+  for (const ExpectedQuery& e : c.expected)
+    (e.kind == Kind::Inside ? inside : e.kind == Kind::Band ? band : outside) += 1;
+  ASSERT_GT(inside, 0u) << "every case has points in the mesh";
+  std::string row = "| " + c.name + " | " + std::to_string(c.count()) + " |";
+  for (Method m : kAllMethods)
+  {
+    const Outcome o = run(*scene, c, m);
+    row += " " + cellText(o) + " |";
+    const bool sharesFaces = m == Method::SharedFaces || m == Method::SharedBilinearFaces;
+    if (sharesFaces && !c.faceSharingError.empty())
+    {
+      EXPECT_NE(o.error.find(c.faceSharingError), std::string::npos) << methodName(m) << ": " << o.error;
+      continue;
+    }
+    EXPECT_TRUE(o.error.empty()) << methodName(m) << ": " << o.error;
+    if (!o.error.empty())
+      continue;
+    if (const Limit* limit = limitFor(c.name, m))
+    {
+      EXPECT_LE(o.judged.misclassified(), limit->bound) << methodName(m) << " (" << limit->why << ")";
+      continue;
+    }
+    EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
+                                  << o.judged.wrongOutside << " found outside, " << o.judged.wrongCell
+                                  << " wrong cells of " << o.judged.queries << "; first: " << o.judged.firstFailure;
+    EXPECT_EQ(o.judged.scalarFailures, 0u) << methodName(m) << ": worst " << o.judged.worstScalar << "; first: "
+                                           << o.judged.firstFailure;
+  }
+  // The grazing lattices with the default rays (random directions, every retry): exact for every method.
+  if (c.rays != Rays::Default)
+  {
+    Scene plain(deviceFor(RayPath::RayQuery), c.mesh);
+    for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
+    {
+      const Outcome o = run(plain, c, m);
+      EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << " with the default rays: " << o.judged.firstFailure;
+    }
+  }
+  char counts[96];
+  std::snprintf(counts, sizeof counts, " %zu / %zu / %zu |", inside, band, outside);
+  record(row + counts);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, Stability, ::testing::ValuesIn(stiffCaseNames()),
+  [](const ::testing::TestParamInfo<std::string>& info) {
+    std::string name = info.param;
+    for (char& ch : name)
+      if (!std::isalnum(static_cast<unsigned char>(ch)))
+        ch = '_';
+    return name;
+  });
+
+// The judge itself: the reference agrees with how the points were made, and the tolerances bite.
+TEST(StabilityJudge, TolerancesSeparateInsideBandAndOutside)
+{
+  StiffCase c;
+  c.name = "unit";
+  c.mesh = procedural::singleCell(CellType::Hexahedron);
+  // The hex's face r = 0 is near x = 0; from its centre: on it, 1e-6 out (band), 1e-2 out (outside).
+  reference::CellLocation where;
+  const double pc[3] = { 0.0, 0.5, 0.5 };
+  double x[3];
+  reference::evaluateLocation(c.mesh, 0, pc, x);
+  c.points = { x[0], x[1], x[2], x[0] - 1e-6, x[1], x[2], x[0] - 1e-2, x[1], x[2], 0.5, 0.5, 0.5 };
+  classify(c);
+  EXPECT_EQ(c.expected[0].kind, Kind::Inside);
+  EXPECT_EQ(c.expected[1].kind, Kind::Band);
+  EXPECT_EQ(c.expected[2].kind, Kind::Outside);
+  EXPECT_EQ(c.expected[3].kind, Kind::Inside);
+  const Score good = score(c, { 0, -1, -1, 0 }, nullptr, false);
+  EXPECT_EQ(good.wrong, 0u);
+  const Score bad = score(c, { -1, 0, 0, -1 }, nullptr, false);
+  EXPECT_EQ(bad.wrongInside, 2u);
+  EXPECT_EQ(bad.wrongOutside, 1u);
+}
+
+} // namespace
