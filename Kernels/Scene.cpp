@@ -195,6 +195,27 @@ std::vector<Box> SceneData::cellBoxes() const
   return boxes;
 }
 
+std::vector<Box> SceneData::queryBoxes() const
+{
+  std::vector<Box> boxes = cellBoxes();
+  for (Box& b : boxes)
+  {
+    float size = 0, magnitude = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      size = std::max(size, b.hi[a] - b.lo[a]);
+      magnitude = std::max({ magnitude, std::abs(b.lo[a]), std::abs(b.hi[a]) });
+    }
+    const float grow = 2 * RQV_INSIDE_TOLERANCE * size + 4 * std::numeric_limits<float>::epsilon() * magnitude;
+    for (int a = 0; a < 3; ++a)
+    {
+      b.lo[a] -= grow;
+      b.hi[a] += grow;
+    }
+  }
+  return boxes;
+}
+
 // ---- SharedBuffers ----
 
 namespace

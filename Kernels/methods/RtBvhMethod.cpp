@@ -27,7 +27,7 @@ public:
     if (context_.progress)
       context_.progress(0.0, "rt-bvh: building acceleration structure");
     structure_ = AccelerationStructure::fromBoxes(
-      context_.device, &memory_, context_.data.cellBoxes(), context_.build.presplit);
+      context_.device, &memory_, context_.data.queryBoxes(), context_.build.presplit);
     if (context_.progress)
       context_.progress(1.0, "rt-bvh: built");
   }

@@ -4,6 +4,8 @@
 #ifndef RQV_CELLS_GLSL
 #define RQV_CELLS_GLSL
 
+#extension GL_EXT_control_flow_attributes : enable
+
 #include "buffers.glsl"
 
 // ---- tetrahedra: barycentric coordinates by signed volumes (Cramer's rule, as Pineda's edge functions) ----
@@ -42,8 +44,12 @@ bool pointInTetra(uint first, vec3 p, out vec3 pc)
   pc = vec3(d1, d2, d3) / volume;
   if (!(abs(volume) > 0.0))
     return false; // degenerate (or NaN)
-  // Same sign as the volume, zero included: both orientations are accepted.
-  return volume > 0.0 ? min(min(d0, d1), min(d2, d3)) >= 0.0 : max(max(d0, d1), max(d2, d3)) <= 0.0;
+  // Both orientations are accepted. Every point the exact-sign test accepts (same sign as the volume, zero
+  // included) is accepted; so are points up to RQV_INSIDE_TOLERANCE outside in barycentric terms, as for
+  // the other cell types: consistent signs per face leave no gap on a shared face, but around a shared
+  // edge, and on the mesh's boundary, a point rounded to float may fall a few ulps outside every cell.
+  const float least = volume > 0.0 ? min(min(d0, d1), min(d2, d3)) : -max(max(d0, d1), max(d2, d3));
+  return least >= -RQV_INSIDE_TOLERANCE * abs(volume);
 }
 
 // ---- pyramids, wedges, hexahedra: Newton-Raphson on VTK's shape functions ----
@@ -117,6 +123,17 @@ vec3 parametricCentre(uint n)
   return n == 5 ? vec3(0.4, 0.4, 0.2) : n == 6 ? vec3(1.0 / 3.0, 1.0 / 3.0, 0.5) : vec3(0.5);
 }
 
+// VTK's parametric coordinates of corner k of a pyramid (5), wedge (6) or hexahedron (8).
+vec3 parametricCorner(uint n, uint k)
+{
+  if (n == 6)
+    return vec3(k % 3u == 1u ? 1.0 : 0.0, k % 3u == 2u ? 1.0 : 0.0, k >= 3u ? 1.0 : 0.0);
+  if (n == 5 && k == 4u)
+    return vec3(0.0, 0.0, 1.0);
+  const uint b = k & 3u;
+  return vec3(b == 1u || b == 2u ? 1.0 : 0.0, b >= 2u ? 1.0 : 0.0, k >= 4u ? 1.0 : 0.0);
+}
+
 // How far inside the parametric domain pc is (negative outside), in parametric units. A pyramid's r and s
 // shrink to nothing at the apex: they count scaled by 1 - t, which is the distance to the side faces.
 float parametricMargin(uint n, vec3 pc)
@@ -131,30 +148,12 @@ float parametricMargin(uint n, vec3 pc)
   return min(min(min(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
-// Newton-Raphson for the parametric coordinates of p from `start`; false when it diverges or does not
-// converge. The ray marcher starts from the previous sample's coordinates: one or two steps then suffice.
-bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
+// Newton-Raphson on corners x (relative to the first) for the point q, from `start`; false when it
+// diverges, does not converge, or settles on coordinates that do not map back onto q.
+bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 pc)
 {
-  // Work relative to the first corner: the residual then carries no cancellation from the mesh's extent.
-  vec3 x[8];
-  const vec3 x0 = meshVertex(cellPoint(first, 0));
-  for (uint k = 0; k < 8; ++k)
-    x[k] = k < n ? meshVertex(cellPoint(first, k)) - x0 : vec3(0.0);
-  const vec3 q = p - x0;
-  // The pyramid's Jacobian vanishes at its apex: a point there (within the tolerance of the cell's size)
-  // takes VTK's apex coordinates (0, 0, 1) instead of a Newton solve that cannot converge.
-  if (n == 5)
-  {
-    const vec3 toApex = x[4] - q;
-    const float size = max(max(length(x[1]), length(x[2])), max(length(x[3]), length(x[4])));
-    if (dot(toApex, toApex) <= RQV_INSIDE_TOLERANCE * RQV_INSIDE_TOLERANCE * size * size)
-    {
-      pc = vec3(0.0, 0.0, 1.0);
-      return true;
-    }
-  }
   pc = start;
-  float lastStep = 1e30;
+  float lastStep = 1e30, moved = 1e30;
   for (int iteration = 0; iteration < RQV_NEWTON_MAX_ITERATIONS; ++iteration)
   {
     float w[8];
@@ -163,25 +162,97 @@ bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
     shapeDerivatives(n, pc, d);
     vec3 residual = -q;
     mat3 jacobian = mat3(0.0); // columns: dx/dr, dx/ds, dx/dt
-    for (uint k = 0; k < n; ++k)
+    for (uint k = 0; k < 8; ++k) // unused corners are 0 with weight 0: a constant bound unrolls
     {
       residual += w[k] * x[k];
       jacobian[0] += d[k].x * x[k];
       jacobian[1] += d[k].y * x[k];
       jacobian[2] += d[k].z * x[k];
     }
-    const float det = determinant(jacobian);
-    if (!(abs(det) > 0.0))
-      return false; // singular Jacobian (degenerate corner) or NaN
-    const vec3 step = inverse(jacobian) * residual;
+    // Columns scaled to unit length before the inversion: near a pyramid's apex dx/dr and dx/ds shrink like
+    // (1 - t), and flat or thin cells have columns of very different lengths; float inverts the equilibrated
+    // matrix accurately where the raw one has a condition number beyond 1e7.
+    const vec3 columns = vec3(length(jacobian[0]), length(jacobian[1]), length(jacobian[2]));
+    const mat3 unit = mat3(jacobian[0] / columns.x, jacobian[1] / columns.y, jacobian[2] / columns.z);
+    const bool regular = abs(determinant(unit)) > 1e-6 && min(min(columns.x, columns.y), columns.z) > 1e-10 * size;
+    // Singular or nearly so (a collapsed edge or face: repeated points): damped least squares moves along the
+    // directions that change the position and leaves the degenerate one alone. (One inversion either way:
+    // lavapipe compiles every copy of this loop.)
+    const mat3 jt = transpose(jacobian);
+    const mat3 normal = jt * jacobian;
+    const float damping = 1e-6 * (normal[0][0] + normal[1][1] + normal[2][2]) + 1e-30;
+    vec3 step = inverse(regular ? unit : normal + damping * mat3(1.0)) * (regular ? residual : jt * residual);
+    if (regular)
+      step /= columns;
+    if (any(isnan(step)) || any(isinf(step)))
+      return false; // NaN input, or nothing to solve (a cell of no extent)
     pc -= step;
     lastStep = max(max(abs(step.x), abs(step.y)), abs(step.z));
-    if (lastStep < RQV_NEWTON_CONVERGENCE)
+    // Converged when the step is small in parametric terms, or moves the point by less than its float
+    // resolution: near a pyramid's apex or a collapsed edge a parametric coordinate is only defined to
+    // (noise of the residual) / (length of its column), and Newton dithers there without converging.
+    moved = length(jacobian * step);
+    if (lastStep < RQV_NEWTON_CONVERGENCE || moved < 2.5e-7 * size)
       break;
     if (max(max(abs(pc.x), abs(pc.y)), abs(pc.z)) > 4.0)
       return false; // diverging: far outside this cell
   }
-  return lastStep < RQV_NEWTON_ACCEPT;
+  if (!(lastStep < RQV_NEWTON_ACCEPT || moved < RQV_INSIDE_TOLERANCE * size))
+    return false;
+  // The coordinates must map back onto q: a damped step also settles, at the nearest point, where the cell
+  // has no volume to hold q (a hexahedron whose repeated points flatten it).
+  float w[8];
+  shapeWeights(n, pc, w);
+  vec3 residual = -q;
+  for (uint k = 0; k < 8; ++k)
+    residual += w[k] * x[k];
+  return dot(residual, residual) <= RQV_INSIDE_TOLERANCE * RQV_INSIDE_TOLERANCE * size * size;
+}
+
+// Newton-Raphson for the parametric coordinates of p from `start`; false when it diverges or does not
+// converge from there nor from next to the corner nearest p (the reference's restart: near a degenerate
+// or nearly flat corner a start at the centre may stall or diverge). The ray marcher starts from the
+// previous sample's coordinates: one or two steps then suffice.
+bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
+{
+  // Work relative to the first corner: the residual then carries no cancellation from the mesh's extent.
+  vec3 x[8];
+  const vec3 x0 = meshVertex(cellPoint(first, 0));
+  for (uint k = 0; k < 8; ++k)
+    x[k] = k < n ? meshVertex(cellPoint(first, k)) - x0 : vec3(0.0);
+  const vec3 q = p - x0;
+  float size = 0.0;
+  for (uint k = 1; k < 8; ++k)
+    size = max(size, length(x[k])); // unused corners are 0
+  // A point on a corner (within the tolerance of the cell's size) takes that corner's coordinates: the
+  // Jacobian vanishes at a pyramid's apex and wherever a cell repeats a point (hexahedra collapsed into
+  // wedges or pyramids, as reservoir grids make them), where Newton cannot converge.
+  uint nearest = 0u;
+  float nearestDistance = 3.0e38;
+  for (uint k = 0; k < 8; ++k)
+  {
+    const vec3 toCorner = x[k] - q;
+    const float distance = k < n ? dot(toCorner, toCorner) : 3.0e38;
+    nearest = distance < nearestDistance ? k : nearest;
+    nearestDistance = min(distance, nearestDistance);
+  }
+  const vec3 corner = parametricCorner(n, nearest);
+  if (nearestDistance <= RQV_INSIDE_TOLERANCE * RQV_INSIDE_TOLERANCE * size * size)
+  {
+    pc = corner;
+    return true;
+  }
+  // Only a failed solve pays for the restart (mostly candidates that do not hold p at all). One call site, in
+  // a loop kept rolled: lavapipe compiles every inlined copy of Newton when it creates a kernel.
+  const vec3 restart = corner + 0.2 * (parametricCentre(n) - corner);
+  vec3 from = start;
+  [[dont_unroll]] for (uint round = 0u; round < 2u; ++round)
+  {
+    if (newtonIterate(n, x, q, size, from, pc))
+      return true;
+    from = restart;
+  }
+  return false;
 }
 
 bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
@@ -206,12 +277,10 @@ bool cellParametricFrom(uint cell, vec3 p, vec3 start, out vec3 pc)
     pointInTetra(first, p, pc);
     return true;
   }
-  if (HAS_PYRAMID && n == 5)
-    return newtonSolveFrom(5, first, p, start, pc);
-  if (HAS_WEDGE && n == 6)
-    return newtonSolveFrom(6, first, p, start, pc);
-  if (HAS_HEX && n == 8)
-    return newtonSolveFrom(8, first, p, start, pc);
+  // One call site for the three types (loops run to 8 with zero corners beyond n, so they unroll and the
+  // corners stay in registers): lavapipe compiles every inlined copy of Newton when it creates a kernel.
+  if ((HAS_PYRAMID && n == 5) || (HAS_WEDGE && n == 6) || (HAS_HEX && n == 8))
+    return newtonSolveFrom(n, first, p, start, pc);
   return false;
 }
 
@@ -228,12 +297,8 @@ bool pointInCell(uint cell, vec3 p, out vec3 pc)
   pc = vec3(0.0);
   if (HAS_TETRA && n == 4)
     return pointInTetra(first, p, pc);
-  if (HAS_PYRAMID && n == 5)
-    return pointInNewtonCell(5, first, p, pc);
-  if (HAS_WEDGE && n == 6)
-    return pointInNewtonCell(6, first, p, pc);
-  if (HAS_HEX && n == 8)
-    return pointInNewtonCell(8, first, p, pc);
+  if ((HAS_PYRAMID && n == 5) || (HAS_WEDGE && n == 6) || (HAS_HEX && n == 8))
+    return pointInNewtonCell(n, first, p, pc);
   return false;
 }
 
@@ -245,6 +310,9 @@ bool pointNearCell(uint cell, vec3 p, out vec3 pc)
 }
 
 // The scalar at parametric coordinates pc of a cell: interpolated per-point data, or the cell's value.
+// A NaN or inf point value counts only where its weight is positive: a weight rounded to -1e-8 (a point on
+// the opposite face, or accepted a little outside the cell) would turn +inf into -inf, the outside marker,
+// and 0 * inf would make the opposite face NaN. Finite values extrapolate as the weights say.
 float sampleScalar(uint cell, vec3 pc)
 {
   if (CELL_SCALARS)
@@ -254,8 +322,13 @@ float sampleScalar(uint cell, vec3 pc)
   float w[8];
   shapeWeights(n, pc, w);
   float value = 0.0;
-  for (uint k = 0; k < n; ++k)
-    value += w[k] * params.scalars.v[cellPoint(first, k)];
+  for (uint k = 0; k < 8; ++k)
+    if (k < n)
+    {
+      const float s = params.scalars.v[cellPoint(first, k)];
+      if (w[k] > 0.0 || !(isnan(s) || isinf(s)))
+        value += w[k] * s;
+    }
   return value;
 }
 
