@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
@@ -65,6 +66,9 @@ double orientedVolume(const SceneData& data, std::size_t cell)
   return volume;
 }
 
+// As the CPU reference's degenerate volume: below this times the longest edge cubed a cell holds nothing.
+constexpr double kDegenerateVolume = 1e-12;
+
 struct FaceRecord
 {
   std::array<std::uint32_t, 4> key; // sorted ids, triangles padded with 0xffffffff
@@ -74,13 +78,31 @@ struct FaceRecord
 
 } // namespace
 
+double longestEdgeCubed(const SceneData& data, std::size_t cell)
+{
+  const std::uint32_t first = data.cellFirst(cell), n = data.cellSize(cell);
+  double longest = 0;
+  for (std::uint32_t a = 0; a < n; ++a)
+    for (std::uint32_t b = a + 1; b < n; ++b)
+    {
+      const Vec d = load(data.vertex(data.cellIndices[first + a])) - load(data.vertex(data.cellIndices[first + b]));
+      longest = std::max(longest, dot(d, d));
+    }
+  return longest * std::sqrt(longest);
+}
+
 int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6])
 {
   const std::uint32_t first = data.cellFirst(cell), n = data.cellSize(cell);
   const FaceTable& table = faceTable(static_cast<CellType>(n));
+  const double volume = orientedVolume(data, cell);
+  // A cell of no volume (a hexahedron flattened by repeated points, as pinch-outs in reservoir grids make
+  // them) holds no point: it has no faces to trace, and its top and bottom would claim one face three times.
+  if (!(std::abs(volume) > kDegenerateVolume * longestEdgeCubed(data, cell)))
+    return 0;
   // The table's faces are outward for a positive cell: reverse them to face inward; keep them for an
   // inverted one.
-  const bool reverse = orientedVolume(data, cell) >= 0;
+  const bool reverse = volume >= 0;
   for (int f = 0; f < table.faceCount; ++f)
   {
     const int size = table.faceSize[f];
@@ -138,6 +160,31 @@ std::vector<std::uint32_t> weldedPointIds(const SceneData& data)
   return welded;
 }
 
+CellFace withoutRepeatedPoints(const CellFace& face, const std::vector<std::uint32_t>& welded)
+{
+  CellFace out{};
+  out.size = 0;
+  for (int k = 0; k < face.size; ++k)
+  {
+    const std::uint32_t id = face.ids[k];
+    if (out.size > 0 && welded[out.ids[out.size - 1]] == welded[id])
+      continue;
+    out.ids[out.size++] = id;
+  }
+  if (out.size > 1 && welded[out.ids[out.size - 1]] == welded[out.ids[0]])
+    --out.size;
+  // Whatever repeats after that (a quad a b a c) has no area either.
+  for (int a = 0; a < out.size; ++a)
+    for (int b = a + 1; b < out.size; ++b)
+      if (welded[out.ids[a]] == welded[out.ids[b]])
+        out.size = 0;
+  if (out.size < 3)
+    out.size = 0;
+  if (out.size == 3)
+    out.ids[3] = out.ids[2];
+  return out;
+}
+
 FaceSet shareFaces(const SceneData& data, double planarTolerance)
 {
   const std::size_t cells = data.cellCount();
@@ -150,7 +197,9 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     const int count = inwardFaces(data, c, inward);
     for (int f = 0; f < count; ++f)
     {
-      const CellFace& face = inward[f];
+      const CellFace face = withoutRepeatedPoints(inward[f], welded);
+      if (face.size == 0)
+        continue; // collapsed to an edge or a point: nothing to cross
       FaceRecord r{ { welded[face.ids[0]], welded[face.ids[1]], welded[face.ids[2]],
                       face.size == 4 ? welded[face.ids[3]] : 0xffffffffu },
         static_cast<std::uint32_t>(c), static_cast<std::uint8_t>(f) };
@@ -202,7 +251,7 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     }
     const FaceRecord& r = sorted[i];
     inwardFaces(data, r.cell, inward); // recomputed rather than stored: 120 bytes a cell saved
-    const CellFace& face = inward[r.local];
+    const CellFace face = withoutRepeatedPoints(inward[r.local], welded);
     SharedFace shared{};
     std::copy(face.ids, face.ids + 4, shared.ids);
     shared.size = face.size;
@@ -222,7 +271,170 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     set.faces.push_back(shared);
     i = j;
   }
+  set.thinnestCell = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < cells; ++c)
+  {
+    const double volume = std::abs(orientedVolume(data, c)), cube = longestEdgeCubed(data, c);
+    if (volume > kDegenerateVolume * cube)
+      set.thinnestCell = std::min(set.thinnestCell, volume / cube);
+  }
+  if (!std::isfinite(set.thinnestCell))
+    set.thinnestCell = 0;
+  stitchInterfaces(data, set);
   return set;
+}
+
+namespace
+{
+
+struct FaceShape
+{
+  Vec v[4];
+  int size;
+  Vec centre, normal; // unit normal, counter-clockwise winding
+  double area, size2; // size2: the squared longest edge or diagonal
+  bool planar;
+};
+
+FaceShape faceShape(const SceneData& data, const SharedFace& f)
+{
+  FaceShape s{};
+  s.size = f.size;
+  for (int k = 0; k < f.size; ++k)
+  {
+    s.v[k] = load(data.vertex(f.ids[k]));
+    s.centre = { s.centre.x + s.v[k].x / f.size, s.centre.y + s.v[k].y / f.size, s.centre.z + s.v[k].z / f.size };
+  }
+  const Vec n = f.size == 3 ? cross(s.v[1] - s.v[0], s.v[2] - s.v[0]) : cross(s.v[2] - s.v[0], s.v[3] - s.v[1]);
+  const double length = std::sqrt(dot(n, n));
+  s.area = 0.5 * length;
+  s.normal = length > 0 ? Vec{ n.x / length, n.y / length, n.z / length } : Vec{ 0, 0, 0 };
+  for (int a = 0; a < f.size; ++a)
+    for (int b = a + 1; b < f.size; ++b)
+      s.size2 = std::max(s.size2, dot(s.v[a] - s.v[b], s.v[a] - s.v[b]));
+  s.planar = f.size == 3 || !f.nonPlanar;
+  return s;
+}
+
+// Whether p lies on the planar convex face (within `slack` of its plane and of its edges).
+bool onFace(const FaceShape& f, const Vec& p, double slack)
+{
+  if (std::abs(dot(p - f.centre, f.normal)) > slack)
+    return false;
+  for (int k = 0; k < f.size; ++k)
+  {
+    const Vec edge = f.v[(k + 1) % f.size] - f.v[k];
+    const double length = std::sqrt(dot(edge, edge));
+    if (length > 0 && dot(cross(edge, p - f.v[k]), f.normal) < -slack * length)
+      return false;
+  }
+  return true;
+}
+
+} // namespace
+
+void stitchInterfaces(const SceneData& data, FaceSet& set)
+{
+  std::vector<std::size_t> boundary;
+  for (std::size_t f = 0; f < set.faces.size(); ++f)
+    if (set.faces[f].back < 0)
+      boundary.push_back(f);
+  if (boundary.size() < 2)
+    return;
+  std::vector<FaceShape> shapes(boundary.size());
+  Vec lo{ 1e300, 1e300, 1e300 }, hi{ -1e300, -1e300, -1e300 };
+  for (std::size_t b = 0; b < boundary.size(); ++b)
+  {
+    shapes[b] = faceShape(data, set.faces[boundary[b]]);
+    for (int k = 0; k < shapes[b].size; ++k)
+    {
+      const Vec& v = shapes[b].v[k];
+      lo = { std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z) };
+      hi = { std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z) };
+    }
+  }
+  // A grid of the faces' boxes, about one face a bin: each face's centre is looked up in it.
+  const double extent = std::max({ hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-300 });
+  const int resolution = int(std::clamp(std::cbrt(double(boundary.size())), 1.0, 128.0));
+  const double bin = extent / resolution * (1 + 1e-9);
+  auto binOf = [&](double x, double origin) { return std::clamp(int(std::floor((x - origin) / bin)), 0, resolution - 1); };
+  std::vector<std::vector<std::uint32_t>> bins(std::size_t(resolution) * resolution * resolution);
+  for (std::size_t b = 0; b < boundary.size(); ++b)
+  {
+    const FaceShape& s = shapes[b];
+    const double slack = kInterfaceTolerance * std::sqrt(s.size2);
+    Vec flo{ 1e300, 1e300, 1e300 }, fhi{ -1e300, -1e300, -1e300 };
+    for (int k = 0; k < s.size; ++k)
+    {
+      flo = { std::min(flo.x, s.v[k].x - slack), std::min(flo.y, s.v[k].y - slack), std::min(flo.z, s.v[k].z - slack) };
+      fhi = { std::max(fhi.x, s.v[k].x + slack), std::max(fhi.y, s.v[k].y + slack), std::max(fhi.z, s.v[k].z + slack) };
+    }
+    for (int k = binOf(flo.z, lo.z); k <= binOf(fhi.z, lo.z); ++k)
+      for (int j = binOf(flo.y, lo.y); j <= binOf(fhi.y, lo.y); ++j)
+        for (int i = binOf(flo.x, lo.x); i <= binOf(fhi.x, lo.x); ++i)
+          bins[std::size_t(i) + std::size_t(resolution) * (j + std::size_t(resolution) * k)].push_back(std::uint32_t(b));
+  }
+  // host[g]: the boundary face whose cell is behind face g; duplicates pair the later with the earlier.
+  constexpr std::size_t none = std::size_t(-1);
+  std::vector<std::size_t> host(boundary.size(), none);
+  std::vector<double> covered(boundary.size(), 0.0);
+  for (std::size_t g = 0; g < boundary.size(); ++g)
+  {
+    const FaceShape& sg = shapes[g];
+    if (!(sg.area > 0))
+      continue;
+    const auto& candidates = bins[std::size_t(binOf(sg.centre.x, lo.x)) +
+      std::size_t(resolution) * (binOf(sg.centre.y, lo.y) + std::size_t(resolution) * binOf(sg.centre.z, lo.z))];
+    for (std::uint32_t f : candidates)
+    {
+      const FaceShape& sf = shapes[f];
+      if (f == g || dot(sf.normal, sg.normal) > -0.999 || !(sg.area <= sf.area * (1 + 1e-6)))
+        continue;
+      const bool duplicate = sg.area >= sf.area * (1 - 1e-6);
+      if (duplicate && f > g)
+        continue; // the pair is taken from its later face
+      const double slack = kInterfaceTolerance * std::sqrt(sf.size2);
+      bool inside = sf.planar && onFace(sf, sg.centre, slack);
+      for (int k = 0; inside && k < sg.size; ++k)
+        inside = onFace(sf, sg.v[k], slack);
+      if (!inside)
+      {
+        // Lies on the face without fitting in it (or on a non-planar one): the face methods cannot share it.
+        if (onFace(sf, sg.centre, slack) || (!sf.planar && std::abs(dot(sg.centre - sf.centre, sf.normal)) <= slack))
+          ++set.unresolved;
+        continue;
+      }
+      host[g] = f;
+      covered[f] += sg.area;
+      break;
+    }
+  }
+  std::vector<bool> drop(set.faces.size(), false);
+  for (std::size_t g = 0; g < boundary.size(); ++g)
+  {
+    const std::size_t f = host[g];
+    if (f == none)
+      continue;
+    if (covered[f] < shapes[f].area * (1 - 1e-5))
+    {
+      ++set.unresolved; // part of the face has nothing behind it: not a tiling
+      continue;
+    }
+    SharedFace& small = set.faces[boundary[g]];
+    const SharedFace& large = set.faces[boundary[f]];
+    small.back = large.front;
+    small.backFace = large.frontFace;
+    drop[boundary[f]] = true;
+    ++set.stitched;
+  }
+  std::size_t kept = 0;
+  for (std::size_t f = 0; f < set.faces.size(); ++f)
+    if (!drop[f])
+      set.faces[kept++] = set.faces[f];
+  set.faces.resize(kept);
+  set.boundary = set.interior = 0;
+  for (const SharedFace& f : set.faces)
+    (f.back < 0 ? set.boundary : set.interior) += 1;
 }
 
 CellNeighbours cellNeighbours(const SceneData& data, const FaceSet& faces)

@@ -21,7 +21,8 @@ struct CellFace
 };
 
 // The faces of a cell, each wound counter-clockwise seen from inside the cell, whatever the cell's own
-// orientation (inverted cells, as corner-point grids produce, have their faces flipped). Returns the count.
+// orientation (inverted cells, as corner-point grids produce, have their faces flipped). Returns the count:
+// 0 for a cell of no volume (below 1e-12 of its longest edge cubed), which holds no point.
 int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6]);
 
 // Non-planarity of a quad: distance between its diagonals (as lines) over their mean length.
@@ -43,17 +44,33 @@ struct FaceSet
   std::vector<SharedFace> faces;
   std::size_t boundary = 0, interior = 0, nonPlanarQuads = 0;
   double worstWarp = 0;
+  // Non-conforming interfaces (hanging nodes, blocks with their own copies of the interface points): boundary
+  // faces that lie on other cells' boundary faces, facing them. `stitched` were made shared faces (smaller
+  // faces that tile a larger planar one, or exact duplicates); `unresolved` overlap others without tiling
+  // them, where the face methods cannot be exact.
+  std::size_t stitched = 0, unresolved = 0;
+  // The smallest |volume| / longest edge^3 of a cell that has faces: below about 1e-7 a cell is thinner than
+  // float resolves along a ray, and the face methods cannot tell its faces apart.
+  double thinnestCell = 0;
 };
 
 // For each point, the smallest id of a point at exactly the same position: meshes that repeat points
 // (blocks written separately, cracks in the numbering) still share the faces across the seam.
 std::vector<std::uint32_t> weldedPointIds(const SceneData& data);
 
+// Faces are taken without their repeated (welded) points: a hexahedron's quad collapsed to three points is
+// the triangle a neighbouring wedge or pyramid shares, one collapsed to an edge or a point is no face.
 // Matches faces by their full sorted (welded) point ids (no bit packing: the authors' public code packs three
 // 20-bit ids and collides above a million points). A bucket sort on the smallest id, then a sort within
 // each bucket: linear in the face count. Throws InvalidMesh naming the face and its cells when more than
 // two cells claim one face.
 FaceSet shareFaces(const SceneData& data, double planarTolerance = kPlanarTolerance);
+
+// Where boundary faces lie on other cells' boundary faces (within this fraction of the larger face's size),
+// facing them: those that tile a larger planar face get its cell behind them and the larger face goes; exact
+// duplicates become one shared face. shareFaces calls it.
+constexpr double kInterfaceTolerance = 1e-5;
+void stitchInterfaces(const SceneData& data, FaceSet& set);
 
 // The cell across each face of every cell (-1 on the boundary), `stride` entries a cell in VTK's face
 // order: what the ray marcher walks along instead of locating every sample from scratch.

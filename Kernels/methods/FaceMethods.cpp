@@ -156,9 +156,14 @@ public:
       // Triangles in (Morton-sorted) cell order: spatially coherent, and for uniform meshes the cell of a
       // triangle is its index over the triangles per cell.
       CellFace faces[6];
+      const std::uint32_t perCell = data.cellStride == 4 ? 4 : data.cellStride == 5 ? 6 : data.cellStride == 6 ? 8 : 12;
       for (std::size_t c = 0; c < data.cellCount(); ++c)
       {
         const int count = inwardFaces(data, c, faces);
+        // A cell of no volume has no faces; a uniform mesh still gives it its share of (degenerate, never
+        // hit) triangles, so that a triangle's index names its cell.
+        if (count == 0 && data.cellStride != 0)
+          triangles.insert(triangles.end(), 3 * perCell, data.cellIndices[data.cellFirst(c)]);
         for (int f = 0; f < count; ++f)
         {
           const std::size_t before = triangles.size();
@@ -170,7 +175,6 @@ public:
             records.insert(records.end(), (triangles.size() - before) / 3, std::int32_t(c));
         }
       }
-      const std::uint32_t perCell = data.cellStride == 4 ? 4 : data.cellStride == 5 ? 6 : data.cellStride == 6 ? 8 : 12;
       groups = faceGroups(extents, triangles.size() / 3, [&](std::size_t t, std::int32_t cells[2]) {
         cells[0] = data.cellStride ? std::int32_t(t / perCell) : records[t];
         cells[1] = -1;
