@@ -99,6 +99,10 @@ struct BuildOptions
   // The paper's pre-splitting: one BLAS per 2^20 primitives under one TLAS, which bounds the build's
   // scratch memory. Off: one BLAS for everything (to measure the peak it saves).
   bool presplit = true;
+  // Face methods: bound each ray by the cells near its origin (a grid of largest diameters), not by the
+  // largest cell of its BLAS group: one long cell would otherwise lengthen every ray (STABILITY.md).
+  // Off: the per-group bound alone (to measure what the grid saves).
+  bool localRayLength = true;
 };
 
 // One frame of the volume ray marcher. Rays leave `eye` through the pixel centres (perspective), or go

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace rqv
@@ -98,6 +99,97 @@ std::vector<gpu::FaceGroup> faceGroups(const CellExtents& extents, std::size_t t
     groups.push_back(g);
   }
   return groups;
+}
+
+// What follows the face groups in their buffer (shaders/faces.glsl): the query frame (the mean of the cells'
+// centres, the half extents of the points' box) and the ray-length grid (header, then bins eight to an entry): per bin, the
+// largest diameter of the cells whose boxes overlap it. About two cells a bin, at least 8 bins across each
+// axis, at most 2^18 bins.
+void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool grid, std::vector<gpu::FaceGroup>& groups)
+{
+  const float inf = std::numeric_limits<float>::infinity();
+  double mean[3] = { 0, 0, 0 };
+  float lo[3] = { inf, inf, inf }, hi[3] = { -inf, -inf, -inf };
+  for (std::size_t i = 0; i < data.pointCount(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = std::min(lo[a], data.vertex(std::uint32_t(i))[a]);
+      hi[a] = std::max(hi[a], data.vertex(std::uint32_t(i))[a]);
+    }
+  // The mean of the cells' centres (of their boxes): a few far points of one long cell would drag the mean
+  // of the points out of the mesh.
+  for (const Box& b : extents.boxes)
+    for (int a = 0; a < 3; ++a)
+      mean[a] += 0.5 * (double(b.lo[a]) + double(b.hi[a])) / double(extents.boxes.size());
+  groups.push_back({ { float(mean[0]), float(mean[1]), float(mean[2]) }, 0.0f,
+    { 0.5f * (hi[0] - lo[0]), 0.5f * (hi[1] - lo[1]), 0.5f * (hi[2] - lo[2]) }, 0 });
+  gpu::FaceGroup header{ { 0, 0, 0 }, 0.0f, { 0, 0, 0 }, 0 };
+  if (!grid || extents.boxes.empty())
+  {
+    groups.push_back(header);
+    return;
+  }
+  Box box{ { inf, inf, inf }, { -inf, -inf, -inf } };
+  for (const Box& b : extents.boxes)
+    for (int a = 0; a < 3; ++a)
+    {
+      box.lo[a] = std::min(box.lo[a], b.lo[a]);
+      box.hi[a] = std::max(box.hi[a], b.hi[a]);
+    }
+  double extent[3], largest = 0;
+  for (int a = 0; a < 3; ++a)
+    largest = std::max(largest, double(box.hi[a]) - double(box.lo[a]));
+  for (int a = 0; a < 3; ++a)
+  {
+    // Grown a little, so that points on the mesh's boundary (and the cell tests' tolerance) are inside.
+    const double grow = 1e-4 * largest + 4 * std::numeric_limits<float>::epsilon() * std::max(std::abs(box.lo[a]), std::abs(box.hi[a]));
+    box.lo[a] = float(box.lo[a] - grow);
+    box.hi[a] = float(box.hi[a] + grow);
+    extent[a] = std::max(double(box.hi[a]) - double(box.lo[a]), 1e-6 * largest);
+  }
+  const double target = std::clamp(double(data.cellCount()) / 2, 1.0, double(1 << 18));
+  const double edge = std::cbrt(extent[0] * extent[1] * extent[2] / target);
+  // Cubic bins, but at least 8 across each axis: a long, thin box (one long cell beside the rest) would
+  // otherwise be cut only along its length, and every bin across it would reach the long cell.
+  std::uint32_t resolution[3];
+  double inverse[3];
+  for (int a = 0; a < 3; ++a)
+    resolution[a] = std::uint32_t(std::clamp(std::ceil(extent[a] / edge), 8.0, 1023.0));
+  while (double(resolution[0]) * resolution[1] * resolution[2] > double(1 << 18))
+  {
+    const int widest = int(std::max_element(resolution, resolution + 3) - resolution);
+    resolution[widest] = std::max(1u, resolution[widest] * 3 / 4);
+  }
+  for (int a = 0; a < 3; ++a)
+    inverse[a] = resolution[a] / extent[a];
+  std::vector<float> bins(std::size_t(resolution[0]) * resolution[1] * resolution[2], 0.0f);
+  for (std::size_t c = 0; c < extents.boxes.size(); ++c)
+  {
+    std::uint32_t first[3], last[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      // A hundredth of a bin of slack: the kernel's float index of a point on a bin's side may round across.
+      const double slack = 0.01 / inverse[a];
+      auto index = [&](double x) {
+        return std::uint32_t(std::clamp(std::floor((x - box.lo[a]) * inverse[a]), 0.0, double(resolution[a] - 1)));
+      };
+      first[a] = index(extents.boxes[c].lo[a] - slack);
+      last[a] = index(extents.boxes[c].hi[a] + slack);
+    }
+    for (std::uint32_t k = first[2]; k <= last[2]; ++k)
+      for (std::uint32_t j = first[1]; j <= last[1]; ++j)
+        for (std::uint32_t i = first[0]; i <= last[0]; ++i)
+        {
+          float& bin = bins[i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k)];
+          bin = std::max(bin, extents.diameters[c]);
+        }
+  }
+  header = { { box.lo[0], box.lo[1], box.lo[2] }, 0.0f, { float(inverse[0]), float(inverse[1]), float(inverse[2]) },
+    resolution[0] | (resolution[1] << 10) | (resolution[2] << 20) };
+  groups.push_back(header);
+  const std::size_t first = groups.size();
+  groups.resize(first + (bins.size() + 7) / 8, gpu::FaceGroup{});
+  std::memcpy(static_cast<void*>(groups.data() + first), bins.data(), bins.size() * sizeof(float));
 }
 
 template <typename T>
@@ -242,8 +334,9 @@ public:
       faceCells_ = uploadBuffer(context_.device, &memory_, method_ == Method::RepFaces ? "triangle cells" : "triangle sides", records);
     if (!quads.empty())
       faceQuads_ = uploadBuffer(context_.device, &memory_, "bilinear quads", quads);
-    faceGroups_ = uploadBuffer(context_.device, &memory_, "face groups", groups);
     groupCount_ = static_cast<std::uint32_t>(groups.size());
+    appendQueryFrame(data, extents, context_.build.localRayLength, groups);
+    faceGroups_ = uploadBuffer(context_.device, &memory_, "face groups", groups);
     report(1.0, "built");
   }
 

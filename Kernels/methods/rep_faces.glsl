@@ -22,7 +22,9 @@ int locate(vec3 p, uint query, out vec3 pc)
     return -1;
   for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
   {
-    const FaceHit hit = traceFaces(p, queryDirection(query, attempt, p), tmax, true);
+    const vec3 direction = queryDirection(query, attempt, p);
+    const float backoff = rayBackoff(p);
+    const FaceHit hit = traceFaces(p - backoff * direction, direction, tmax + backoff, true);
     if (hit.primitive < 0)
       continue;
     const int cell = repFaceCell(hit.primitive);

@@ -9,10 +9,24 @@
 #include "../shaders/garp.glsl"
 #endif
 
-int sharedFaceCell(FaceHit hit, vec3 p, vec3 direction)
+#ifdef RQV_BILINEAR_PATCHES
+float segmentDistance(vec3 p, vec3 a, vec3 b)
+{
+  const vec3 ab = b - a;
+  const float along = clamp(dot(p - a, ab) / max(dot(ab, ab), 1e-37), 0.0, 1.0);
+  return length(p - (a + along * ab));
+}
+#endif
+
+// The cell the hit names. When that is -1 (the ray came from outside the mesh into the face's cell), `inside`
+// gets that cell and `away` how far p is from the face it may lie on (the face; for a bounding tetrahedron's
+// triangle the patch, by its nearest crossing of the ray's line).
+int sharedFaceCell(FaceHit hit, vec3 p, vec3 direction, out int inside, out float away)
 {
   const int front = params.faceCells.v[2 * hit.primitive];
   const int back = params.faceCells.v[2 * hit.primitive + 1];
+  inside = front;
+  away = hit.t;
 #ifdef RQV_BILINEAR_PATCHES
   // Tagged triangles store -(quad + 2) and the side of the patch they lie on.
   if (BILINEAR && front < -1)
@@ -20,40 +34,67 @@ int sharedFaceCell(FaceHit hit, vec3 p, vec3 direction)
     const BilinearQuad quad = params.faceQuads.v[-(front + 2)];
     const int near = back == 0 ? quad.cells.x : quad.cells.y; // the cell beyond this triangle
     const int far = back == 0 ? quad.cells.y : quad.cells.x;
-    if (hit.frontFace)
-      return near;
     // Crossings anywhere ahead, not only before the hit: the patch lies inside its (convex) bounding
     // tetrahedron, so no crossing can come after the ray leaves it; and a nearly planar quad's tetrahedron
     // is so flat that float rounding may report its far triangle as the nearer one, with the crossing
     // just past the reported hit.
-    const int crossings = patchCrossings(p, direction, 3.0e38, meshVertex(quad.ids.x), meshVertex(quad.ids.y),
-      meshVertex(quad.ids.z), meshVertex(quad.ids.w));
+    const vec3 q00 = meshVertex(quad.ids.x), q10 = meshVertex(quad.ids.y), q11 = meshVertex(quad.ids.z),
+               q01 = meshVertex(quad.ids.w);
+    const int crossings = patchCrossings(p, direction, 3.0e38, q00, q10, q11, q01, away);
+    // Near the patch's edges is near the patch (a ray through an edge may be tangent to it there).
+    away = min(away, min(min(segmentDistance(p, q00, q10), segmentDistance(p, q10, q11)),
+                       min(segmentDistance(p, q11, q01), segmentDistance(p, q01, q00))));
+    inside = max(near, far);
+    if (hit.frontFace)
+      return near;
     return (crossings & 1) != 0 ? far : near;
   }
 #endif
   return hit.frontFace ? front : back;
 }
 
+// A ray that names a cell proves p is inside it: from outside, the first face any ray meets is the one it
+// enters the mesh by, seen from behind. A ray that says "outside" proves nothing near the boundary: p may lie
+// on it, rounded out of the mesh by an ulp, and a ray from there can leave and enter the mesh again (a
+// non-convex boundary). So every ray is tried before -1; if none names a cell, a point within float
+// resolution of a face it passed is in that face's cell. (Only points near the mesh cast rays at all: the
+// ray-length grid answers -1 at once elsewhere.)
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
   const float tmax = rayLengthAt(p);
   if (tmax < 0.0)
     return -1;
+  // Rays start a float resolution behind p (faces.glsl); within twice that of a face counts as on it.
+  const float backoff = rayBackoff(p);
+  int boundary = -1;
+  float boundaryDistance = 3.0e38;
   for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
   {
     const vec3 direction = queryDirection(query, attempt, p);
-    const FaceHit hit = traceFaces(p, direction, tmax, false);
+    const vec3 origin = p - backoff * direction;
+    const FaceHit hit = traceFaces(origin, direction, tmax + backoff, false);
     if (hit.primitive < 0)
       continue; // no face within reach: outside, or a ray that slipped along an edge
-    int cell = sharedFaceCell(hit, p, direction);
-    // A boundary face hit from outside at distance ~0: p lies on the mesh's boundary, in the face's cell
-    // (the ray merely started out of the mesh).
-    if (cell < 0 && hit.t <= RQV_INSIDE_TOLERANCE * tmax && params.faceCells.v[2 * hit.primitive] >= 0)
-      cell = params.faceCells.v[2 * hit.primitive];
-    if (cell >= 0 && outputNeedsParametric())
-      cellParametric(uint(cell), p, pc);
-    return cell;
+    int inside;
+    float away;
+    const int cell = sharedFaceCell(hit, origin, direction, inside, away);
+    if (cell >= 0)
+    {
+      boundary = cell;
+      boundaryDistance = 0.0;
+      break;
+    }
+    if (inside >= 0 && away < boundaryDistance)
+    {
+      boundaryDistance = away;
+      boundary = inside;
+    }
   }
-  return -1;
+  if (boundaryDistance > 2.0 * backoff)
+    return -1;
+  // One call site: lavapipe compiles every inlined copy of Newton when it creates a kernel.
+  if (outputNeedsParametric())
+    cellParametric(uint(boundary), p, pc);
+  return boundary;
 }

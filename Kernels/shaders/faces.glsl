@@ -4,11 +4,33 @@
 
 #include "buffers.glsl"
 
-// The ray must reach the faces of the cell holding p, at most that cell's diameter away. Each BLAS group
-// knows the box of the cells whose faces it holds and their largest diameter: the longest over the groups
-// whose box holds p bounds the ray, and no such group means p is in no cell at all.
+// After the face groups, the face-group buffer holds the query frame (entry faceGroupCount: the mean of the
+// cells' centres in lo, the half extents of the mesh's box in hi) and a ray-length grid (entry faceGroupCount + 1:
+// its box's low corner in lo, bins per unit length in hi, the resolution packed 10 bits an axis in unused;
+// then the bins, eight floats an entry): for each bin the largest diameter of the cells whose boxes
+// overlap it, 0 where none does.
+FaceGroup queryFrame()
+{
+  return params.faceGroups.v[params.faceGroupCount];
+}
+
+// The ray must reach the faces of the cell holding p, at most that cell's diameter away: the grid bounds
+// it by the cells near p (one long cell no longer lengthens every ray in the mesh), and an empty bin means
+// p is in no cell at all. Without the grid, each BLAS group's box and largest diameter bound it.
 float rayLengthAt(vec3 p)
 {
+  const FaceGroup grid = params.faceGroups.v[params.faceGroupCount + 1u];
+  if (grid.unused != 0u)
+  {
+    const uvec3 resolution = uvec3(grid.unused & 1023u, (grid.unused >> 10) & 1023u, grid.unused >> 20);
+    const vec3 at = (p - grid.lo) * grid.hi;
+    if (!all(greaterThanEqual(at, vec3(0.0))) || !all(lessThan(at, vec3(resolution))))
+      return -1.0; // outside the grid (or NaN)
+    const uvec3 bin = min(uvec3(at), resolution - 1u);
+    const float length =
+      FloatBuffer(params.faceGroups).v[8u * (params.faceGroupCount + 2u) + bin.x + resolution.x * (bin.y + resolution.y * bin.z)];
+    return length > 0.0 ? length : -1.0;
+  }
   float length = -1.0;
   for (uint g = 0; g < params.faceGroupCount; ++g)
   {
@@ -29,19 +51,11 @@ uint hashUint(uint x)
   return x;
 }
 
-// A random direction per query, uniform on the sphere: a fixed direction grazes the edges of axis-aligned
-// meshes far more often (the paper saw artifacts with (1, 1, 1)). When a ray finds nothing, the second
-// goes the opposite way (from a point on a boundary face one of the two points into the mesh), the third
-// towards the mesh's centre, the origin of the recentred coordinates (from a boundary edge or corner).
-vec3 firstDirection(uint query)
+// A random direction per query and salt, uniform on the sphere.
+vec3 hashedDirection(uint query, uint salt)
 {
-  if ((params.flags & RQV_FLAG_FIXED_DIRECTION) != 0u)
-  {
-    const uint axis = (params.flags >> RQV_FIXED_DIRECTION_SHIFT) & 3u;
-    return axis == 0u ? vec3(0.57735027) : axis == 1u ? vec3(1, 0, 0) : axis == 2u ? vec3(0, 1, 0) : vec3(0, 0, 1);
-  }
   const uint global = params.queryBase + query;
-  const uint h1 = hashUint(global * 0x9e3779b9u + 0x1b873593u);
+  const uint h1 = hashUint(global * 0x9e3779b9u + 0x1b873593u + salt * 0x632be5abu);
   const uint h2 = hashUint(h1 ^ 0x85ebca6bu);
   const float z = 1.0 - 2.0 * (float(h1 >> 8) * (1.0 / 16777216.0));
   const float phi = 6.28318530718 * (float(h2 >> 8) * (1.0 / 16777216.0));
@@ -49,19 +63,52 @@ vec3 firstDirection(uint query)
   return vec3(r * cos(phi), r * sin(phi), z);
 }
 
+// The first ray goes in a random direction per query (a fixed direction grazes the edges of axis-aligned
+// meshes far more often: the paper saw artifacts with (1, 1, 1)), or in the fixed one asked for: this.
+vec3 firstDirection(uint query)
+{
+  const uint axis = (params.flags >> RQV_FIXED_DIRECTION_SHIFT) & 3u;
+  return axis == 0u ? vec3(0.57735027) : axis == 1u ? vec3(1, 0, 0) : axis == 2u ? vec3(0, 1, 0) : vec3(0, 0, 1);
+}
+
+// When a ray finds nothing: the second goes the opposite way (from a point on a boundary face one of the two
+// points into the mesh); the third towards the mean of the cells' centres, in coordinates where the mesh's
+// box is a cube (from a boundary edge or corner; a thin mesh is left at once by a ray tilted in world
+// units), tilted a little so that it does not run along a lattice of points; the fourth and fifth a random
+// direction and its opposite, independent of the first (which may be fixed: its own tilts would be
+// structured, and could run exactly through an edge and name the cell beyond it).
 vec3 queryDirection(uint query, uint attempt, vec3 p)
 {
-  const vec3 d = firstDirection(query);
-  // Towards the centre, tilted by the random direction so that it does not run along a lattice of
-  // points (structured grids put their centre on one).
-  if (attempt == 2u && dot(p, p) > 0.0)
-    return normalize(-normalize(p) + 0.3 * d);
-  return attempt == 0u ? d : -d;
+  // One hashed direction per attempt (each inlined copy of the hash's sine and cosine costs kernel-creation
+  // time): salt 0 for the first pair, 1 for the tilt, 2 for the last pair.
+  const bool fixedFirst = (params.flags & RQV_FLAG_FIXED_DIRECTION) != 0u;
+  const vec3 h = hashedDirection(query, attempt < 2u ? 0u : attempt == 2u ? 1u : 2u);
+  if (attempt == 2u)
+  {
+    const FaceGroup frame = queryFrame();
+    const vec3 halfExtent = max(frame.hi, vec3(1e-30));
+    const vec3 toCentre = (frame.lo - p) / halfExtent;
+    if (dot(toCentre, toCentre) > 0.0)
+      return normalize((normalize(toCentre) + 0.05 * h) * halfExtent);
+  }
+  const vec3 d = attempt < 2u && fixedFirst ? firstDirection(query) : h;
+  return attempt == 1u || attempt == 4u ? -d : d;
+}
+
+// Face-method rays start this far behind p (4 ulps of p's largest coordinate, or of a thousandth of the
+// mesh's size near the origin): from a point on a face, a ray crosses the face at t = backoff instead of at
+// the degenerate t = 0, which the traversal may or may not report; from anywhere else it changes what it
+// meets only within that float resolution.
+float rayBackoff(vec3 p)
+{
+  const vec3 halfExtent = queryFrame().hi;
+  const float size = max(max(halfExtent.x, halfExtent.y), halfExtent.z);
+  return 4.0 * 1.1920929e-7 * max(max(max(abs(p.x), abs(p.y)), abs(p.z)), 1e-3 * size);
 }
 
 uint rayAttempts()
 {
-  return (params.flags & RQV_FLAG_RETRY) != 0u ? 3u : 1u;
+  return (params.flags & RQV_FLAG_RETRY) != 0u ? 5u : 1u;
 }
 
 // Whether the output needs the parametric coordinates of the found cell (interpolation, probing).

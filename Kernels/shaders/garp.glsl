@@ -5,9 +5,11 @@
 #define RQV_GARP_GLSL
 
 // Counts the crossings of the ray o + t d, 0 < t < tmax, with the patch
-// P(u, v) = lerp(lerp(q00, q10, u), lerp(q01, q11, u), v), u, v in [0, 1].
-int patchCrossings(vec3 o, vec3 d, float tmax, vec3 q00, vec3 q10, vec3 q11, vec3 q01)
+// P(u, v) = lerp(lerp(q00, q10, u), lerp(q01, q11, u), v), u, v in [0, 1]. `nearest` gets the smallest |t|
+// of a crossing of the whole line (behind o too): o lies within that distance of the patch.
+int patchCrossings(vec3 o, vec3 d, float tmax, vec3 q00, vec3 q10, vec3 q11, vec3 q01, out float nearest)
 {
+  nearest = 3.0e38;
   const vec3 a0 = q00 - o, a1 = q10 - o;
   const vec3 e0 = q01 - q00, e1 = q11 - q10;
   // f(u) = F0 (1 - u)^2 + M u (1 - u) + F1 u^2
@@ -34,10 +36,13 @@ int patchCrossings(vec3 o, vec3 d, float tmax, vec3 q00, vec3 q10, vec3 q11, vec
     }
   }
   int crossings = 0;
+  // For `nearest`, the patch's edges count with a little slack: a point on an edge has u or v rounded
+  // just outside [0, 1].
+  const float slack = 1e-5;
   for (int i = 0; i < rootCount; ++i)
   {
     const float u = roots[i];
-    if (!(u >= 0.0 && u <= 1.0))
+    if (!(u >= -slack && u <= 1.0 + slack))
       continue;
     const vec3 w = mix(a0, a1, u); // A(u) - o
     const vec3 e = mix(e0, e1, u); // B(u) - A(u)
@@ -47,7 +52,9 @@ int patchCrossings(vec3 o, vec3 d, float tmax, vec3 q00, vec3 q10, vec3 q11, vec
       continue; // the ray runs along the patch line
     const float t = dot(cross(w, e), n) / nn;
     const float v = dot(cross(w, d), n) / nn;
-    if (v >= 0.0 && v <= 1.0 && t > 0.0 && t < tmax)
+    if (v >= -slack && v <= 1.0 + slack)
+      nearest = min(nearest, abs(t));
+    if (u >= 0.0 && u <= 1.0 && v >= 0.0 && v <= 1.0 && t > 0.0 && t < tmax)
       ++crossings;
   }
   return crossings;

@@ -209,6 +209,62 @@ INSTANTIATE_TEST_SUITE_P(Cases, Stability, ::testing::ValuesIn(stiffCaseNames())
     return name;
   });
 
+// Edge ratios of 1e4 in one mesh: without a local bound every face-method ray is as long as the largest
+// cell. Measures queries/s with and without the ray-length grid (BuildOptions::localRayLength), alternating,
+// best of three, and a uniform mesh of as many cells for scale (printed for STABILITY.md); asserts that the
+// bound changes no answer and that it costs no time (a loose bound: timings on a shared machine are noisy).
+TEST(StabilityCost, EdgeRatioRayLength)
+{
+  const StiffCase graded = makeStiffCase("edge_ratio_1e4"), longCell = makeStiffCase("one_long_cell");
+  const Mesh uniform = procedural::hexGrid(12, 12, 12);
+  std::printf("queries/s (M), %s\n%-16s %-22s %12s %12s\n", deviceFor(RayPath::RayQuery)->info().name.c_str(), "mesh", "method",
+    "grid bound", "group bound");
+  // RQV_STABILITY_COST_SCALE=k multiplies the query counts (STABILITY.md's numbers: k = 4).
+  const char* scaleText = std::getenv("RQV_STABILITY_COST_SCALE");
+  const std::size_t scale = scaleText ? std::max(1, std::atoi(scaleText)) : 1;
+  for (const Mesh* mesh : { &graded.mesh, &longCell.mesh, &uniform })
+  {
+    // 40k points in cells, 20k in the mesh's box (outside where the box is empty) or, for the long cell,
+    // in the box of its 12^3 hexes (all inside).
+    std::vector<double> points = procedural::pointsInCells(*mesh, 40000 * scale, 0.0, 51);
+    const Bounds box = mesh == &longCell.mesh ? Bounds{ { 0, 0, 0 }, { 1, 1, 1 } } : meshBounds(*mesh);
+    const std::vector<double> around = procedural::randomPointsInBox(box, 20000 * scale, 52, 0.0);
+    points.insert(points.end(), around.begin(), around.end());
+    if (mesh == &longCell.mesh)
+    {
+      // and 20k in the long cell's box: almost all outside.
+      const std::vector<double> outside = procedural::randomPointsInBox(meshBounds(*mesh), 20000 * scale, 53, 0.0);
+      points.insert(points.end(), outside.begin(), outside.end());
+    }
+    const std::size_t n = points.size() / 3;
+    BuildOptions local, group;
+    group.localRayLength = false;
+    Scene withGrid(deviceFor(RayPath::RayQuery), *mesh, local), withoutGrid(deviceFor(RayPath::RayQuery), *mesh, group);
+    for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
+    {
+      std::vector<std::int64_t> a(n), b(n);
+      double best[2] = { 1e30, 1e30 };
+      for (int repeat = 0; repeat < 3; ++repeat)
+      {
+        withGrid.locate(m, points.data(), n, a.data());
+        best[0] = std::min(best[0], withGrid.lastKernelSeconds());
+        withoutGrid.locate(m, points.data(), n, b.data());
+        best[1] = std::min(best[1], withoutGrid.lastKernelSeconds());
+      }
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        differ += a[i] != b[i];
+      std::printf("%-16s %-22s %12.3f %12.3f\n",
+        mesh == &uniform ? "uniform 12^3" : mesh == &graded.mesh ? "graded 1e-4..1" : "one long cell", methodName(m),
+        n / best[0] * 1e-6, n / best[1] * 1e-6);
+      // The rays start a float resolution behind p, which depends a little on the ray's reach: on a face, the
+      // two may name its two cells.
+      EXPECT_LE(differ, n / 1000) << methodName(m) << ": the bound changed " << differ << " answers";
+      EXPECT_LT(best[0], 1.5 * best[1]) << methodName(m) << ": shorter rays took longer";
+    }
+  }
+}
+
 // The judge itself: the reference agrees with how the points were made, and the tolerances bite.
 TEST(StabilityJudge, TolerancesSeparateInsideBandAndOutside)
 {
