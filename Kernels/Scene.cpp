@@ -389,6 +389,12 @@ const SceneStatistics& Scene::statistics() const
   return impl_->data.statistics;
 }
 
+const SceneStatistics& Scene::faceStatistics()
+{
+  impl_->faceSet();
+  return impl_->data.statistics;
+}
+
 Device& Scene::device()
 {
   return *impl_->device;

@@ -71,6 +71,11 @@ struct SceneStatistics
   // Known once a face method has shared the faces:
   std::size_t boundaryFaces = 0, interiorFaces = 0, nonPlanarQuads = 0;
   double worstQuadWarp = 0; // distance between a quad's diagonals over their length, the worst quad
+  // Also known once the faces are shared (STABILITY.md; FaceSharing.h says more): boundary faces of
+  // non-conforming interfaces made shared faces, those that could not be, and the smallest |volume| /
+  // longest edge^3 of a cell with faces (below about 1e-7 the face methods cannot tell its faces apart).
+  std::size_t stitchedFaces = 0, unresolvedInterfaceFaces = 0;
+  double thinnestCell = 0;
   // Known once the ray marcher has built the boundary shell (0 and 0: a closed 2-manifold):
   std::size_t boundaryShellOpenEdges = 0, boundaryShellNonManifoldFaces = 0;
 };
@@ -163,6 +168,10 @@ public:
   void render(Method method, const RenderRequest& request, std::uint32_t* rgba);
   // Device memory of the marcher's own structures (walk table, boundary shell, frame buffers).
   MemoryReport renderMemory();
+
+  // Shares the faces (the face methods' preprocess) if no face method has yet, and returns the statistics
+  // with what that found. Throws InvalidMesh where a face bounds more than two cells.
+  const SceneStatistics& faceStatistics();
 
   MemoryReport memory(Method method, Output output);
   Specialisation specialisation(Method method, Output output);

@@ -64,6 +64,9 @@ struct Scene::Impl
       data.statistics.interiorFaces = faces->interior;
       data.statistics.nonPlanarQuads = faces->nonPlanarQuads;
       data.statistics.worstQuadWarp = faces->worstWarp;
+      data.statistics.stitchedFaces = faces->stitched;
+      data.statistics.unresolvedInterfaceFaces = faces->unresolved;
+      data.statistics.thinnestCell = faces->thinnestCell;
     }
     return *faces;
   }

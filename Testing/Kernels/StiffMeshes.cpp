@@ -563,6 +563,28 @@ Mesh hangingNodes()
   return m;
 }
 
+// As hangingNodes, the fine block shifted by half the coarse face: its faces cover half of that face and
+// stick out of it, an interface no stitching can share.
+Mesh partialInterface()
+{
+  Mesh m;
+  auto fine = [](int i, int j, int k) { return std::int64_t(i + 3 * (j + 3 * k)); };
+  for (int k = 0; k <= 2; ++k)
+    for (int j = 0; j <= 2; ++j)
+      for (int i = 0; i <= 2; ++i)
+        m.addPoint(1 + 0.5 * i, 0.5 + 0.5 * j, 0.5 * k);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        m.addCell({ fine(i, j, k), fine(i + 1, j, k), fine(i + 1, j + 1, k), fine(i, j + 1, k), fine(i, j, k + 1),
+          fine(i + 1, j, k + 1), fine(i + 1, j + 1, k + 1), fine(i, j + 1, k + 1) });
+  std::int64_t c[8];
+  for (int k = 0; k < 8; ++k)
+    c[k] = std::int64_t(m.addPoint((k & 3) == 1 || (k & 3) == 2 ? 1 : 0, (k & 3) >= 2 ? 1 : 0, k >= 4 ? 1 : 0));
+  m.addCell(c, 8);
+  return m;
+}
+
 // Three tets on one face: two of them overlap (a face shared by more than two cells).
 Mesh overSharedFace()
 {
@@ -761,6 +783,11 @@ const std::vector<CaseDef>& caseTable()
       [](StiffCase& c) {
         standard(c, hangingNodes(), 38);
         append(c.points, lattice({ 0, 0, 0 }, { 2, 1, 1 }, 16));
+      } },
+    { "partial_interface", "a coarse hex beside 2^3 fine ones shifted by half its face: an interface that does not tile",
+      [](StiffCase& c) {
+        standard(c, partialInterface(), 46);
+        append(c.points, lattice({ 0, 0, 0 }, { 2, 1.5, 1 }, 16));
       } },
     { "over_shared_face", "three tets on one face (two overlap)", [](StiffCase& c) {
        standard(c, overSharedFace(), 39);

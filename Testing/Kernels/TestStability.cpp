@@ -5,6 +5,8 @@
 #include "KernelTestSupport.h"
 #include "StiffMeshes.h"
 
+#include "Kernels/MethodChoice.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -24,8 +26,8 @@ bool approximateNearNonPlanar(Method m)
   return m == Method::RepFaces || m == Method::SharedFaces;
 }
 
-// Where a method cannot be exact (STABILITY.md says why): its misclassified fraction stays below `bound`.
-// Everything else must be exact.
+// Where a method cannot be exact (STABILITY.md says why): its misclassified fraction stays below `bound`,
+// and auto must not pick it for that scene on any device. Everything else must be exact.
 struct Limit
 {
   const char* caseName;
@@ -177,6 +179,10 @@ TEST_P(Stability, EveryMethod)
     if (const Limit* limit = limitFor(c.name, m))
     {
       EXPECT_LE(o.judged.misclassified(), limit->bound) << methodName(m) << " (" << limit->why << ")";
+      // Auto avoids it on this scene, whatever the device. (Fixed ray directions are a measuring option.)
+      if (c.rays == Rays::Default)
+        for (bool cpu : { true, false })
+          EXPECT_NE(chooseMethod(*scene, true, cpu), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
       continue;
     }
     EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
@@ -263,6 +269,28 @@ TEST(StabilityCost, EdgeRatioRayLength)
       EXPECT_LT(best[0], 1.5 * best[1]) << methodName(m) << ": shorter rays took longer";
     }
   }
+}
+
+// Auto on a GPU: shared-bilinear-faces where the face methods are exact (stitched hanging nodes included),
+// rt-bvh where a face bounds three cells, where an interface overlaps without tiling, and where a cell is
+// thinner than float resolves along a ray. (On a CPU it is rt-bvh, without rays bvh, whatever the scene.)
+TEST(StabilityAuto, FaceMethodsOnlyWhereExact)
+{
+  auto gpuChoice = [](const Mesh& mesh) {
+    Scene scene(deviceFor(RayPath::RayQuery), mesh);
+    EXPECT_EQ(chooseMethod(scene, true, true), Method::RtBvh);
+    EXPECT_EQ(chooseMethod(scene, false, false), Method::Bvh);
+    return chooseMethod(scene, true, false);
+  };
+  for (const char* exact : { "mixed_features", "hanging_nodes", "cracked_1e-7", "pinched_hexes", "sliver_1e-6" })
+    EXPECT_EQ(gpuChoice(makeStiffCase(exact).mesh), Method::SharedBilinearFaces) << exact;
+  for (const char* inexact : { "over_shared_face", "sliver_1e-9", "flat_pyramids_1e-7" })
+    EXPECT_EQ(gpuChoice(makeStiffCase(inexact).mesh), Method::RtBvh) << inexact;
+  // The fine faces cover half of the coarse face and stick out of it: the interface cannot be shared.
+  const Mesh overlap = makeStiffCase("partial_interface").mesh;
+  Scene scene(deviceFor(RayPath::RayQuery), overlap);
+  EXPECT_GT(scene.faceStatistics().unresolvedInterfaceFaces, 0u);
+  EXPECT_EQ(chooseMethod(scene, true, false), Method::RtBvh);
 }
 
 // The judge itself: the reference agrees with how the points were made, and the tolerances bite.
