@@ -44,6 +44,7 @@ struct CellExtents
 {
   std::vector<Box> boxes;
   std::vector<float> diameters;
+  std::vector<float> centroids; // xyz per cell: the mean of its points
 };
 
 CellExtents cellExtents(const SceneData& data)
@@ -51,9 +52,13 @@ CellExtents cellExtents(const SceneData& data)
   CellExtents e;
   e.boxes = data.cellBoxes();
   e.diameters.resize(data.cellCount());
+  e.centroids.assign(3 * data.cellCount(), 0.0f);
   for (std::size_t c = 0; c < data.cellCount(); ++c)
   {
     const std::uint32_t first = data.cellFirst(c), n = data.cellSize(c);
+    for (std::uint32_t a = 0; a < n; ++a)
+      for (int k = 0; k < 3; ++k)
+        e.centroids[3 * c + k] += data.vertex(data.cellIndices[first + a])[k] / float(n);
     float longest = 0;
     for (std::uint32_t a = 0; a < n; ++a)
       for (std::uint32_t b = a + 1; b < n; ++b)
@@ -102,9 +107,9 @@ std::vector<gpu::FaceGroup> faceGroups(const CellExtents& extents, std::size_t t
 }
 
 // What follows the face groups in their buffer (shaders/faces.glsl): the query frame (the mean of the cells'
-// centres, the half extents of the points' box) and the ray-length grid (header, then bins eight to an entry): per bin, the
-// largest diameter of the cells whose boxes overlap it. About two cells a bin, at least 8 bins across each
-// axis, at most 2^18 bins.
+// centroids, the half extents of the points' box) and the ray-length grid (header, then bins two to an
+// entry): per bin, the mean of the centroids of the cells whose boxes overlap it and their largest diameter.
+// About two cells a bin, at least 8 bins across each axis, at most 2^18 bins.
 void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool grid, std::vector<gpu::FaceGroup>& groups)
 {
   const float inf = std::numeric_limits<float>::infinity();
@@ -116,11 +121,11 @@ void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool gr
       lo[a] = std::min(lo[a], data.vertex(std::uint32_t(i))[a]);
       hi[a] = std::max(hi[a], data.vertex(std::uint32_t(i))[a]);
     }
-  // The mean of the cells' centres (of their boxes): a few far points of one long cell would drag the mean
-  // of the points out of the mesh.
-  for (const Box& b : extents.boxes)
+  // The mean of the cells' centroids: a few far points of one long cell would drag the mean of the points
+  // out of the mesh.
+  for (std::size_t c = 0; c < extents.boxes.size(); ++c)
     for (int a = 0; a < 3; ++a)
-      mean[a] += 0.5 * (double(b.lo[a]) + double(b.hi[a])) / double(extents.boxes.size());
+      mean[a] += double(extents.centroids[3 * c + a]) / double(extents.boxes.size());
   groups.push_back({ { float(mean[0]), float(mean[1]), float(mean[2]) }, 0.0f,
     { 0.5f * (hi[0] - lo[0]), 0.5f * (hi[1] - lo[1]), 0.5f * (hi[2] - lo[2]) }, 0 });
   gpu::FaceGroup header{ { 0, 0, 0 }, 0.0f, { 0, 0, 0 }, 0 };
@@ -162,7 +167,9 @@ void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool gr
   }
   for (int a = 0; a < 3; ++a)
     inverse[a] = resolution[a] / extent[a];
-  std::vector<float> bins(std::size_t(resolution[0]) * resolution[1] * resolution[2], 0.0f);
+  // x, y, z: the sum (then mean) of the centroids; w: the largest diameter.
+  std::vector<std::array<float, 4>> bins(std::size_t(resolution[0]) * resolution[1] * resolution[2], { 0, 0, 0, 0 });
+  std::vector<std::uint32_t> counts(bins.size(), 0);
   for (std::size_t c = 0; c < extents.boxes.size(); ++c)
   {
     std::uint32_t first[3], last[3];
@@ -180,16 +187,22 @@ void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool gr
       for (std::uint32_t j = first[1]; j <= last[1]; ++j)
         for (std::uint32_t i = first[0]; i <= last[0]; ++i)
         {
-          float& bin = bins[i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k)];
-          bin = std::max(bin, extents.diameters[c]);
+          const std::size_t b = i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k);
+          for (int a = 0; a < 3; ++a)
+            bins[b][a] += extents.centroids[3 * c + a];
+          bins[b][3] = std::max(bins[b][3], extents.diameters[c]);
+          ++counts[b];
         }
   }
   header = { { box.lo[0], box.lo[1], box.lo[2] }, 0.0f, { float(inverse[0]), float(inverse[1]), float(inverse[2]) },
     resolution[0] | (resolution[1] << 10) | (resolution[2] << 20) };
   groups.push_back(header);
   const std::size_t first = groups.size();
-  groups.resize(first + (bins.size() + 7) / 8, gpu::FaceGroup{});
-  std::memcpy(static_cast<void*>(groups.data() + first), bins.data(), bins.size() * sizeof(float));
+  for (std::size_t b = 0; b < bins.size(); ++b)
+    for (int a = 0; a < 3 && counts[b] > 0; ++a)
+      bins[b][a] /= float(counts[b]);
+  groups.resize(first + (bins.size() + 1) / 2, gpu::FaceGroup{});
+  std::memcpy(static_cast<void*>(groups.data() + first), bins.data(), bins.size() * sizeof(bins[0]));
 }
 
 template <typename T>

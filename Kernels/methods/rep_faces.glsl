@@ -17,14 +17,17 @@ int repFaceCell(int triangle)
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
-  const float tmax = rayLengthAt(p);
+  vec3 centre;
+  const float tmax = rayLengthAt(p, centre);
   if (tmax < 0.0)
     return -1;
-  for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
+  const float backoff = rayBackoff(p);
+  for (uint attempt = 0u; attempt < attemptsWithProbe(); ++attempt)
   {
-    const vec3 direction = queryDirection(query, attempt, p);
-    const float backoff = rayBackoff(p);
-    const FaceHit hit = traceFaces(p - backoff * direction, direction, tmax + backoff, true);
+    // The probe (faces.glsl) sees every cell's copy of the faces at p, culling none.
+    const bool probe = isProbe(attempt);
+    const vec3 direction = queryDirection(query, probe ? 3u : attempt, p, centre);
+    const FaceHit hit = traceFaces(p - backoff * direction, direction, probe ? 2.0 * backoff : tmax + backoff, !probe);
     if (hit.primitive < 0)
       continue;
     const int cell = repFaceCell(hit.primitive);

@@ -62,20 +62,36 @@ int sharedFaceCell(FaceHit hit, vec3 p, vec3 direction, out int inside, out floa
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
-  const float tmax = rayLengthAt(p);
+  vec3 centre;
+  const float tmax = rayLengthAt(p, centre);
   if (tmax < 0.0)
     return -1;
   // Rays start a float resolution behind p (faces.glsl); within twice that of a face counts as on it.
   const float backoff = rayBackoff(p);
   int boundary = -1;
   float boundaryDistance = 3.0e38;
-  for (uint attempt = 0u; attempt < rayAttempts(); ++attempt)
+  for (uint attempt = 0u; attempt < attemptsWithProbe(); ++attempt)
   {
-    const vec3 direction = queryDirection(query, attempt, p);
+    const bool probe = isProbe(attempt);
+    if (probe && boundaryDistance <= 2.0 * backoff)
+      break; // a ray already passed a face at p
+    const vec3 direction = queryDirection(query, probe ? 3u : attempt, p, centre);
     const vec3 origin = p - backoff * direction;
-    const FaceHit hit = traceFaces(origin, direction, tmax + backoff, false);
+    const FaceHit hit = traceFaces(origin, direction, probe ? 2.0 * backoff : tmax + backoff, false);
     if (hit.primitive < 0)
       continue; // no face within reach: outside, or a ray that slipped along an edge
+    if (probe)
+    {
+      // A face within float resolution of p (faces.glsl): p is in a cell on either side of it. (A bounding
+      // tetrahedron's triangle is not the patch: its quad's own proximity test decided above.)
+      const int front = params.faceCells.v[2 * hit.primitive], back = params.faceCells.v[2 * hit.primitive + 1];
+      if (front >= 0 || (front == -1 && back >= 0))
+      {
+        boundary = front >= 0 ? front : back;
+        boundaryDistance = 0.0;
+      }
+      break;
+    }
     int inside;
     float away;
     const int cell = sharedFaceCell(hit, origin, direction, inside, away);

@@ -5,10 +5,10 @@
 #include "buffers.glsl"
 
 // After the face groups, the face-group buffer holds the query frame (entry faceGroupCount: the mean of the
-// cells' centres in lo, the half extents of the mesh's box in hi) and a ray-length grid (entry faceGroupCount + 1:
-// its box's low corner in lo, bins per unit length in hi, the resolution packed 10 bits an axis in unused;
-// then the bins, eight floats an entry): for each bin the largest diameter of the cells whose boxes
-// overlap it, 0 where none does.
+// cells' centroids in lo, the half extents of the mesh's box in hi) and a ray-length grid (entry
+// faceGroupCount + 1: its box's low corner in lo, bins per unit length in hi, the resolution packed 10 bits
+// an axis in unused; then the bins, two an entry): for each bin the mean of the centroids of the cells whose
+// boxes overlap it and their largest diameter (0 where none does).
 FaceGroup queryFrame()
 {
   return params.faceGroups.v[params.faceGroupCount];
@@ -16,10 +16,13 @@ FaceGroup queryFrame()
 
 // The ray must reach the faces of the cell holding p, at most that cell's diameter away: the grid bounds
 // it by the cells near p (one long cell no longer lengthens every ray in the mesh), and an empty bin means
-// p is in no cell at all. Without the grid, each BLAS group's box and largest diameter bound it.
-float rayLengthAt(vec3 p)
+// p is in no cell at all. Without the grid, each BLAS group's box and largest diameter bound it. `centre`
+// gets a point to aim at from the mesh's boundary: the centroids' mean of the cells near p (of all cells
+// without the grid).
+float rayLengthAt(vec3 p, out vec3 centre)
 {
   const FaceGroup grid = params.faceGroups.v[params.faceGroupCount + 1u];
+  centre = queryFrame().lo;
   if (grid.unused != 0u)
   {
     const uvec3 resolution = uvec3(grid.unused & 1023u, (grid.unused >> 10) & 1023u, grid.unused >> 20);
@@ -27,8 +30,10 @@ float rayLengthAt(vec3 p)
     if (!all(greaterThanEqual(at, vec3(0.0))) || !all(lessThan(at, vec3(resolution))))
       return -1.0; // outside the grid (or NaN)
     const uvec3 bin = min(uvec3(at), resolution - 1u);
-    const float length =
-      FloatBuffer(params.faceGroups).v[8u * (params.faceGroupCount + 2u) + bin.x + resolution.x * (bin.y + resolution.y * bin.z)];
+    const uint first = 8u * (params.faceGroupCount + 2u) + 4u * (bin.x + resolution.x * (bin.y + resolution.y * bin.z));
+    FloatBuffer bins = FloatBuffer(params.faceGroups);
+    const float length = bins.v[first + 3u];
+    centre = vec3(bins.v[first], bins.v[first + 1u], bins.v[first + 2u]);
     return length > 0.0 ? length : -1.0;
   }
   float length = -1.0;
@@ -72,12 +77,12 @@ vec3 firstDirection(uint query)
 }
 
 // When a ray finds nothing: the second goes the opposite way (from a point on a boundary face one of the two
-// points into the mesh); the third towards the mean of the cells' centres, in coordinates where the mesh's
+// points into the mesh); the third towards `centre` (rayLengthAt: the cells near p), in coordinates where the mesh's
 // box is a cube (from a boundary edge or corner; a thin mesh is left at once by a ray tilted in world
 // units), tilted a little so that it does not run along a lattice of points; the fourth and fifth a random
 // direction and its opposite, independent of the first (which may be fixed: its own tilts would be
 // structured, and could run exactly through an edge and name the cell beyond it).
-vec3 queryDirection(uint query, uint attempt, vec3 p)
+vec3 queryDirection(uint query, uint attempt, vec3 p, vec3 centre)
 {
   // One hashed direction per attempt (each inlined copy of the hash's sine and cosine costs kernel-creation
   // time): salt 0 for the first pair, 1 for the tilt, 2 for the last pair.
@@ -85,9 +90,8 @@ vec3 queryDirection(uint query, uint attempt, vec3 p)
   const vec3 h = hashedDirection(query, attempt < 2u ? 0u : attempt == 2u ? 1u : 2u);
   if (attempt == 2u)
   {
-    const FaceGroup frame = queryFrame();
-    const vec3 halfExtent = max(frame.hi, vec3(1e-30));
-    const vec3 toCentre = (frame.lo - p) / halfExtent;
+    const vec3 halfExtent = max(queryFrame().hi, vec3(1e-30));
+    const vec3 toCentre = (centre - p) / halfExtent;
     if (dot(toCentre, toCentre) > 0.0)
       return normalize((normalize(toCentre) + 0.05 * h) * halfExtent);
   }
@@ -109,6 +113,20 @@ float rayBackoff(vec3 p)
 uint rayAttempts()
 {
   return (params.flags & RQV_FLAG_RETRY) != 0u ? 5u : 1u;
+}
+
+// With the retries, after every ray failed: a probe, the segment of 2 backoffs through p along a random
+// direction. It meets every face p lies on (unless parallel to it), so a point on the mesh's boundary whose
+// rays all left the mesh (an edge or corner: only a quarter or an eighth of the directions go in) is found
+// deterministically, and it meets nothing farther than float resolution from p.
+bool isProbe(uint attempt)
+{
+  return attempt == 5u;
+}
+
+uint attemptsWithProbe()
+{
+  return (params.flags & RQV_FLAG_RETRY) != 0u ? 6u : 1u;
 }
 
 // Whether the output needs the parametric coordinates of the found cell (interpolation, probing).

@@ -1083,13 +1083,15 @@ Score score(const StiffCase& c, const std::vector<std::int64_t>& cells, const st
     bool ok = true;
     // Non-finite data: where a NaN or inf point has a clearly positive weight the value is NaN or that inf;
     // where its weight is ~0 (a negative tolerance says so) a non-finite value is as right as the finite part.
-    if (match->tolerance < 0 && !std::isfinite(v))
+    if (std::isinf(match->tolerance))
+      ok = true; // the reference could not invert this cell at the point: nothing to compare with
+    else if (match->tolerance < 0 && !std::isfinite(v))
       ok = true;
     else if (std::isnan(expected) || std::isnan(v))
       ok = std::isnan(expected) && std::isnan(v);
     else if (std::isinf(expected) || std::isinf(v))
       ok = v == expected;
-    else if (std::isfinite(match->tolerance))
+    else
     {
       error = std::abs(v - expected);
       ok = error <= std::abs(match->tolerance);

@@ -49,6 +49,7 @@ const std::vector<Limit>& limits()
     { "sliver_1e-9", Method::RepFaces, 0.05, "cell thinner than float along a ray" },
     { "sliver_1e-9", Method::SharedFaces, 0.1, "cell thinner than float along a ray" },
     { "sliver_1e-9", Method::SharedBilinearFaces, 0.1, "cell thinner than float along a ray" },
+    { "pancakes_1e-9", Method::RepFaces, 0.005, "cell thinner than float along a ray" },
     { "flat_pyramids_1e-7", Method::RepFaces, 0.02, "cell thinner than float along a ray" },
     { "flat_pyramids_1e-7", Method::SharedFaces, 0.02, "cell thinner than float along a ray" },
     { "flat_pyramids_1e-7", Method::SharedBilinearFaces, 0.02, "cell thinner than float along a ray" },

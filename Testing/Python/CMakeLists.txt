@@ -75,3 +75,10 @@ if (TARGET RayQueryVolumePlugin)
       LABELS "python;paraview;rendering;mpi")
   endif ()
 endif ()
+
+# The stability suite's cases (STABILITY.md) through the probe filter; rqv-stiff-cases writes them.
+if (TARGET rqv-stiff-cases)
+  rqv_add_python_test(test_stability)
+  set_tests_properties(python.test_stability PROPERTIES
+    ENVIRONMENT "${_rqv_python_env};RQV_STIFF_CASES=$<TARGET_FILE:rqv-stiff-cases>")
+endif ()
