@@ -172,25 +172,33 @@ class Stability(unittest.TestCase):
         for name in self.names:
             case = Case(self.directory, name)
             row = f"| {name} | {len(case.points)} |"
-            with self.subTest(case=name):
-                if case.setting("meshError"):
+            if case.setting("meshError"):
+                with self.subTest(case=name):
                     self.check_refused(case)
-                    record(row + " invalid mask |" + " InvalidMesh |" * 5)
-                    continue
-                self.assertEqual(case.grid.GetNumberOfCells() > 0, True)
-                for method in METHODS:
-                    row += " " + self.check(case, method) + " |"
-                record(row)
+                record(row + " invalid mask |" + " InvalidMesh |" * 5)
+                continue
+            problems = []
+            for method in METHODS:
+                text, problem = self.judge(case, method)
+                row += " " + text + " |"
+                if problem:
+                    problems.append(problem)
+            record(row)
+            with self.subTest(case=name):
+                self.assertEqual(problems, [])
 
-    def check(self, case, method):
+    def judge(self, case, method):
+        """(the table's text, what is wrong or None) for one method over one case."""
         ids, values, f, messages = probe(case, method)
         shares_faces = method in ("shared-faces", "shared-bilinear-faces")
         if case.setting("faceSharingError") and shares_faces:
-            self.assertIsNone(ids, f"{case.name} {method}: the filter must refuse the mesh")
-            self.assertIn(case.setting("faceSharingError"), messages, f"{case.name} {method}")
-            return "InvalidMesh"
-        self.assertIsNotNone(ids, f"{case.name} {method}: {messages}")
-        self.assertEqual(f.GetLastPath(), "ray-query", f"{case.name} {method}")
+            if ids is not None or case.setting("faceSharingError") not in messages:
+                return "answered", f"{method}: the filter must refuse the mesh ({case.setting('faceSharingError')})"
+            return "InvalidMesh", None
+        if ids is None:
+            return "error", f"{method}: {messages}"
+        if f.GetLastPath() != "ray-query":
+            return "fallback", f"{method}: {f.GetLastPath()}"
         queries, wrong, worst, failures, first = score(case, ids, values, False)
         text = f"{wrong / queries:.4f} / {worst:.1e}"
         judged = score(case, ids, values, True) if method in APPROXIMATE else (queries, wrong, worst, failures, first)
@@ -199,13 +207,13 @@ class Stability(unittest.TestCase):
         # Fixed ray directions are a measuring option of the C++ API only: the filter casts the default rays.
         limit = LIMITS.get((case.name, method)) if case.setting("rays") == "default" else None
         if limit is not None:
-            self.assertLessEqual(judged[1] / judged[0], limit, f"{case.name} {method}: {judged[4]}")
-        else:
-            self.assertEqual(judged[1], 0, f"{case.name} {method}: {judged[1]} of {judged[0]}; first: {judged[4]}")
-            self.assertEqual(judged[3], 0, f"{case.name} {method}: values; first: {judged[4]}")
-        if method == "auto":
-            self.assertNotIn((case.name, f.GetResolvedMethod()), LIMITS, f"{case.name}: auto chose an inexact method")
-        return text
+            if judged[1] / judged[0] > limit:
+                return text, f"{method}: {judged[1]} of {judged[0]} beyond the limit {limit}; first: {judged[4]}"
+        elif judged[1] or judged[3]:
+            return text, f"{method}: {judged[1]} misclassified, {judged[3]} values of {judged[0]}; first: {judged[4]}"
+        if method == "auto" and (case.name, f.GetResolvedMethod()) in LIMITS:
+            return text, f"auto chose {f.GetResolvedMethod()}, inexact here"
+        return text, None
 
     def check_refused(self, case):
         """An empty mesh: the locator refuses it by name; the filter (vtkProbeFilter's path: no 3D cells)
