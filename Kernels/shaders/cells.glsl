@@ -149,9 +149,11 @@ float parametricMargin(uint n, vec3 pc)
 }
 
 // Newton-Raphson on corners x (relative to the first) for the point q, from `start`; false when it
-// diverges, does not converge, or settles on coordinates that do not map back onto q.
-bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 pc)
+// diverges (`diverged`: beyond 4 in a parametric coordinate), does not converge, or settles on coordinates
+// that do not map back onto q.
+bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 pc, out bool diverged)
 {
+  diverged = false;
   pc = start;
   float lastStep = 1e30, moved = 1e30;
   for (int iteration = 0; iteration < RQV_NEWTON_MAX_ITERATIONS; ++iteration)
@@ -178,10 +180,16 @@ bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 p
     // Singular or nearly so (a collapsed edge or face: repeated points): damped least squares moves along the
     // directions that change the position and leaves the degenerate one alone. (One inversion either way:
     // lavapipe compiles every copy of this loop.)
-    const mat3 jt = transpose(jacobian);
-    const mat3 normal = jt * jacobian;
-    const float damping = 1e-6 * (normal[0][0] + normal[1][1] + normal[2][2]) + 1e-30;
-    vec3 step = inverse(regular ? unit : normal + damping * mat3(1.0)) * (regular ? residual : jt * residual);
+    mat3 system = unit;
+    vec3 right = residual;
+    if (!regular)
+    {
+      const mat3 jt = transpose(jacobian);
+      system = jt * jacobian;
+      system += (1e-6 * (system[0][0] + system[1][1] + system[2][2]) + 1e-30) * mat3(1.0);
+      right = jt * residual;
+    }
+    vec3 step = inverse(system) * right;
     if (regular)
       step /= columns;
     if (any(isnan(step)) || any(isinf(step)))
@@ -195,7 +203,10 @@ bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 p
     if (lastStep < RQV_NEWTON_CONVERGENCE || moved < 2.5e-7 * size)
       break;
     if (max(max(abs(pc.x), abs(pc.y)), abs(pc.z)) > 4.0)
+    {
+      diverged = true;
       return false; // diverging: far outside this cell
+    }
   }
   if (!(lastStep < RQV_NEWTON_ACCEPT || moved < RQV_INSIDE_TOLERANCE * size))
     return false;
@@ -213,7 +224,7 @@ bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 p
 // converge from there nor from next to the corner nearest p (the reference's restart: near a degenerate
 // or nearly flat corner a start at the centre may stall or diverge). The ray marcher starts from the
 // previous sample's coordinates: one or two steps then suffice.
-bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
+bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, bool candidate, out vec3 pc)
 {
   // Work relative to the first corner: the residual then carries no cancellation from the mesh's extent.
   vec3 x[8];
@@ -242,14 +253,20 @@ bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
     pc = corner;
     return true;
   }
-  // Only a failed solve pays for the restart (mostly candidates that do not hold p at all). One call site, in
-  // a loop kept rolled: lavapipe compiles every inlined copy of Newton when it creates a kernel.
+  // Only a failed solve pays for the restart; a `candidate` (bvh's and rt-bvh's cells whose boxes hold p)
+  // whose solve diverges is rejected at once: those are mostly cells that do not hold p, and restarting them
+  // cost bvh 30 % on hexahedra. A cell known to hold p (found by a face, or the marcher's walk) restarts
+  // either way: a 1e-7-flat pyramid diverges from its centre. One call site, in a loop kept rolled: lavapipe
+  // compiles every inlined copy of Newton when it creates a kernel.
   const vec3 restart = corner + 0.2 * (parametricCentre(n) - corner);
   vec3 from = start;
   [[dont_unroll]] for (uint round = 0u; round < 2u; ++round)
   {
-    if (newtonIterate(n, x, q, size, from, pc))
+    bool diverged;
+    if (newtonIterate(n, x, q, size, from, pc, diverged))
       return true;
+    if (diverged && candidate)
+      return false; // p is far outside this candidate: a restart would only confirm it
     from = restart;
   }
   return false;
@@ -257,7 +274,7 @@ bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, out vec3 pc)
 
 bool newtonSolve(uint n, uint first, vec3 p, out vec3 pc)
 {
-  return newtonSolveFrom(n, first, p, parametricCentre(n), pc);
+  return newtonSolveFrom(n, first, p, parametricCentre(n), true, pc);
 }
 
 bool pointInNewtonCell(uint n, uint first, vec3 p, out vec3 pc)
@@ -280,7 +297,7 @@ bool cellParametricFrom(uint cell, vec3 p, vec3 start, out vec3 pc)
   // One call site for the three types (loops run to 8 with zero corners beyond n, so they unroll and the
   // corners stay in registers): lavapipe compiles every inlined copy of Newton when it creates a kernel.
   if ((HAS_PYRAMID && n == 5) || (HAS_WEDGE && n == 6) || (HAS_HEX && n == 8))
-    return newtonSolveFrom(n, first, p, start, pc);
+    return newtonSolveFrom(n, first, p, start, false, pc);
   return false;
 }
 

@@ -180,6 +180,9 @@ TEST_P(Stability, EveryMethod)
     if (const Limit* limit = limitFor(c.name, m))
     {
       EXPECT_LE(o.judged.misclassified(), limit->bound) << methodName(m) << " (" << limit->why << ")";
+      // Where the cell is right, so must the value be: the bound excuses the location only.
+      EXPECT_EQ(o.judged.scalarFailures, 0u) << methodName(m) << ": worst " << o.judged.worstScalar << "; first: "
+                                             << o.judged.firstFailure;
       // Auto avoids it on this scene, whatever the device. (Fixed ray directions are a measuring option.)
       if (c.rays == Rays::Default)
         for (bool cpu : { true, false })
