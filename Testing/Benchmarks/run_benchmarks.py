@@ -304,23 +304,38 @@ def frame_scene(grid, array, association):
     return prop, cam, diag
 
 
-def rqv_mapper_frames(grid, array, association, camera, size, prop, sample_distances):
+def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps, frames=3, method="auto"):
     """Our mapper's frames, for the frames table and the error-vs-time curves: a list of
-    {"label", "sample_distance", "frame_s", "image"} (image as vtk_peers.grab returns it: float RGB, row 0 at
-    the bottom), one per sample distance (and method, if several are measured); None when not measured.
-
-    TODO(issue 7, the mapper's part): vtkUnstructuredGridVolumeRayQueryMapper is being written; until it is
-    wired here this returns None and the tables say "not measured". To wire it: for each distance d, build
-    the scene as vtk_peers.render_frames does (offscreen window of `size`, the same `prop`, camera.apply),
-    mapper.SetSampleDistance(d) (and SetMethod), one warm-up frame, the median of a few timed frames,
-    then vtk_peers.grab(window)."""
+    {"label", "sample_distance", "frame_s", "first_frame_s", "image"} (image as vtk_peers.grab returns it: float
+    RGB, row 0 at the bottom), one per sample distance diag / n for n in `steps`, rendered exactly as the VTK
+    peers are (vtk_peers.render_frames: the same window, property and camera, a warm-up frame, the median of
+    the timed frames)."""
     import rayqueryvolume as rqv
-    if hasattr(rqv, "vtkUnstructuredGridVolumeRayQueryMapper"):
-        log("  frames: vtkUnstructuredGridVolumeRayQueryMapper exists but rqv_mapper_frames is not wired yet")
-    return None
+    import vtk_peers
+    results = []
+    for n in steps:
+        made = []
+
+        def make_mapper(distance=diag / n):
+            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+            m.SetMethod(method)
+            m.SetSampleDistance(distance)
+            made.append(m)
+            return m
+        vtk_peers.MAPPERS["rqv"] = (make_mapper, False)
+        try:
+            r, image = vtk_peers.render_frames("rqv", grid, array, association, camera, size, prop, frames=frames)
+        finally:
+            del vtk_peers.MAPPERS["rqv"]
+        resolved = made[0].GetResolvedMethod() if made else method
+        label = "rqv %s d=1/%d" % (resolved, n)
+        results.append({"label": label, "sample_distance": diag / n, "frame_s": r["frame_s"],
+                        "first_frame_s": r["first_frame_s"], "image": image})
+        log("  frames: %s: %.3f s a frame (first %.3f s)" % (label, r["frame_s"], r["first_frame_s"]))
+    return results
 
 
-def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=1000):
+def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=1000, steps=(50, 100, 200, 400, 800)):
     import vtk_peers
     grid = ds.grid()
     prop, cam, diag = frame_scene(grid, ds.array, ds.association)
@@ -358,14 +373,13 @@ def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=100
             r["rmse"], r["max"] = rr.image_error(img, ref_rgb)
             res["mappers"][name] = r
             images[name] = img
-    ours = rqv_mapper_frames(grid, ds.array, ds.association, cam, size, prop,
-                             [diag / n for n in (50, 100, 200, 400, 800)])
+    ours = rqv_mapper_frames(grid, ds.array, ds.association, cam, size, prop, diag, steps, frames=frames)
     res["rqv_mapper"] = None
     if ours:
         res["rqv_mapper"] = []
         for o in ours:
             e = rr.image_error(o["image"], ref_rgb)
-            res["rqv_mapper"].append({k: o[k] for k in ("label", "sample_distance", "frame_s")} |
+            res["rqv_mapper"].append({k: o[k] for k in ("label", "sample_distance", "frame_s", "first_frame_s")} |
                                      {"rmse": e[0], "max": e[1]})
             images[o["label"]] = o["image"]
     if plots:
@@ -503,6 +517,30 @@ def stamp(ctx):
             (ctx["machine"], ctx["device"], ctx["date"], ctx["command"]))
 
 
+def frame_goal_lines(frames):
+    """One line per dataset: our fastest frame at an RMSE no worse than the fastest VTK mapper's, and the ratio."""
+    lines = []
+    for f in frames:
+        peers = [(m["frame_s"], name, m["rmse"]) for name, m in f["mappers"].items() if "frame_s" in m]
+        if not peers or not f.get("rqv_mapper"):
+            lines.append("- %s: not measured" % f["dataset"])
+            continue
+        t, name, rmse = min(peers)
+        ok = [o for o in f["rqv_mapper"] if o["rmse"] <= rmse]
+        if not ok:
+            best = min(f["rqv_mapper"], key=lambda o: o["rmse"])
+            lines.append("- %s: no sample distance reaches %s's RMSE %.4f (ours at best %.4f in %.3g s): goal not met"
+                         % (f["dataset"], name.replace("vtk-", ""), rmse, best["rmse"], best["frame_s"]))
+            continue
+        o = min(ok, key=lambda o: o["frame_s"])
+        ratio = t / o["frame_s"]
+        lines.append("- %s: %s %.3g s at RMSE %.4f against %s %.3g s at %.4f: **%.2fx %s** (goal 5x: %s)"
+                     % (f["dataset"], o["label"], o["frame_s"], o["rmse"], name.replace("vtk-", ""), t, rmse,
+                        ratio if ratio >= 1 else 1 / ratio, "faster" if ratio >= 1 else "slower",
+                        "met" if ratio >= 5 else "not met"))
+    return lines
+
+
 def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, plots_rel,
                  refused=()):
     s = {}
@@ -625,13 +663,14 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
             fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
             frows.append([f["dataset"], "{:,}".format(f["cells"]), name, "%.3g" % r["frame_s"], "%.3g" % r["first_frame_s"],
                           "%.2fx" % (r["frame_s"] / fastest), "%.4f" % r["rmse"], "%.3f" % r["max"]])
+        fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
         if f.get("rqv_mapper"):
             for o in f["rqv_mapper"]:
-                frows.append([f["dataset"], "{:,}".format(f["cells"]), "rqv " + o["label"], "%.2f" % o["frame_s"], "", "",
-                              "%.4f" % o["rmse"], "%.3f" % o["max"]])
+                frows.append([f["dataset"], "{:,}".format(f["cells"]), o["label"], "%.3g" % o["frame_s"],
+                              "%.3g" % o["first_frame_s"] if o.get("first_frame_s") else "",
+                              "%.2fx" % (o["frame_s"] / fastest) if fastest else "", "%.4f" % o["rmse"], "%.3f" % o["max"]])
         else:
-            frows.append([f["dataset"], "{:,}".format(f["cells"]), "rqv mapper", "not measured: the mapper does not exist yet",
-                          "", "", "", ""])
+            frows.append([f["dataset"], "{:,}".format(f["cells"]), "rqv mapper", "not measured", "", "", "", ""])
     refs = ["%s: step 1/%.0f of the diagonal, %s; same scene at twice the step differs by RMSE %.1e (a quarter-size image)"
             % (f["dataset"], 1 / f["reference_step_rel"], "%.0f s" % f["reference_s"] if f.get("reference_s") else "cached",
                f["reference_self_rmse_2x_step"]) for f in frames]
@@ -644,8 +683,12 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "(reference_render.py: the same camera rays sampled with vtkProbeFilter in double at a fine step, "
         "composited front to back with the same transfer functions, opacity corrected for the step)."
         % ("x".join(map(str, ctx["frame_size"])), ctx["frames"]), "",
-        "**Goal (issue 7): a 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error** — "
-        "to be measured once the ray-query mapper exists (`rqv_mapper_frames` in run_benchmarks.py).", "",
+        "**Goal (issue 7): a 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error.** "
+        "Per dataset, our fastest frame whose RMSE is at most the fastest VTK mapper's, against that mapper:", "",
+        "\n".join(frame_goal_lines(frames)), "",
+        "Our rows: `vtkUnstructuredGridVolumeRayQueryMapper`, the method `auto` resolves to, one row per sample "
+        "distance (*d* as a fraction of the bounding-box diagonal; the mapper's default is half the mean cell size), "
+        "coherent marcher; *vs fastest* below 1 means faster than the fastest VTK mapper.", "",
         table(["dataset", "cells", "mapper", "frame (s)", "first (s)", "vs fastest", "RMSE", "max"], frows), "",
         "References: " + "; ".join(refs) + ".", "",
         " ".join("![%s](%s/frames-%s.png)" % (f["dataset"], plots_rel, f["dataset"]) for f in frames),
@@ -653,8 +696,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
     s["error-vs-time"] = "\n".join([
         "## Image error against frame time", "", stamp(ctx), "",
         "One point per VTK mapper (none of them has a sample distance: Bunyk and projected tetrahedra integrate "
-        "cell by cell, Z-sweep too); our mapper's curve, one point per sample distance, joins these plots when "
-        "`rqv_mapper_frames` is wired.", "",
+        "cell by cell, Z-sweep too); our mapper's curve has one point per sample distance (the frames table's rows).", "",
         "![error vs time](%s/error_vs_time.png)" % plots_rel,
     ])
     order = ["machine", "datasets", "queries", "memory", "prepare", "specialised", "frames", "error-vs-time"]
@@ -676,6 +718,14 @@ def merge_results(parts):
         out["refused"] = [r for r in out.get("refused", []) if r[0] not in names] + part.get("refused", [])
         for key in ("probe", "sample_errors"):
             out[key] = {k: v for k, v in out[key].items() if k not in names} | part[key]
+        earlier = {f["dataset"]: f for f in out["frames"]}
+        for f in part["frames"]:
+            before = earlier.get(f["dataset"])
+            if before and not f["mappers"]:  # measured with --skip-gpu-free-peers: keep the peers' rows
+                f["mappers"] = before["mappers"]
+                f["peers_from"] = before.get("peers_from", out["context"].get("date"))
+            if before and not f.get("rqv_mapper"):
+                f["rqv_mapper"] = before.get("rqv_mapper")
         out["frames"] = [f for f in out["frames"] if f["dataset"] not in frame_names] + part["frames"]
         ctx = out["context"]
         ctx["datasets"] = [d for d in ctx["datasets"] if d["name"] not in names] + part["context"]["datasets"]
@@ -698,6 +748,8 @@ def main():
     ap.add_argument("--min-random", type=int, default=200000, help="random queries per dataset at least")
     ap.add_argument("--frame-size", type=int, default=1024)
     ap.add_argument("--frames", type=int, default=3, help="timed frames per mapper after the warm-up")
+    ap.add_argument("--frame-steps", default="50,100,200,400,800",
+                    help="our mapper's sample distances: the bounding-box diagonal over each of these")
     ap.add_argument("--frame-cells", type=int, default=100000, help="cells of the gmsh meshes the frames use")
     ap.add_argument("--frame-datasets", default="ironProt.vtk,gmsh-tet-part,gmsh-wedge-ocean,gmsh-warped-hex,gmsh-mixed")
     ap.add_argument("--skip-frames", action="store_true")
@@ -860,7 +912,8 @@ def main():
                 log("frames", ds.name)
                 try:
                     frames.append(frames_for(ds, (args.frame_size, args.frame_size), workdir, plots, args.frames,
-                                             False, args.reference_steps))
+                                             args.skip_gpu_free_peers, args.reference_steps,
+                                             [int(n) for n in args.frame_steps.split(",")]))
                 except Exception as e:  # reported, and the rest of the run goes on
                     log("frames failed on", ds.name, repr(e))
                 ds.release()
