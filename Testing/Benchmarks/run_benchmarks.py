@@ -939,8 +939,8 @@ def main():
               open(os.path.join(plots, "results.json"), "w"), indent=1, default=str)
     shutil.rmtree(workdir, ignore_errors=True)
     log("wrote %s and %s in %.0f s" % (md_path, plots, time.perf_counter() - started))
-    if not kernel_rows:
-        sys.exit("bench: no kernel results")
+    if not kernel_rows and not frames:
+        sys.exit("bench: no results")
 
 
 if __name__ == "__main__":
