@@ -674,15 +674,20 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
     refs = ["%s: step 1/%.0f of the diagonal, %s; same scene at twice the step differs by RMSE %.1e (a quarter-size image)"
             % (f["dataset"], 1 / f["reference_step_rel"], "%.0f s" % f["reference_s"] if f.get("reference_s") else "cached",
                f["reference_self_rmse_2x_step"]) for f in frames]
+    # Frames merged from another run than the queries' carry that run's date, command and device.
+    measured = [f.get("measured") for f in frames]
+    frames_ctx = ctx
+    if measured and measured[0] and all(m == measured[0] for m in measured):
+        frames_ctx = dict(ctx, **measured[0])
     s["frames"] = "\n".join([
-        "## Frames: VTK's unstructured volume mappers against the reference", "", stamp(ctx), "",
+        "## Frames: VTK's unstructured volume mappers against the reference", "", stamp(frames_ctx), "",
         "Offscreen %s frames (Xvfb, llvmpipe OpenGL), steady frame time = median of %d frames after one warm-up; "
         "*first* includes the mapper's own preprocessing; *vs fastest*: over the fastest VTK mapper here. Bunyk ray "
         "cast and projected tetrahedra get vtkDataSetTriangleFilter's tetrahedra (their cell count in the table is "
         "the input's), Z-sweep the mesh itself. Image error: RGB in [0, 1] against the reference "
         "(reference_render.py: the same camera rays sampled with vtkProbeFilter in double at a fine step, "
         "composited front to back with the same transfer functions, opacity corrected for the step)."
-        % ("x".join(map(str, ctx["frame_size"])), ctx["frames"]), "",
+        % ("x".join(map(str, frames_ctx["frame_size"])), frames_ctx["frames"]), "",
         "**Goal (issue 7): a 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error.** "
         "Per dataset, our fastest frame whose RMSE is at most the fastest VTK mapper's, against that mapper:", "",
         "\n".join(frame_goal_lines(frames)), "",
@@ -694,7 +699,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         " ".join("![%s](%s/frames-%s.png)" % (f["dataset"], plots_rel, f["dataset"]) for f in frames),
     ])
     s["error-vs-time"] = "\n".join([
-        "## Image error against frame time", "", stamp(ctx), "",
+        "## Image error against frame time", "", stamp(frames_ctx), "",
         "One point per VTK mapper (none of them has a sample distance: Bunyk and projected tetrahedra integrate "
         "cell by cell, Z-sweep too); our mapper's curve has one point per sample distance (the frames table's rows).", "",
         "![error vs time](%s/error_vs_time.png)" % plots_rel,
@@ -719,7 +724,10 @@ def merge_results(parts):
         for key in ("probe", "sample_errors"):
             out[key] = {k: v for k, v in out[key].items() if k not in names} | part[key]
         earlier = {f["dataset"]: f for f in out["frames"]}
+        for f in out["frames"]:
+            f.setdefault("measured", {k: out["context"][k] for k in ("date", "command", "device", "frames")})
         for f in part["frames"]:
+            f.setdefault("measured", {k: part["context"][k] for k in ("date", "command", "device", "frames")})
             before = earlier.get(f["dataset"])
             if before and not f["mappers"]:  # measured with --skip-gpu-free-peers: keep the peers' rows
                 f["mappers"] = before["mappers"]
@@ -928,6 +936,10 @@ def main():
         gm = meshes.import_gmsh().__version__ if not args.quick else "(not used by --quick)"
     except Exception:
         pass
+    if device == "?":  # a frames-only run: name the device the kernels run on all the same
+        probe_rows, _ = run_tool(["--mesh", "tets", "--size", "2", "--methods", "bvh", "--count", "10", "--repeat", "1"])
+        if probe_rows:
+            device = "%s, %s path" % (probe_rows[0]["device"], probe_rows[0]["path"])
     ctx = {"machine": machine_description(), "device": device, "date": datetime.date.today().isoformat(),
            "command": "./rqv bench " + " ".join(sys.argv[1:]), "repeat": args.repeat, "datasets": dinfo,
            "frame_size": (args.frame_size, args.frame_size), "frames": args.frames, "gmsh": gm,
