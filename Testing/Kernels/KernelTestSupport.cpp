@@ -23,6 +23,20 @@ std::shared_ptr<Device> deviceFor(RayPath path)
   return device;
 }
 
+std::shared_ptr<Device> rayTracingDevice()
+{
+  // The ray-query path where the device has it (lavapipe does), else the ray-tracing pipeline (NVIDIA's
+  // driver on an H100 offers no ray queries): what the library itself would choose.
+  try
+  {
+    return deviceFor(RayPath::RayQuery);
+  }
+  catch (const Unsupported&)
+  {
+    return deviceFor(RayPath::Pipeline);
+  }
+}
+
 const std::vector<RayPath>& rayPaths()
 {
   static const std::vector<RayPath> paths = { RayPath::RayQuery, RayPath::Pipeline };

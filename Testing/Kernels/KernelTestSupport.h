@@ -18,6 +18,7 @@ namespace rqv::testing
 // One device per dispatch path, made once. RQV_DEVICE picks the device as for users (lavapipe by
 // default), so the same suite runs on a GPU.
 std::shared_ptr<Device> deviceFor(RayPath path);
+std::shared_ptr<Device> rayTracingDevice(); // the ray-query path if the device has it, else the pipeline
 const std::vector<RayPath>& rayPaths(); // the paths to test: both on lavapipe
 
 struct MeshCase

@@ -90,6 +90,16 @@ TEST(BilinearPatch, TwoHexesSharingAStronglyNonPlanarFace)
   const std::vector<bool> inHull = inBoundingTetrahedra(mesh, points, 0.0);
   for (RayPath path : rayPaths())
   {
+    try
+    {
+      deviceFor(path);
+    }
+    catch (const Unsupported& e)
+    {
+      // lavapipe has both paths: only a GPU without one of them may get here.
+      ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
+      continue;
+    }
     const Tally shared = tally(Method::SharedFaces, path, mesh, points, expected, inHull);
     const Tally bilinear = tally(Method::SharedBilinearFaces, path, mesh, points, expected, inHull);
     EXPECT_GT(shared.wrong, 0u) << "two triangles cannot represent this patch: shared-faces must show it";
@@ -105,14 +115,14 @@ TEST(BilinearPatch, TwoHexesSharingAStronglyNonPlanarFace)
 // Planar meshes build no bounding tetrahedra and carry no patch test.
 TEST(BilinearPatch, PlanarMeshesLeaveThePatchTestOut)
 {
-  Scene scene(deviceFor(RayPath::RayQuery), procedural::tetGrid(3));
+  Scene scene(rayTracingDevice(), procedural::tetGrid(3));
   const Specialisation s = scene.specialisation(Method::SharedBilinearFaces, Output::CellId);
   EXPECT_FALSE(s.bilinear);
   EXPECT_FALSE(s.finalTest);
   EXPECT_EQ(scene.memory(Method::SharedBilinearFaces, Output::CellId).buffers.count("bilinear quads"), 0u);
   EXPECT_EQ(scene.memory(Method::SharedBilinearFaces, Output::CellId).buffers.count("points"), 0u)
     << "ids from a planar mesh read no point positions";
-  Scene twisted(deviceFor(RayPath::RayQuery), procedural::hexGrid(3, 3, 3, 0.5));
+  Scene twisted(rayTracingDevice(), procedural::hexGrid(3, 3, 3, 0.5));
   EXPECT_TRUE(twisted.specialisation(Method::SharedBilinearFaces, Output::CellId).bilinear);
   EXPECT_GT(twisted.memory(Method::SharedBilinearFaces, Output::CellId).buffers.at("bilinear quads"), 0u);
 }

@@ -82,7 +82,7 @@ TEST(Grazing, LatticePointsOnAxisAlignedMeshes)
     // The BVH methods cast no rays: lattice points are the watertight tet test's and Newton's business.
     for (Method m : { Method::Bvh, Method::RtBvh })
     {
-      Scene scene(deviceFor(RayPath::RayQuery), c.mesh);
+      Scene scene(rayTracingDevice(), c.mesh);
       EXPECT_EQ(falseRate(scene, m, c.mesh, points, reference), 0.0) << c.name << " " << methodName(m);
     }
     for (const Variant& v : variants)
@@ -90,7 +90,7 @@ TEST(Grazing, LatticePointsOnAxisAlignedMeshes)
       std::printf("%-8s %-22s", c.name, v.name);
       for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
       {
-        Scene scene(deviceFor(RayPath::RayQuery), c.mesh);
+        Scene scene(rayTracingDevice(), c.mesh);
         scene.setQueryOptions(v.options);
         const double rate = falseRate(scene, m, c.mesh, points, reference);
         std::printf(" %22.5f", rate);

@@ -157,7 +157,7 @@ TEST(Methods, CellScalarsAreTheCellsValue)
   {
     if (!methodIsImplemented(method))
       continue;
-    Scene scene(deviceFor(RayPath::RayQuery), mesh);
+    Scene scene(rayTracingDevice(), mesh);
     const std::size_t n = q.inside.size() / 3;
     std::vector<float> values(n);
     scene.sample(method, q.inside.data(), n, values.data());
@@ -173,7 +173,7 @@ TEST(Methods, NaNScalarsAndPoints)
   Mesh mesh = procedural::tetGrid(3, 0.0, 1);
   mesh.association = ScalarAssociation::Cells;
   mesh.scalars.assign(mesh.cellCount(), std::numeric_limits<float>::quiet_NaN());
-  Scene scene(deviceFor(RayPath::RayQuery), mesh);
+  Scene scene(rayTracingDevice(), mesh);
   const double points[6] = { 0.5, 0.5, 0.5, std::nan(""), 0.5, 0.5 };
   for (Method method : { Method::Bvh, Method::RtBvh })
   {
@@ -194,8 +194,20 @@ TEST(Methods, DispatchPathsAgree)
   Mesh mesh = procedural::mixedMesh(5);
   const std::vector<double> points = procedural::randomPointsInBox(meshBounds(mesh), 5000, 9, 0.05);
   const std::size_t n = points.size() / 3;
-  Scene viaQuery(deviceFor(RayPath::RayQuery), mesh);
-  Scene viaPipeline(deviceFor(RayPath::Pipeline), mesh);
+  std::shared_ptr<Device> query, pipeline;
+  try
+  {
+    query = deviceFor(RayPath::RayQuery);
+    pipeline = deviceFor(RayPath::Pipeline);
+  }
+  catch (const Unsupported& e)
+  {
+    // lavapipe has both paths: only a GPU without one of them may get here.
+    ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
+    GTEST_SKIP() << e.what();
+  }
+  Scene viaQuery(query, mesh);
+  Scene viaPipeline(pipeline, mesh);
   std::vector<std::int64_t> a(n), b(n);
   viaQuery.locate(Method::RtBvh, points.data(), n, a.data());
   viaPipeline.locate(Method::RtBvh, points.data(), n, b.data());

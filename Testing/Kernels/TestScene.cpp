@@ -13,9 +13,9 @@ using namespace rqv::testing;
 namespace
 {
 
-std::shared_ptr<Device> lavapipe()
+std::shared_ptr<Device> testDevice()
 {
-  return deviceFor(RayPath::RayQuery);
+  return rayTracingDevice();
 }
 
 template <typename F>
@@ -34,30 +34,30 @@ std::string errorOf(F&& f)
 
 TEST(BadInput, EmptyMesh)
 {
-  EXPECT_NE(errorOf([] { Scene(lavapipe(), Mesh()); }).find("empty"), std::string::npos);
+  EXPECT_NE(errorOf([] { Scene(testDevice(), Mesh()); }).find("empty"), std::string::npos);
 }
 
 TEST(BadInput, PointIdOutOfRange)
 {
   Mesh m = procedural::singleCell(CellType::Tetra);
   m.connectivity[2] = 99;
-  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("refers to point 99"), std::string::npos);
+  EXPECT_NE(errorOf([&] { Scene(testDevice(), m); }).find("refers to point 99"), std::string::npos);
   m.connectivity[2] = -1;
-  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("refers to point -1"), std::string::npos);
+  EXPECT_NE(errorOf([&] { Scene(testDevice(), m); }).find("refers to point -1"), std::string::npos);
 }
 
 TEST(BadInput, UnsupportedCellSize)
 {
   Mesh m = procedural::singleCell(CellType::Hexahedron);
   m.addCell({ 0, 1, 2, 3, 4, 5, 6 });
-  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("has 7 points"), std::string::npos);
+  EXPECT_NE(errorOf([&] { Scene(testDevice(), m); }).find("has 7 points"), std::string::npos);
 }
 
 TEST(BadInput, NonFinitePoint)
 {
   Mesh m = procedural::singleCell(CellType::Wedge);
   m.points[4] = std::nan("");
-  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("non-finite"), std::string::npos);
+  EXPECT_NE(errorOf([&] { Scene(testDevice(), m); }).find("non-finite"), std::string::npos);
 }
 
 TEST(BadInput, ScalarCountMismatch)
@@ -65,12 +65,12 @@ TEST(BadInput, ScalarCountMismatch)
   Mesh m = procedural::singleCell(CellType::Pyramid);
   m.association = ScalarAssociation::Points;
   m.scalars = { 1, 2 };
-  EXPECT_NE(errorOf([&] { Scene(lavapipe(), m); }).find("2 scalars for 5 points"), std::string::npos);
+  EXPECT_NE(errorOf([&] { Scene(testDevice(), m); }).find("2 scalars for 5 points"), std::string::npos);
 }
 
 TEST(BadInput, ScalarQueryWithoutScalars)
 {
-  Scene scene(lavapipe(), procedural::singleCell(CellType::Tetra));
+  Scene scene(testDevice(), procedural::singleCell(CellType::Tetra));
   const double p[3] = { 0.2, 0.2, 0.2 };
   float v;
   EXPECT_NE(errorOf([&] { scene.sample(Method::Bvh, p, 1, &v); }).find("without scalars"), std::string::npos);
@@ -102,7 +102,7 @@ TEST(Specialisation, TetsOnlyHasNoNewton)
 {
   Mesh mesh = procedural::tetGrid(2);
   procedural::addPointField(mesh, procedural::smoothField);
-  Scene scene(lavapipe(), mesh);
+  Scene scene(testDevice(), mesh);
   for (Method m : kAllMethods)
   {
     const Specialisation s = scene.specialisation(m, Output::Scalar);
@@ -118,7 +118,7 @@ TEST(Specialisation, TetsOnlyHasNoNewton)
 
 TEST(Memory, SharedFacesReadNoCellsForIds)
 {
-  Scene scene(lavapipe(), procedural::tetGrid(3));
+  Scene scene(testDevice(), procedural::tetGrid(3));
   for (Method m : { Method::SharedFaces, Method::SharedBilinearFaces })
   {
     const MemoryReport r = scene.memory(m, Output::CellId);
@@ -135,7 +135,7 @@ TEST(Specialisation, MixedMeshHasEveryTypeAndOffsets)
 {
   Mesh mesh = procedural::mixedMesh(4);
   procedural::addCellField(mesh, procedural::smoothField);
-  Scene scene(lavapipe(), mesh);
+  Scene scene(testDevice(), mesh);
   const Specialisation s = scene.specialisation(Method::Bvh, Output::Scalar);
   EXPECT_TRUE(s.tetra && s.pyramid && s.wedge && s.hexahedron);
   EXPECT_TRUE(s.newton());
@@ -148,7 +148,7 @@ TEST(Memory, CellDataUploadsNoPointScalarsAndIdsNoScalars)
 {
   Mesh mesh = procedural::hexGrid(3, 3, 3);
   procedural::addCellField(mesh, procedural::smoothField);
-  Scene scene(lavapipe(), mesh);
+  Scene scene(testDevice(), mesh);
   for (Method m : { Method::Bvh, Method::RtBvh })
   {
     const MemoryReport ids = scene.memory(m, Output::CellId);
@@ -165,7 +165,7 @@ TEST(Memory, CellDataUploadsNoPointScalarsAndIdsNoScalars)
 TEST(Memory, ReportAddsUpAndPeakBoundsFinal)
 {
   Mesh mesh = procedural::mixedMesh(5);
-  Scene scene(lavapipe(), mesh);
+  Scene scene(testDevice(), mesh);
   for (Method m : { Method::Bvh, Method::RtBvh })
   {
     const MemoryReport r = scene.memory(m, Output::CellId);
@@ -194,7 +194,7 @@ TEST(AccelerationStructure, TwoGroupsAnswerAcrossTheSplit)
 {
   const int n = 56; // 6 * 56^3 = 1,053,696 tets: just over 2^20
   Mesh mesh = procedural::tetGrid(n);
-  Scene scene(lavapipe(), mesh);
+  Scene scene(testDevice(), mesh);
   std::vector<std::int64_t> expected;
   const std::vector<double> points = procedural::pointsInCells(mesh, 20000, 1e-3, 5, &expected);
   std::vector<std::int64_t> cells(expected.size());

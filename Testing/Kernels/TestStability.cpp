@@ -142,7 +142,7 @@ TEST_P(Stability, EveryMethod)
   std::string sceneError;
   try
   {
-    scene = std::make_unique<Scene>(deviceFor(RayPath::RayQuery), c.mesh);
+    scene = std::make_unique<Scene>(rayTracingDevice(), c.mesh);
   }
   catch (const InvalidMesh& e)
   {
@@ -198,7 +198,7 @@ TEST_P(Stability, EveryMethod)
   // The grazing lattices with the default rays (random directions, every retry): exact for every method.
   if (c.rays != Rays::Default)
   {
-    Scene plain(deviceFor(RayPath::RayQuery), c.mesh);
+    Scene plain(rayTracingDevice(), c.mesh);
     for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
     {
       const Outcome o = run(plain, c, m);
@@ -227,7 +227,7 @@ TEST(StabilityCost, EdgeRatioRayLength)
 {
   const StiffCase graded = makeStiffCase("edge_ratio_1e4"), longCell = makeStiffCase("one_long_cell");
   const Mesh uniform = procedural::hexGrid(12, 12, 12);
-  std::printf("queries/s (M), %s\n%-16s %-22s %12s %12s\n", deviceFor(RayPath::RayQuery)->info().name.c_str(), "mesh", "method",
+  std::printf("queries/s (M), %s\n%-16s %-22s %12s %12s\n", rayTracingDevice()->info().name.c_str(), "mesh", "method",
     "grid bound", "group bound");
   // RQV_STABILITY_COST_SCALE=k multiplies the query counts (STABILITY.md's numbers: k = 4).
   const char* scaleText = std::getenv("RQV_STABILITY_COST_SCALE");
@@ -249,7 +249,7 @@ TEST(StabilityCost, EdgeRatioRayLength)
     const std::size_t n = points.size() / 3;
     BuildOptions local, group;
     group.localRayLength = false;
-    Scene withGrid(deviceFor(RayPath::RayQuery), *mesh, local), withoutGrid(deviceFor(RayPath::RayQuery), *mesh, group);
+    Scene withGrid(rayTracingDevice(), *mesh, local), withoutGrid(rayTracingDevice(), *mesh, group);
     for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
     {
       std::vector<std::int64_t> a(n), b(n);
@@ -281,7 +281,7 @@ TEST(StabilityCost, EdgeRatioRayLength)
 TEST(StabilityAuto, FaceMethodsOnlyWhereExact)
 {
   auto gpuChoice = [](const Mesh& mesh) {
-    Scene scene(deviceFor(RayPath::RayQuery), mesh);
+    Scene scene(rayTracingDevice(), mesh);
     EXPECT_EQ(chooseMethod(scene, true, true), Method::RtBvh);
     EXPECT_EQ(chooseMethod(scene, false, false), Method::Bvh);
     return chooseMethod(scene, true, false);
@@ -292,7 +292,7 @@ TEST(StabilityAuto, FaceMethodsOnlyWhereExact)
     EXPECT_EQ(gpuChoice(makeStiffCase(inexact).mesh), Method::RtBvh) << inexact;
   // The fine faces cover half of the coarse face and stick out of it: the interface cannot be shared.
   const Mesh overlap = makeStiffCase("partial_interface").mesh;
-  Scene scene(deviceFor(RayPath::RayQuery), overlap);
+  Scene scene(rayTracingDevice(), overlap);
   EXPECT_GT(scene.faceStatistics().unresolvedInterfaceFaces, 0u);
   EXPECT_EQ(chooseMethod(scene, true, false), Method::RtBvh);
 }
