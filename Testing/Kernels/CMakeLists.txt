@@ -1,7 +1,8 @@
 # Kernels tests
 if (RQV_WITH_VULKAN)
   add_library(rqv_kernel_test_support STATIC KernelTestSupport.cpp)
-  target_link_libraries(rqv_kernel_test_support PUBLIC rqv_kernels rqv_procedural)
+  # GTest: the support registers an environment that releases its test devices when the tests end.
+  target_link_libraries(rqv_kernel_test_support PUBLIC rqv_kernels rqv_procedural GTest::gtest)
   rqv_add_gtest(TestMethods TestMethods.cpp LIBS rqv_kernel_test_support)
 endif ()
 rqv_add_gtest(TestCpuReference TestCpuReference.cpp LIBS rqv_reference rqv_procedural)

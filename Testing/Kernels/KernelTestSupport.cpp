@@ -2,6 +2,8 @@
 
 #include "Kernels/FaceSharing.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,10 +12,30 @@
 namespace rqv::testing
 {
 
-std::shared_ptr<Device> deviceFor(RayPath path)
+namespace
+{
+
+std::map<RayPath, std::shared_ptr<Device>>& testDevices()
 {
   static std::map<RayPath, std::shared_ptr<Device>> devices;
-  auto& device = devices[path];
+  return devices;
+}
+
+// The devices go when the tests end, not among the static destructors at exit: by then a GPU driver may
+// have torn down its own state (TestMethods ended in a segmentation fault on NVIDIA's driver after its last
+// test; lavapipe does not mind).
+class ReleaseTestDevices : public ::testing::Environment
+{
+public:
+  void TearDown() override { testDevices().clear(); }
+};
+const ::testing::Environment* const releaseTestDevices = ::testing::AddGlobalTestEnvironment(new ReleaseTestDevices);
+
+} // namespace
+
+std::shared_ptr<Device> deviceFor(RayPath path)
+{
+  auto& device = testDevices()[path];
   if (!device)
   {
     DeviceOptions options = DeviceOptions::fromEnvironment();
