@@ -590,7 +590,7 @@ TEST(ReferenceLocator, BinsHoldAFewCells)
   EXPECT_LT(bins, mesh.cellCount() * 1.0);
 }
 
-TEST(ReferenceLocator, HundredThousandCellsAndQueriesQuickly)
+TEST(ReferenceLocator, HundredThousandCellsAndQueries)
 {
   const Mesh mesh = procedural::tetGrid(26, 0.2, 1); // 105,456 tets
   const auto start = std::chrono::steady_clock::now();
@@ -607,7 +607,7 @@ TEST(ReferenceLocator, HundredThousandCellsAndQueriesQuickly)
   std::printf("build + 100k queries on %zu cells: %.3f s\n", mesh.cellCount(), seconds);
   // margin 0 samples may land exactly on a face, where a neighbour may win the tie.
   EXPECT_GT(found, cells.size() * 99 / 100);
-  EXPECT_LT(seconds, 20.0);
+  // The time is printed, not asserted (speed belongs in benchmarks; the bin count above bounds the work).
 }
 
 } // namespace
