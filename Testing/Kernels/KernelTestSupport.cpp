@@ -59,6 +59,22 @@ std::shared_ptr<Device> rayTracingDevice()
   }
 }
 
+std::shared_ptr<Device> deviceIfAvailable(RayPath path, std::string* why)
+{
+  try
+  {
+    return deviceFor(path);
+  }
+  catch (const Unsupported& e)
+  {
+    if (DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu)
+      ADD_FAILURE() << "lavapipe must have both dispatch paths: " << e.what();
+    if (why)
+      *why = e.what();
+    return nullptr;
+  }
+}
+
 const std::vector<RayPath>& rayPaths()
 {
   static const std::vector<RayPath> paths = { RayPath::RayQuery, RayPath::Pipeline };

@@ -19,6 +19,9 @@ namespace rqv::testing
 // default), so the same suite runs on a GPU.
 std::shared_ptr<Device> deviceFor(RayPath path);
 std::shared_ptr<Device> rayTracingDevice(); // the ray-query path if the device has it, else the pipeline
+// The device for `path`, or null where it lacks that path (`why` gets the reason): a GPU may (NVIDIA's
+// driver on an H100 has no ray queries); lavapipe has both, so there it is a test failure too.
+std::shared_ptr<Device> deviceIfAvailable(RayPath path, std::string* why = nullptr);
 const std::vector<RayPath>& rayPaths(); // the paths to test: both on lavapipe
 
 struct MeshCase

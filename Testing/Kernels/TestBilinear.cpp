@@ -90,16 +90,8 @@ TEST(BilinearPatch, TwoHexesSharingAStronglyNonPlanarFace)
   const std::vector<bool> inHull = inBoundingTetrahedra(mesh, points, 0.0);
   for (RayPath path : rayPaths())
   {
-    try
-    {
-      deviceFor(path);
-    }
-    catch (const Unsupported& e)
-    {
-      // lavapipe has both paths: only a GPU without one of them may get here.
-      ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
+    if (!deviceIfAvailable(path))
       continue;
-    }
     const Tally shared = tally(Method::SharedFaces, path, mesh, points, expected, inHull);
     const Tally bilinear = tally(Method::SharedBilinearFaces, path, mesh, points, expected, inHull);
     EXPECT_GT(shared.wrong, 0u) << "two triangles cannot represent this patch: shared-faces must show it";

@@ -57,17 +57,10 @@ class MethodsAgainstReference : public ::testing::TestWithParam<MethodCase>
 TEST_P(MethodsAgainstReference, SameCellsAndScalars)
 {
   const MethodCase& param = GetParam();
-  std::shared_ptr<Device> device;
-  try
-  {
-    device = deviceFor(param.path);
-  }
-  catch (const Unsupported& e)
-  {
-    // lavapipe has both paths: only a GPU without one of them may get here.
-    ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
-    GTEST_SKIP() << e.what();
-  }
+  std::string why;
+  const std::shared_ptr<Device> device = deviceIfAvailable(param.path, &why);
+  if (!device)
+    GTEST_SKIP() << why;
   Mesh mesh = meshCases()[param.mesh].make();
   procedural::addPointField(mesh, procedural::smoothField);
   const Queries q = makeQueries(mesh, 3000, 1000, 11);
@@ -194,18 +187,11 @@ TEST(Methods, DispatchPathsAgree)
   Mesh mesh = procedural::mixedMesh(5);
   const std::vector<double> points = procedural::randomPointsInBox(meshBounds(mesh), 5000, 9, 0.05);
   const std::size_t n = points.size() / 3;
-  std::shared_ptr<Device> query, pipeline;
-  try
-  {
-    query = deviceFor(RayPath::RayQuery);
-    pipeline = deviceFor(RayPath::Pipeline);
-  }
-  catch (const Unsupported& e)
-  {
-    // lavapipe has both paths: only a GPU without one of them may get here.
-    ASSERT_FALSE(DeviceOptions::fromEnvironment().kind == DeviceOptions::Kind::Cpu) << e.what();
-    GTEST_SKIP() << e.what();
-  }
+  std::string why;
+  const std::shared_ptr<Device> query = deviceIfAvailable(RayPath::RayQuery, &why);
+  const std::shared_ptr<Device> pipeline = deviceIfAvailable(RayPath::Pipeline, &why);
+  if (!query || !pipeline)
+    GTEST_SKIP() << why;
   Scene viaQuery(query, mesh);
   Scene viaPipeline(pipeline, mesh);
   std::vector<std::int64_t> a(n), b(n);
