@@ -177,12 +177,12 @@ TEST_P(Stability, EveryMethod)
     EXPECT_TRUE(o.error.empty()) << methodName(m) << ": " << o.error;
     if (!o.error.empty())
       continue;
+    // Where the cell is right, so must the value be, in a bounded case too: a bound excuses the location only.
+    EXPECT_EQ(o.judged.scalarFailures, 0u) << methodName(m) << ": worst " << o.judged.worstScalar << "; first: "
+                                           << o.judged.firstFailure;
     if (const Limit* limit = limitFor(c.name, m))
     {
       EXPECT_LE(o.judged.misclassified(), limit->bound) << methodName(m) << " (" << limit->why << ")";
-      // Where the cell is right, so must the value be: the bound excuses the location only.
-      EXPECT_EQ(o.judged.scalarFailures, 0u) << methodName(m) << ": worst " << o.judged.worstScalar << "; first: "
-                                             << o.judged.firstFailure;
       // Auto avoids it on this scene, whatever the device. (Fixed ray directions are a measuring option.)
       if (c.rays == Rays::Default)
         for (bool cpu : { true, false })
@@ -192,8 +192,6 @@ TEST_P(Stability, EveryMethod)
     EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
                                   << o.judged.wrongOutside << " found outside, " << o.judged.wrongCell
                                   << " wrong cells of " << o.judged.queries << "; first: " << o.judged.firstFailure;
-    EXPECT_EQ(o.judged.scalarFailures, 0u) << methodName(m) << ": worst " << o.judged.worstScalar << "; first: "
-                                           << o.judged.firstFailure;
   }
   // The grazing lattices with the default rays (random directions, every retry): exact for every method.
   if (c.rays != Rays::Default)

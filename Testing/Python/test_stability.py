@@ -209,10 +209,10 @@ class Stability(unittest.TestCase):
         if limit is not None:
             if judged[1] / judged[0] > limit:
                 return text, f"{method}: {judged[1]} of {judged[0]} beyond the limit {limit}; first: {judged[4]}"
-            if judged[3]:  # the limit excuses the location only: where the cell is right, so must the value be
-                return text, f"{method}: {judged[3]} values of {judged[0]}; first: {judged[4]}"
-        elif judged[1] or judged[3]:
-            return text, f"{method}: {judged[1]} misclassified, {judged[3]} values of {judged[0]}; first: {judged[4]}"
+        elif judged[1]:
+            return text, f"{method}: {judged[1]} misclassified of {judged[0]}; first: {judged[4]}"
+        if judged[3]:  # a limit excuses the location only: where the cell is right, so must the value be
+            return text, f"{method}: {judged[3]} values of {judged[0]}; first: {judged[4]}"
         if method == "auto" and (case.name, f.GetResolvedMethod()) in LIMITS:
             return text, f"auto chose {f.GetResolvedMethod()}, inexact here"
         return text, None
