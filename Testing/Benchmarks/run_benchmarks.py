@@ -656,14 +656,13 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
     ])
     frows = []
     for f in frames:
+        fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
         for name, r in f["mappers"].items():
             if "error" in r:
                 frows.append([f["dataset"], "{:,}".format(f["cells"]), name, "failed: " + r["error"][:80], "", "", "", ""])
                 continue
-            fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
             frows.append([f["dataset"], "{:,}".format(f["cells"]), name, "%.3g" % r["frame_s"], "%.3g" % r["first_frame_s"],
                           "%.2fx" % (r["frame_s"] / fastest), "%.4f" % r["rmse"], "%.3f" % r["max"]])
-        fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
         if f.get("rqv_mapper"):
             for o in f["rqv_mapper"]:
                 frows.append([f["dataset"], "{:,}".format(f["cells"]), o["label"], "%.3g" % o["frame_s"],
@@ -723,17 +722,10 @@ def merge_results(parts):
         out["refused"] = [r for r in out.get("refused", []) if r[0] not in names] + part.get("refused", [])
         for key in ("probe", "sample_errors"):
             out[key] = {k: v for k, v in out[key].items() if k not in names} | part[key]
-        earlier = {f["dataset"]: f for f in out["frames"]}
-        for f in out["frames"]:
-            f.setdefault("measured", {k: out["context"][k] for k in ("date", "command", "device", "frames")})
-        for f in part["frames"]:
-            f.setdefault("measured", {k: part["context"][k] for k in ("date", "command", "device", "frames")})
-            before = earlier.get(f["dataset"])
-            if before and not f["mappers"]:  # measured with --skip-gpu-free-peers: keep the peers' rows
-                f["mappers"] = before["mappers"]
-                f["peers_from"] = before.get("peers_from", out["context"].get("date"))
-            if before and not f.get("rqv_mapper"):
-                f["rqv_mapper"] = before.get("rqv_mapper")
+        # A dataset's frames come whole from one run (the peers and ours together), which they name.
+        for run, run_frames in ((out, out["frames"]), (part, part["frames"])):
+            for f in run_frames:
+                f.setdefault("measured", {k: run["context"][k] for k in ("date", "command", "device", "frames")})
         out["frames"] = [f for f in out["frames"] if f["dataset"] not in frame_names] + part["frames"]
         ctx = out["context"]
         ctx["datasets"] = [d for d in ctx["datasets"] if d["name"] not in names] + part["context"]["datasets"]
@@ -920,7 +912,7 @@ def main():
                 log("frames", ds.name)
                 try:
                     frames.append(frames_for(ds, (args.frame_size, args.frame_size), workdir, plots, args.frames,
-                                             args.skip_gpu_free_peers, args.reference_steps,
+                                             False, args.reference_steps,
                                              [int(n) for n in args.frame_steps.split(",")]))
                 except Exception as e:  # reported, and the rest of the run goes on
                     log("frames failed on", ds.name, repr(e))
