@@ -5,6 +5,7 @@ target_include_directories(rqv_mesh PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/..")
 target_compile_features(rqv_mesh PUBLIC cxx_std_17)
 
 add_subdirectory(reference)
+add_subdirectory(host)
 
 if (RQV_WITH_VULKAN)
   include(cmake/Vulkan.cmake)

@@ -14,5 +14,5 @@ vtk_module_add_module(RayQueryVolume::RayQueryVolume
   CLASSES ${classes}
   SOURCES ${private_sources}
   PRIVATE_HEADERS ${private_headers})
-vtk_module_link(RayQueryVolume::RayQueryVolume PRIVATE rqv_kernels rqv_procedural)
+vtk_module_link(RayQueryVolume::RayQueryVolume PRIVATE rqv_kernels rqv_host rqv_procedural)
 vtk_module_include(RayQueryVolume::RayQueryVolume PRIVATE "${PROJECT_SOURCE_DIR}")

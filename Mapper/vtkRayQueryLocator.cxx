@@ -47,7 +47,7 @@ void vtkRayQueryLocator::SetDataSet(vtkUnstructuredGrid* grid)
 
 const char* vtkRayQueryLocator::GetMethodNames()
 {
-  return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, reference";
+  return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, host, reference";
 }
 
 namespace
@@ -89,17 +89,20 @@ int vtkRayQueryLocator::BuildLocator()
   {
     const std::string name = this->Method ? this->Method : "auto";
     impl.UseReference = name == "reference";
+    impl.UseHost = name == "host";
     const bool gridChanged = impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime();
     if (gridChanged)
     {
       impl.Scene.reset();
       impl.Reference.reset();
+      impl.Host.reset();
       impl.Mesh = rqv::Mesh();
       impl.ScalarKey.clear();
       impl.HasResolvedMethod = false;
       impl.GridBuiltFrom = nullptr;
     }
-    const bool needMesh = (impl.UseReference && !impl.Reference) || (!impl.UseReference && !impl.Scene);
+    const bool needMesh = (impl.UseReference && !impl.Reference) || (impl.UseHost && !impl.Host) ||
+      (!impl.OnHost() && !impl.Scene);
     if (needMesh && impl.Mesh.cellCount() == 0)
     {
       this->InvokeEvent(vtkCommand::StartEvent);
@@ -132,6 +135,17 @@ int vtkRayQueryLocator::BuildLocator()
       impl.HasResolvedMethod = true;
       return 1;
     }
+    if (impl.UseHost)
+    {
+      if (!impl.Host)
+      {
+        impl.Mesh.validate();
+        impl.Host = std::make_unique<rqv::HostLocator>(impl.Mesh);
+      }
+      impl.ResolvedName = "host";
+      impl.HasResolvedMethod = true;
+      return 1;
+    }
     if (!impl.Scene)
     {
       if (!impl.Device)
@@ -142,7 +156,7 @@ int vtkRayQueryLocator::BuildLocator()
         this->InvokeEvent(vtkCommand::ProgressEvent, &f);
       });
       impl.ScalarKey.clear();
-      if (!impl.Reference)
+      if (!impl.Reference && !impl.Host)
         impl.Mesh = rqv::Mesh(); // the scene holds its own copy
     }
     impl.ResolvedMethod = name == "auto" ? rqv::chooseMethod(*impl.Scene) : rqv::parseMethod(name);
@@ -196,8 +210,8 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
     std::vector<std::int64_t> cells(n);
-    if (this->Impl->UseReference)
-      this->Impl->ReferenceQuery(xyz, cells.data(), nullptr, nullptr);
+    if (this->Impl->OnHost())
+      this->Impl->HostQuery(xyz, cells.data(), nullptr, nullptr);
     else
       this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
     cellIds->SetNumberOfComponents(1);
@@ -219,8 +233,8 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
     std::vector<std::int64_t> cells(n);
     pcoords->SetNumberOfComponents(3);
     pcoords->SetNumberOfTuples(vtkIdType(n));
-    if (this->Impl->UseReference)
-      this->Impl->ReferenceQuery(xyz, cells.data(), pcoords->GetPointer(0), nullptr);
+    if (this->Impl->OnHost())
+      this->Impl->HostQuery(xyz, cells.data(), pcoords->GetPointer(0), nullptr);
     else
       this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
     cellIds->SetNumberOfComponents(1);
@@ -257,7 +271,7 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
       vtkErrorMacro(<< error);
       return 0;
     }
-    if (impl.UseReference)
+    if (impl.OnHost())
     {
       impl.Mesh.scalars = std::move(scalars);
       impl.Mesh.association = association;
@@ -292,8 +306,8 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
     const std::size_t n = xyz.size() / 3;
     values->SetNumberOfComponents(1);
     values->SetNumberOfTuples(vtkIdType(n));
-    if (impl.UseReference)
-      impl.ReferenceQuery(xyz, nullptr, nullptr, values->GetPointer(0));
+    if (impl.OnHost())
+      impl.HostQuery(xyz, nullptr, nullptr, values->GetPointer(0));
     else
       impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
   })
@@ -314,7 +328,7 @@ const char* vtkRayQueryLocator::GetMemoryReport()
 {
   Internals& impl = *this->Impl;
   impl.MemoryText.clear();
-  if (!this->BuildLocator() || impl.UseReference)
+  if (!this->BuildLocator() || impl.OnHost())
     return impl.MemoryText.c_str();
   try
   {
@@ -345,7 +359,7 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 {
   Internals& impl = *this->Impl;
   impl.SpecialisationText.clear();
-  if (!this->BuildLocator() || impl.UseReference)
+  if (!this->BuildLocator() || impl.OnHost())
     return impl.SpecialisationText.c_str();
   const rqv::Output o = output == SCALAR ? rqv::Output::Scalar
     : output == PARAMETRIC               ? rqv::Output::Parametric
@@ -373,7 +387,7 @@ const char* vtkRayQueryLocator::GetDeviceDescription()
 
 double vtkRayQueryLocator::GetLastKernelSeconds()
 {
-  return this->Impl->Scene && !this->Impl->UseReference ? this->Impl->Scene->lastKernelSeconds() : 0.0;
+  return this->Impl->Scene && !this->Impl->OnHost() ? this->Impl->Scene->lastKernelSeconds() : 0.0;
 }
 
 void vtkRayQueryLocator::PrintSelf(ostream& os, vtkIndent indent)

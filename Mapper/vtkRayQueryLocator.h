@@ -10,7 +10,10 @@
  * grid, the scalar choice or the method changes; it fires vtkCommand::ProgressEvent.
  *
  * Methods: "bvh" (software BVH, runs on any Vulkan device), "rt-bvh", "rep-faces", "shared-faces",
- * "shared-bilinear-faces", and "auto" (see GetResolvedMethod()).
+ * "shared-bilinear-faces", and "auto" (see GetResolvedMethod()): the Vulkan kernels. Two run on the host
+ * without Vulkan and only locate and sample (no rendering): "host" (exact, in double, on every thread,
+ * each point walking from the previous one across shared faces; the probe filter's choice on CPU-only
+ * machines) and "reference" (the tests' ground truth, one thread).
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.
  */

@@ -3,6 +3,7 @@
 #define vtkRayQueryLocatorInternals_h
 
 #include "Kernels/Scene.h"
+#include "Kernels/host/HostLocator.h"
 #include "Kernels/reference/CpuReference.h"
 #include "vtkRayQueryMeshConversion.h"
 
@@ -15,10 +16,13 @@ struct vtkRayQueryLocator::Internals
 {
   std::shared_ptr<rqv::Device> Device;
   std::unique_ptr<rqv::Scene> Scene;
-  // Method "reference": the double-precision CPU reference, no Vulkan (tests; a fallback without a device).
-  rqv::Mesh Mesh; // the converted grid, kept only while the reference needs it
+  // Methods on the host, no Vulkan: "reference" (the double-precision CPU reference: tests) and "host"
+  // (Kernels/host: the reference's tests, walked across faces on every thread; fast on CPU-only machines).
+  rqv::Mesh Mesh; // the converted grid, kept only while a host method needs it
   std::unique_ptr<rqv::reference::ReferenceLocator> Reference;
-  bool UseReference = false;
+  std::unique_ptr<rqv::HostLocator> Host;
+  bool UseReference = false, UseHost = false;
+  bool OnHost() const { return this->UseReference || this->UseHost; }
   std::vector<vtkIdType> VTKCellIds; // mesh cell -> VTK cell
   vtkMTimeType GridTime = 0;          // grid MTime the scene was built from
   vtkUnstructuredGrid* GridBuiltFrom = nullptr;
@@ -28,10 +32,27 @@ struct vtkRayQueryLocator::Internals
   std::string LastError, Warnings, MemoryText, SpecialisationText, DeviceText, ResolvedName;
   rqv::MemoryReport Memory;
 
-  // The reference's answers in the same form as the kernels' (mesh cell ids; any output may be null).
-  void ReferenceQuery(const std::vector<double>& xyz, std::int64_t* cells, double* pcoords, float* values) const
+  // A host method's answers in the same form as the kernels' (mesh cell ids; any output may be null).
+  void HostQuery(const std::vector<double>& xyz, std::int64_t* cells, double* pcoords, float* values)
   {
     const std::size_t n = xyz.size() / 3;
+    if (this->UseHost)
+    {
+      std::vector<std::int64_t> found(cells ? 0 : n);
+      std::vector<double> parametric(pcoords || !values ? 0 : 3 * n);
+      std::int64_t* c = cells ? cells : found.data();
+      double* pc = pcoords ? pcoords : values ? parametric.data() : nullptr;
+      this->Host->locate(xyz.data(), n, c, pc);
+      for (std::size_t i = 0; values && i < n; ++i)
+      {
+        rqv::reference::CellLocation where;
+        where.cell = c[i];
+        if (where.cell >= 0)
+          rqv::reference::shapeFunctions(this->Mesh.cellType(std::size_t(where.cell)), pc + 3 * i, where.weights);
+        values[i] = static_cast<float>(rqv::reference::interpolateScalars(this->Mesh, where));
+      }
+      return;
+    }
     for (std::size_t i = 0; i < n; ++i)
     {
       const rqv::reference::CellLocation where = this->Reference->locate(&xyz[3 * i]);

@@ -1,6 +1,7 @@
 #include "vtkRayQueryProbeFilter.h"
 
 #include "vtkRayQueryLocator.h"
+#include "vtkRayQueryLocatorInternals.h"
 
 #include <vtkAOSDataArrayTemplate.h>
 #include <vtkAppendFilter.h>
@@ -531,6 +532,7 @@ struct vtkRayQueryProbeFilter::Internals
   bool FastInitialize = false; // InitializeOutputArrays: sizes only (every tuple is written later)
   double KernelSeconds = 0, LocateSeconds = 0, InterpolationSeconds = 0, PreparationSeconds = 0;
   std::string LastPath, ResolvedMethod;
+  std::string LocatorMethod; // the method the locator runs: Method, with "auto" resolved (RequestData)
   // A composite source merged into one grid, kept until the source changes.
   vtkSmartPointer<vtkUnstructuredGrid> Merged;
   vtkWeakPointer<vtkDataObject> MergedFrom;
@@ -697,15 +699,24 @@ int vtkRayQueryProbeFilter::RequestData(
     if (!any3D)
       return this->FallBack("no 3D cells", request, inputVector, outputVector);
   }
-  const std::string method = this->Method ? this->Method : "auto";
-  if (method != "reference" && !*this->Impl->Locator->GetDeviceDescription())
+  std::string method = this->Method ? this->Method : "auto";
+  const bool onHost = method == "host" || method == "reference";
+  const bool device = !onHost && *this->Impl->Locator->GetDeviceDescription();
+  if (method == "auto" && (!device || impl.Locator->GetInternals().Device->info().isCpu))
+  {
+    // Where the only Vulkan device is a CPU (lavapipe) the host locator is several times faster than every
+    // ray-query method and exact (BENCHMARKS.md, "Probe filter"); where there is none it is the fallback.
+    method = "host";
+  }
+  else if (!onHost && !device)
   {
     vtkWarningMacro(<< "no usable Vulkan device (" << impl.Locator->GetLastError()
                     << "): probing with vtkProbeFilter's CPU path");
     return this->FallBack("no Vulkan device", request, inputVector, outputVector);
   }
+  impl.LocatorMethod = method;
 
-  impl.LastPath = "ray-query";
+  impl.LastPath = method == "host" || method == "reference" ? "host" : "ray-query";
   output->CopyStructure(input);
   if (this->CategoricalData == 1 && !this->CheckCategorical(grid, output))
     return 1;
@@ -771,7 +782,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   {
     const Clock::time_point start = Clock::now();
     locator->SetDataSet(source);
-    locator->SetMethod(this->Method);
+    locator->SetMethod(impl.LocatorMethod.c_str());
     auto* pointSet = vtkPointSet::SafeDownCast(input);
     auto* doubles = pointSet && pointSet->GetPoints()
       ? vtkAOSDataArrayTemplate<double>::FastDownCast(pointSet->GetPoints()->GetData())
@@ -896,7 +907,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     if (auto* da = vtkDataArray::SafeDownCast(pair.second))
       da->Fill(0);
 
-  const CellAccess access(source, this->RefineParametricCoordinates != 0);
+  // The host methods' parametric coordinates are the double-precision solve itself: nothing to refine.
+  const CellAccess access(source, this->RefineParametricCoordinates != 0 && impl.LastPath != "host");
   vtkIdType* cellIdOut = cellIdArray ? cellIdArray->GetPointer(0) : nullptr;
   const vtkIdType nCells = source->GetNumberOfCells();
   parallelScope([&]() {

@@ -13,9 +13,13 @@
  * setting of vtkProbeFilter (PassPointArrays, PassCellArrays, PassFieldArrays, SpatialMatch,
  * CategoricalData, ...) keeps its meaning.
  *
- * How: all points are located in batched kernel calls of a vtkRayQueryLocator (cell id and parametric
- * coordinates once per point, by the method set with SetMethod: "auto" (default), "bvh", "rt-bvh",
- * "rep-faces", "shared-faces", "shared-bilinear-faces" or the CPU "reference"); then the host computes
+ * How: all points are located in batched calls of a vtkRayQueryLocator (cell id and parametric
+ * coordinates once per point, by the method set with SetMethod: "auto" (default), the ray-query kernels
+ * "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces", "host" (exact point location in
+ * double on the host's own threads, walking from point to point across shared faces: Kernels/host) or
+ * the CPU "reference"). "auto" is "host" where the only Vulkan device is a CPU (lavapipe, whose ray
+ * queries are slower than plain C++) or there is none, and the locator's own choice of ray-query method
+ * on a GPU; GetResolvedMethod() says which ran. Then the host computes
  * the weights with VTK's linear shape functions and interpolates every array, typed and in parallel
  * (vtkSMPTools; where VTK's SMP backend is "Sequential", the filter uses "STDThread" for its own loops in
  * a vtkSMPTools::LocalScope, without changing the process's backend). The locator's preparation (faces,
@@ -33,8 +37,9 @@
  *   the source changes. vtkProbeFilter itself rejects composite sources.
  * - Falls back to vtkProbeFilter's own (CPU) probing, and says so in GetLastPath(), when the source is a
  *   vtkDataSet but not a vtkUnstructuredGrid (image data, polydata, structured grids), when the grid holds
- *   cells the kernels cannot take (polyhedra, ...; with a warning), when no Vulkan device is usable (with
- *   a warning), and when SnapToCellWithClosestPoint is on.
+ *   cells the kernels cannot take (polyhedra, ...; with a warning), when a ray-query method was asked
+ *   for and no Vulkan device is usable (with a warning; "auto" then runs "host"), and when
+ *   SnapToCellWithClosestPoint is on.
  */
 #ifndef vtkRayQueryProbeFilter_h
 #define vtkRayQueryProbeFilter_h
@@ -121,7 +126,8 @@ public:
   ///@}
 
   /**
-   * How the last run probed: "ray-query" or "vtkProbeFilter (<why>)" for a fallback; empty before a run.
+   * How the last run probed: "ray-query" (a Vulkan kernel), "host" (methods "host" and "reference") or
+   * "vtkProbeFilter (<why>)" for a fallback; empty before a run.
    */
   const char* GetLastPath();
 

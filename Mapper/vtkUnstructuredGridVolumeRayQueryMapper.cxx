@@ -220,6 +220,10 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     return fail("no scalars to render (set them with SelectScalarArray and a ScalarMode)");
   if (cellFlag == 2)
     return fail("field data cannot be volume rendered");
+  const std::string method = this->Method ? this->Method : "auto";
+  if (method == "host" || method == "reference")
+    return fail("method \"" + method + "\" locates points on the host and cannot render: the marcher runs on "
+      "the Vulkan device with auto, bvh, rt-bvh, rep-faces, shared-faces or shared-bilinear-faces");
 
   vtkRayQueryLocator* locator = impl.Locator;
   locator->SetDataSet(grid);

@@ -43,11 +43,13 @@
           <String value="rep-faces" />
           <String value="shared-faces" />
           <String value="shared-bilinear-faces" />
+          <String value="host" />
           <String value="reference" />
         </StringListDomain>
         <Documentation>
-          Point-location method; auto picks one from the mesh and the Vulkan device, reference is the
-          CPU reference (double precision, no Vulkan).
+          Point-location method; auto is host where the only Vulkan device is a CPU (or there is none)
+          and a ray-query method picked from the mesh on a GPU; host locates exactly on the CPU's threads
+          (no Vulkan), reference is the single-threaded CPU reference (double precision, no Vulkan).
         </Documentation>
       </StringVectorProperty>
       <IntVectorProperty name="PassPointArrays" command="SetPassPointArrays" number_of_elements="1"

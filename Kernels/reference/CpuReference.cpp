@@ -313,16 +313,29 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
     std::copy(w, w + 8, weights);
 }
 
+bool isDegenerate(const Mesh& mesh, std::size_t cell)
+{
+  double pts[8][3];
+  gatherPoints(mesh, cell, pts);
+  const double scale = longestEdgeOf(mesh.cellType(cell), pts);
+  return !(std::abs(volumeOf(mesh.cellType(cell), pts)) > kDegenerateVolume * scale * scale * scale);
+}
+
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)
+{
+  out = CellLocation{};
+  if (isDegenerate(mesh, cell))
+    return false;
+  return evaluateSoundPosition(mesh, cell, p, out);
+}
+
+bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)
 {
   out = CellLocation{};
   const CellType type = mesh.cellType(cell);
   double pts[8][3];
   gatherPoints(mesh, cell, pts);
   const double scale = longestEdgeOf(type, pts);
-  const double volume = volumeOf(type, pts);
-  if (!(std::abs(volume) > kDegenerateVolume * scale * scale * scale))
-    return false;
 
   if (type == CellType::Tetra)
   {
@@ -554,25 +567,30 @@ CellLocation ReferenceLocator::locate(const double p[3]) const
   return best;
 }
 
-double ReferenceLocator::interpolate(const CellLocation& loc) const
+double interpolateScalars(const Mesh& mesh, const CellLocation& loc)
 {
   if (loc.cell < 0)
     return -std::numeric_limits<double>::infinity();
   const auto cell = static_cast<std::size_t>(loc.cell);
-  switch (mesh_.association)
+  switch (mesh.association)
   {
-    case ScalarAssociation::Cells: return mesh_.scalars[cell];
+    case ScalarAssociation::Cells: return mesh.scalars[cell];
     case ScalarAssociation::Points:
     {
-      const std::int64_t* ids = mesh_.cellPoints(cell);
+      const std::int64_t* ids = mesh.cellPoints(cell);
       double value = 0;
-      for (std::int64_t i = 0; i < mesh_.cellSize(cell); ++i)
-        value += loc.weights[i] * mesh_.scalars[static_cast<std::size_t>(ids[i])];
+      for (std::int64_t i = 0; i < mesh.cellSize(cell); ++i)
+        value += loc.weights[i] * mesh.scalars[static_cast<std::size_t>(ids[i])];
       return value;
     }
     case ScalarAssociation::None: break;
   }
   return std::numeric_limits<double>::quiet_NaN();
+}
+
+double ReferenceLocator::interpolate(const CellLocation& loc) const
+{
+  return interpolateScalars(mesh_, loc);
 }
 
 } // namespace rqv::reference

@@ -75,6 +75,10 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
 // Tets: exact barycentric solve. Pyramid, wedge, hex: Newton–Raphson from the parametric centre,
 // restarted from points near each corner if it does not converge.
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
+// The degenerate-cell rule evaluatePosition applies: |volume| below kDegenerateVolume * longestEdge^3.
+bool isDegenerate(const Mesh& mesh, std::size_t cell);
+// evaluatePosition for a cell known not to be degenerate (callers that checked once per cell).
+bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
 
 // Signed volume: every face fanned into triangles (quads through their vertex mean) and joined to the
 // cell's vertex mean. Positive for a positive cell (see the orientation note above); exact for planar
@@ -87,6 +91,10 @@ double longestEdge(const Mesh& mesh, std::size_t cell);
 // longestEdge^3, so 1 is a unit cube's corner and <= 0 means an inverted or degenerate corner.
 // The pyramid's apex (four edges) is skipped.
 double minCornerJacobian(const Mesh& mesh, std::size_t cell);
+
+// The mesh's point scalars interpolated with loc.weights, or its cell scalar; -infinity when loc.cell is
+// -1; NaN when the mesh has no scalars.
+double interpolateScalars(const Mesh& mesh, const CellLocation& loc);
 
 // ---- Whole mesh ----
 
@@ -103,13 +111,20 @@ public:
   // so points on shared faces resolve deterministically. cell == -1 when p is in no cell.
   CellLocation locate(const double p[3]) const;
 
-  // The point scalars interpolated with loc.weights, or the cell scalar; -infinity when loc.cell is
-  // -1; NaN when the mesh has no scalars.
+  // interpolateScalars() on this locator's mesh.
   double interpolate(const CellLocation& loc) const;
 
   const Mesh& mesh() const { return mesh_; }
+  // Bytes of the boxes and bins (not the mesh).
+  std::size_t memoryBytes() const
+  {
+    return cellBoxes_.size() * sizeof(double) + binStart_.size() * sizeof(std::uint64_t) +
+      binCells_.size() * sizeof(std::uint32_t);
+  }
   // Bin resolution of the grid, for tests and diagnostics.
   const int* resolution() const { return resolution_; }
+  const double* binSize() const { return binSize_; }
+  const Bounds& bounds() const { return bounds_; }
 
 private:
   int binCoordinate(double value, int axis) const;

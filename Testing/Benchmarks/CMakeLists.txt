@@ -1,6 +1,6 @@
 # Benchmarks: tools that measure (run by ./rqv bench), never timed tests.
 add_executable(rqv-bench-kernels rqv-bench-kernels.cpp)
-target_link_libraries(rqv-bench-kernels PRIVATE rqv_kernels rqv_procedural)
+target_link_libraries(rqv-bench-kernels PRIVATE rqv_kernels rqv_host rqv_procedural)
 
 # The benchmark's smoke run (tiny procedural meshes, 48x48 frames, no gmsh), into the build folder: it keeps
 # ./rqv bench from rotting. The real runs are not tests. Frames need an X display (./rqv test starts Xvfb);

@@ -7,6 +7,7 @@
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
 // Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
 // Random: a random cell and a random point inside it ("synthetic random").
+#include "Kernels/host/HostLocator.h"
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Scene.h"
 
@@ -190,6 +191,41 @@ int main(int argc, char** argv)
     std::string name;
     while (std::getline(list, name, ','))
     {
+      if (name == "host")
+      {
+        // The host locator (Kernels/host, no Vulkan): wall time of locate(), its own Morton sort included.
+        t0 = std::chrono::steady_clock::now();
+        HostLocator host(m);
+        const double prepareSeconds = seconds(t0);
+        std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
+        std::vector<double> pcoords(3 * cells.size());
+        auto best = [&](const std::vector<double>& points) {
+          double fastest = 1e30;
+          const std::size_t n = std::min(points.size() / 3, queries);
+          for (int r = 0; runQueries && r < repeat; ++r)
+          {
+            t0 = std::chrono::steady_clock::now();
+            host.locate(points.data(), n, cells.data(), pcoords.data());
+            fastest = std::min(fastest, seconds(t0));
+          }
+          return runQueries ? double(n) / fastest : 0.0;
+        };
+        const double uniformIds = best(uniform);
+        const HostLocatorStatistics u = host.lastStatistics();
+        const double randomIds = best(random);
+        const HostLocatorStatistics r = host.lastStatistics();
+        std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": \"host\", \"device\": \"host, %u threads\","
+                    " \"path\": \"host\", \"generate_s\": %.3f, \"prepare_s\": %.3f, \"final_bytes\": %zu,"
+                    " \"bytes_per_cell\": %.1f, \"uniform_ids_per_s\": %.4g, \"random_ids_per_s\": %.4g,"
+                    " \"uniform_grid_lookups\": %llu, \"random_grid_lookups\": %llu, \"random_walk_steps\": %llu,"
+                    " \"queries\": %zu}\n",
+          jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), host.threadCount(), generate, prepareSeconds,
+          host.memoryBytes(), double(host.memoryBytes()) / double(m.cellCount()), uniformIds, randomIds,
+          static_cast<unsigned long long>(u.gridLookups), static_cast<unsigned long long>(r.gridLookups),
+          static_cast<unsigned long long>(r.walkSteps), queries);
+        std::fflush(stdout);
+        continue;
+      }
       const Method method = parseMethod(name);
       // A method that refuses the mesh (an over-shared face, say) prints a row with "error" and the others
       // still run; the exit status is then 3.

@@ -60,6 +60,27 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ok, 0)
         self.assertIn("empty", error)
 
+    def test_host_methods_refuse_and_sample_as_the_kernels(self):
+        for method in ("host", "reference"):
+            with self.subTest(method=method):
+                ok, error, _ = self.locate_error(vtk.vtkUnstructuredGrid(), method)
+                self.assertEqual(ok, 0)
+                self.assertIn("empty", error)
+                grid = t.procedural("hex-grid", Resolution=2)
+                grid.GetPoints().SetPoint(3, math.nan, 0, 0)
+                ok, error, _ = self.locate_error(grid, method)
+                self.assertEqual(ok, 0)
+                self.assertIn("non-finite", error)
+                grid = t.procedural("tet-grid", Resolution=3)
+                field = grid.GetPointData().GetArray("field")
+                for i in range(field.GetNumberOfTuples()):
+                    field.SetValue(i, math.nan if i % 2 else 1.0)
+                values = t.sample(t.locator(grid, method, "field"),
+                                  np.array([[0.5, 0.5, 0.5], [5, 5, 5], [math.nan, 0.5, 0.5]]))
+                self.assertTrue(math.isnan(values[0]))
+                self.assertEqual(values[1], -math.inf)
+                self.assertEqual(values[2], -math.inf)
+
     def test_only_surface_cells(self):
         grid = vtk.vtkUnstructuredGrid()
         pts = vtk.vtkPoints()

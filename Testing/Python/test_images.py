@@ -120,15 +120,20 @@ class Paths(unittest.TestCase):
 
 
 class BadInput(unittest.TestCase):
-    def render_error(self, grid, array="field", cell=False):
+    def render_error(self, grid, array="field", cell=False, method="bvh"):
         scene = s.mixed_mesh()
         scene.grid = grid
         scene.array = array
         scene.cell_data = cell
-        m = mapper("bvh")
+        m = mapper(method)
         m.GlobalWarningDisplayOff()
         s.render(scene, m)
         return m.GetLastError()
+
+    def test_host_methods_do_not_render(self):
+        for method in ("host", "reference"):
+            with self.subTest(method=method):
+                self.assertIn("cannot render", self.render_error(s.mixed_mesh().grid, method=method))
 
     def test_polyhedra_name_their_type(self):
         grid = t.load("polyhedron2pieces.vtu")

@@ -16,7 +16,8 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 import rayqueryvolume as rqv
 import rqv_testing as t
 
-METHODS = ["reference"] + t.implemented_methods()
+METHODS = ["reference", "host"] + t.implemented_methods()
+HOST_METHODS = ("reference", "host")  # exact, on the host, no Vulkan (GetLastPath() "host")
 DATASETS = ["disk_out_ref.ex2", "ironProt.vtk", "AngularSector.vtk", "mesh_fs8.exo", "notch_stress_fixed.vtk",
             "can.vtk", "mixed"]
 INTEGER_TYPES = (vtk.VTK_CHAR, vtk.VTK_SIGNED_CHAR, vtk.VTK_UNSIGNED_CHAR, vtk.VTK_SHORT, vtk.VTK_UNSIGNED_SHORT,
@@ -181,7 +182,7 @@ class ProbeFilter(unittest.TestCase):
         ok = np.ones(len(xyz), bool)
         if method in t.APPROXIMATE_METHODS:
             ok &= ~t.in_bounding_tetrahedra(d["grid"], xyz)
-        if method not in ("reference", "bvh", "rt-bvh"):
+        if method not in ("reference", "host", "bvh", "rt-bvh"):
             ok &= ~t.in_boxes(xyz, d["tangled_boxes"])
         return ok
 
@@ -265,7 +266,7 @@ class ProbeFilter(unittest.TestCase):
             with self.subTest(dataset=name, method=method):
                 ours.SetMethod(method)
                 ours.Update()
-                self.assertEqual(ours.GetLastPath(), "ray-query")
+                self.assertEqual(ours.GetLastPath(), "host" if method in HOST_METHODS else "ray-query")
                 out = ours.GetOutput()
                 self.assertEqual(out.GetNumberOfPoints(), len(xyz))
                 # Inside points: valid, in the cell they were made in (or one that holds them too).
@@ -297,7 +298,7 @@ class ProbeFilter(unittest.TestCase):
                 held_faces = self.held(d, d["faces"], method)
                 if method in t.APPROXIMATE_METHODS:
                     held_faces &= ~d["warped"]
-                if method not in ("reference", "bvh", "rt-bvh"):
+                if method not in ("reference", "host", "bvh", "rt-bvh"):
                     held_faces &= ~(d["tangled"][d["pairs"][:, 0]] | d["tangled"][d["pairs"][:, 1]])
                 one_of = (face_cells == d["pairs"][:, 0]) | (face_cells == d["pairs"][:, 1])
                 one_of |= margins(d["grid"], face_cells, d["faces"]) > -1e-4
@@ -519,12 +520,16 @@ class ProbeFilter(unittest.TestCase):
         progress = []
         f.AddObserver(vtk.vtkCommand.ProgressEvent, lambda o, e: progress.append(o.GetProgress()))
         f.Update()
-        self.assertEqual(f.GetLastPath(), "ray-query")
-        self.assertTrue(f.GetResolvedMethod())
+        # "auto": the host locator where the only Vulkan device is a CPU (lavapipe here), a kernel on a GPU.
+        on_cpu = "llvmpipe" in f.GetLocator().GetDeviceDescription()
+        self.assertEqual(f.GetResolvedMethod() == "host", on_cpu, f.GetResolvedMethod())
+        self.assertEqual(f.GetLastPath(), "host" if on_cpu else "ray-query")
         self.assertGreater(len(progress), 3)
         self.assertEqual(progress[-1], 1.0)
-        self.assertGreater(f.GetLastKernelSeconds(), 0.0)
+        self.assertGreater(f.GetLastLocateSeconds(), 0.0)
         self.assertGreaterEqual(f.GetLastLocateSeconds(), f.GetLastKernelSeconds())
+        if not on_cpu:
+            self.assertGreater(f.GetLastKernelSeconds(), 0.0)
         pd = f.GetOutput().GetPointData()
         cell = vtk_to_numpy(pd.GetArray("cell"))
         mask = vtk_to_numpy(pd.GetArray("vtkValidPointMask"))

@@ -19,7 +19,7 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 import rayqueryvolume as rqv
 
 TOOL = os.environ.get("RQV_STIFF_CASES", "")
-METHODS = ["auto", "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"]
+METHODS = ["auto", "host", "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"]
 APPROXIMATE = ("rep-faces", "shared-faces")  # two triangles per non-planar quad (the paper's methods)
 INSIDE, BAND, OUTSIDE = 0, 1, 2
 # Where a method cannot be exact (TestStability.cpp lists the same, STABILITY.md says why): the misclassified
@@ -175,7 +175,7 @@ class Stability(unittest.TestCase):
             if case.setting("meshError"):
                 with self.subTest(case=name):
                     self.check_refused(case)
-                record(row + " invalid mask |" + " InvalidMesh |" * 5)
+                record(row + " invalid mask |" + " InvalidMesh |" * (len(METHODS) - 1))
                 continue
             problems = []
             for method in METHODS:
@@ -197,7 +197,7 @@ class Stability(unittest.TestCase):
             return "InvalidMesh", None
         if ids is None:
             return "error", f"{method}: {messages}"
-        if f.GetLastPath() != "ray-query":
+        if f.GetLastPath() not in ("ray-query", "host"):
             return "fallback", f"{method}: {f.GetLastPath()}"
         queries, wrong, worst, failures, first = score(case, ids, values, False)
         text = f"{wrong / queries:.4f} / {worst:.1e}"

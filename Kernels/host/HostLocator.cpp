@@ -1,0 +1,381 @@
+#include "Kernels/host/HostLocator.h"
+
+#include "Kernels/CellTopology.h"
+#include "Kernels/Morton.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <thread>
+
+namespace rqv
+{
+
+namespace
+{
+
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+constexpr int kFaceSlots = 6;
+// Below this many points a batch is not worth a thread.
+constexpr std::size_t kPointsPerThread = 4096;
+
+// Runs body(begin, end) over [0, count) in `threads` contiguous ranges, the first on this thread.
+void parallelRanges(std::size_t count, unsigned threads, const std::function<void(unsigned, std::size_t, std::size_t)>& body)
+{
+  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count)));
+  std::vector<std::thread> workers;
+  for (unsigned t = 1; t < threads; ++t)
+    workers.emplace_back(body, t, count * t / threads, count * (t + 1) / threads);
+  body(0, 0, count / threads);
+  for (std::thread& w : workers)
+    w.join();
+}
+
+// A face's point ids, ascending, padded with the largest id: equal keys are the same face.
+std::array<std::int64_t, 4> faceKey(const Mesh& mesh, std::size_t cell, int face)
+{
+  const FaceTable& table = faceTable(mesh.cellType(cell));
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  std::array<std::int64_t, 4> key = { std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max(),
+    std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max() };
+  for (int i = 0; i < table.faceSize[face]; ++i)
+    key[i] = ids[table.vertex[face][i]];
+  std::sort(key.begin(), key.begin() + table.faceSize[face]);
+  return key;
+}
+
+} // namespace
+
+int parametricConstraints(CellType type, const double pc[3], double c[6])
+{
+  const double r = pc[0], s = pc[1], t = pc[2];
+  switch (type)
+  {
+    case CellType::Tetra:
+      c[0] = r, c[1] = s, c[2] = t, c[3] = 1 - r - s - t;
+      return 4;
+    case CellType::Wedge:
+      c[0] = r, c[1] = s, c[2] = 1 - r - s, c[3] = t, c[4] = 1 - t;
+      return 5;
+    case CellType::Pyramid:
+    case CellType::Hexahedron:
+      c[0] = r, c[1] = 1 - r, c[2] = s, c[3] = 1 - s, c[4] = t, c[5] = 1 - t;
+      return 6;
+  }
+  return 0;
+}
+
+int constraintFace(CellType type, int constraint)
+{
+  // Read off VTK's face lists (CellTopology.cpp) and parametric vertices; TestHostLocator checks them.
+  static const int tet[4] = { 2, 0, 3, 1 };
+  static const int wedge[5] = { 4, 2, 3, 0, 1 };
+  static const int pyramid[6] = { 4, 2, 1, 3, 0, -1 };
+  static const int hex[6] = { 0, 1, 2, 3, 4, 5 };
+  switch (type)
+  {
+    case CellType::Tetra: return tet[constraint];
+    case CellType::Wedge: return wedge[constraint];
+    case CellType::Pyramid: return pyramid[constraint];
+    case CellType::Hexahedron: return hex[constraint];
+  }
+  return -1;
+}
+
+Mesh HostLocator::recentred(const Mesh& mesh, double origin[3])
+{
+  mesh.validate();
+  const Bounds b = meshBounds(mesh);
+  Mesh copy;
+  copy.cellOffsets = mesh.cellOffsets;
+  copy.connectivity = mesh.connectivity;
+  copy.points.resize(mesh.points.size());
+  for (int a = 0; a < 3; ++a)
+    origin[a] = b.center(a);
+  for (std::size_t i = 0; i < mesh.points.size(); ++i)
+    copy.points[i] = mesh.points[i] - origin[i % 3];
+  return copy;
+}
+
+HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
+  : mesh_(recentred(mesh, origin_))
+  , grid_(mesh_) // rejects more than 2^32 cells
+{
+  threads_ = threadCount ? threadCount : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t cellCount = mesh_.cellCount();
+  const std::size_t pointCount = mesh_.pointCount();
+
+  flags_.assign(cellCount, 0);
+  parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c)
+      flags_[c] = static_cast<std::uint8_t>((reference::isDegenerate(mesh_, c) ? kDegenerate : 0) |
+        (reference::cellVolume(mesh_, c) < 0 ? kInverted : 0));
+  });
+
+  // Face neighbours: every face filed under its smallest point id, then matched within each point's
+  // (short) list. Linear in the mesh, where one global sort of all faces would not be.
+  std::vector<std::uint64_t> start(pointCount + 1, 0);
+  for (std::size_t c = 0; c < cellCount; ++c)
+    for (int f = 0; f < faceTable(mesh_.cellType(c)).faceCount; ++f)
+      ++start[faceKey(mesh_, c, f)[0] + 1];
+  for (std::size_t i = 0; i < pointCount; ++i)
+    start[i + 1] += start[i];
+  std::vector<std::uint64_t> faces(start[pointCount]); // cell * kFaceSlots + face
+  {
+    std::vector<std::uint64_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t c = 0; c < cellCount; ++c)
+      for (int f = 0; f < faceTable(mesh_.cellType(c)).faceCount; ++f)
+        faces[cursor[faceKey(mesh_, c, f)[0]]++] = c * kFaceSlots + f;
+  }
+  neighbours_.assign(kFaceSlots * cellCount, kNone);
+  parallelRanges(pointCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+    std::vector<std::pair<std::array<std::int64_t, 4>, std::uint64_t>> list;
+    for (std::size_t point = begin; point < end; ++point)
+    {
+      list.clear();
+      for (std::uint64_t i = start[point]; i < start[point + 1]; ++i)
+        list.emplace_back(faceKey(mesh_, faces[i] / kFaceSlots, int(faces[i] % kFaceSlots)), faces[i]);
+      std::sort(list.begin(), list.end());
+      for (std::size_t i = 0; i < list.size();)
+      {
+        std::size_t j = i + 1;
+        while (j < list.size() && list[j].first == list[i].first)
+          ++j;
+        if (j - i == 2) // exactly two cells: a shared face; one (boundary) or more (non-manifold): none
+        {
+          neighbours_[list[i].second] = static_cast<std::uint32_t>(list[i + 1].second / kFaceSlots);
+          neighbours_[list[i + 1].second] = static_cast<std::uint32_t>(list[i].second / kFaceSlots);
+        }
+        i = j;
+      }
+    }
+  });
+}
+
+std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
+{
+  const std::uint32_t n = neighbours_[kFaceSlots * cell + face];
+  return n == kNone ? -1 : static_cast<std::int64_t>(n);
+}
+
+std::size_t HostLocator::memoryBytes() const
+{
+  return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
+    neighbours_.size() * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
+}
+
+bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
+{
+  exitFace = -1;
+  if (flags_[cell] & kDegenerate)
+    return false;
+  const CellType type = mesh_.cellType(cell);
+  if (type == CellType::Tetra)
+  {
+    // The reference's barycentric solve, without its per-call volume check (done once, above).
+    const std::int64_t* ids = mesh_.cellPoints(cell);
+    const double* p0 = &mesh_.points[3 * ids[0]];
+    double e[3][3], q[3];
+    for (int k = 0; k < 3; ++k)
+    {
+      const double* pk = &mesh_.points[3 * ids[k + 1]];
+      for (int a = 0; a < 3; ++a)
+        e[k][a] = pk[a] - p0[a];
+    }
+    for (int a = 0; a < 3; ++a)
+      q[a] = p[a] - p0[a];
+    auto det3 = [](const double* a, const double* b, const double* c) {
+      return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+    };
+    const double det = det3(e[0], e[1], e[2]);
+    where.pcoords[0] = det3(q, e[1], e[2]) / det;
+    where.pcoords[1] = det3(e[0], q, e[2]) / det;
+    where.pcoords[2] = det3(e[0], e[1], q) / det;
+    if (!std::isfinite(where.pcoords[0] + where.pcoords[1] + where.pcoords[2]))
+      return false;
+  }
+  else if (int face = clearExit(cell, type, p); face >= 0)
+  {
+    exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
+    return false;
+  }
+  else if (reference::evaluateSoundPosition(mesh_, cell, p, where))
+    return true;
+  else if (!std::isfinite(where.margin)) // Newton failed: no direction
+    return false;
+
+  double constraints[6];
+  const int n = parametricConstraints(type, where.pcoords, constraints);
+  int worst = -1;
+  double margin = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k)
+    if (constraints[k] < margin) // NaN never is: no direction
+      margin = constraints[k], worst = k;
+  if (type == CellType::Tetra && margin >= -reference::kInsideTolerance)
+  {
+    where.cell = static_cast<std::int64_t>(cell);
+    where.margin = margin;
+    return true;
+  }
+  // Leave by the most violated constraint's face; beyond the pyramid's apex, by the next most violated.
+  if (worst >= 0 && constraintFace(type, worst) < 0)
+  {
+    worst = -1;
+    margin = 0;
+    for (int k = 0; k < n; ++k)
+      if (constraintFace(type, k) >= 0 && constraints[k] < margin)
+        margin = constraints[k], worst = k;
+  }
+  if (worst >= 0)
+    exitFace = constraintFace(type, worst);
+  return false;
+}
+
+int HostLocator::clearExit(std::size_t cell, CellType type, const double p[3]) const
+{
+  // Each face's plane (a quad's through its vertex mean, normal to its diagonals): the face p is farthest
+  // beyond, if that is beyond doubt. Quads may be warped, so "beyond" is more than kClearExit of the face's
+  // size; nearer than that the walk asks the exact test.
+  constexpr double kClearExit = 0.05;
+  const FaceTable& table = faceTable(type);
+  const std::int64_t* ids = mesh_.cellPoints(cell);
+  const double orientation = (flags_[cell] & kInverted) ? -1.0 : 1.0;
+  int best = -1;
+  double farthest = 0;
+  for (int f = 0; f < table.faceCount; ++f)
+  {
+    const double* v[4];
+    const int size = table.faceSize[f];
+    for (int i = 0; i < size; ++i)
+      v[i] = &mesh_.points[3 * ids[table.vertex[f][i]]];
+    double a[3], b[3], centre[3];
+    for (int k = 0; k < 3; ++k)
+    {
+      a[k] = size == 4 ? v[2][k] - v[0][k] : v[1][k] - v[0][k];
+      b[k] = size == 4 ? v[3][k] - v[1][k] : v[2][k] - v[0][k];
+      centre[k] = size == 4 ? 0.25 * (v[0][k] + v[1][k] + v[2][k] + v[3][k]) : (v[0][k] + v[1][k] + v[2][k]) / 3.0;
+    }
+    const double n[3] = { a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+    const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(length > 0))
+      return -1;
+    const double distance =
+      orientation * ((p[0] - centre[0]) * n[0] + (p[1] - centre[1]) * n[1] + (p[2] - centre[2]) * n[2]) / length;
+    // |n| is twice the face's area (either shape): its square root is about an edge.
+    const double beyond = distance / std::sqrt(length);
+    if (beyond > farthest)
+      farthest = beyond, best = f;
+  }
+  return farthest > kClearExit ? best : -1;
+}
+
+void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std::size_t begin, std::size_t end,
+  std::int64_t* cells, double* pcoords, HostLocatorStatistics& statistics) const
+{
+  // A walk only pays while points are near each other: beyond a few bins the grid is quicker.
+  const double* bin = grid_.binSize();
+  const double jump = 4 * std::max({ bin[0], bin[1], bin[2] });
+  std::int64_t start = -1; // the last cell found in this range: where the next walk begins
+  double startPoint[3] = { 0, 0, 0 };
+  for (std::size_t k = begin; k < end; ++k)
+  {
+    const std::size_t i = order ? order[k] : k;
+    const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
+    reference::CellLocation where;
+    std::int64_t found = -1;
+    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))
+    {
+      std::int64_t current = start;
+      if (current >= 0 &&
+        std::max({ std::abs(p[0] - startPoint[0]), std::abs(p[1] - startPoint[1]), std::abs(p[2] - startPoint[2]) }) > jump)
+        current = -1;
+      for (int step = 0; current >= 0 && step < kMaxWalkSteps; ++step)
+      {
+        ++statistics.walkSteps;
+        int exit = -1;
+        if (test(std::size_t(current), p, where, exit))
+        {
+          found = current;
+          ++statistics.walked;
+          break;
+        }
+        current = exit < 0 ? -1 : this->neighbour(std::size_t(current), exit);
+      }
+      if (found < 0)
+      {
+        ++statistics.gridLookups;
+        where = grid_.locate(p);
+        found = where.cell;
+      }
+    }
+    cells[i] = found;
+    if (pcoords)
+      for (int a = 0; a < 3; ++a)
+        pcoords[3 * i + a] = found >= 0 ? where.pcoords[a] : 0.0;
+    if (found >= 0)
+    {
+      start = found;
+      std::copy(p, p + 3, startPoint);
+    }
+  }
+  statistics.points += end - begin;
+}
+
+void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
+{
+  const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
+  // Morton order over the grid's bounds: 10 bits an axis (a 30-bit code), two 15-bit radix passes.
+  std::vector<std::uint32_t> order;
+  if (!spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max())
+  {
+    const Bounds& b = grid_.bounds();
+    std::vector<std::uint32_t> codes(count), scratchCodes(count), scratch(count);
+    order.resize(count);
+    parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i)
+      {
+        std::uint64_t q[3];
+        for (int a = 0; a < 3; ++a)
+        {
+          const double t = (xyz[3 * i + a] - origin_[a] - b.lo[a]) / std::max(b.extent(a), 1e-300);
+          q[a] = t >= 0 ? static_cast<std::uint64_t>(std::min(t, 1.0) * 1023.0) : 0; // NaN: 0
+        }
+        codes[i] = static_cast<std::uint32_t>(spreadBits21(q[0]) << 2 | spreadBits21(q[1]) << 1 | spreadBits21(q[2]));
+        order[i] = static_cast<std::uint32_t>(i);
+      }
+    });
+    for (int shift = 0; shift < 30; shift += 15)
+    {
+      std::vector<std::size_t> bucket((1u << 15) + 1, 0);
+      for (std::size_t i = 0; i < count; ++i)
+        ++bucket[((codes[i] >> shift) & 0x7fff) + 1];
+      for (std::size_t d = 1; d < bucket.size(); ++d)
+        bucket[d] += bucket[d - 1];
+      for (std::size_t i = 0; i < count; ++i)
+      {
+        const std::size_t to = bucket[(codes[i] >> shift) & 0x7fff]++;
+        scratchCodes[to] = codes[i];
+        scratch[to] = order[i];
+      }
+      codes.swap(scratchCodes);
+      order.swap(scratch);
+    }
+  }
+  std::vector<HostLocatorStatistics> perThread(threads);
+  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    locateRange(xyz, order.empty() ? nullptr : order.data(), begin, end, cells, pcoords, perThread[t]);
+  });
+  statistics_ = HostLocatorStatistics{};
+  statistics_.sorted = !order.empty();
+  for (const HostLocatorStatistics& s : perThread)
+  {
+    statistics_.points += s.points;
+    statistics_.walked += s.walked;
+    statistics_.walkSteps += s.walkSteps;
+    statistics_.gridLookups += s.gridLookups;
+  }
+}
+
+} // namespace rqv

@@ -1,0 +1,89 @@
+// Point location on the host's own threads, without Vulkan ("host" in the locator and the probe filter).
+//
+// For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
+// ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
+// is split into one contiguous range per thread. Within a range each point walks from the previous
+// point's cell across shared faces: points in spatial (Morton) order, as the probe filter sends them, are
+// a cell or two apart. A point the walk cannot reach (the first of a range, one after a point outside,
+// a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by more than two cells,
+// too many steps) is located by the CPU reference's grid instead. Either way the cell is accepted by the
+// reference's own test in double (Kernels/reference), so the answers are the reference's: exact, with
+// parametric coordinates that need no refinement. On a face shared by two cells the walk may return either.
+#pragma once
+
+#include "Kernels/Mesh.h"
+#include "Kernels/reference/CpuReference.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace rqv
+{
+
+struct HostLocatorStatistics
+{
+  std::uint64_t points = 0;
+  std::uint64_t walked = 0;        // found by the walk
+  std::uint64_t walkSteps = 0;     // cells the walks tested
+  std::uint64_t gridLookups = 0;   // located by the reference's grid
+  bool sorted = false;             // the locator sorted the points itself
+};
+
+// The walk's direction: a cell's parametric constraints (parametricMargin's terms, each >= 0 inside;
+// tet: r, s, t, 1-r-s-t; pyramid and hex: r, 1-r, s, 1-s, t, 1-t; wedge: r, s, 1-r-s, t, 1-t) and, for
+// each, the VTK face on which it is zero (-1 for the pyramid's t = 1, its apex).
+int parametricConstraints(CellType type, const double pcoords[3], double constraints[6]);
+int constraintFace(CellType type, int constraint);
+
+class HostLocator
+{
+public:
+  // Validates the mesh (throws InvalidMesh); threadCount 0: one per hardware thread. Keeps its own copy of
+  // the mesh's points and cells, recentred on the mesh's box centre: far from the origin (1e6 and more)
+  // the reference's tolerances would otherwise drown in the coordinates' rounding.
+  explicit HostLocator(const Mesh& mesh, unsigned threadCount = 0);
+
+  // cells[i]: the mesh cell that holds point i (xyz[3i..3i+2]), -1 outside (NaN too); pcoords (may be
+  // null): its VTK parametric coordinates, 3 per point (zeros outside). Points are visited in Morton
+  // order (sorted here, a radix sort, unless the caller says they already are: spatialOrder), so that
+  // each walk is short. One call at a time (it keeps the call's statistics).
+  void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
+
+  // Counters of the last locate() (for benchmarks and tests).
+  const HostLocatorStatistics& lastStatistics() const { return statistics_; }
+  unsigned threadCount() const { return threads_; }
+  // Bytes the locator holds: its copy of the mesh, the grid, the face neighbours, per-cell flags.
+  std::size_t memoryBytes() const;
+
+  // Longest walk before the grid takes over.
+  static constexpr int kMaxWalkSteps = 32;
+  // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
+  std::int64_t neighbour(std::size_t cell, int face) const;
+
+private:
+  // Points order[begin..end) (k itself without an order), in that sequence.
+  void locateRange(const double* xyz, const std::uint32_t* order, std::size_t begin, std::size_t end,
+    std::int64_t* cells, double* pcoords, HostLocatorStatistics& statistics) const;
+  // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
+  bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
+  // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
+  int clearExit(std::size_t cell, CellType type, const double p[3]) const;
+
+  static Mesh recentred(const Mesh& mesh, double origin[3]);
+
+  double origin_[3] = { 0, 0, 0 };
+  const Mesh mesh_; // recentred on origin_
+  reference::ReferenceLocator grid_;
+  unsigned threads_ = 1;
+  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary
+  enum : std::uint8_t
+  {
+    kDegenerate = 1, // the reference's zero-volume rule, judged once per cell
+    kInverted = 2    // negative volume: VTK's faces point inwards
+  };
+  std::vector<std::uint8_t> flags_;
+  HostLocatorStatistics statistics_;
+};
+
+} // namespace rqv

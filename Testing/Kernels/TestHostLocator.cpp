@@ -1,0 +1,221 @@
+// The host locator (Kernels/host) against the CPU reference it builds on: the same masks everywhere, the
+// reference's cell wherever the point is not on a face, and the walk actually doing the work.
+#include "Data/Procedural/ProceduralMeshes.h"
+#include "Kernels/Morton.h"
+#include "Kernels/host/HostLocator.h"
+#include "Kernels/reference/CpuReference.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace
+{
+
+using namespace rqv;
+using namespace rqv::procedural;
+
+const CellType kAllTypes[] = { CellType::Tetra, CellType::Pyramid, CellType::Wedge, CellType::Hexahedron };
+
+// Points reordered along the Morton curve, as the probe filter sends them.
+std::vector<double> mortonSorted(const std::vector<double>& xyz)
+{
+  std::vector<float> f(xyz.begin(), xyz.end());
+  std::vector<double> sorted;
+  for (std::uint32_t i : mortonOrder(f))
+    sorted.insert(sorted.end(), xyz.begin() + 3 * i, xyz.begin() + 3 * i + 3);
+  return sorted;
+}
+
+// Every point: the host's mask is the reference's; its cell is the reference's unless the point is within
+// 1e-7 (parametric) of the reference cell's boundary (or, with `overlapping`, anywhere), where any cell that
+// holds it is right; pcoords are those of its cell.
+void expectAgreesWithReference(const Mesh& mesh, const std::vector<double>& xyz, const std::string& what,
+  unsigned threads = 0, HostLocatorStatistics* statistics = nullptr, bool overlapping = false)
+{
+  const reference::ReferenceLocator ref(mesh);
+  HostLocator host(mesh, threads);
+  const std::size_t n = xyz.size() / 3;
+  std::vector<std::int64_t> cells(n);
+  std::vector<double> pcoords(3 * n);
+  host.locate(xyz.data(), n, cells.data(), pcoords.data());
+  std::size_t failures = 0;
+  for (std::size_t i = 0; i < n && failures < 5; ++i)
+  {
+    const reference::CellLocation expected = ref.locate(&xyz[3 * i]);
+    const bool sameMask = (expected.cell >= 0) == (cells[i] >= 0);
+    bool ok = sameMask;
+    if (ok && cells[i] >= 0)
+    {
+      reference::CellLocation own;
+      const bool holds = reference::evaluatePosition(mesh, std::size_t(cells[i]), &xyz[3 * i], own);
+      ok = holds && (cells[i] == expected.cell || expected.margin < 1e-7 || overlapping);
+      for (int a = 0; ok && a < 3; ++a)
+        ok = std::abs(own.pcoords[a] - pcoords[3 * i + a]) < 1e-9;
+    }
+    if (!ok)
+    {
+      ++failures;
+      ADD_FAILURE() << what << ": point " << i << " (" << xyz[3 * i] << ", " << xyz[3 * i + 1] << ", "
+                    << xyz[3 * i + 2] << "): host cell " << cells[i] << ", reference " << expected.cell
+                    << " (margin " << expected.margin << ")";
+    }
+  }
+  if (statistics)
+    *statistics = host.lastStatistics();
+}
+
+TEST(HostLocator, EachConstraintNamesTheFaceItVanishesOn)
+{
+  for (CellType type : kAllTypes)
+  {
+    const FaceTable& faces = faceTable(type);
+    double centre[3], c[6];
+    reference::parametricCenter(type, centre);
+    const int count = parametricConstraints(type, centre, c);
+    std::vector<int> used(faces.faceCount, 0);
+    for (int k = 0; k < count; ++k)
+    {
+      const int face = constraintFace(type, k);
+      if (face < 0)
+      {
+        EXPECT_EQ(type, CellType::Pyramid) << "only the pyramid's apex has no face";
+        continue;
+      }
+      ++used[face];
+      for (int i = 0; i < faces.faceSize[face]; ++i)
+      {
+        const int vertex = faces.vertex[face][i];
+        if (type == CellType::Pyramid && vertex == 4)
+          continue; // the apex stands for the whole collapsed top (t = 1), any r and s
+        double pc[3], values[6];
+        reference::parametricVertex(type, vertex, pc);
+        parametricConstraints(type, pc, values);
+        EXPECT_NEAR(values[k], 0.0, 1e-15) << cellTypeName(type) << " constraint " << k << " face " << face;
+      }
+    }
+    for (int f = 0; f < faces.faceCount; ++f)
+      EXPECT_EQ(used[f], 1) << cellTypeName(type) << " face " << f << " has exactly one constraint";
+  }
+}
+
+TEST(HostLocator, NeighboursAreTheSharedFaces)
+{
+  const Mesh meshes[] = { tetGrid(4, 0.2), hexGrid(4, 3, 5, 0.7), mixedMesh(6), wedgeLayers(4, 3, 1.0) };
+  for (const Mesh& mesh : meshes)
+  {
+    const HostLocator host(mesh, 2);
+    const FaceStats stats = faceStats(mesh);
+    std::size_t linked = 0;
+    for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+      for (int f = 0; f < faceTable(mesh.cellType(c)).faceCount; ++f)
+        if (const std::int64_t other = host.neighbour(c, f); other >= 0)
+        {
+          ++linked;
+          bool back = false;
+          for (int g = 0; g < faceTable(mesh.cellType(std::size_t(other))).faceCount; ++g)
+            back = back || host.neighbour(std::size_t(other), g) == std::int64_t(c);
+          EXPECT_TRUE(back) << "cell " << c << " face " << f;
+        }
+    EXPECT_EQ(linked, 2 * stats.interior);
+  }
+}
+
+TEST(HostLocator, AgreesWithTheReferenceOnEveryCellType)
+{
+  struct Case
+  {
+    std::string name;
+    Mesh mesh;
+  };
+  const Case cases[] = { { "jittered tets", tetGrid(10, 0.2) }, { "twisted hexes", hexGrid(8, 7, 9, 0.9, 0.15) },
+    { "mixed", mixedMesh(8) }, { "uneven wedges", wedgeLayers(8, 5, 1.0) } };
+  for (const Case& c : cases)
+  {
+    const Bounds b = meshBounds(c.mesh);
+    const std::vector<double> box = randomPointsInBox(b, 20000, 3, 0.1);
+    const std::vector<double> inside = pointsInCells(c.mesh, 20000, 0.0, 4);
+    expectAgreesWithReference(c.mesh, box, c.name + ", box points in input order");
+    HostLocatorStatistics sorted;
+    expectAgreesWithReference(c.mesh, mortonSorted(inside), c.name + ", inside points in Morton order", 0, &sorted);
+    // The walk is what makes the host fast: in Morton order it, not the grid, finds nearly every point.
+    EXPECT_GT(sorted.walked, 0.9 * double(sorted.points)) << c.name << ": " << sorted.gridLookups << " grid lookups";
+    expectAgreesWithReference(c.mesh, mortonSorted(box), c.name + ", box points in Morton order, 3 threads", 3);
+  }
+}
+
+TEST(HostLocator, CellCornersEdgesAndFacesGetACell)
+{
+  // Points exactly on shared faces, edges and corners: inside, whichever cell holds them.
+  const Mesh mesh = mixedMesh(6);
+  std::vector<double> xyz;
+  for (std::size_t c = 0; c < mesh.cellCount(); c += 7)
+    for (std::int64_t i = 0; i < mesh.cellSize(c); ++i)
+    {
+      const double* p = &mesh.points[3 * mesh.cellPoints(c)[i]];
+      xyz.insert(xyz.end(), p, p + 3);
+    }
+  expectAgreesWithReference(mesh, xyz, "corners");
+}
+
+TEST(HostLocator, BadInput)
+{
+  const Mesh empty;
+  EXPECT_THROW(HostLocator{ empty }, InvalidMesh);
+
+  // NaN and infinite points are outside; so is everything off the mesh.
+  Mesh mesh = tetGrid(3);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double odd[] = { nan, 0.5, 0.5, 0.5, inf, 0.5, -inf, nan, 0.2, 2.0, 0.5, 0.5, 0.5, 0.5, 0.5 };
+  std::int64_t cells[5];
+  HostLocator host(mesh, 1);
+  host.locate(odd, 5, cells, nullptr);
+  EXPECT_EQ(cells[0], -1);
+  EXPECT_EQ(cells[1], -1);
+  EXPECT_EQ(cells[2], -1);
+  EXPECT_EQ(cells[3], -1);
+  EXPECT_GE(cells[4], 0);
+
+  // A flat tet among good ones holds nothing; a face of three cells links none of them; an inverted
+  // (mirrored) mesh locates as the original.
+  Mesh flat = tetGrid(3);
+  const std::size_t p0 = flat.addPoint(0.2, 0.2, 0.2), p1 = flat.addPoint(0.4, 0.2, 0.2);
+  const std::size_t p2 = flat.addPoint(0.2, 0.4, 0.2), p3 = flat.addPoint(0.3, 0.3, 0.2);
+  flat.addCell({ std::int64_t(p0), std::int64_t(p1), std::int64_t(p2), std::int64_t(p3) });
+  const std::vector<double> points = pointsInCells(tetGrid(3), 2000, 0.0, 9);
+  expectAgreesWithReference(flat, mortonSorted(points), "with a flat tet");
+
+  Mesh three = tetGrid(2);
+  const std::int64_t* shared = three.cellPoints(0);
+  const std::int64_t extra = std::int64_t(three.addPoint(0.1, 0.1, 0.9));
+  three.addCell({ shared[0], shared[1], shared[3], extra }); // a third cell on face 0 of cell 0
+  const HostLocator nonManifold(three, 1);
+  for (int f = 0; f < 4; ++f)
+    if (nonManifold.neighbour(0, f) == std::int64_t(three.cellCount() - 1))
+      ADD_FAILURE() << "a face of three cells is not a shared face";
+  expectAgreesWithReference(
+    three, mortonSorted(pointsInCells(three, 2000, 0.0, 10)), "a face of three cells", 0, nullptr, true);
+
+  // Far from the origin (cells of 1e-2 at 1e7): every corner of every cell is inside, as in the mesh at 0.
+  Mesh far = mixedMesh(4);
+  for (double& x : far.points)
+    x = 1e7 + 4e-2 * x;
+  std::vector<double> corners;
+  for (std::size_t c = 0; c < far.cellCount(); ++c)
+    for (std::int64_t i = 0; i < far.cellSize(c); ++i)
+      corners.insert(corners.end(), &far.points[3 * far.cellPoints(c)[i]], &far.points[3 * far.cellPoints(c)[i]] + 3);
+  std::vector<std::int64_t> found(corners.size() / 3);
+  HostLocator(far).locate(corners.data(), found.size(), found.data(), nullptr);
+  EXPECT_EQ(std::count(found.begin(), found.end(), -1), 0) << "corners of cells at 1e7 found outside";
+
+  Mesh mirrored = hexGrid(4, 4, 4, 0.6);
+  for (std::size_t i = 0; i < mirrored.pointCount(); ++i)
+    mirrored.points[3 * i] = -mirrored.points[3 * i];
+  expectAgreesWithReference(mirrored, mortonSorted(pointsInCells(mirrored, 5000, 0.0, 11)), "inverted hexes");
+}
+
+} // namespace
