@@ -841,6 +841,17 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       if (this->GetAbortExecute())
         break; // the rest stays outside (zeros, mask 0)
       const vtkIdType count = std::min(batch, n - first);
+      if (impl.LocatorMethod == "host")
+      {
+        // The host locator directly: no copy of the points, and no second sort where they are sorted.
+        auto& internals = locator->GetInternals();
+        std::vector<std::int64_t> found(static_cast<std::size_t>(count));
+        internals.Host->locate(queries + 3 * first, std::size_t(count), found.data(), pcoords.data() + 3 * first,
+          !sortedXyz.empty());
+        for (vtkIdType i = 0; i < count; ++i)
+          cells[std::size_t(first + i)] = found[std::size_t(i)] < 0 ? -1 : internals.VTKCellIds[std::size_t(found[std::size_t(i)])];
+        continue;
+      }
       vtkNew<vtkDoubleArray> slice;
       slice->SetNumberOfComponents(3);
       slice->SetArray(const_cast<double*>(queries) + 3 * first, 3 * count, 1); // read only, not owned
