@@ -33,6 +33,11 @@ void parallelRanges(std::size_t count, unsigned threads, const std::function<voi
     w.join();
 }
 
+double det3(const double* a, const double* b, const double* c)
+{
+  return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+}
+
 // A face's point ids, ascending, padded with the largest id: equal keys are the same face.
 std::array<std::int64_t, 4> faceKey(const Mesh& mesh, std::size_t cell, int face)
 {
@@ -186,9 +191,6 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
     }
     for (int a = 0; a < 3; ++a)
       q[a] = p[a] - p0[a];
-    auto det3 = [](const double* a, const double* b, const double* c) {
-      return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
-    };
     const double det = det3(e[0], e[1], e[2]);
     where.pcoords[0] = det3(q, e[1], e[2]) / det;
     where.pcoords[1] = det3(e[0], q, e[2]) / det;
@@ -201,10 +203,15 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
     exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
     return false;
   }
-  else if (reference::evaluateSoundPosition(mesh_, cell, p, where))
-    return true;
-  else if (!std::isfinite(where.margin)) // Newton failed: no direction
-    return false;
+  else
+  {
+    double guess[3];
+    const bool guessed = affineGuess(cell, type, p, guess);
+    if (reference::evaluateSoundPosition(mesh_, cell, p, where, guessed ? guess : nullptr))
+      return true;
+    if (!std::isfinite(where.margin)) // Newton failed: no direction
+      return false;
+  }
 
   double constraints[6];
   const int n = parametricConstraints(type, where.pcoords, constraints);
@@ -231,6 +238,32 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   if (worst >= 0)
     exitFace = constraintFace(type, worst);
   return false;
+}
+
+bool HostLocator::affineGuess(std::size_t cell, CellType type, const double p[3], double pcoords[3]) const
+{
+  // The cell's map taken as affine from vertex 0 along its three parametric axes (hex, pyramid: vertices
+  // 1, 3, 4; wedge: 1, 2, 3): exact for parallelepipeds, where Newton then converges in one step, and
+  // close for mildly distorted cells.
+  const int axes[3] = { 1, type == CellType::Wedge ? 2 : 3, type == CellType::Wedge ? 3 : 4 };
+  const std::int64_t* ids = mesh_.cellPoints(cell);
+  const double* origin = &mesh_.points[3 * ids[0]];
+  double e[3][3], q[3];
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a)
+      e[k][a] = mesh_.points[3 * ids[axes[k]] + a] - origin[a];
+  for (int a = 0; a < 3; ++a)
+    q[a] = p[a] - origin[a];
+  const double det = det3(e[0], e[1], e[2]);
+  if (!(std::abs(det) > 0))
+    return false;
+  pcoords[0] = det3(q, e[1], e[2]) / det;
+  pcoords[1] = det3(e[0], q, e[2]) / det;
+  pcoords[2] = det3(e[0], e[1], q) / det;
+  for (int a = 0; a < 3; ++a)
+    if (!(pcoords[a] > -1 && pcoords[a] < 2)) // far off (or NaN): the centre is the better start
+      return false;
+  return true;
 }
 
 int HostLocator::clearExit(std::size_t cell, CellType type, const double p[3]) const

@@ -67,6 +67,8 @@ private:
     std::int64_t* cells, double* pcoords, HostLocatorStatistics& statistics) const;
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
+  // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
+  bool affineGuess(std::size_t cell, CellType type, const double p[3], double pcoords[3]) const;
   // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
   int clearExit(std::size_t cell, CellType type, const double p[3]) const;
 

@@ -326,10 +326,10 @@ bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], Cel
   out = CellLocation{};
   if (isDegenerate(mesh, cell))
     return false;
-  return evaluateSoundPosition(mesh, cell, p, out);
+  return evaluateSoundPosition(mesh, cell, p, out, nullptr);
 }
 
-bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)
+bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess)
 {
   out = CellLocation{};
   const CellType type = mesh.cellType(cell);
@@ -371,7 +371,11 @@ bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3]
 
   double start[3];
   parametricCenter(type, start);
-  NewtonResult solved = newton(type, pts, p, start, scale);
+  NewtonResult solved;
+  if (guess)
+    solved = newton(type, pts, p, guess, scale);
+  if (!solved.converged)
+    solved = newton(type, pts, p, start, scale);
   for (int corner = 0; !solved.converged && corner < vertexCount(type); ++corner)
   {
     double centre[3], vertex[3];

@@ -77,8 +77,11 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
 // The degenerate-cell rule evaluatePosition applies: |volume| below kDegenerateVolume * longestEdge^3.
 bool isDegenerate(const Mesh& mesh, std::size_t cell);
-// evaluatePosition for a cell known not to be degenerate (callers that checked once per cell).
-bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
+// evaluatePosition for a cell known not to be degenerate (callers that checked once per cell); `guess`
+// (may be null): pcoords to start Newton from before the parametric centre (an estimate near the answer
+// saves iterations).
+bool evaluateSoundPosition(
+  const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess = nullptr);
 
 // Signed volume: every face fanned into triangles (quads through their vertex mean) and joined to the
 // cell's vertex mean. Positive for a positive cell (see the orientation note above); exact for planar

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Host-locator benchmark (not a test): the "host" method (Kernels/host: C++ threads, no Vulkan) against the
+ray-query kernels in the same run, on the generated 1 M-cell meshes of the query tables and two procedural
+ones; the paper's synthetic uniform (cell centres, cell order) and random (random cell, random point in
+it) queries, as rqv-bench-kernels makes them.
+
+  ./rqv python Testing/Benchmarks/bench_host.py [--datasets gmsh-tet-part:1000000,...] [--methods host,bvh,rt-bvh]
+                                                [--repeat 3] [--markdown FILE]
+
+The host's rates are wall time of HostLocator::locate() (its radix sort of the points included); the
+kernels' are their kernel time (rqv-bench-kernels' own measure, transfers excluded), so the ratios favour the
+kernels. Prints a Markdown table with the machine and the Vulkan device.
+"""
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import meshes  # noqa: E402
+
+DATASETS = "gmsh-tet-part:1000000,gmsh-warped-hex:1000000,gmsh-wedge-ocean:1000000,gmsh-mixed:1000000,tets:56,twisted:100"
+
+
+def rows_for(dataset, methods, repeat, tool, scratch):
+    name, size = dataset.split(":")
+    if name.startswith("gmsh-"):
+        grid, _ = meshes.generated(name, int(size))
+        path = meshes.write_rqvmesh(os.path.join(scratch, name + ".rqvmesh"), grid)
+        args = ["--mesh-file", path]
+    else:
+        args = ["--mesh", name, "--size", size]
+    env = dict(os.environ, XDG_RUNTIME_DIR=os.environ.get("XDG_RUNTIME_DIR", "/tmp"))
+    p = subprocess.run([tool] + args + ["--methods", methods, "--repeat", str(repeat)], capture_output=True,
+                       text=True, env=env, timeout=3600)
+    if p.returncode != 0:
+        sys.stderr.write(p.stderr)
+    rows = [json.loads(l) for l in p.stdout.splitlines() if l.startswith("{")]
+    for r in rows:
+        r["dataset"] = dataset
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--datasets", default=DATASETS)
+    ap.add_argument("--methods", default="host,bvh,rt-bvh")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--markdown")
+    args = ap.parse_args()
+    tool = os.path.join(meshes.build_dir(), "bin", "rqv-bench-kernels")
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="rqv-host-") as scratch:
+        for ds in args.datasets.split(","):
+            rows += rows_for(ds, args.methods, args.repeat, tool, scratch)
+            os.remove(os.path.join(scratch, ds.split(":")[0] + ".rqvmesh")) if ds.startswith("gmsh-") else None
+    device = next((r["device"] for r in rows if r["method"] != "host"), "none")
+    threads = next((r["device"] for r in rows if r["method"] == "host"), "")
+    lines = [f"*Machine:* {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}. "
+             f"*Vulkan device:* {device}. *Host:* {threads}. *Date:* {datetime.date.today()}. "
+             f"*Command:* `./rqv python Testing/Benchmarks/bench_host.py --repeat {args.repeat}`", "",
+             "| dataset | cells | method | uniform ids/s | random ids/s | host / best kernel (uniform, random) | prepare s | bytes/cell |",
+             "|---|---|---|---|---|---|---|---|"]
+    for ds in args.datasets.split(","):
+        here = [r for r in rows if r["dataset"] == ds]
+        kernels = [r for r in here if r["method"] != "host"]
+        best_u = max((r["uniform_ids_per_s"] for r in kernels), default=0)
+        best_r = max((r["random_ids_per_s"] for r in kernels), default=0)
+        for r in here:
+            ratio = ""
+            if r["method"] == "host" and best_u and best_r:
+                ratio = f"{r['uniform_ids_per_s'] / best_u:.1f}x, {r['random_ids_per_s'] / best_r:.1f}x"
+            lines.append(f"| {ds.split(':')[0]} | {r['cells']:,} | {r['method']} | {r['uniform_ids_per_s'] / 1e6:.3g} M | "
+                         f"{r['random_ids_per_s'] / 1e6:.3g} M | {ratio} | {r['prepare_s']:.2f} | {r['bytes_per_cell']:.0f} |")
+    text = "\n".join(lines)
+    print(text)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
