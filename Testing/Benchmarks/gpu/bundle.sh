@@ -9,7 +9,7 @@ build=$(cd "${1:-$root/build}" && pwd)
 cd "$root"
 mkdir -p .gl .gpu/bin
 (cd .gl && apt-get download libvulkan1 libglvnd0 libegl1 libgl1 libgles2 libglx0 libopengl0 >/dev/null)
-for f in TestScene TestMethods TestBilinear TestGrazing TestStability rqv-bench-kernels rqv-bench-render; do
+for f in TestScene TestMethods TestBilinear TestGrazing TestStability TestHostLocator rqv-bench-kernels rqv-bench-render; do
   cp "$build/bin/$f" .gpu/bin/
 done
 cp "$build/lib/librqv_kernels.so" .gpu/bin/
