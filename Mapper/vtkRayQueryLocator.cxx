@@ -260,7 +260,9 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
     : rqv::ScalarAssociation::Points;
   RQV_TRY({
     std::ostringstream key;
-    key << array << ':' << int(association) << ':' << this->ScalarComponent << ':' << array->GetMTime();
+    // The scalars live in the scene for the kernels and in the mesh for the host methods: one key each.
+    key << (impl.OnHost() ? "mesh:" : "scene:") << array << ':' << int(association) << ':' << this->ScalarComponent
+        << ':' << array->GetMTime();
     if (key.str() == impl.ScalarKey)
       return 1;
     std::vector<float> scalars;
@@ -328,8 +330,19 @@ const char* vtkRayQueryLocator::GetMemoryReport()
 {
   Internals& impl = *this->Impl;
   impl.MemoryText.clear();
-  if (!this->BuildLocator() || impl.OnHost())
+  if (!this->BuildLocator())
     return impl.MemoryText.c_str();
+  if (impl.OnHost())
+  {
+    // Host memory, not device memory: the host locator's copy of the mesh, grid, neighbours and flags.
+    impl.Memory = rqv::MemoryReport{};
+    if (impl.Host)
+    {
+      impl.Memory.finalBytes = impl.Memory.peakBytes = impl.Host->memoryBytes();
+      impl.MemoryText = "host memory: " + std::to_string(impl.Host->memoryBytes()) + " bytes";
+    }
+    return impl.MemoryText.c_str();
+  }
   try
   {
     const rqv::Output output = impl.ScalarKey.empty() ? rqv::Output::CellId : rqv::Output::Scalar;
@@ -387,7 +400,9 @@ const char* vtkRayQueryLocator::GetDeviceDescription()
 
 double vtkRayQueryLocator::GetLastKernelSeconds()
 {
-  return this->Impl->Scene && !this->Impl->OnHost() ? this->Impl->Scene->lastKernelSeconds() : 0.0;
+  if (this->Impl->OnHost())
+    return this->Impl->HostSeconds;
+  return this->Impl->Scene ? this->Impl->Scene->lastKernelSeconds() : 0.0;
 }
 
 void vtkRayQueryLocator::PrintSelf(ostream& os, vtkIndent indent)

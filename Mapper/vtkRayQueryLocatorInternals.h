@@ -9,6 +9,7 @@
 
 #include <vtkType.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 
@@ -23,6 +24,7 @@ struct vtkRayQueryLocator::Internals
   std::unique_ptr<rqv::HostLocator> Host;
   bool UseReference = false, UseHost = false;
   bool OnHost() const { return this->UseReference || this->UseHost; }
+  double HostSeconds = 0; // wall time of the last host method's location (its "kernel")
   std::vector<vtkIdType> VTKCellIds; // mesh cell -> VTK cell
   vtkMTimeType GridTime = 0;          // grid MTime the scene was built from
   vtkUnstructuredGrid* GridBuiltFrom = nullptr;
@@ -36,6 +38,13 @@ struct vtkRayQueryLocator::Internals
   void HostQuery(const std::vector<double>& xyz, std::int64_t* cells, double* pcoords, float* values)
   {
     const std::size_t n = xyz.size() / 3;
+    const auto start = std::chrono::steady_clock::now();
+    struct Timer
+    {
+      double& Seconds;
+      std::chrono::steady_clock::time_point Start;
+      ~Timer() { this->Seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - this->Start).count(); }
+    } timer{ this->HostSeconds, start };
     if (this->UseHost)
     {
       std::vector<std::int64_t> found(cells ? 0 : n);

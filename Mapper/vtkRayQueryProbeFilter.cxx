@@ -846,8 +846,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         // The host locator directly: no copy of the points, and no second sort where they are sorted.
         auto& internals = locator->GetInternals();
         std::vector<std::int64_t> found(static_cast<std::size_t>(count));
+        const Clock::time_point hostStart = Clock::now();
         internals.Host->locate(queries + 3 * first, std::size_t(count), found.data(), pcoords.data() + 3 * first,
           !sortedXyz.empty());
+        impl.KernelSeconds += secondsSince(hostStart);
         for (vtkIdType i = 0; i < count; ++i)
           cells[std::size_t(first + i)] = found[std::size_t(i)] < 0 ? -1 : internals.VTKCellIds[std::size_t(found[std::size_t(i)])];
         continue;

@@ -151,7 +151,7 @@ int main(int argc, char** argv)
   std::printf("%-22s %9s %10s %12s %12s %14s\n", "method", "inside", "mean", "locate M/s", "sample M/s", "bytes/cell");
   std::vector<long long> reference;
   long differing = 0;
-  for (const char* method : { "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces" })
+  for (const char* method : { "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces", "host" })
   {
     locator->SetMethod(method);
     vtkNew<vtkIdTypeArray> cells;

@@ -526,10 +526,8 @@ class ProbeFilter(unittest.TestCase):
         self.assertEqual(f.GetLastPath(), "host" if on_cpu else "ray-query")
         self.assertGreater(len(progress), 3)
         self.assertEqual(progress[-1], 1.0)
-        self.assertGreater(f.GetLastLocateSeconds(), 0.0)
+        self.assertGreater(f.GetLastKernelSeconds(), 0.0)  # the host's location is its "kernel"
         self.assertGreaterEqual(f.GetLastLocateSeconds(), f.GetLastKernelSeconds())
-        if not on_cpu:
-            self.assertGreater(f.GetLastKernelSeconds(), 0.0)
         pd = f.GetOutput().GetPointData()
         cell = vtk_to_numpy(pd.GetArray("cell"))
         mask = vtk_to_numpy(pd.GetArray("vtkValidPointMask"))

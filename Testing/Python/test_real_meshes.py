@@ -16,7 +16,7 @@ DATASETS = [
     ("notch_stress_fixed.vtk", "Nodal Stress", 0),
     ("can.vtk", "DISPL", -1),
 ]
-METHODS = t.implemented_methods()
+METHODS = t.implemented_methods() + ["host"]
 
 
 class RealMeshes(unittest.TestCase):
@@ -59,7 +59,7 @@ class RealMeshes(unittest.TestCase):
         for method in METHODS:
             with self.subTest(dataset=name, method=method):
                 exact = method not in t.APPROXIMATE_METHODS
-                face_method = method not in ("bvh", "rt-bvh")
+                face_method = method not in ("bvh", "rt-bvh", "host")
                 held_inside = np.ones(len(inside), bool) if exact else ~hull_inside
                 held_box = np.ones(len(box), bool) if exact else ~hull_box
                 if face_method:
@@ -91,6 +91,17 @@ class RealMeshes(unittest.TestCase):
                 self.assertLess(err.max(), 1e-5, f"worst relative error {err.max():.3g} against vtkProbeFilter")
                 outside_values = t.sample(loc, box[outside])
                 self.assertTrue(np.all(outside_values == -np.inf))
+
+    def test_one_locator_switching_methods_samples_the_same(self):
+        grid = self.grid("ironProt.vtk")
+        inside, _ = t.points_in_cells(grid, 1000, 1e-3, seed=5)
+        loc = t.locator(grid, "bvh", grid.GetPointData().GetArray(0).GetName())
+        first = t.sample(loc, inside)
+        self.assertTrue(np.isfinite(first).all())
+        for method in ["host", "reference", "rt-bvh" if "rt-bvh" in METHODS else "bvh", "host", "bvh"]:
+            with self.subTest(method=method):
+                loc.SetMethod(method)
+                np.testing.assert_allclose(t.sample(loc, inside), first, rtol=1e-5, atol=1e-6 * np.abs(first).max())
 
     def test_disk_out_ref_hexes(self):
         self.check(*DATASETS[0])
