@@ -457,15 +457,19 @@ inline std::uint32_t spreadBits(std::uint32_t v)
 }
 
 // The permutation that puts the points in Morton order (30-bit codes over `box`): codes in parallel, then
-// a stable radix sort of 3 x 10 bits.
-void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<vtkIdType>& order)
+// a stable radix sort of 2 x 15 bits. The vectors are the caller's scratch, kept between runs.
+void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<vtkIdType>& order,
+  std::vector<vtkIdType>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
 {
   double lo[3], hi[3], scale[3];
   box.GetMinPoint(lo);
   box.GetMaxPoint(hi);
   for (int a = 0; a < 3; ++a)
     scale[a] = hi[a] > lo[a] ? 1023.999 / (hi[a] - lo[a]) : 0.0;
-  std::vector<std::uint32_t> codes(static_cast<std::size_t>(n)), codes2(codes.size());
+  codes.resize(static_cast<std::size_t>(n));
+  codesScratch.resize(codes.size());
+  order.resize(codes.size());
+  orderScratch.resize(codes.size());
   vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
     for (vtkIdType i = b; i < e; ++i)
     {
@@ -477,28 +481,26 @@ void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std:
         c |= spreadBits(q) << a;
       }
       codes[std::size_t(i)] = c;
+      order[std::size_t(i)] = i;
     }
   });
-  order.resize(codes.size());
-  std::vector<vtkIdType> order2(codes.size());
-  for (std::size_t i = 0; i < order.size(); ++i)
-    order[i] = static_cast<vtkIdType>(i);
-  for (int pass = 0; pass < 3; ++pass)
+  // Two 15-bit passes (their counts fit in L2).
+  for (int pass = 0; pass < 2; ++pass)
   {
-    const int shift = 10 * pass;
-    std::vector<std::size_t> start(1025, 0);
+    const int shift = 15 * pass;
+    std::vector<std::size_t> start((1u << 15) + 1, 0);
     for (std::uint32_t c : codes)
-      ++start[((c >> shift) & 0x3ffu) + 1];
+      ++start[((c >> shift) & 0x7fffu) + 1];
     for (std::size_t k = 1; k < start.size(); ++k)
       start[k] += start[k - 1];
     for (std::size_t i = 0; i < codes.size(); ++i)
     {
-      const std::size_t to = start[(codes[i] >> shift) & 0x3ffu]++;
-      codes2[to] = codes[i];
-      order2[to] = order[i];
+      const std::size_t to = start[(codes[i] >> shift) & 0x7fffu]++;
+      codesScratch[to] = codes[i];
+      orderScratch[to] = order[i];
     }
-    codes.swap(codes2);
-    order.swap(order2);
+    codes.swap(codesScratch);
+    order.swap(orderScratch);
   }
 }
 
@@ -533,6 +535,13 @@ struct vtkRayQueryProbeFilter::Internals
   double KernelSeconds = 0, LocateSeconds = 0, InterpolationSeconds = 0, PreparationSeconds = 0;
   std::string LastPath, ResolvedMethod;
   std::string LocatorMethod; // the method the locator runs: Method, with "auto" resolved (RequestData)
+  // Per-point scratch of the last run, kept for the next: fresh pages of this size cost more than the sort.
+  struct
+  {
+    std::vector<vtkIdType> Cells, Order, OrderScratch;
+    std::vector<double> Pcoords, SortedXyz;
+    std::vector<std::uint32_t> Codes, CodesScratch;
+  } Scratch;
   // A composite source merged into one grid, kept until the source changes.
   vtkSmartPointer<vtkUnstructuredGrid> Merged;
   vtkWeakPointer<vtkDataObject> MergedFrom;
@@ -766,8 +775,12 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   }
 
   // Locate every point: cell ids and parametric coordinates, in batches (progress, abort).
-  std::vector<vtkIdType> cells(static_cast<std::size_t>(n), -1);
-  std::vector<double> pcoords(3 * static_cast<std::size_t>(n), 0.0);
+  if (impl.Scratch.Cells.capacity() > 2 * static_cast<std::size_t>(n) + 65536)
+    impl.Scratch = {}; // far fewer points than last time: give the scratch back
+  std::vector<vtkIdType>& cells = impl.Scratch.Cells;
+  std::vector<double>& pcoords = impl.Scratch.Pcoords;
+  cells.assign(static_cast<std::size_t>(n), -1);
+  pcoords.assign(3 * static_cast<std::size_t>(n), 0.0);
   vtkBoundingBox sourceBox(source->GetBounds()), inputBox(input->GetBounds());
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
@@ -775,8 +788,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // lavapipe, of one warp on a GPU) then walk the same part of the BVH or meet the same faces, and the
   // interpolation then reads the source's cells and points in a coherent order too. `cells` and `pcoords`
   // are in query order; query k is input point order[k] (the identity when `order` is empty).
-  std::vector<vtkIdType> order;
-  std::vector<double> sortedXyz;
+  std::vector<vtkIdType>& order = impl.Scratch.Order;
+  std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
+  order.clear();
+  sortedXyz.clear();
   const double* queries = nullptr;
   if (n > 0 && sourceBox.Intersects(inputBox))
   {
@@ -824,7 +839,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     queries = xyz;
     if (this->SortPoints && n >= 2 * kBlock)
     {
-      parallelScope([&]() { mortonOrder(xyz, n, inputBox, order); });
+      parallelScope([&]() {
+        mortonOrder(xyz, n, inputBox, order, impl.Scratch.OrderScratch, impl.Scratch.Codes, impl.Scratch.CodesScratch);
+      });
       sortedXyz.resize(3 * static_cast<std::size_t>(n));
       parallelScope([&]() {
         vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
@@ -869,6 +886,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       std::copy_n(batchPcoords->GetPointer(0), 3 * count, pcoords.data() + 3 * first);
     }
     impl.LocateSeconds = secondsSince(locateStart);
+    // The sort's own scratch is only needed while sorting.
+    impl.Scratch.OrderScratch = {};
+    impl.Scratch.Codes = {};
+    impl.Scratch.CodesScratch = {};
   }
   this->UpdateProgress(0.9);
 

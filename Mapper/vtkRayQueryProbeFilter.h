@@ -25,6 +25,10 @@
  * a vtkSMPTools::LocalScope, without changing the process's backend). The locator's preparation (faces,
  * BVHs, acceleration structures) is kept until the source grid changes.
  *
+ * Memory: between runs the filter keeps its per-point scratch (about 64 bytes a point: cell ids, parametric
+ * coordinates, the Morton order and the sorted points), so probing again pays no fresh pages (at 1 M points
+ * they cost more than the sort); a run on far fewer points, or deleting the filter, gives it back.
+ *
  * Differences from vtkProbeFilter, by design:
  * - Points are located exactly (no Tolerance): vtkProbeFilter also accepts points up to its tolerance
  *   outside a cell (about 1e-3 of the cell in parametric terms), so masks may differ within that distance
