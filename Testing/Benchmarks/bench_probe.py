@@ -28,7 +28,7 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-METHODS = ["bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"]
+METHODS = ["host", "bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces"]
 
 
 def cpu_seconds():
