@@ -53,6 +53,11 @@ const char* vtkRayQueryLocator::GetMethodNames()
 namespace
 {
 
+std::string noDeviceWarning(const std::string& error)
+{
+  return "no usable Vulkan device (" + error + "): auto locates and samples with host";
+}
+
 vtkDataArray* selectArray(vtkUnstructuredGrid* grid, const char* name, int requested, rqv::ScalarAssociation& association)
 {
   if (name && *name)
@@ -87,7 +92,20 @@ int vtkRayQueryLocator::BuildLocator()
   }
   try
   {
-    const std::string name = this->Method ? this->Method : "auto";
+    std::string name = this->Method ? this->Method : "auto";
+    if (name == "auto" && !impl.Device && impl.DeviceError.empty())
+    {
+      try
+      {
+        impl.Device = rqv::Device::shared();
+      }
+      catch (const std::exception& e)
+      {
+        impl.DeviceError = e.what(); // warned with the grid's conversion warnings below
+      }
+    }
+    if (name == "auto" && !impl.DeviceError.empty())
+      name = "host"; // the documented fallback: exact, on the CPU's threads (it cannot render)
     impl.UseReference = name == "reference";
     impl.UseHost = name == "host";
     const bool gridChanged = impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime();
@@ -113,6 +131,8 @@ int vtkRayQueryLocator::BuildLocator()
         return 0;
       }
       impl.Warnings.clear();
+      if (!impl.DeviceError.empty())
+        converted.Warnings.insert(converted.Warnings.begin(), noDeviceWarning(impl.DeviceError));
       for (const std::string& w : converted.Warnings)
       {
         impl.Warnings += w + "\n";

@@ -13,7 +13,8 @@
  * "shared-bilinear-faces", and "auto" (see GetResolvedMethod()): the Vulkan kernels. Two run on the host
  * without Vulkan and only locate and sample (no rendering): "host" (exact, in double, on every thread,
  * each point walking from the previous one across shared faces; the probe filter's choice on CPU-only
- * machines) and "reference" (the tests' ground truth, one thread).
+ * machines) and "reference" (the tests' ground truth, one thread). Without a usable Vulkan device "auto"
+ * runs "host", with a warning (GetWarnings()).
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.
  */

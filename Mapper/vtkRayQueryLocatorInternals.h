@@ -16,6 +16,7 @@
 struct vtkRayQueryLocator::Internals
 {
   std::shared_ptr<rqv::Device> Device;
+  std::string DeviceError; // why no Vulkan device could be made ("auto" then runs host)
   std::unique_ptr<rqv::Scene> Scene;
   // Methods on the host, no Vulkan: "reference" (the double-precision CPU reference: tests) and "host"
   // (Kernels/host: the reference's tests, walked across faces on every thread; fast on CPU-only machines).

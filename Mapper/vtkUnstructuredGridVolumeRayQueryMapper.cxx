@@ -234,6 +234,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       scalars, cellFlag ? vtkDataObject::FIELD_ASSOCIATION_CELLS : vtkDataObject::FIELD_ASSOCIATION_POINTS))
     return fail(locator->GetLastError());
   auto& internals = locator->GetInternals();
+  if (internals.OnHost()) // "auto" without a Vulkan device
+    return fail("no usable Vulkan device (" + internals.DeviceError + "): the mapper renders with Vulkan only");
 
   // Half the mean cell size by default: about two samples a cell.
   if (impl.CellSizeGrid != grid || impl.CellSizeTime < grid->GetMTime())

@@ -1,5 +1,10 @@
 """Bad input gets a clear error or a documented fallback, never a crash or a silently wrong answer."""
+import json
 import math
+import os
+import subprocess
+import sys
+import textwrap
 import unittest
 
 import numpy as np
@@ -80,6 +85,47 @@ class BadInput(unittest.TestCase):
                 self.assertTrue(math.isnan(values[0]))
                 self.assertEqual(values[1], -math.inf)
                 self.assertEqual(values[2], -math.inf)
+
+    def test_no_vulkan_device(self):
+        """RQV_DEVICE=gpu where there is no GPU (as on CI): the locator's auto falls back to host with a warning,
+        the probe filter's auto runs host, an explicit ray-query method falls back to vtkProbeFilter."""
+        script = textwrap.dedent("""
+            import json, numpy as np, vtk, rayqueryvolume as rqv, rqv_testing as t
+            g = t.procedural("tet-grid", Resolution=4)
+            loc = t.locator(g, "auto", "field")
+            loc.GlobalWarningDisplayOff()
+            device = loc.GetDeviceDescription()
+            ids = t.find_cells(loc, np.array([[0.5, 0.5, 0.5], [5.0, 5.0, 5.0]]))
+            values = t.sample(loc, np.array([[0.5, 0.5, 0.5]]))
+            out = {"device": device, "ids": ids.tolist(), "value": float(values[0]), "resolved": loc.GetResolvedMethod(),
+                   "warnings": loc.GetWarnings()}
+            for method in ("auto", "bvh"):
+                f = rqv.vtkRayQueryProbeFilter()
+                f.GlobalWarningDisplayOff()
+                poly = vtk.vtkPolyData()
+                poly.SetPoints(t.to_vtk_points(np.array([[0.5, 0.5, 0.5]])))
+                f.SetInputData(poly)
+                f.SetSourceData(g)
+                f.SetMethod(method)
+                f.Update()
+                out[method] = [f.GetLastPath(), int(f.GetOutput().GetPointData().GetArray("vtkValidPointMask").GetTuple1(0))]
+            print(json.dumps(out))
+            """)
+        env = dict(os.environ, RQV_DEVICE="gpu")
+        p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+        self.assertEqual(p.returncode, 0, p.stderr[-2000:])
+        out = json.loads(p.stdout.strip().splitlines()[-1])
+        if out["device"]:  # a GPU machine: nothing falls back
+            self.assertNotEqual(out["resolved"], "host")
+            self.assertEqual(out["bvh"], ["ray-query", 1])
+            return
+        self.assertEqual(out["resolved"], "host")
+        self.assertIn("no usable Vulkan device", out["warnings"])
+        self.assertGreaterEqual(out["ids"][0], 0)
+        self.assertEqual(out["ids"][1], -1)
+        self.assertTrue(math.isfinite(out["value"]))
+        self.assertEqual(out["auto"], ["host", 1])
+        self.assertEqual(out["bvh"], ["vtkProbeFilter (no Vulkan device)", 1])
 
     def test_only_surface_cells(self):
         grid = vtk.vtkUnstructuredGrid()

@@ -10,6 +10,9 @@ against the baseline must stay below RMSE_TOLERANCE (the jittered fixed step lea
 has none).
 """
 import os
+import subprocess
+import sys
+import textwrap
 import unittest
 
 import numpy as np
@@ -129,6 +132,25 @@ class BadInput(unittest.TestCase):
         m.GlobalWarningDisplayOff()
         s.render(scene, m)
         return m.GetLastError()
+
+    def test_no_vulkan_device_is_an_error_not_a_crash(self):
+        # RQV_DEVICE=gpu where there is no GPU (CI): the locator's auto would fall back to host, which cannot
+        # render; the mapper must say so. (On a GPU machine it renders.)
+        script = textwrap.dedent("""
+            import rayqueryvolume as rqv, rqv_scenes as s
+            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+            m.GlobalWarningDisplayOff()
+            s.render(s.mixed_mesh(), m)
+            print("device:", m.GetDeviceDescription())
+            print("error:", m.GetLastError())
+            """)
+        p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                           env=dict(os.environ, RQV_DEVICE="gpu"))
+        self.assertEqual(p.returncode, 0, p.stderr[-2000:])
+        if "device: \n" in p.stdout:  # no device
+            self.assertIn("no usable Vulkan device", p.stdout)
+        else:
+            self.assertIn("error: \n", p.stdout)
 
     def test_host_methods_do_not_render(self):
         for method in ("host", "reference"):
