@@ -157,6 +157,51 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
+  buildSeeds();
+}
+
+void HostLocator::buildSeeds()
+{
+  // About one bin a cell over the mesh's box; each bin keeps the cell that holds its centre (kNone: none).
+  const Bounds b = meshBounds(mesh_);
+  double extent[3], largest = 0;
+  for (int a = 0; a < 3; ++a)
+    largest = std::max(largest, b.extent(a));
+  for (int a = 0; a < 3; ++a)
+    extent[a] = std::max(b.extent(a), 1e-6 * largest);
+  seedEdge_ = std::cbrt(extent[0] * extent[1] * extent[2] / double(std::max<std::size_t>(1, mesh_.cellCount())));
+  std::size_t bins = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    seedResolution_[a] = static_cast<int>(std::clamp(std::ceil(extent[a] / seedEdge_), 1.0, 1024.0));
+    seedLo_[a] = b.lo[a];
+    seedScale_[a] = seedResolution_[a] / extent[a];
+    bins *= std::size_t(seedResolution_[a]);
+  }
+  std::vector<double> centres(3 * bins);
+  for (std::size_t i = 0; i < bins; ++i)
+  {
+    const std::size_t index[3] = { i % seedResolution_[0], (i / seedResolution_[0]) % seedResolution_[1],
+      i / (std::size_t(seedResolution_[0]) * seedResolution_[1]) };
+    for (int a = 0; a < 3; ++a)
+      centres[3 * i + a] = seedLo_[a] + (double(index[a]) + 0.5) / seedScale_[a] + origin_[a];
+  }
+  std::vector<std::int64_t> cells(bins);
+  locate(centres.data(), bins, cells.data(), nullptr, true); // row order: each walk starts one bin away
+  seeds_.resize(bins);
+  for (std::size_t i = 0; i < bins; ++i)
+    seeds_[i] = cells[i] < 0 ? kNone : static_cast<std::uint32_t>(cells[i]);
+}
+
+std::size_t HostLocator::seedBin(const double p[3]) const
+{
+  std::size_t index[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double u = (p[a] - seedLo_[a]) * seedScale_[a];
+    index[a] = u > 0 ? std::min(static_cast<std::size_t>(u), std::size_t(seedResolution_[a] - 1)) : 0;
+  }
+  return index[0] + std::size_t(seedResolution_[0]) * (index[1] + std::size_t(seedResolution_[1]) * index[2]);
 }
 
 std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
@@ -168,7 +213,7 @@ std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    neighbours_.size() * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size()) * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
 }
 
 bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
@@ -321,8 +366,13 @@ void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std
     if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))
     {
       std::int64_t current = start;
-      if (current >= 0 &&
-        std::max({ std::abs(p[0] - startPoint[0]), std::abs(p[1] - startPoint[1]), std::abs(p[2] - startPoint[2]) }) > jump)
+      const double fromLast = current < 0 ? HUGE_VAL
+        : std::max({ std::abs(p[0] - startPoint[0]), std::abs(p[1] - startPoint[1]), std::abs(p[2] - startPoint[2]) });
+      // Start from the last cell found if it is nearer than the seed grid's bin centre, else from the seed.
+      const std::uint32_t seed = seeds_.empty() || fromLast < 0.5 * seedEdge_ ? kNone : seeds_[seedBin(p)];
+      if (seed != kNone)
+        current = static_cast<std::int64_t>(seed);
+      else if (fromLast > jump)
         current = -1;
       for (int step = 0; current >= 0 && step < kMaxWalkSteps; ++step)
       {

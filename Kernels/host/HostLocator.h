@@ -86,6 +86,12 @@ private:
   };
   std::vector<std::uint8_t> flags_;
   HostLocatorStatistics statistics_;
+  // The seed grid: where a walk starts when the last point found is farther than a bin.
+  void buildSeeds();
+  std::size_t seedBin(const double p[3]) const; // p recentred
+  std::vector<std::uint32_t> seeds_;
+  int seedResolution_[3] = { 1, 1, 1 };
+  double seedLo_[3] = { 0, 0, 0 }, seedScale_[3] = { 1, 1, 1 }, seedEdge_ = 0;
 };
 
 } // namespace rqv

@@ -148,6 +148,22 @@ TEST(HostLocator, AgreesWithTheReferenceOnEveryCellType)
   }
 }
 
+TEST(HostLocator, SeedsStartWalksNearPointsInAnyOrder)
+{
+  // Points in random order, not sorted (the caller says they are): every walk starts from the seed grid's
+  // cell at the point's bin, a cell or two away, so the walks stay short and the grid is rarely asked.
+  const Mesh mesh = tetGrid(12, 0.2);
+  const std::vector<double> xyz = pointsInCells(mesh, 20000, 0.0, 12);
+  HostLocator host(mesh, 2);
+  std::vector<std::int64_t> cells(xyz.size() / 3);
+  host.locate(xyz.data(), cells.size(), cells.data(), nullptr, true);
+  const HostLocatorStatistics& s = host.lastStatistics();
+  EXPECT_FALSE(s.sorted);
+  EXPECT_GT(s.walked, 0.99 * double(s.points)) << s.gridLookups << " grid lookups";
+  EXPECT_LT(double(s.walkSteps) / double(s.points), 3.0);
+  expectAgreesWithReference(mesh, xyz, "jittered tets, random order");
+}
+
 TEST(HostLocator, CellCornersEdgesAndFacesGetACell)
 {
   // Points exactly on shared faces, edges and corners: inside, whichever cell holds them.
