@@ -12,6 +12,18 @@ if (RQV_WITH_VTK)
   set_tests_properties(bench.smoke PROPERTIES
     ENVIRONMENT "PYTHONPATH=${RQV_PYTHON_DIR};RQV_BUILD_DIR=${CMAKE_BINARY_DIR};RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_BENCH_CACHE=${CMAKE_CURRENT_BINARY_DIR}/bench-smoke/cache"
     LABELS "bench" TIMEOUT 120)
+  # The probe-filter and host-locator benchmarks at toy sizes: each must print its host row.
+  add_test(NAME bench.smoke_probe
+    COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/bench_probe.py" --points 3000
+            --meshes tet-grid:4,mixed:4 --methods host,bvh --repeat 1)
+  add_test(NAME bench.smoke_host
+    COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/bench_host.py" --datasets tets:6,mixed:6
+            --methods host,bvh --repeat 1)
+  set_tests_properties(bench.smoke_probe bench.smoke_host PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${RQV_PYTHON_DIR};RQV_BUILD_DIR=${CMAKE_BINARY_DIR};RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_BENCH_CACHE=${CMAKE_CURRENT_BINARY_DIR}/bench-smoke/cache"
+    LABELS "bench" TIMEOUT 120)
+  set_tests_properties(bench.smoke_probe PROPERTIES PASS_REGULAR_EXPRESSION "vtkRayQueryProbeFilter host \\|")
+  set_tests_properties(bench.smoke_host PROPERTIES PASS_REGULAR_EXPRESSION "\\| mixed \\| [0-9,]+ \\| host \\|")
 endif ()
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
