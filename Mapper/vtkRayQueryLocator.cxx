@@ -93,19 +93,8 @@ int vtkRayQueryLocator::BuildLocator()
   try
   {
     std::string name = this->Method ? this->Method : "auto";
-    if (name == "auto" && !impl.Device && impl.DeviceError.empty())
-    {
-      try
-      {
-        impl.Device = rqv::Device::shared();
-      }
-      catch (const std::exception& e)
-      {
-        impl.DeviceError = e.what(); // warned with the grid's conversion warnings below
-      }
-    }
-    if (name == "auto" && !impl.DeviceError.empty())
-      name = "host"; // the documented fallback: exact, on the CPU's threads (it cannot render)
+    if (name == "auto" && impl.AutoRunsHost()) // no device: warned with the grid's conversion warnings below
+      name = "host";
     impl.UseReference = name == "reference";
     impl.UseHost = name == "host";
     const bool gridChanged = impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime();

@@ -13,8 +13,10 @@
  * "shared-bilinear-faces", and "auto" (see GetResolvedMethod()): the Vulkan kernels. Two run on the host
  * without Vulkan and only locate and sample (no rendering): "host" (exact, in double, on every thread,
  * each point walking from the previous one across shared faces; the probe filter's choice on CPU-only
- * machines) and "reference" (the tests' ground truth, one thread). Without a usable Vulkan device "auto"
- * runs "host", with a warning (GetWarnings()).
+ * machines) and "reference" (the tests' ground truth, one thread). "auto" runs "host" where the only Vulkan
+ * device is a CPU (lavapipe: every ray-query method is slower there) and, with a warning (GetWarnings()),
+ * where there is none; on a GPU it picks a ray-query method from the mesh. The volume mapper's "auto" always
+ * picks a ray-query method.
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.
  */

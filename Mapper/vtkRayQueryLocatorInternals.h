@@ -17,6 +17,25 @@ struct vtkRayQueryLocator::Internals
 {
   std::shared_ptr<rqv::Device> Device;
   std::string DeviceError; // why no Vulkan device could be made ("auto" then runs host)
+  bool Rendering = false;  // set by the mapper: its "auto" must be a kernel (the marcher is one)
+
+  // Whether "auto" means host: where there is no Vulkan device, and for point queries where the only one is
+  // a CPU (lavapipe: every ray-query method is slower there than host; BENCHMARKS.md, "Host locator").
+  bool AutoRunsHost()
+  {
+    if (!this->Device && this->DeviceError.empty())
+    {
+      try
+      {
+        this->Device = rqv::Device::shared();
+      }
+      catch (const std::exception& e)
+      {
+        this->DeviceError = e.what();
+      }
+    }
+    return !this->Device || (!this->Rendering && this->Device->info().isCpu);
+  }
   std::unique_ptr<rqv::Scene> Scene;
   // Methods on the host, no Vulkan: "reference" (the double-precision CPU reference: tests) and "host"
   // (Kernels/host: the reference's tests, walked across faces on every thread; fast on CPU-only machines).

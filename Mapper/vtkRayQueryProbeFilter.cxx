@@ -711,12 +711,8 @@ int vtkRayQueryProbeFilter::RequestData(
   std::string method = this->Method ? this->Method : "auto";
   const bool onHost = method == "host" || method == "reference";
   const bool device = !onHost && *this->Impl->Locator->GetDeviceDescription();
-  if (method == "auto" && (!device || impl.Locator->GetInternals().Device->info().isCpu))
-  {
-    // Where the only Vulkan device is a CPU (lavapipe) the host locator is several times faster than every
-    // ray-query method and exact (BENCHMARKS.md, "Probe filter"); where there is none it is the fallback.
-    method = "host";
-  }
+  if (method == "auto" && impl.Locator->GetInternals().AutoRunsHost())
+    method = "host"; // the locator's rule: no Vulkan device, or only a CPU one
   else if (!onHost && !device)
   {
     vtkWarningMacro(<< "no usable Vulkan device (" << impl.Locator->GetLastError()

@@ -65,6 +65,7 @@ vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper
     self->UpdateProgress(data ? *static_cast<double*>(data) : 0.0);
   });
   this->Impl->Locator->AddObserver(vtkCommand::ProgressEvent, forward);
+  this->Impl->Locator->GetInternals().Rendering = true; // "auto" picks a kernel: the marcher needs one
 }
 
 vtkUnstructuredGridVolumeRayQueryMapper::~vtkUnstructuredGridVolumeRayQueryMapper()

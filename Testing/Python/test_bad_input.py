@@ -86,6 +86,13 @@ class BadInput(unittest.TestCase):
                 self.assertEqual(values[1], -math.inf)
                 self.assertEqual(values[2], -math.inf)
 
+    def test_auto_queries_run_host_on_a_cpu_device(self):
+        loc = t.locator(t.procedural("tet-grid", Resolution=3), "auto", "field")
+        on_cpu = "llvmpipe" in loc.GetDeviceDescription()
+        values = t.sample(loc, np.array([[0.5, 0.5, 0.5]]))
+        self.assertTrue(math.isfinite(values[0]))
+        self.assertEqual(loc.GetResolvedMethod() == "host", on_cpu, loc.GetResolvedMethod())
+
     def test_no_vulkan_device(self):
         """RQV_DEVICE=gpu where there is no GPU (as on CI): the locator's auto falls back to host with a warning,
         the probe filter's auto runs host, an explicit ray-query method falls back to vtkProbeFilter."""

@@ -71,6 +71,8 @@ class OwnBaselines(unittest.TestCase):
                 m = mapper(method)
                 image, _ = s.render(scene, m)
                 self.assertEqual(m.GetLastError(), "")
+                # The mapper's auto is always a ray-query kernel (the locator's may be host).
+                self.assertIn(m.GetResolvedMethod(), t.GPU_METHODS)
                 error = s.image_error(image, baseline)
                 self.assertLess(error, VTK_THRESHOLD)
                 rmse = float(np.sqrt(np.mean((s.rgb_array(image) - reference) ** 2)))
