@@ -381,8 +381,15 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 {
   Internals& impl = *this->Impl;
   impl.SpecialisationText.clear();
-  if (!this->BuildLocator() || impl.OnHost())
+  if (!this->BuildLocator())
     return impl.SpecialisationText.c_str();
+  if (impl.OnHost())
+  {
+    impl.SpecialisationText = impl.UseHost
+      ? "no kernel: host, C++ on " + std::to_string(impl.Host ? impl.Host->threadCount() : 0) + " threads"
+      : std::string("no kernel: reference, C++ on one thread");
+    return impl.SpecialisationText.c_str();
+  }
   const rqv::Output o = output == SCALAR ? rqv::Output::Scalar
     : output == PARAMETRIC               ? rqv::Output::Parametric
                                          : rqv::Output::CellId;
