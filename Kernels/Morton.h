@@ -32,6 +32,39 @@ inline std::uint64_t mortonCode(double x, double y, double z)
   return spreadBits21(quantise(x)) << 2 | spreadBits21(quantise(y)) << 1 | spreadBits21(quantise(z));
 }
 
+// 30-bit code of a point given in [0, 1]^3 (clamped; NaN: 0): 10 bits an axis, for sorting query points.
+inline std::uint32_t mortonCode30(double x, double y, double z)
+{
+  auto quantise = [](double t) { return t > 0.0 ? static_cast<std::uint64_t>(std::min(t, 1.0) * 1023.0) : 0u; };
+  return static_cast<std::uint32_t>(spreadBits21(quantise(x)) << 2 | spreadBits21(quantise(y)) << 1 | spreadBits21(quantise(z)));
+}
+
+// Sorts `codes` (30-bit) and permutes `order` with them, stably: two 15-bit radix passes, whose counts fit
+// in L2. The scratch vectors are resized to match and may be kept by the caller between sorts.
+template <class Index>
+void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& order,
+  std::vector<std::uint32_t>& codeScratch, std::vector<Index>& orderScratch)
+{
+  codeScratch.resize(codes.size());
+  orderScratch.resize(codes.size());
+  for (int shift = 0; shift < 30; shift += 15)
+  {
+    std::vector<std::size_t> start((1u << 15) + 1, 0);
+    for (std::uint32_t c : codes)
+      ++start[((c >> shift) & 0x7fffu) + 1];
+    for (std::size_t k = 1; k < start.size(); ++k)
+      start[k] += start[k - 1];
+    for (std::size_t i = 0; i < codes.size(); ++i)
+    {
+      const std::size_t to = start[(codes[i] >> shift) & 0x7fffu]++;
+      codeScratch[to] = codes[i];
+      orderScratch[to] = order[i];
+    }
+    codes.swap(codeScratch);
+    order.swap(orderScratch);
+  }
+}
+
 // The permutation that sorts `centres` (xyz triples) along the Morton curve over their bounds.
 inline std::vector<std::uint32_t> mortonOrder(const std::vector<float>& centres)
 {

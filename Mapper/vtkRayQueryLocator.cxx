@@ -220,13 +220,13 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
     const std::size_t n = xyz.size() / 3;
     std::vector<std::int64_t> cells(n);
     if (this->Impl->OnHost())
-      this->Impl->HostQuery(xyz, cells.data(), nullptr, nullptr);
+      this->Impl->HostQuery(xyz.data(), n, cells.data(), nullptr, nullptr);
     else
       this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
-      cellIds->SetValue(vtkIdType(i), cells[i] < 0 ? -1 : this->Impl->VTKCellIds[std::size_t(cells[i])]);
+      cellIds->SetValue(vtkIdType(i), this->Impl->VTKCell(cells[i]));
   })
   return 1;
 }
@@ -243,13 +243,13 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
     pcoords->SetNumberOfComponents(3);
     pcoords->SetNumberOfTuples(vtkIdType(n));
     if (this->Impl->OnHost())
-      this->Impl->HostQuery(xyz, cells.data(), pcoords->GetPointer(0), nullptr);
+      this->Impl->HostQuery(xyz.data(), n, cells.data(), pcoords->GetPointer(0), nullptr);
     else
       this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
-      cellIds->SetValue(vtkIdType(i), cells[i] < 0 ? -1 : this->Impl->VTKCellIds[std::size_t(cells[i])]);
+      cellIds->SetValue(vtkIdType(i), this->Impl->VTKCell(cells[i]));
   })
   return 1;
 }
@@ -318,7 +318,7 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
     values->SetNumberOfComponents(1);
     values->SetNumberOfTuples(vtkIdType(n));
     if (impl.OnHost())
-      impl.HostQuery(xyz, nullptr, nullptr, values->GetPointer(0));
+      impl.HostQuery(xyz.data(), n, nullptr, nullptr, values->GetPointer(0));
     else
       impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
   })
@@ -400,17 +400,11 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 const char* vtkRayQueryLocator::GetDeviceDescription()
 {
   Internals& impl = *this->Impl;
-  try
-  {
-    if (!impl.Device)
-      impl.Device = rqv::Device::shared();
+  impl.DeviceText.clear();
+  if (impl.AcquireDevice())
     impl.DeviceText = impl.Device->info().describe() + ", " + rqv::rayPathName(impl.Device->rayPath());
-  }
-  catch (const std::exception& e)
-  {
-    impl.LastError = e.what();
-    impl.DeviceText.clear();
-  }
+  else
+    impl.LastError = impl.DeviceError;
   return impl.DeviceText.c_str();
 }
 

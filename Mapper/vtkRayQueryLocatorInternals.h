@@ -21,7 +21,11 @@ struct vtkRayQueryLocator::Internals
 
   // Whether "auto" means host: where there is no Vulkan device, and for point queries where the only one is
   // a CPU (lavapipe: every ray-query method is slower there than host; BENCHMARKS.md, "Host locator").
-  bool AutoRunsHost()
+  bool AutoRunsHost() { return !this->AcquireDevice() || (!this->Rendering && this->Device->info().isCpu); }
+
+  // The process's Vulkan device, made on first use; false (DeviceError says why) where there is none. A
+  // failure is kept: the device is not sought again.
+  bool AcquireDevice()
   {
     if (!this->Device && this->DeviceError.empty())
     {
@@ -34,7 +38,7 @@ struct vtkRayQueryLocator::Internals
         this->DeviceError = e.what();
       }
     }
-    return !this->Device || (!this->Rendering && this->Device->info().isCpu);
+    return this->Device != nullptr;
   }
   std::unique_ptr<rqv::Scene> Scene;
   // Methods on the host, no Vulkan: "reference" (the double-precision CPU reference: tests) and "host"
@@ -54,24 +58,25 @@ struct vtkRayQueryLocator::Internals
   std::string LastError, Warnings, MemoryText, SpecialisationText, DeviceText, ResolvedName;
   rqv::MemoryReport Memory;
 
-  // A host method's answers in the same form as the kernels' (mesh cell ids; any output may be null).
-  void HostQuery(const std::vector<double>& xyz, std::int64_t* cells, double* pcoords, float* values)
+  // The VTK cell of a mesh cell (-1 stays -1).
+  vtkIdType VTKCell(std::int64_t meshCell) const
   {
-    const std::size_t n = xyz.size() / 3;
+    return meshCell < 0 ? -1 : this->VTKCellIds[static_cast<std::size_t>(meshCell)];
+  }
+
+  // A host method's answers in the same form as the kernels' (mesh cell ids; any output may be null), timed
+  // into HostSeconds. spatialOrder: the points are already in Morton order (host does not sort them again).
+  void HostQuery(const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords, float* values,
+    bool spatialOrder = false)
+  {
     const auto start = std::chrono::steady_clock::now();
-    struct Timer
-    {
-      double& Seconds;
-      std::chrono::steady_clock::time_point Start;
-      ~Timer() { this->Seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - this->Start).count(); }
-    } timer{ this->HostSeconds, start };
     if (this->UseHost)
     {
       std::vector<std::int64_t> found(cells ? 0 : n);
       std::vector<double> parametric(pcoords || !values ? 0 : 3 * n);
       std::int64_t* c = cells ? cells : found.data();
       double* pc = pcoords ? pcoords : values ? parametric.data() : nullptr;
-      this->Host->locate(xyz.data(), n, c, pc);
+      this->Host->locate(xyz, n, c, pc, spatialOrder);
       for (std::size_t i = 0; values && i < n; ++i)
       {
         rqv::reference::CellLocation where;
@@ -80,19 +85,20 @@ struct vtkRayQueryLocator::Internals
           rqv::reference::shapeFunctions(this->Mesh.cellType(std::size_t(where.cell)), pc + 3 * i, where.weights);
         values[i] = static_cast<float>(rqv::reference::interpolateScalars(this->Mesh, where));
       }
-      return;
     }
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      const rqv::reference::CellLocation where = this->Reference->locate(&xyz[3 * i]);
-      if (cells)
-        cells[i] = where.cell;
-      if (pcoords)
-        for (int a = 0; a < 3; ++a)
-          pcoords[3 * i + a] = where.pcoords[a];
-      if (values)
-        values[i] = static_cast<float>(this->Reference->interpolate(where));
-    }
+    else
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const rqv::reference::CellLocation where = this->Reference->locate(&xyz[3 * i]);
+        if (cells)
+          cells[i] = where.cell;
+        if (pcoords)
+          for (int a = 0; a < 3; ++a)
+            pcoords[3 * i + a] = where.pcoords[a];
+        if (values)
+          values[i] = static_cast<float>(this->Reference->interpolate(where));
+      }
+    this->HostSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 };
 

@@ -3,6 +3,8 @@
 #include "vtkRayQueryLocator.h"
 #include "vtkRayQueryLocatorInternals.h"
 
+#include "Kernels/Morton.h"
+
 #include <vtkAOSDataArrayTemplate.h>
 #include <vtkAppendFilter.h>
 #include <vtkArrayDispatch.h>
@@ -445,19 +447,8 @@ struct MakeJob
   }
 };
 
-// Spreads the lower 10 bits of v to every third bit.
-inline std::uint32_t spreadBits(std::uint32_t v)
-{
-  v &= 0x3ffu;
-  v = (v | (v << 16)) & 0x030000ffu;
-  v = (v | (v << 8)) & 0x0300f00fu;
-  v = (v | (v << 4)) & 0x030c30c3u;
-  v = (v | (v << 2)) & 0x09249249u;
-  return v;
-}
-
-// The permutation that puts the points in Morton order (30-bit codes over `box`): codes in parallel, then
-// a stable radix sort of 2 x 15 bits. The vectors are the caller's scratch, kept between runs.
+// The permutation that puts the points in Morton order over `box` (Kernels/Morton.h: 30-bit codes, computed
+// in parallel, then a radix sort). The vectors are the caller's scratch, kept between runs.
 void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<vtkIdType>& order,
   std::vector<vtkIdType>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
 {
@@ -465,43 +456,18 @@ void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std:
   box.GetMinPoint(lo);
   box.GetMaxPoint(hi);
   for (int a = 0; a < 3; ++a)
-    scale[a] = hi[a] > lo[a] ? 1023.999 / (hi[a] - lo[a]) : 0.0;
+    scale[a] = hi[a] > lo[a] ? 1.0 / (hi[a] - lo[a]) : 0.0;
   codes.resize(static_cast<std::size_t>(n));
-  codesScratch.resize(codes.size());
   order.resize(codes.size());
-  orderScratch.resize(codes.size());
   vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
     for (vtkIdType i = b; i < e; ++i)
     {
-      std::uint32_t c = 0;
-      for (int a = 0; a < 3; ++a)
-      {
-        const double u = (xyz[3 * i + a] - lo[a]) * scale[a];
-        const std::uint32_t q = u > 0.0 ? (u < 1023.0 ? static_cast<std::uint32_t>(u) : 1023u) : 0u; // NaN: 0
-        c |= spreadBits(q) << a;
-      }
-      codes[std::size_t(i)] = c;
+      codes[std::size_t(i)] = rqv::mortonCode30((xyz[3 * i] - lo[0]) * scale[0], (xyz[3 * i + 1] - lo[1]) * scale[1],
+        (xyz[3 * i + 2] - lo[2]) * scale[2]);
       order[std::size_t(i)] = i;
     }
   });
-  // Two 15-bit passes (their counts fit in L2).
-  for (int pass = 0; pass < 2; ++pass)
-  {
-    const int shift = 15 * pass;
-    std::vector<std::size_t> start((1u << 15) + 1, 0);
-    for (std::uint32_t c : codes)
-      ++start[((c >> shift) & 0x7fffu) + 1];
-    for (std::size_t k = 1; k < start.size(); ++k)
-      start[k] += start[k - 1];
-    for (std::size_t i = 0; i < codes.size(); ++i)
-    {
-      const std::size_t to = start[(codes[i] >> shift) & 0x7fffu]++;
-      codesScratch[to] = codes[i];
-      orderScratch[to] = order[i];
-    }
-    codes.swap(codesScratch);
-    order.swap(orderScratch);
-  }
+  rqv::radixSortByCode30(codes, order, codesScratch, orderScratch);
 }
 
 // Runs `body` with vtkSMPTools threaded even where VTK's default backend is Sequential (as ParaView's VTK
@@ -710,10 +676,9 @@ int vtkRayQueryProbeFilter::RequestData(
   }
   std::string method = this->Method ? this->Method : "auto";
   const bool onHost = method == "host" || method == "reference";
-  const bool device = !onHost && *this->Impl->Locator->GetDeviceDescription();
   if (method == "auto" && impl.Locator->GetInternals().AutoRunsHost())
     method = "host"; // the locator's rule: no Vulkan device, or only a CPU one
-  else if (!onHost && !device)
+  else if (!onHost && !*impl.Locator->GetDeviceDescription())
   {
     vtkWarningMacro(<< "no usable Vulkan device (" << impl.Locator->GetLastError()
                     << "): probing with vtkProbeFilter's CPU path");
@@ -721,7 +686,7 @@ int vtkRayQueryProbeFilter::RequestData(
   }
   impl.LocatorMethod = method;
 
-  impl.LastPath = method == "host" || method == "reference" ? "host" : "ray-query";
+  impl.LastPath = method == "host" || onHost ? "host" : "ray-query";
   output->CopyStructure(input);
   if (this->CategoricalData == 1 && !this->CheckCategorical(grid, output))
     return 1;
@@ -856,15 +821,14 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       const vtkIdType count = std::min(batch, n - first);
       if (impl.LocatorMethod == "host")
       {
-        // The host locator directly: no copy of the points, and no second sort where they are sorted.
+        // The host locator without the locator's copy of the points, and no second sort where they are sorted.
         auto& internals = locator->GetInternals();
         std::vector<std::int64_t> found(static_cast<std::size_t>(count));
-        const Clock::time_point hostStart = Clock::now();
-        internals.Host->locate(queries + 3 * first, std::size_t(count), found.data(), pcoords.data() + 3 * first,
-          !sortedXyz.empty());
-        impl.KernelSeconds += secondsSince(hostStart);
+        internals.HostQuery(queries + 3 * first, std::size_t(count), found.data(), pcoords.data() + 3 * first,
+          nullptr, !sortedXyz.empty());
+        impl.KernelSeconds += internals.HostSeconds;
         for (vtkIdType i = 0; i < count; ++i)
-          cells[std::size_t(first + i)] = found[std::size_t(i)] < 0 ? -1 : internals.VTKCellIds[std::size_t(found[std::size_t(i)])];
+          cells[std::size_t(first + i)] = internals.VTKCell(found[std::size_t(i)]);
         continue;
       }
       vtkNew<vtkDoubleArray> slice;

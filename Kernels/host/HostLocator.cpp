@@ -38,6 +38,24 @@ double det3(const double* a, const double* b, const double* c)
   return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
 }
 
+// p in the frame of cell vertex 0 and the edges to vertices axes[0..2] (Cramer's rule): a tet's exact
+// parametric coordinates, another cell's affine estimate of them. Non-finite where the frame is flat.
+void solveInFrame(const Mesh& mesh, std::size_t cell, const int axes[3], const double p[3], double pcoords[3])
+{
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  const double* origin = &mesh.points[3 * ids[0]];
+  double e[3][3], q[3];
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a)
+      e[k][a] = mesh.points[3 * ids[axes[k]] + a] - origin[a];
+  for (int a = 0; a < 3; ++a)
+    q[a] = p[a] - origin[a];
+  const double det = det3(e[0], e[1], e[2]);
+  pcoords[0] = det3(q, e[1], e[2]) / det;
+  pcoords[1] = det3(e[0], q, e[2]) / det;
+  pcoords[2] = det3(e[0], e[1], q) / det;
+}
+
 // A face's point ids, ascending, padded with the largest id: equal keys are the same face.
 std::array<std::int64_t, 4> faceKey(const Mesh& mesh, std::size_t cell, int face)
 {
@@ -115,8 +133,11 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
   flags_.assign(cellCount, 0);
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
-      flags_[c] = static_cast<std::uint8_t>((reference::isDegenerate(mesh_, c) ? kDegenerate : 0) |
-        (reference::cellVolume(mesh_, c) < 0 ? kInverted : 0));
+    {
+      double volume = 0;
+      const bool degenerate = reference::isDegenerate(mesh_, c, &volume);
+      flags_[c] = static_cast<std::uint8_t>((degenerate ? kDegenerate : 0) | (volume < 0 ? kInverted : 0));
+    }
   });
 
   // Face neighbours: every face filed under its smallest point id, then matched within each point's
@@ -225,21 +246,8 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   if (type == CellType::Tetra)
   {
     // The reference's barycentric solve, without its per-call volume check (done once, above).
-    const std::int64_t* ids = mesh_.cellPoints(cell);
-    const double* p0 = &mesh_.points[3 * ids[0]];
-    double e[3][3], q[3];
-    for (int k = 0; k < 3; ++k)
-    {
-      const double* pk = &mesh_.points[3 * ids[k + 1]];
-      for (int a = 0; a < 3; ++a)
-        e[k][a] = pk[a] - p0[a];
-    }
-    for (int a = 0; a < 3; ++a)
-      q[a] = p[a] - p0[a];
-    const double det = det3(e[0], e[1], e[2]);
-    where.pcoords[0] = det3(q, e[1], e[2]) / det;
-    where.pcoords[1] = det3(e[0], q, e[2]) / det;
-    where.pcoords[2] = det3(e[0], e[1], q) / det;
+    static const int axes[3] = { 1, 2, 3 };
+    solveInFrame(mesh_, cell, axes, p, where.pcoords);
     if (!std::isfinite(where.pcoords[0] + where.pcoords[1] + where.pcoords[2]))
       return false;
   }
@@ -291,20 +299,7 @@ bool HostLocator::affineGuess(std::size_t cell, CellType type, const double p[3]
   // 1, 3, 4; wedge: 1, 2, 3): exact for parallelepipeds, where Newton then converges in one step, and
   // close for mildly distorted cells.
   const int axes[3] = { 1, type == CellType::Wedge ? 2 : 3, type == CellType::Wedge ? 3 : 4 };
-  const std::int64_t* ids = mesh_.cellPoints(cell);
-  const double* origin = &mesh_.points[3 * ids[0]];
-  double e[3][3], q[3];
-  for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 3; ++a)
-      e[k][a] = mesh_.points[3 * ids[axes[k]] + a] - origin[a];
-  for (int a = 0; a < 3; ++a)
-    q[a] = p[a] - origin[a];
-  const double det = det3(e[0], e[1], e[2]);
-  if (!(std::abs(det) > 0))
-    return false;
-  pcoords[0] = det3(q, e[1], e[2]) / det;
-  pcoords[1] = det3(e[0], q, e[2]) / det;
-  pcoords[2] = det3(e[0], e[1], q) / det;
+  solveInFrame(mesh_, cell, axes, p, pcoords);
   for (int a = 0; a < 3; ++a)
     if (!(pcoords[a] > -1 && pcoords[a] < 2)) // far off (or NaN): the centre is the better start
       return false;
@@ -409,42 +404,27 @@ void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
 {
   const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
-  // Morton order over the grid's bounds: 10 bits an axis (a 30-bit code), two 15-bit radix passes.
+  // Morton order over the grid's bounds (Kernels/Morton.h: a 30-bit code, a radix sort).
   std::vector<std::uint32_t> order;
   if (!spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max())
   {
     const Bounds& b = grid_.bounds();
-    std::vector<std::uint32_t> codes(count), scratchCodes(count), scratch(count);
+    double scale[3];
+    for (int a = 0; a < 3; ++a)
+      scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
+    std::vector<std::uint32_t> codes(count), codeScratch, orderScratch;
     order.resize(count);
     parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i)
       {
-        std::uint64_t q[3];
+        double t[3];
         for (int a = 0; a < 3; ++a)
-        {
-          const double t = (xyz[3 * i + a] - origin_[a] - b.lo[a]) / std::max(b.extent(a), 1e-300);
-          q[a] = t >= 0 ? static_cast<std::uint64_t>(std::min(t, 1.0) * 1023.0) : 0; // NaN: 0
-        }
-        codes[i] = static_cast<std::uint32_t>(spreadBits21(q[0]) << 2 | spreadBits21(q[1]) << 1 | spreadBits21(q[2]));
+          t[a] = (xyz[3 * i + a] - origin_[a] - b.lo[a]) * scale[a];
+        codes[i] = mortonCode30(t[0], t[1], t[2]);
         order[i] = static_cast<std::uint32_t>(i);
       }
     });
-    for (int shift = 0; shift < 30; shift += 15)
-    {
-      std::vector<std::size_t> bucket((1u << 15) + 1, 0);
-      for (std::size_t i = 0; i < count; ++i)
-        ++bucket[((codes[i] >> shift) & 0x7fff) + 1];
-      for (std::size_t d = 1; d < bucket.size(); ++d)
-        bucket[d] += bucket[d - 1];
-      for (std::size_t i = 0; i < count; ++i)
-      {
-        const std::size_t to = bucket[(codes[i] >> shift) & 0x7fff]++;
-        scratchCodes[to] = codes[i];
-        scratch[to] = order[i];
-      }
-      codes.swap(scratchCodes);
-      order.swap(scratch);
-    }
+    radixSortByCode30(codes, order, codeScratch, orderScratch);
   }
   std::vector<HostLocatorStatistics> perThread(threads);
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {

@@ -313,12 +313,15 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
     std::copy(w, w + 8, weights);
 }
 
-bool isDegenerate(const Mesh& mesh, std::size_t cell)
+bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume)
 {
   double pts[8][3];
   gatherPoints(mesh, cell, pts);
   const double scale = longestEdgeOf(mesh.cellType(cell), pts);
-  return !(std::abs(volumeOf(mesh.cellType(cell), pts)) > kDegenerateVolume * scale * scale * scale);
+  const double v = volumeOf(mesh.cellType(cell), pts);
+  if (volume)
+    *volume = v;
+  return !(std::abs(v) > kDegenerateVolume * scale * scale * scale);
 }
 
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)

@@ -76,7 +76,8 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
 // restarted from points near each corner if it does not converge.
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
 // The degenerate-cell rule evaluatePosition applies: |volume| below kDegenerateVolume * longestEdge^3.
-bool isDegenerate(const Mesh& mesh, std::size_t cell);
+// volume (may be null): the cell's signed volume (cellVolume()), computed on the way.
+bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume = nullptr);
 // evaluatePosition for a cell known not to be degenerate (callers that checked once per cell); `guess`
 // (may be null): pcoords to start Newton from before the parametric centre (an estimate near the answer
 // saves iterations).

@@ -58,7 +58,8 @@ def main():
     with tempfile.TemporaryDirectory(prefix="rqv-host-") as scratch:
         for ds in args.datasets.split(","):
             rows += rows_for(ds, args.methods, args.repeat, tool, scratch)
-            os.remove(os.path.join(scratch, ds.split(":")[0] + ".rqvmesh")) if ds.startswith("gmsh-") else None
+            if ds.startswith("gmsh-"):  # the converted mesh is large: one at a time
+                os.remove(os.path.join(scratch, ds.split(":")[0] + ".rqvmesh"))
     device = next((r["device"] for r in rows if r["method"] != "host"), "none")
     threads = next((r["device"] for r in rows if r["method"] == "host"), "")
     lines = [f"*Machine:* {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}. "
