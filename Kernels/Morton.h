@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <numeric>
+#include <thread>
 #include <vector>
 
 namespace rqv
@@ -40,26 +41,51 @@ inline std::uint32_t mortonCode30(double x, double y, double z)
 }
 
 // Sorts `codes` (30-bit) and permutes `order` with them, stably: two 15-bit radix passes, whose counts fit
-// in L2. The scratch vectors are resized to match and may be kept by the caller between sorts.
+// in L2, each split over `threads` contiguous slices (a count per slice, then each slice scatters to its
+// own offsets). The scratch vectors are resized to match and may be kept by the caller between sorts.
 template <class Index>
 void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& order,
-  std::vector<std::uint32_t>& codeScratch, std::vector<Index>& orderScratch)
+  std::vector<std::uint32_t>& codeScratch, std::vector<Index>& orderScratch, unsigned threads = 1)
 {
-  codeScratch.resize(codes.size());
-  orderScratch.resize(codes.size());
+  constexpr std::size_t kDigits = std::size_t(1) << 15;
+  const std::size_t n = codes.size();
+  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, n / 65536)));
+  codeScratch.resize(n);
+  orderScratch.resize(n);
+  std::vector<std::vector<std::size_t>> start(threads, std::vector<std::size_t>(kDigits));
+  auto onSlices = [&](auto&& body) {
+    std::vector<std::thread> workers;
+    for (unsigned t = 1; t < threads; ++t)
+      workers.emplace_back(body, t);
+    body(0u);
+    for (std::thread& w : workers)
+      w.join();
+  };
   for (int shift = 0; shift < 30; shift += 15)
   {
-    std::vector<std::size_t> start((1u << 15) + 1, 0);
-    for (std::uint32_t c : codes)
-      ++start[((c >> shift) & 0x7fffu) + 1];
-    for (std::size_t k = 1; k < start.size(); ++k)
-      start[k] += start[k - 1];
-    for (std::size_t i = 0; i < codes.size(); ++i)
-    {
-      const std::size_t to = start[(codes[i] >> shift) & 0x7fffu]++;
-      codeScratch[to] = codes[i];
-      orderScratch[to] = order[i];
-    }
+    onSlices([&](unsigned t) {
+      std::vector<std::size_t>& count = start[t];
+      std::fill(count.begin(), count.end(), 0);
+      for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i)
+        ++count[(codes[i] >> shift) & 0x7fffu];
+    });
+    std::size_t running = 0; // digit-major, slice-minor: what keeps the sort stable
+    for (std::size_t d = 0; d < kDigits; ++d)
+      for (unsigned t = 0; t < threads; ++t)
+      {
+        const std::size_t c = start[t][d];
+        start[t][d] = running;
+        running += c;
+      }
+    onSlices([&](unsigned t) {
+      std::vector<std::size_t>& next = start[t];
+      for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i)
+      {
+        const std::size_t to = next[(codes[i] >> shift) & 0x7fffu]++;
+        codeScratch[to] = codes[i];
+        orderScratch[to] = order[i];
+      }
+    });
     codes.swap(codeScratch);
     order.swap(orderScratch);
   }

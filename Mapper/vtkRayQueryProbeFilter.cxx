@@ -448,7 +448,7 @@ struct MakeJob
 };
 
 // The permutation that puts the points in Morton order over `box` (Kernels/Morton.h: 30-bit codes, computed
-// in parallel, then a radix sort). The vectors are the caller's scratch, kept between runs.
+// in parallel, then a radix sort, its passes split over the SMP threads). The vectors are the caller's scratch, kept between runs.
 void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<vtkIdType>& order,
   std::vector<vtkIdType>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
 {
@@ -467,7 +467,8 @@ void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std:
       order[std::size_t(i)] = i;
     }
   });
-  rqv::radixSortByCode30(codes, order, codesScratch, orderScratch);
+  rqv::radixSortByCode30(codes, order, codesScratch, orderScratch,
+    static_cast<unsigned>(std::max(1, vtkSMPTools::GetEstimatedNumberOfThreads())));
 }
 
 // Runs `body` with vtkSMPTools threaded even where VTK's default backend is Sequential (as ParaView's VTK

@@ -107,25 +107,76 @@ int constraintFace(CellType type, int constraint)
   return -1;
 }
 
-Mesh HostLocator::recentred(const Mesh& mesh, double origin[3])
+Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell)
 {
   mesh.validate();
+  const std::size_t cellCount = mesh.cellCount();
+  if (cellCount > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidMesh("HostLocator: too many cells");
   const Bounds b = meshBounds(mesh);
-  Mesh copy;
-  copy.cellOffsets = mesh.cellOffsets;
-  copy.connectivity = mesh.connectivity;
-  copy.points.resize(mesh.points.size());
+  double scale[3];
   for (int a = 0; a < 3; ++a)
+  {
     origin[a] = b.center(a);
-  for (std::size_t i = 0; i < mesh.points.size(); ++i)
-    copy.points[i] = mesh.points[i] - origin[i % 3];
+    scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
+  }
+  // Cells sorted by the Morton code of their vertex mean.
+  std::vector<std::uint32_t> codes(cellCount), codeScratch, orderScratch;
+  originalCell.resize(cellCount);
+  for (std::size_t c = 0; c < cellCount; ++c)
+  {
+    const std::int64_t* ids = mesh.cellPoints(c);
+    const int size = mesh.cellSize(c);
+    double mean[3] = { 0, 0, 0 };
+    for (int i = 0; i < size; ++i)
+      for (int a = 0; a < 3; ++a)
+        mean[a] += mesh.points[3 * ids[i] + a];
+    codes[c] = mortonCode30((mean[0] / size - b.lo[0]) * scale[0], (mean[1] / size - b.lo[1]) * scale[1],
+      (mean[2] / size - b.lo[2]) * scale[2]);
+    originalCell[c] = static_cast<std::uint32_t>(c);
+  }
+  radixSortByCode30(codes, originalCell, codeScratch, orderScratch);
+
+  // Points numbered as the sorted cells first use them (then any no cell uses), so that a cell's points
+  // lie near its record too. Each cell keeps its own vertex order: parametric coordinates are unchanged.
+  Mesh copy;
+  copy.cellOffsets.resize(cellCount + 1);
+  copy.connectivity.resize(mesh.connectivity.size());
+  copy.points.resize(mesh.points.size());
+  const std::size_t pointCount = mesh.pointCount();
+  std::vector<std::int64_t> localPoint(pointCount, -1);
+  std::int64_t nextPoint = 0, offset = 0;
+  auto takePoint = [&](std::int64_t id) {
+    if (localPoint[id] < 0)
+    {
+      localPoint[id] = nextPoint;
+      for (int a = 0; a < 3; ++a)
+        copy.points[3 * nextPoint + a] = mesh.points[3 * id + a] - origin[a];
+      ++nextPoint;
+    }
+    return localPoint[id];
+  };
+  for (std::size_t c = 0; c < cellCount; ++c)
+  {
+    const std::size_t from = originalCell[c];
+    copy.cellOffsets[c] = offset;
+    const std::int64_t* ids = mesh.cellPoints(from);
+    for (int i = 0; i < mesh.cellSize(from); ++i)
+      copy.connectivity[offset++] = takePoint(ids[i]);
+  }
+  copy.cellOffsets[cellCount] = offset;
+  for (std::size_t id = 0; id < pointCount; ++id)
+    takePoint(std::int64_t(id));
   return copy;
 }
 
 HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
-  : mesh_(recentred(mesh, origin_))
-  , grid_(mesh_) // rejects more than 2^32 cells
+  : mesh_(reordered(mesh, origin_, originalCell_))
+  , grid_(mesh_)
 {
+  localCell_.resize(originalCell_.size());
+  for (std::size_t c = 0; c < originalCell_.size(); ++c)
+    localCell_[originalCell_[c]] = static_cast<std::uint32_t>(c);
   threads_ = threadCount ? threadCount : std::max(1u, std::thread::hardware_concurrency());
   const std::size_t cellCount = mesh_.cellCount();
   const std::size_t pointCount = mesh_.pointCount();
@@ -211,7 +262,7 @@ void HostLocator::buildSeeds()
   locate(centres.data(), bins, cells.data(), nullptr, true); // row order: each walk starts one bin away
   seeds_.resize(bins);
   for (std::size_t i = 0; i < bins; ++i)
-    seeds_[i] = cells[i] < 0 ? kNone : static_cast<std::uint32_t>(cells[i]);
+    seeds_[i] = cells[i] < 0 ? kNone : localCell_[cells[i]];
 }
 
 std::size_t HostLocator::seedBin(const double p[3]) const
@@ -227,14 +278,14 @@ std::size_t HostLocator::seedBin(const double p[3]) const
 
 std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
 {
-  const std::uint32_t n = neighbours_[kFaceSlots * cell + face];
-  return n == kNone ? -1 : static_cast<std::int64_t>(n);
+  const std::uint32_t n = neighbours_[kFaceSlots * std::size_t(localCell_[cell]) + face];
+  return n == kNone ? -1 : static_cast<std::int64_t>(originalCell_[n]);
 }
 
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size()) * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
 }
 
 bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
@@ -331,38 +382,34 @@ int HostLocator::clearExit(std::size_t cell, CellType type, const double p[3]) c
       centre[k] = size == 4 ? 0.25 * (v[0][k] + v[1][k] + v[2][k] + v[3][k]) : (v[0][k] + v[1][k] + v[2][k]) / 3.0;
     }
     const double n[3] = { a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+    const double side = orientation * ((p[0] - centre[0]) * n[0] + (p[1] - centre[1]) * n[1] + (p[2] - centre[2]) * n[2]);
+    if (!(side > 0)) // on the inner side (or a flat face, or NaN): not a way out; most faces end here
+      continue;
     const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (!(length > 0))
-      return -1;
-    const double distance =
-      orientation * ((p[0] - centre[0]) * n[0] + (p[1] - centre[1]) * n[1] + (p[2] - centre[2]) * n[2]) / length;
     // |n| is twice the face's area (either shape): its square root is about an edge.
-    const double beyond = distance / std::sqrt(length);
+    const double beyond = side / (length * std::sqrt(length));
     if (beyond > farthest)
       farthest = beyond, best = f;
   }
   return farthest > kClearExit ? best : -1;
 }
 
-void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std::size_t begin, std::size_t end,
-  std::int64_t* cells, double* pcoords, HostLocatorStatistics& statistics) const
+void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
+  HostLocatorStatistics& statistics, WalkStart& start) const
 {
   // A walk only pays while points are near each other: beyond a few bins the grid is quicker.
   const double* bin = grid_.binSize();
   const double jump = 4 * std::max({ bin[0], bin[1], bin[2] });
-  std::int64_t start = -1; // the last cell found in this range: where the next walk begins
-  double startPoint[3] = { 0, 0, 0 };
-  for (std::size_t k = begin; k < end; ++k)
+  for (std::size_t i = 0; i < count; ++i)
   {
-    const std::size_t i = order ? order[k] : k;
     const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
     reference::CellLocation where;
     std::int64_t found = -1;
     if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))
     {
-      std::int64_t current = start;
+      std::int64_t current = start.cell;
       const double fromLast = current < 0 ? HUGE_VAL
-        : std::max({ std::abs(p[0] - startPoint[0]), std::abs(p[1] - startPoint[1]), std::abs(p[2] - startPoint[2]) });
+        : std::max({ std::abs(p[0] - start.point[0]), std::abs(p[1] - start.point[1]), std::abs(p[2] - start.point[2]) });
       // Start from the last cell found if it is nearer than the seed grid's bin centre, else from the seed.
       const std::uint32_t seed = seeds_.empty() || fromLast < 0.5 * seedEdge_ ? kNone : seeds_[seedBin(p)];
       if (seed != kNone)
@@ -379,7 +426,8 @@ void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std
           ++statistics.walked;
           break;
         }
-        current = exit < 0 ? -1 : this->neighbour(std::size_t(current), exit);
+        const std::uint32_t next = exit < 0 ? kNone : neighbours_[kFaceSlots * std::size_t(current) + exit];
+        current = next == kNone ? -1 : std::int64_t(next);
       }
       if (found < 0)
       {
@@ -388,17 +436,17 @@ void HostLocator::locateRange(const double* xyz, const std::uint32_t* order, std
         found = where.cell;
       }
     }
-    cells[i] = found;
+    cells[i] = found >= 0 ? std::int64_t(originalCell_[found]) : -1;
     if (pcoords)
       for (int a = 0; a < 3; ++a)
         pcoords[3 * i + a] = found >= 0 ? where.pcoords[a] : 0.0;
     if (found >= 0)
     {
-      start = found;
-      std::copy(p, p + 3, startPoint);
+      start.cell = found;
+      std::copy(p, p + 3, start.point);
     }
   }
-  statistics.points += end - begin;
+  statistics.points += count;
 }
 
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
@@ -424,11 +472,34 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
         order[i] = static_cast<std::uint32_t>(i);
       }
     });
-    radixSortByCode30(codes, order, codeScratch, orderScratch);
+    radixSortByCode30(codes, order, codeScratch, orderScratch, threads);
   }
   std::vector<HostLocatorStatistics> perThread(threads);
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
-    locateRange(xyz, order.empty() ? nullptr : order.data(), begin, end, cells, pcoords, perThread[t]);
+    WalkStart start;
+    if (order.empty())
+    {
+      locateSequence(xyz + 3 * begin, end - begin, cells + begin, pcoords ? pcoords + 3 * begin : nullptr, perThread[t], start);
+      return;
+    }
+    // In sorted order through blocks small enough for L2: gathering the points first and scattering the
+    // answers after keeps those random accesses out of the walk, where each would stall it.
+    constexpr std::size_t kBlock = 2048;
+    std::vector<double> blockPoints(3 * kBlock), blockPcoords(pcoords ? 3 * kBlock : 0);
+    std::vector<std::int64_t> blockCells(kBlock);
+    for (std::size_t first = begin; first < end; first += kBlock)
+    {
+      const std::size_t n = std::min(kBlock, end - first);
+      const std::uint32_t* ids = order.data() + first;
+      for (std::size_t k = 0; k < n; ++k)
+        std::copy(xyz + 3 * std::size_t(ids[k]), xyz + 3 * std::size_t(ids[k]) + 3, &blockPoints[3 * k]);
+      locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
+      for (std::size_t k = 0; k < n; ++k)
+        cells[ids[k]] = blockCells[k];
+      if (pcoords)
+        for (std::size_t k = 0; k < n; ++k)
+          std::copy(&blockPcoords[3 * k], &blockPcoords[3 * k] + 3, pcoords + 3 * std::size_t(ids[k]));
+    }
   });
   statistics_ = HostLocatorStatistics{};
   statistics_.sorted = !order.empty();

@@ -41,8 +41,10 @@ class HostLocator
 {
 public:
   // Validates the mesh (throws InvalidMesh); threadCount 0: one per hardware thread. Keeps its own copy of
-  // the mesh's points and cells, recentred on the mesh's box centre: far from the origin (1e6 and more)
-  // the reference's tolerances would otherwise drown in the coordinates' rounding.
+  // the mesh's points and cells, recentred on the mesh's box centre (far from the origin, 1e6 and more,
+  // the reference's tolerances would otherwise drown in the coordinates' rounding) and renumbered along
+  // the Morton curve of the cell centres (cells near in space near in memory, so that a walk's reads stay
+  // in cache whatever order the mesh came in). Ids in and out are always the mesh's own.
   explicit HostLocator(const Mesh& mesh, unsigned threadCount = 0);
 
   // cells[i]: the mesh cell that holds point i (xyz[3i..3i+2]), -1 outside (NaN too); pcoords (may be
@@ -63,9 +65,15 @@ public:
   std::int64_t neighbour(std::size_t cell, int face) const;
 
 private:
-  // Points order[begin..end) (k itself without an order), in that sequence.
-  void locateRange(const double* xyz, const std::uint32_t* order, std::size_t begin, std::size_t end,
-    std::int64_t* cells, double* pcoords, HostLocatorStatistics& statistics) const;
+  // Where the next walk starts: the last cell found and the point it was found for.
+  struct WalkStart
+  {
+    std::int64_t cell = -1;
+    double point[3] = { 0, 0, 0 };
+  };
+  // Points xyz[0..count), in that sequence; results into cells and pcoords at the same index.
+  void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
+    HostLocatorStatistics& statistics, WalkStart& start) const;
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
@@ -73,10 +81,12 @@ private:
   // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
   int clearExit(std::size_t cell, CellType type, const double p[3]) const;
 
-  static Mesh recentred(const Mesh& mesh, double origin[3]);
+  static Mesh reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell);
 
   double origin_[3] = { 0, 0, 0 };
-  const Mesh mesh_; // recentred on origin_
+  std::vector<std::uint32_t> originalCell_; // the mesh's id of each local cell
+  const Mesh mesh_;                         // recentred on origin_, cells in Morton order
+  std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary

@@ -57,10 +57,14 @@ double distance(const double a[3], const double b[3])
 double longestEdgeOf(CellType type, const double pts[8][3])
 {
   const EdgeTable& edges = edgeTable(type);
-  double longest = 0;
+  double longest = 0; // squared: one square root, not one an edge (the same result: sqrt is monotone)
   for (int e = 0; e < edges.edgeCount; ++e)
-    longest = std::max(longest, distance(pts[edges.vertex[e][0]], pts[edges.vertex[e][1]]));
-  return longest;
+  {
+    const double* a = pts[edges.vertex[e][0]];
+    const double* b = pts[edges.vertex[e][1]];
+    longest = std::max(longest, (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  }
+  return std::sqrt(longest);
 }
 
 double volumeOf(CellType type, const double pts[8][3])

@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -162,6 +164,57 @@ TEST(HostLocator, SeedsStartWalksNearPointsInAnyOrder)
   EXPECT_GT(s.walked, 0.99 * double(s.points)) << s.gridLookups << " grid lookups";
   EXPECT_LT(double(s.walkSteps) / double(s.points), 3.0);
   expectAgreesWithReference(mesh, xyz, "jittered tets, random order");
+}
+
+TEST(HostLocator, AnswersInTheMeshsOwnIdsWhateverItsOrder)
+{
+  // The locator renumbers cells and points along the Morton curve; ids in and out stay the mesh's own.
+  // Cells and points shuffled at random: the answers still agree with the reference on the shuffled mesh.
+  const Mesh ordered = mixedMesh(7);
+  std::mt19937 random(5);
+  std::vector<std::size_t> cellOrder(ordered.cellCount()), pointOrder(ordered.pointCount());
+  std::iota(cellOrder.begin(), cellOrder.end(), 0);
+  std::iota(pointOrder.begin(), pointOrder.end(), 0);
+  std::shuffle(cellOrder.begin(), cellOrder.end(), random);
+  std::shuffle(pointOrder.begin(), pointOrder.end(), random); // pointOrder[new] = old
+  std::vector<std::int64_t> newPoint(ordered.pointCount());
+  Mesh shuffled;
+  for (std::size_t i = 0; i < pointOrder.size(); ++i)
+  {
+    newPoint[pointOrder[i]] = std::int64_t(i);
+    shuffled.points.insert(shuffled.points.end(), &ordered.points[3 * pointOrder[i]], &ordered.points[3 * pointOrder[i]] + 3);
+  }
+  shuffled.cellOffsets.push_back(0);
+  for (std::size_t c : cellOrder)
+  {
+    for (std::int64_t i = 0; i < ordered.cellSize(c); ++i)
+      shuffled.connectivity.push_back(newPoint[ordered.cellPoints(c)[i]]);
+    shuffled.cellOffsets.push_back(std::int64_t(shuffled.connectivity.size()));
+  }
+  const std::vector<double> xyz = randomPointsInBox(meshBounds(shuffled), 20000, 9, 0.1);
+  HostLocatorStatistics s;
+  expectAgreesWithReference(shuffled, xyz, "shuffled mixed mesh", 2, &s);
+  EXPECT_TRUE(s.sorted);
+}
+
+TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
+{
+  // The query points' sort (Kernels/Morton.h) splits each pass over threads; the result must be the
+  // stable sort's whatever the thread count (many equal codes test the stability).
+  std::mt19937 random(3);
+  std::vector<std::uint32_t> codes(300000);
+  for (std::uint32_t& c : codes)
+    c = random() % 5000 * 214747u & ((1u << 30) - 1);
+  std::vector<std::uint32_t> expected(codes.size());
+  std::iota(expected.begin(), expected.end(), 0);
+  std::stable_sort(expected.begin(), expected.end(), [&](std::uint32_t a, std::uint32_t b) { return codes[a] < codes[b]; });
+  for (unsigned threads : { 1u, 2u, 3u })
+  {
+    std::vector<std::uint32_t> sortedCodes = codes, order(codes.size()), codeScratch, orderScratch;
+    std::iota(order.begin(), order.end(), 0);
+    radixSortByCode30(sortedCodes, order, codeScratch, orderScratch, threads);
+    EXPECT_EQ(order, expected) << threads << " threads";
+  }
 }
 
 TEST(HostLocator, CellCornersEdgesAndFacesGetACell)
