@@ -38,22 +38,33 @@ double det3(const double* a, const double* b, const double* c)
   return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
 }
 
-// p in the frame of cell vertex 0 and the edges to vertices axes[0..2] (Cramer's rule): a tet's exact
+// p in the frame of vertex 0 and the edges to vertices axes[0..2] (Cramer's rule): a tet's exact
 // parametric coordinates, another cell's affine estimate of them. Non-finite where the frame is flat.
-void solveInFrame(const Mesh& mesh, std::size_t cell, const int axes[3], const double p[3], double pcoords[3])
+template <class Vertices>
+void solveInFrame(const Vertices& vertex, const int axes[3], const double p[3], double pcoords[3])
 {
-  const std::int64_t* ids = mesh.cellPoints(cell);
-  const double* origin = &mesh.points[3 * ids[0]];
+  const double* origin = vertex(0);
   double e[3][3], q[3];
   for (int k = 0; k < 3; ++k)
     for (int a = 0; a < 3; ++a)
-      e[k][a] = mesh.points[3 * ids[axes[k]] + a] - origin[a];
+      e[k][a] = vertex(axes[k])[a] - origin[a];
   for (int a = 0; a < 3; ++a)
     q[a] = p[a] - origin[a];
   const double det = det3(e[0], e[1], e[2]);
   pcoords[0] = det3(q, e[1], e[2]) / det;
   pcoords[1] = det3(e[0], q, e[2]) / det;
   pcoords[2] = det3(e[0], e[1], q) / det;
+}
+
+void solveInFrame(const double pts[8][3], const int axes[3], const double p[3], double pcoords[3])
+{
+  solveInFrame([&](int i) { return pts[i]; }, axes, p, pcoords);
+}
+
+void solveInFrame(const Mesh& mesh, std::size_t cell, const int axes[3], const double p[3], double pcoords[3])
+{
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  solveInFrame([&](int i) { return &mesh.points[3 * ids[i]]; }, axes, p, pcoords);
 }
 
 // A face's point ids, ascending, padded with the largest id: equal keys are the same face.
@@ -234,14 +245,16 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
 
 void HostLocator::buildSeeds()
 {
-  // About one bin a cell over the mesh's box; each bin keeps the cell that holds its centre (kNone: none).
+  // Two bins a cell over the mesh's box (one a cell walked 1.95 cells a random point on 1 M tets, two
+  // 1.75, for 4 bytes a cell more); each bin keeps the cell that holds its centre (kNone: none).
+  constexpr double kBinsPerCell = 2;
   const Bounds b = meshBounds(mesh_);
   double extent[3], largest = 0;
   for (int a = 0; a < 3; ++a)
     largest = std::max(largest, b.extent(a));
   for (int a = 0; a < 3; ++a)
     extent[a] = std::max(b.extent(a), 1e-6 * largest);
-  seedEdge_ = std::cbrt(extent[0] * extent[1] * extent[2] / double(std::max<std::size_t>(1, mesh_.cellCount())));
+  seedEdge_ = std::cbrt(extent[0] * extent[1] * extent[2] / (kBinsPerCell * double(std::max<std::size_t>(1, mesh_.cellCount()))));
   std::size_t bins = 1;
   for (int a = 0; a < 3; ++a)
   {
@@ -302,16 +315,20 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
     if (!std::isfinite(where.pcoords[0] + where.pcoords[1] + where.pcoords[2]))
       return false;
   }
-  else if (int face = clearExit(cell, type, p); face >= 0)
-  {
-    exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
-    return false;
-  }
   else
   {
+    double pts[8][3]; // gathered once for the face planes, the affine start and Newton
+    const std::int64_t* ids = mesh_.cellPoints(cell);
+    for (int i = 0; i < mesh_.cellSize(cell); ++i)
+      std::copy(&mesh_.points[3 * ids[i]], &mesh_.points[3 * ids[i]] + 3, pts[i]);
+    if (int face = clearExit(cell, type, pts, p); face >= 0)
+    {
+      exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
+      return false;
+    }
     double guess[3];
-    const bool guessed = affineGuess(cell, type, p, guess);
-    if (reference::evaluateSoundPosition(mesh_, cell, p, where, guessed ? guess : nullptr))
+    const bool guessed = affineGuess(type, pts, p, guess);
+    if (reference::evaluateSoundPosition(type, pts, cell, p, where, guessed ? guess : nullptr))
       return true;
     if (!std::isfinite(where.margin)) // Newton failed: no direction
       return false;
@@ -344,27 +361,26 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   return false;
 }
 
-bool HostLocator::affineGuess(std::size_t cell, CellType type, const double p[3], double pcoords[3]) const
+bool HostLocator::affineGuess(CellType type, const double pts[8][3], const double p[3], double pcoords[3])
 {
   // The cell's map taken as affine from vertex 0 along its three parametric axes (hex, pyramid: vertices
   // 1, 3, 4; wedge: 1, 2, 3): exact for parallelepipeds, where Newton then converges in one step, and
   // close for mildly distorted cells.
   const int axes[3] = { 1, type == CellType::Wedge ? 2 : 3, type == CellType::Wedge ? 3 : 4 };
-  solveInFrame(mesh_, cell, axes, p, pcoords);
+  solveInFrame(pts, axes, p, pcoords);
   for (int a = 0; a < 3; ++a)
     if (!(pcoords[a] > -1 && pcoords[a] < 2)) // far off (or NaN): the centre is the better start
       return false;
   return true;
 }
 
-int HostLocator::clearExit(std::size_t cell, CellType type, const double p[3]) const
+int HostLocator::clearExit(std::size_t cell, CellType type, const double pts[8][3], const double p[3]) const
 {
   // Each face's plane (a quad's through its vertex mean, normal to its diagonals): the face p is farthest
   // beyond, if that is beyond doubt. Quads may be warped, so "beyond" is more than kClearExit of the face's
   // size; nearer than that the walk asks the exact test.
   constexpr double kClearExit = 0.05;
   const FaceTable& table = faceTable(type);
-  const std::int64_t* ids = mesh_.cellPoints(cell);
   const double orientation = (flags_[cell] & kInverted) ? -1.0 : 1.0;
   int best = -1;
   double farthest = 0;
@@ -373,7 +389,7 @@ int HostLocator::clearExit(std::size_t cell, CellType type, const double p[3]) c
     const double* v[4];
     const int size = table.faceSize[f];
     for (int i = 0; i < size; ++i)
-      v[i] = &mesh_.points[3 * ids[table.vertex[f][i]]];
+      v[i] = pts[table.vertex[f][i]];
     double a[3], b[3], centre[3];
     for (int k = 0; k < 3; ++k)
     {

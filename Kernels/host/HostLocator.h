@@ -4,7 +4,7 @@
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
 // is split into one contiguous range per thread. Within a range each point walks across shared faces from
 // the nearer of the previous point's cell (points in Morton order, as the probe filter sends them, are a
-// cell or two apart) and the cell a seed grid of about one bin a cell keeps for the point's bin. A point the
+// cell or two apart) and the cell a seed grid of two bins a cell keeps for the point's bin. A point the
 // walk cannot reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face
 // shared by more than two cells, too many steps) is located by the CPU reference's grid instead. Either
 // way the cell is accepted by the reference's own test in double (Kernels/reference), so the answers are
@@ -77,9 +77,9 @@ private:
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
-  bool affineGuess(std::size_t cell, CellType type, const double p[3], double pcoords[3]) const;
+  static bool affineGuess(CellType type, const double pts[8][3], const double p[3], double pcoords[3]);
   // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
-  int clearExit(std::size_t cell, CellType type, const double p[3]) const;
+  int clearExit(std::size_t cell, CellType type, const double pts[8][3], const double p[3]) const;
 
   static Mesh reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell);
 

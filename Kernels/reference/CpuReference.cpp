@@ -338,10 +338,15 @@ bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], Cel
 
 bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess)
 {
-  out = CellLocation{};
-  const CellType type = mesh.cellType(cell);
   double pts[8][3];
   gatherPoints(mesh, cell, pts);
+  return evaluateSoundPosition(mesh.cellType(cell), pts, cell, p, out, guess);
+}
+
+bool evaluateSoundPosition(CellType type, const double pts[8][3], std::size_t cell, const double p[3],
+  CellLocation& out, const double* guess)
+{
+  out = CellLocation{};
   const double scale = longestEdgeOf(type, pts);
 
   if (type == CellType::Tetra)

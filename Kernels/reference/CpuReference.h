@@ -83,6 +83,9 @@ bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume = nullptr);
 // saves iterations).
 bool evaluateSoundPosition(
   const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess = nullptr);
+// The same with the cell's points given (VTK order): for callers that already gathered them.
+bool evaluateSoundPosition(CellType type, const double pts[8][3], std::size_t cell, const double p[3],
+  CellLocation& out, const double* guess = nullptr);
 
 // Signed volume: every face fanned into triangles (quads through their vertex mean) and joined to the
 // cell's vertex mean. Positive for a positive cell (see the orientation note above); exact for planar
