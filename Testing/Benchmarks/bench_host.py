@@ -9,7 +9,8 @@ it) queries, as rqv-bench-kernels makes them.
 
 The host's rates are wall time of HostLocator::locate() (its radix sort of the points included); the
 kernels' are their kernel time (rqv-bench-kernels' own measure, transfers excluded), so the ratios favour the
-kernels. Prints a Markdown table with the machine and the Vulkan device.
+kernels. "pre-sorted": the host's rate on the same random points handed over already in Morton order (as the
+probe filter hands them; that sort untimed). Prints a Markdown table with the machine and the Vulkan device.
 """
 import argparse
 import datetime
@@ -65,8 +66,8 @@ def main():
     lines = [f"*Machine:* {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}. "
              f"*Vulkan device:* {device}. *Host:* {threads}. *Date:* {datetime.date.today()}. "
              f"*Command:* `./rqv python Testing/Benchmarks/bench_host.py --repeat {args.repeat}`", "",
-             "| dataset | cells | method | uniform ids/s | random ids/s | host / best kernel (uniform, random) | prepare s | bytes/cell |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| dataset | cells | method | uniform ids/s | random ids/s | host / best kernel (uniform, random) | random ids/s, pre-sorted | prepare s | bytes/cell |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for ds in args.datasets.split(","):
         here = [r for r in rows if r["dataset"] == ds]
         kernels = [r for r in here if r["method"] != "host"]
@@ -76,8 +77,9 @@ def main():
             ratio = ""
             if r["method"] == "host" and best_u and best_r:
                 ratio = f"{r['uniform_ids_per_s'] / best_u:.1f}x, {r['random_ids_per_s'] / best_r:.1f}x"
+            presorted = f"{r['random_presorted_ids_per_s'] / 1e6:.3g} M" if "random_presorted_ids_per_s" in r else ""
             lines.append(f"| {ds.split(':')[0]} | {r['cells']:,} | {r['method']} | {r['uniform_ids_per_s'] / 1e6:.3g} M | "
-                         f"{r['random_ids_per_s'] / 1e6:.3g} M | {ratio} | {r['prepare_s']:.2f} | {r['bytes_per_cell']:.0f} |")
+                         f"{r['random_ids_per_s'] / 1e6:.3g} M | {ratio} | {presorted} | {r['prepare_s']:.2f} | {r['bytes_per_cell']:.0f} |")
     text = "\n".join(lines)
     print(text)
     if args.markdown:

@@ -9,6 +9,7 @@
 // Random: a random cell and a random point inside it ("synthetic random").
 #include "Kernels/host/HostLocator.h"
 #include "Data/Procedural/ProceduralMeshes.h"
+#include "Kernels/Morton.h"
 #include "Kernels/Scene.h"
 
 #include <algorithm>
@@ -214,13 +215,31 @@ int main(int argc, char** argv)
         const HostLocatorStatistics u = host.lastStatistics();
         const double randomIds = best(random);
         const HostLocatorStatistics r = host.lastStatistics();
+        // The same random points handed over in Morton order, as the probe filter hands them (the sort
+        // untimed): what the walk itself achieves, without the locator's own sort and gather.
+        std::vector<double> sortedRandom;
+        sortedRandom.reserve(random.size());
+        for (std::uint32_t i : mortonOrder(std::vector<float>(random.begin(), random.end())))
+          sortedRandom.insert(sortedRandom.end(), random.begin() + 3 * i, random.begin() + 3 * i + 3);
+        double sortedRandomIds = 0;
+        {
+          double fastest = 1e30;
+          const std::size_t n = std::min(sortedRandom.size() / 3, queries);
+          for (int k = 0; runQueries && k < repeat; ++k)
+          {
+            t0 = std::chrono::steady_clock::now();
+            host.locate(sortedRandom.data(), n, cells.data(), pcoords.data(), true);
+            fastest = std::min(fastest, seconds(t0));
+          }
+          sortedRandomIds = runQueries ? double(n) / fastest : 0.0;
+        }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": \"host\", \"device\": \"host, %u threads\","
                     " \"path\": \"host\", \"generate_s\": %.3f, \"prepare_s\": %.3f, \"final_bytes\": %zu,"
-                    " \"bytes_per_cell\": %.1f, \"uniform_ids_per_s\": %.4g, \"random_ids_per_s\": %.4g,"
+                    " \"bytes_per_cell\": %.1f, \"uniform_ids_per_s\": %.4g, \"random_ids_per_s\": %.4g, \"random_presorted_ids_per_s\": %.4g,"
                     " \"uniform_grid_lookups\": %llu, \"random_grid_lookups\": %llu, \"random_walk_steps\": %llu,"
                     " \"queries\": %zu}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), host.threadCount(), generate, prepareSeconds,
-          host.memoryBytes(), double(host.memoryBytes()) / double(m.cellCount()), uniformIds, randomIds,
+          host.memoryBytes(), double(host.memoryBytes()) / double(m.cellCount()), uniformIds, randomIds, sortedRandomIds,
           static_cast<unsigned long long>(u.gridLookups), static_cast<unsigned long long>(r.gridLookups),
           static_cast<unsigned long long>(r.walkSteps), queries);
         std::fflush(stdout);
