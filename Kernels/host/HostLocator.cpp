@@ -204,10 +204,28 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
 
   // Face neighbours: every face filed under its smallest point id, then matched within each point's
   // (short) list. Linear in the mesh, where one global sort of all faces would not be.
+  // The smallest point id of each face, found once for both passes below (24 bytes a cell while it lasts).
+  if (pointCount > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidMesh("HostLocator: too many points");
   std::vector<std::uint64_t> start(pointCount + 1, 0);
+  std::vector<std::uint32_t> faceOwner(kFaceSlots * cellCount);
+  parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c)
+    {
+      const FaceTable& table = faceTable(mesh_.cellType(c));
+      const std::int64_t* ids = mesh_.cellPoints(c);
+      for (int f = 0; f < table.faceCount; ++f)
+      {
+        std::int64_t smallest = ids[table.vertex[f][0]];
+        for (int i = 1; i < table.faceSize[f]; ++i)
+          smallest = std::min(smallest, ids[table.vertex[f][i]]);
+        faceOwner[kFaceSlots * c + f] = static_cast<std::uint32_t>(smallest);
+      }
+    }
+  });
   for (std::size_t c = 0; c < cellCount; ++c)
     for (int f = 0; f < faceTable(mesh_.cellType(c)).faceCount; ++f)
-      ++start[faceKey(mesh_, c, f)[0] + 1];
+      ++start[faceOwner[kFaceSlots * c + f] + 1];
   for (std::size_t i = 0; i < pointCount; ++i)
     start[i + 1] += start[i];
   std::vector<std::uint64_t> faces(start[pointCount]); // cell * kFaceSlots + face
@@ -215,8 +233,9 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     std::vector<std::uint64_t> cursor(start.begin(), start.end() - 1);
     for (std::size_t c = 0; c < cellCount; ++c)
       for (int f = 0; f < faceTable(mesh_.cellType(c)).faceCount; ++f)
-        faces[cursor[faceKey(mesh_, c, f)[0]]++] = c * kFaceSlots + f;
+        faces[cursor[faceOwner[kFaceSlots * c + f]]++] = c * kFaceSlots + f;
   }
+  faceOwner = {};
   neighbours_.assign(kFaceSlots * cellCount, kNone);
   parallelRanges(pointCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     std::vector<std::pair<std::array<std::int64_t, 4>, std::uint64_t>> list;
