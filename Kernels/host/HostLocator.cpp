@@ -183,7 +183,7 @@ Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std:
 
 HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
   : mesh_(reordered(mesh, origin_, originalCell_))
-  , grid_(mesh_)
+  , grid_(mesh_, kFallbackCellsPerBin)
 {
   localCell_.resize(originalCell_.size());
   for (std::size_t c = 0; c < originalCell_.size(); ++c)

@@ -59,6 +59,10 @@ public:
   // Bytes the locator holds: its copy of the mesh, the grid, the face neighbours, per-cell flags.
   std::size_t memoryBytes() const;
 
+  // The fallback grid's density: coarser than the reference's default of 2, because walks find nearly
+  // every point inside the mesh and the grid mostly answers points outside it, for which a bin's boxes
+  // are scanned, not tested; each cell's box then spans fewer bins (memory, preparation).
+  static constexpr double kFallbackCellsPerBin = 8;
   // Longest walk before the grid takes over.
   static constexpr int kMaxWalkSteps = 32;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.

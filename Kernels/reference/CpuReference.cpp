@@ -448,7 +448,7 @@ double minCornerJacobian(const Mesh& mesh, std::size_t cell)
 
 // ---- Whole mesh ----
 
-ReferenceLocator::ReferenceLocator(const Mesh& mesh)
+ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
   : mesh_(mesh)
 {
   mesh_.validate();
@@ -457,16 +457,24 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh)
     throw InvalidMesh("ReferenceLocator: too many cells");
 
   // Boxes grown by the inside tolerance (in world units) so that points the parametric test accepts
-  // are never culled first.
+  // are never culled first; kept in float, rounded outwards (half the bytes; the cull stays conservative).
   cellBoxes_.resize(6 * cellCount);
   for (int a = 0; a < 3; ++a)
   {
     bounds_.lo[a] = std::numeric_limits<double>::infinity();
     bounds_.hi[a] = -std::numeric_limits<double>::infinity();
   }
+  auto down = [](double v) {
+    float f = static_cast<float>(v);
+    return double(f) > v ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+  };
+  auto up = [](double v) {
+    float f = static_cast<float>(v);
+    return double(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+  };
   for (std::size_t c = 0; c < cellCount; ++c)
   {
-    double* box = cellBoxes_.data() + 6 * c;
+    double box[6];
     const std::int64_t* ids = mesh_.cellPoints(c);
     for (int a = 0; a < 3; ++a)
       box[a] = box[3 + a] = pointOf(mesh_, ids[0])[a];
@@ -483,17 +491,20 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh)
       magnitude = std::max({ magnitude, std::abs(box[a]), std::abs(box[3 + a]) });
     }
     const double slack = 4 * kInsideTolerance * size + 16 * kEpsilon * magnitude;
+    float* stored = cellBoxes_.data() + 6 * c;
     for (int a = 0; a < 3; ++a)
     {
-      box[a] -= slack;
-      box[3 + a] += slack;
-      bounds_.lo[a] = std::min(bounds_.lo[a], box[a]);
-      bounds_.hi[a] = std::max(bounds_.hi[a], box[3 + a]);
+      stored[a] = down(box[a] - slack);
+      stored[3 + a] = up(box[3 + a] + slack);
+      // (Beyond float's range a box is infinite, which still culls nothing it should not; the bounds
+      // stay finite.)
+      bounds_.lo[a] = std::min(bounds_.lo[a], std::isfinite(stored[a]) ? double(stored[a]) : box[a] - slack);
+      bounds_.hi[a] = std::max(bounds_.hi[a], std::isfinite(stored[3 + a]) ? double(stored[3 + a]) : box[3 + a] + slack);
     }
   }
 
-  // About two cells per bin, bins as close to cubes as the bounds allow.
-  const double targetBins = std::max(1.0, static_cast<double>(cellCount) / 2);
+  // About cellsPerBin cells per bin, bins as close to cubes as the bounds allow.
+  const double targetBins = std::max(1.0, static_cast<double>(cellCount) / std::max(cellsPerBin, 1e-3));
   double extent[3], largest = 0;
   for (int a = 0; a < 3; ++a)
     largest = std::max(largest, bounds_.extent(a));
@@ -510,7 +521,7 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh)
   const std::size_t binCount = static_cast<std::size_t>(resolution_[0]) * resolution_[1] * resolution_[2];
   binStart_.assign(binCount + 1, 0);
   auto binRange = [&](std::size_t c, int lo[3], int hi[3]) {
-    const double* box = cellBoxes_.data() + 6 * c;
+    const float* box = cellBoxes_.data() + 6 * c;
     for (int a = 0; a < 3; ++a)
     {
       lo[a] = binCoordinate(box[a], a);
@@ -573,7 +584,7 @@ CellLocation ReferenceLocator::locate(const double p[3]) const
   for (std::uint64_t i = binStart_[bin]; i < binStart_[bin + 1]; ++i)
   {
     const std::uint32_t c = binCells_[i];
-    const double* box = cellBoxes_.data() + 6 * static_cast<std::size_t>(c);
+    const float* box = cellBoxes_.data() + 6 * static_cast<std::size_t>(c);
     if (p[0] < box[0] || p[1] < box[1] || p[2] < box[2] || p[0] > box[3] || p[1] > box[4] || p[2] > box[5])
       continue;
     CellLocation candidate;

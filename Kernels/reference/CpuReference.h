@@ -106,13 +106,14 @@ double interpolateScalars(const Mesh& mesh, const CellLocation& loc);
 // ---- Whole mesh ----
 
 // Point location over a whole mesh through a uniform grid of cell bounding boxes (about two cells
-// per bin). Holds a reference: the mesh must outlive the locator and stay unchanged.
+// per bin by default). Holds a reference: the mesh must outlive the locator and stay unchanged.
 class ReferenceLocator
 {
 public:
-  // Validates the mesh (throws InvalidMesh).
-  explicit ReferenceLocator(const Mesh& mesh);
-  ReferenceLocator(Mesh&&) = delete; // it keeps a reference: a temporary mesh would dangle
+  // Validates the mesh (throws InvalidMesh). cellsPerBin: the grid's density (the bins a cell's box
+  // overlaps, and so the memory, fall as it grows; a lookup then scans more boxes, but tests the same cells).
+  explicit ReferenceLocator(const Mesh& mesh, double cellsPerBin = 2);
+  ReferenceLocator(Mesh&&, double = 2) = delete; // it keeps a reference: a temporary mesh would dangle
 
   // Among all cells that contain p, the one with the largest margin; ties go to the lowest cell id,
   // so points on shared faces resolve deterministically. cell == -1 when p is in no cell.
@@ -125,7 +126,7 @@ public:
   // Bytes of the boxes and bins (not the mesh).
   std::size_t memoryBytes() const
   {
-    return cellBoxes_.size() * sizeof(double) + binStart_.size() * sizeof(std::uint64_t) +
+    return cellBoxes_.size() * sizeof(float) + binStart_.size() * sizeof(std::uint64_t) +
       binCells_.size() * sizeof(std::uint32_t);
   }
   // Bin resolution of the grid, for tests and diagnostics.
@@ -141,7 +142,7 @@ private:
   Bounds bounds_;
   int resolution_[3] = { 1, 1, 1 };
   double binSize_[3] = { 1, 1, 1 };
-  std::vector<double> cellBoxes_;          // lo xyz, hi xyz per cell, grown by the inside tolerance
+  std::vector<float> cellBoxes_;           // lo xyz, hi xyz per cell, grown by the inside tolerance, rounded out
   std::vector<std::uint64_t> binStart_;    // CSR offsets into binCells_, one per bin + 1
   std::vector<std::uint32_t> binCells_;    // cell ids, ascending within each bin
 };

@@ -539,6 +539,25 @@ TEST(ReferenceLocator, RoundTripAndOutside)
   EXPECT_EQ(locator.locate(nanPoint).cell, -1);
 }
 
+TEST(ReferenceLocator, FloatBoxesCullNothingTheyShould)
+{
+  // The grid keeps its cell boxes in float, rounded outwards. Every point the reference finds cell by
+  // cell is found through the grid too, at a scale where float rounds coarsely (1e7: an ulp of 1 against
+  // cells of 0.2) and beyond float's range (1e39: infinite boxes), for each grid density.
+  for (double scale : { 1.0, 1e7, 1e39 })
+    for (double cellsPerBin : { 2.0, 8.0 })
+    {
+      Mesh mesh = procedural::tetGrid(5, 0.2, 3);
+      for (double& v : mesh.points)
+        v = v * (scale == 1e7 ? 1.0 : scale) + (scale == 1e7 ? 1e7 : 0.0);
+      const ReferenceLocator locator(mesh, cellsPerBin);
+      std::vector<std::int64_t> cells;
+      const std::vector<double> points = procedural::pointsInCells(mesh, 500, 0.01, 7, &cells);
+      for (std::size_t q = 0; q < cells.size(); ++q)
+        ASSERT_EQ(locator.locate(&points[3 * q]).cell, cells[q]) << "scale " << scale << ", " << cellsPerBin << " cells a bin";
+    }
+}
+
 TEST(ReferenceLocator, PrefersTheLargestMarginAndIsDeterministicOnSharedFaces)
 {
   const Mesh mesh = procedural::hexGrid(2, 1, 1); // hexes 0 and 1 share the face x = 0.5
