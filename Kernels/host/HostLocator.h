@@ -2,7 +2,7 @@
 //
 // For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
-// is split into one contiguous range per thread. Within a range each point walks across shared faces from
+// is sorted along the Morton curve and split into one contiguous range per thread, gathered in blocks. Within a range each point walks across shared faces from
 // the nearer of the previous point's cell (points in Morton order, as the probe filter sends them, are a
 // cell or two apart) and the cell a seed grid of two bins a cell keeps for the point's bin. A point the
 // walk cannot reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face
@@ -56,7 +56,8 @@ public:
   // Counters of the last locate() (for benchmarks and tests).
   const HostLocatorStatistics& lastStatistics() const { return statistics_; }
   unsigned threadCount() const { return threads_; }
-  // Bytes the locator holds: its copy of the mesh, the grid, the face neighbours, per-cell flags.
+  // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours, per-cell flags, the
+  // seed grid and the fallback grid.
   std::size_t memoryBytes() const;
 
   // The fallback grid's density: coarser than the reference's default of 2, because walks find nearly
