@@ -2,14 +2,14 @@
 //
 // For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
-// is sorted along the Morton curve and split into one contiguous range per thread, gathered in blocks. Within a range each point walks across shared faces from
-// the nearer of the previous point's cell (points in Morton order, as the probe filter sends them, are a
-// cell or two apart) and the cell a seed grid of two bins a cell keeps for the point's bin. A point the
-// walk cannot reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face
-// shared by more than two cells, too many steps) is located by the CPU reference's grid instead. Either
-// way the cell is accepted by the reference's own test in double (Kernels/reference), so the answers are
-// the reference's: exact, with parametric coordinates that need no refinement. On a face shared by two
-// cells the walk may return either.
+// is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
+// Within a range each point walks across shared faces from the nearer of the previous point's cell (points
+// in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
+// point's bin. A point the walk cannot reach (no start near it, a boundary in the way on a non-convex mesh,
+// a degenerate cell, a face shared by more than two cells, too many steps) is located by the CPU
+// reference's grid instead. Either way the cell is accepted by the reference's own test in double
+// (Kernels/reference), so the answers are the reference's: exact, with parametric coordinates that need no
+// refinement. On a face shared by two cells the walk may return either.
 #pragma once
 
 #include "Kernels/Mesh.h"
