@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 namespace rqv::reference
 {
@@ -472,36 +473,57 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
     float f = static_cast<float>(v);
     return double(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
   };
-  for (std::size_t c = 0; c < cellCount; ++c)
-  {
-    double box[6];
-    const std::int64_t* ids = mesh_.cellPoints(c);
-    for (int a = 0; a < 3; ++a)
-      box[a] = box[3 + a] = pointOf(mesh_, ids[0])[a];
-    for (std::int64_t i = 1; i < mesh_.cellSize(c); ++i)
+  // Slices of cells on threads of their own (the boxes, then the bin lists): ascending cell ranges, so
+  // that the lists come out in ascending order as they would on one thread.
+  const unsigned slices = static_cast<unsigned>(std::clamp<std::size_t>(cellCount / 65536, 1, std::max(1u, std::thread::hardware_concurrency())));
+  auto onSlices = [&](auto&& body) {
+    std::vector<std::thread> workers;
+    for (unsigned t = 1; t < slices; ++t)
+      workers.emplace_back(body, t, cellCount * t / slices, cellCount * (t + 1) / slices);
+    body(0u, std::size_t(0), cellCount / slices);
+    for (std::thread& w : workers)
+      w.join();
+  };
+  std::vector<Bounds> sliceBounds(slices, bounds_);
+  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+    Bounds& bounds = sliceBounds[t];
+    for (std::size_t c = begin; c < end; ++c)
+    {
+      double box[6];
+      const std::int64_t* ids = mesh_.cellPoints(c);
+      for (int a = 0; a < 3; ++a)
+        box[a] = box[3 + a] = pointOf(mesh_, ids[0])[a];
+      for (std::int64_t i = 1; i < mesh_.cellSize(c); ++i)
+        for (int a = 0; a < 3; ++a)
+        {
+          box[a] = std::min(box[a], pointOf(mesh_, ids[i])[a]);
+          box[3 + a] = std::max(box[3 + a], pointOf(mesh_, ids[i])[a]);
+        }
+      double size = 0, magnitude = 0;
       for (int a = 0; a < 3; ++a)
       {
-        box[a] = std::min(box[a], pointOf(mesh_, ids[i])[a]);
-        box[3 + a] = std::max(box[3 + a], pointOf(mesh_, ids[i])[a]);
+        size = std::max(size, box[3 + a] - box[a]);
+        magnitude = std::max({ magnitude, std::abs(box[a]), std::abs(box[3 + a]) });
       }
-    double size = 0, magnitude = 0;
+      const double slack = 4 * kInsideTolerance * size + 16 * kEpsilon * magnitude;
+      float* stored = cellBoxes_.data() + 6 * c;
+      for (int a = 0; a < 3; ++a)
+      {
+        stored[a] = down(box[a] - slack);
+        stored[3 + a] = up(box[3 + a] + slack);
+        // (Beyond float's range a box is infinite, which still culls nothing it should not; the bounds
+        // stay finite.)
+        bounds.lo[a] = std::min(bounds.lo[a], std::isfinite(stored[a]) ? double(stored[a]) : box[a] - slack);
+        bounds.hi[a] = std::max(bounds.hi[a], std::isfinite(stored[3 + a]) ? double(stored[3 + a]) : box[3 + a] + slack);
+      }
+    }
+  });
+  for (const Bounds& b : sliceBounds)
     for (int a = 0; a < 3; ++a)
     {
-      size = std::max(size, box[3 + a] - box[a]);
-      magnitude = std::max({ magnitude, std::abs(box[a]), std::abs(box[3 + a]) });
+      bounds_.lo[a] = std::min(bounds_.lo[a], b.lo[a]);
+      bounds_.hi[a] = std::max(bounds_.hi[a], b.hi[a]);
     }
-    const double slack = 4 * kInsideTolerance * size + 16 * kEpsilon * magnitude;
-    float* stored = cellBoxes_.data() + 6 * c;
-    for (int a = 0; a < 3; ++a)
-    {
-      stored[a] = down(box[a] - slack);
-      stored[3 + a] = up(box[3 + a] + slack);
-      // (Beyond float's range a box is infinite, which still culls nothing it should not; the bounds
-      // stay finite.)
-      bounds_.lo[a] = std::min(bounds_.lo[a], std::isfinite(stored[a]) ? double(stored[a]) : box[a] - slack);
-      bounds_.hi[a] = std::max(bounds_.hi[a], std::isfinite(stored[3 + a]) ? double(stored[3 + a]) : box[3 + a] + slack);
-    }
-  }
 
   // About cellsPerBin cells per bin, bins as close to cubes as the bounds allow.
   const double targetBins = std::max(1.0, static_cast<double>(cellCount) / std::max(cellsPerBin, 1e-3));
@@ -531,31 +553,39 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
   auto binIndex = [&](int i, int j, int k) {
     return static_cast<std::size_t>(i) + static_cast<std::size_t>(resolution_[0]) * (j + static_cast<std::size_t>(resolution_[1]) * k);
   };
-  for (int pass = 0; pass < 2; ++pass)
+  // A count per slice and bin, then each slice's cursor starts where the slices before it end in that bin.
+  std::vector<std::vector<std::uint64_t>> cursor(slices, std::vector<std::uint64_t>(binCount, 0));
+  auto forEachBin = [&](std::size_t c, auto&& f) {
+    int lo[3], hi[3];
+    binRange(c, lo, hi);
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j)
+        for (int i = lo[0]; i <= hi[0]; ++i)
+          f(binIndex(i, j, k));
+  };
+  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::uint64_t>& count = cursor[t];
+    for (std::size_t c = begin; c < end; ++c)
+      forEachBin(c, [&](std::size_t bin) { ++count[bin]; });
+  });
+  std::uint64_t running = 0;
+  for (std::size_t bin = 0; bin < binCount; ++bin)
   {
-    std::vector<std::uint64_t> cursor;
-    if (pass == 1)
+    binStart_[bin] = running;
+    for (unsigned t = 0; t < slices; ++t)
     {
-      for (std::size_t b = 0; b < binCount; ++b)
-        binStart_[b + 1] += binStart_[b];
-      binCells_.resize(binStart_[binCount]);
-      cursor.assign(binStart_.begin(), binStart_.end() - 1);
-    }
-    for (std::size_t c = 0; c < cellCount; ++c)
-    {
-      int lo[3], hi[3];
-      binRange(c, lo, hi);
-      for (int k = lo[2]; k <= hi[2]; ++k)
-        for (int j = lo[1]; j <= hi[1]; ++j)
-          for (int i = lo[0]; i <= hi[0]; ++i)
-          {
-            if (pass == 0)
-              ++binStart_[binIndex(i, j, k) + 1];
-            else
-              binCells_[cursor[binIndex(i, j, k)]++] = static_cast<std::uint32_t>(c);
-          }
+      const std::uint64_t n = cursor[t][bin];
+      cursor[t][bin] = running;
+      running += n;
     }
   }
+  binStart_[binCount] = running;
+  binCells_.resize(running);
+  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::uint64_t>& next = cursor[t];
+    for (std::size_t c = begin; c < end; ++c)
+      forEachBin(c, [&](std::size_t bin) { binCells_[next[bin]++] = static_cast<std::uint32_t>(c); });
+  });
 }
 
 int ReferenceLocator::binCoordinate(double value, int axis) const
