@@ -581,6 +581,37 @@ TEST(ReferenceLocator, PrefersTheLargestMarginAndIsDeterministicOnSharedFaces)
   EXPECT_EQ(gridLocator.locate(centre).cell, corner.cell);
 }
 
+TEST(ReferenceLocator, ThreadedBuildKeepsTheCellOrderOfOneThread)
+{
+  // Above 65,536 cells the grid is built in slices on threads. Its answer must still be that of scanning
+  // every cell in ascending order (largest margin, ties to the first): on corners and faces many cells
+  // tie, and only ascending bin lists give the first. Checked against that scan at corners, faces and
+  // random points of 162,000 tets.
+  const Mesh mesh = procedural::tetGrid(30, 0.2, 4);
+  ASSERT_GT(mesh.cellCount(), 2u * 65536u);
+  const ReferenceLocator locator(mesh);
+  std::vector<double> points = procedural::pointsInCells(mesh, 10, 0.0, 8);
+  for (std::size_t c = 0; c < mesh.cellCount(); c += mesh.cellCount() / 10)
+  {
+    const std::int64_t* ids = mesh.cellPoints(c);
+    points.insert(points.end(), &mesh.points[3 * ids[0]], &mesh.points[3 * ids[0]] + 3); // a corner
+    for (int a = 0; a < 3; ++a) // the centre of face (0, 1, 2)
+      points.push_back((mesh.points[3 * ids[0] + a] + mesh.points[3 * ids[1] + a] + mesh.points[3 * ids[2] + a]) / 3);
+  }
+  for (std::size_t q = 0; q < points.size() / 3; ++q)
+  {
+    std::int64_t first = -1;
+    double best = 0;
+    for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+    {
+      CellLocation candidate;
+      if (evaluatePosition(mesh, c, &points[3 * q], candidate) && (first < 0 || candidate.margin > best))
+        first = static_cast<std::int64_t>(c), best = candidate.margin;
+    }
+    EXPECT_EQ(locator.locate(&points[3 * q]).cell, first) << "point " << q;
+  }
+}
+
 TEST(ReferenceLocator, InterpolatesPointAndCellScalars)
 {
   Mesh mesh = procedural::hexGrid(3, 3, 3);
