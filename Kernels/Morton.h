@@ -2,10 +2,11 @@
 // input order, so every acceleration structure and the software BVH are built over Morton-sorted input.
 #pragma once
 
+#include "Kernels/ParallelRanges.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <numeric>
-#include <thread>
 #include <vector>
 
 namespace rqv
@@ -53,20 +54,12 @@ void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& or
   codeScratch.resize(n);
   orderScratch.resize(n);
   std::vector<std::vector<std::size_t>> start(threads, std::vector<std::size_t>(kDigits));
-  auto onSlices = [&](auto&& body) {
-    std::vector<std::thread> workers;
-    for (unsigned t = 1; t < threads; ++t)
-      workers.emplace_back(body, t);
-    body(0u);
-    for (std::thread& w : workers)
-      w.join();
-  };
   for (int shift = 0; shift < 30; shift += 15)
   {
-    onSlices([&](unsigned t) {
+    parallelRanges(n, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
       std::vector<std::size_t>& count = start[t];
       std::fill(count.begin(), count.end(), 0);
-      for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i)
+      for (std::size_t i = begin; i < end; ++i)
         ++count[(codes[i] >> shift) & 0x7fffu];
     });
     std::size_t running = 0; // digit-major, slice-minor: what keeps the sort stable
@@ -77,9 +70,9 @@ void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& or
         start[t][d] = running;
         running += c;
       }
-    onSlices([&](unsigned t) {
+    parallelRanges(n, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
       std::vector<std::size_t>& next = start[t];
-      for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i)
+      for (std::size_t i = begin; i < end; ++i)
       {
         const std::size_t to = next[(codes[i] >> shift) & 0x7fffu]++;
         codeScratch[to] = codes[i];

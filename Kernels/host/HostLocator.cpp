@@ -2,11 +2,11 @@
 
 #include "Kernels/CellTopology.h"
 #include "Kernels/Morton.h"
+#include "Kernels/ParallelRanges.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <thread>
 
@@ -20,18 +20,6 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kFaceSlots = 6;
 // Below this many points a batch is not worth a thread.
 constexpr std::size_t kPointsPerThread = 4096;
-
-// Runs body(begin, end) over [0, count) in `threads` contiguous ranges, the first on this thread.
-void parallelRanges(std::size_t count, unsigned threads, const std::function<void(unsigned, std::size_t, std::size_t)>& body)
-{
-  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count)));
-  std::vector<std::thread> workers;
-  for (unsigned t = 1; t < threads; ++t)
-    workers.emplace_back(body, t, count * t / threads, count * (t + 1) / threads);
-  body(0, 0, count / threads);
-  for (std::thread& w : workers)
-    w.join();
-}
 
 double det3(const double* a, const double* b, const double* c)
 {

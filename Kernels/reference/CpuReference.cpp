@@ -1,5 +1,7 @@
 #include "Kernels/reference/CpuReference.h"
 
+#include "Kernels/ParallelRanges.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -476,16 +478,8 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
   // Slices of cells on threads of their own (the boxes, then the bin lists): ascending cell ranges, so
   // that the lists come out in ascending order as they would on one thread.
   const unsigned slices = static_cast<unsigned>(std::clamp<std::size_t>(cellCount / 65536, 1, std::max(1u, std::thread::hardware_concurrency())));
-  auto onSlices = [&](auto&& body) {
-    std::vector<std::thread> workers;
-    for (unsigned t = 1; t < slices; ++t)
-      workers.emplace_back(body, t, cellCount * t / slices, cellCount * (t + 1) / slices);
-    body(0u, std::size_t(0), cellCount / slices);
-    for (std::thread& w : workers)
-      w.join();
-  };
   std::vector<Bounds> sliceBounds(slices, bounds_);
-  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+  parallelRanges(cellCount, slices, [&](unsigned t, std::size_t begin, std::size_t end) {
     Bounds& bounds = sliceBounds[t];
     for (std::size_t c = begin; c < end; ++c)
     {
@@ -563,7 +557,7 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
         for (int i = lo[0]; i <= hi[0]; ++i)
           f(binIndex(i, j, k));
   };
-  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+  parallelRanges(cellCount, slices, [&](unsigned t, std::size_t begin, std::size_t end) {
     std::vector<std::uint64_t>& count = cursor[t];
     for (std::size_t c = begin; c < end; ++c)
       forEachBin(c, [&](std::size_t bin) { ++count[bin]; });
@@ -581,7 +575,7 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
   }
   binStart_[binCount] = running;
   binCells_.resize(running);
-  onSlices([&](unsigned t, std::size_t begin, std::size_t end) {
+  parallelRanges(cellCount, slices, [&](unsigned t, std::size_t begin, std::size_t end) {
     std::vector<std::uint64_t>& next = cursor[t];
     for (std::size_t c = begin; c < end; ++c)
       forEachBin(c, [&](std::size_t bin) { binCells_[next[bin]++] = static_cast<std::uint32_t>(c); });
