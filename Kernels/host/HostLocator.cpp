@@ -190,9 +190,9 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     }
   });
 
-  // Face neighbours: every face filed under its smallest point id, then matched within each point's
-  // (short) list. Linear in the mesh, where one global sort of all faces would not be.
-  // The smallest point id of each face, found once for both passes below (24 bytes a cell while it lasts).
+  // Face neighbours: every face filed under its smallest point id (found once for both filing passes,
+  // 24 bytes a cell while it lasts), then matched within each point's (short) list. Linear in the mesh,
+  // where one global sort of all faces would not be.
   if (pointCount > std::numeric_limits<std::uint32_t>::max())
     throw InvalidMesh("HostLocator: too many points");
   std::vector<std::uint64_t> start(pointCount + 1, 0);
@@ -325,9 +325,7 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   else
   {
     double pts[8][3]; // gathered once for the face planes, the affine start and Newton
-    const std::int64_t* ids = mesh_.cellPoints(cell);
-    for (int i = 0; i < mesh_.cellSize(cell); ++i)
-      std::copy(&mesh_.points[3 * ids[i]], &mesh_.points[3 * ids[i]] + 3, pts[i]);
+    reference::gatherPoints(mesh_, cell, pts);
     if (int face = clearExit(cell, type, pts, p); face >= 0)
     {
       exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go

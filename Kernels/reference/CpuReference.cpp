@@ -28,14 +28,6 @@ int vertexCount(CellType type) { return static_cast<int>(type); }
 
 const double* pointOf(const Mesh& mesh, std::int64_t id) { return mesh.points.data() + 3 * id; }
 
-void gatherPoints(const Mesh& mesh, std::size_t cell, double pts[8][3])
-{
-  const std::int64_t* ids = mesh.cellPoints(cell);
-  const int n = static_cast<int>(mesh.cellSize(cell));
-  for (int i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-      pts[i][a] = pointOf(mesh, ids[i])[a];
-}
 
 double det3(const double a[3], const double b[3], const double c[3])
 {
@@ -159,6 +151,15 @@ void finish(CellType type, std::size_t cell, CellLocation& out)
 }
 
 } // namespace
+
+void gatherPoints(const Mesh& mesh, std::size_t cell, double pts[8][3])
+{
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  const int n = static_cast<int>(mesh.cellSize(cell));
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      pts[i][a] = pointOf(mesh, ids[i])[a];
+}
 
 // ---- Parametric conventions ----
 
@@ -320,23 +321,34 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
     std::copy(w, w + 8, weights);
 }
 
+namespace
+{
+bool isDegenerate(CellType type, const double pts[8][3], double* volume)
+{
+  const double scale = longestEdgeOf(type, pts);
+  const double v = volumeOf(type, pts);
+  if (volume)
+    *volume = v;
+  return !(std::abs(v) > kDegenerateVolume * scale * scale * scale);
+}
+} // namespace
+
 bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume)
 {
   double pts[8][3];
   gatherPoints(mesh, cell, pts);
-  const double scale = longestEdgeOf(mesh.cellType(cell), pts);
-  const double v = volumeOf(mesh.cellType(cell), pts);
-  if (volume)
-    *volume = v;
-  return !(std::abs(v) > kDegenerateVolume * scale * scale * scale);
+  return isDegenerate(mesh.cellType(cell), pts, volume);
 }
 
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out)
 {
   out = CellLocation{};
-  if (isDegenerate(mesh, cell))
+  double pts[8][3]; // gathered once for the degenerate-cell rule and the solve
+  gatherPoints(mesh, cell, pts);
+  const CellType type = mesh.cellType(cell);
+  if (isDegenerate(type, pts, nullptr))
     return false;
-  return evaluateSoundPosition(mesh, cell, p, out, nullptr);
+  return evaluateSoundPosition(type, pts, cell, p, out, nullptr);
 }
 
 bool evaluateSoundPosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess)

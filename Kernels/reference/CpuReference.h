@@ -83,7 +83,9 @@ bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume = nullptr);
 // saves iterations).
 bool evaluateSoundPosition(
   const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out, const double* guess = nullptr);
-// The same with the cell's points given (VTK order): for callers that already gathered them.
+// The cell's points in VTK order (pts[0..cellSize)), as the functions below take them.
+void gatherPoints(const Mesh& mesh, std::size_t cell, double pts[8][3]);
+// The same with the cell's points given (gatherPoints): for callers that already gathered them.
 bool evaluateSoundPosition(CellType type, const double pts[8][3], std::size_t cell, const double p[3],
   CellLocation& out, const double* guess = nullptr);
 
