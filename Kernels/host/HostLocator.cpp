@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <thread>
+#include <utility>
 
 namespace rqv
 {
@@ -18,6 +19,16 @@ namespace
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kFaceSlots = 6;
+// A hint that p will be read soon (no-op where the compiler has none).
+inline void prefetchLine(const void* p)
+{
+#if defined(__GNUC__) || defined(__clang__)
+  __builtin_prefetch(p);
+#else
+  (void)p;
+#endif
+}
+
 // Below this many points a batch is not worth a thread.
 constexpr std::size_t kPointsPerThread = 4096;
 
@@ -247,7 +258,77 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
+  buildTetSteps();
   buildSeeds();
+}
+
+void HostLocator::buildTetSteps()
+{
+  const std::size_t cellCount = mesh_.cellCount();
+  for (std::size_t c = 0; c < cellCount; ++c)
+    if (mesh_.cellType(c) != CellType::Tetra)
+      return;
+  tetSteps_.resize(cellCount);
+  parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c)
+    {
+      TetStep& step = tetSteps_[c];
+      const std::int64_t* ids = mesh_.cellPoints(c);
+      double origin[3], e[3][3], longest = 0, farthest = 0;
+      for (int a = 0; a < 3; ++a)
+      {
+        step.origin[a] = static_cast<float>(mesh_.points[3 * ids[0] + a]);
+        origin[a] = step.origin[a];
+        farthest = std::max(farthest, std::abs(origin[a]));
+      }
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a)
+        {
+          e[k][a] = mesh_.points[3 * ids[k + 1] + a] - origin[a];
+          longest = std::max(longest, std::abs(e[k][a]));
+        }
+      // The inverse of the edge matrix: its rows are the other two edges' cross products over the volume.
+      const double det = det3(e[0], e[1], e[2]);
+      double m[9];
+      for (int row = 0; row < 3; ++row)
+      {
+        const double* u = e[(row + 1) % 3];
+        const double* w = e[(row + 2) % 3];
+        m[3 * row + 0] = (u[1] * w[2] - u[2] * w[1]) / det;
+        m[3 * row + 1] = (u[2] * w[0] - u[0] * w[2]) / det;
+        m[3 * row + 2] = (u[0] * w[1] - u[1] * w[0]) / det;
+      }
+      // Error of the float barycentrics near the tet (points within a few edges of it): rounding vertex 0
+      // moves it by |origin| 2^-24, and the arithmetic costs a few ulps of |p - origin|, each times the
+      // largest row sum of the map (the fourth row is minus the sum of the other three).
+      double rowSum = 0, lastRow = 0;
+      for (int row = 0; row < 3; ++row)
+        rowSum = std::max(rowSum, std::abs(m[3 * row]) + std::abs(m[3 * row + 1]) + std::abs(m[3 * row + 2]));
+      for (int a = 0; a < 3; ++a)
+        lastRow += std::abs(m[a] + m[3 + a] + m[6 + a]);
+      const double bound = std::max(rowSum, lastRow) * (farthest + 8 * longest) * 0x1p-21;
+      const bool trusted = !(flags_[c] & kDegenerate) && bound < kTetStepBand;
+      for (int i = 0; i < 9; ++i)
+        step.inverse[i] = trusted ? static_cast<float>(m[i]) : std::numeric_limits<float>::quiet_NaN();
+      for (int k = 0; k < 4; ++k)
+        step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
+    }
+  });
+  neighbours_ = {};
+}
+
+std::size_t HostLocator::fastTetCount() const
+{
+  std::size_t count = 0;
+  for (const TetStep& step : tetSteps_)
+    count += step.inverse[0] == step.inverse[0] ? 1 : 0;
+  return count;
+}
+
+std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
+{
+  static const int tetFaceConstraint[4] = { 1, 3, 0, 2 }; // constraintFace's inverse for tets
+  return tetSteps_.empty() ? neighbours_[kFaceSlots * localCell + face] : tetSteps_[localCell].neighbour[tetFaceConstraint[face]];
 }
 
 void HostLocator::buildSeeds()
@@ -298,14 +379,14 @@ std::size_t HostLocator::seedBin(const double p[3]) const
 
 std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
 {
-  const std::uint32_t n = neighbours_[kFaceSlots * std::size_t(localCell_[cell]) + face];
+  const std::uint32_t n = neighbourOf(localCell_[cell], face);
   return n == kNone ? -1 : static_cast<std::int64_t>(originalCell_[n]);
 }
 
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(TetStep) + grid_.memoryBytes();
 }
 
 bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
@@ -421,8 +502,24 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
   // A walk only pays while points are near each other: beyond a few bins the grid is quicker.
   const double* bin = grid_.binSize();
   const double jump = 4 * std::max({ bin[0], bin[1], bin[2] });
+  // Each point's seed bin first, then, ahead of the walks, what they will read first: a point's seed 16
+  // points ahead, a tet's step record 8 ahead. (In Morton order those are near, not next to, each other:
+  // the hardware's prefetch misses them. Prefetching the seed tet's corners too gained nothing.)
+  std::vector<std::uint32_t> bins(seeds_.empty() ? 0 : count);
+  for (std::size_t i = 0; i < bins.size(); ++i)
+  {
+    const double q[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
+    bins[i] = static_cast<std::uint32_t>(seedBin(q));
+  }
+  const bool prefetch = !bins.empty();
+  const bool prefetchTets = prefetch && !tetSteps_.empty();
   for (std::size_t i = 0; i < count; ++i)
   {
+    if (prefetch && i + 16 < count)
+      prefetchLine(&seeds_[bins[i + 16]]);
+    if (prefetchTets && i + 8 < count)
+      if (const std::uint32_t s = seeds_[bins[i + 8]]; s != kNone)
+        prefetchLine(&tetSteps_[s]);
     const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
     reference::CellLocation where;
     std::int64_t found = -1;
@@ -432,7 +529,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       const double fromLast = current < 0 ? HUGE_VAL
         : std::max({ std::abs(p[0] - start.point[0]), std::abs(p[1] - start.point[1]), std::abs(p[2] - start.point[2]) });
       // Start from the last cell found if it is nearer than the seed grid's bin centre, else from the seed.
-      const std::uint32_t seed = seeds_.empty() || fromLast < 0.5 * seedEdge_ ? kNone : seeds_[seedBin(p)];
+      const std::uint32_t seed = bins.empty() || fromLast < 0.5 * seedEdge_ ? kNone : seeds_[bins[i]];
       if (seed != kNone)
         current = static_cast<std::int64_t>(seed);
       else if (fromLast > jump)
@@ -440,6 +537,26 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       for (int step = 0; current >= 0 && step < kMaxWalkSteps; ++step)
       {
         ++statistics.walkSteps;
+        if (!tetSteps_.empty())
+        {
+          // The float step: plainly outside (or NaN, an untrusted tet: then the exact test decides).
+          const TetStep& s = tetSteps_[std::size_t(current)];
+          const float d[3] = { float(p[0] - s.origin[0]), float(p[1] - s.origin[1]), float(p[2] - s.origin[2]) };
+          float b[4];
+          for (int k = 0; k < 3; ++k)
+            b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
+          b[3] = 1.0f - b[0] - b[1] - b[2];
+          int worst = 0;
+          for (int k = 1; k < 4; ++k)
+            if (b[k] < b[worst])
+              worst = k;
+          if (b[worst] < -kTetStepBand)
+          {
+            const std::uint32_t next = s.neighbour[worst];
+            current = next == kNone ? -1 : std::int64_t(next);
+            continue;
+          }
+        }
         int exit = -1;
         if (test(std::size_t(current), p, where, exit))
         {
@@ -447,7 +564,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
           ++statistics.walked;
           break;
         }
-        const std::uint32_t next = exit < 0 ? kNone : neighbours_[kFaceSlots * std::size_t(current) + exit];
+        const std::uint32_t next = exit < 0 ? kNone : neighbourOf(std::size_t(current), exit);
         current = next == kNone ? -1 : std::int64_t(next);
       }
       if (found < 0)
@@ -473,48 +590,29 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
 {
   const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
-  // Morton order over the grid's bounds (Kernels/Morton.h: a 30-bit code, a radix sort).
-  std::vector<std::uint32_t> order;
-  if (!spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max())
-  {
-    const Bounds& b = grid_.bounds();
-    double scale[3];
-    for (int a = 0; a < 3; ++a)
-      scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
-    std::vector<std::uint32_t> codes(count), codeScratch, orderScratch;
-    order.resize(count);
-    parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i)
-      {
-        double t[3];
-        for (int a = 0; a < 3; ++a)
-          t[a] = (xyz[3 * i + a] - origin_[a] - b.lo[a]) * scale[a];
-        codes[i] = mortonCode30(t[0], t[1], t[2]);
-        order[i] = static_cast<std::uint32_t>(i);
-      }
-    });
-    radixSortByCode30(codes, order, codeScratch, orderScratch, threads);
-  }
+  // Points in Morton order (sortAlongCurve), gathered in that order.
+  const bool sort = !spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max();
+  if (sort)
+    sortAlongCurve(xyz, count, threads);
+  const std::vector<std::uint32_t>& order = scratch_.order;
+  const std::vector<double>& sorted = scratch_.sorted;
   std::vector<HostLocatorStatistics> perThread(threads);
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
     WalkStart start;
-    if (order.empty())
+    if (!sort)
     {
       locateSequence(xyz + 3 * begin, end - begin, cells + begin, pcoords ? pcoords + 3 * begin : nullptr, perThread[t], start);
       return;
     }
-    // In sorted order through blocks small enough for L2: gathering the points first and scattering the
-    // answers after keeps those random accesses out of the walk, where each would stall it.
+    // Answers in blocks small enough for L2, scattered after each: the random writes stay out of the walk.
     constexpr std::size_t kBlock = 2048;
-    std::vector<double> blockPoints(3 * kBlock), blockPcoords(pcoords ? 3 * kBlock : 0);
+    std::vector<double> blockPcoords(pcoords ? 3 * kBlock : 0);
     std::vector<std::int64_t> blockCells(kBlock);
     for (std::size_t first = begin; first < end; first += kBlock)
     {
       const std::size_t n = std::min(kBlock, end - first);
       const std::uint32_t* ids = order.data() + first;
-      for (std::size_t k = 0; k < n; ++k)
-        std::copy(xyz + 3 * std::size_t(ids[k]), xyz + 3 * std::size_t(ids[k]) + 3, &blockPoints[3 * k]);
-      locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
+      locateSequence(sorted.data() + 3 * first, n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
       for (std::size_t k = 0; k < n; ++k)
         cells[ids[k]] = blockCells[k];
       if (pcoords)
@@ -523,7 +621,7 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     }
   });
   statistics_ = HostLocatorStatistics{};
-  statistics_.sorted = !order.empty();
+  statistics_.sorted = sort;
   for (const HostLocatorStatistics& s : perThread)
   {
     statistics_.points += s.points;
@@ -531,6 +629,93 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     statistics_.walkSteps += s.walkSteps;
     statistics_.gridLookups += s.gridLookups;
   }
+}
+
+void HostLocator::sortAlongCurve(const double* xyz, std::size_t count, unsigned threads)
+{
+  // Most significant digit first, two passes, each moving the coordinates with the ids: the points are
+  // dealt into 8^k regions of the mesh's box (at most 4,096, few enough for one scatter pass to keep a
+  // line open for each; sequential reads, where a sort of ids and a gather after it read at random),
+  // then each region, small enough for L1, is dealt by the next 9 bits of the code. 21 bits or fewer in
+  // all: finer than a cell for up to some 2 M points, as fine as a walk from the last point needs.
+  const int totalBits = std::clamp(3 * static_cast<int>(std::ceil(std::log2(double(count)) / 3.0)), 6, 21);
+  const int regionBits = std::clamp(3 * static_cast<int>(std::log2(double(count) / 128.0) / 3.0), 3, 12);
+  const int subBits = std::max(0, totalBits - regionBits);
+  const std::size_t regions = std::size_t(1) << regionBits, subs = std::size_t(1) << subBits;
+  const Bounds& b = grid_.bounds();
+  double scale[3];
+  for (int a = 0; a < 3; ++a)
+    scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
+  // Into the kept buffers: resizing them to the same size again touches no page (fresh pages cost more
+  // here than the passes themselves).
+  SortScratch& s = scratch_;
+  std::vector<std::uint32_t>& code = s.code; // the top totalBits of the 30-bit Morton code
+  code.resize(count);
+  std::vector<std::vector<std::size_t>> next(threads, std::vector<std::size_t>(regions, 0));
+  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::size_t>& tally = next[t];
+    for (std::size_t i = begin; i < end; ++i)
+    {
+      code[i] = mortonCode30((xyz[3 * i] - origin_[0] - b.lo[0]) * scale[0], (xyz[3 * i + 1] - origin_[1] - b.lo[1]) * scale[1],
+                  (xyz[3 * i + 2] - origin_[2] - b.lo[2]) * scale[2]) >> (30 - totalBits);
+      ++tally[code[i] >> subBits];
+    }
+  });
+  std::vector<std::size_t> regionStart(regions + 1);
+  std::size_t running = 0; // region-major, slice-minor: the sort stays stable
+  for (std::size_t r = 0; r < regions; ++r)
+  {
+    regionStart[r] = running;
+    for (unsigned t = 0; t < threads; ++t)
+    {
+      const std::size_t c = next[t][r];
+      next[t][r] = running;
+      running += c;
+    }
+  }
+  regionStart[regions] = running;
+  std::vector<std::uint32_t>&dealtOrder = s.dealtOrder, &dealtCode = s.dealtCode, &order = s.order;
+  std::vector<double>&dealt = s.dealt, &sorted = s.sorted;
+  dealtOrder.resize(count);
+  dealtCode.resize(count);
+  dealt.resize(3 * count);
+  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::size_t>& cursor = next[t];
+    for (std::size_t i = begin; i < end; ++i)
+    {
+      const std::size_t to = cursor[code[i] >> subBits]++;
+      dealtOrder[to] = static_cast<std::uint32_t>(i);
+      dealtCode[to] = code[i];
+      std::copy(xyz + 3 * i, xyz + 3 * i + 3, &dealt[3 * to]);
+    }
+  });
+  order.resize(count);
+  sorted.resize(3 * count);
+  parallelRanges(regions, threads, [&](unsigned, std::size_t first, std::size_t last) {
+    std::vector<std::uint32_t> at(subs);
+    for (std::size_t r = first; r < last; ++r)
+    {
+      const std::size_t begin = regionStart[r], end = regionStart[r + 1];
+      if (end - begin < 2 || subBits == 0)
+      {
+        std::copy(dealtOrder.begin() + begin, dealtOrder.begin() + end, order.begin() + begin);
+        std::copy(dealt.begin() + 3 * begin, dealt.begin() + 3 * end, sorted.begin() + 3 * begin);
+        continue;
+      }
+      std::fill(at.begin(), at.end(), 0);
+      for (std::size_t i = begin; i < end; ++i)
+        ++at[dealtCode[i] & (subs - 1)];
+      std::uint32_t sum = 0;
+      for (std::uint32_t& a : at)
+        sum += std::exchange(a, sum);
+      for (std::size_t i = begin; i < end; ++i)
+      {
+        const std::size_t to = begin + at[dealtCode[i] & (subs - 1)]++;
+        order[to] = dealtOrder[i];
+        std::copy(&dealt[3 * i], &dealt[3 * i] + 3, &sorted[3 * to]);
+      }
+    }
+  });
 }
 
 } // namespace rqv

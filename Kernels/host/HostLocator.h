@@ -2,14 +2,17 @@
 //
 // For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
-// is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
-// Within a range each point walks across shared faces from the nearer of the previous point's cell (points
-// in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
-// point's bin. A point the walk cannot reach (no start near it, a boundary in the way on a non-convex mesh,
-// a degenerate cell, a face shared by more than two cells, too many steps) is located by the CPU
-// reference's grid instead. Either way the cell is accepted by the reference's own test in double
-// (Kernels/reference), so the answers are the reference's: exact, with parametric coordinates that need no
-// refinement. On a face shared by two cells the walk may return either.
+// is sorted along the Morton curve (two passes that carry the coordinates along) and split into one
+// contiguous range per thread. Within a range each point walks across shared faces from the nearer of the
+// previous point's cell (points in Morton order are a cell or two apart) and the cell a seed grid of two
+// bins a cell keeps for the point's bin; the seeds, and in a mesh of tets the seed's step record, are
+// prefetched a few points ahead. In a mesh of tets a step is a float barycentric test from a 64-byte
+// record, which decides alone only where a point is plainly outside. A point the walk cannot reach (no
+// start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by more
+// than two cells, too many steps) is located by the CPU reference's grid instead. Either way the cell is
+// accepted by the reference's own test in double (Kernels/reference), so the answers are the
+// reference's: exact, with parametric coordinates that need no refinement. On a face shared by two cells
+// the walk may return either.
 #pragma once
 
 #include "Kernels/Mesh.h"
@@ -49,15 +52,16 @@ public:
 
   // cells[i]: the mesh cell that holds point i (xyz[3i..3i+2]), -1 outside (NaN too); pcoords (may be
   // null): its VTK parametric coordinates, 3 per point (zeros outside). Points are visited in Morton
-  // order (sorted here, a radix sort, unless the caller says they already are: spatialOrder), so that
-  // each walk is short. One call at a time (it keeps the call's statistics).
+  // order (sorted here unless the caller says they already are: spatialOrder), so that each walk is
+  // short. One call at a time (it keeps the call's statistics and its sort's buffers).
   void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
 
   // Counters of the last locate() (for benchmarks and tests).
   const HostLocatorStatistics& lastStatistics() const { return statistics_; }
   unsigned threadCount() const { return threads_; }
-  // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours, per-cell flags, the
-  // seed grid and the fallback grid.
+  // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours (or tet step records),
+  // per-cell flags, the seed grid and the fallback grid; not the last sorted batch's buffers (64 bytes a
+  // point, kept for the next batch).
   std::size_t memoryBytes() const;
 
   // The fallback grid's density: coarser than the reference's default of 2, because walks find nearly
@@ -68,6 +72,11 @@ public:
   static constexpr int kMaxWalkSteps = 32;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
   std::int64_t neighbour(std::size_t cell, int face) const;
+  // A tet step's float barycentrics decide alone only where they are beyond this, and only in tets whose
+  // error bound for them is below it (the others are always tested exactly).
+  static constexpr float kTetStepBand = 1e-3f;
+  // Tets in the fast step's form (0 unless the mesh is all tets; for tests and benchmarks).
+  std::size_t fastTetCount() const;
 
 private:
   // Where the next walk starts: the last cell found and the point it was found for.
@@ -79,6 +88,16 @@ private:
   // Points xyz[0..count), in that sequence; results into cells and pcoords at the same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
+  // The points sorted stably by their Morton code over the mesh's box, to 21 bits at most, into
+  // scratch_ (order[k]: the input index of the k-th; sorted: their coordinates in that order).
+  void sortAlongCurve(const double* xyz, std::size_t count, unsigned threads);
+  // The sort's buffers, kept from one locate() to the next.
+  struct SortScratch
+  {
+    std::vector<std::uint32_t> code, dealtOrder, dealtCode, order;
+    std::vector<double> dealt, sorted;
+  };
+  SortScratch scratch_;
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
@@ -94,7 +113,20 @@ private:
   std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
-  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary
+  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ holds them)
+  // A mesh of tets only walks by these: each tet's step in one cache line, its barycentric map in float (from
+  // vertex 0 rounded to float; NaN where float cannot be trusted to kTetStepBand) and its neighbours in
+  // constraint order (r, s, t, 1-r-s-t). A step then reads 64 bytes and does nine multiply-adds; the exact
+  // test in double runs only where a point may be inside.
+  struct alignas(64) TetStep
+  {
+    float origin[3];
+    float inverse[9]; // rows r, s, t
+    std::uint32_t neighbour[4];
+  };
+  std::vector<TetStep> tetSteps_;
+  void buildTetSteps();
+  std::uint32_t neighbourOf(std::size_t localCell, int face) const;
   enum : std::uint8_t
   {
     kDegenerate = 1, // the reference's zero-volume rule, judged once per cell

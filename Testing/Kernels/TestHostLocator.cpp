@@ -197,6 +197,53 @@ TEST(HostLocator, AnswersInTheMeshsOwnIdsWhateverItsOrder)
   EXPECT_TRUE(s.sorted);
 }
 
+TEST(HostLocator, FloatTetStepsGiveWayWhereFloatCannotTell)
+{
+  // A tets-only mesh walks by float barycentrics, trusted only where their error bound is below
+  // kTetStepBand; elsewhere every step is the exact test. Beside a tet grid on [0,1]^3: a tet of edge 1e-4
+  // 40 units away (vertex 0 rounded to float moves it by more than the band allows) and a sliver of height
+  // 1e-4 (its map's rows are some 1e4 long), both sound cells. Neither may use the float step, and points
+  // in them, on the grid and around it are the reference's all the same.
+  Mesh mesh = tetGrid(8, 0.2);
+  const std::size_t gridCells = mesh.cellCount();
+  const double tiny[4][3] = { { 40, 40, 40 }, { 40.0001, 40, 40 }, { 40, 40.0001, 40 }, { 40, 40, 40.0001 } };
+  const double sliver[4][3] = { { 2, 0, 0 }, { 3, 0, 0 }, { 2, 1, 0 }, { 2.3, 0.3, 1e-4 } };
+  for (const auto* cell : { tiny, sliver })
+  {
+    std::int64_t ids[4];
+    for (int k = 0; k < 4; ++k)
+      ids[k] = std::int64_t(mesh.addPoint(cell[k][0], cell[k][1], cell[k][2]));
+    mesh.addCell(ids, 4);
+  }
+  {
+    const HostLocator host(mesh, 1);
+    EXPECT_EQ(host.fastTetCount(), gridCells);
+  }
+  std::vector<double> xyz = pointsInCells(mesh, 20000, 0.0, 11);
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (const auto* cell : { tiny, sliver })
+    for (int i = 0; i < 500; ++i)
+    {
+      double w[4] = { unit(random), unit(random), unit(random), unit(random) };
+      const double sum = w[0] + w[1] + w[2] + w[3];
+      for (int a = 0; a < 3; ++a)
+        xyz.push_back((w[0] * cell[0][a] + w[1] * cell[1][a] + w[2] * cell[2][a] + w[3] * cell[3][a]) / sum);
+    }
+  const std::vector<double> box = randomPointsInBox(meshBounds(tetGrid(8)), 20000, 4, 0.1);
+  xyz.insert(xyz.end(), box.begin(), box.end());
+  expectAgreesWithReference(mesh, xyz, "grid, far tiny tet and sliver");
+  expectAgreesWithReference(mesh, mortonSorted(xyz), "grid, far tiny tet and sliver, Morton order");
+
+  // Far from the origin the recentred copy keeps the float step: a grid at 1e6 trusts every tet.
+  Mesh far = tetGrid(8, 0.2);
+  for (double& x : far.points)
+    x += 1e6;
+  EXPECT_EQ(HostLocator(far, 1).fastTetCount(), far.cellCount());
+  // Other cell types never walk by it.
+  EXPECT_EQ(HostLocator(mixedMesh(4), 1).fastTetCount(), 0u);
+}
+
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
 {
   // The query points' sort (Kernels/Morton.h) splits each pass over threads; the result must be the
