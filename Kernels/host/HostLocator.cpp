@@ -9,7 +9,6 @@
 #include <cmath>
 #include <limits>
 #include <thread>
-#include <utility>
 
 namespace rqv
 {
@@ -590,29 +589,48 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
 {
   const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
-  // Points in Morton order (sortAlongCurve), gathered in that order.
-  const bool sort = !spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max();
-  if (sort)
-    sortAlongCurve(xyz, count, threads);
-  const std::vector<std::uint32_t>& order = scratch_.order;
-  const std::vector<double>& sorted = scratch_.sorted;
+  // Morton order over the grid's bounds (Kernels/Morton.h: a 30-bit code, a radix sort).
+  std::vector<std::uint32_t> order;
+  if (!spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max())
+  {
+    const Bounds& b = grid_.bounds();
+    double scale[3];
+    for (int a = 0; a < 3; ++a)
+      scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
+    std::vector<std::uint32_t> codes(count), codeScratch, orderScratch;
+    order.resize(count);
+    parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i)
+      {
+        double t[3];
+        for (int a = 0; a < 3; ++a)
+          t[a] = (xyz[3 * i + a] - origin_[a] - b.lo[a]) * scale[a];
+        codes[i] = mortonCode30(t[0], t[1], t[2]);
+        order[i] = static_cast<std::uint32_t>(i);
+      }
+    });
+    radixSortByCode30(codes, order, codeScratch, orderScratch, threads);
+  }
   std::vector<HostLocatorStatistics> perThread(threads);
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
     WalkStart start;
-    if (!sort)
+    if (order.empty())
     {
       locateSequence(xyz + 3 * begin, end - begin, cells + begin, pcoords ? pcoords + 3 * begin : nullptr, perThread[t], start);
       return;
     }
-    // Answers in blocks small enough for L2, scattered after each: the random writes stay out of the walk.
+    // In sorted order through blocks small enough for L2: gathering the points first and scattering the
+    // answers after keeps those random accesses out of the walk, where each would stall it.
     constexpr std::size_t kBlock = 2048;
-    std::vector<double> blockPcoords(pcoords ? 3 * kBlock : 0);
+    std::vector<double> blockPoints(3 * kBlock), blockPcoords(pcoords ? 3 * kBlock : 0);
     std::vector<std::int64_t> blockCells(kBlock);
     for (std::size_t first = begin; first < end; first += kBlock)
     {
       const std::size_t n = std::min(kBlock, end - first);
       const std::uint32_t* ids = order.data() + first;
-      locateSequence(sorted.data() + 3 * first, n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
+      for (std::size_t k = 0; k < n; ++k)
+        std::copy(xyz + 3 * std::size_t(ids[k]), xyz + 3 * std::size_t(ids[k]) + 3, &blockPoints[3 * k]);
+      locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
       for (std::size_t k = 0; k < n; ++k)
         cells[ids[k]] = blockCells[k];
       if (pcoords)
@@ -621,7 +639,7 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     }
   });
   statistics_ = HostLocatorStatistics{};
-  statistics_.sorted = sort;
+  statistics_.sorted = !order.empty();
   for (const HostLocatorStatistics& s : perThread)
   {
     statistics_.points += s.points;
@@ -629,93 +647,6 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     statistics_.walkSteps += s.walkSteps;
     statistics_.gridLookups += s.gridLookups;
   }
-}
-
-void HostLocator::sortAlongCurve(const double* xyz, std::size_t count, unsigned threads)
-{
-  // Most significant digit first, two passes, each moving the coordinates with the ids: the points are
-  // dealt into 8^k regions of the mesh's box (at most 4,096, few enough for one scatter pass to keep a
-  // line open for each; sequential reads, where a sort of ids and a gather after it read at random),
-  // then each region, small enough for L1, is dealt by the next 9 bits of the code. 21 bits or fewer in
-  // all: finer than a cell for up to some 2 M points, as fine as a walk from the last point needs.
-  const int totalBits = std::clamp(3 * static_cast<int>(std::ceil(std::log2(double(count)) / 3.0)), 6, 21);
-  const int regionBits = std::clamp(3 * static_cast<int>(std::log2(double(count) / 128.0) / 3.0), 3, 12);
-  const int subBits = std::max(0, totalBits - regionBits);
-  const std::size_t regions = std::size_t(1) << regionBits, subs = std::size_t(1) << subBits;
-  const Bounds& b = grid_.bounds();
-  double scale[3];
-  for (int a = 0; a < 3; ++a)
-    scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
-  // Into the kept buffers: resizing them to the same size again touches no page (fresh pages cost more
-  // here than the passes themselves).
-  SortScratch& s = scratch_;
-  std::vector<std::uint32_t>& code = s.code; // the top totalBits of the 30-bit Morton code
-  code.resize(count);
-  std::vector<std::vector<std::size_t>> next(threads, std::vector<std::size_t>(regions, 0));
-  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
-    std::vector<std::size_t>& tally = next[t];
-    for (std::size_t i = begin; i < end; ++i)
-    {
-      code[i] = mortonCode30((xyz[3 * i] - origin_[0] - b.lo[0]) * scale[0], (xyz[3 * i + 1] - origin_[1] - b.lo[1]) * scale[1],
-                  (xyz[3 * i + 2] - origin_[2] - b.lo[2]) * scale[2]) >> (30 - totalBits);
-      ++tally[code[i] >> subBits];
-    }
-  });
-  std::vector<std::size_t> regionStart(regions + 1);
-  std::size_t running = 0; // region-major, slice-minor: the sort stays stable
-  for (std::size_t r = 0; r < regions; ++r)
-  {
-    regionStart[r] = running;
-    for (unsigned t = 0; t < threads; ++t)
-    {
-      const std::size_t c = next[t][r];
-      next[t][r] = running;
-      running += c;
-    }
-  }
-  regionStart[regions] = running;
-  std::vector<std::uint32_t>&dealtOrder = s.dealtOrder, &dealtCode = s.dealtCode, &order = s.order;
-  std::vector<double>&dealt = s.dealt, &sorted = s.sorted;
-  dealtOrder.resize(count);
-  dealtCode.resize(count);
-  dealt.resize(3 * count);
-  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
-    std::vector<std::size_t>& cursor = next[t];
-    for (std::size_t i = begin; i < end; ++i)
-    {
-      const std::size_t to = cursor[code[i] >> subBits]++;
-      dealtOrder[to] = static_cast<std::uint32_t>(i);
-      dealtCode[to] = code[i];
-      std::copy(xyz + 3 * i, xyz + 3 * i + 3, &dealt[3 * to]);
-    }
-  });
-  order.resize(count);
-  sorted.resize(3 * count);
-  parallelRanges(regions, threads, [&](unsigned, std::size_t first, std::size_t last) {
-    std::vector<std::uint32_t> at(subs);
-    for (std::size_t r = first; r < last; ++r)
-    {
-      const std::size_t begin = regionStart[r], end = regionStart[r + 1];
-      if (end - begin < 2 || subBits == 0)
-      {
-        std::copy(dealtOrder.begin() + begin, dealtOrder.begin() + end, order.begin() + begin);
-        std::copy(dealt.begin() + 3 * begin, dealt.begin() + 3 * end, sorted.begin() + 3 * begin);
-        continue;
-      }
-      std::fill(at.begin(), at.end(), 0);
-      for (std::size_t i = begin; i < end; ++i)
-        ++at[dealtCode[i] & (subs - 1)];
-      std::uint32_t sum = 0;
-      for (std::uint32_t& a : at)
-        sum += std::exchange(a, sum);
-      for (std::size_t i = begin; i < end; ++i)
-      {
-        const std::size_t to = begin + at[dealtCode[i] & (subs - 1)]++;
-        order[to] = dealtOrder[i];
-        std::copy(&dealt[3 * i], &dealt[3 * i] + 3, &sorted[3 * to]);
-      }
-    }
-  });
 }
 
 } // namespace rqv

@@ -2,17 +2,16 @@
 //
 // For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
-// is sorted along the Morton curve (two passes that carry the coordinates along) and split into one
-// contiguous range per thread. Within a range each point walks across shared faces from the nearer of the
-// previous point's cell (points in Morton order are a cell or two apart) and the cell a seed grid of two
-// bins a cell keeps for the point's bin; the seeds, and in a mesh of tets the seed's step record, are
-// prefetched a few points ahead. In a mesh of tets a step is a float barycentric test from a 64-byte
-// record, which decides alone only where a point is plainly outside. A point the walk cannot reach (no
-// start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by more
-// than two cells, too many steps) is located by the CPU reference's grid instead. Either way the cell is
-// accepted by the reference's own test in double (Kernels/reference), so the answers are the
-// reference's: exact, with parametric coordinates that need no refinement. On a face shared by two cells
-// the walk may return either.
+// is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
+// Within a range each point walks across shared faces from the nearer of the previous point's cell (points
+// in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
+// point's bin; the seeds, and in a mesh of tets the seed's step record, are prefetched a few points ahead.
+// In a mesh of tets a step is a float barycentric test from a 64-byte record, which decides alone only
+// where a point is plainly outside. A point the walk cannot reach (no start near it, a boundary in the way
+// on a non-convex mesh, a degenerate cell, a face shared by more than two cells, too many steps) is
+// located by the CPU reference's grid instead. Either way the cell is accepted by the reference's own test
+// in double (Kernels/reference), so the answers are the reference's: exact, with parametric coordinates
+// that need no refinement. On a face shared by two cells the walk may return either.
 #pragma once
 
 #include "Kernels/Mesh.h"
@@ -53,15 +52,14 @@ public:
   // cells[i]: the mesh cell that holds point i (xyz[3i..3i+2]), -1 outside (NaN too); pcoords (may be
   // null): its VTK parametric coordinates, 3 per point (zeros outside). Points are visited in Morton
   // order (sorted here unless the caller says they already are: spatialOrder), so that each walk is
-  // short. One call at a time (it keeps the call's statistics and its sort's buffers).
+  // short. One call at a time (it keeps the call's statistics).
   void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
 
   // Counters of the last locate() (for benchmarks and tests).
   const HostLocatorStatistics& lastStatistics() const { return statistics_; }
   unsigned threadCount() const { return threads_; }
   // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours (or tet step records),
-  // per-cell flags, the seed grid and the fallback grid; not the last sorted batch's buffers (64 bytes a
-  // point, kept for the next batch).
+  // per-cell flags, the seed grid and the fallback grid.
   std::size_t memoryBytes() const;
 
   // The fallback grid's density: coarser than the reference's default of 2, because walks find nearly
@@ -88,16 +86,6 @@ private:
   // Points xyz[0..count), in that sequence; results into cells and pcoords at the same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
-  // The points sorted stably by their Morton code over the mesh's box, to 21 bits at most, into
-  // scratch_ (order[k]: the input index of the k-th; sorted: their coordinates in that order).
-  void sortAlongCurve(const double* xyz, std::size_t count, unsigned threads);
-  // The sort's buffers, kept from one locate() to the next.
-  struct SortScratch
-  {
-    std::vector<std::uint32_t> code, dealtOrder, dealtCode, order;
-    std::vector<double> dealt, sorted;
-  };
-  SortScratch scratch_;
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
