@@ -1079,6 +1079,11 @@ Score score(const StiffCase& c, const std::vector<std::int64_t>& cells, const st
     if (!values || !match)
       continue;
     const double v = (*values)[q], expected = match->value;
+    // Band: -1 or a right cell, for values as for cells. The value kernel decides the point apart from the
+    // cell kernel, and at a few ulps from a face the two may round either way (NVIDIA's compiled kernels
+    // did, where lavapipe's agreed); -inf is then that kernel's -1.
+    if (e.kind == Kind::Band && v == -kInf)
+      continue;
     double error = 0;
     bool ok = true;
     // Non-finite data: where a NaN or inf point has a clearly positive weight the value is NaN or that inf;

@@ -26,14 +26,16 @@ bool approximateNearNonPlanar(Method m)
   return m == Method::RepFaces || m == Method::SharedFaces;
 }
 
-// Where a method cannot be exact (STABILITY.md says why): its misclassified fraction stays below `bound`,
-// and auto must not pick it for that scene on any device. Everything else must be exact.
+// Where a method cannot be exact (STABILITY.md says why): its misclassified fraction stays below `bound`
+// (`gpuBound` on a GPU's traversal, where given: it breaks ties on edges its own way), and auto must not
+// pick it for that scene on any device. Everything else must be exact.
 struct Limit
 {
   const char* caseName;
   Method method;
   double bound;
   const char* why;
+  double gpuBound = 0;
 };
 const std::vector<Limit>& limits()
 {
@@ -41,10 +43,11 @@ const std::vector<Limit>& limits()
     // A ray exactly along a mesh edge meets every face around that edge edge-on; the face it reports may
     // belong to a cell beyond the edge. Fixed directions are a measuring option; the default (random
     // directions) is exact on the same lattices (checked below).
-    { "grazing_mixed_z", Method::SharedFaces, 0.05, "rays along mesh edges" },
-    { "grazing_mixed_z", Method::SharedBilinearFaces, 0.05, "rays along mesh edges" },
-    { "grazing_tets_diagonal", Method::SharedFaces, 0.05, "rays along mesh edges" },
-    { "grazing_tets_diagonal", Method::SharedBilinearFaces, 0.05, "rays along mesh edges" },
+    // lavapipe misclassifies 0.7 % of grazing_mixed_z this way, an H100's RT cores 5.3 %.
+    { "grazing_mixed_z", Method::SharedFaces, 0.05, "rays along mesh edges", 0.1 },
+    { "grazing_mixed_z", Method::SharedBilinearFaces, 0.05, "rays along mesh edges", 0.1 },
+    { "grazing_tets_diagonal", Method::SharedFaces, 0.05, "rays along mesh edges", 0.1 },
+    { "grazing_tets_diagonal", Method::SharedBilinearFaces, 0.05, "rays along mesh edges", 0.1 },
     // Cells thinner than float resolves along a ray: two faces 1e-9 apart are one hit for the traversal.
     { "sliver_1e-9", Method::RepFaces, 0.05, "cell thinner than float along a ray" },
     { "sliver_1e-9", Method::SharedFaces, 0.1, "cell thinner than float along a ray" },
@@ -182,7 +185,9 @@ TEST_P(Stability, EveryMethod)
                                            << o.judged.firstFailure;
     if (const Limit* limit = limitFor(c.name, m))
     {
-      EXPECT_LE(o.judged.misclassified(), limit->bound) << methodName(m) << " (" << limit->why << ")";
+      const bool gpu = !scene->device().info().isCpu;
+      const double bound = gpu && limit->gpuBound > 0 ? limit->gpuBound : limit->bound;
+      EXPECT_LE(o.judged.misclassified(), bound) << methodName(m) << " (" << limit->why << ")";
       // Auto avoids it on this scene, whatever the device. (Fixed ray directions are a measuring option.)
       if (c.rays == Rays::Default)
         for (bool cpu : { true, false })
