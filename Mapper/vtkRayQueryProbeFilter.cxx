@@ -208,6 +208,32 @@ struct CellAccess
     }
   }
 
+  // Hints that a cell will be read soon, in two stages (its offset, then what the offset points to): in
+  // Morton order of the queries the source's cells are near, not next to, each other in memory.
+  void PrefetchOffset(vtkIdType cell) const
+  {
+#if defined(__GNUC__) || defined(__clang__)
+    if (this->Offsets64)
+      __builtin_prefetch(this->Offsets64 + cell);
+    else
+      __builtin_prefetch(this->Offsets32 + cell);
+    __builtin_prefetch(this->Types + cell);
+#else
+    (void)cell;
+#endif
+  }
+  void PrefetchCorners(vtkIdType cell) const
+  {
+#if defined(__GNUC__) || defined(__clang__)
+    if (this->Offsets64)
+      __builtin_prefetch(this->Connectivity64 + this->Offsets64[cell]);
+    else
+      __builtin_prefetch(this->Connectivity32 + this->Offsets32[cell]);
+#else
+    (void)cell;
+#endif
+  }
+
   bool Blanked(vtkIdType cell) const
   {
     return this->Ghosts &&
@@ -508,6 +534,7 @@ struct vtkRayQueryProbeFilter::Internals
     std::vector<vtkIdType> Cells, Order, OrderScratch;
     std::vector<double> Pcoords, SortedXyz;
     std::vector<std::uint32_t> Codes, CodesScratch;
+    std::vector<std::int64_t> Found; // the host's answers where vtkIdType is not 64-bit
   } Scratch;
   // A composite source merged into one grid, kept until the source changes.
   vtkSmartPointer<vtkUnstructuredGrid> Merged;
@@ -808,7 +835,16 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       parallelScope([&]() {
         vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
           for (vtkIdType i = b; i < e; ++i)
-            std::copy_n(xyz + 3 * order[std::size_t(i)], 3, sortedXyz.data() + 3 * i);
+          {
+            // A read at random: fetched 16 points ahead so that several are in flight.
+#if defined(__GNUC__) || defined(__clang__)
+            if (i + 16 < e)
+              __builtin_prefetch(xyz + 3 * order[std::size_t(i + 16)]);
+#endif
+            const double* from = xyz + 3 * order[std::size_t(i)];
+            double* to = sortedXyz.data() + 3 * i;
+            to[0] = from[0], to[1] = from[1], to[2] = from[2];
+          }
         });
       });
       queries = sortedXyz.data();
@@ -823,13 +859,26 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       if (impl.LocatorMethod == "host")
       {
         // The host locator without the locator's copy of the points, and no second sort where they are sorted.
+        // Its answers go straight into `cells` (vtkIdType is 64-bit here; else through scratch), then become
+        // VTK ids in place, in parallel.
         auto& internals = locator->GetInternals();
-        std::vector<std::int64_t> found(static_cast<std::size_t>(count));
-        internals.HostQuery(queries + 3 * first, std::size_t(count), found.data(), pcoords.data() + 3 * first,
-          nullptr, !sortedXyz.empty());
+        std::int64_t* found = nullptr;
+        if constexpr (sizeof(vtkIdType) == sizeof(std::int64_t))
+          found = reinterpret_cast<std::int64_t*>(cells.data() + first);
+        else
+        {
+          impl.Scratch.Found.resize(static_cast<std::size_t>(count));
+          found = impl.Scratch.Found.data();
+        }
+        internals.HostQuery(queries + 3 * first, std::size_t(count), found, pcoords.data() + 3 * first, nullptr,
+          !sortedXyz.empty());
         impl.KernelSeconds += internals.HostSeconds;
-        for (vtkIdType i = 0; i < count; ++i)
-          cells[std::size_t(first + i)] = internals.VTKCell(found[std::size_t(i)]);
+        parallelScope([&]() {
+          vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
+            for (vtkIdType i = b; i < e; ++i)
+              cells[std::size_t(first + i)] = internals.VTKCell(found[std::size_t(i)]);
+          });
+        });
         continue;
       }
       vtkNew<vtkDoubleArray> slice;
@@ -847,10 +896,6 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       std::copy_n(batchPcoords->GetPointer(0), 3 * count, pcoords.data() + 3 * first);
     }
     impl.LocateSeconds = secondsSince(locateStart);
-    // The sort's own scratch is only needed while sorting.
-    impl.Scratch.OrderScratch = {};
-    impl.Scratch.Codes = {};
-    impl.Scratch.CodesScratch = {};
   }
   this->UpdateProgress(0.9);
 
@@ -915,6 +960,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         for (vtkIdType i = 0; i < b.Count; ++i)
         {
           const vtkIdType k = first + i;
+          if (k + 16 < end && cells[std::size_t(k + 16)] >= 0 && cells[std::size_t(k + 16)] < nCells)
+            access.PrefetchOffset(cells[std::size_t(k + 16)]);
+          if (k + 8 < end && cells[std::size_t(k + 8)] >= 0 && cells[std::size_t(k + 8)] < nCells)
+            access.PrefetchCorners(cells[std::size_t(k + 8)]);
           const vtkIdType p = order.empty() ? k : order[std::size_t(k)];
           vtkIdType cell = cells[std::size_t(k)];
           int corners = 0;
