@@ -3,42 +3,53 @@
 namespace rqv
 {
 
-bool faceMethodsAreExact(const SceneStatistics& s)
-{
-  return s.unresolvedInterfaceFaces == 0 && s.thinnestCell >= kFaceMethodsThinnestCell;
-}
-
 // The rule (README, "The five methods"):
 // - no acceleration structures on the device: bvh, the only method that runs there;
 // - a CPU device (lavapipe): rt-bvh, the fastest exact method measured there (BENCHMARKS.md: its
 //   random queries beat the software BVH and the face methods, whose ray queries cost most on a CPU);
-// - a GPU: shared-bilinear-faces, the paper's fastest method made exact for non-planar quads (on planar
-//   meshes it carries no patch test and is shared-faces), unless the scene is one where the face methods
-//   cannot be exact (STABILITY.md): a face bounding more than two cells, a non-conforming interface whose
-//   faces do not tile each other, or cells thinner than float resolves along a ray. rt-bvh then.
-// rep-faces and shared-faces are never chosen: both err near non-planar quads.
-Method chooseMethod(Scene& scene, bool rayTracing, bool cpu)
+// - a GPU: rt-bvh for queries, bvh for frames, the fastest measured on an H100 (BENCHMARKS.md, "GPU":
+//   rt-bvh had the fastest random queries on all five meshes measured, 1.2 to 3.9x the face methods;
+//   bvh rendered the 12 M tets at 2.2x shared-bilinear-faces and 5.5x rt-bvh, the 10 M twisted hexes at
+//   1.1x rt-bvh). Both are exact on every mesh, and need no face sharing.
+// The face methods, the paper's subject, are never chosen: on this implementation they were slower, and
+// on some scenes they cannot be exact (whyInexact).
+Method chooseMethod(bool rayTracing, bool cpu, MethodUse use)
 {
   if (!rayTracing)
     return Method::Bvh;
   if (cpu)
     return Method::RtBvh;
-  try
-  {
-    if (!faceMethodsAreExact(scene.faceStatistics()))
-      return Method::RtBvh;
-  }
-  catch (const InvalidMesh&)
-  {
-    return Method::RtBvh; // a face shared by more than two cells: the face methods refuse the mesh
-  }
-  return Method::SharedBilinearFaces;
+  return use == MethodUse::Frames ? Method::Bvh : Method::RtBvh;
 }
 
-Method chooseMethod(Scene& scene)
+Method chooseMethod(Scene& scene, MethodUse use)
 {
   const Device& device = scene.device();
-  return chooseMethod(scene, device.rayPath() != RayPath::None, device.info().isCpu);
+  return chooseMethod(device.rayPath() != RayPath::None, device.info().isCpu, use);
+}
+
+std::string whyInexact(Scene& scene, Method method)
+{
+  const bool faces = method == Method::RepFaces || method == Method::SharedFaces || method == Method::SharedBilinearFaces;
+  if (!faces)
+    return "";
+  try
+  {
+    const SceneStatistics& s = scene.faceStatistics();
+    if (s.unresolvedInterfaceFaces > 0)
+      return std::to_string(s.unresolvedInterfaceFaces) + " faces of a non-conforming interface do not tile each other";
+    if (s.thinnestCell < kFaceMethodsThinnestCell)
+      return "a cell is thinner than float resolves along a ray (|volume| / longest edge^3 = " +
+        std::to_string(s.thinnestCell) + ")";
+    if (s.nonPlanarQuads > 0 && method != Method::SharedBilinearFaces)
+      return std::to_string(s.nonPlanarQuads) + " non-planar quads are two triangles to this method (the paper's "
+        "approximation; shared-bilinear-faces is exact there)";
+  }
+  catch (const InvalidMesh& e)
+  {
+    return e.what(); // a face shared by more than two cells: the shared-face methods refuse the mesh
+  }
+  return "";
 }
 
 } // namespace rqv

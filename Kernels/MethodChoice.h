@@ -3,6 +3,8 @@
 
 #include "Kernels/Scene.h"
 
+#include <string>
+
 namespace rqv
 {
 
@@ -10,16 +12,24 @@ namespace rqv
 // cannot tell its faces apart (STABILITY.md: slivers of 1e-9, pyramids 1e-7 high).
 constexpr double kFaceMethodsThinnestCell = 1e-7;
 
-// Whether the face methods answer exactly on a scene whose faces have been shared (STABILITY.md): no
-// non-conforming interface left unshared and no cell too thin for float along a ray. (Faces shared by
-// more than two cells make the sharing itself fail.)
-bool faceMethodsAreExact(const SceneStatistics& statistics);
+// What "auto" chooses for: point queries (the locator, the probe filter) or frames (the volume mapper).
+enum class MethodUse
+{
+  Queries,
+  Frames
+};
 
-// Picks a method from what the scene holds and what the device offers; documented in README.md.
-Method chooseMethod(Scene& scene);
+// Picks a method from what the device offers and what it is for; documented in README.md.
+Method chooseMethod(Scene& scene, MethodUse use = MethodUse::Queries);
 
 // The same rule for a device described by these flags (what chooseMethod reads from the scene's device),
 // so that the GPU branch can be tested on any machine.
-Method chooseMethod(Scene& scene, bool rayTracing, bool cpu);
+Method chooseMethod(bool rayTracing, bool cpu, MethodUse use = MethodUse::Queries);
+
+// Why `method` cannot be exact on this scene (STABILITY.md), or "" where it can: the face methods on a face
+// of more than two cells, an unresolved non-conforming interface or a cell thinner than float resolves
+// along a ray; rep-faces and shared-faces also near non-planar quads. Shares the scene's faces if that was
+// not done yet.
+std::string whyInexact(Scene& scene, Method method);
 
 } // namespace rqv

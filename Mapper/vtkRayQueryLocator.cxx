@@ -168,8 +168,19 @@ int vtkRayQueryLocator::BuildLocator()
       if (!impl.Reference && !impl.Host)
         impl.Mesh = rqv::Mesh(); // the scene holds its own copy
     }
-    impl.ResolvedMethod = name == "auto" ? rqv::chooseMethod(*impl.Scene) : rqv::parseMethod(name);
+    impl.ResolvedMethod = name == "auto"
+      ? rqv::chooseMethod(*impl.Scene, impl.Rendering ? rqv::MethodUse::Frames : rqv::MethodUse::Queries)
+      : rqv::parseMethod(name);
     impl.ResolvedName = rqv::methodName(impl.ResolvedMethod);
+    // A shared-face method asked for by name on a scene where it cannot be exact: say so once (those two
+    // share the faces anyway; rep-faces would have to share them only to find out).
+    std::string inexact;
+    if (impl.ResolvedMethod == rqv::Method::SharedFaces || impl.ResolvedMethod == rqv::Method::SharedBilinearFaces)
+      inexact = rqv::whyInexact(*impl.Scene, impl.ResolvedMethod);
+    inexact = inexact.empty() ? "" : impl.ResolvedName + " is not exact on this mesh: " + inexact;
+    if (inexact != impl.MethodWarning && !inexact.empty())
+      vtkWarningMacro(<< inexact);
+    impl.MethodWarning = inexact;
     impl.HasResolvedMethod = true;
     return 1;
   }
@@ -332,7 +343,9 @@ const char* vtkRayQueryLocator::GetLastError()
 
 const char* vtkRayQueryLocator::GetWarnings()
 {
-  return this->Impl->Warnings.c_str();
+  Internals& impl = *this->Impl;
+  impl.AllWarnings = impl.Warnings + (impl.MethodWarning.empty() ? "" : impl.MethodWarning + "\n");
+  return impl.AllWarnings.c_str();
 }
 
 const char* vtkRayQueryLocator::GetMemoryReport()

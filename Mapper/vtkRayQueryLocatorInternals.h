@@ -56,6 +56,7 @@ struct vtkRayQueryLocator::Internals
   rqv::Method ResolvedMethod = rqv::Method::Bvh;
   bool HasResolvedMethod = false;
   std::string LastError, Warnings, MemoryText, SpecialisationText, DeviceText, ResolvedName;
+  std::string MethodWarning, AllWarnings; // the method's own warning (whyInexact); Warnings and it together
   rqv::MemoryReport Memory;
 
   // The VTK cell of a mesh cell (-1 stays -1).

@@ -191,7 +191,8 @@ TEST_P(Stability, EveryMethod)
       // Auto avoids it on this scene, whatever the device. (Fixed ray directions are a measuring option.)
       if (c.rays == Rays::Default)
         for (bool cpu : { true, false })
-          EXPECT_NE(chooseMethod(*scene, true, cpu), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
+          for (MethodUse use : { MethodUse::Queries, MethodUse::Frames })
+            EXPECT_NE(chooseMethod(true, cpu, use), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
       continue;
     }
     EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
@@ -278,26 +279,36 @@ TEST(StabilityCost, EdgeRatioRayLength)
   }
 }
 
-// Auto on a GPU: shared-bilinear-faces where the face methods are exact (stitched hanging nodes included),
-// rt-bvh where a face bounds three cells, where an interface overlaps without tiling, and where a cell is
-// thinner than float resolves along a ray. (On a CPU it is rt-bvh, without rays bvh, whatever the scene.)
-TEST(StabilityAuto, FaceMethodsOnlyWhereExact)
+// Auto: bvh without acceleration structures; rt-bvh on a CPU; on a GPU rt-bvh for queries and bvh for
+// frames (the fastest measured there), whatever the scene. whyInexact names what keeps the face methods from
+// being exact, and nothing where they are: exact on stitched hanging nodes, a crack, a pinch-out and slivers
+// of 1e-6; not where a face bounds three cells, where an interface overlaps without tiling, where a cell
+// is thinner than float resolves along a ray, nor (shared-faces only) at non-planar quads.
+TEST(StabilityAuto, MeasuredRuleAndWhyFaceMethodsAreInexact)
 {
-  auto gpuChoice = [](const Mesh& mesh) {
+  EXPECT_EQ(chooseMethod(false, false), Method::Bvh);
+  EXPECT_EQ(chooseMethod(false, true, MethodUse::Frames), Method::Bvh);
+  EXPECT_EQ(chooseMethod(true, true), Method::RtBvh);
+  EXPECT_EQ(chooseMethod(true, true, MethodUse::Frames), Method::RtBvh);
+  EXPECT_EQ(chooseMethod(true, false), Method::RtBvh);
+  EXPECT_EQ(chooseMethod(true, false, MethodUse::Frames), Method::Bvh);
+  auto why = [](const Mesh& mesh, Method m) {
     Scene scene(rayTracingDevice(), mesh);
-    EXPECT_EQ(chooseMethod(scene, true, true), Method::RtBvh);
-    EXPECT_EQ(chooseMethod(scene, false, false), Method::Bvh);
-    return chooseMethod(scene, true, false);
+    return whyInexact(scene, m);
   };
   for (const char* exact : { "mixed_features", "hanging_nodes", "cracked_1e-7", "pinched_hexes", "sliver_1e-6" })
-    EXPECT_EQ(gpuChoice(makeStiffCase(exact).mesh), Method::SharedBilinearFaces) << exact;
-  for (const char* inexact : { "over_shared_face", "sliver_1e-9", "flat_pyramids_1e-7" })
-    EXPECT_EQ(gpuChoice(makeStiffCase(inexact).mesh), Method::RtBvh) << inexact;
-  // The fine faces cover half of the coarse face and stick out of it: the interface cannot be shared.
-  const Mesh overlap = makeStiffCase("partial_interface").mesh;
-  Scene scene(rayTracingDevice(), overlap);
-  EXPECT_GT(scene.faceStatistics().unresolvedInterfaceFaces, 0u);
-  EXPECT_EQ(chooseMethod(scene, true, false), Method::RtBvh);
+  {
+    EXPECT_EQ(why(makeStiffCase(exact).mesh, Method::SharedBilinearFaces), "") << exact;
+    EXPECT_EQ(why(makeStiffCase(exact).mesh, Method::RtBvh), "") << exact;
+  }
+  EXPECT_NE(why(makeStiffCase("over_shared_face").mesh, Method::SharedFaces).find("at most two cells"), std::string::npos);
+  EXPECT_NE(why(makeStiffCase("sliver_1e-9").mesh, Method::SharedBilinearFaces).find("thinner"), std::string::npos);
+  EXPECT_NE(why(makeStiffCase("flat_pyramids_1e-7").mesh, Method::SharedFaces).find("thinner"), std::string::npos);
+  EXPECT_NE(why(makeStiffCase("partial_interface").mesh, Method::SharedBilinearFaces).find("interface"), std::string::npos);
+  const Mesh twisted = procedural::hexGrid(3, 3, 3, 0.9, 0.1);
+  EXPECT_NE(why(twisted, Method::SharedFaces).find("non-planar"), std::string::npos);
+  EXPECT_EQ(why(twisted, Method::SharedBilinearFaces), "");
+  EXPECT_EQ(why(twisted, Method::Bvh), "");
 }
 
 // The judge itself: the reference agrees with how the points were made, and the tolerances bite.

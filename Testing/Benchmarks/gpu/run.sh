@@ -3,13 +3,25 @@
 # benchmarks of BENCHMARKS.md ("GPU") with RQV_DEVICE=gpu. Logs and JSON lines go to a scratch folder and
 # are packed into $OUT/results.tgz after every stage (the device tool returns at most 8 files, and a run
 # cut off by its time limit still returns what the stages before it wrote). `run.sh tests`: the tests only
-# (for a nearly spent device budget).
+# (for a nearly spent device budget). `run.sh types`: no tests; the frames of the two methods the main run
+# leaves out, then the other cell types at about 10 M cells (twisted hexes, the mixed mesh, wedge layers).
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
 mkdir -p "$R"
 pack() { tar czf "$OUT/results.tgz" -C "$R" .; }
 nvidia-smi -L | tee "$R/gpu.txt"
+if [ "$1" = types ]; then
+  timeout 100 $B/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods rep-faces,shared-faces > "$R/render_tets12M_faces.jsonl" 2>&1; echo "render faces rc=$?"; pack
+  for m in "twisted 216" "mixed 116" "wedges 215"; do
+    set -- $m
+    timeout 130 $B/rqv-bench-kernels --mesh $1 --size $2 --repeat 3 --methods bvh,rt-bvh,shared-bilinear-faces > "$R/kernels_$1_$2.jsonl" 2>&1; echo "kernels $1 rc=$?"; pack
+  done
+  timeout 90 $B/rqv-bench-render --mesh twisted --size 216 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_twisted216.jsonl" 2>&1; echo "render twisted rc=$?"; pack
+  cut -c1-300 "$R"/*.jsonl
+  date -u
+  exit 0
+fi
 for t in TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator; do
   timeout 60 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
