@@ -28,6 +28,30 @@ inline void prefetchLine(const void* p)
 #endif
 }
 
+// How far beyond a face's plane (in units of the face's size) a point is plainly outside the cell: quads
+// may be warped, so nearer than this only the exact test can tell.
+constexpr double kClearExit = 0.05;
+
+// A face's plane: a quad's through its vertex mean, normal to its diagonals; a triangle's through its
+// centroid. |n| is twice the face's area either way.
+void facePlane(const FaceTable& table, int f, const double pts[8][3], double n[3], double centre[3])
+{
+  const double* v[4];
+  const int size = table.faceSize[f];
+  for (int i = 0; i < size; ++i)
+    v[i] = pts[table.vertex[f][i]];
+  double a[3], b[3];
+  for (int k = 0; k < 3; ++k)
+  {
+    a[k] = size == 4 ? v[2][k] - v[0][k] : v[1][k] - v[0][k];
+    b[k] = size == 4 ? v[3][k] - v[1][k] : v[2][k] - v[0][k];
+    centre[k] = size == 4 ? 0.25 * (v[0][k] + v[1][k] + v[2][k] + v[3][k]) : (v[0][k] + v[1][k] + v[2][k]) / 3.0;
+  }
+  n[0] = a[1] * b[2] - a[2] * b[1];
+  n[1] = a[2] * b[0] - a[0] * b[2];
+  n[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 // Below this many points a batch is not worth a thread.
 constexpr std::size_t kPointsPerThread = 4096;
 
@@ -258,6 +282,7 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     }
   });
   buildTetSteps();
+  buildFacePlanes();
   buildSeeds();
 }
 
@@ -314,6 +339,53 @@ void HostLocator::buildTetSteps()
     }
   });
   neighbours_ = {};
+}
+
+void HostLocator::buildFacePlanes()
+{
+  // Worth 96 bytes a cell where most cells need Newton (hexes 1.45x, wedges 1.3x faster random queries;
+  // a mostly-tet mixed mesh gained nothing), not on tets-only meshes (their steps are tetSteps_).
+  const std::size_t cellCount = mesh_.cellCount();
+  std::size_t others = 0;
+  for (std::size_t c = 0; c < cellCount; ++c)
+    others += mesh_.cellType(c) != CellType::Tetra ? 1 : 0;
+  if (!tetSteps_.empty() || 2 * others < cellCount)
+    return;
+  facePlanes_.resize(cellCount);
+  parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c)
+    {
+      FacePlanes& planes = facePlanes_[c];
+      for (int f = 0; f < 6; ++f)
+      {
+        planes.normal[f][0] = planes.normal[f][1] = planes.normal[f][2] = 0.0f;
+        planes.offset[f] = std::numeric_limits<float>::infinity();
+      }
+      if (flags_[c] & kDegenerate)
+        continue;
+      const CellType type = mesh_.cellType(c);
+      double pts[8][3];
+      reference::gatherPoints(mesh_, c, pts);
+      const FaceTable& table = faceTable(type);
+      const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
+      for (int f = 0; f < table.faceCount; ++f)
+      {
+        double n[3], centre[3];
+        facePlane(table, f, pts, n, centre);
+        const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(length > 0))
+          continue;
+        const double scale = orientation / (length * std::sqrt(length));
+        double offset = 0;
+        for (int a = 0; a < 3; ++a)
+        {
+          planes.normal[f][a] = static_cast<float>(n[a] * scale);
+          offset += double(planes.normal[f][a]) * centre[a];
+        }
+        planes.offset[f] = static_cast<float>(offset);
+      }
+    }
+  });
 }
 
 std::size_t HostLocator::fastTetCount() const
@@ -385,10 +457,11 @@ std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(TetStep) + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(TetStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
 }
 
-bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
+bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace,
+  bool planesChecked) const
 {
   exitFace = -1;
   if (flags_[cell] & kDegenerate)
@@ -406,7 +479,7 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   {
     double pts[8][3]; // gathered once for the face planes, the affine start and Newton
     reference::gatherPoints(mesh_, cell, pts);
-    if (int face = clearExit(cell, type, pts, p); face >= 0)
+    if (int face = planesChecked ? -1 : clearExit(cell, type, pts, p); face >= 0)
     {
       exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
       return false;
@@ -461,28 +534,17 @@ bool HostLocator::affineGuess(CellType type, const double pts[8][3], const doubl
 
 int HostLocator::clearExit(std::size_t cell, CellType type, const double pts[8][3], const double p[3]) const
 {
-  // Each face's plane (a quad's through its vertex mean, normal to its diagonals): the face p is farthest
-  // beyond, if that is beyond doubt. Quads may be warped, so "beyond" is more than kClearExit of the face's
-  // size; nearer than that the walk asks the exact test.
-  constexpr double kClearExit = 0.05;
+  // Each face's plane (facePlane): the face p is farthest beyond, if that is beyond doubt. Quads may be
+  // warped, so "beyond" is more than kClearExit of the face's size; nearer than that the walk asks the
+  // exact test.
   const FaceTable& table = faceTable(type);
   const double orientation = (flags_[cell] & kInverted) ? -1.0 : 1.0;
   int best = -1;
   double farthest = 0;
   for (int f = 0; f < table.faceCount; ++f)
   {
-    const double* v[4];
-    const int size = table.faceSize[f];
-    for (int i = 0; i < size; ++i)
-      v[i] = pts[table.vertex[f][i]];
-    double a[3], b[3], centre[3];
-    for (int k = 0; k < 3; ++k)
-    {
-      a[k] = size == 4 ? v[2][k] - v[0][k] : v[1][k] - v[0][k];
-      b[k] = size == 4 ? v[3][k] - v[1][k] : v[2][k] - v[0][k];
-      centre[k] = size == 4 ? 0.25 * (v[0][k] + v[1][k] + v[2][k] + v[3][k]) : (v[0][k] + v[1][k] + v[2][k]) / 3.0;
-    }
-    const double n[3] = { a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+    double n[3], centre[3];
+    facePlane(table, f, pts, n, centre);
     const double side = orientation * ((p[0] - centre[0]) * n[0] + (p[1] - centre[1]) * n[1] + (p[2] - centre[2]) * n[2]);
     if (!(side > 0)) // on the inner side (or a flat face, or NaN): not a way out; most faces end here
       continue;
@@ -556,8 +618,30 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
             continue;
           }
         }
+        bool planesChecked = false;
+        if (!facePlanes_.empty())
+        {
+          // The float planes: plainly beyond a face, leave by it without gathering the cell's points.
+          const FacePlanes& planes = facePlanes_[std::size_t(current)];
+          const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
+          int best = -1;
+          float farthest = float(kClearExit);
+          for (int f = 0; f < 6; ++f)
+          {
+            const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
+            if (beyond > farthest)
+              farthest = beyond, best = f;
+          }
+          if (best >= 0)
+          {
+            const std::uint32_t next = neighbours_[kFaceSlots * std::size_t(current) + best];
+            current = next == kNone ? -1 : std::int64_t(next);
+            continue;
+          }
+          planesChecked = true;
+        }
         int exit = -1;
-        if (test(std::size_t(current), p, where, exit))
+        if (test(std::size_t(current), p, where, exit, planesChecked))
         {
           found = current;
           ++statistics.walked;

@@ -6,12 +6,13 @@
 // Within a range each point walks across shared faces from the nearer of the previous point's cell (points
 // in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
 // point's bin; the seeds, and in a mesh of tets the seed's step record, are prefetched a few points ahead.
-// In a mesh of tets a step is a float barycentric test from a 64-byte record, which decides alone only
-// where a point is plainly outside. A point the walk cannot reach (no start near it, a boundary in the way
-// on a non-convex mesh, a degenerate cell, a face shared by more than two cells, too many steps) is
-// located by the CPU reference's grid instead. Either way the cell is accepted by the reference's own test
-// in double (Kernels/reference), so the answers are the reference's: exact, with parametric coordinates
-// that need no refinement. On a face shared by two cells the walk may return either.
+// In a mesh of tets a step is a float barycentric test from a 64-byte record, in a mesh of mostly other
+// cells a test of float face planes; either decides alone only where a point is plainly outside. A point
+// the walk cannot reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell,
+// a face shared by more than two cells, too many steps) is located by the CPU reference's grid instead.
+// Either way the cell is accepted by the reference's own test in double (Kernels/reference), so the
+// answers are the reference's: exact, with parametric coordinates that need no refinement. On a face
+// shared by two cells the walk may return either.
 #pragma once
 
 #include "Kernels/Mesh.h"
@@ -87,7 +88,9 @@ private:
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
   // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
-  bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
+  // planesChecked: the walk already knows p is not plainly beyond a face (facePlanes_).
+  bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace,
+    bool planesChecked = false) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
   static bool affineGuess(CellType type, const double pts[8][3], const double p[3], double pcoords[3]);
   // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
@@ -114,6 +117,16 @@ private:
   };
   std::vector<TetStep> tetSteps_;
   void buildTetSteps();
+  // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
+  // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
+  // a step that plainly leaves the cell needs neither its points nor Newton; 96 bytes a cell.
+  struct alignas(32) FacePlanes
+  {
+    float normal[6][3];
+    float offset[6]; // +inf: no face there, or a flat one
+  };
+  std::vector<FacePlanes> facePlanes_;
+  void buildFacePlanes();
   std::uint32_t neighbourOf(std::size_t localCell, int face) const;
   enum : std::uint8_t
   {
