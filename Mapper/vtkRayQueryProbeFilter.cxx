@@ -534,7 +534,7 @@ struct vtkRayQueryProbeFilter::Internals
     std::vector<vtkIdType> Cells, Order, OrderScratch;
     std::vector<double> Pcoords, SortedXyz;
     std::vector<std::uint32_t> Codes, CodesScratch;
-    std::vector<std::int64_t> Found; // the host's answers where vtkIdType is not 64-bit
+    std::vector<std::int64_t> Found; // the host's answers, mesh cell ids
   } Scratch;
   // A composite source merged into one grid, kept until the source changes.
   vtkSmartPointer<vtkUnstructuredGrid> Merged;
@@ -859,17 +859,11 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       if (impl.LocatorMethod == "host")
       {
         // The host locator without the locator's copy of the points, and no second sort where they are sorted.
-        // Its answers go straight into `cells` (vtkIdType is 64-bit here; else through scratch), then become
-        // VTK ids in place, in parallel.
+        // Its answers (mesh cells, into kept scratch: vtkIdType and std::int64_t are distinct types even
+        // where both are 64-bit) become VTK ids in parallel.
         auto& internals = locator->GetInternals();
-        std::int64_t* found = nullptr;
-        if constexpr (sizeof(vtkIdType) == sizeof(std::int64_t))
-          found = reinterpret_cast<std::int64_t*>(cells.data() + first);
-        else
-        {
-          impl.Scratch.Found.resize(static_cast<std::size_t>(count));
-          found = impl.Scratch.Found.data();
-        }
+        impl.Scratch.Found.resize(static_cast<std::size_t>(count));
+        std::int64_t* found = impl.Scratch.Found.data();
         internals.HostQuery(queries + 3 * first, std::size_t(count), found, pcoords.data() + 3 * first, nullptr,
           !sortedXyz.empty());
         impl.KernelSeconds += internals.HostSeconds;
