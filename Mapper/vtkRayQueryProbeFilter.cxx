@@ -4,6 +4,7 @@
 #include "vtkRayQueryLocatorInternals.h"
 
 #include "Kernels/Morton.h"
+#include "Kernels/Prefetch.h"
 
 #include <vtkAOSDataArrayTemplate.h>
 #include <vtkAppendFilter.h>
@@ -212,26 +213,18 @@ struct CellAccess
   // Morton order of the queries the source's cells are near, not next to, each other in memory.
   void PrefetchOffset(vtkIdType cell) const
   {
-#if defined(__GNUC__) || defined(__clang__)
     if (this->Offsets64)
-      __builtin_prefetch(this->Offsets64 + cell);
+      rqv::prefetchLine(this->Offsets64 + cell);
     else
-      __builtin_prefetch(this->Offsets32 + cell);
-    __builtin_prefetch(this->Types + cell);
-#else
-    (void)cell;
-#endif
+      rqv::prefetchLine(this->Offsets32 + cell);
+    rqv::prefetchLine(this->Types + cell);
   }
   void PrefetchCorners(vtkIdType cell) const
   {
-#if defined(__GNUC__) || defined(__clang__)
     if (this->Offsets64)
-      __builtin_prefetch(this->Connectivity64 + this->Offsets64[cell]);
+      rqv::prefetchLine(this->Connectivity64 + this->Offsets64[cell]);
     else
-      __builtin_prefetch(this->Connectivity32 + this->Offsets32[cell]);
-#else
-    (void)cell;
-#endif
+      rqv::prefetchLine(this->Connectivity32 + this->Offsets32[cell]);
   }
 
   bool Blanked(vtkIdType cell) const
@@ -837,10 +830,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
           for (vtkIdType i = b; i < e; ++i)
           {
             // A read at random: fetched 16 points ahead so that several are in flight.
-#if defined(__GNUC__) || defined(__clang__)
             if (i + 16 < e)
-              __builtin_prefetch(xyz + 3 * order[std::size_t(i + 16)]);
-#endif
+              rqv::prefetchLine(xyz + 3 * order[std::size_t(i + 16)]);
             const double* from = xyz + 3 * order[std::size_t(i)];
             double* to = sortedXyz.data() + 3 * i;
             to[0] = from[0], to[1] = from[1], to[2] = from[2];

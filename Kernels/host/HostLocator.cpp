@@ -3,6 +3,7 @@
 #include "Kernels/CellTopology.h"
 #include "Kernels/Morton.h"
 #include "Kernels/ParallelRanges.h"
+#include "Kernels/Prefetch.h"
 
 #include <algorithm>
 #include <array>
@@ -18,16 +19,6 @@ namespace
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kFaceSlots = 6;
-// A hint that p will be read soon (no-op where the compiler has none).
-inline void prefetchLine(const void* p)
-{
-#if defined(__GNUC__) || defined(__clang__)
-  __builtin_prefetch(p);
-#else
-  (void)p;
-#endif
-}
-
 // How far beyond a face's plane (in units of the face's size) a point is plainly outside the cell: quads
 // may be warped, so nearer than this only the exact test can tell.
 constexpr double kClearExit = 0.05;
@@ -281,17 +272,22 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
-  buildTetSteps();
-  buildFacePlanes();
+  // The float step a mesh walks by: tets only, the tet records; mostly other cells, the face planes (worth
+  // their 96 bytes a cell where most cells need Newton: hexes 1.45x, wedges 1.3x faster random queries; a
+  // mostly-tet mixed mesh gained nothing); otherwise none.
+  std::size_t tets = 0;
+  for (std::size_t c = 0; c < cellCount; ++c)
+    tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
+  if (tets == cellCount)
+    buildTetSteps();
+  else if (2 * tets <= cellCount)
+    buildFacePlanes();
   buildSeeds();
 }
 
 void HostLocator::buildTetSteps()
 {
   const std::size_t cellCount = mesh_.cellCount();
-  for (std::size_t c = 0; c < cellCount; ++c)
-    if (mesh_.cellType(c) != CellType::Tetra)
-      return;
   tetSteps_.resize(cellCount);
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
@@ -343,14 +339,7 @@ void HostLocator::buildTetSteps()
 
 void HostLocator::buildFacePlanes()
 {
-  // Worth 96 bytes a cell where most cells need Newton (hexes 1.45x, wedges 1.3x faster random queries;
-  // a mostly-tet mixed mesh gained nothing), not on tets-only meshes (their steps are tetSteps_).
   const std::size_t cellCount = mesh_.cellCount();
-  std::size_t others = 0;
-  for (std::size_t c = 0; c < cellCount; ++c)
-    others += mesh_.cellType(c) != CellType::Tetra ? 1 : 0;
-  if (!tetSteps_.empty() || 2 * others < cellCount)
-    return;
   facePlanes_.resize(cellCount);
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)

@@ -28,7 +28,6 @@ int vertexCount(CellType type) { return static_cast<int>(type); }
 
 const double* pointOf(const Mesh& mesh, std::int64_t id) { return mesh.points.data() + 3 * id; }
 
-
 double det3(const double a[3], const double b[3], const double c[3])
 {
   return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
