@@ -36,10 +36,10 @@ float halfArea(const Box& b)
 
 } // namespace
 
-std::vector<gpu::BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSize)
+std::vector<BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSize)
 {
   const auto n = static_cast<std::uint32_t>(boxes.size());
-  std::vector<gpu::BvhNode> nodes;
+  std::vector<BvhNode> nodes;
   nodes.reserve(n ? 2 * (n / std::max(1u, maxLeafSize / 2)) + 1 : 1);
   nodes.push_back({});
   std::vector<Range> todo{ { 0, 0, n, 0 } };
@@ -93,6 +93,49 @@ std::vector<gpu::BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLe
     todo.push_back({ left, r.begin, split, r.depth + 1 });
   }
   return nodes;
+}
+
+std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes)
+{
+  // Inner nodes have their children after them (leftOrFirst >= 1); a leaf of no cells is only the root
+  // of an empty tree.
+  auto isInner = [](const BvhNode& n) { return n.count == 0 && n.leftOrFirst != 0; };
+  auto record = [&](const BvhNode& n) {
+    const float inf = std::numeric_limits<float>::infinity();
+    gpu::BvhChild c{ { inf, inf, inf }, 0, { -inf, -inf, -inf }, 0 }; // holds no point
+    if (!isInner(n) && n.count == 0)
+      return c;
+    std::copy(n.lo, n.lo + 3, c.lo);
+    std::copy(n.hi, n.hi + 3, c.hi);
+    c.index = isInner(n) ? 0 : n.leftOrFirst; // an inner child's pair index is patched in when written
+    c.count = n.count;
+    return c;
+  };
+  const BvhNode none{};
+  if (nodes.empty() || !isInner(nodes[0]))
+    return { gpu::BvhPair{ { record(nodes.empty() ? none : nodes[0]), record(none) } } };
+  struct Pending
+  {
+    std::uint32_t node, parentPair, side;
+  };
+  std::vector<gpu::BvhPair> pairs;
+  pairs.reserve(nodes.size() / 2 + 1);
+  std::vector<Pending> todo{ { 0, 0, 0 } };
+  while (!todo.empty())
+  {
+    const Pending t = todo.back();
+    todo.pop_back();
+    const BvhNode& node = nodes[t.node];
+    const auto here = static_cast<std::uint32_t>(pairs.size());
+    if (t.node != 0)
+      pairs[t.parentPair].child[t.side].index = here;
+    pairs.push_back({ { record(nodes[node.leftOrFirst]), record(nodes[node.leftOrFirst + 1]) } });
+    // The second child goes on the stack first, so that the first child's pair directly follows.
+    for (std::uint32_t side = 2; side-- > 0;)
+      if (isInner(nodes[node.leftOrFirst + side]))
+        todo.push_back({ node.leftOrFirst + side, here, side });
+  }
+  return pairs;
 }
 
 } // namespace rqv

@@ -15,11 +15,24 @@ struct Box
   float hi[3];
 };
 
+// A node of the binary tree as built; the kernel reads the tree as pairs (shared.h's BvhPair).
+struct BvhNode
+{
+  float lo[3];
+  std::uint32_t leftOrFirst; // inner: index of the left child (the right one follows); leaf: first cell
+  float hi[3];
+  std::uint32_t count;       // 0 for inner nodes, else cells in the leaf
+};
+
 // Builds over boxes that are already in spatial (Morton) order: every node covers a contiguous range of
 // that order, so leaves need no index array (a leaf is `count` cells from `leftOrFirst`). Splits are
 // chosen by the surface-area heuristic among all positions in the range; depth is capped so the kernel's
 // fixed stack always suffices.
-std::vector<gpu::BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSize = 4);
+std::vector<BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSize = 4);
+
+// The tree as the kernel reads it: one pair record per inner node, in depth-first order (a parent's
+// first child follows it). A tree that is a single leaf becomes one pair with an empty second child.
+std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 
 constexpr unsigned kBvhMaxDepth = 60;
 

@@ -1,5 +1,5 @@
 // bvh: the software reference. Host-built binary BVH over the (Morton-sorted) cell boxes, uploaded as
-// 32-byte nodes; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
+// 64-byte pairs of children; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
 #include "Kernels/methods/Method.h"
 
 namespace rqv
@@ -26,15 +26,15 @@ public:
   {
     if (context_.progress)
       context_.progress(0.0, "bvh: building");
-    const std::vector<gpu::BvhNode> tree = buildBvh(context_.data.queryBoxes());
-    nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhNode), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+    const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(context_.data.queryBoxes()));
+    nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhPair), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
       MemoryUse::Device, &memory_);
-    nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhNode));
+    nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
     if (context_.progress)
       context_.progress(1.0, "bvh: built");
   }
 
-  void fill(gpu::QueryParams& params) const override { params.bvhNodes = nodes_.address(); }
+  void fill(gpu::QueryParams& params) const override { params.bvhPairs = nodes_.address(); }
 
   KernelShaders shaders(RayPath) const override
   {

@@ -1,33 +1,68 @@
 // bvh: the paper's software reference (cuda-bvh). Depth-first traversal of a binary BVH over cell
-// boxes with a stack in registers; point-in-cell tests at the leaves; the first cell that holds p wins.
-// Needs no ray-tracing hardware or driver support: the fallback on every device.
+// boxes, read as pairs of children (one 64-byte record a step); point-in-cell tests at the leaves; the
+// first cell that holds p wins. Needs no ray-tracing hardware or driver support: the fallback on every
+// device.
 
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
 #define RQV_BVH_STACK 64
+
+bool boxHolds(BvhChild c, vec3 p)
+{
+  return all(greaterThanEqual(p, c.lo)) && all(lessThanEqual(p, c.hi));
+}
+
+// How far p is from the box's centre, in units of its half extent along the worst axis (below 1 inside):
+// where both children's boxes hold p, the one that holds it more centrally more likely holds its cell,
+// and taking it first ends more traversals early.
+float offCentre(BvhChild c, vec3 p)
+{
+  const vec3 d = abs(2.0 * p - (c.lo + c.hi)) / max(c.hi - c.lo, vec3(1e-30));
+  return max(max(d.x, d.y), d.z);
+}
+
+int leafCell(BvhChild c, vec3 p, inout vec3 pc)
+{
+  for (uint cell = c.index; cell < c.index + c.count; ++cell)
+    if (pointInCell(cell, p, pc))
+      return int(cell);
+  return -1;
+}
 
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
   uint stack[RQV_BVH_STACK];
   int top = 0;
-  uint node = 0;
+  uint pair = 0;
   for (;;)
   {
-    const BvhNode n = params.bvhNodes.v[node];
-    if (all(greaterThanEqual(p, n.lo)) && all(lessThanEqual(p, n.hi)))
+    const BvhPair n = params.bvhPairs.v[pair];
+    const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
+    // Leaves are tested where they are met; inner children are descended into.
+    if (in0 && n.child[0].count != 0)
     {
-      if (n.count == 0)
-      {
-        stack[top++] = n.leftOrFirst + 1;
-        node = n.leftOrFirst;
-        continue;
-      }
-      for (uint cell = n.leftOrFirst; cell < n.leftOrFirst + n.count; ++cell)
-        if (pointInCell(cell, p, pc))
-          return int(cell);
+      const int cell = leafCell(n.child[0], p, pc);
+      if (cell >= 0)
+        return cell;
     }
-    if (top == 0)
+    if (in1 && n.child[1].count != 0)
+    {
+      const int cell = leafCell(n.child[1], p, pc);
+      if (cell >= 0)
+        return cell;
+    }
+    const bool down0 = in0 && n.child[0].count == 0, down1 = in1 && n.child[1].count == 0;
+    if (down0 && down1)
+    {
+      const bool firstIsNearer = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
+      stack[top++] = firstIsNearer ? n.child[1].index : n.child[0].index;
+      pair = firstIsNearer ? n.child[0].index : n.child[1].index;
+    }
+    else if (down0 || down1)
+      pair = down0 ? n.child[0].index : n.child[1].index;
+    else if (top == 0)
       return -1;
-    node = stack[--top];
+    else
+      pair = stack[--top];
   }
 }

@@ -12,7 +12,7 @@ layout(buffer_reference) buffer Vec4Buffer;
 layout(buffer_reference) buffer FloatBuffer;
 layout(buffer_reference) buffer IntBuffer;
 layout(buffer_reference) buffer UintBuffer;
-layout(buffer_reference) buffer BvhNodeBuffer;
+layout(buffer_reference) buffer BvhPairBuffer;
 layout(buffer_reference) buffer FaceGroupBuffer;
 layout(buffer_reference) buffer BilinearQuadBuffer;
 layout(buffer_reference) buffer RenderFrameBuffer;
@@ -24,7 +24,7 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer 
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec4Buffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhNodeBuffer { BvhNode v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhPairBuffer { BvhPair v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
 

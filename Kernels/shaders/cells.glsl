@@ -20,9 +20,9 @@ bool pointBefore(vec3 a, vec3 b)
   return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
 }
 
-float faceOrientation(vec3 p, uint ia, uint ib, uint ic)
+float faceOrientation(vec3 p, vec3 a, vec3 b, vec3 c)
 {
-  vec3 a = meshVertex(ia), b = meshVertex(ib), c = meshVertex(ic), t;
+  vec3 t;
   float parity = 1.0;
   if (pointBefore(b, a)) { t = a; a = b; b = t; parity = -parity; }
   if (pointBefore(c, b)) { t = b; b = c; c = t; parity = -parity; }
@@ -33,13 +33,15 @@ float faceOrientation(vec3 p, uint ia, uint ib, uint ic)
 // pc = (l1, l2, l3): VTK's tetra parametric coordinates (weights 1 - r - s - t, r, s, t).
 bool pointInTetra(uint first, vec3 p, out vec3 pc)
 {
-  const uint i0 = cellPoint(first, 0), i1 = cellPoint(first, 1);
-  const uint i2 = cellPoint(first, 2), i3 = cellPoint(first, 3);
+  // The four corners are read once and kept in registers: each is shared by three of the faces, and on
+  // a GPU these dependent loads, not the arithmetic, are what a candidate costs.
+  const vec3 x0 = meshVertex(cellPoint(first, 0)), x1 = meshVertex(cellPoint(first, 1));
+  const vec3 x2 = meshVertex(cellPoint(first, 2)), x3 = meshVertex(cellPoint(first, 3));
   // Each numerator is the orientation of the tetra with one corner replaced by p.
-  const float d0 = faceOrientation(p, i1, i2, i3);
-  const float d1 = -faceOrientation(p, i0, i2, i3);
-  const float d2 = faceOrientation(p, i0, i1, i3);
-  const float d3 = -faceOrientation(p, i0, i1, i2);
+  const float d0 = faceOrientation(p, x1, x2, x3);
+  const float d1 = -faceOrientation(p, x0, x2, x3);
+  const float d2 = faceOrientation(p, x0, x1, x3);
+  const float d3 = -faceOrientation(p, x0, x1, x2);
   const float volume = d0 + d1 + d2 + d3; // six times the signed volume; negative for inverted cells
   pc = vec3(d1, d2, d3) / volume;
   if (!(abs(volume) > 0.0))

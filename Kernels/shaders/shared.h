@@ -141,22 +141,33 @@ struct RenderFrame
 };
 #endif
 
+// The bvh method's nodes as the kernel reads them: one record per inner node of the binary tree, holding
+// both children's boxes, so that a step of the traversal is one 64-byte read (a binary node per child
+// would be two dependent reads) and the nearer child can be taken first.
 #ifdef __cplusplus
-struct BvhNode
+struct BvhChild
 {
   float lo[3];
-  uint leftOrFirst; // inner: index of the left child (the right one follows); leaf: first cell
+  uint index; // inner child: its own pair's index; leaf: its first cell
   float hi[3];
-  uint count;       // 0 for inner nodes, else cells in the leaf
+  uint count; // 0 for an inner child, else cells in the leaf
 };
-static_assert(sizeof(BvhNode) == 32, "BvhNode must match its GLSL layout");
+struct BvhPair
+{
+  BvhChild child[2];
+};
+static_assert(sizeof(BvhPair) == 64, "BvhPair must match its GLSL layout");
 #else
-struct BvhNode
+struct BvhChild
 {
   vec3 lo;
-  uint leftOrFirst;
+  uint index;
   vec3 hi;
   uint count;
+};
+struct BvhPair
+{
+  BvhChild child[2];
 };
 #endif
 
@@ -170,7 +181,7 @@ struct BvhNode
   RQV_REF(UintBuffer) cellIndices;    /* point ids of each cell, VTK order */                    \
   RQV_REF(UintBuffer) cellOffsets;    /* first index of each cell (mixed meshes only) */         \
   RQV_REF(FloatBuffer) scalars;       /* per point or per cell */                                \
-  RQV_REF(BvhNodeBuffer) bvhNodes;    /* software BVH (bvh method) */                            \
+  RQV_REF(BvhPairBuffer) bvhPairs;    /* software BVH (bvh method) */                            \
   RQV_REF(IntBuffer) faceCells;       /* face methods: cell(s) on each triangle's sides */       \
   RQV_REF(BilinearQuadBuffer) faceQuads; /* shared-bilinear-faces: the non-planar quads */        \
   RQV_REF(FaceGroupBuffer) faceGroups;   /* face methods: box and ray length per BLAS group */   \

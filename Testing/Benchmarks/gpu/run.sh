@@ -5,6 +5,8 @@
 # cut off by its time limit still returns what the stages before it wrote). `run.sh tests`: the tests only
 # (for a nearly spent device budget). `run.sh types`: no tests; the frames of the two methods the main run
 # leaves out, then the other cell types at about 10 M cells (twisted hexes, the mixed mesh, wedge layers).
+# `run.sh compare`: the build in .gpu/base (bundle.sh's second argument) against .gpu/bin, alternately,
+# on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -19,6 +21,28 @@ if [ "$1" = types ]; then
   done
   timeout 90 $B/rqv-bench-render --mesh twisted --size 216 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_twisted216.jsonl" 2>&1; echo "render twisted rc=$?"; pack
   cut -c1-300 "$R"/*.jsonl
+  date -u
+  exit 0
+fi
+if [ "$1" = compare ]; then
+  echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
+  for t in TestScene TestMethods TestStability; do
+    timeout 60 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -8
+  done
+  pack
+  for round in 1 2; do
+    for v in base bin; do
+      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 90 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_tets12M_${v}_$round.jsonl" 2>&1; echo "kernels $v $round rc=$?"; pack
+    done
+  done
+  timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh --no-presplit > "$R/kernels_tets12M_bin_nopresplit.jsonl" 2>&1; echo "kernels no-presplit rc=$?"; pack
+  for v in base bin; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh > "$R/render_tets12M_$v.jsonl" 2>&1; echo "render $v rc=$?"; pack
+  done
+  for v in base bin; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 70 .gpu/$v/rqv-bench-kernels --mesh twisted --size 216 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_twisted216_$v.jsonl" 2>&1; echo "kernels twisted $v rc=$?"; pack
+  done
+  cut -c1-400 "$R"/*.jsonl
   date -u
   exit 0
 fi
