@@ -5,8 +5,11 @@ namespace rqv
 
 // The rule (README, "The five methods"):
 // - no acceleration structures on the device: bvh, the only method that runs there;
-// - a CPU device (lavapipe): rt-bvh, the fastest exact method measured there (BENCHMARKS.md: its
-//   random queries beat the software BVH and the face methods, whose ray queries cost most on a CPU);
+// - a CPU device (lavapipe): bvh, the fastest method measured there since its traversal reads the tree
+//   as pairs of children (BENCHMARKS.md, "Host locator": 1.2 to 2.4x rt-bvh on uniform queries on six
+//   1 M-cell meshes and up to 2.1x on random ones, level on the twisted hexes; coherent frames 1.1x on tets
+//   and the mixed mesh, 3.4x on twisted hexes), in half rt-bvh's memory; lavapipe's ray queries cost more
+//   than the software traversal;
 // - a GPU: rt-bvh for queries, bvh for frames, the fastest measured on an H100 (BENCHMARKS.md, "GPU":
 //   rt-bvh had the fastest random queries on all five meshes measured, 1.2 to 3.9x the face methods;
 //   bvh rendered the 12 M tets at 2.2x shared-bilinear-faces and 5.5x rt-bvh, the 10 M twisted hexes at
@@ -15,10 +18,8 @@ namespace rqv
 // on some scenes they cannot be exact (whyInexact).
 Method chooseMethod(bool rayTracing, bool cpu, MethodUse use)
 {
-  if (!rayTracing)
+  if (!rayTracing || cpu)
     return Method::Bvh;
-  if (cpu)
-    return Method::RtBvh;
   return use == MethodUse::Frames ? Method::Bvh : Method::RtBvh;
 }
 

@@ -279,7 +279,7 @@ TEST(StabilityCost, EdgeRatioRayLength)
   }
 }
 
-// Auto: bvh without acceleration structures; rt-bvh on a CPU; on a GPU rt-bvh for queries and bvh for
+// Auto: bvh without acceleration structures and on a CPU; on a GPU rt-bvh for queries and bvh for
 // frames (the fastest measured there), whatever the scene. whyInexact names what keeps the face methods from
 // being exact, and nothing where they are: exact on stitched hanging nodes, a crack, a pinch-out and slivers
 // of 1e-6; not where a face bounds three cells, where an interface overlaps without tiling, where a cell
@@ -288,8 +288,8 @@ TEST(StabilityAuto, MeasuredRuleAndWhyFaceMethodsAreInexact)
 {
   EXPECT_EQ(chooseMethod(false, false), Method::Bvh);
   EXPECT_EQ(chooseMethod(false, true, MethodUse::Frames), Method::Bvh);
-  EXPECT_EQ(chooseMethod(true, true), Method::RtBvh);
-  EXPECT_EQ(chooseMethod(true, true, MethodUse::Frames), Method::RtBvh);
+  EXPECT_EQ(chooseMethod(true, true), Method::Bvh);
+  EXPECT_EQ(chooseMethod(true, true, MethodUse::Frames), Method::Bvh);
   EXPECT_EQ(chooseMethod(true, false), Method::RtBvh);
   EXPECT_EQ(chooseMethod(true, false, MethodUse::Frames), Method::Bvh);
   auto why = [](const Mesh& mesh, Method m) {
