@@ -30,7 +30,7 @@ if [ "$1" = compare ]; then
     timeout 60 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -8
   done
   pack
-  for round in 1 2; do
+  for round in 1; do
     for v in base bin; do
       LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 90 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_tets12M_${v}_$round.jsonl" 2>&1; echo "kernels $v $round rc=$?"; pack
     done
