@@ -108,6 +108,8 @@ struct BuildOptions
   // largest cell of its BLAS group: one long cell would otherwise lengthen every ray (STABILITY.md).
   // Off: the per-group bound alone (to measure what the grid saves).
   bool localRayLength = true;
+  // bvh: cells a leaf holds at most (fewer: more traversal steps; more: more point-in-cell tests).
+  unsigned bvhLeafSize = 4;
 };
 
 // One frame of the volume ray marcher. Rays leave `eye` through the pixel centres (perspective), or go

@@ -26,7 +26,7 @@ public:
   {
     if (context_.progress)
       context_.progress(0.0, "bvh: building");
-    const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(context_.data.queryBoxes()));
+    const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(context_.data.queryBoxes(), context_.build.bvhLeafSize));
     nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhPair), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
       MemoryUse::Device, &memory_);
     nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));

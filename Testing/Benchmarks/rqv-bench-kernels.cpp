@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--no-presplit] [--generic] [--seed S] [--face-stats]
+//                     [--repeat R] [--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats]
 //                     [--no-queries] [--dump-points FILE]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -126,6 +126,8 @@ int main(int argc, char** argv)
       repeat = std::stoi(next());
     else if (a == "--no-presplit")
       build.presplit = false;
+    else if (a == "--bvh-leaf")
+      build.bvhLeafSize = unsigned(std::stoul(next()));
     else if (a == "--generic")
       generic = true;
     else if (a == "--mesh-file")
@@ -141,7 +143,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R]"
-                   " [--no-presplit] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -278,14 +280,14 @@ int main(int argc, char** argv)
         const double uniformIds = best(uniform, false), uniformScalars = best(uniform, true);
         const double randomIds = best(random, false), randomScalars = best(random, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
                     " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, queries, extra.c_str());

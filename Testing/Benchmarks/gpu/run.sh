@@ -25,22 +25,24 @@ if [ "$1" = types ]; then
   exit 0
 fi
 if [ "$1" = compare ]; then
+  # Most telling first, so that a run cut short by the device budget still returns it.
   echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
-  for t in TestScene TestMethods TestStability; do
+  for v in base bin; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 90 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_tets12M_$v.jsonl" 2>&1; echo "kernels $v rc=$?"; pack
+  done
+  for v in base bin; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1; echo "render $v rc=$?"; pack
+  done
+  for t in TestScene TestMethods; do
     timeout 60 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -8
   done
   pack
-  for round in 1; do
-    for v in base bin; do
-      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 90 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_tets12M_${v}_$round.jsonl" 2>&1; echo "kernels $v $round rc=$?"; pack
-    done
+  for v in bin base; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 70 .gpu/$v/rqv-bench-kernels --mesh twisted --size 216 --repeat 3 --methods bvh > "$R/kernels_twisted216_$v.jsonl" 2>&1; echo "kernels twisted $v rc=$?"; pack
   done
   timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh --no-presplit > "$R/kernels_tets12M_bin_nopresplit.jsonl" 2>&1; echo "kernels no-presplit rc=$?"; pack
-  for v in base bin; do
-    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh > "$R/render_tets12M_$v.jsonl" 2>&1; echo "render $v rc=$?"; pack
-  done
-  for v in base bin; do
-    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 70 .gpu/$v/rqv-bench-kernels --mesh twisted --size 216 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_twisted216_$v.jsonl" 2>&1; echo "kernels twisted $v rc=$?"; pack
+  for leaf in 2 8; do
+    timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh --bvh-leaf $leaf > "$R/kernels_tets12M_bin_leaf$leaf.jsonl" 2>&1; echo "kernels leaf $leaf rc=$?"; pack
   done
   cut -c1-400 "$R"/*.jsonl
   date -u
