@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include "Kernels/Bvh.h"
+
 #include <cmath>
 #include <cstdlib>
+#include <random>
 
 using namespace rqv;
 using namespace rqv::testing;
@@ -200,6 +203,85 @@ TEST(AccelerationStructure, TwoGroupsAnswerAcrossTheSplit)
   std::vector<std::int64_t> cells(expected.size());
   scene.locate(Method::RtBvh, points.data(), cells.size(), cells.data());
   EXPECT_EQ(cells, expected);
+}
+
+// The bvh kernel reads the tree as pairs of children. Walked on the host the way the kernel walks it, the
+// pairs must reach exactly the leaves whose boxes hold a point (brute force over the leaves), each pair's
+// first inner child must follow it (depth-first order, for the caches), and a tree of one leaf or none must
+// still be one pair whose empty children hold no point.
+TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
+{
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<Box> boxes(5000);
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+  {
+    // Spatially ordered, overlapping boxes, as cell boxes in Morton order are.
+    const float x = float(i) / float(boxes.size());
+    for (int a = 0; a < 3; ++a)
+    {
+      const float c = a == 0 ? x : unit(random), half = 0.02f * unit(random) + 0.001f;
+      boxes[i].lo[a] = c - half;
+      boxes[i].hi[a] = c + half;
+    }
+  }
+  const std::vector<BvhNode> nodes = buildBvh(boxes);
+  const std::vector<gpu::BvhPair> pairs = pairBvh(nodes);
+  ASSERT_GT(pairs.size(), 1u);
+  auto holds = [](const float lo[3], const float hi[3], const float p[3]) {
+    return p[0] >= lo[0] && p[1] >= lo[1] && p[2] >= lo[2] && p[0] <= hi[0] && p[1] <= hi[1] && p[2] <= hi[2];
+  };
+  std::size_t leafCells = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    for (const gpu::BvhChild& c : pairs[i].child)
+    {
+      leafCells += c.count;
+      if (c.count == 0 && c.lo[0] <= c.hi[0])
+        EXPECT_GT(c.index, i) << "an inner child's pair comes after its parent's";
+    }
+  EXPECT_EQ(leafCells, boxes.size()) << "every cell in exactly one leaf";
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    if (pairs[i].child[0].count == 0)
+      EXPECT_EQ(pairs[i].child[0].index, i + 1) << "depth-first: the first child's pair follows";
+  for (int q = 0; q < 2000; ++q)
+  {
+    const float p[3] = { unit(random), unit(random), unit(random) };
+    std::vector<std::uint32_t> expected, found;
+    for (const BvhNode& n : nodes)
+      if (n.count > 0 && holds(n.lo, n.hi, p))
+        expected.push_back(n.leftOrFirst);
+    std::vector<std::uint32_t> stack{ 0 };
+    std::size_t visits = 0; // a wrong index could cycle: each pair is visited at most once per point
+    while (!stack.empty() && ++visits <= pairs.size())
+    {
+      const gpu::BvhPair& pair = pairs[stack.back()];
+      stack.pop_back();
+      for (const gpu::BvhChild& c : pair.child)
+        if (holds(c.lo, c.hi, p))
+        {
+          if (c.count > 0)
+            found.push_back(c.index);
+          else if (c.index < pairs.size())
+            stack.push_back(c.index);
+          else
+            ADD_FAILURE() << "child index " << c.index << " beyond the " << pairs.size() << " pairs";
+        }
+    }
+    ASSERT_TRUE(stack.empty()) << "the traversal cycles";
+    std::sort(expected.begin(), expected.end());
+    std::sort(found.begin(), found.end());
+    ASSERT_EQ(found, expected) << "point " << q;
+  }
+  const float inside[3] = { 0.5f, 0.5f, 0.5f };
+  const std::vector<gpu::BvhPair> one = pairBvh(buildBvh({ Box{ { 0, 0, 0 }, { 1, 1, 1 } } }));
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].child[0].count, 1u);
+  EXPECT_TRUE(holds(one[0].child[0].lo, one[0].child[0].hi, inside));
+  EXPECT_FALSE(holds(one[0].child[1].lo, one[0].child[1].hi, inside));
+  const std::vector<gpu::BvhPair> none = pairBvh(buildBvh({}));
+  ASSERT_EQ(none.size(), 1u);
+  for (const gpu::BvhChild& c : none[0].child)
+    EXPECT_FALSE(holds(c.lo, c.hi, inside));
 }
 
 } // namespace
