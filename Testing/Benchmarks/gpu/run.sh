@@ -25,6 +25,7 @@ if [ "$1" = types ]; then
   exit 0
 fi
 if [ "$1" = compare ]; then
+  [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh compare: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
   # Most telling first, so that a run cut short by the device budget still returns it.
   echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
   for v in base bin; do
