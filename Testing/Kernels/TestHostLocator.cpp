@@ -118,6 +118,14 @@ TEST(HostLocator, NeighboursAreTheSharedFaces)
         if (const std::int64_t other = host.neighbour(c, f); other >= 0)
         {
           ++linked;
+          // The cell across face f holds every point of that face (not just some face of c: a permuted
+          // face order would still link the right cells).
+          const FaceTable& table = faceTable(mesh.cellType(c));
+          const std::int64_t* otherPoints = mesh.cellPoints(std::size_t(other));
+          const std::int64_t* otherEnd = otherPoints + mesh.cellSize(std::size_t(other));
+          for (int i = 0; i < table.faceSize[f]; ++i)
+            EXPECT_NE(std::find(otherPoints, otherEnd, mesh.cellPoints(c)[table.vertex[f][i]]), otherEnd)
+              << "cell " << c << " face " << f << ": its neighbour lacks the face's point " << i;
           bool back = false;
           for (int g = 0; g < faceTable(mesh.cellType(std::size_t(other))).faceCount; ++g)
             back = back || host.neighbour(std::size_t(other), g) == std::int64_t(c);
