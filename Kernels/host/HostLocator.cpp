@@ -131,6 +131,15 @@ int constraintFace(CellType type, int constraint)
   return -1;
 }
 
+// The tet step record's neighbour slot of each tet face: constraintFace's inverse, derived from it so
+// that the two cannot disagree.
+const std::array<int, 4> kTetFaceSlot = [] {
+  std::array<int, 4> slot{};
+  for (int k = 0; k < 4; ++k)
+    slot[std::size_t(constraintFace(CellType::Tetra, k))] = k;
+  return slot;
+}();
+
 Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell)
 {
   mesh.validate();
@@ -387,8 +396,8 @@ std::size_t HostLocator::fastTetCount() const
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
-  static const int tetFaceConstraint[4] = { 1, 3, 0, 2 }; // constraintFace's inverse for tets
-  return tetSteps_.empty() ? neighbours_[kFaceSlots * localCell + face] : tetSteps_[localCell].neighbour[tetFaceConstraint[face]];
+  return tetSteps_.empty() ? neighbours_[kFaceSlots * localCell + face]
+                           : tetSteps_[localCell].neighbour[kTetFaceSlot[std::size_t(face)]];
 }
 
 void HostLocator::buildSeeds()
