@@ -43,7 +43,7 @@ const std::vector<Limit>& limits()
     // A ray exactly along a mesh edge meets every face around that edge edge-on; the face it reports may
     // belong to a cell beyond the edge. Fixed directions are a measuring option; the default (random
     // directions) is exact on the same lattices (checked below).
-    // lavapipe misclassifies 0.7 % of grazing_mixed_z this way, an H100's RT cores 5.3 %.
+    // lavapipe misclassifies 0.7 % of grazing_mixed_z this way, an H100's driver traversal 5.3 %.
     { "grazing_mixed_z", Method::SharedFaces, 0.05, "rays along mesh edges", 0.1 },
     { "grazing_mixed_z", Method::SharedBilinearFaces, 0.05, "rays along mesh edges", 0.1 },
     { "grazing_tets_diagonal", Method::SharedFaces, 0.05, "rays along mesh edges", 0.1 },
