@@ -298,6 +298,8 @@ Device::~Device()
   {
     vkDeviceWaitIdle(device_);
     vkDestroyFence(device_, fence_, nullptr);
+    if (timestamps_)
+      vkDestroyQueryPool(device_, timestamps_, nullptr);
     vkDestroyCommandPool(device_, commandPool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
@@ -548,6 +550,24 @@ void Device::createLogicalDevice()
   checkVk(vkCreateCommandPool(device_, &poolInfo, nullptr, &commandPool_), "create command pool");
   VkFenceCreateInfo fenceInfo{ VK_STRUCTURE_TYPE_FENCE_CREATE_INFO };
   checkVk(vkCreateFence(device_, &fenceInfo, nullptr, &fence_), "create fence");
+  {
+    VkPhysicalDeviceProperties properties;
+    vkGetPhysicalDeviceProperties(physical_, &properties);
+    const std::uint32_t bits = families[queueFamily_].timestampValidBits;
+    if (bits > 0 && properties.limits.timestampPeriod > 0)
+    {
+      VkQueryPoolCreateInfo queryInfo{ VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO };
+      queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
+      queryInfo.queryCount = 2;
+      if (vkCreateQueryPool(device_, &queryInfo, nullptr, &timestamps_) == VK_SUCCESS)
+      {
+        timestampPeriod_ = properties.limits.timestampPeriod;
+        timestampMask_ = bits >= 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << bits) - 1;
+      }
+      else
+        timestamps_ = VK_NULL_HANDLE;
+    }
+  }
 
   auto load = [&](const char* name) {
     auto f = vkGetDeviceProcAddr(device_, name);
@@ -619,8 +639,11 @@ std::uint32_t Device::memoryType(std::uint32_t typeBits, MemoryUse use, bool* ho
   return static_cast<std::uint32_t>(type);
 }
 
-void Device::submit(const std::function<void(VkCommandBuffer)>& record)
+void Device::submit(const std::function<void(VkCommandBuffer)>& record, double* gpuSeconds)
 {
+  const bool timed = gpuSeconds && timestamps_;
+  if (gpuSeconds)
+    *gpuSeconds = -1;
   std::lock_guard<std::mutex> lock(submitMutex_);
   VkCommandBufferAllocateInfo alloc{ VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO };
   alloc.commandPool = commandPool_;
@@ -631,6 +654,11 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record)
   VkCommandBufferBeginInfo begin{ VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO };
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   vkBeginCommandBuffer(cmd, &begin);
+  if (timed)
+  {
+    vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
+  }
   try
   {
     record(cmd);
@@ -641,6 +669,8 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record)
     vkFreeCommandBuffers(device_, commandPool_, 1, &cmd);
     throw;
   }
+  if (timed)
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_, 1);
   checkVk(vkEndCommandBuffer(cmd), "end command buffer");
   VkSubmitInfo submit{ VK_STRUCTURE_TYPE_SUBMIT_INFO };
   submit.commandBufferCount = 1;
@@ -651,6 +681,10 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record)
   vkResetFences(device_, 1, &fence_);
   vkFreeCommandBuffers(device_, commandPool_, 1, &cmd);
   checkVk(result, "queue submit");
+  std::uint64_t ticks[2];
+  if (timed && vkGetQueryPoolResults(device_, timestamps_, 0, 2, sizeof(ticks), ticks, sizeof(ticks[0]),
+                 VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) == VK_SUCCESS)
+    *gpuSeconds = double((ticks[1] - ticks[0]) & timestampMask_) * timestampPeriod_ * 1e-9;
 }
 
 } // namespace rqv

@@ -189,7 +189,10 @@ public:
   MemoryTracker& memory() { return memory_; }
 
   // Records commands with `record`, submits them and waits. Serialised: one submission at a time.
-  void submit(const std::function<void(VkCommandBuffer)>& record);
+  // gpuSeconds (may be null): the device's own time from the start to the end of those commands, from
+  // timestamps, which leaves out recording, submission and the wait's wake-up; -1 where the queue has no
+  // timestamps.
+  void submit(const std::function<void(VkCommandBuffer)>& record, double* gpuSeconds = nullptr);
 
   std::uint32_t memoryType(std::uint32_t typeBits, MemoryUse use, bool* hostVisible) const;
 
@@ -204,6 +207,9 @@ private:
   std::uint32_t queueFamily_ = 0;
   VkCommandPool commandPool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
+  VkQueryPool timestamps_ = VK_NULL_HANDLE; // two: before and after a timed submission's commands
+  double timestampPeriod_ = 0;              // nanoseconds a tick
+  std::uint64_t timestampMask_ = 0;         // the queue's valid timestamp bits
   std::mutex submitMutex_;
   DeviceInfo info_;
   RayPath rayPath_ = RayPath::None;

@@ -39,6 +39,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   Impl& impl = *impl_;
   Device& device = *impl.device;
   impl.lastKernelSeconds = 0;
+  impl.lastGpuSeconds = -1;
   if (request.width == 0 || request.height == 0)
     return;
   if (!(request.sampleDistance > 0))
@@ -189,7 +190,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   if (pixels > kernel.maxLaunch())
     throw std::invalid_argument("render: images above " + std::to_string(kernel.maxLaunch()) + " pixels are not supported");
   const auto start = std::chrono::steady_clock::now();
-  device.submit([&](VkCommandBuffer cmd) { kernel.record(cmd, params, static_cast<std::uint32_t>(pixels)); });
+  device.submit([&](VkCommandBuffer cmd) { kernel.record(cmd, params, static_cast<std::uint32_t>(pixels)); },
+    &impl.lastGpuSeconds);
   impl.lastKernelSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   state.image.download(rgba, pixels * 4);
 }

@@ -405,6 +405,11 @@ double Scene::lastKernelSeconds() const
   return impl_->lastKernelSeconds;
 }
 
+double Scene::lastGpuSeconds() const
+{
+  return impl_->lastGpuSeconds;
+}
+
 void Scene::setProgress(Progress progress)
 {
   impl_->progress = std::move(progress);

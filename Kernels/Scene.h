@@ -181,6 +181,9 @@ public:
   Device& device();
   // Seconds spent in query kernels (device work, no transfers) by the last locate/sample call.
   double lastKernelSeconds() const;
+  // The same kernels' time on the device itself (its timestamps: without recording, submission and the
+  // host's wake-up), or -1 where the device has no timestamps.
+  double lastGpuSeconds() const;
 
   // Called with a fraction in [0, 1] and a stage name during long preparation steps.
   using Progress = std::function<void(double fraction, const char* stage)>;

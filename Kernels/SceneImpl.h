@@ -29,6 +29,7 @@ struct Scene::Impl
   std::map<Method, std::unique_ptr<MethodImpl>> methods;
   std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
   double lastKernelSeconds = 0;
+  double lastGpuSeconds = -1; // the device's timestamps around the same kernels; -1 without timestamps
 
   // The ray marcher's own state (Render.cpp): walk table, boundary shell, per-frame buffers, kernels.
   struct RenderState
@@ -183,6 +184,7 @@ struct Scene::Impl
     double* pcoords)
   {
     lastKernelSeconds = 0;
+    lastGpuSeconds = -1;
     if (n == 0)
       return;
     prepare(m, output);
@@ -230,8 +232,10 @@ struct Scene::Impl
       params.queryCount = static_cast<std::uint32_t>(count);
       params.queryBase = static_cast<std::uint32_t>(first);
       const auto start = std::chrono::steady_clock::now();
-      device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); });
+      double gpu = -1;
+      device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); }, &gpu);
       lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      lastGpuSeconds = gpu < 0 ? -1 : (first == 0 ? 0 : lastGpuSeconds) + gpu;
       if (output == Output::Scalar)
       {
         ioValues.buffer.download(values + first, count * 4);

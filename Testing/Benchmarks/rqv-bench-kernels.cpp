@@ -262,10 +262,13 @@ int main(int argc, char** argv)
         const MemoryReport memory = scene.memory(method, Output::CellId);
         std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
         std::vector<float> values(cells.size());
-        auto best = [&](const std::vector<double>& points, bool scalar) {
+        // Rates from the host's wall time around each submission (lastKernelSeconds) and, in gpu, from the
+        // device's timestamps (lastGpuSeconds; 0 without them): the gap is submission and wake-up.
+        double gpuIds[2] = { 0, 0 };
+        auto best = [&](const std::vector<double>& points, bool scalar, double* gpuRate = nullptr) {
           if (!runQueries)
             return 0.0;
-          double fastest = 1e30;
+          double fastest = 1e30, fastestGpu = 1e30;
           const std::size_t n = std::min(points.size() / 3, queries);
           for (int r = 0; r < repeat; ++r)
           {
@@ -274,23 +277,29 @@ int main(int argc, char** argv)
             else
               scene.locate(method, points.data(), n, cells.data());
             fastest = std::min(fastest, scene.lastKernelSeconds());
+            if (scene.lastGpuSeconds() > 0)
+              fastestGpu = std::min(fastestGpu, scene.lastGpuSeconds());
           }
+          if (gpuRate)
+            *gpuRate = fastestGpu < 1e30 ? double(n) / fastestGpu : 0.0;
           return double(n) / fastest;
         };
-        const double uniformIds = best(uniform, false), uniformScalars = best(uniform, true);
-        const double randomIds = best(random, false), randomScalars = best(random, true);
+        const double uniformIds = best(uniform, false, &gpuIds[0]), uniformScalars = best(uniform, true);
+        const double randomIds = best(random, false, &gpuIds[1]), randomScalars = best(random, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
-                    " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g, \"queries\": %zu%s}\n",
+                    " \"random_ids_per_s\": %.4g, \"random_scalars_per_s\": %.4g,"
+                    " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
           build.presplit ? "true" : "false", build.bvhLeafSize, generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
-          scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, queries, extra.c_str());
+          scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],
+          queries, extra.c_str());
         std::fflush(stdout);
       }
       catch (const std::exception& e)

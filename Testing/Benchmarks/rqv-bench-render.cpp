@@ -126,6 +126,7 @@ int main(int argc, char** argv)
     {
       const Method method = parseMethod(name);
       Scene scene(device, m);
+      double bestGpu = 1e30; // the coherent frames' device time (timestamps)
       auto timeFrames = [&](bool coherent) {
         request.coherent = coherent;
         const auto start = std::chrono::steady_clock::now();
@@ -136,6 +137,8 @@ int main(int argc, char** argv)
         {
           scene.render(method, request, pixels.data());
           best = std::min(best, scene.lastKernelSeconds());
+          if (coherent && scene.lastGpuSeconds() >= 0)
+            bestGpu = std::min(bestGpu, scene.lastGpuSeconds());
         }
         return std::make_pair(first, best);
       };
@@ -146,10 +149,10 @@ int main(int argc, char** argv)
         alpha += double(p >> 24) / 255.0;
       std::printf("{\"mesh\": \"%s\", \"cells\": %zu, \"method\": \"%s\", \"device\": \"%s\", \"path\": \"%s\","
                   " \"image\": %u, \"step\": %.5g, \"first_frame_s\": %.4f, \"coherent_frame_s\": %.4f,"
-                  " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"mean_alpha\": %.4f}\n",
+                  " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"coherent_gpu_frame_s\": %.4g, \"mean_alpha\": %.4f}\n",
         mesh.c_str(), m.cellCount(), name.c_str(), device->info().describe().c_str(), rayPathName(device->rayPath()),
         image, request.sampleDistance, coherent.first, coherent.second, plainTimes.second, 1.0 / coherent.second,
-        alpha / pixels.size());
+        bestGpu < 1e30 ? bestGpu : -1.0, alpha / pixels.size());
       std::fflush(stdout);
     }
   }
