@@ -45,7 +45,12 @@ if [ "$1" = compare ]; then
   for leaf in 2 8; do
     timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh --bvh-leaf $leaf > "$R/kernels_tets12M_bin_leaf$leaf.jsonl" 2>&1; echo "kernels leaf $leaf rc=$?"; pack
   done
-  cut -c1-400 "$R"/*.jsonl
+  # The figures that matter, short (the whole lines are in results.tgz).
+  for f in "$R"/*.jsonl; do
+    echo "$(basename "$f"):"
+    grep -o '"method": "[^"]*"\|"[a-z_]*per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"coherent[a-z_]*": [0-9.e+-]*\|"error": "[^"]*"' "$f" | tr '\n' ' ' | sed 's/"method"/\n  "method"/g'
+    echo
+  done
   date -u
   exit 0
 fi
