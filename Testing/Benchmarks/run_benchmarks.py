@@ -549,8 +549,9 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
     s["machine"] = "\n".join([
         "## How these were measured", "",
         stamp(ctx), "",
-        "Query rates are kernel time only (device work, no transfers: `Scene::lastKernelSeconds`), the best of %d "
-        "runs. vtkProbeFilter's are the wall time of `Update()` with its vtkStaticCellLocator built beforehand "
+        "Query rates are kernel time only (the host's wall time around each submission of the kernel: recording, "
+        "submission, device work and the wait, no transfers: `Scene::lastKernelSeconds`; the device's own "
+        "timestamps are `Scene::lastGpuSeconds`), the best of %d runs. vtkProbeFilter's are the wall time of `Update()` with its vtkStaticCellLocator built beforehand "
         "(the build is in the preprocessing table), probing one array, on the very same points (the kernel tool "
         "dumps them), best of 1 run, under VTK's Sequential and STDThread SMP backends. Generated meshes come from "
         "gmsh %s at benchmark time (cached in the build folder, never committed); the generation seconds are in "
