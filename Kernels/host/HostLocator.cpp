@@ -281,7 +281,7 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
-  // The float step a mesh walks by: tets only, the tet records; mostly other cells, the face planes (worth
+  // The step a mesh walks by: tets only, the tet records; mostly other cells, the float face planes (worth
   // their 96 bytes a cell where most cells need Newton: hexes 1.45x, wedges 1.3x faster random queries; a
   // mostly-tet mixed mesh gained nothing); otherwise none.
   std::size_t tets = 0;
@@ -303,42 +303,23 @@ void HostLocator::buildTetSteps()
     {
       TetStep& step = tetSteps_[c];
       const std::int64_t* ids = mesh_.cellPoints(c);
-      double origin[3], e[3][3], longest = 0, farthest = 0;
+      double e[3][3];
       for (int a = 0; a < 3; ++a)
-      {
-        step.origin[a] = static_cast<float>(mesh_.points[3 * ids[0] + a]);
-        origin[a] = step.origin[a];
-        farthest = std::max(farthest, std::abs(origin[a]));
-      }
+        step.origin[a] = mesh_.points[3 * ids[0] + a];
       for (int k = 0; k < 3; ++k)
         for (int a = 0; a < 3; ++a)
-        {
-          e[k][a] = mesh_.points[3 * ids[k + 1] + a] - origin[a];
-          longest = std::max(longest, std::abs(e[k][a]));
-        }
+          e[k][a] = mesh_.points[3 * ids[k + 1] + a] - step.origin[a];
       // The inverse of the edge matrix: its rows are the other two edges' cross products over the volume.
       const double det = det3(e[0], e[1], e[2]);
-      double m[9];
+      const bool sound = !(flags_[c] & kDegenerate);
       for (int row = 0; row < 3; ++row)
       {
         const double* u = e[(row + 1) % 3];
         const double* w = e[(row + 2) % 3];
-        m[3 * row + 0] = (u[1] * w[2] - u[2] * w[1]) / det;
-        m[3 * row + 1] = (u[2] * w[0] - u[0] * w[2]) / det;
-        m[3 * row + 2] = (u[0] * w[1] - u[1] * w[0]) / det;
+        step.inverse[3 * row + 0] = sound ? (u[1] * w[2] - u[2] * w[1]) / det : std::numeric_limits<double>::quiet_NaN();
+        step.inverse[3 * row + 1] = sound ? (u[2] * w[0] - u[0] * w[2]) / det : std::numeric_limits<double>::quiet_NaN();
+        step.inverse[3 * row + 2] = sound ? (u[0] * w[1] - u[1] * w[0]) / det : std::numeric_limits<double>::quiet_NaN();
       }
-      // Error of the float barycentrics near the tet (points within a few edges of it): rounding vertex 0
-      // moves it by |origin| 2^-24, and the arithmetic costs a few ulps of |p - origin|, each times the
-      // largest row sum of the map (the fourth row is minus the sum of the other three).
-      double rowSum = 0, lastRow = 0;
-      for (int row = 0; row < 3; ++row)
-        rowSum = std::max(rowSum, std::abs(m[3 * row]) + std::abs(m[3 * row + 1]) + std::abs(m[3 * row + 2]));
-      for (int a = 0; a < 3; ++a)
-        lastRow += std::abs(m[a] + m[3 + a] + m[6 + a]);
-      const double bound = std::max(rowSum, lastRow) * (farthest + 8 * longest) * 0x1p-21;
-      const bool trusted = !(flags_[c] & kDegenerate) && bound < kTetStepBand;
-      for (int i = 0; i < 9; ++i)
-        step.inverse[i] = trusted ? static_cast<float>(m[i]) : std::numeric_limits<float>::quiet_NaN();
       for (int k = 0; k < 4; ++k)
         step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
     }
@@ -386,7 +367,7 @@ void HostLocator::buildFacePlanes()
   });
 }
 
-std::size_t HostLocator::fastTetCount() const
+std::size_t HostLocator::steppedTetCount() const
 {
   std::size_t count = 0;
   for (const TetStep& step : tetSteps_)
@@ -578,7 +559,10 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       prefetchLine(&seeds_[bins[i + 16]]);
     if (prefetchTets && i + 8 < count)
       if (const std::uint32_t s = seeds_[bins[i + 8]]; s != kNone)
+      {
         prefetchLine(&tetSteps_[s]);
+        prefetchLine(reinterpret_cast<const char*>(&tetSteps_[s]) + 64);
+      }
     const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
     reference::CellLocation where;
     std::int64_t found = -1;
@@ -598,23 +582,30 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
         ++statistics.walkSteps;
         if (!tetSteps_.empty())
         {
-          // The float step: plainly outside (or NaN, an untrusted tet: then the exact test decides).
+          // The whole step from the tet's record, in double.
           const TetStep& s = tetSteps_[std::size_t(current)];
-          const float d[3] = { float(p[0] - s.origin[0]), float(p[1] - s.origin[1]), float(p[2] - s.origin[2]) };
-          float b[4];
+          const double d[3] = { p[0] - s.origin[0], p[1] - s.origin[1], p[2] - s.origin[2] };
+          double b[4];
           for (int k = 0; k < 3; ++k)
             b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
-          b[3] = 1.0f - b[0] - b[1] - b[2];
+          b[3] = 1.0 - b[0] - b[1] - b[2];
+          if (!(b[3] == b[3])) // a degenerate tet: no direction
+            break;
           int worst = 0;
           for (int k = 1; k < 4; ++k)
             if (b[k] < b[worst])
               worst = k;
-          if (b[worst] < -kTetStepBand)
+          if (b[worst] >= -reference::kInsideTolerance)
           {
-            const std::uint32_t next = s.neighbour[worst];
-            current = next == kNone ? -1 : std::int64_t(next);
-            continue;
+            for (int a = 0; a < 3; ++a)
+              where.pcoords[a] = b[a];
+            found = current;
+            ++statistics.walked;
+            break;
           }
+          const std::uint32_t next = s.neighbour[worst];
+          current = next == kNone ? -1 : std::int64_t(next);
+          continue;
         }
         bool planesChecked = false;
         if (!facePlanes_.empty())

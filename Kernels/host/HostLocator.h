@@ -6,13 +6,14 @@
 // Within a range each point walks across shared faces from the nearer of the previous point's cell (points
 // in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
 // point's bin; the seeds, and in a mesh of tets the seed's step record, are prefetched a few points ahead.
-// In a mesh of tets a step is a float barycentric test from a 64-byte record, in a mesh of mostly other
-// cells a test of float face planes; either decides alone only where a point is plainly outside. A point
-// the walk cannot reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell,
-// a face shared by more than two cells, too many steps) is located by the CPU reference's grid instead.
-// Either way the cell is accepted by the reference's own test in double (Kernels/reference), so the
-// answers are the reference's: exact, with parametric coordinates that need no refinement. On a face
-// shared by two cells the walk may return either.
+// In a mesh of tets a step is the whole barycentric test in double from the tet's 128-byte record; in a
+// mesh of mostly other cells a test of float face planes decides alone where a point is plainly outside,
+// and the reference's own test in double (Kernels/reference) accepts the cell. A point the walk cannot
+// reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by
+// more than two cells, too many steps) is located by the CPU reference's grid instead. So the answers are
+// the reference's: exact (for tets, the reference's barycentrics to rounding: its Cramer's rule there, the
+// same cross products over the same volume here), with parametric coordinates that need no refinement. On
+// a face shared by two cells the walk may return either.
 #pragma once
 
 #include "Kernels/Mesh.h"
@@ -71,11 +72,9 @@ public:
   static constexpr int kMaxWalkSteps = 32;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
   std::int64_t neighbour(std::size_t cell, int face) const;
-  // A tet step's float barycentrics decide alone only where they are beyond this, and only in tets whose
-  // error bound for them is below it (the others are always tested exactly).
-  static constexpr float kTetStepBand = 1e-3f;
-  // Tets in the fast step's form (0 unless the mesh is all tets; for tests and benchmarks).
-  std::size_t fastTetCount() const;
+  // Tets walked by their step records: every tet that is not degenerate where the mesh is all tets, else
+  // none (for tests and benchmarks).
+  std::size_t steppedTetCount() const;
 
 private:
   // Where the next walk starts: the last cell found and the point it was found for.
@@ -105,14 +104,15 @@ private:
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ holds them)
-  // A mesh of tets only walks by these: each tet's step in one cache line, its barycentric map in float (from
-  // vertex 0 rounded to float; NaN where float cannot be trusted to kTetStepBand) and its neighbours in
-  // constraint order (r, s, t, 1-r-s-t). A step then reads 64 bytes and does nine multiply-adds; the exact
-  // test in double runs only where a point may be inside.
-  struct alignas(64) TetStep
+  // A mesh of tets only walks by these: each tet's vertex 0, the inverse of its edge matrix (NaN in a
+  // degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two cache lines. A step
+  // then reads 128 contiguous bytes and does nine multiply-adds in double, which both decide inside and give
+  // the parametric coordinates. (A 64-byte float record, with the exact test reading the tet's point ids and
+  // then its points, walked 1.35 to 1.6x slower on 1 M tets: its last step waited on three dependent reads.)
+  struct alignas(128) TetStep
   {
-    float origin[3];
-    float inverse[9]; // rows r, s, t
+    double origin[3];
+    double inverse[9]; // rows r, s, t
     std::uint32_t neighbour[4];
   };
   std::vector<TetStep> tetSteps_;

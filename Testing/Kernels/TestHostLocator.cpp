@@ -205,18 +205,19 @@ TEST(HostLocator, AnswersInTheMeshsOwnIdsWhateverItsOrder)
   EXPECT_TRUE(s.sorted);
 }
 
-TEST(HostLocator, FloatTetStepsGiveWayWhereFloatCannotTell)
+TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
 {
-  // A tets-only mesh walks by float barycentrics, trusted only where their error bound is below
-  // kTetStepBand; elsewhere every step is the exact test. Beside a tet grid on [0,1]^3: a tet of edge 1e-4
-  // 40 units away (vertex 0 rounded to float moves it by more than the band allows) and a sliver of height
-  // 1e-4 (its map's rows are some 1e4 long), both sound cells. Neither may use the float step, and points
-  // in them, on the grid and around it are the reference's all the same.
+  // A tets-only mesh walks by each tet's inverse edge matrix in double, which must decide as the
+  // reference's Cramer's rule does where conditioning and distance make rounding count. Beside a tet grid
+  // on [0,1]^3: a tet of edge 1e-4 40 units away, a sliver of height 1e-4 (its map's rows are some 1e4
+  // long) and a flat tet (no volume: it holds nothing and has no record to walk by). Points in them, on
+  // the grid and around it are the reference's.
   Mesh mesh = tetGrid(8, 0.2);
   const std::size_t gridCells = mesh.cellCount();
   const double tiny[4][3] = { { 40, 40, 40 }, { 40.0001, 40, 40 }, { 40, 40.0001, 40 }, { 40, 40, 40.0001 } };
   const double sliver[4][3] = { { 2, 0, 0 }, { 3, 0, 0 }, { 2, 1, 0 }, { 2.3, 0.3, 1e-4 } };
-  for (const auto* cell : { tiny, sliver })
+  const double flat[4][3] = { { 0, 2, 0 }, { 1, 2, 0 }, { 0, 3, 0 }, { 0.3, 2.3, 0 } };
+  for (const auto* cell : { tiny, sliver, flat })
   {
     std::int64_t ids[4];
     for (int k = 0; k < 4; ++k)
@@ -225,12 +226,12 @@ TEST(HostLocator, FloatTetStepsGiveWayWhereFloatCannotTell)
   }
   {
     const HostLocator host(mesh, 1);
-    EXPECT_EQ(host.fastTetCount(), gridCells);
+    EXPECT_EQ(host.steppedTetCount(), gridCells + 2) << "every tet but the flat one walks by its record";
   }
   std::vector<double> xyz = pointsInCells(mesh, 20000, 0.0, 11);
   std::mt19937 random(3);
   std::uniform_real_distribution<double> unit(0, 1);
-  for (const auto* cell : { tiny, sliver })
+  for (const auto* cell : { tiny, sliver, flat })
     for (int i = 0; i < 500; ++i)
     {
       double w[4] = { unit(random), unit(random), unit(random), unit(random) };
@@ -240,16 +241,22 @@ TEST(HostLocator, FloatTetStepsGiveWayWhereFloatCannotTell)
     }
   const std::vector<double> box = randomPointsInBox(meshBounds(tetGrid(8)), 20000, 4, 0.1);
   xyz.insert(xyz.end(), box.begin(), box.end());
-  expectAgreesWithReference(mesh, xyz, "grid, far tiny tet and sliver");
-  expectAgreesWithReference(mesh, mortonSorted(xyz), "grid, far tiny tet and sliver, Morton order");
+  expectAgreesWithReference(mesh, xyz, "grid, far tiny tet, sliver and flat tet");
+  expectAgreesWithReference(mesh, mortonSorted(xyz), "grid, far tiny tet, sliver and flat tet, Morton order");
 
-  // Far from the origin the recentred copy keeps the float step: a grid at 1e6 trusts every tet.
+  // And the walk, not the grid behind it, finds them: wrong records would still give right answers.
+  HostLocatorStatistics walk;
+  expectAgreesWithReference(mesh, mortonSorted(pointsInCells(mesh, 20000, 0.0, 13)), "inside, Morton order", 1, &walk);
+  EXPECT_GT(walk.walked, walk.points * 99 / 100) << walk.gridLookups << " grid lookups";
+
+  // Far from the origin: the recentred copy keeps every record sound.
   Mesh far = tetGrid(8, 0.2);
   for (double& x : far.points)
     x += 1e6;
-  EXPECT_EQ(HostLocator(far, 1).fastTetCount(), far.cellCount());
-  // Other cell types never walk by it.
-  EXPECT_EQ(HostLocator(mixedMesh(4), 1).fastTetCount(), 0u);
+  EXPECT_EQ(HostLocator(far, 1).steppedTetCount(), far.cellCount());
+  expectAgreesWithReference(far, pointsInCells(far, 5000, 0.0, 12), "grid at 1e6");
+  // Other cell types never walk by them.
+  EXPECT_EQ(HostLocator(mixedMesh(4), 1).steppedTetCount(), 0u);
 }
 
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
