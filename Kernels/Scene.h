@@ -179,7 +179,8 @@ public:
   Specialisation specialisation(Method method, Output output);
   const SceneStatistics& statistics() const;
   Device& device();
-  // Seconds spent in query kernels (device work, no transfers) by the last locate/sample call.
+  // Seconds spent in query kernels by the last locate/sample call: the host's wall time around each
+  // submission (recording, submission, device work and the wait; no transfers).
   double lastKernelSeconds() const;
   // The same kernels' time on the device itself (its timestamps: without recording, submission and the
   // host's wake-up), or -1 where the device has no timestamps.

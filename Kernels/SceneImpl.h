@@ -219,6 +219,8 @@ struct Scene::Impl
           << RQV_FIXED_DIRECTION_SHIFT;
 
     std::vector<float> points(3 * chunk);
+    bool gpuTimed = true; // every chunk's submission had timestamps
+    double gpuSeconds = 0;
     std::vector<std::int32_t> ids(output == Output::Scalar ? 0 : chunk);
     std::vector<float> parametric(output == Output::Parametric ? 3 * chunk : 0);
     for (std::size_t first = 0; first < n; first += chunk)
@@ -235,7 +237,9 @@ struct Scene::Impl
       double gpu = -1;
       device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); }, &gpu);
       lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      lastGpuSeconds = gpu < 0 ? -1 : (first == 0 ? 0 : lastGpuSeconds) + gpu;
+      gpuTimed = gpuTimed && gpu >= 0;
+      gpuSeconds += gpu;
+      lastGpuSeconds = gpuTimed ? gpuSeconds : -1;
       if (output == Output::Scalar)
       {
         ioValues.buffer.download(values + first, count * 4);

@@ -108,7 +108,7 @@ private:
   // degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two cache lines. A step
   // then reads 128 contiguous bytes and does nine multiply-adds in double, which both decide inside and give
   // the parametric coordinates. (A 64-byte float record, with the exact test reading the tet's point ids and
-  // then its points, walked 1.35 to 1.6x slower on 1 M tets: its last step waited on three dependent reads.)
+  // then its points, walked 1.4 to 1.6x slower on 1 M tets: its last step waited on three dependent reads.)
   struct alignas(128) TetStep
   {
     double origin[3];
