@@ -205,6 +205,28 @@ TEST(AccelerationStructure, TwoGroupsAnswerAcrossTheSplit)
   EXPECT_EQ(cells, expected);
 }
 
+// The device's own time of a query (timestamps) is within the host's wall time around its submission,
+// which also holds the recording, the submission and the wait; a chunked query sums its chunks; an empty
+// one times nothing.
+TEST(Timing, DeviceTimeIsWithinTheHostsTimeAroundTheSubmission)
+{
+  Mesh mesh = procedural::tetGrid(16);
+  Scene scene(testDevice(), mesh);
+  const std::vector<double> points = procedural::pointsInCells(mesh, 50000, 0.0, 9);
+  std::vector<std::int64_t> cells(points.size() / 3);
+  scene.locate(Method::Bvh, points.data(), cells.size(), cells.data());
+  const double host = scene.lastKernelSeconds(), device = scene.lastGpuSeconds();
+  EXPECT_GT(host, 0.0);
+  if (device != -1.0) // -1: a queue without timestamps
+  {
+    EXPECT_GT(device, 0.0);
+    EXPECT_LE(device, host * 1.001 + 1e-6);
+  }
+  scene.locate(Method::Bvh, points.data(), 0, cells.data());
+  EXPECT_EQ(scene.lastKernelSeconds(), 0.0);
+  EXPECT_EQ(scene.lastGpuSeconds(), -1.0);
+}
+
 // The bvh kernel reads the tree as pairs of children. Walked on the host the way the kernel walks it, the
 // pairs must reach exactly the leaves whose boxes hold a point (brute force over the leaves), each pair's
 // first inner child must follow it (depth-first order, for the caches), and a tree of one leaf or none must
