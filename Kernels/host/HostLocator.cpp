@@ -281,15 +281,16 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
-  // The step a mesh walks by: tets only, the tet records; mostly other cells, the float face planes (worth
-  // their 96 bytes a cell where most cells need Newton: hexes 1.45x, wedges 1.3x faster random queries; a
-  // mostly-tet mixed mesh gained nothing); otherwise none.
+  // The step a mesh walks by: all or mostly tets, the tet records (128 bytes a cell; on a mixed mesh of
+  // mostly tets 1.5 to 1.9x faster queries than the exact test in every cell); mostly other cells, the
+  // float face planes (worth their 96 bytes a cell where most cells need Newton: hexes 1.45x, wedges 1.3x
+  // faster random queries; on a mostly-tet mixed mesh they gained nothing).
   std::size_t tets = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
     tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
-  if (tets == cellCount)
+  if (2 * tets > cellCount)
     buildTetSteps();
-  else if (2 * tets <= cellCount)
+  else
     buildFacePlanes();
   buildSeeds();
 }
@@ -298,10 +299,24 @@ void HostLocator::buildTetSteps()
 {
   const std::size_t cellCount = mesh_.cellCount();
   tetSteps_.resize(cellCount);
+  std::size_t tets = 0;
+  for (std::size_t c = 0; c < cellCount; ++c)
+    tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
+  allTets_ = tets == cellCount;
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
     {
       TetStep& step = tetSteps_[c];
+      if (mesh_.cellType(c) != CellType::Tetra)
+      {
+        // Only where to go: the cell's neighbours in face order; the exact test says whether it holds p.
+        std::fill(step.origin, step.origin + 3, std::numeric_limits<double>::quiet_NaN());
+        std::fill(step.inverse, step.inverse + 9, std::numeric_limits<double>::quiet_NaN());
+        for (int f = 0; f < kFaceSlots; ++f)
+          step.neighbour[f] = neighbours_[kFaceSlots * c + f];
+        continue;
+      }
+      flags_[c] |= kTetStep;
       const std::int64_t* ids = mesh_.cellPoints(c);
       double e[3][3];
       for (int a = 0; a < 3; ++a)
@@ -322,6 +337,7 @@ void HostLocator::buildTetSteps()
       }
       for (int k = 0; k < 4; ++k)
         step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
+      step.neighbour[4] = step.neighbour[5] = kNone;
     }
   });
   neighbours_ = {};
@@ -370,15 +386,17 @@ void HostLocator::buildFacePlanes()
 std::size_t HostLocator::steppedTetCount() const
 {
   std::size_t count = 0;
-  for (const TetStep& step : tetSteps_)
-    count += step.inverse[0] == step.inverse[0] ? 1 : 0;
+  for (std::size_t c = 0; c < tetSteps_.size(); ++c)
+    count += (flags_[c] & kTetStep) && tetSteps_[c].inverse[0] == tetSteps_[c].inverse[0] ? 1 : 0;
   return count;
 }
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
-  return tetSteps_.empty() ? neighbours_[kFaceSlots * localCell + face]
-                           : tetSteps_[localCell].neighbour[kTetFaceSlot[std::size_t(face)]];
+  if (tetSteps_.empty())
+    return neighbours_[kFaceSlots * localCell + face];
+  const bool tet = allTets_ || (flags_[localCell] & kTetStep);
+  return tetSteps_[localCell].neighbour[tet ? kTetFaceSlot[std::size_t(face)] : face];
 }
 
 void HostLocator::buildSeeds()
@@ -580,7 +598,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       for (int step = 0; current >= 0 && step < kMaxWalkSteps; ++step)
       {
         ++statistics.walkSteps;
-        if (!tetSteps_.empty())
+        if (!tetSteps_.empty() && (allTets_ || (flags_[std::size_t(current)] & kTetStep)))
         {
           // The whole step from the tet's record, in double.
           const TetStep& s = tetSteps_[std::size_t(current)];

@@ -72,8 +72,8 @@ public:
   static constexpr int kMaxWalkSteps = 32;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
   std::int64_t neighbour(std::size_t cell, int face) const;
-  // Tets walked by their step records: every tet that is not degenerate where the mesh is all tets, else
-  // none (for tests and benchmarks).
+  // Tets walked by their step records: every tet that is not degenerate where the mesh is all or mostly
+  // tets, else none (for tests and benchmarks).
   std::size_t steppedTetCount() const;
 
 private:
@@ -104,18 +104,21 @@ private:
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ holds them)
-  // A mesh of tets only walks by these: each tet's vertex 0, the inverse of its edge matrix (NaN in a
-  // degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two cache lines. A step
-  // then reads 128 contiguous bytes and does nine multiply-adds in double, which both decide inside and give
-  // the parametric coordinates. (A 64-byte float record, with the exact test reading the tet's point ids and
-  // then its points, walked 1.4 to 1.6x slower on 1 M tets: its last step waited on three dependent reads.)
+  // A mesh of all or mostly tets walks by these, one a cell: a tet's vertex 0, the inverse of its edge
+  // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
+  // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
+  // decide inside and give the parametric coordinates. (A 64-byte float record, with the exact test reading
+  // the tet's point ids and then its points, walked 1.4 to 1.6x slower on 1 M tets: its last step waited on
+  // three dependent reads.) Another cell's record holds only its neighbours, in VTK face order (kTetStep
+  // unset in its flags), and it takes the exact test.
   struct alignas(128) TetStep
   {
     double origin[3];
     double inverse[9]; // rows r, s, t
-    std::uint32_t neighbour[4];
+    std::uint32_t neighbour[6];
   };
   std::vector<TetStep> tetSteps_;
+  bool allTets_ = false; // every cell walks by its tet record: no flag to read
   void buildTetSteps();
   // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
   // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
@@ -131,7 +134,8 @@ private:
   enum : std::uint8_t
   {
     kDegenerate = 1, // the reference's zero-volume rule, judged once per cell
-    kInverted = 2    // negative volume: VTK's faces point inwards
+    kInverted = 2,   // negative volume: VTK's faces point inwards
+    kTetStep = 4     // a tet that walks by its step record
   };
   std::vector<std::uint8_t> flags_;
   HostLocatorStatistics statistics_;

@@ -255,8 +255,15 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
     x += 1e6;
   EXPECT_EQ(HostLocator(far, 1).steppedTetCount(), far.cellCount());
   expectAgreesWithReference(far, pointsInCells(far, 5000, 0.0, 12), "grid at 1e6");
-  // Other cell types never walk by them.
-  EXPECT_EQ(HostLocator(mixedMesh(4), 1).steppedTetCount(), 0u);
+  // A mesh of mostly tets walks by them through its tets (the other cells take the exact test); a mesh of
+  // mostly other cells never does.
+  const Mesh mixed = mixedMesh(4);
+  std::size_t mixedTets = 0;
+  for (std::size_t c = 0; c < mixed.cellCount(); ++c)
+    mixedTets += mixed.cellType(c) == CellType::Tetra ? 1 : 0;
+  ASSERT_GT(2 * mixedTets, mixed.cellCount()) << "mixedMesh is mostly tets";
+  EXPECT_EQ(HostLocator(mixed, 1).steppedTetCount(), mixedTets);
+  EXPECT_EQ(HostLocator(hexGrid(4, 3, 5, 0.7), 1).steppedTetCount(), 0u);
 }
 
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
