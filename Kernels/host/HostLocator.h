@@ -6,9 +6,10 @@
 // Within a range each point walks across shared faces from the nearer of the previous point's cell (points
 // in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
 // point's bin; the seeds, and in a mesh of tets the seed's step record, are prefetched a few points ahead.
-// In a mesh of tets a step is the whole barycentric test in double from the tet's 128-byte record; in a
-// mesh of mostly other cells a test of float face planes decides alone where a point is plainly outside,
-// and the reference's own test in double (Kernels/reference) accepts the cell. A point the walk cannot
+// In a mesh of all or mostly tets a step into a tet is the whole barycentric test in double from its
+// 128-byte record; elsewhere (the other cells of such a mesh; a mesh of mostly other cells, after a test of
+// float face planes that decides alone where a point is plainly outside) the reference's own test in double
+// (Kernels/reference) accepts the cell. A point the walk cannot
 // reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by
 // more than two cells, too many steps) is located by the CPU reference's grid instead. So the answers are
 // the reference's: exact (for tets, the reference's barycentrics to rounding: its Cramer's rule there, the
