@@ -288,6 +288,7 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
   std::size_t tets = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
     tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
+  allTets_ = tets == cellCount;
   if (2 * tets > cellCount)
     buildTetSteps();
   else
@@ -299,10 +300,6 @@ void HostLocator::buildTetSteps()
 {
   const std::size_t cellCount = mesh_.cellCount();
   tetSteps_.resize(cellCount);
-  std::size_t tets = 0;
-  for (std::size_t c = 0; c < cellCount; ++c)
-    tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
-  allTets_ = tets == cellCount;
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
     {
@@ -326,15 +323,16 @@ void HostLocator::buildTetSteps()
           e[k][a] = mesh_.points[3 * ids[k + 1] + a] - step.origin[a];
       // The inverse of the edge matrix: its rows are the other two edges' cross products over the volume.
       const double det = det3(e[0], e[1], e[2]);
-      const bool sound = !(flags_[c] & kDegenerate);
       for (int row = 0; row < 3; ++row)
       {
         const double* u = e[(row + 1) % 3];
         const double* w = e[(row + 2) % 3];
-        step.inverse[3 * row + 0] = sound ? (u[1] * w[2] - u[2] * w[1]) / det : std::numeric_limits<double>::quiet_NaN();
-        step.inverse[3 * row + 1] = sound ? (u[2] * w[0] - u[0] * w[2]) / det : std::numeric_limits<double>::quiet_NaN();
-        step.inverse[3 * row + 2] = sound ? (u[0] * w[1] - u[1] * w[0]) / det : std::numeric_limits<double>::quiet_NaN();
+        step.inverse[3 * row + 0] = (u[1] * w[2] - u[2] * w[1]) / det;
+        step.inverse[3 * row + 1] = (u[2] * w[0] - u[0] * w[2]) / det;
+        step.inverse[3 * row + 2] = (u[0] * w[1] - u[1] * w[0]) / det;
       }
+      if (flags_[c] & kDegenerate) // no direction: the walk hands the point to the grid
+        std::fill(step.inverse, step.inverse + 9, std::numeric_limits<double>::quiet_NaN());
       for (int k = 0; k < 4; ++k)
         step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
       step.neighbour[4] = step.neighbour[5] = kNone;

@@ -119,7 +119,7 @@ private:
     std::uint32_t neighbour[6];
   };
   std::vector<TetStep> tetSteps_;
-  bool allTets_ = false; // every cell walks by its tet record: no flag to read
+  bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
   void buildTetSteps();
   // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
   // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
