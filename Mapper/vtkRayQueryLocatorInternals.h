@@ -73,16 +73,18 @@ struct vtkRayQueryLocator::Internals
     const auto start = std::chrono::steady_clock::now();
     if (this->UseHost)
     {
+      // Cell data needs only the cell: no parametric coordinates (so no Newton where the walk is sure).
+      const bool interpolate = values && this->Mesh.association == rqv::ScalarAssociation::Points;
       std::vector<std::int64_t> found(cells ? 0 : n);
-      std::vector<double> parametric(pcoords || !values ? 0 : 3 * n);
+      std::vector<double> parametric(pcoords || !interpolate ? 0 : 3 * n);
       std::int64_t* c = cells ? cells : found.data();
-      double* pc = pcoords ? pcoords : values ? parametric.data() : nullptr;
+      double* pc = pcoords ? pcoords : interpolate ? parametric.data() : nullptr;
       this->Host->locate(xyz, n, c, pc, spatialOrder);
       for (std::size_t i = 0; values && i < n; ++i)
       {
         rqv::reference::CellLocation where;
         where.cell = c[i];
-        if (where.cell >= 0)
+        if (where.cell >= 0 && interpolate)
           rqv::reference::shapeFunctions(this->Mesh.cellType(std::size_t(where.cell)), pc + 3 * i, where.weights);
         values[i] = static_cast<float>(rqv::reference::interpolateScalars(this->Mesh, where));
       }

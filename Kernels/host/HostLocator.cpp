@@ -283,7 +283,7 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
   });
   // The step a mesh walks by: all or mostly tets, the tet records (128 bytes a cell; on a mixed mesh of
   // mostly tets 1.5 to 1.9x faster queries than the exact test in every cell); mostly other cells, the
-  // float face planes (worth their 96 bytes a cell where most cells need Newton: hexes 1.45x, wedges 1.3x
+  // float face planes (worth their bytes where most cells need Newton: hexes 1.45x, wedges 1.3x
   // faster random queries; on a mostly-tet mixed mesh they gained nothing).
   std::size_t tets = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
@@ -353,6 +353,7 @@ void HostLocator::buildFacePlanes()
       {
         planes.normal[f][0] = planes.normal[f][1] = planes.normal[f][2] = 0.0f;
         planes.offset[f] = std::numeric_limits<float>::infinity();
+        planes.inside[f] = -std::numeric_limits<float>::infinity();
       }
       if (flags_[c] & kDegenerate)
         continue;
@@ -361,13 +362,18 @@ void HostLocator::buildFacePlanes()
       reference::gatherPoints(mesh_, c, pts);
       const FaceTable& table = faceTable(type);
       const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
+      double warp[6] = { 0, 0, 0, 0, 0, 0 }; // each face's farthest from its plane, in the plane's units
+      bool allFaces = true;
       for (int f = 0; f < table.faceCount; ++f)
       {
         double n[3], centre[3];
         facePlane(table, f, pts, n, centre);
         const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         if (!(length > 0))
+        {
+          allFaces = false;
           continue;
+        }
         const double scale = orientation / (length * std::sqrt(length));
         double offset = 0;
         for (int a = 0; a < 3; ++a)
@@ -376,9 +382,58 @@ void HostLocator::buildFacePlanes()
           offset += double(planes.normal[f][a]) * centre[a];
         }
         planes.offset[f] = static_cast<float>(offset);
+        if (table.faceSize[f] == 4)
+        {
+          // A bilinear quad lies within |n . (v0 - centre)| of this plane (see insideLimits).
+          const double* v0 = pts[table.vertex[f][0]];
+          warp[f] = std::abs(n[0] * (v0[0] - centre[0]) + n[1] * (v0[1] - centre[1]) + n[2] * (v0[2] - centre[2])) *
+            std::abs(scale);
+        }
       }
+      if (allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) && !(flags_[c] & kInverted) &&
+        reference::minCornerJacobian(mesh_, c) > 0)
+        insideLimits(type, pts, warp, planes);
     }
   });
+}
+
+void HostLocator::insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes)
+{
+  // Why a point below every limit is in the cell. Each bilinear face x(u, v) is off its plane (through its
+  // vertex mean c, normal n to its diagonals, which n . (v2 - v0) = n . (v3 - v1) = 0 make v0 and v2 lie
+  // the same distance a above it, v1 and v3 below) by exactly 4 a (u - 1/2)(v - 1/2): never more than a.
+  // So no face meets the region below every plane by more than its a; that region is convex, hence
+  // connected, so it lies wholly inside or wholly outside the cell (the image of the parametric cell
+  // under a map whose Jacobian does not vanish, here taken from its corners, has its boundary in the
+  // faces' images). It holds the cell's centre, checked here: so it lies inside. Below the limit also
+  // covers the float rounding of the walk's plane test: the point's conversion, the products and sums,
+  // the stored normal and offset, each at most 2^-24 of |normal| |p| or |offset|; 16 of that is ample.
+  const int n = type == CellType::Hexahedron ? 8 : 6;
+  double extent = 0, centre[3] = { 0, 0, 0 }; // the vertex mean: the map at the parametric centre
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      extent = std::max(extent, std::abs(pts[i][a])); // bounds every point in the cell
+      centre[a] += pts[i][a] / n;
+    }
+  const double unit = std::ldexp(1.0, -24);
+  float limits[6];
+  for (int f = 0; f < faceTable(type).faceCount; ++f)
+  {
+    const float* normal = planes.normal[f];
+    const double rounding = 16 * unit *
+      ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
+    const double limit = -(warp[f] + rounding);
+    const double atCentre = double(normal[0]) * centre[0] + double(normal[1]) * centre[1] +
+      double(normal[2]) * centre[2] - double(planes.offset[f]);
+    if (!(atCentre < limit - rounding))
+      return; // the centre itself is not below this face's limit: no shortcut in this cell
+    limits[f] = static_cast<float>(limit);
+    if (double(limits[f]) > limit)
+      limits[f] = std::nextafter(limits[f], -std::numeric_limits<float>::infinity());
+  }
+  for (int f = 0; f < 6; ++f) // a wedge's sixth slot has no face: its plane test gives -inf there
+    planes.inside[f] = f < faceTable(type).faceCount ? limits[f] : std::numeric_limits<float>::infinity();
 }
 
 std::size_t HostLocator::steppedTetCount() const
@@ -568,16 +623,21 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     bins[i] = static_cast<std::uint32_t>(seedBin(q));
   }
   const bool prefetch = !bins.empty();
-  const bool prefetchTets = prefetch && !tetSteps_.empty();
+  // The record a seed's first step reads (128 bytes either kind).
+  const char* records = !tetSteps_.empty() ? reinterpret_cast<const char*>(tetSteps_.data())
+    : !facePlanes_.empty()                 ? reinterpret_cast<const char*>(facePlanes_.data())
+                                           : nullptr;
+  const std::size_t recordBytes = !tetSteps_.empty() ? sizeof(TetStep) : sizeof(FacePlanes);
+  const bool prefetchRecords = prefetch && records;
   for (std::size_t i = 0; i < count; ++i)
   {
     if (prefetch && i + 16 < count)
       prefetchLine(&seeds_[bins[i + 16]]);
-    if (prefetchTets && i + 8 < count)
+    if (prefetchRecords && i + 8 < count)
       if (const std::uint32_t s = seeds_[bins[i + 8]]; s != kNone)
       {
-        prefetchLine(&tetSteps_[s]);
-        prefetchLine(reinterpret_cast<const char*>(&tetSteps_[s]) + 64);
+        prefetchLine(records + recordBytes * s);
+        prefetchLine(records + recordBytes * s + 64);
       }
     const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
     reference::CellLocation where;
@@ -631,17 +691,27 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
           const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
           int best = -1;
           float farthest = float(kClearExit);
+          bool inside = true;
           for (int f = 0; f < 6; ++f)
           {
             const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
             if (beyond > farthest)
               farthest = beyond, best = f;
+            inside = inside && beyond < planes.inside[f];
           }
           if (best >= 0)
           {
             const std::uint32_t next = neighbours_[kFaceSlots * std::size_t(current) + best];
             current = next == kNone ? -1 : std::int64_t(next);
             continue;
+          }
+          if (inside && !pcoords)
+          {
+            // In the cell beyond doubt (insideLimits), and only its id was asked for: no Newton.
+            found = current;
+            ++statistics.walked;
+            ++statistics.insideByPlanes;
+            break;
           }
           planesChecked = true;
         }
@@ -733,6 +803,7 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
   {
     statistics_.points += s.points;
     statistics_.walked += s.walked;
+    statistics_.insideByPlanes += s.insideByPlanes;
     statistics_.walkSteps += s.walkSteps;
     statistics_.gridLookups += s.gridLookups;
   }

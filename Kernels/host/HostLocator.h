@@ -5,11 +5,12 @@
 // is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
 // Within a range each point walks across shared faces from the nearer of the previous point's cell (points
 // in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
-// point's bin; the seeds, and in a mesh of tets the seed's step record, are prefetched a few points ahead.
+// point's bin; the seeds and the seed's record are prefetched a few points ahead.
 // In a mesh of all or mostly tets a step into a tet is the whole barycentric test in double from its
 // 128-byte record; elsewhere (the other cells of such a mesh; a mesh of mostly other cells, after a test of
-// float face planes that decides alone where a point is plainly outside) the reference's own test in double
-// (Kernels/reference) accepts the cell. A point the walk cannot
+// float face planes that decides alone where a point is plainly outside, and, where only cell ids are
+// asked for, where it is inside beyond doubt) the reference's own test in double (Kernels/reference)
+// accepts the cell. A point the walk cannot
 // reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by
 // more than two cells, too many steps) is located by the CPU reference's grid instead. So the answers are
 // the reference's: exact (for tets, the reference's barycentrics to rounding: its Cramer's rule there, the
@@ -33,6 +34,7 @@ struct HostLocatorStatistics
   std::uint64_t walked = 0;        // found by the walk
   std::uint64_t walkSteps = 0;     // cells the walks tested
   std::uint64_t gridLookups = 0;   // located by the reference's grid
+  std::uint64_t insideByPlanes = 0; // found deep inside a cell's face planes (cell ids only: no Newton)
   bool sorted = false;             // the locator sorted the points itself
 };
 
@@ -53,7 +55,8 @@ public:
   explicit HostLocator(const Mesh& mesh, unsigned threadCount = 0);
 
   // cells[i]: the mesh cell that holds point i (xyz[3i..3i+2]), -1 outside (NaN too); pcoords (may be
-  // null): its VTK parametric coordinates, 3 per point (zeros outside). Points are visited in Morton
+  // null, which saves most Newton solves in hexes and wedges): its VTK parametric coordinates, 3 per point
+  // (zeros outside). Points are visited in Morton
   // order (sorted here unless the caller says they already are: spatialOrder), so that each walk is
   // short. One call at a time (it keeps the call's statistics).
   void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
@@ -123,14 +126,21 @@ private:
   void buildTetSteps();
   // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
   // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
-  // a step that plainly leaves the cell needs neither its points nor Newton; 96 bytes a cell.
+  // a step that plainly leaves the cell needs neither its points nor Newton; 128 bytes a cell.
+  // `inside`: below it on every face, p is in the cell beyond doubt (insideLimits), so that a query for
+  // cell ids alone needs no Newton either.
   struct alignas(32) FacePlanes
   {
     float normal[6][3];
     float offset[6]; // +inf: no face there, or a flat one
+    float inside[6]; // -inf on every face where the cell takes no such shortcut
   };
   std::vector<FacePlanes> facePlanes_;
   void buildFacePlanes();
+  // The `inside` limits of a hex or wedge whose corner Jacobians are positive, from each face's warp (how
+  // far its bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
+  // centre is not below them.
+  static void insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes);
   std::uint32_t neighbourOf(std::size_t localCell, int face) const;
   enum : std::uint8_t
   {

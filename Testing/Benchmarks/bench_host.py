@@ -10,7 +10,10 @@ it) queries, as rqv-bench-kernels makes them.
 The host's rates are wall time of HostLocator::locate() (its radix sort of the points included); the
 kernels' are their kernel time (rqv-bench-kernels' own measure, transfers excluded), so the ratios favour the
 kernels. "pre-sorted": the host's rate on the same random points handed over already in Morton order (as the
-probe filter hands them; that sort untimed). Prints a Markdown table with the machine and the Vulkan device.
+probe filter hands them; that sort untimed). Ids are cell ids alone, as the kernels' are; "with pcoords": the
+host's random queries asking for the parametric coordinates too (as the probe filter does: then every final
+hex or wedge takes Newton, which cell ids alone mostly skip; "no Newton" is the share of random points that
+did). Prints a Markdown table with the machine and the Vulkan device.
 """
 import argparse
 import datetime
@@ -66,8 +69,8 @@ def main():
     lines = [f"*Machine:* {platform.machine()}, {os.cpu_count()} cores, {platform.platform()}. "
              f"*Vulkan device:* {device}. *Host:* {threads}. *Date:* {datetime.date.today()}. "
              f"*Command:* `./rqv python Testing/Benchmarks/bench_host.py --repeat {args.repeat}`", "",
-             "| dataset | cells | method | uniform ids/s | random ids/s | host / best kernel (uniform, random) | random ids/s, pre-sorted | prepare s | bytes/cell |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| dataset | cells | method | uniform ids/s | random ids/s | host / best kernel (uniform, random) | random ids/s, pre-sorted | random, with pcoords (no Newton) | prepare s | bytes/cell |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for ds in args.datasets.split(","):
         here = [r for r in rows if r["dataset"] == ds]
         kernels = [r for r in here if r["method"] != "host"]
@@ -78,8 +81,12 @@ def main():
             if r["method"] == "host" and best_u and best_r:
                 ratio = f"{r['uniform_ids_per_s'] / best_u:.1f}x, {r['random_ids_per_s'] / best_r:.1f}x"
             presorted = f"{r['random_presorted_ids_per_s'] / 1e6:.3g} M" if "random_presorted_ids_per_s" in r else ""
+            parametric = ""
+            if "random_parametric_per_s" in r:
+                skipped = r["random_inside_by_planes"] / max(1, r["queries"])
+                parametric = f"{r['random_parametric_per_s'] / 1e6:.3g} M ({100 * skipped:.0f} %)"
             lines.append(f"| {ds.split(':')[0]} | {r['cells']:,} | {r['method']} | {r['uniform_ids_per_s'] / 1e6:.3g} M | "
-                         f"{r['random_ids_per_s'] / 1e6:.3g} M | {ratio} | {presorted} | {r['prepare_s']:.2f} | {r['bytes_per_cell']:.0f} |")
+                         f"{r['random_ids_per_s'] / 1e6:.3g} M | {ratio} | {presorted} | {parametric} | {r['prepare_s']:.2f} | {r['bytes_per_cell']:.0f} |")
     text = "\n".join(lines)
     print(text)
     if args.markdown:

@@ -197,26 +197,29 @@ int main(int argc, char** argv)
       if (name == "host")
       {
         // The host locator (Kernels/host, no Vulkan): wall time of locate(), its own Morton sort included.
+        // Ids: cell ids alone, as the kernels' ids; parametric: with the parametric coordinates too (what
+        // the probe filter asks for; Newton in every final cell that is not a tet).
         t0 = std::chrono::steady_clock::now();
         HostLocator host(m);
         const double prepareSeconds = seconds(t0);
         std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
         std::vector<double> pcoords(3 * cells.size());
-        auto best = [&](const std::vector<double>& points) {
+        auto best = [&](const std::vector<double>& points, bool parametric) {
           double fastest = 1e30;
           const std::size_t n = std::min(points.size() / 3, queries);
           for (int r = 0; runQueries && r < repeat; ++r)
           {
             t0 = std::chrono::steady_clock::now();
-            host.locate(points.data(), n, cells.data(), pcoords.data());
+            host.locate(points.data(), n, cells.data(), parametric ? pcoords.data() : nullptr);
             fastest = std::min(fastest, seconds(t0));
           }
           return runQueries ? double(n) / fastest : 0.0;
         };
-        const double uniformIds = best(uniform);
+        const double uniformIds = best(uniform, false);
         const HostLocatorStatistics u = host.lastStatistics();
-        const double randomIds = best(random);
+        const double randomIds = best(random, false);
         const HostLocatorStatistics r = host.lastStatistics();
+        const double randomParametric = best(random, true);
         // The same random points handed over in Morton order, as the probe filter hands them (the sort
         // untimed): what the walk itself achieves, without the locator's own sort and gather.
         std::vector<double> sortedRandom;
@@ -230,7 +233,7 @@ int main(int argc, char** argv)
           for (int k = 0; runQueries && k < repeat; ++k)
           {
             t0 = std::chrono::steady_clock::now();
-            host.locate(sortedRandom.data(), n, cells.data(), pcoords.data(), true);
+            host.locate(sortedRandom.data(), n, cells.data(), nullptr, true);
             fastest = std::min(fastest, seconds(t0));
           }
           sortedRandomIds = runQueries ? double(n) / fastest : 0.0;
@@ -238,12 +241,14 @@ int main(int argc, char** argv)
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": \"host\", \"device\": \"host, %u threads\","
                     " \"path\": \"host\", \"generate_s\": %.3f, \"prepare_s\": %.3f, \"final_bytes\": %zu,"
                     " \"bytes_per_cell\": %.1f, \"uniform_ids_per_s\": %.4g, \"random_ids_per_s\": %.4g, \"random_presorted_ids_per_s\": %.4g,"
+                    " \"random_parametric_per_s\": %.4g,"
                     " \"uniform_grid_lookups\": %llu, \"random_grid_lookups\": %llu, \"random_walk_steps\": %llu,"
-                    " \"queries\": %zu}\n",
+                    " \"uniform_inside_by_planes\": %llu, \"random_inside_by_planes\": %llu, \"queries\": %zu}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), host.threadCount(), generate, prepareSeconds,
           host.memoryBytes(), double(host.memoryBytes()) / double(m.cellCount()), uniformIds, randomIds, sortedRandomIds,
-          static_cast<unsigned long long>(u.gridLookups), static_cast<unsigned long long>(r.gridLookups),
-          static_cast<unsigned long long>(r.walkSteps), queries);
+          randomParametric, static_cast<unsigned long long>(u.gridLookups), static_cast<unsigned long long>(r.gridLookups),
+          static_cast<unsigned long long>(r.walkSteps), static_cast<unsigned long long>(u.insideByPlanes),
+          static_cast<unsigned long long>(r.insideByPlanes), queries);
         std::fflush(stdout);
         continue;
       }

@@ -35,40 +35,49 @@ std::vector<double> mortonSorted(const std::vector<double>& xyz)
 
 // Every point: the host's mask is the reference's; its cell is the reference's unless the point is within
 // 1e-7 (parametric) of the reference cell's boundary (or, with `overlapping`, anywhere), where any cell that
-// holds it is right; pcoords are those of its cell.
+// holds it is right; pcoords are those of its cell. The same for cell ids alone (no pcoords asked for: a
+// hex or wedge may then take a point deep inside its face planes without Newton). `statistics`: of the
+// first (with pcoords), `idsOnly`: of the second.
 void expectAgreesWithReference(const Mesh& mesh, const std::vector<double>& xyz, const std::string& what,
-  unsigned threads = 0, HostLocatorStatistics* statistics = nullptr, bool overlapping = false)
+  unsigned threads = 0, HostLocatorStatistics* statistics = nullptr, bool overlapping = false,
+  HostLocatorStatistics* idsOnly = nullptr)
 {
   const reference::ReferenceLocator ref(mesh);
   HostLocator host(mesh, threads);
   const std::size_t n = xyz.size() / 3;
-  std::vector<std::int64_t> cells(n);
+  std::vector<std::int64_t> cells(n), cellsAlone(n);
   std::vector<double> pcoords(3 * n);
   host.locate(xyz.data(), n, cells.data(), pcoords.data());
+  if (statistics)
+    *statistics = host.lastStatistics();
+  host.locate(xyz.data(), n, cellsAlone.data(), nullptr);
+  if (idsOnly)
+    *idsOnly = host.lastStatistics();
   std::size_t failures = 0;
   for (std::size_t i = 0; i < n && failures < 5; ++i)
   {
     const reference::CellLocation expected = ref.locate(&xyz[3 * i]);
-    const bool sameMask = (expected.cell >= 0) == (cells[i] >= 0);
-    bool ok = sameMask;
-    if (ok && cells[i] >= 0)
+    for (const bool parametric : { true, false })
     {
-      reference::CellLocation own;
-      const bool holds = reference::evaluatePosition(mesh, std::size_t(cells[i]), &xyz[3 * i], own);
-      ok = holds && (cells[i] == expected.cell || expected.margin < 1e-7 || overlapping);
-      for (int a = 0; ok && a < 3; ++a)
-        ok = std::abs(own.pcoords[a] - pcoords[3 * i + a]) < 1e-9;
-    }
-    if (!ok)
-    {
-      ++failures;
-      ADD_FAILURE() << what << ": point " << i << " (" << xyz[3 * i] << ", " << xyz[3 * i + 1] << ", "
-                    << xyz[3 * i + 2] << "): host cell " << cells[i] << ", reference " << expected.cell
-                    << " (margin " << expected.margin << ")";
+      const std::int64_t cell = parametric ? cells[i] : cellsAlone[i];
+      bool ok = (expected.cell >= 0) == (cell >= 0);
+      if (ok && cell >= 0)
+      {
+        reference::CellLocation own;
+        const bool holds = reference::evaluatePosition(mesh, std::size_t(cell), &xyz[3 * i], own);
+        ok = holds && (cell == expected.cell || expected.margin < 1e-7 || overlapping);
+        for (int a = 0; ok && parametric && a < 3; ++a)
+          ok = std::abs(own.pcoords[a] - pcoords[3 * i + a]) < 1e-9;
+      }
+      if (!ok)
+      {
+        ++failures;
+        ADD_FAILURE() << what << (parametric ? "" : ", cell ids alone") << ": point " << i << " (" << xyz[3 * i]
+                      << ", " << xyz[3 * i + 1] << ", " << xyz[3 * i + 2] << "): host cell " << cell << ", reference "
+                      << expected.cell << " (margin " << expected.margin << ")";
+      }
     }
   }
-  if (statistics)
-    *statistics = host.lastStatistics();
 }
 
 TEST(HostLocator, EachConstraintNamesTheFaceItVanishesOn)
@@ -264,6 +273,58 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
   ASSERT_GT(2 * mixedTets, mixed.cellCount()) << "mixedMesh is mostly tets";
   EXPECT_EQ(HostLocator(mixed, 1).steppedTetCount(), mixedTets);
   EXPECT_EQ(HostLocator(hexGrid(4, 3, 5, 0.7), 1).steppedTetCount(), 0u);
+}
+
+TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt)
+{
+  // Asked for cell ids alone, a hex or wedge accepts a point below every face plane by more than that
+  // face's warp (how far its bilinear surface strays from the plane) without Newton. A warp taken too
+  // small would accept points between a plane and a face that bulges inwards: so points within 0.03
+  // (parametric) of a face, on both sides, on cells whose faces are far from planar (strongly twisted
+  // hexes; wedge layers of uneven depth), and inside.
+  struct Case
+  {
+    std::string name;
+    Mesh mesh;
+  };
+  // (The bar of jittered cubes: points up to 200 cells from the centre the locator recentres on, where the
+  // float plane test rounds most.)
+  Mesh bar = hexGrid(400, 2, 2, 0.0, 0.25);
+  for (std::size_t i = 0; i < bar.pointCount(); ++i)
+    bar.points[3 * i + 1] /= 200, bar.points[3 * i + 2] /= 200;
+  const Case cases[] = { { "twisted hexes", hexGrid(8, 7, 9, 1.0, 0.2) }, { "uneven wedges", wedgeLayers(8, 5, 1.0) },
+    { "a bar of 1600 jittered hexes", bar } };
+  for (const Case& c : cases)
+  {
+    std::mt19937 random(21);
+    std::uniform_real_distribution<double> unit(0, 1), nearFace(-0.03, 0.03);
+    std::vector<double> xyz;
+    for (int i = 0; i < 20000; ++i)
+    {
+      const std::size_t cell = random() % c.mesh.cellCount();
+      const CellType type = c.mesh.cellType(cell);
+      double pc[3] = { unit(random), unit(random), unit(random) };
+      if (type == CellType::Wedge && pc[0] + pc[1] > 1)
+        pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
+      const int axis = int(random() % 3);
+      const bool high = random() % 2 == 1;
+      pc[axis] = (high ? 1.0 : 0.0) + nearFace(random);
+      if (type == CellType::Wedge && axis < 2 && high) // the wedge's slanted face: 1 - r - s near 0
+      {
+        pc[axis] = unit(random);
+        pc[1 - axis] = 1 - pc[axis] + nearFace(random);
+      }
+      double x[3];
+      reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
+      xyz.insert(xyz.end(), x, x + 3);
+    }
+    const std::vector<double> inside = pointsInCells(c.mesh, 20000, 0.0, 22);
+    xyz.insert(xyz.end(), inside.begin(), inside.end());
+    HostLocatorStatistics withPcoords, alone;
+    expectAgreesWithReference(c.mesh, mortonSorted(xyz), c.name, 0, &withPcoords, false, &alone);
+    EXPECT_EQ(withPcoords.insideByPlanes, 0u) << c.name << ": with pcoords every final cell takes Newton";
+    EXPECT_GT(alone.insideByPlanes, alone.points / 3) << c.name << ": cell ids alone mostly skip Newton";
+  }
 }
 
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
