@@ -841,6 +841,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       queries = sortedXyz.data();
     }
     const vtkIdType batch = std::max<vtkIdType>(1, this->BatchSize);
+    // A source without point arrays is probed by cells alone: the host then needs no parametric
+    // coordinates (and a hex or wedge mostly no Newton solve); the weights below stay unused.
+    const bool interpolates = source->GetPointData()->GetNumberOfArrays() > 0;
     for (vtkIdType first = 0; first < n; first += batch)
     {
       this->UpdateProgress(0.2 + 0.7 * double(first) / double(n));
@@ -855,8 +858,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         auto& internals = locator->GetInternals();
         impl.Scratch.Found.resize(static_cast<std::size_t>(count));
         std::int64_t* found = impl.Scratch.Found.data();
-        internals.HostQuery(queries + 3 * first, std::size_t(count), found, pcoords.data() + 3 * first, nullptr,
-          !sortedXyz.empty());
+        internals.HostQuery(queries + 3 * first, std::size_t(count), found,
+          interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, !sortedXyz.empty());
         impl.KernelSeconds += internals.HostSeconds;
         parallelScope([&]() {
           vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {

@@ -328,6 +328,29 @@ class ProbeFilter(unittest.TestCase):
     def test_generated_mixed(self):
         self.check("mixed")
 
+    def test_cell_arrays_alone(self):
+        """A source with cell arrays alone (the host then locates without parametric coordinates, so a
+        wedge or hex mostly without Newton): vtkProbeFilter's arrays and masks, on real wedges and hexes."""
+        for name in ("mesh_fs8.exo", "AngularSector.vtk"):
+            d = self.prepared(name)
+            source = vtk.vtkUnstructuredGrid()
+            source.ShallowCopy(d["source"])
+            source.GetPointData().Initialize()
+            self.assertGreater(source.GetCellData().GetNumberOfArrays(), 0)
+            xyz = np.concatenate([d["inside"], d["box"]])
+            data = poly_points(xyz)
+            peer = peer_probe(source, data)
+            for method in HOST_METHODS:
+                with self.subTest(dataset=name, method=method):
+                    ours = rqv.vtkRayQueryProbeFilter()
+                    ours.SetInputData(data)
+                    ours.SetSourceData(source)
+                    ours.ComputeCellIdsOn()
+                    ours.SetMethod(method)
+                    ours.Update()
+                    compared = self.compare(d, ours.GetOutput(), peer, xyz, method, f"{name} {method}, cell arrays")
+                    self.assertGreater(compared, 0.5 * len(d["inside"]))
+
     def test_voxels_and_quadratic_cells(self):
         """Voxels (reordered into hexahedra by the kernels) are interpolated with their own point order;
         quadratic cells by their linear corners (what vtkProbeFilter gives on the linearised grid)."""
