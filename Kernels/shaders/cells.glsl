@@ -222,6 +222,39 @@ bool newtonIterate(uint n, vec3 x[8], vec3 q, float size, vec3 start, out vec3 p
   return dot(residual, residual) <= RQV_INSIDE_TOLERANCE * RQV_INSIDE_TOLERANCE * size * size;
 }
 
+// True when q (relative to corner 0, as the corners x) is plainly outside the convex hull of the corners:
+// beyond the slab of their projections on a normal of the cell's frame (the cross products of its mean
+// edges, for a hexahedron; of the edges at corner 0 otherwise). Every point of a linear cell is a convex
+// combination of its corners (its shape functions are >= 0 in the parametric domain), so such a q is in
+// no part of the cell, however twisted; the slack covers the inside tolerance and float rounding. Most of
+// bvh's and rt-bvh's candidates that do not hold q end here, without Newton.
+bool outsideCornerHull(uint n, vec3 x[8], vec3 q, float size)
+{
+  vec3 e1 = x[1], e2 = n == 6u ? x[2] : x[3], e3 = n == 6u ? x[3] : x[4];
+  if (n == 8u)
+  {
+    e1 = x[1] + (x[2] - x[3]) + (x[5] - x[4]) + (x[6] - x[7]);
+    e2 = x[3] + (x[2] - x[1]) + (x[7] - x[4]) + (x[6] - x[5]);
+    e3 = x[4] + (x[5] - x[1]) + (x[6] - x[2]) + (x[7] - x[3]);
+  }
+  const vec3 normals[3] = vec3[3](cross(e2, e3), cross(e3, e1), cross(e1, e2));
+  for (int a = 0; a < 3; ++a)
+  {
+    float lo = 0.0, hi = 0.0; // corner 0 is the origin
+    for (uint k = 1; k < 8; ++k)
+    {
+      const float v = dot(normals[a], x[k]);
+      lo = k < n ? min(lo, v) : lo;
+      hi = k < n ? max(hi, v) : hi;
+    }
+    const float v = dot(normals[a], q);
+    const float slack = length(normals[a]) * size * (4.0 * RQV_INSIDE_TOLERANCE + 1e-5);
+    if (v > hi + slack || v < lo - slack)
+      return true;
+  }
+  return false;
+}
+
 // Newton-Raphson for the parametric coordinates of p from `start`; false when it diverges or does not
 // converge from there nor from next to the corner nearest p (the reference's restart: near a degenerate
 // or nearly flat corner a start at the centre may stall or diverge). The ray marcher starts from the
@@ -237,6 +270,8 @@ bool newtonSolveFrom(uint n, uint first, vec3 p, vec3 start, bool candidate, out
   float size = 0.0;
   for (uint k = 1; k < 8; ++k)
     size = max(size, length(x[k])); // unused corners are 0
+  if (candidate && outsideCornerHull(n, x, q, size))
+    return false;
   // A point on a corner (within the tolerance of the cell's size) takes that corner's coordinates: the
   // Jacobian vanishes at a pyramid's apex and wherever a cell repeats a point (hexahedra collapsed into
   // wedges or pyramids, as reservoir grids make them), where Newton cannot converge.
