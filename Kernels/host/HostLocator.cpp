@@ -787,14 +787,28 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     {
       const std::size_t n = std::min(kBlock, end - first);
       const std::uint32_t* ids = order.data() + first;
+      // Reads and writes at random: each fetched 16 points ahead, so that several are in flight.
+      constexpr std::size_t kAhead = 16;
       for (std::size_t k = 0; k < n; ++k)
+      {
+        if (k + kAhead < n)
+          prefetchLine(xyz + 3 * std::size_t(ids[k + kAhead]));
         std::copy(xyz + 3 * std::size_t(ids[k]), xyz + 3 * std::size_t(ids[k]) + 3, &blockPoints[3 * k]);
+      }
       locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
       for (std::size_t k = 0; k < n; ++k)
+      {
+        if (k + kAhead < n)
+          prefetchLine(cells + ids[k + kAhead]);
         cells[ids[k]] = blockCells[k];
+      }
       if (pcoords)
         for (std::size_t k = 0; k < n; ++k)
+        {
+          if (k + kAhead < n)
+            prefetchLine(pcoords + 3 * std::size_t(ids[k + kAhead]));
           std::copy(&blockPcoords[3 * k], &blockPcoords[3 * k] + 3, pcoords + 3 * std::size_t(ids[k]));
+        }
     }
   });
   statistics_ = HostLocatorStatistics{};
