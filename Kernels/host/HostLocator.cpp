@@ -353,8 +353,9 @@ void HostLocator::buildFacePlanes()
       {
         planes.normal[f][0] = planes.normal[f][1] = planes.normal[f][2] = 0.0f;
         planes.offset[f] = std::numeric_limits<float>::infinity();
-        planes.inside[f] = -std::numeric_limits<float>::infinity();
+        planes.neighbour[f] = neighbours_[kFaceSlots * c + f];
       }
+      planes.inside = -std::numeric_limits<float>::infinity();
       if (flags_[c] & kDegenerate)
         continue;
       const CellType type = mesh_.cellType(c);
@@ -395,6 +396,7 @@ void HostLocator::buildFacePlanes()
         insideLimits(type, pts, warp, planes);
     }
   });
+  neighbours_ = {};
 }
 
 void HostLocator::insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes)
@@ -416,24 +418,27 @@ void HostLocator::insideLimits(CellType type, const double pts[8][3], const doub
       extent = std::max(extent, std::abs(pts[i][a])); // bounds every point in the cell
       centre[a] += pts[i][a] / n;
     }
-  const double unit = std::ldexp(1.0, -24);
-  float limits[6];
-  for (int f = 0; f < faceTable(type).faceCount; ++f)
+  const int faces = faceTable(type).faceCount;
+  auto rounding = [&](int f) {
+    const float* normal = planes.normal[f];
+    return 16 * std::ldexp(1.0, -24) *
+      ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
+  };
+  double lowest = 0; // one limit for every face (the record has room for one): the most demanding
+  for (int f = 0; f < faces; ++f)
+    lowest = std::min(lowest, -(warp[f] + rounding(f)));
+  for (int f = 0; f < faces; ++f)
   {
     const float* normal = planes.normal[f];
-    const double rounding = 16 * unit *
-      ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
-    const double limit = -(warp[f] + rounding);
     const double atCentre = double(normal[0]) * centre[0] + double(normal[1]) * centre[1] +
       double(normal[2]) * centre[2] - double(planes.offset[f]);
-    if (!(atCentre < limit - rounding))
-      return; // the centre itself is not below this face's limit: no shortcut in this cell
-    limits[f] = static_cast<float>(limit);
-    if (double(limits[f]) > limit)
-      limits[f] = std::nextafter(limits[f], -std::numeric_limits<float>::infinity());
+    if (!(atCentre < lowest - rounding(f)))
+      return; // the centre itself is not below the limit: no shortcut in this cell
   }
-  for (int f = 0; f < 6; ++f) // a wedge's sixth slot has no face: its plane test gives -inf there
-    planes.inside[f] = f < faceTable(type).faceCount ? limits[f] : std::numeric_limits<float>::infinity();
+  // (A wedge's sixth slot has no face: its plane test gives -inf there, below any limit.)
+  planes.inside = static_cast<float>(lowest);
+  if (double(planes.inside) > lowest)
+    planes.inside = std::nextafter(planes.inside, -std::numeric_limits<float>::infinity());
 }
 
 std::size_t HostLocator::steppedTetCount() const
@@ -446,6 +451,8 @@ std::size_t HostLocator::steppedTetCount() const
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
+  if (!facePlanes_.empty())
+    return facePlanes_[localCell].neighbour[face];
   if (tetSteps_.empty())
     return neighbours_[kFaceSlots * localCell + face];
   const bool tet = allTets_ || (flags_[localCell] & kTetStep);
@@ -697,11 +704,11 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
             const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
             if (beyond > farthest)
               farthest = beyond, best = f;
-            inside = inside && beyond < planes.inside[f];
+            inside = inside && beyond < planes.inside;
           }
           if (best >= 0)
           {
-            const std::uint32_t next = neighbours_[kFaceSlots * std::size_t(current) + best];
+            const std::uint32_t next = planes.neighbour[best];
             current = next == kNone ? -1 : std::int64_t(next);
             continue;
           }

@@ -107,7 +107,7 @@ private:
   std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
-  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ holds them)
+  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ or facePlanes_ hold them)
   // A mesh of all or mostly tets walks by these, one a cell: a tet's vertex 0, the inverse of its edge
   // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
   // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
@@ -126,20 +126,21 @@ private:
   void buildTetSteps();
   // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
   // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
-  // a step that plainly leaves the cell needs neither its points nor Newton; 128 bytes a cell.
-  // `inside`: below it on every face, p is in the cell beyond doubt (insideLimits), so that a query for
-  // cell ids alone needs no Newton either.
-  struct alignas(32) FacePlanes
+  // a step that plainly leaves the cell needs neither its points nor Newton. `inside`: below it on every
+  // face, p is in the cell beyond doubt (insideLimits), so that a query for cell ids alone needs no Newton
+  // either. With the cell's neighbours, in VTK face order: one step reads these 124 bytes alone.
+  struct alignas(128) FacePlanes
   {
     float normal[6][3];
     float offset[6]; // +inf: no face there, or a flat one
-    float inside[6]; // -inf on every face where the cell takes no such shortcut
+    float inside;    // -inf where the cell takes no such shortcut
+    std::uint32_t neighbour[6];
   };
   std::vector<FacePlanes> facePlanes_;
   void buildFacePlanes();
-  // The `inside` limits of a hex or wedge whose corner Jacobians are positive, from each face's warp (how
-  // far its bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
-  // centre is not below them.
+  // The `inside` limit of a hex or wedge whose corner Jacobians are positive, from its faces' warps (how
+  // far each bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
+  // centre is not below it.
   static void insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes);
   std::uint32_t neighbourOf(std::size_t localCell, int face) const;
   enum : std::uint8_t
