@@ -281,10 +281,10 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
-  // The step a mesh walks by: all or mostly tets, the tet records (128 bytes a cell; on a mixed mesh of
-  // mostly tets 1.5 to 1.9x faster queries than the exact test in every cell); mostly other cells, the
-  // float face planes (worth their bytes where most cells need Newton: hexes 1.45x, wedges 1.3x
-  // faster random queries; on a mostly-tet mixed mesh they gained nothing).
+  // The step a mesh walks by: all or mostly tets, the tet records, with the other cells' face planes in
+  // the same 128 bytes (on a mixed mesh of mostly tets 1.5 to 1.9x faster queries than the exact test in
+  // every cell, and the planes of its other cells 1.15 to 1.8x more); mostly other cells, the float face
+  // planes alone (hexes 1.45x, wedges 1.3x faster random queries than the exact test).
   std::size_t tets = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
     tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
@@ -303,16 +303,13 @@ void HostLocator::buildTetSteps()
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
     {
-      TetStep& step = tetSteps_[c];
       if (mesh_.cellType(c) != CellType::Tetra)
       {
-        // Only where to go: the cell's neighbours in face order; the exact test says whether it holds p.
-        std::fill(step.origin, step.origin + 3, std::numeric_limits<double>::quiet_NaN());
-        std::fill(step.inverse, step.inverse + 9, std::numeric_limits<double>::quiet_NaN());
-        for (int f = 0; f < kFaceSlots; ++f)
-          step.neighbour[f] = neighbours_[kFaceSlots * c + f];
+        // The cell's face planes and neighbours in face order; the exact test where the planes cannot tell.
+        planesOf(c, tetSteps_[c].other);
         continue;
       }
+      TetStep& step = tetSteps_[c].tet;
       flags_[c] |= kTetStep;
       const std::int64_t* ids = mesh_.cellPoints(c);
       double e[3][3];
@@ -347,56 +344,58 @@ void HostLocator::buildFacePlanes()
   facePlanes_.resize(cellCount);
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
-    {
-      FacePlanes& planes = facePlanes_[c];
-      for (int f = 0; f < 6; ++f)
-      {
-        planes.normal[f][0] = planes.normal[f][1] = planes.normal[f][2] = 0.0f;
-        planes.offset[f] = std::numeric_limits<float>::infinity();
-        planes.neighbour[f] = neighbours_[kFaceSlots * c + f];
-      }
-      planes.inside = -std::numeric_limits<float>::infinity();
-      if (flags_[c] & kDegenerate)
-        continue;
-      const CellType type = mesh_.cellType(c);
-      double pts[8][3];
-      reference::gatherPoints(mesh_, c, pts);
-      const FaceTable& table = faceTable(type);
-      const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
-      double warp[6] = { 0, 0, 0, 0, 0, 0 }; // each face's farthest from its plane, in the plane's units
-      bool allFaces = true;
-      for (int f = 0; f < table.faceCount; ++f)
-      {
-        double n[3], centre[3];
-        facePlane(table, f, pts, n, centre);
-        const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        if (!(length > 0))
-        {
-          allFaces = false;
-          continue;
-        }
-        const double scale = orientation / (length * std::sqrt(length));
-        double offset = 0;
-        for (int a = 0; a < 3; ++a)
-        {
-          planes.normal[f][a] = static_cast<float>(n[a] * scale);
-          offset += double(planes.normal[f][a]) * centre[a];
-        }
-        planes.offset[f] = static_cast<float>(offset);
-        if (table.faceSize[f] == 4)
-        {
-          // A bilinear quad lies within |n . (v0 - centre)| of this plane (see insideLimits).
-          const double* v0 = pts[table.vertex[f][0]];
-          warp[f] = std::abs(n[0] * (v0[0] - centre[0]) + n[1] * (v0[1] - centre[1]) + n[2] * (v0[2] - centre[2])) *
-            std::abs(scale);
-        }
-      }
-      if (allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) && !(flags_[c] & kInverted) &&
-        reference::minCornerJacobian(mesh_, c) > 0)
-        insideLimits(type, pts, warp, planes);
-    }
+      planesOf(c, facePlanes_[c]);
   });
   neighbours_ = {};
+}
+
+void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
+{
+  for (int f = 0; f < 6; ++f)
+  {
+    planes.normal[f][0] = planes.normal[f][1] = planes.normal[f][2] = 0.0f;
+    planes.offset[f] = std::numeric_limits<float>::infinity();
+    planes.neighbour[f] = neighbours_[kFaceSlots * c + f];
+  }
+  planes.inside = -std::numeric_limits<float>::infinity();
+  if (flags_[c] & kDegenerate)
+    return;
+  const CellType type = mesh_.cellType(c);
+  double pts[8][3];
+  reference::gatherPoints(mesh_, c, pts);
+  const FaceTable& table = faceTable(type);
+  const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
+  double warp[6] = { 0, 0, 0, 0, 0, 0 }; // each face's farthest from its plane, in the plane's units
+  bool allFaces = true;
+  for (int f = 0; f < table.faceCount; ++f)
+  {
+    double n[3], centre[3];
+    facePlane(table, f, pts, n, centre);
+    const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(length > 0))
+    {
+      allFaces = false;
+      continue;
+    }
+    const double scale = orientation / (length * std::sqrt(length));
+    double offset = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      planes.normal[f][a] = static_cast<float>(n[a] * scale);
+      offset += double(planes.normal[f][a]) * centre[a];
+    }
+    planes.offset[f] = static_cast<float>(offset);
+    if (table.faceSize[f] == 4)
+    {
+      // A bilinear quad lies within |n . (v0 - centre)| of this plane (see insideLimits).
+      const double* v0 = pts[table.vertex[f][0]];
+      warp[f] = std::abs(n[0] * (v0[0] - centre[0]) + n[1] * (v0[1] - centre[1]) + n[2] * (v0[2] - centre[2])) *
+        std::abs(scale);
+    }
+  }
+  if (allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) && !(flags_[c] & kInverted) &&
+    reference::minCornerJacobian(mesh_, c) > 0)
+    insideLimits(type, pts, warp, planes);
 }
 
 void HostLocator::insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes)
@@ -445,7 +444,7 @@ std::size_t HostLocator::steppedTetCount() const
 {
   std::size_t count = 0;
   for (std::size_t c = 0; c < tetSteps_.size(); ++c)
-    count += (flags_[c] & kTetStep) && tetSteps_[c].inverse[0] == tetSteps_[c].inverse[0] ? 1 : 0;
+    count += (flags_[c] & kTetStep) && tetSteps_[c].tet.inverse[0] == tetSteps_[c].tet.inverse[0] ? 1 : 0;
   return count;
 }
 
@@ -455,8 +454,9 @@ std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
     return facePlanes_[localCell].neighbour[face];
   if (tetSteps_.empty())
     return neighbours_[kFaceSlots * localCell + face];
-  const bool tet = allTets_ || (flags_[localCell] & kTetStep);
-  return tetSteps_[localCell].neighbour[tet ? kTetFaceSlot[std::size_t(face)] : face];
+  if (allTets_ || (flags_[localCell] & kTetStep))
+    return tetSteps_[localCell].tet.neighbour[kTetFaceSlot[std::size_t(face)]];
+  return tetSteps_[localCell].other.neighbour[face];
 }
 
 void HostLocator::buildSeeds()
@@ -514,7 +514,7 @@ std::int64_t HostLocator::neighbour(std::size_t cell, int face) const
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(TetStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
 }
 
 bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace,
@@ -634,7 +634,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
   const char* records = !tetSteps_.empty() ? reinterpret_cast<const char*>(tetSteps_.data())
     : !facePlanes_.empty()                 ? reinterpret_cast<const char*>(facePlanes_.data())
                                            : nullptr;
-  const std::size_t recordBytes = !tetSteps_.empty() ? sizeof(TetStep) : sizeof(FacePlanes);
+  const std::size_t recordBytes = !tetSteps_.empty() ? sizeof(CellStep) : sizeof(FacePlanes);
   const bool prefetchRecords = prefetch && records;
   for (std::size_t i = 0; i < count; ++i)
   {
@@ -666,7 +666,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
         if (!tetSteps_.empty() && (allTets_ || (flags_[std::size_t(current)] & kTetStep)))
         {
           // The whole step from the tet's record, in double.
-          const TetStep& s = tetSteps_[std::size_t(current)];
+          const TetStep& s = tetSteps_[std::size_t(current)].tet;
           const double d[3] = { p[0] - s.origin[0], p[1] - s.origin[1], p[2] - s.origin[2] };
           double b[4];
           for (int k = 0; k < 3; ++k)
@@ -691,10 +691,11 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
           continue;
         }
         bool planesChecked = false;
-        if (!facePlanes_.empty())
+        if (!facePlanes_.empty() || !tetSteps_.empty())
         {
           // The float planes: plainly beyond a face, leave by it without gathering the cell's points.
-          const FacePlanes& planes = facePlanes_[std::size_t(current)];
+          const FacePlanes& planes =
+            !facePlanes_.empty() ? facePlanes_[std::size_t(current)] : tetSteps_[std::size_t(current)].other;
           const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
           int best = -1;
           float farthest = float(kClearExit);

@@ -7,10 +7,9 @@
 // in Morton order are a cell or two apart) and the cell a seed grid of two bins a cell keeps for the
 // point's bin; the seeds and the seed's record are prefetched a few points ahead.
 // In a mesh of all or mostly tets a step into a tet is the whole barycentric test in double from its
-// 128-byte record; elsewhere (the other cells of such a mesh; a mesh of mostly other cells, after a test of
-// float face planes that decides alone where a point is plainly outside, and, where only cell ids are
-// asked for, where it is inside beyond doubt) the reference's own test in double (Kernels/reference)
-// accepts the cell. A point the walk cannot
+// 128-byte record; any other cell's 128-byte record holds its float face planes, which decide alone where
+// a point is plainly outside and, where only cell ids are asked for, where it is inside beyond doubt;
+// elsewhere the reference's own test in double (Kernels/reference) accepts the cell. A point the walk cannot
 // reach (no start near it, a boundary in the way on a non-convex mesh, a degenerate cell, a face shared by
 // more than two cells, too many steps) is located by the CPU reference's grid instead. So the answers are
 // the reference's: exact (for tets, the reference's barycentrics to rounding: its Cramer's rule there, the
@@ -113,15 +112,15 @@ private:
   // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
   // decide inside and give the parametric coordinates. (A 64-byte float record, with the exact test reading
   // the tet's point ids and then its points, walked 1.4 to 1.6x slower on 1 M tets: its last step waited on
-  // three dependent reads.) Another cell's record holds only its neighbours, in VTK face order (kTetStep
-  // unset in its flags), and it takes the exact test.
+  // three dependent reads.) Another cell's record (kTetStep unset in its flags) is its face planes
+  // (FacePlanes, below, in the same 128 bytes: CellStep), and it takes the exact test where they cannot
+  // tell.
   struct alignas(128) TetStep
   {
     double origin[3];
     double inverse[9]; // rows r, s, t
     std::uint32_t neighbour[6];
   };
-  std::vector<TetStep> tetSteps_;
   bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
   void buildTetSteps();
   // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
@@ -137,7 +136,16 @@ private:
     std::uint32_t neighbour[6];
   };
   std::vector<FacePlanes> facePlanes_;
+  // A mesh of all or mostly tets: a tet's record, or another cell's planes.
+  union CellStep
+  {
+    TetStep tet;
+    FacePlanes other;
+  };
+  std::vector<CellStep> tetSteps_;
   void buildFacePlanes();
+  // Cell c's face planes, inside limit and neighbours (from neighbours_).
+  void planesOf(std::size_t c, FacePlanes& planes) const;
   // The `inside` limit of a hex or wedge whose corner Jacobians are positive, from its faces' warps (how
   // far each bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
   // centre is not below it.
