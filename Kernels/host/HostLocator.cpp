@@ -19,8 +19,8 @@ namespace
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kFaceSlots = 6;
-// How far beyond a face's plane (in units of the face's size) a point is plainly outside the cell: quads
-// may be warped, so nearer than this only the exact test can tell.
+// How far beyond a face's plane (in units of the face's size) a point is plainly outside the cell, for the
+// walk's way out: quads may be warped, so nearer than this only the exact test can tell.
 constexpr double kClearExit = 0.05;
 
 // A face's plane: a quad's through its vertex mean, normal to its diagonals; a triangle's through its
@@ -517,8 +517,7 @@ std::size_t HostLocator::memoryBytes() const
     (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
 }
 
-bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace,
-  bool planesChecked) const
+bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const
 {
   exitFace = -1;
   if (flags_[cell] & kDegenerate)
@@ -534,13 +533,8 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   }
   else
   {
-    double pts[8][3]; // gathered once for the face planes, the affine start and Newton
+    double pts[8][3]; // gathered once for the affine start and Newton
     reference::gatherPoints(mesh_, cell, pts);
-    if (int face = planesChecked ? -1 : clearExit(cell, type, pts, p); face >= 0)
-    {
-      exitFace = face; // plainly beyond a face: no Newton solve needed to know where to go
-      return false;
-    }
     double guess[3];
     const bool guessed = affineGuess(type, pts, p, guess);
     if (reference::evaluateSoundPosition(type, pts, cell, p, where, guessed ? guess : nullptr))
@@ -587,31 +581,6 @@ bool HostLocator::affineGuess(CellType type, const double pts[8][3], const doubl
     if (!(pcoords[a] > -1 && pcoords[a] < 2)) // far off (or NaN): the centre is the better start
       return false;
   return true;
-}
-
-int HostLocator::clearExit(std::size_t cell, CellType type, const double pts[8][3], const double p[3]) const
-{
-  // Each face's plane (facePlane): the face p is farthest beyond, if that is beyond doubt. Quads may be
-  // warped, so "beyond" is more than kClearExit of the face's size; nearer than that the walk asks the
-  // exact test.
-  const FaceTable& table = faceTable(type);
-  const double orientation = (flags_[cell] & kInverted) ? -1.0 : 1.0;
-  int best = -1;
-  double farthest = 0;
-  for (int f = 0; f < table.faceCount; ++f)
-  {
-    double n[3], centre[3];
-    facePlane(table, f, pts, n, centre);
-    const double side = orientation * ((p[0] - centre[0]) * n[0] + (p[1] - centre[1]) * n[1] + (p[2] - centre[2]) * n[2]);
-    if (!(side > 0)) // on the inner side (or a flat face, or NaN): not a way out; most faces end here
-      continue;
-    const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    // |n| is twice the face's area (either shape): its square root is about an edge.
-    const double beyond = side / (length * std::sqrt(length));
-    if (beyond > farthest)
-      farthest = beyond, best = f;
-  }
-  return farthest > kClearExit ? best : -1;
 }
 
 void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
@@ -690,8 +659,6 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
           current = next == kNone ? -1 : std::int64_t(next);
           continue;
         }
-        bool planesChecked = false;
-        if (!facePlanes_.empty() || !tetSteps_.empty())
         {
           // The float planes: plainly beyond a face, leave by it without gathering the cell's points.
           const FacePlanes& planes =
@@ -721,10 +688,9 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
             ++statistics.insideByPlanes;
             break;
           }
-          planesChecked = true;
         }
         int exit = -1;
-        if (test(std::size_t(current), p, where, exit, planesChecked))
+        if (test(std::size_t(current), p, where, exit))
         {
           found = current;
           ++statistics.walked;

@@ -89,14 +89,11 @@ private:
   // Points xyz[0..count), in that sequence; results into cells and pcoords at the same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
-  // One cell's test; on a miss, the face to leave it by (-1: no direction, let the grid decide).
-  // planesChecked: the walk already knows p is not plainly beyond a face (facePlanes_).
-  bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace,
-    bool planesChecked = false) const;
+  // One cell's exact test, once its face planes could not tell; on a miss, the face to leave it by (-1: no
+  // direction, let the grid decide).
+  bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
   static bool affineGuess(CellType type, const double pts[8][3], const double p[3], double pcoords[3]);
-  // The face a point is plainly beyond (by its plane), or -1: then only the exact test can tell.
-  int clearExit(std::size_t cell, CellType type, const double pts[8][3], const double p[3]) const;
 
   static Mesh reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell);
 
@@ -123,8 +120,9 @@ private:
   };
   bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
   void buildTetSteps();
-  // Meshes of mostly other cells: each cell's face planes in float, scaled so that normal . p - offset is
-  // how far p is beyond the face in units of the face's size (clearExit's measure, computed once), so that
+  // A cell's face planes in float (every cell's in a mesh of mostly other cells; in a mesh of mostly tets,
+  // each other cell's, in its CellStep), scaled so that normal . p - offset is how far p is beyond the
+  // face in units of the face's size (|n| is twice the face's area: its square root is about an edge), so that
   // a step that plainly leaves the cell needs neither its points nor Newton. `inside`: below it on every
   // face, p is in the cell beyond doubt (insideLimits), so that a query for cell ids alone needs no Newton
   // either. With the cell's neighbours, in VTK face order: one step reads these 124 bytes alone.
