@@ -326,6 +326,11 @@ TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt
     // (Half the points are within 0.03 of a face, where a strongly twisted hex must take Newton.)
     EXPECT_GT(alone.insideByPlanes, alone.points / 4) << c.name << ": cell ids alone often skip Newton";
   }
+  // In a mesh of mostly tets the other cells' planes sit in the tets' records: they skip Newton there too.
+  const Mesh mixed = mixedMesh(8);
+  HostLocatorStatistics alone;
+  expectAgreesWithReference(mixed, mortonSorted(pointsInCells(mixed, 20000, 0.0, 23)), "mixed", 0, nullptr, false, &alone);
+  EXPECT_GT(alone.insideByPlanes, alone.points / 20) << "mixed: its hexes and wedges skip Newton for cell ids";
 }
 
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
