@@ -450,13 +450,9 @@ std::size_t HostLocator::steppedTetCount() const
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
-  if (!facePlanes_.empty())
-    return facePlanes_[localCell].neighbour[face];
-  if (tetSteps_.empty())
-    return neighbours_[kFaceSlots * localCell + face];
-  if (allTets_ || (flags_[localCell] & kTetStep))
+  if (!tetSteps_.empty() && (allTets_ || (flags_[localCell] & kTetStep)))
     return tetSteps_[localCell].tet.neighbour[kTetFaceSlot[std::size_t(face)]];
-  return tetSteps_[localCell].other.neighbour[face];
+  return planesRecord(localCell).neighbour[face];
 }
 
 void HostLocator::buildSeeds()
@@ -599,17 +595,15 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     bins[i] = static_cast<std::uint32_t>(seedBin(q));
   }
   const bool prefetch = !bins.empty();
-  // The record a seed's first step reads (128 bytes either kind).
+  // The record a seed's first step reads (128 bytes either kind; every cell has one).
   const char* records = !tetSteps_.empty() ? reinterpret_cast<const char*>(tetSteps_.data())
-    : !facePlanes_.empty()                 ? reinterpret_cast<const char*>(facePlanes_.data())
-                                           : nullptr;
+                                           : reinterpret_cast<const char*>(facePlanes_.data());
   const std::size_t recordBytes = !tetSteps_.empty() ? sizeof(CellStep) : sizeof(FacePlanes);
-  const bool prefetchRecords = prefetch && records;
   for (std::size_t i = 0; i < count; ++i)
   {
     if (prefetch && i + 16 < count)
       prefetchLine(&seeds_[bins[i + 16]]);
-    if (prefetchRecords && i + 8 < count)
+    if (prefetch && i + 8 < count)
       if (const std::uint32_t s = seeds_[bins[i + 8]]; s != kNone)
       {
         prefetchLine(records + recordBytes * s);
@@ -661,8 +655,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
         }
         {
           // The float planes: plainly beyond a face, leave by it without gathering the cell's points.
-          const FacePlanes& planes =
-            !facePlanes_.empty() ? facePlanes_[std::size_t(current)] : tetSteps_[std::size_t(current)].other;
+          const FacePlanes& planes = planesRecord(std::size_t(current));
           const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
           int best = -1;
           float farthest = float(kClearExit);

@@ -103,7 +103,7 @@ private:
   std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
-  std::vector<std::uint32_t> neighbours_; // 6 per cell; kNone on the boundary (empty where tetSteps_ or facePlanes_ hold them)
+  std::vector<std::uint32_t> neighbours_; // 6 per cell, kNone on the boundary: built first, then moved into the records (empty after)
   // A mesh of all or mostly tets walks by these, one a cell: a tet's vertex 0, the inverse of its edge
   // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
   // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
@@ -148,6 +148,11 @@ private:
   // far each bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
   // centre is not below it.
   static void insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes);
+  // The face-plane record of a cell that is not walked as a tet (in facePlanes_ or in its CellStep).
+  const FacePlanes& planesRecord(std::size_t localCell) const
+  {
+    return !facePlanes_.empty() ? facePlanes_[localCell] : tetSteps_[localCell].other;
+  }
   std::uint32_t neighbourOf(std::size_t localCell, int face) const;
   enum : std::uint8_t
   {

@@ -264,7 +264,7 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
     x += 1e6;
   EXPECT_EQ(HostLocator(far, 1).steppedTetCount(), far.cellCount());
   expectAgreesWithReference(far, pointsInCells(far, 5000, 0.0, 12), "grid at 1e6");
-  // A mesh of mostly tets walks by them through its tets (the other cells take the exact test); a mesh of
+  // A mesh of mostly tets walks by them through its tets (the other cells by their face planes); a mesh of
   // mostly other cells never does.
   const Mesh mixed = mixedMesh(4);
   std::size_t mixedTets = 0;
@@ -277,8 +277,8 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
 
 TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt)
 {
-  // Asked for cell ids alone, a hex or wedge accepts a point below every face plane by more than that
-  // face's warp (how far its bilinear surface strays from the plane) without Newton. A warp taken too
+  // Asked for cell ids alone, a hex or wedge accepts a point below every face plane by more than its
+  // faces' largest warp (how far a bilinear surface strays from its plane) without Newton. A warp taken too
   // small would accept points between a plane and a face that bulges inwards: so points within 0.03
   // (parametric) of a face, on both sides, on cells whose faces are far from planar (strongly twisted
   // hexes; wedge layers of uneven depth), and inside.
