@@ -333,6 +333,8 @@ void HostLocator::buildTetSteps()
       for (int k = 0; k < 4; ++k)
         step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
       step.neighbour[4] = step.neighbour[5] = kNone;
+      step.unused = 0;
+      step.meshCell = originalCell_[c];
     }
   });
   neighbours_ = {};
@@ -357,7 +359,8 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
     planes.offset[f] = std::numeric_limits<float>::infinity();
     planes.neighbour[f] = neighbours_[kFaceSlots * c + f];
   }
-  planes.inside = -std::numeric_limits<float>::infinity();
+  planes.limit = -std::numeric_limits<float>::infinity();
+  planes.meshCell = originalCell_[c];
   if (flags_[c] & kDegenerate)
     return;
   const CellType type = mesh_.cellType(c);
@@ -387,29 +390,20 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
     planes.offset[f] = static_cast<float>(offset);
     if (table.faceSize[f] == 4)
     {
-      // A bilinear quad lies within |n . (v0 - centre)| of this plane (see insideLimits).
+      // A bilinear quad lies within |n . (v0 - centre)| of this plane (see setLimit).
       const double* v0 = pts[table.vertex[f][0]];
       warp[f] = std::abs(n[0] * (v0[0] - centre[0]) + n[1] * (v0[1] - centre[1]) + n[2] * (v0[2] - centre[2])) *
         std::abs(scale);
     }
   }
-  if (allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) && !(flags_[c] & kInverted) &&
-    reference::minCornerJacobian(mesh_, c) > 0)
-    insideLimits(type, pts, warp, planes);
+  const bool insideShortcut = allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) &&
+    !(flags_[c] & kInverted) && reference::minCornerJacobian(mesh_, c) > 0;
+  setLimit(type, pts, warp, insideShortcut, planes);
 }
 
-void HostLocator::insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes)
+void HostLocator::setLimit(CellType type, const double pts[8][3], const double warp[6], bool insideShortcut, FacePlanes& planes)
 {
-  // Why a point below every limit is in the cell. Each bilinear face x(u, v) is off its plane (through its
-  // vertex mean c, normal n to its diagonals, which n . (v2 - v0) = n . (v3 - v1) = 0 make v0 and v2 lie
-  // the same distance a above it, v1 and v3 below) by exactly 4 a (u - 1/2)(v - 1/2): never more than a.
-  // So no face meets the region below every plane by more than its a; that region is convex, hence
-  // connected, so it lies wholly inside or wholly outside the cell (the image of the parametric cell
-  // under a map whose Jacobian does not vanish, here taken from its corners, has its boundary in the
-  // faces' images). It holds the cell's centre, checked here: so it lies inside. Below the limit also
-  // covers the float rounding of the walk's plane test: the point's conversion, the products and sums,
-  // the stored normal and offset, each at most 2^-24 of |normal| |p| or |offset|; 16 of that is ample.
-  const int n = type == CellType::Hexahedron ? 8 : 6;
+  const int n = static_cast<int>(type); // a cell type is its corner count (Mesh.h)
   double extent = 0, centre[3] = { 0, 0, 0 }; // the vertex mean: the map at the parametric centre
   for (int i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a)
@@ -417,27 +411,52 @@ void HostLocator::insideLimits(CellType type, const double pts[8][3], const doub
       extent = std::max(extent, std::abs(pts[i][a])); // bounds every point in the cell
       centre[a] += pts[i][a] / n;
     }
-  const int faces = faceTable(type).faceCount;
+  // How far the walk's float plane test can stray from the exact value for a point in the cell: the
+  // point's conversion, the products and sums, the stored normal and offset, each at most 2^-24 of
+  // |normal| |p| or |offset|, and |p| <= extent in the cell; 16 of that is ample.
   auto rounding = [&](int f) {
     const float* normal = planes.normal[f];
     return 16 * std::ldexp(1.0, -24) *
       ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
   };
-  double lowest = 0; // one limit for every face (the record has room for one): the most demanding
-  for (int f = 0; f < faces; ++f)
-    lowest = std::min(lowest, -(warp[f] + rounding(f)));
-  for (int f = 0; f < faces; ++f)
-  {
+  auto height = [&](int f, const double x[3]) {
     const float* normal = planes.normal[f];
-    const double atCentre = double(normal[0]) * centre[0] + double(normal[1]) * centre[1] +
-      double(normal[2]) * centre[2] - double(planes.offset[f]);
-    if (!(atCentre < lowest - rounding(f)))
-      return; // the centre itself is not below the limit: no shortcut in this cell
+    return double(normal[0]) * x[0] + double(normal[1]) * x[1] + double(normal[2]) * x[2] - double(planes.offset[f]);
+  };
+  // Outside: the cell lies in its corners' convex hull (every linear cell's shape functions are >= 0 and
+  // sum to 1), so a point in it is nowhere farther beyond a face's plane than the highest corner, and the
+  // float test not farther than that plus its rounding. Beyond `limit` on a face, the point is outside.
+  double limit = 0;
+  bool anyFace = false;
+  for (int f = 0; f < faceTable(type).faceCount; ++f)
+  {
+    if (!std::isfinite(planes.offset[f]))
+      continue; // no plane (a flat face): it bounds nothing
+    anyFace = true;
+    for (int i = 0; i < n; ++i)
+      limit = std::max(limit, height(f, pts[i]) + rounding(f));
   }
-  // (A wedge's sixth slot has no face: its plane test gives -inf there, below any limit.)
-  planes.inside = static_cast<float>(lowest);
-  if (double(planes.inside) > lowest)
-    planes.inside = std::nextafter(planes.inside, -std::numeric_limits<float>::infinity());
+  if (!anyFace)
+    return; // -inf: no shortcut either way
+  // Inside: each bilinear face x(u, v) is off its plane (through its vertex mean c, normal n to its
+  // diagonals, which n . (v2 - v0) = n . (v3 - v1) = 0 make v0 and v2 lie the same distance a above it,
+  // v1 and v3 below) by exactly 4 a (u - 1/2)(v - 1/2): never more than a. So no face meets the region
+  // below every plane by more than its a (and its rounding); that region is convex, hence connected, so it
+  // lies wholly inside or wholly outside the cell (the image of the parametric cell under a map whose
+  // Jacobian does not vanish, here taken from its corners, has its boundary in the faces' images). It
+  // holds the cell's centre, checked here: so it lies inside. One number in the record serves both tests,
+  // the larger (a face's own corners are a from its plane, so in all but odd cells the two are equal).
+  if (insideShortcut)
+    for (int f = 0; f < faceTable(type).faceCount; ++f)
+      limit = std::max(limit, warp[f] + rounding(f));
+  bool inside = insideShortcut;
+  for (int f = 0; inside && f < faceTable(type).faceCount; ++f)
+    inside = height(f, centre) < -limit - rounding(f);
+  // Rounded up: the float limit is then at least the proven one for both tests.
+  float stored = static_cast<float>(limit);
+  if (double(stored) < limit)
+    stored = std::nextafter(stored, std::numeric_limits<float>::infinity());
+  planes.limit = inside ? stored : -stored;
 }
 
 std::size_t HostLocator::steppedTetCount() const
@@ -579,137 +598,224 @@ bool HostLocator::affineGuess(CellType type, const double pts[8][3], const doubl
   return true;
 }
 
-void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
-  HostLocatorStatistics& statistics, WalkStart& start) const
+inline HostLocator::PlaneVerdict HostLocator::planeTest(const FacePlanes& planes, const float q[3], float threshold)
 {
+  PlaneVerdict verdict{ -1, planes.limit > 0 };
+  float farthest = threshold;
+  for (int f = 0; f < 6; ++f)
+  {
+    const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
+    if (beyond > farthest)
+      farthest = beyond, verdict.exitFace = f;
+    verdict.inside = verdict.inside && beyond < -planes.limit;
+  }
+  return verdict;
+}
+
+bool HostLocator::outsideByPlanes(std::size_t cell, const double xyz[3]) const
+{
+  const std::size_t local = localCell_[cell];
+  if (!tetSteps_.empty() && (allTets_ || (flags_[local] & kTetStep)))
+    return false; // a tet's step decides exactly, without planes
+  const FacePlanes& planes = planesRecord(local);
+  const float q[3] = { float(xyz[0] - origin_[0]), float(xyz[1] - origin_[1]), float(xyz[2] - origin_[2]) };
+  return planeTest(planes, q, std::abs(planes.limit)).exitFace >= 0;
+}
+
+HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3], reference::CellLocation& where,
+  bool parametric, HostLocatorStatistics& statistics) const
+{
+  ++statistics.walkSteps;
+  if (!tetSteps_.empty() && (allTets_ || (flags_[std::size_t(current)] & kTetStep)))
+  {
+    // The whole step from the tet's record, in double.
+    const TetStep& s = tetSteps_[std::size_t(current)].tet;
+    const double d[3] = { p[0] - s.origin[0], p[1] - s.origin[1], p[2] - s.origin[2] };
+    double b[4];
+    for (int k = 0; k < 3; ++k)
+      b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
+    b[3] = 1.0 - b[0] - b[1] - b[2];
+    if (!(b[3] == b[3])) // a degenerate tet: no direction
+      return Step::Lost;
+    int worst = 0;
+    for (int k = 1; k < 4; ++k)
+      if (b[k] < b[worst])
+        worst = k;
+    if (b[worst] >= -reference::kInsideTolerance)
+    {
+      for (int a = 0; a < 3; ++a)
+        where.pcoords[a] = b[a];
+      ++statistics.walked;
+      return Step::Found;
+    }
+    const std::uint32_t next = s.neighbour[worst];
+    current = next == kNone ? -1 : std::int64_t(next);
+    return next == kNone ? Step::Lost : Step::Moved;
+  }
+  {
+    // The float planes: plainly beyond a face, leave by it without gathering the cell's points. Beyond the
+    // record's limit the point is outside (FacePlanes); where the limit is large (strongly warped faces)
+    // kClearExit decides instead: a guess, which the walk's last test checks.
+    const FacePlanes& planes = planesRecord(std::size_t(current));
+    const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
+    const PlaneVerdict verdict = planeTest(planes, q, std::min(std::abs(planes.limit), float(kClearExit)));
+    if (verdict.exitFace >= 0)
+    {
+      const std::uint32_t next = planes.neighbour[verdict.exitFace];
+      current = next == kNone ? -1 : std::int64_t(next);
+      return next == kNone ? Step::Lost : Step::Moved;
+    }
+    if (verdict.inside && !parametric)
+    {
+      // In the cell beyond doubt (setLimit), and only its id was asked for: no Newton.
+      ++statistics.walked;
+      ++statistics.insideByPlanes;
+      return Step::Found;
+    }
+  }
+  int exit = -1;
+  if (test(std::size_t(current), p, where, exit))
+  {
+    ++statistics.walked;
+    return Step::Found;
+  }
+  const std::uint32_t next = exit < 0 ? kNone : neighbourOf(std::size_t(current), exit);
+  current = next == kNone ? -1 : std::int64_t(next);
+  return next == kNone ? Step::Lost : Step::Moved;
+}
+
+void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
+  HostLocatorStatistics& total, WalkStart& start) const
+{
+  // Counted here and added once: the threads' totals share a cache line, which every step's count would
+  // otherwise pass between the cores.
+  HostLocatorStatistics statistics;
   // A walk only pays while points are near each other: beyond a few bins the grid is quicker.
   const double* bin = grid_.binSize();
   const double jump = 4 * std::max({ bin[0], bin[1], bin[2] });
-  // Each point's seed bin first, then, ahead of the walks, what they will read first: a point's seed 16
-  // points ahead, a tet's step record 8 ahead. (In Morton order those are near, not next to, each other:
-  // the hardware's prefetch misses them. Prefetching the seed tet's corners too gained nothing.)
+  // Each point's seed bin first; a point's seed is prefetched 16 points before its walk begins.
   std::vector<std::uint32_t> bins(seeds_.empty() ? 0 : count);
   for (std::size_t i = 0; i < bins.size(); ++i)
   {
     const double q[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
     bins[i] = static_cast<std::uint32_t>(seedBin(q));
   }
-  const bool prefetch = !bins.empty();
-  // The record a seed's first step reads (128 bytes either kind; every cell has one).
+  // The record every step reads (128 bytes either kind; every cell has one). A record is nearly always a
+  // cache miss (the walks' cells are near each other in memory, not next to each other), so several walks
+  // take turns, a step each, and each step prefetches the record its walk reads next: the misses of
+  // kLanes walks overlap instead of stalling one after another. Without seeds (while they are being
+  // built) each walk starts from the last one's cell, so one walk runs at a time.
   const char* records = !tetSteps_.empty() ? reinterpret_cast<const char*>(tetSteps_.data())
                                            : reinterpret_cast<const char*>(facePlanes_.data());
   const std::size_t recordBytes = !tetSteps_.empty() ? sizeof(CellStep) : sizeof(FacePlanes);
-  for (std::size_t i = 0; i < count; ++i)
+  auto prefetchRecord = [&](std::int64_t cell) {
+    prefetchLine(records + recordBytes * std::size_t(cell));
+    prefetchLine(records + recordBytes * std::size_t(cell) + 64);
+  };
+  struct Lane
   {
-    if (prefetch && i + 16 < count)
-      prefetchLine(&seeds_[bins[i + 16]]);
-    if (prefetch && i + 8 < count)
-      if (const std::uint32_t s = seeds_[bins[i + 8]]; s != kNone)
-      {
-        prefetchLine(records + recordBytes * s);
-        prefetchLine(records + recordBytes * s + 64);
-      }
-    const double p[3] = { xyz[3 * i] - origin_[0], xyz[3 * i + 1] - origin_[1], xyz[3 * i + 2] - origin_[2] };
+    std::size_t index;
+    std::int64_t current;
+    int steps;
+    double p[3];
     reference::CellLocation where;
-    std::int64_t found = -1;
-    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))
+    WalkStart last;
+  };
+  const int laneCount = bins.empty() ? 1 : kLanes;
+  Lane lanes[kLanes];
+  for (Lane& lane : lanes)
+    lane.last = start;
+  auto finish = [&](Lane& lane, std::int64_t found) {
+    const std::size_t i = lane.index;
+    // The mesh's id from the record the walk's last step read (in cache), not from originalCell_ (a miss).
+    std::uint32_t meshCell = 0;
+    if (found >= 0)
+      std::memcpy(&meshCell, records + recordBytes * std::size_t(found) + offsetof(FacePlanes, meshCell), sizeof meshCell);
+    cells[i] = found >= 0 ? std::int64_t(meshCell) : -1;
+    if (pcoords)
+      for (int a = 0; a < 3; ++a)
+        pcoords[3 * i + a] = found >= 0 ? lane.where.pcoords[a] : 0.0;
+    if (found >= 0)
     {
-      std::int64_t current = start.cell;
+      lane.last.cell = found;
+      std::copy(lane.p, lane.p + 3, lane.last.point);
+      start = lane.last;
+    }
+  };
+  // Gives a lane the next point whose walk has a start; points without one are answered here. False when
+  // no points are left.
+  std::size_t next = 0;
+  auto begin = [&](Lane& lane) {
+    while (next < count)
+    {
+      const std::size_t i = next++;
+      if (!bins.empty() && i + 16 < count)
+        prefetchLine(&seeds_[bins[i + 16]]);
+      lane.index = i;
+      lane.where = reference::CellLocation{};
+      for (int a = 0; a < 3; ++a)
+        lane.p[a] = xyz[3 * i + a] - origin_[a];
+      const double* p = lane.p;
+      if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])))
+      {
+        finish(lane, -1);
+        continue;
+      }
+      std::int64_t current = lane.last.cell;
       const double fromLast = current < 0 ? HUGE_VAL
-        : std::max({ std::abs(p[0] - start.point[0]), std::abs(p[1] - start.point[1]), std::abs(p[2] - start.point[2]) });
-      // Start from the last cell found if it is nearer than the seed grid's bin centre, else from the seed.
+        : std::max({ std::abs(p[0] - lane.last.point[0]), std::abs(p[1] - lane.last.point[1]), std::abs(p[2] - lane.last.point[2]) });
+      // Start from the lane's last cell found if it is nearer than the seed grid's bin centre, else from the seed.
       const std::uint32_t seed = bins.empty() || fromLast < 0.5 * seedEdge_ ? kNone : seeds_[bins[i]];
       if (seed != kNone)
         current = static_cast<std::int64_t>(seed);
       else if (fromLast > jump)
         current = -1;
-      for (int step = 0; current >= 0 && step < kMaxWalkSteps; ++step)
-      {
-        ++statistics.walkSteps;
-        if (!tetSteps_.empty() && (allTets_ || (flags_[std::size_t(current)] & kTetStep)))
-        {
-          // The whole step from the tet's record, in double.
-          const TetStep& s = tetSteps_[std::size_t(current)].tet;
-          const double d[3] = { p[0] - s.origin[0], p[1] - s.origin[1], p[2] - s.origin[2] };
-          double b[4];
-          for (int k = 0; k < 3; ++k)
-            b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
-          b[3] = 1.0 - b[0] - b[1] - b[2];
-          if (!(b[3] == b[3])) // a degenerate tet: no direction
-            break;
-          int worst = 0;
-          for (int k = 1; k < 4; ++k)
-            if (b[k] < b[worst])
-              worst = k;
-          if (b[worst] >= -reference::kInsideTolerance)
-          {
-            for (int a = 0; a < 3; ++a)
-              where.pcoords[a] = b[a];
-            found = current;
-            ++statistics.walked;
-            break;
-          }
-          const std::uint32_t next = s.neighbour[worst];
-          current = next == kNone ? -1 : std::int64_t(next);
-          continue;
-        }
-        {
-          // The float planes: plainly beyond a face, leave by it without gathering the cell's points.
-          const FacePlanes& planes = planesRecord(std::size_t(current));
-          const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
-          int best = -1;
-          float farthest = float(kClearExit);
-          bool inside = true;
-          for (int f = 0; f < 6; ++f)
-          {
-            const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
-            if (beyond > farthest)
-              farthest = beyond, best = f;
-            inside = inside && beyond < planes.inside;
-          }
-          if (best >= 0)
-          {
-            const std::uint32_t next = planes.neighbour[best];
-            current = next == kNone ? -1 : std::int64_t(next);
-            continue;
-          }
-          if (inside && !pcoords)
-          {
-            // In the cell beyond doubt (insideLimits), and only its id was asked for: no Newton.
-            found = current;
-            ++statistics.walked;
-            ++statistics.insideByPlanes;
-            break;
-          }
-        }
-        int exit = -1;
-        if (test(std::size_t(current), p, where, exit))
-        {
-          found = current;
-          ++statistics.walked;
-          break;
-        }
-        const std::uint32_t next = exit < 0 ? kNone : neighbourOf(std::size_t(current), exit);
-        current = next == kNone ? -1 : std::int64_t(next);
-      }
-      if (found < 0)
+      if (current < 0)
       {
         ++statistics.gridLookups;
-        where = grid_.locate(p);
-        found = where.cell;
+        lane.where = grid_.locate(p);
+        finish(lane, lane.where.cell);
+        continue;
       }
+      lane.current = current;
+      lane.steps = 0;
+      prefetchRecord(current);
+      return true;
     }
-    cells[i] = found >= 0 ? std::int64_t(originalCell_[found]) : -1;
-    if (pcoords)
-      for (int a = 0; a < 3; ++a)
-        pcoords[3 * i + a] = found >= 0 ? where.pcoords[a] : 0.0;
-    if (found >= 0)
+    return false;
+  };
+  int live = 0;
+  while (live < laneCount && begin(lanes[live]))
+    ++live;
+  while (live > 0)
+    for (int k = 0; k < live;)
     {
-      start.cell = found;
-      std::copy(p, p + 3, start.point);
+      Lane& lane = lanes[k];
+      const Step step = walkStep(lane.current, lane.p, lane.where, pcoords != nullptr, statistics);
+      if (step == Step::Moved && ++lane.steps < kMaxWalkSteps)
+      {
+        prefetchRecord(lane.current);
+        ++k;
+        continue;
+      }
+      if (step == Step::Found)
+        finish(lane, lane.current);
+      else
+      {
+        ++statistics.gridLookups;
+        lane.where = grid_.locate(lane.p);
+        finish(lane, lane.where.cell);
+      }
+      if (begin(lane))
+        ++k;
+      else
+        lanes[k] = lanes[--live]; // retired: the last live lane takes its place
     }
-  }
-  statistics.points += count;
+  total.points += count;
+  total.walked += statistics.walked;
+  total.walkSteps += statistics.walkSteps;
+  total.gridLookups += statistics.gridLookups;
+  total.insideByPlanes += statistics.insideByPlanes;
 }
 
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)

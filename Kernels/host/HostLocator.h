@@ -21,6 +21,7 @@
 #include "Kernels/reference/CpuReference.h"
 
 #include <cstddef>
+#include <cstring>
 #include <cstdint>
 #include <vector>
 
@@ -75,6 +76,9 @@ public:
   static constexpr int kMaxWalkSteps = 32;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
   std::int64_t neighbour(std::size_t cell, int face) const;
+  // The walk's proof that xyz is not in `cell` (a mesh id): beyond its record's limit on some face (false
+  // for a tet walked by its step record, which needs none). For tests: never true for a point in the cell.
+  bool outsideByPlanes(std::size_t cell, const double xyz[3]) const;
   // Tets walked by their step records: every tet that is not degenerate where the mesh is all or mostly
   // tets, else none (for tests and benchmarks).
   std::size_t steppedTetCount() const;
@@ -86,9 +90,23 @@ private:
     std::int64_t cell = -1;
     double point[3] = { 0, 0, 0 };
   };
-  // Points xyz[0..count), in that sequence; results into cells and pcoords at the same index.
+  // Points xyz[0..count), in that sequence, kLanes walks at a time; results into cells and pcoords at the
+  // same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
+  // Walks interleaved a step at a time, so that their records' cache misses overlap (on 1 M wedges, 8
+  // walked random points 1.2x as fast as 4; 12 and 16 were level with 8 within the machine's noise).
+  static constexpr int kLanes = 8;
+  // One step of a walk in cell `current`: found there (where has its parametric coordinates when
+  // parametric is set), moved on to the neighbour now in `current`, or lost (the grid decides).
+  enum class Step
+  {
+    Found,
+    Moved,
+    Lost
+  };
+  Step walkStep(std::int64_t& current, const double p[3], reference::CellLocation& where, bool parametric,
+    HostLocatorStatistics& statistics) const;
   // One cell's exact test, once its face planes could not tell; on a miss, the face to leave it by (-1: no
   // direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
@@ -117,23 +135,36 @@ private:
     double origin[3];
     double inverse[9]; // rows r, s, t
     std::uint32_t neighbour[6];
+    std::uint32_t unused;
+    std::uint32_t meshCell; // the mesh's own id (as in FacePlanes): the answer, without another read
   };
   bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
   void buildTetSteps();
   // A cell's face planes in float (every cell's in a mesh of mostly other cells; in a mesh of mostly tets,
   // each other cell's, in its CellStep), scaled so that normal . p - offset is how far p is beyond the
   // face in units of the face's size (|n| is twice the face's area: its square root is about an edge), so that
-  // a step that plainly leaves the cell needs neither its points nor Newton. `inside`: below it on every
-  // face, p is in the cell beyond doubt (insideLimits), so that a query for cell ids alone needs no Newton
-  // either. With the cell's neighbours, in VTK face order: one step reads these 124 bytes alone.
+  // a step that plainly leaves the cell needs neither its points nor Newton. |limit|: no point of the cell
+  // is farther beyond any face (its corners' hull, with the float test's rounding; setLimit), so beyond it
+  // p is outside; where limit > 0 also, p below -limit on every face is in the cell beyond doubt, so that
+  // a query for cell ids alone needs no Newton either. With the cell's neighbours, in VTK face order, and
+  // its mesh id: one step reads these 128 bytes alone.
   struct alignas(128) FacePlanes
   {
     float normal[6][3];
     float offset[6]; // +inf: no face there, or a flat one
-    float inside;    // -inf where the cell takes no such shortcut
+    float limit;     // -inf: neither shortcut (a degenerate cell)
     std::uint32_t neighbour[6];
+    std::uint32_t meshCell; // the mesh's own id (originalCell_), at the same offset as in TetStep
   };
   std::vector<FacePlanes> facePlanes_;
+  // A step's plane test: the face q is farthest beyond, by more than threshold (-1: none), and whether q is
+  // in the cell beyond doubt (below -limit on every face, where limit > 0).
+  struct PlaneVerdict
+  {
+    int exitFace;
+    bool inside;
+  };
+  static PlaneVerdict planeTest(const FacePlanes& planes, const float q[3], float threshold);
   // A mesh of all or mostly tets: a tet's record, or another cell's planes.
   union CellStep
   {
@@ -141,13 +172,15 @@ private:
     FacePlanes other;
   };
   std::vector<CellStep> tetSteps_;
+  static_assert(offsetof(TetStep, meshCell) == offsetof(FacePlanes, meshCell), "a record's mesh id: one offset for both kinds");
   void buildFacePlanes();
   // Cell c's face planes, inside limit and neighbours (from neighbours_).
   void planesOf(std::size_t c, FacePlanes& planes) const;
-  // The `inside` limit of a hex or wedge whose corner Jacobians are positive, from its faces' warps (how
-  // far each bilinear surface strays from its plane, in the plane's units); left at -inf where the cell's
-  // centre is not below it.
-  static void insideLimits(CellType type, const double pts[8][3], const double warp[6], FacePlanes& planes);
+  // The record's limit from the cell's corners and, where insideShortcut (a hex or wedge whose corner
+  // Jacobians are positive, every face a plane), its faces' warps (how far each bilinear surface strays
+  // from its plane, in the plane's units); negative where the cell's centre is not below it (or no
+  // shortcut inside): the way out only.
+  static void setLimit(CellType type, const double pts[8][3], const double warp[6], bool insideShortcut, FacePlanes& planes);
   // The face-plane record of a cell that is not walked as a tet (in facePlanes_ or in its CellStep).
   const FacePlanes& planesRecord(std::size_t localCell) const
   {

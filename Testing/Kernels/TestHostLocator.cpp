@@ -333,6 +333,73 @@ TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt
   EXPECT_GT(alone.insideByPlanes, alone.points / 20) << "mixed: its hexes and wedges skip Newton for cell ids";
 }
 
+TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
+{
+  // A step leaves a cell without Newton where the point is beyond the record's limit on a face: no point of
+  // the cell is (it lies in its corners' hull). A limit taken too small would step out of the cell that
+  // holds the point; the walk would still find it (or the grid would), so the answers alone cannot show it.
+  // So each point, on and near the faces and corners of its cell (inside), asks its own cell directly.
+  Mesh bar = hexGrid(400, 2, 2, 0.0, 0.25); // far from the centre the locator recentres on
+  for (std::size_t i = 0; i < bar.pointCount(); ++i)
+    bar.points[3 * i + 1] /= 200, bar.points[3 * i + 2] /= 200;
+  struct Case
+  {
+    std::string name;
+    Mesh mesh;
+  };
+  const Case cases[] = { { "twisted hexes", hexGrid(8, 7, 9, 1.0, 0.2) }, { "mildly warped hexes", hexGrid(8, 7, 9, 0.05, 0.1) },
+    { "uneven wedges", wedgeLayers(8, 5, 1.0) }, { "a bar of 1600 jittered hexes", bar }, { "mixed", mixedMesh(8) } };
+  for (const Case& c : cases)
+  {
+    const HostLocator locator(c.mesh, 1);
+    std::mt19937 random(31);
+    std::uniform_real_distribution<double> unit(0, 1), nearFace(0, 0.02);
+    std::size_t ruledOut = 0, asked = 0, outsideRuledOut = 0, outsideAsked = 0;
+    for (int i = 0; i < 30000; ++i)
+    {
+      const std::size_t cell = random() % c.mesh.cellCount();
+      const CellType type = c.mesh.cellType(cell);
+      if (type == CellType::Tetra)
+        continue;
+      double pc[3] = { unit(random), unit(random), unit(random) };
+      if (type != CellType::Hexahedron && pc[0] + pc[1] > 1)
+        pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
+      // On a face (i % 3 == 0), near one inside, or at a corner (one point in 50).
+      const int axis = int(random() % 3);
+      const double depth = i % 3 == 0 ? 0.0 : nearFace(random);
+      pc[axis] = random() % 2 ? depth : 1 - depth;
+      if (type != CellType::Hexahedron && axis < 2 && pc[0] + pc[1] > 1)
+        pc[1 - axis] = 1 - pc[axis];
+      if (i % 50 == 0)
+        for (double& v : pc)
+          v = double(random() % 2);
+      if (type != CellType::Hexahedron && pc[0] + pc[1] > 1)
+        pc[1] = 0;
+      double x[3];
+      reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
+      ++asked;
+      if (locator.outsideByPlanes(cell, x))
+      {
+        ++ruledOut;
+        ADD_FAILURE() << c.name << ": cell " << cell << " ruled out its own point at (" << pc[0] << ", " << pc[1] << ", "
+                      << pc[2] << ")";
+        if (ruledOut > 5)
+          break;
+      }
+      // And not vacuous: a point a little outside the same cell (parametric 1.1) is mostly ruled out.
+      double outside[3] = { pc[0], pc[1], pc[2] }, y[3];
+      outside[axis] = outside[axis] < 0.5 ? -0.1 : 1.1;
+      if (type != CellType::Hexahedron && axis < 2)
+        continue; // beyond a wedge's or pyramid's slanted side, parametric 1.1 is not simply outside
+      reference::evaluateLocation(c.mesh, cell, outside, y, nullptr);
+      ++outsideAsked;
+      outsideRuledOut += locator.outsideByPlanes(cell, y) ? 1 : 0;
+    }
+    EXPECT_EQ(ruledOut, 0u) << c.name << " (" << asked << " points)";
+    EXPECT_GT(outsideRuledOut, outsideAsked / 2) << c.name << ": points outside are mostly ruled out by the planes";
+  }
+}
+
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
 {
   // The query points' sort (Kernels/Morton.h) splits each pass over threads; the result must be the
