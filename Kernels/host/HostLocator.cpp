@@ -673,6 +673,12 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
       return Step::Found;
     }
   }
+  return Step::Exact;
+}
+
+HostLocator::Step HostLocator::exactStep(std::int64_t& current, const double p[3], reference::CellLocation& where,
+  HostLocatorStatistics& statistics) const
+{
   int exit = -1;
   if (test(std::size_t(current), p, where, exit))
   {
@@ -717,6 +723,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     std::size_t index;
     std::int64_t current;
     int steps;
+    int gather; // 0: the next turn steps; 1 to 3: the exact test's reads are being fetched
     double p[3];
     reference::CellLocation where;
     WalkStart last;
@@ -779,6 +786,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       }
       lane.current = current;
       lane.steps = 0;
+      lane.gather = 0;
       prefetchRecord(current);
       return true;
     }
@@ -791,7 +799,39 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     for (int k = 0; k < live;)
     {
       Lane& lane = lanes[k];
-      const Step step = walkStep(lane.current, lane.p, lane.where, pcoords != nullptr, statistics);
+      Step step;
+      if (lane.gather == 0)
+        step = walkStep(lane.current, lane.p, lane.where, pcoords != nullptr, statistics);
+      else if (lane.gather < 3)
+      {
+        // The exact test reads the cell's points through its offset and point ids: three dependent misses,
+        // each prefetched a turn ahead (the offset when the planes could not tell, then the ids, then the
+        // points), so that they too overlap the other walks' steps.
+        const std::int64_t* ids = mesh_.cellPoints(std::size_t(lane.current));
+        if (lane.gather == 1)
+        {
+          prefetchLine(ids);
+          prefetchLine(ids + 7);
+        }
+        else
+          for (int i = 0; i < mesh_.cellSize(std::size_t(lane.current)); ++i)
+            prefetchLine(&mesh_.points[3 * std::size_t(ids[i])]);
+        ++lane.gather;
+        ++k;
+        continue;
+      }
+      else
+      {
+        lane.gather = 0;
+        step = exactStep(lane.current, lane.p, lane.where, statistics);
+      }
+      if (step == Step::Exact)
+      {
+        prefetchLine(&mesh_.cellOffsets[std::size_t(lane.current)]);
+        lane.gather = 1;
+        ++k;
+        continue;
+      }
       if (step == Step::Moved && ++lane.steps < kMaxWalkSteps)
       {
         prefetchRecord(lane.current);

@@ -98,14 +98,18 @@ private:
   // walked random points 1.2x as fast as 4; 12 and 16 were level with 8 within the machine's noise).
   static constexpr int kLanes = 8;
   // One step of a walk in cell `current`: found there (where has its parametric coordinates when
-  // parametric is set), moved on to the neighbour now in `current`, or lost (the grid decides).
+  // parametric is set), moved on to the neighbour now in `current`, lost (the grid decides), or, where the
+  // cell's record cannot tell, the exact test to come (exactStep, once the cell's points are fetched).
   enum class Step
   {
     Found,
     Moved,
-    Lost
+    Lost,
+    Exact
   };
   Step walkStep(std::int64_t& current, const double p[3], reference::CellLocation& where, bool parametric,
+    HostLocatorStatistics& statistics) const;
+  Step exactStep(std::int64_t& current, const double p[3], reference::CellLocation& where,
     HostLocatorStatistics& statistics) const;
   // One cell's exact test, once its face planes could not tell; on a miss, the face to leave it by (-1: no
   // direction, let the grid decide).
