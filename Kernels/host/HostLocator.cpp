@@ -367,49 +367,13 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
   double pts[8][3];
   reference::gatherPoints(mesh_, c, pts);
   const FaceTable& table = faceTable(type);
-  const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
-  double warp[6] = { 0, 0, 0, 0, 0, 0 }; // each face's farthest from its plane, in the plane's units
-  bool allFaces = true;
-  for (int f = 0; f < table.faceCount; ++f)
-  {
-    double n[3], centre[3];
-    facePlane(table, f, pts, n, centre);
-    const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (!(length > 0))
-    {
-      allFaces = false;
-      continue;
-    }
-    const double scale = orientation / (length * std::sqrt(length));
-    double offset = 0;
-    for (int a = 0; a < 3; ++a)
-    {
-      planes.normal[f][a] = static_cast<float>(n[a] * scale);
-      offset += double(planes.normal[f][a]) * centre[a];
-    }
-    planes.offset[f] = static_cast<float>(offset);
-    if (table.faceSize[f] == 4)
-    {
-      // A bilinear quad lies within |n . (v0 - centre)| of this plane (see setLimit).
-      const double* v0 = pts[table.vertex[f][0]];
-      warp[f] = std::abs(n[0] * (v0[0] - centre[0]) + n[1] * (v0[1] - centre[1]) + n[2] * (v0[2] - centre[2])) *
-        std::abs(scale);
-    }
-  }
-  const bool insideShortcut = allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) &&
-    !(flags_[c] & kInverted) && reference::minCornerJacobian(mesh_, c) > 0;
-  setLimit(type, pts, warp, insideShortcut, planes);
-}
-
-void HostLocator::setLimit(CellType type, const double pts[8][3], const double warp[6], bool insideShortcut, FacePlanes& planes)
-{
-  const int n = static_cast<int>(type); // a cell type is its corner count (Mesh.h)
+  const int corners = static_cast<int>(type); // a cell type is its corner count (Mesh.h)
   double extent = 0, centre[3] = { 0, 0, 0 }; // the vertex mean: the map at the parametric centre
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < corners; ++i)
     for (int a = 0; a < 3; ++a)
     {
       extent = std::max(extent, std::abs(pts[i][a])); // bounds every point in the cell
-      centre[a] += pts[i][a] / n;
+      centre[a] += pts[i][a] / corners;
     }
   // How far the walk's float plane test can stray from the exact value for a point in the cell: the
   // point's conversion, the products and sums, the stored normal and offset, each at most 2^-24 of
@@ -419,40 +383,69 @@ void HostLocator::setLimit(CellType type, const double pts[8][3], const double w
     return 16 * std::ldexp(1.0, -24) *
       ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
   };
-  auto height = [&](int f, const double x[3]) {
+  auto height = [&](int f, const double x[3]) { // the stored plane's value at x, exactly
     const float* normal = planes.normal[f];
     return double(normal[0]) * x[0] + double(normal[1]) * x[1] + double(normal[2]) * x[2] - double(planes.offset[f]);
   };
+  const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
+  bool allFaces = true;
+  for (int f = 0; f < table.faceCount; ++f)
+  {
+    double n[3], faceCentre[3];
+    facePlane(table, f, pts, n, faceCentre);
+    const double length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(length > 0))
+    {
+      allFaces = false;
+      continue; // no plane: it bounds nothing (offset +inf)
+    }
+    const double scale = orientation / (length * std::sqrt(length));
+    for (int a = 0; a < 3; ++a)
+      planes.normal[f][a] = static_cast<float>(n[a] * scale);
+    // The plane moved inwards until the face's corners are all at least the rounding above it: the plane
+    // test is bilinear on a bilinear face (affine on a triangle), so the whole face then is, however warped.
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < table.faceSize[f]; ++i)
+    {
+      const double* v = pts[table.vertex[f][i]];
+      lowest = std::min(lowest, double(planes.normal[f][0]) * v[0] + double(planes.normal[f][1]) * v[1] + double(planes.normal[f][2]) * v[2]);
+    }
+    planes.offset[f] = static_cast<float>(lowest);
+    for (int tries = 0; tries < 64; ++tries) // (the rounding grows with the offset: a few steps down suffice)
+    {
+      bool above = true;
+      for (int i = 0; above && i < table.faceSize[f]; ++i)
+        above = height(f, pts[table.vertex[f][i]]) >= rounding(f);
+      if (above)
+        break;
+      planes.offset[f] = std::nextafter(planes.offset[f] - float(rounding(f)), -std::numeric_limits<float>::infinity());
+    }
+  }
   // Outside: the cell lies in its corners' convex hull (every linear cell's shape functions are >= 0 and
-  // sum to 1), so a point in it is nowhere farther beyond a face's plane than the highest corner, and the
-  // float test not farther than that plus its rounding. Beyond `limit` on a face, the point is outside.
+  // sum to 1), so a point in it is nowhere higher on a plane than the highest corner, and the float test not
+  // higher than that plus its rounding. Above `limit` on a face, the point is outside.
   double limit = 0;
   bool anyFace = false;
-  for (int f = 0; f < faceTable(type).faceCount; ++f)
+  for (int f = 0; f < table.faceCount; ++f)
   {
     if (!std::isfinite(planes.offset[f]))
-      continue; // no plane (a flat face): it bounds nothing
+      continue;
     anyFace = true;
-    for (int i = 0; i < n; ++i)
+    for (int i = 0; i < corners; ++i)
       limit = std::max(limit, height(f, pts[i]) + rounding(f));
   }
   if (!anyFace)
     return; // -inf: no shortcut either way
-  // Inside: each bilinear face x(u, v) is off its plane (through its vertex mean c, normal n to its
-  // diagonals, which n . (v2 - v0) = n . (v3 - v1) = 0 make v0 and v2 lie the same distance a above it,
-  // v1 and v3 below) by exactly 4 a (u - 1/2)(v - 1/2): never more than a. So no face meets the region
-  // below every plane by more than its a (and its rounding); that region is convex, hence connected, so it
+  // Inside: a point the float test puts below 0 on every plane is below the rounding exactly. That region
+  // is convex, hence connected, and meets no face (each is at least the rounding above its plane), so it
   // lies wholly inside or wholly outside the cell (the image of the parametric cell under a map whose
-  // Jacobian does not vanish, here taken from its corners, has its boundary in the faces' images). It
-  // holds the cell's centre, checked here: so it lies inside. One number in the record serves both tests,
-  // the larger (a face's own corners are a from its plane, so in all but odd cells the two are equal).
-  if (insideShortcut)
-    for (int f = 0; f < faceTable(type).faceCount; ++f)
-      limit = std::max(limit, warp[f] + rounding(f));
-  bool inside = insideShortcut;
-  for (int f = 0; inside && f < faceTable(type).faceCount; ++f)
-    inside = height(f, centre) < -limit - rounding(f);
-  // Rounded up: the float limit is then at least the proven one for both tests.
+  // Jacobian does not vanish, here taken from its corners, has its boundary in the faces' images). Where it
+  // holds the cell's centre, checked here with room for the rounding, it lies inside.
+  bool inside = allFaces && (type == CellType::Hexahedron || type == CellType::Wedge) && !(flags_[c] & kInverted) &&
+    reference::minCornerJacobian(mesh_, c) > 0;
+  for (int f = 0; inside && f < table.faceCount; ++f)
+    inside = height(f, centre) < -rounding(f);
+  // Rounded up: the float limit is then at least the proven one.
   float stored = static_cast<float>(limit);
   if (double(stored) < limit)
     stored = std::nextafter(stored, std::numeric_limits<float>::infinity());
@@ -607,7 +600,7 @@ inline HostLocator::PlaneVerdict HostLocator::planeTest(const FacePlanes& planes
     const float beyond = planes.normal[f][0] * q[0] + planes.normal[f][1] * q[1] + planes.normal[f][2] * q[2] - planes.offset[f];
     if (beyond > farthest)
       farthest = beyond, verdict.exitFace = f;
-    verdict.inside = verdict.inside && beyond < -planes.limit;
+    verdict.inside = verdict.inside && beyond < 0;
   }
   return verdict;
 }
@@ -653,12 +646,15 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
     return next == kNone ? Step::Lost : Step::Moved;
   }
   {
-    // The float planes: plainly beyond a face, leave by it without gathering the cell's points. Beyond the
+    // The float planes: plainly beyond a face, leave by it without gathering the cell's points. Above the
     // record's limit the point is outside (FacePlanes); where the limit is large (strongly warped faces)
-    // kClearExit decides instead: a guess, which the walk's last test checks.
+    // a guess decides instead, which the walk's last test checks: kClearExit beyond the face's own plane,
+    // which lies up to half the limit above the stored one (a face's corners span at most the limit).
+    // (Guessing from the stored plane alone left cells that held the point: 1.4x the steps on jittered hexes.)
     const FacePlanes& planes = planesRecord(std::size_t(current));
     const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
-    const PlaneVerdict verdict = planeTest(planes, q, std::min(std::abs(planes.limit), float(kClearExit)));
+    const float limit = std::abs(planes.limit);
+    const PlaneVerdict verdict = planeTest(planes, q, std::min(limit, float(kClearExit) + 0.5f * limit));
     if (verdict.exitFace >= 0)
     {
       const std::uint32_t next = planes.neighbour[verdict.exitFace];
@@ -667,7 +663,7 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
     }
     if (verdict.inside && !parametric)
     {
-      // In the cell beyond doubt (setLimit), and only its id was asked for: no Newton.
+      // In the cell beyond doubt (planesOf), and only its id was asked for: no Newton.
       ++statistics.walked;
       ++statistics.insideByPlanes;
       return Step::Found;

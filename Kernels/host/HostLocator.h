@@ -145,13 +145,13 @@ private:
   bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
   void buildTetSteps();
   // A cell's face planes in float (every cell's in a mesh of mostly other cells; in a mesh of mostly tets,
-  // each other cell's, in its CellStep), scaled so that normal . p - offset is how far p is beyond the
-  // face in units of the face's size (|n| is twice the face's area: its square root is about an edge), so that
-  // a step that plainly leaves the cell needs neither its points nor Newton. |limit|: no point of the cell
-  // is farther beyond any face (its corners' hull, with the float test's rounding; setLimit), so beyond it
-  // p is outside; where limit > 0 also, p below -limit on every face is in the cell beyond doubt, so that
-  // a query for cell ids alone needs no Newton either. With the cell's neighbours, in VTK face order, and
-  // its mesh id: one step reads these 128 bytes alone.
+  // each other cell's, in its CellStep), scaled so that normal . p - offset measures p beyond the face in
+  // units of the face's size (|n| is twice the face's area: its square root is about an edge), and each
+  // moved inwards until its face, however warped, lies above it by more than the float test's rounding.
+  // Below 0 on every plane, p is in the cell beyond doubt (where limit > 0), so that a query for cell ids
+  // alone needs no Newton; above |limit| on a plane (higher than any corner: the cell lies in their hull), p
+  // is outside, so that a step that plainly leaves the cell needs neither its points nor Newton. With the
+  // cell's neighbours, in VTK face order, and its mesh id: one step reads these 128 bytes alone (planesOf).
   struct alignas(128) FacePlanes
   {
     float normal[6][3];
@@ -162,7 +162,7 @@ private:
   };
   std::vector<FacePlanes> facePlanes_;
   // A step's plane test: the face q is farthest beyond, by more than threshold (-1: none), and whether q is
-  // in the cell beyond doubt (below -limit on every face, where limit > 0).
+  // in the cell beyond doubt (below every plane, where limit > 0).
   struct PlaneVerdict
   {
     int exitFace;
@@ -178,13 +178,8 @@ private:
   std::vector<CellStep> tetSteps_;
   static_assert(offsetof(TetStep, meshCell) == offsetof(FacePlanes, meshCell), "a record's mesh id: one offset for both kinds");
   void buildFacePlanes();
-  // Cell c's face planes, inside limit and neighbours (from neighbours_).
+  // Cell c's face planes, limit and neighbours (from neighbours_), with the proofs of both shortcuts.
   void planesOf(std::size_t c, FacePlanes& planes) const;
-  // The record's limit from the cell's corners and, where insideShortcut (a hex or wedge whose corner
-  // Jacobians are positive, every face a plane), its faces' warps (how far each bilinear surface strays
-  // from its plane, in the plane's units); negative where the cell's centre is not below it (or no
-  // shortcut inside): the way out only.
-  static void setLimit(CellType type, const double pts[8][3], const double warp[6], bool insideShortcut, FacePlanes& planes);
   // The face-plane record of a cell that is not walked as a tet (in facePlanes_ or in its CellStep).
   const FacePlanes& planesRecord(std::size_t localCell) const
   {

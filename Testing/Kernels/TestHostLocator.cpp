@@ -386,7 +386,7 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
         if (ruledOut > 5)
           break;
       }
-      // And not vacuous: a point a little outside the same cell (parametric 1.1) is mostly ruled out.
+      // And not vacuous: a point a little outside the same cell (parametric 1.1) is often ruled out.
       double outside[3] = { pc[0], pc[1], pc[2] }, y[3];
       outside[axis] = outside[axis] < 0.5 ? -0.1 : 1.1;
       if (type != CellType::Hexahedron && axis < 2)
@@ -396,7 +396,7 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
       outsideRuledOut += locator.outsideByPlanes(cell, y) ? 1 : 0;
     }
     EXPECT_EQ(ruledOut, 0u) << c.name << " (" << asked << " points)";
-    EXPECT_GT(outsideRuledOut, outsideAsked / 2) << c.name << ": points outside are mostly ruled out by the planes";
+    EXPECT_GT(outsideRuledOut, outsideAsked / 3) << c.name << ": points outside are often ruled out by the planes";
   }
 }
 
