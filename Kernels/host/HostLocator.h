@@ -95,7 +95,8 @@ private:
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
   // Walks interleaved a step at a time, so that their records' cache misses overlap (on 1 M wedges, 8
-  // walked random points 1.2x as fast as 4; 12 and 16 were level with 8 within the machine's noise).
+  // walked random points 1.2x as fast as 4, and 12 and 16 no faster; on tets 16 was at most 1.15x, within
+  // the machine's noise).
   static constexpr int kLanes = 8;
   // One step of a walk in cell `current`: found there (where has its parametric coordinates when
   // parametric is set), moved on to the neighbour now in `current`, lost (the grid decides), or, where the
