@@ -53,6 +53,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -467,9 +468,11 @@ struct MakeJob
 };
 
 // The permutation that puts the points in Morton order over `box` (Kernels/Morton.h: 30-bit codes, computed
-// in parallel, then a radix sort, its passes split over the SMP threads). The vectors are the caller's scratch, kept between runs.
-void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<vtkIdType>& order,
-  std::vector<vtkIdType>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
+// in parallel, then a radix sort, its passes split over the SMP threads), as 32-bit indices: the sort moves
+// a third fewer bytes than with vtkIdType (n < 2^32; the caller widens them). The vectors are the caller's
+// scratch, kept between runs.
+void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<std::uint32_t>& order,
+  std::vector<std::uint32_t>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
 {
   double lo[3], hi[3], scale[3];
   box.GetMinPoint(lo);
@@ -483,7 +486,7 @@ void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std:
     {
       codes[std::size_t(i)] = rqv::mortonCode30((xyz[3 * i] - lo[0]) * scale[0], (xyz[3 * i + 1] - lo[1]) * scale[1],
         (xyz[3 * i + 2] - lo[2]) * scale[2]);
-      order[std::size_t(i)] = i;
+      order[std::size_t(i)] = static_cast<std::uint32_t>(i);
     }
   });
   rqv::radixSortByCode30(codes, order, codesScratch, orderScratch,
@@ -524,7 +527,8 @@ struct vtkRayQueryProbeFilter::Internals
   // Per-point scratch of the last run, kept for the next: fresh pages of this size cost more than the sort.
   struct
   {
-    std::vector<vtkIdType> Cells, Order, OrderScratch;
+    std::vector<vtkIdType> Cells, Order;
+    std::vector<std::uint32_t> Order32, Order32Scratch; // the sort's own order, widened into Order
     std::vector<double> Pcoords, SortedXyz;
     std::vector<std::uint32_t> Codes, CodesScratch;
     std::vector<std::int64_t> Found; // the host's answers, mesh cell ids
@@ -819,11 +823,13 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
 
     const Clock::time_point locateStart = Clock::now();
     queries = xyz;
-    if (this->SortPoints && n >= 2 * kBlock)
+    if (this->SortPoints && n >= 2 * kBlock && n <= vtkIdType(std::numeric_limits<std::uint32_t>::max()))
     {
+      std::vector<std::uint32_t>& order32 = impl.Scratch.Order32;
       parallelScope([&]() {
-        mortonOrder(xyz, n, inputBox, order, impl.Scratch.OrderScratch, impl.Scratch.Codes, impl.Scratch.CodesScratch);
+        mortonOrder(xyz, n, inputBox, order32, impl.Scratch.Order32Scratch, impl.Scratch.Codes, impl.Scratch.CodesScratch);
       });
+      order.resize(static_cast<std::size_t>(n));
       sortedXyz.resize(3 * static_cast<std::size_t>(n));
       parallelScope([&]() {
         vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
@@ -831,8 +837,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
           {
             // A read at random: fetched 16 points ahead so that several are in flight.
             if (i + 16 < e)
-              rqv::prefetchLine(xyz + 3 * order[std::size_t(i + 16)]);
-            const double* from = xyz + 3 * order[std::size_t(i)];
+              rqv::prefetchLine(xyz + 3 * std::size_t(order32[std::size_t(i + 16)]));
+            order[std::size_t(i)] = vtkIdType(order32[std::size_t(i)]);
+            const double* from = xyz + 3 * std::size_t(order32[std::size_t(i)]);
             double* to = sortedXyz.data() + 3 * i;
             to[0] = from[0], to[1] = from[1], to[2] = from[2];
           }
