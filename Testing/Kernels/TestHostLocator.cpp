@@ -400,6 +400,33 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
   }
 }
 
+TEST(HostLocator, InterleavedWalksKeepEachAnswerInItsPlace)
+{
+  // Eight walks take turns; a point with no walk (NaN, off the mesh, handed to the grid) is answered as it
+  // comes, and a lane that runs out of points retires. Each answer must still land at its own point, in
+  // any order, with one thread or two, for tets (step records) and other cells (face planes).
+  const Mesh meshes[] = { mixedMesh(8), tetGrid(12), hexGrid(9, 8, 7, 0.4, 0.1) };
+  for (const Mesh& mesh : meshes)
+  {
+    const Bounds b = meshBounds(mesh);
+    std::mt19937 random(41);
+    std::vector<double> xyz;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int i = 0; i < 12000; ++i)
+      for (int a = 0; a < 3; ++a)
+      {
+        // 5 % beyond the box on each side: some points are off the mesh.
+        const double u = std::uniform_real_distribution<double>(-0.05, 1.05)(random);
+        xyz.push_back(i % 13 == 5 ? nan : b.lo[a] + u * b.extent(a));
+      }
+    for (unsigned threads : { 1u, 2u })
+    {
+      expectAgreesWithReference(mesh, xyz, "points in no order, " + std::to_string(threads) + " thread(s)", threads);
+      expectAgreesWithReference(mesh, mortonSorted(xyz), "points in Morton order, " + std::to_string(threads) + " thread(s)", threads);
+    }
+  }
+}
+
 TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
 {
   // The query points' sort (Kernels/Morton.h) splits each pass over threads; the result must be the
