@@ -741,7 +741,8 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     if (found >= 0)
     {
       lane.last.cell = found;
-      std::copy(lane.p, lane.p + 3, lane.last.point);
+      for (int a = 0; a < 3; ++a) // (std::copy here was a call to memmove a point)
+        lane.last.point[a] = lane.p[a];
       start = lane.last;
     }
   };
@@ -902,7 +903,8 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
       {
         if (k + kAhead < n)
           prefetchLine(xyz + 3 * std::size_t(ids[k + kAhead]));
-        std::copy(xyz + 3 * std::size_t(ids[k]), xyz + 3 * std::size_t(ids[k]) + 3, &blockPoints[3 * k]);
+        for (int a = 0; a < 3; ++a)
+          blockPoints[3 * k + a] = xyz[3 * std::size_t(ids[k]) + a];
       }
       locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
       for (std::size_t k = 0; k < n; ++k)
@@ -916,7 +918,8 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
         {
           if (k + kAhead < n)
             prefetchLine(pcoords + 3 * std::size_t(ids[k + kAhead]));
-          std::copy(&blockPcoords[3 * k], &blockPcoords[3 * k] + 3, pcoords + 3 * std::size_t(ids[k]));
+          for (int a = 0; a < 3; ++a)
+            pcoords[3 * std::size_t(ids[k]) + a] = blockPcoords[3 * k + a];
         }
     }
   });
