@@ -6,7 +6,8 @@
 # (for a nearly spent device budget). `run.sh types`: no tests; the frames of the two methods the main run
 # leaves out, then the other cell types at about 10 M cells (twisted hexes, the mixed mesh, wedge layers).
 # `run.sh compare`: the build in .gpu/base (bundle.sh's second argument) against .gpu/bin, alternately,
-# on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin.
+# on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
+# and without pre-splitting alternating three times, then bvh frames of both builds, the GPU's clocks logged.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -21,6 +22,29 @@ if [ "$1" = types ]; then
   done
   timeout 90 $B/rqv-bench-render --mesh twisted --size 216 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_twisted216.jsonl" 2>&1; echo "render twisted rc=$?"; pack
   cut -c1-300 "$R"/*.jsonl
+  date -u
+  exit 0
+fi
+if [ "$1" = steady ]; then
+  # Is the H200's rt-bvh without pre-splitting (1.45 G/s uniform, 261 M/s random in one run, a third of
+  # that in the next) steady? Pre-split and not alternating three times, then bvh frames base against new
+  # twice (34 against 22 ms in that run), each with the clocks, power and utilisation beside it.
+  clocks() { nvidia-smi --query-gpu=clocks.sm,clocks.mem,temperature.gpu,power.draw,utilization.gpu --format=csv,noheader | tee -a "$R/clocks.txt"; }
+  for r in 1 2 3; do
+    for o in presplit no-presplit; do
+      flag=""; [ $o = no-presplit ] && flag=--no-presplit
+      timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh $flag >> "$R/kernels_tets12M_rtbvh_$o.jsonl" 2>&1
+      echo -n "rt-bvh $o round $r: "; tail -1 "$R/kernels_tets12M_rtbvh_$o.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; clocks; pack
+    done
+  done
+  if [ -x .gpu/base/rqv-bench-render ]; then
+    for r in 1 2; do
+      for v in base bin; do
+        LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh >> "$R/render_tets12M_$v.jsonl" 2>&1
+        echo -n "render $v round $r: "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*' | tr '\n' ' '; clocks; pack
+      done
+    done
+  fi
   date -u
   exit 0
 fi
