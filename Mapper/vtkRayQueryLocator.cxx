@@ -128,6 +128,9 @@ int vtkRayQueryLocator::BuildLocator()
         vtkWarningMacro(<< w);
       }
       impl.VTKCellIds = std::move(converted.VTKCellIds);
+      impl.IdentityCells = true;
+      for (std::size_t c = 0; impl.IdentityCells && c < impl.VTKCellIds.size(); ++c)
+        impl.IdentityCells = impl.VTKCellIds[c] == vtkIdType(c);
       impl.Mesh = std::move(converted.Mesh);
       impl.GridBuiltFrom = this->DataSet;
       impl.GridTime = this->DataSet->GetMTime();

@@ -50,6 +50,7 @@ struct vtkRayQueryLocator::Internals
   bool OnHost() const { return this->UseReference || this->UseHost; }
   double HostSeconds = 0; // wall time of the last host method's location (its "kernel")
   std::vector<vtkIdType> VTKCellIds; // mesh cell -> VTK cell
+  bool IdentityCells = false;         // VTKCellIds[c] == c for every c (no cells skipped): no read needed
   vtkMTimeType GridTime = 0;          // grid MTime the scene was built from
   vtkUnstructuredGrid* GridBuiltFrom = nullptr;
   std::string ScalarKey;              // array + association + component + array MTime of the scalars
@@ -62,7 +63,7 @@ struct vtkRayQueryLocator::Internals
   // The VTK cell of a mesh cell (-1 stays -1).
   vtkIdType VTKCell(std::int64_t meshCell) const
   {
-    return meshCell < 0 ? -1 : this->VTKCellIds[static_cast<std::size_t>(meshCell)];
+    return meshCell < 0 ? -1 : this->IdentityCells ? vtkIdType(meshCell) : this->VTKCellIds[static_cast<std::size_t>(meshCell)];
   }
 
   // A host method's answers in the same form as the kernels' (mesh cell ids; any output may be null), timed

@@ -765,8 +765,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     impl.Scratch = {}; // far fewer points than last time: give the scratch back
   std::vector<vtkIdType>& cells = impl.Scratch.Cells;
   std::vector<double>& pcoords = impl.Scratch.Pcoords;
-  cells.assign(static_cast<std::size_t>(n), -1);
-  pcoords.assign(3 * static_cast<std::size_t>(n), 0.0);
+  // Sized, not filled (a fill is 32 bytes a point, on one thread): every located point's answer is written
+  // below, and the points left unlocated (no overlap, an abort) get cell -1 there.
+  cells.resize(static_cast<std::size_t>(n));
+  pcoords.resize(3 * static_cast<std::size_t>(n));
   vtkBoundingBox sourceBox(source->GetBounds()), inputBox(input->GetBounds());
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
@@ -776,8 +778,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // are in query order; query k is input point order[k] (the identity when `order` is empty).
   std::vector<vtkIdType>& order = impl.Scratch.Order;
   std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
-  order.clear();
-  sortedXyz.clear();
+  bool sortedQueries = false; // order and sortedXyz hold this run's sort (else stale scratch, unread)
   const double* queries = nullptr;
   if (n > 0 && sourceBox.Intersects(inputBox))
   {
@@ -846,6 +847,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         });
       });
       queries = sortedXyz.data();
+      sortedQueries = true;
     }
     const vtkIdType batch = std::max<vtkIdType>(1, this->BatchSize);
     // A source without point arrays is probed by cells alone: the host then needs no parametric
@@ -855,7 +857,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     {
       this->UpdateProgress(0.2 + 0.7 * double(first) / double(n));
       if (this->GetAbortExecute())
-        break; // the rest stays outside (zeros, mask 0)
+      {
+        std::fill(cells.begin() + first, cells.end(), -1); // the rest stays outside (zeros, mask 0)
+        break;
+      }
       const vtkIdType count = std::min(batch, n - first);
       if (impl.LocatorMethod == "host")
       {
@@ -866,7 +871,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         impl.Scratch.Found.resize(static_cast<std::size_t>(count));
         std::int64_t* found = impl.Scratch.Found.data();
         internals.HostQuery(queries + 3 * first, std::size_t(count), found,
-          interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, !sortedXyz.empty());
+          interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, sortedQueries);
+        if (!interpolates) // no parametric coordinates asked for (nor used: no point arrays)
+          std::fill_n(pcoords.data() + 3 * first, 3 * count, 0.0);
         impl.KernelSeconds += internals.HostSeconds;
         parallelScope([&]() {
           vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
@@ -892,6 +899,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     }
     impl.LocateSeconds = secondsSince(locateStart);
   }
+  else
+    std::fill(cells.begin(), cells.end(), -1); // nothing to locate: every point outside
   this->UpdateProgress(0.9);
 
   // Interpolate: the (source, output) array pairs vtkProbeFilter would fill, as typed jobs.
@@ -959,7 +968,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
             access.PrefetchOffset(cells[std::size_t(k + 16)]);
           if (k + 8 < end && cells[std::size_t(k + 8)] >= 0 && cells[std::size_t(k + 8)] < nCells)
             access.PrefetchCorners(cells[std::size_t(k + 8)]);
-          const vtkIdType p = order.empty() ? k : order[std::size_t(k)];
+          const vtkIdType p = sortedQueries ? order[std::size_t(k)] : k;
           vtkIdType cell = cells[std::size_t(k)];
           int corners = 0;
           if (cell >= 0 && cell < nCells)
@@ -987,8 +996,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     ids->SetNumberOfIds(kMaxCorners);
     double w[kMaxCorners];
     vtkIdType corner[kMaxCorners];
-    std::vector<vtkIdType> queryOf(order.empty() ? 0 : order.size()); // input point -> query
-    for (std::size_t k = 0; k < order.size(); ++k)
+    std::vector<vtkIdType> queryOf(sortedQueries ? static_cast<std::size_t>(n) : 0); // input point -> query
+    for (std::size_t k = 0; k < queryOf.size(); ++k)
       queryOf[std::size_t(order[k])] = static_cast<vtkIdType>(k);
     for (vtkIdType p = 0; p < n; ++p)
     {

@@ -563,12 +563,40 @@ class ProbeFilter(unittest.TestCase):
         f.Update()
         self.assertEqual(f.GetResolvedMethod(), "bvh")
         np.testing.assert_array_equal(vtk_to_numpy(f.GetOutput().GetPointData().GetArray("vtkValidPointMask")), mask)
-        # Abort: the run stops, the output is all zeros where it was not probed.
+        # Abort: the run stops, the output is all zeros where it was not probed (not the last run's answers,
+        # which the filter's kept scratch still holds).
+        full = int(mask.sum())
         f.SetMethod("rt-bvh")
         f.AddObserver(vtk.vtkCommand.ProgressEvent, lambda o, e: o.SetAbortExecute(1) if o.GetProgress() > 0.3 else None)
         f.Update()
-        mask = vtk_to_numpy(f.GetOutput().GetPointData().GetArray("vtkValidPointMask"))
-        self.assertLess(mask.sum(), len(mask))
+        pd = f.GetOutput().GetPointData()
+        mask = vtk_to_numpy(pd.GetArray("vtkValidPointMask"))
+        self.assertLess(mask.sum(), 0.8 * full)
+        self.assertTrue(np.all(vtk_to_numpy(pd.GetArray("cell"))[mask == 0] == -1))
+
+    def test_points_off_the_source_after_points_on_it(self):
+        # The same filter, its scratch kept: first points in the source, then as many far from it (their box
+        # misses the source's: nothing is located). Every point of the second run is outside.
+        mesh = rqv.vtkRayQueryMeshSource()
+        mesh.SetShape("tet-grid")
+        mesh.SetResolution(6)
+        mesh.Update()
+        rng = np.random.default_rng(3)
+        inside = rng.uniform(0.1, 0.9, (20000, 3))
+        for method in ("host", "bvh"):
+            f = rqv.vtkRayQueryProbeFilter()
+            f.SetSourceData(mesh.GetOutput())
+            f.SetMethod(method)
+            f.ComputeCellIdsOn()
+            f.SetInputData(poly_points(inside))
+            f.Update()
+            self.assertEqual(int(vtk_to_numpy(f.GetOutput().GetPointData().GetArray("vtkValidPointMask")).sum()), len(inside))
+            f.SetInputData(poly_points(inside + 10.0))
+            f.Update()
+            pd = f.GetOutput().GetPointData()
+            self.assertEqual(int(vtk_to_numpy(pd.GetArray("vtkValidPointMask")).sum()), 0, method)
+            self.assertTrue(np.all(vtk_to_numpy(pd.GetArray("vtkCellId")) == -1), method)
+            self.assertTrue(np.all(vtk_to_numpy(pd.GetArray("field")) == 0), method)
 
     def test_unknown_method_is_an_error(self):
         f = rqv.vtkRayQueryProbeFilter()
