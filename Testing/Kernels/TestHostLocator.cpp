@@ -277,11 +277,11 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
 
 TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt)
 {
-  // Asked for cell ids alone, a hex or wedge accepts a point below every face plane by more than its
-  // faces' largest warp (how far a bilinear surface strays from its plane) without Newton. A warp taken too
-  // small would accept points between a plane and a face that bulges inwards: so points within 0.03
-  // (parametric) of a face, on both sides, on cells whose faces are far from planar (strongly twisted
-  // hexes; wedge layers of uneven depth), and inside.
+  // Asked for cell ids alone, a hex or wedge accepts a point below every one of its face planes, each moved
+  // inwards until its face lies above it, without Newton. A plane moved too little would accept points
+  // between it and a face that bulges inwards: so points within 0.03 (parametric) of a face, on both sides,
+  // on cells whose faces are far from planar (strongly twisted hexes; wedge layers of uneven depth), and
+  // inside.
   struct Case
   {
     std::string name;
