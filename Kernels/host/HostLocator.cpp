@@ -469,9 +469,11 @@ std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 
 void HostLocator::buildSeeds()
 {
-  // Two bins a cell over the mesh's box (one a cell walked 1.95 cells a random point on 1 M tets, two
-  // 1.75, for 4 bytes a cell more); each bin keeps the cell that holds its centre (kNone: none).
-  constexpr double kBinsPerCell = 2;
+  // Four bins a cell over the mesh's box; each bin keeps the cell that holds its centre (kNone: none). With
+  // the walks interleaved, each step saved pays for its 8 bytes a cell: on 1 M tets four bins walk 1.71
+  // cells a random point against two's 1.87, 1.07 to 1.09x the pre-sorted rate; wedges 1.10x. Eight were
+  // faster still on tets but not on wedges, for 16 bytes a cell more and a quarter more preparation.
+  constexpr double kBinsPerCell = 4;
   const Bounds b = meshBounds(mesh_);
   double extent[3], largest = 0;
   for (int a = 0; a < 3; ++a)

@@ -4,7 +4,7 @@
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
 // is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
 // Within a range each point walks across shared faces from the nearer of its lane's last cell and the cell
-// a seed grid of two bins a cell keeps for the point's bin. Eight walks (lanes) take turns a step at a
+// a seed grid of four bins a cell keeps for the point's bin. Eight walks (lanes) take turns a step at a
 // time, each step prefetching what its walk reads next, so that their cache misses overlap.
 // In a mesh of all or mostly tets a step into a tet is the whole barycentric test in double from its
 // 128-byte record; any other cell's 128-byte record holds its float face planes, which decide alone where
