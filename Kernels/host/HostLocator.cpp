@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <thread>
 
@@ -19,8 +20,9 @@ namespace
 
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kFaceSlots = 6;
-// How far beyond a face's plane (in units of the face's size) a point is plainly outside the cell, for the
-// walk's way out: quads may be warped, so nearer than this only the exact test can tell.
+// The walk's guess at the way out where a cell's limit is too large to decide it (strongly warped faces):
+// this far beyond a face's own plane (in units of the face's size), the point is taken to be outside; the
+// walk's last test checks the guess.
 constexpr double kClearExit = 0.05;
 
 // A face's plane: a quad's through its vertex mean, normal to its diagonals; a triangle's through its
@@ -383,10 +385,11 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
     return 16 * std::ldexp(1.0, -24) *
       ((std::abs(normal[0]) + std::abs(normal[1]) + std::abs(normal[2])) * extent + std::abs(double(planes.offset[f])));
   };
-  auto height = [&](int f, const double x[3]) { // the stored plane's value at x, exactly
+  auto along = [&](int f, const double x[3]) { // x along the stored normal, exactly
     const float* normal = planes.normal[f];
-    return double(normal[0]) * x[0] + double(normal[1]) * x[1] + double(normal[2]) * x[2] - double(planes.offset[f]);
+    return double(normal[0]) * x[0] + double(normal[1]) * x[1] + double(normal[2]) * x[2];
   };
+  auto height = [&](int f, const double x[3]) { return along(f, x) - double(planes.offset[f]); };
   const double orientation = (flags_[c] & kInverted) ? -1.0 : 1.0;
   bool allFaces = true;
   for (int f = 0; f < table.faceCount; ++f)
@@ -406,10 +409,7 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
     // test is bilinear on a bilinear face (affine on a triangle), so the whole face then is, however warped.
     double lowest = std::numeric_limits<double>::infinity();
     for (int i = 0; i < table.faceSize[f]; ++i)
-    {
-      const double* v = pts[table.vertex[f][i]];
-      lowest = std::min(lowest, double(planes.normal[f][0]) * v[0] + double(planes.normal[f][1]) * v[1] + double(planes.normal[f][2]) * v[2]);
-    }
+      lowest = std::min(lowest, along(f, pts[table.vertex[f][i]]));
     planes.offset[f] = static_cast<float>(lowest);
     for (int tries = 0; tries < 64; ++tries) // (the rounding grows with the offset: a few steps down suffice)
     {
@@ -462,7 +462,7 @@ std::size_t HostLocator::steppedTetCount() const
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
-  if (!tetSteps_.empty() && (allTets_ || (flags_[localCell] & kTetStep)))
+  if (walkedAsTet(localCell))
     return tetSteps_[localCell].tet.neighbour[kTetFaceSlot[std::size_t(face)]];
   return planesRecord(localCell).neighbour[face];
 }
@@ -610,7 +610,7 @@ inline HostLocator::PlaneVerdict HostLocator::planeTest(const FacePlanes& planes
 bool HostLocator::outsideByPlanes(std::size_t cell, const double xyz[3]) const
 {
   const std::size_t local = localCell_[cell];
-  if (!tetSteps_.empty() && (allTets_ || (flags_[local] & kTetStep)))
+  if (walkedAsTet(local))
     return false; // a tet's step decides exactly, without planes
   const FacePlanes& planes = planesRecord(local);
   const float q[3] = { float(xyz[0] - origin_[0]), float(xyz[1] - origin_[1]), float(xyz[2] - origin_[2]) };
@@ -621,7 +621,7 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
   bool parametric, HostLocatorStatistics& statistics) const
 {
   ++statistics.walkSteps;
-  if (!tetSteps_.empty() && (allTets_ || (flags_[std::size_t(current)] & kTetStep)))
+  if (walkedAsTet(std::size_t(current)))
   {
     // The whole step from the tet's record, in double.
     const TetStep& s = tetSteps_[std::size_t(current)].tet;
@@ -643,9 +643,7 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
       ++statistics.walked;
       return Step::Found;
     }
-    const std::uint32_t next = s.neighbour[worst];
-    current = next == kNone ? -1 : std::int64_t(next);
-    return next == kNone ? Step::Lost : Step::Moved;
+    return stepTo(current, s.neighbour[worst]);
   }
   {
     // The float planes: plainly beyond a face, leave by it without gathering the cell's points. Above the
@@ -658,11 +656,7 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
     const float limit = std::abs(planes.limit);
     const PlaneVerdict verdict = planeTest(planes, q, std::min(limit, float(kClearExit) + 0.5f * limit));
     if (verdict.exitFace >= 0)
-    {
-      const std::uint32_t next = planes.neighbour[verdict.exitFace];
-      current = next == kNone ? -1 : std::int64_t(next);
-      return next == kNone ? Step::Lost : Step::Moved;
-    }
+      return stepTo(current, planes.neighbour[verdict.exitFace]);
     if (verdict.inside && !parametric)
     {
       // In the cell beyond doubt (planesOf), and only its id was asked for: no Newton.
@@ -683,7 +677,11 @@ HostLocator::Step HostLocator::exactStep(std::int64_t& current, const double p[3
     ++statistics.walked;
     return Step::Found;
   }
-  const std::uint32_t next = exit < 0 ? kNone : neighbourOf(std::size_t(current), exit);
+  return stepTo(current, exit < 0 ? kNone : neighbourOf(std::size_t(current), exit));
+}
+
+HostLocator::Step HostLocator::stepTo(std::int64_t& current, std::uint32_t next)
+{
   current = next == kNone ? -1 : std::int64_t(next);
   return next == kNone ? Step::Lost : Step::Moved;
 }
@@ -850,11 +848,8 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       else
         lanes[k] = lanes[--live]; // retired: the last live lane takes its place
     }
-  total.points += count;
-  total.walked += statistics.walked;
-  total.walkSteps += statistics.walkSteps;
-  total.gridLookups += statistics.gridLookups;
-  total.insideByPlanes += statistics.insideByPlanes;
+  statistics.points = count;
+  total.add(statistics);
 }
 
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
@@ -928,13 +923,7 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
   statistics_ = HostLocatorStatistics{};
   statistics_.sorted = !order.empty();
   for (const HostLocatorStatistics& s : perThread)
-  {
-    statistics_.points += s.points;
-    statistics_.walked += s.walked;
-    statistics_.insideByPlanes += s.insideByPlanes;
-    statistics_.walkSteps += s.walkSteps;
-    statistics_.gridLookups += s.gridLookups;
-  }
+    statistics_.add(s);
 }
 
 } // namespace rqv

@@ -21,7 +21,6 @@
 #include "Kernels/reference/CpuReference.h"
 
 #include <cstddef>
-#include <cstring>
 #include <cstdint>
 #include <vector>
 
@@ -36,6 +35,16 @@ struct HostLocatorStatistics
   std::uint64_t gridLookups = 0;   // located by the reference's grid
   std::uint64_t insideByPlanes = 0; // found deep inside a cell's face planes (cell ids only: no Newton)
   bool sorted = false;             // the locator sorted the points itself
+
+  // Another part's counts added to these (sorted stays).
+  void add(const HostLocatorStatistics& part)
+  {
+    points += part.points;
+    walked += part.walked;
+    walkSteps += part.walkSteps;
+    gridLookups += part.gridLookups;
+    insideByPlanes += part.insideByPlanes;
+  }
 };
 
 // The walk's direction: a cell's parametric constraints (parametricMargin's terms, each >= 0 inside;
@@ -112,6 +121,9 @@ private:
     HostLocatorStatistics& statistics) const;
   Step exactStep(std::int64_t& current, const double p[3], reference::CellLocation& where,
     HostLocatorStatistics& statistics) const;
+  // A step to neighbour `next`: moved, or lost where there is none (the boundary, a face of more than two
+  // cells).
+  static Step stepTo(std::int64_t& current, std::uint32_t next);
   // One cell's exact test, once its face planes could not tell; on a miss, the face to leave it by (-1: no
   // direction, let the grid decide).
   bool test(std::size_t cell, const double p[3], reference::CellLocation& where, int& exitFace) const;
@@ -187,6 +199,11 @@ private:
     return !facePlanes_.empty() ? facePlanes_[localCell] : tetSteps_[localCell].other;
   }
   std::uint32_t neighbourOf(std::size_t localCell, int face) const;
+  // The cell is walked by its tet step record (else by its face planes).
+  bool walkedAsTet(std::size_t localCell) const
+  {
+    return !tetSteps_.empty() && (allTets_ || (flags_[localCell] & kTetStep));
+  }
   enum : std::uint8_t
   {
     kDegenerate = 1, // the reference's zero-volume rule, judged once per cell
