@@ -204,13 +204,13 @@ int main(int argc, char** argv)
         const double prepareSeconds = seconds(t0);
         std::vector<std::int64_t> cells(std::max(uniform.size(), random.size()) / 3);
         std::vector<double> pcoords(3 * cells.size());
-        auto best = [&](const std::vector<double>& points, bool parametric) {
+        auto best = [&](const std::vector<double>& points, bool parametric, bool spatialOrder = false) {
           double fastest = 1e30;
           const std::size_t n = std::min(points.size() / 3, queries);
           for (int r = 0; runQueries && r < repeat; ++r)
           {
             t0 = std::chrono::steady_clock::now();
-            host.locate(points.data(), n, cells.data(), parametric ? pcoords.data() : nullptr);
+            host.locate(points.data(), n, cells.data(), parametric ? pcoords.data() : nullptr, spatialOrder);
             fastest = std::min(fastest, seconds(t0));
           }
           return runQueries ? double(n) / fastest : 0.0;
@@ -226,18 +226,7 @@ int main(int argc, char** argv)
         sortedRandom.reserve(random.size());
         for (std::uint32_t i : mortonOrder(std::vector<float>(random.begin(), random.end())))
           sortedRandom.insert(sortedRandom.end(), random.begin() + 3 * i, random.begin() + 3 * i + 3);
-        double sortedRandomIds = 0;
-        {
-          double fastest = 1e30;
-          const std::size_t n = std::min(sortedRandom.size() / 3, queries);
-          for (int k = 0; runQueries && k < repeat; ++k)
-          {
-            t0 = std::chrono::steady_clock::now();
-            host.locate(sortedRandom.data(), n, cells.data(), nullptr, true);
-            fastest = std::min(fastest, seconds(t0));
-          }
-          sortedRandomIds = runQueries ? double(n) / fastest : 0.0;
-        }
+        const double sortedRandomIds = best(sortedRandom, false, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": \"host\", \"device\": \"host, %u threads\","
                     " \"path\": \"host\", \"generate_s\": %.3f, \"prepare_s\": %.3f, \"final_bytes\": %zu,"
                     " \"bytes_per_cell\": %.1f, \"uniform_ids_per_s\": %.4g, \"random_ids_per_s\": %.4g, \"random_presorted_ids_per_s\": %.4g,"
