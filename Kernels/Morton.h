@@ -84,6 +84,72 @@ void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& or
   }
 }
 
+// Puts `count` points (xyz triples) into buckets of the top `bits` (at most 30) of their 30-bit Morton code
+// over the box that starts at `lo` (`scale` is one over its extent per axis), in bucket order, each bucket
+// in input order (stable), with one counting pass and one scatter: the permutation into `order` and the
+// points themselves, in that order, into `sorted`. For walks from one query to the next a bucket of a few
+// dozen points is as good as a full sort (they start from a seed grid's cell anyway and need only the cache
+// locality), and the two radix passes and the gather of the points after them are one pass here.
+// `buckets` and `counts` are scratch the caller may keep between calls.
+// The bucket count for `count` points: about eight points a bucket, its counts in L2 (at most 2^17).
+inline unsigned mortonBucketBits(std::size_t count)
+{
+  unsigned log2 = 0;
+  while (log2 < 40 && (std::size_t(1) << (log2 + 1)) <= count)
+    ++log2;
+  return std::max(6u, std::min(17u, log2 > 3 ? log2 - 3 : 0u));
+}
+
+inline void mortonBucketOrder(const double* xyz, std::size_t count, const double lo[3], const double scale[3],
+  unsigned bits, std::uint32_t* order, double* sorted, std::vector<std::uint32_t>& buckets,
+  std::vector<std::vector<std::uint32_t>>& counts, unsigned threads = 1)
+{
+  const std::size_t size = std::size_t(1) << bits;
+  const unsigned shift = 30 - bits;
+  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count / 65536)));
+  buckets.resize(count);
+  counts.resize(threads);
+  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t>& histogram = counts[t];
+    histogram.assign(size, 0);
+    for (std::size_t i = begin; i < end; ++i)
+    {
+      const std::uint32_t bucket = mortonCode30((xyz[3 * i] - lo[0]) * scale[0], (xyz[3 * i + 1] - lo[1]) * scale[1],
+                                     (xyz[3 * i + 2] - lo[2]) * scale[2]) >> shift;
+      buckets[i] = bucket;
+      ++histogram[bucket];
+    }
+  });
+  std::uint32_t running = 0; // bucket-major, slice-minor: what keeps equal buckets in input order
+  for (std::size_t b = 0; b < size; ++b)
+    for (unsigned t = 0; t < threads; ++t)
+    {
+      const std::uint32_t c = counts[t][b];
+      counts[t][b] = running;
+      running += c;
+    }
+  parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::uint32_t* next = counts[t].data();
+    for (std::size_t i = begin; i < end; ++i)
+    {
+      const std::uint32_t to = next[buckets[i]]++;
+      order[to] = static_cast<std::uint32_t>(i);
+    }
+  });
+  if (!sorted)
+    return;
+  parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k)
+    {
+      if (k + 16 < end)
+        __builtin_prefetch(xyz + 3 * std::size_t(order[k + 16]));
+      const double* from = xyz + 3 * std::size_t(order[k]);
+      double* out = sorted + 3 * k;
+      out[0] = from[0], out[1] = from[1], out[2] = from[2];
+    }
+  });
+}
+
 // The permutation that sorts `centres` (xyz triples) along the Morton curve over their bounds.
 inline std::vector<std::uint32_t> mortonOrder(const std::vector<float>& centres)
 {

@@ -135,7 +135,12 @@ inline void shapeFunctions(Linear type, const double pcoords[3], double* weights
 {
   switch (type)
   {
-    case Linear::Tetra: vtkTetra::InterpolationFunctions(pcoords, weights); break;
+    case Linear::Tetra: // vtkTetra::InterpolationFunctions written out: a call (through the PLT) per point
+      weights[0] = 1.0 - pcoords[0] - pcoords[1] - pcoords[2];
+      weights[1] = pcoords[0];
+      weights[2] = pcoords[1];
+      weights[3] = pcoords[2];
+      break;
     case Linear::Pyramid: vtkPyramid::InterpolationFunctions(pcoords, weights); break;
     case Linear::Wedge: vtkWedge::InterpolationFunctions(pcoords, weights); break;
     case Linear::Hexahedron: vtkHexahedron::InterpolationFunctions(pcoords, weights); break;
@@ -467,32 +472,6 @@ struct MakeJob
   }
 };
 
-// The permutation that puts the points in Morton order over `box` (Kernels/Morton.h: 30-bit codes, computed
-// in parallel, then a radix sort, its passes split over the SMP threads), as 32-bit indices: the sort moves
-// a third fewer bytes than with vtkIdType (n < 2^32; the caller widens them). The vectors are the caller's
-// scratch, kept between runs.
-void mortonOrder(const double* xyz, vtkIdType n, const vtkBoundingBox& box, std::vector<std::uint32_t>& order,
-  std::vector<std::uint32_t>& orderScratch, std::vector<std::uint32_t>& codes, std::vector<std::uint32_t>& codesScratch)
-{
-  double lo[3], hi[3], scale[3];
-  box.GetMinPoint(lo);
-  box.GetMaxPoint(hi);
-  for (int a = 0; a < 3; ++a)
-    scale[a] = hi[a] > lo[a] ? 1.0 / (hi[a] - lo[a]) : 0.0;
-  codes.resize(static_cast<std::size_t>(n));
-  order.resize(codes.size());
-  vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
-    for (vtkIdType i = b; i < e; ++i)
-    {
-      codes[std::size_t(i)] = rqv::mortonCode30((xyz[3 * i] - lo[0]) * scale[0], (xyz[3 * i + 1] - lo[1]) * scale[1],
-        (xyz[3 * i + 2] - lo[2]) * scale[2]);
-      order[std::size_t(i)] = static_cast<std::uint32_t>(i);
-    }
-  });
-  rqv::radixSortByCode30(codes, order, codesScratch, orderScratch,
-    static_cast<unsigned>(std::max(1, vtkSMPTools::GetEstimatedNumberOfThreads())));
-}
-
 // Runs `body` with vtkSMPTools threaded even where VTK's default backend is Sequential (as ParaView's VTK
 // on Debian is), unless the user chose a backend with VTK_SMP_BACKEND_IN_USE.
 template <typename F>
@@ -527,11 +506,10 @@ struct vtkRayQueryProbeFilter::Internals
   // Per-point scratch of the last run, kept for the next: fresh pages of this size cost more than the sort.
   struct
   {
-    std::vector<vtkIdType> Cells, Order;
-    std::vector<std::uint32_t> Order32, Order32Scratch; // the sort's own order, widened into Order
+    std::vector<std::int64_t> Cells;
+    std::vector<std::uint32_t> Order, Buckets; // the queries' order (query k is point Order[k]); the sort's scratch
+    std::vector<std::vector<std::uint32_t>> BucketCounts;
     std::vector<double> Pcoords, SortedXyz;
-    std::vector<std::uint32_t> Codes, CodesScratch;
-    std::vector<std::int64_t> Found; // the host's answers, mesh cell ids
   } Scratch;
   // A composite source merged into one grid, kept until the source changes.
   vtkSmartPointer<vtkUnstructuredGrid> Merged;
@@ -763,7 +741,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // Locate every point: cell ids and parametric coordinates, in batches (progress, abort).
   if (impl.Scratch.Cells.capacity() > 2 * static_cast<std::size_t>(n) + 65536)
     impl.Scratch = {}; // far fewer points than last time: give the scratch back
-  std::vector<vtkIdType>& cells = impl.Scratch.Cells;
+  std::vector<std::int64_t>& cells = impl.Scratch.Cells; // (the host's type; VTK ids fit it)
   std::vector<double>& pcoords = impl.Scratch.Pcoords;
   // Sized, not filled (a fill is 32 bytes a point, on one thread): every located point's answer is written
   // below, and the points left unlocated (no overlap, an abort) get cell -1 there.
@@ -772,11 +750,14 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   vtkBoundingBox sourceBox(source->GetBounds()), inputBox(input->GetBounds());
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
-  // Queries go in Morton order: neighbouring invocations of a kernel (lanes of one SIMD group on
-  // lavapipe, of one warp on a GPU) then walk the same part of the BVH or meet the same faces, and the
+  // Queries go along the Morton curve, in buckets of about eight points (Kernels/Morton.h,
+  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 14 ms
+  // against 13 to 20 alone): neighbouring
+  // invocations of a kernel (lanes of one SIMD group on lavapipe, of one warp on a GPU) then walk the same
+  // part of the BVH or meet the same faces, the host's walks start near the last point's cell, and the
   // interpolation then reads the source's cells and points in a coherent order too. `cells` and `pcoords`
   // are in query order; query k is input point order[k] (the identity when `order` is empty).
-  std::vector<vtkIdType>& order = impl.Scratch.Order;
+  std::vector<std::uint32_t>& order = impl.Scratch.Order;
   std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
   bool sortedQueries = false; // order and sortedXyz hold this run's sort (else stale scratch, unread)
   const double* queries = nullptr;
@@ -826,25 +807,17 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     queries = xyz;
     if (this->SortPoints && n >= 2 * kBlock && n <= vtkIdType(std::numeric_limits<std::uint32_t>::max()))
     {
-      std::vector<std::uint32_t>& order32 = impl.Scratch.Order32;
-      parallelScope([&]() {
-        mortonOrder(xyz, n, inputBox, order32, impl.Scratch.Order32Scratch, impl.Scratch.Codes, impl.Scratch.CodesScratch);
-      });
+      double lo[3], hi[3], scale[3];
+      inputBox.GetMinPoint(lo);
+      inputBox.GetMaxPoint(hi);
+      for (int a = 0; a < 3; ++a)
+        scale[a] = hi[a] > lo[a] ? 1.0 / (hi[a] - lo[a]) : 0.0;
       order.resize(static_cast<std::size_t>(n));
       sortedXyz.resize(3 * static_cast<std::size_t>(n));
-      parallelScope([&]() {
-        vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
-          for (vtkIdType i = b; i < e; ++i)
-          {
-            // A read at random: fetched 16 points ahead so that several are in flight.
-            if (i + 16 < e)
-              rqv::prefetchLine(xyz + 3 * std::size_t(order32[std::size_t(i + 16)]));
-            order[std::size_t(i)] = vtkIdType(order32[std::size_t(i)]);
-            const double* from = xyz + 3 * std::size_t(order32[std::size_t(i)]);
-            double* to = sortedXyz.data() + 3 * i;
-            to[0] = from[0], to[1] = from[1], to[2] = from[2];
-          }
-        });
+      parallelScope([&]() { // (inside it the SMP thread count is that of the threaded backend)
+        rqv::mortonBucketOrder(xyz, std::size_t(n), lo, scale, rqv::mortonBucketBits(std::size_t(n)), order.data(), sortedXyz.data(),
+          impl.Scratch.Buckets, impl.Scratch.BucketCounts,
+          static_cast<unsigned>(std::max(1, vtkSMPTools::GetEstimatedNumberOfThreads())));
       });
       queries = sortedXyz.data();
       sortedQueries = true;
@@ -865,22 +838,21 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       if (impl.LocatorMethod == "host")
       {
         // The host locator without the locator's copy of the points, and no second sort where they are sorted.
-        // Its answers (mesh cells, into kept scratch: vtkIdType and std::int64_t are distinct types even
-        // where both are 64-bit) become VTK ids in parallel.
+        // Its answers are mesh cells, written in place; they become VTK ids in parallel where the two differ.
         auto& internals = locator->GetInternals();
-        impl.Scratch.Found.resize(static_cast<std::size_t>(count));
-        std::int64_t* found = impl.Scratch.Found.data();
+        std::int64_t* found = cells.data() + first;
         internals.HostQuery(queries + 3 * first, std::size_t(count), found,
           interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, sortedQueries);
         if (!interpolates) // no parametric coordinates asked for (nor used: no point arrays)
           std::fill_n(pcoords.data() + 3 * first, 3 * count, 0.0);
         impl.KernelSeconds += internals.HostSeconds;
-        parallelScope([&]() {
-          vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
-            for (vtkIdType i = b; i < e; ++i)
-              cells[std::size_t(first + i)] = internals.VTKCell(found[std::size_t(i)]);
+        if (!internals.IdentityCells)
+          parallelScope([&]() {
+            vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
+              for (vtkIdType i = b; i < e; ++i)
+                found[i] = internals.VTKCell(found[i]);
+            });
           });
-        });
         continue;
       }
       vtkNew<vtkDoubleArray> slice;
@@ -955,6 +927,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const CellAccess access(source, this->RefineParametricCoordinates != 0 && impl.LastPath != "host");
   vtkIdType* cellIdOut = cellIdArray ? cellIdArray->GetPointer(0) : nullptr;
   const vtkIdType nCells = source->GetNumberOfCells();
+  // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
+  constexpr vtkIdType kAheadOffset = 16, kAheadCorners = 8; // 32/16 and 48/24 were level
   parallelScope([&]() {
     vtkSMPTools::For(0, n, 4 * kBlock, [&](vtkIdType begin, vtkIdType end) {
       Block b;
@@ -964,12 +938,12 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         for (vtkIdType i = 0; i < b.Count; ++i)
         {
           const vtkIdType k = first + i;
-          if (k + 16 < end && cells[std::size_t(k + 16)] >= 0 && cells[std::size_t(k + 16)] < nCells)
-            access.PrefetchOffset(cells[std::size_t(k + 16)]);
-          if (k + 8 < end && cells[std::size_t(k + 8)] >= 0 && cells[std::size_t(k + 8)] < nCells)
-            access.PrefetchCorners(cells[std::size_t(k + 8)]);
-          const vtkIdType p = sortedQueries ? order[std::size_t(k)] : k;
-          vtkIdType cell = cells[std::size_t(k)];
+          if (k + kAheadOffset < end && cells[std::size_t(k + kAheadOffset)] >= 0 && cells[std::size_t(k + kAheadOffset)] < nCells)
+            access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
+          if (k + kAheadCorners < end && cells[std::size_t(k + kAheadCorners)] >= 0 && cells[std::size_t(k + kAheadCorners)] < nCells)
+            access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
+          const vtkIdType p = sortedQueries ? vtkIdType(order[std::size_t(k)]) : k;
+          vtkIdType cell = vtkIdType(cells[std::size_t(k)]);
           int corners = 0;
           if (cell >= 0 && cell < nCells)
             corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,
@@ -1004,7 +978,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       if (!mask[p])
         continue;
       const vtkIdType k = queryOf.empty() ? p : queryOf[std::size_t(p)];
-      const vtkIdType cell = cells[std::size_t(k)];
+      const vtkIdType cell = vtkIdType(cells[std::size_t(k)]);
       // (pcoords were refined in place by the parallel pass: refining again changes nothing.)
       const int corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, corner, w);
       ids->SetNumberOfIds(corners);

@@ -98,7 +98,8 @@ public:
 
   ///@{
   /**
-   * Query the points in Morton order (default on; the output keeps the input's order): neighbouring
+   * Query the points along the Morton curve, in buckets of about eight points (default on; the output
+   * keeps the input's order): neighbouring
    * kernel invocations then take the same paths through the acceleration structures, which makes the
    * kernels faster on random or scattered points. Off: the input's order.
    */

@@ -855,27 +855,21 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
 void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
 {
   const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
-  // Morton order over the grid's bounds (Kernels/Morton.h: a 30-bit code, a radix sort).
+  // Buckets along the Morton curve over the grid's bounds (Kernels/Morton.h, mortonBucketOrder).
   std::vector<std::uint32_t> order;
   if (!spatialOrder && count >= kPointsPerThread && count <= std::numeric_limits<std::uint32_t>::max())
   {
     const Bounds& b = grid_.bounds();
-    double scale[3];
+    double lo[3], scale[3];
     for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = origin_[a] + b.lo[a];
       scale[a] = b.extent(a) > 0 ? 1.0 / b.extent(a) : 0.0;
-    std::vector<std::uint32_t> codes(count), codeScratch, orderScratch;
+    }
+    std::vector<std::uint32_t> buckets;
+    std::vector<std::vector<std::uint32_t>> counts;
     order.resize(count);
-    parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i)
-      {
-        double t[3];
-        for (int a = 0; a < 3; ++a)
-          t[a] = (xyz[3 * i + a] - origin_[a] - b.lo[a]) * scale[a];
-        codes[i] = mortonCode30(t[0], t[1], t[2]);
-        order[i] = static_cast<std::uint32_t>(i);
-      }
-    });
-    radixSortByCode30(codes, order, codeScratch, orderScratch, threads);
+    mortonBucketOrder(xyz, count, lo, scale, mortonBucketBits(count), order.data(), nullptr, buckets, counts, threads);
   }
   std::vector<HostLocatorStatistics> perThread(threads);
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {

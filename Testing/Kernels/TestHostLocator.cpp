@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -444,6 +445,47 @@ TEST(HostLocator, ThreadedRadixSortIsTheStableSort)
     std::iota(order.begin(), order.end(), 0);
     radixSortByCode30(sortedCodes, order, codeScratch, orderScratch, threads);
     EXPECT_EQ(order, expected) << threads << " threads";
+  }
+}
+
+TEST(HostLocator, MortonBucketsAreTheStableSortByTheCodesTopBits)
+{
+  // The probe filter's and the host's query order (Kernels/Morton.h, mortonBucketOrder): whatever the
+  // thread count, the stable sort by the top bits of each point's 30-bit code, and the points copied in
+  // that order. Clustered points (many in one bucket) test the stability; NaN and points off the box
+  // go to the ends of the curve, as mortonCode30 clamps them.
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> xyz;
+  for (int i = 0; i < 200000; ++i)
+  {
+    const double spread = i % 3 == 0 ? 1.0 : 0.01; // two points in three in a small corner
+    for (int a = 0; a < 3; ++a)
+      xyz.push_back(2.0 + 3.0 * spread * unit(random));
+  }
+  xyz[3] = std::nan(""), xyz[10] = -1e30, xyz[17] = 1e30;
+  const double lo[3] = { 2.0, 2.0, 2.0 }, scale[3] = { 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0 };
+  const std::size_t n = xyz.size() / 3;
+  const unsigned bits = mortonBucketBits(n);
+  EXPECT_EQ(bits, 14u) << "about eight points a bucket";
+  std::vector<std::uint32_t> bucket(n), expected(n);
+  for (std::size_t i = 0; i < n; ++i)
+    bucket[i] = mortonCode30((xyz[3 * i] - lo[0]) * scale[0], (xyz[3 * i + 1] - lo[1]) * scale[1],
+                  (xyz[3 * i + 2] - lo[2]) * scale[2]) >> (30 - bits);
+  std::iota(expected.begin(), expected.end(), 0);
+  std::stable_sort(expected.begin(), expected.end(), [&](std::uint32_t a, std::uint32_t b) { return bucket[a] < bucket[b]; });
+  for (unsigned threads : { 1u, 2u, 3u })
+  {
+    std::vector<std::uint32_t> order(n), buckets;
+    std::vector<std::vector<std::uint32_t>> counts;
+    std::vector<double> sorted(3 * n);
+    mortonBucketOrder(xyz.data(), n, lo, scale, bits, order.data(), sorted.data(), buckets, counts, threads);
+    EXPECT_EQ(order, expected) << threads << " threads";
+    std::size_t misplaced = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      for (int a = 0; a < 3; ++a)
+        misplaced += std::memcmp(&sorted[3 * k + a], &xyz[3 * std::size_t(expected[k]) + a], sizeof(double)) != 0;
+    EXPECT_EQ(misplaced, 0u) << threads << " threads";
   }
 }
 

@@ -32,9 +32,11 @@ if [ "$1" = steady ]; then
   clocks() { nvidia-smi --query-gpu=clocks.sm,clocks.mem,temperature.gpu,power.draw,utilization.gpu --format=csv,noheader | tee -a "$R/clocks.txt"; }
   for r in 1 2 3; do
     for o in presplit no-presplit; do
-      flag=""; [ $o = no-presplit ] && flag=--no-presplit
-      timeout 60 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh $flag >> "$R/kernels_tets12M_rtbvh_$o.jsonl" 2>&1
-      echo -n "rt-bvh $o round $r: "; tail -1 "$R/kernels_tets12M_rtbvh_$o.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; clocks; pack
+      # bvh rides along: beside the defaults its leaves of 4 cells (its one steady rate, the machine's
+      # yardstick), beside --no-presplit leaves of 2 (363 against 286 M/s uniform in that run).
+      flag=""; [ $o = no-presplit ] && flag="--no-presplit --bvh-leaf 2"
+      timeout 90 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh,bvh $flag >> "$R/kernels_tets12M_rtbvh_$o.jsonl" 2>&1
+      echo "rt-bvh,bvh $o round $r: "; tail -2 "$R/kernels_tets12M_rtbvh_$o.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; echo; clocks; pack
     done
   done
   if [ -x .gpu/base/rqv-bench-render ]; then
