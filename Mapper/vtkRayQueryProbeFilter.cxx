@@ -751,7 +751,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
   // Queries go along the Morton curve, in buckets of about eight points (Kernels/Morton.h,
-  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 14 ms
+  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 15 ms
   // against 13 to 20 alone): neighbouring
   // invocations of a kernel (lanes of one SIMD group on lavapipe, of one warp on a GPU) then walk the same
   // part of the BVH or meet the same faces, the host's walks start near the last point's cell, and the
