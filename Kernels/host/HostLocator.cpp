@@ -82,6 +82,48 @@ void solveInFrame(const Mesh& mesh, std::size_t cell, const int axes[3], const d
   solveInFrame([&](int i) { return &mesh.points[3 * ids[i]]; }, axes, p, pcoords);
 }
 
+// The parametric axes of a cell's affine frame: the edges from vertex 0 to these vertices (VTK's order).
+const int* frameAxes(CellType type)
+{
+  static const int tet[3] = { 1, 2, 3 }, wedge[3] = { 1, 2, 3 }, hex[3] = { 1, 3, 4 };
+  return type == CellType::Hexahedron || type == CellType::Pyramid ? hex : type == CellType::Wedge ? wedge : tet;
+}
+
+// Whether a hex's or wedge's map from parametric coordinates is affine, so that its frame solve
+// (solveInFrame) is its exact inverse and Newton has nothing to add. The map's non-affine terms are the
+// differences below (a hex: the twist of its faces and of the whole cell; a wedge: top triangle against
+// bottom); they move the solve's answer by at most about their size times the frame's inverse, bounded by
+// L^2 / |det| (L the longest frame edge). Affine when that is below 1e-13 in parametric coordinates, a
+// tenth of Newton's own step tolerance (1e-12) and far inside the inside test's 1e-9.
+bool isAffine(const Mesh& mesh, std::size_t cell)
+{
+  const CellType type = mesh.cellType(cell);
+  if (type != CellType::Hexahedron && type != CellType::Wedge)
+    return false;
+  const std::int64_t* ids = mesh.cellPoints(cell);
+  auto x = [&](int i, int a) { return mesh.points[3 * ids[i] + a]; };
+  double twist = 0, frame[3][3], longest = 0;
+  const int* axes = frameAxes(type);
+  for (int a = 0; a < 3; ++a)
+  {
+    for (int k = 0; k < 3; ++k)
+      frame[k][a] = x(axes[k], a) - x(0, a);
+    if (type == CellType::Hexahedron)
+    {
+      const double terms[4] = { x(0, a) - x(1, a) + x(2, a) - x(3, a), x(0, a) - x(1, a) + x(5, a) - x(4, a),
+        x(0, a) - x(3, a) + x(7, a) - x(4, a), -x(0, a) + x(1, a) - x(2, a) + x(3, a) + x(4, a) - x(5, a) + x(6, a) - x(7, a) };
+      for (double t : terms)
+        twist = std::max(twist, std::abs(t));
+    }
+    else
+      twist = std::max({ twist, std::abs(x(4, a) - x(3, a) - x(1, a) + x(0, a)), std::abs(x(5, a) - x(3, a) - x(2, a) + x(0, a)) });
+  }
+  for (int k = 0; k < 3; ++k)
+    longest = std::max(longest, frame[k][0] * frame[k][0] + frame[k][1] * frame[k][1] + frame[k][2] * frame[k][2]);
+  const double det = std::abs(det3(frame[0], frame[1], frame[2]));
+  return det > 0 && twist * longest <= 1e-13 * det; // longest is L^2 already
+}
+
 // A face's point ids, ascending, padded with the largest id: equal keys are the same face.
 std::array<std::int64_t, 4> faceKey(const Mesh& mesh, std::size_t cell, int face)
 {
@@ -222,7 +264,8 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     {
       double volume = 0;
       const bool degenerate = reference::isDegenerate(mesh_, c, &volume);
-      flags_[c] = static_cast<std::uint8_t>((degenerate ? kDegenerate : 0) | (volume < 0 ? kInverted : 0));
+      flags_[c] = static_cast<std::uint8_t>((degenerate ? kDegenerate : 0) | (volume < 0 ? kInverted : 0) |
+        (!degenerate && isAffine(mesh_, c) ? kAffine : 0));
     }
   });
 
@@ -452,6 +495,11 @@ void HostLocator::planesOf(std::size_t c, FacePlanes& planes) const
   planes.limit = inside ? stored : -stored;
 }
 
+std::size_t HostLocator::affineCellCount() const
+{
+  return static_cast<std::size_t>(std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return (f & kAffine) != 0; }));
+}
+
 std::size_t HostLocator::steppedTetCount() const
 {
   std::size_t count = 0;
@@ -533,11 +581,12 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   if (flags_[cell] & kDegenerate)
     return false;
   const CellType type = mesh_.cellType(cell);
-  if (type == CellType::Tetra)
+  const bool affine = type == CellType::Tetra || (flags_[cell] & kAffine);
+  if (affine)
   {
-    // The reference's barycentric solve, without its per-call volume check (done once, above).
-    static const int axes[3] = { 1, 2, 3 };
-    solveInFrame(mesh_, cell, axes, p, where.pcoords);
+    // A tet: the reference's barycentric solve, without its per-call volume check (done once, above). An
+    // affine hex or wedge: the same solve in its frame is the exact inverse (isAffine), no Newton.
+    solveInFrame(mesh_, cell, frameAxes(type), p, where.pcoords);
     if (!std::isfinite(where.pcoords[0] + where.pcoords[1] + where.pcoords[2]))
       return false;
   }
@@ -560,7 +609,7 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   for (int k = 0; k < n; ++k)
     if (constraints[k] < margin) // NaN never is: no direction
       margin = constraints[k], worst = k;
-  if (type == CellType::Tetra && margin >= -reference::kInsideTolerance)
+  if (affine && margin >= -reference::kInsideTolerance)
   {
     where.cell = static_cast<std::int64_t>(cell);
     where.margin = margin;

@@ -91,6 +91,8 @@ public:
   // Tets walked by their step records: every tet that is not degenerate where the mesh is all or mostly
   // tets, else none (for tests and benchmarks).
   std::size_t steppedTetCount() const;
+  // Hexes and wedges whose map is affine to rounding, solved in their frame without Newton (isAffine).
+  std::size_t affineCellCount() const;
 
 private:
   // Where the next walk starts: the last cell found and the point it was found for.
@@ -208,7 +210,8 @@ private:
   {
     kDegenerate = 1, // the reference's zero-volume rule, judged once per cell
     kInverted = 2,   // negative volume: VTK's faces point inwards
-    kTetStep = 4     // a tet that walks by its step record
+    kTetStep = 4,    // a tet that walks by its step record
+    kAffine = 8      // a hex or wedge whose map is affine to rounding (a parallelepiped, a straight prism)
   };
   std::vector<std::uint8_t> flags_;
   HostLocatorStatistics statistics_;

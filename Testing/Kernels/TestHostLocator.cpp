@@ -276,6 +276,62 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
   EXPECT_EQ(HostLocator(hexGrid(4, 3, 5, 0.7), 1).steppedTetCount(), 0u);
 }
 
+TEST(HostLocator, AffineHexesAndWedgesSkipNewtonWithTheReferencesAnswers)
+{
+  // A parallelepiped hex or a straight prism wedge maps affinely: its frame solve is the exact inverse, and
+  // the host takes it without Newton. Only such cells may: a hex twisted by a thousandth of a cell, or a
+  // grid far from the locator's centre (where the points' own rounding is a larger twist than the
+  // threshold), takes Newton. Either way the cells and parametric coordinates are the reference's (1e-9),
+  // also within 0.03 of a face, on both sides.
+  struct Case
+  {
+    std::string name;
+    Mesh mesh;
+    int affine; // 1 every cell affine, 0 none, -1 some
+  };
+  Mesh sheared = hexGrid(7, 6, 5);
+  for (std::size_t i = 0; i < sheared.pointCount(); ++i)
+  {
+    double* x = &sheared.points[3 * i];
+    const double y = x[1], z = x[2];
+    x[0] += 0.6 * y - 0.3 * z, x[1] = 0.8 * y + 0.2 * z, x[2] = 1.7 * z; // a linear map keeps it affine
+  }
+  // Sheared, then moved to x = 1000: the rounding of the points there is a twist of up to about 1e-13,
+  // 1e-12 in parametric coordinates, above the threshold, where it does not cancel (in about half the
+  // cells it does: exact parallelepipeds still). Either way the answers must be the reference's.
+  Mesh far = hexGrid(7, 6, 5);
+  for (std::size_t i = 0; i < far.pointCount(); ++i)
+    far.points[3 * i] = (far.points[3 * i] + 0.3 * far.points[3 * i + 1] + 3000.0) / 3.0;
+  const Case cases[] = { { "regular hexes", hexGrid(7, 6, 5), 1 }, { "sheared hexes", sheared, 1 },
+    { "straight wedge layers", wedgeLayers(6, 4, 0.0), 1 }, { "hexes twisted by 1e-3", hexGrid(7, 6, 5, 0.001), 0 },
+    { "jittered hexes", hexGrid(7, 6, 5, 0.0, 0.1), 0 }, { "uneven wedge layers", wedgeLayers(6, 4, 0.2), 0 },
+    { "sheared hexes near x = 1000", far, -1 } };
+  for (const Case& c : cases)
+  {
+    const std::size_t affine = HostLocator(c.mesh, 1).affineCellCount();
+    if (c.affine >= 0)
+      EXPECT_EQ(affine, c.affine ? c.mesh.cellCount() : 0u) << c.name;
+    else
+      EXPECT_LT(affine, c.mesh.cellCount()) << c.name;
+    std::mt19937 random(31);
+    std::uniform_real_distribution<double> unit(0, 1), nearFace(-0.03, 0.03);
+    std::vector<double> xyz = pointsInCells(c.mesh, 5000, 0.0, 32);
+    for (int i = 0; i < 5000; ++i)
+    {
+      const std::size_t cell = random() % c.mesh.cellCount();
+      double pc[3] = { unit(random), unit(random), unit(random) };
+      if (c.mesh.cellType(cell) == CellType::Wedge && pc[0] + pc[1] > 1)
+        pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
+      const int axis = int(random() % 3);
+      pc[axis] = (random() % 2 ? 1.0 : 0.0) + nearFace(random);
+      double x[3];
+      reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
+      xyz.insert(xyz.end(), x, x + 3);
+    }
+    expectAgreesWithReference(c.mesh, mortonSorted(xyz), c.name);
+  }
+}
+
 TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt)
 {
   // Asked for cell ids alone, a hex or wedge accepts a point below every one of its face planes, each moved
