@@ -27,10 +27,11 @@ if [ "$1" = types ]; then
 fi
 if [ "$1" = steady ]; then
   # Is the H200's rt-bvh without pre-splitting (1.45 G/s uniform, 261 M/s random in one run, a third of
-  # that in the next) steady? Pre-split and not alternating three times, then bvh frames base against new
-  # twice (34 against 22 ms in that run), each with the clocks, power and utilisation beside it.
+  # that in the next) steady? Pre-split and not alternating twice, then bvh frames base against new
+  # (34 against 22 ms in that run), each with the clocks, power and utilisation beside it (about 4 min:
+  # failed starts leave little of a session's device time).
   clocks() { nvidia-smi --query-gpu=clocks.sm,clocks.mem,temperature.gpu,power.draw,utilization.gpu --format=csv,noheader | tee -a "$R/clocks.txt"; }
-  for r in 1 2 3; do
+  for r in 1 2; do
     for o in presplit no-presplit; do
       # bvh rides along: beside the defaults its leaves of 4 cells (its one steady rate, the machine's
       # yardstick), beside --no-presplit leaves of 2 (363 against 286 M/s uniform in that run).
@@ -40,7 +41,7 @@ if [ "$1" = steady ]; then
     done
   done
   if [ -x .gpu/base/rqv-bench-render ]; then
-    for r in 1 2; do
+    for r in 1; do
       for v in base bin; do
         LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh >> "$R/render_tets12M_$v.jsonl" 2>&1
         echo -n "render $v round $r: "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*' | tr '\n' ' '; clocks; pack
