@@ -3,6 +3,7 @@
 #pragma once
 
 #include "Kernels/ParallelRanges.h"
+#include "Kernels/Prefetch.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -141,8 +142,8 @@ inline void mortonBucketOrder(const double* xyz, std::size_t count, const double
   parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t k = begin; k < end; ++k)
     {
-      if (k + 16 < end)
-        __builtin_prefetch(xyz + 3 * std::size_t(order[k + 16]));
+      if (k + 16 < end) // a read at random: fetched 16 points ahead so that several are in flight
+        prefetchLine(xyz + 3 * std::size_t(order[k + 16]));
       const double* from = xyz + 3 * std::size_t(order[k]);
       double* out = sorted + 3 * k;
       out[0] = from[0], out[1] = from[1], out[2] = from[2];
