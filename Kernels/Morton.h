@@ -42,6 +42,21 @@ inline std::uint32_t mortonCode30(double x, double y, double z)
   return static_cast<std::uint32_t>(spreadBits21(quantise(x)) << 2 | spreadBits21(quantise(y)) << 1 | spreadBits21(quantise(z)));
 }
 
+// Turns per-slice counts (counts[t][k]: keys k in slice t) into each slice's first position for each key,
+// key-major, slice-minor: the slices' items of one key go in slice order, which keeps a sort stable.
+template <class Count>
+void keyMajorStarts(std::vector<std::vector<Count>>& counts, std::size_t keys)
+{
+  Count running = 0;
+  for (std::size_t k = 0; k < keys; ++k)
+    for (std::vector<Count>& slice : counts)
+    {
+      const Count c = slice[k];
+      slice[k] = running;
+      running += c;
+    }
+}
+
 // Sorts `codes` (30-bit) and permutes `order` with them, stably: two 15-bit radix passes, whose counts fit
 // in L2, each split over `threads` contiguous slices (a count per slice, then each slice scatters to its
 // own offsets). The scratch vectors are resized to match and may be kept by the caller between sorts.
@@ -63,14 +78,7 @@ void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& or
       for (std::size_t i = begin; i < end; ++i)
         ++count[(codes[i] >> shift) & 0x7fffu];
     });
-    std::size_t running = 0; // digit-major, slice-minor: what keeps the sort stable
-    for (std::size_t d = 0; d < kDigits; ++d)
-      for (unsigned t = 0; t < threads; ++t)
-      {
-        const std::size_t c = start[t][d];
-        start[t][d] = running;
-        running += c;
-      }
+    keyMajorStarts(start, kDigits);
     parallelRanges(n, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
       std::vector<std::size_t>& next = start[t];
       for (std::size_t i = begin; i < end; ++i)
@@ -121,14 +129,7 @@ inline void mortonBucketOrder(const double* xyz, std::size_t count, const double
       ++histogram[bucket];
     }
   });
-  std::uint32_t running = 0; // bucket-major, slice-minor: what keeps equal buckets in input order
-  for (std::size_t b = 0; b < size; ++b)
-    for (unsigned t = 0; t < threads; ++t)
-    {
-      const std::uint32_t c = counts[t][b];
-      counts[t][b] = running;
-      running += c;
-    }
+  keyMajorStarts(counts, size); // (equal buckets keep their input order)
   parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
     std::uint32_t* next = counts[t].data();
     for (std::size_t i = begin; i < end; ++i)
