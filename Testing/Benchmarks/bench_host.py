@@ -7,7 +7,7 @@ it) queries, as rqv-bench-kernels makes them.
   ./rqv python Testing/Benchmarks/bench_host.py [--datasets gmsh-tet-part:1000000,...] [--methods host,bvh,rt-bvh]
                                                 [--repeat 3] [--markdown FILE]
 
-The host's rates are wall time of HostLocator::locate() (its radix sort of the points included); the
+The host's rates are wall time of HostLocator::locate() (its sort of the points into Morton buckets included); the
 kernels' are their kernel time (rqv-bench-kernels' own measure, transfers excluded), so the ratios favour the
 kernels. "pre-sorted": the host's rate on the same random points handed over already in Morton order (as the
 probe filter hands them; that sort untimed). Ids are cell ids alone, as the kernels' are; "with pcoords": the
