@@ -93,13 +93,6 @@ void radixSortByCode30(std::vector<std::uint32_t>& codes, std::vector<Index>& or
   }
 }
 
-// Puts `count` points (xyz triples) into buckets of the top `bits` (at most 30) of their 30-bit Morton code
-// over the box that starts at `lo` (`scale` is one over its extent per axis), in bucket order, each bucket
-// in input order (stable), with one counting pass and one scatter: the permutation into `order` and the
-// points themselves, in that order, into `sorted`. For walks from one query to the next a bucket of a few
-// dozen points is as good as a full sort (they start from a seed grid's cell anyway and need only the cache
-// locality), and the two radix passes and the gather of the points after them are one pass here.
-// `buckets` and `counts` are scratch the caller may keep between calls.
 // The bucket count for `count` points: about eight points a bucket, its counts in L2 (at most 2^17).
 inline unsigned mortonBucketBits(std::size_t count)
 {
@@ -109,6 +102,13 @@ inline unsigned mortonBucketBits(std::size_t count)
   return std::max(6u, std::min(17u, log2 > 3 ? log2 - 3 : 0u));
 }
 
+// Puts `count` points (xyz triples) into buckets of the top `bits` (at most 30) of their 30-bit Morton code
+// over the box that starts at `lo` (`scale` is one over its extent per axis), in bucket order, each bucket
+// in input order (stable): one counting pass and one scatter of the indices into `order`, then, where
+// `sorted` is given, the points gathered in that order into it. Walks from one query to the next need
+// their points near each other, not a full sort (they start from the nearer of the last point's cell and
+// a seed grid's anyway): a few points a bucket keep the caches as warm, for one scatter where a radix sort
+// of the whole code takes two. `buckets` and `counts` are scratch the caller may keep between calls.
 inline void mortonBucketOrder(const double* xyz, std::size_t count, const double lo[3], const double scale[3],
   unsigned bits, std::uint32_t* order, double* sorted, std::vector<std::uint32_t>& buckets,
   std::vector<std::vector<std::uint32_t>>& counts, unsigned threads = 1)

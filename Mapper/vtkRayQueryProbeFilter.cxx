@@ -751,11 +751,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
   // Queries go along the Morton curve, in buckets of about eight points (Kernels/Morton.h,
-  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 15 ms
-  // against 13 to 20 alone): neighbouring
-  // invocations of a kernel (lanes of one SIMD group on lavapipe, of one warp on a GPU) then walk the same
-  // part of the BVH or meet the same faces, the host's walks start near the last point's cell, and the
-  // interpolation then reads the source's cells and points in a coherent order too. `cells` and `pcoords`
+  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 15 ms against
+  // 13 to 20 alone). Neighbouring invocations of a kernel (lanes of one SIMD group on lavapipe, of one
+  // warp on a GPU) then walk the same part of the BVH or meet the same faces, the host's walks start near
+  // the last point's cell, and the interpolation reads the source's cells and points in a coherent order. `cells` and `pcoords`
   // are in query order; query k is input point order[k] (the identity when `order` is empty).
   std::vector<std::uint32_t>& order = impl.Scratch.Order;
   std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
@@ -929,6 +928,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const vtkIdType nCells = source->GetNumberOfCells();
   // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
   constexpr vtkIdType kAheadOffset = 16, kAheadCorners = 8; // 32/16 and 48/24 were level
+  auto located = [&](vtkIdType k) { return k < n && cells[std::size_t(k)] >= 0 && cells[std::size_t(k)] < nCells; };
   parallelScope([&]() {
     vtkSMPTools::For(0, n, 4 * kBlock, [&](vtkIdType begin, vtkIdType end) {
       Block b;
@@ -938,9 +938,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         for (vtkIdType i = 0; i < b.Count; ++i)
         {
           const vtkIdType k = first + i;
-          if (k + kAheadOffset < end && cells[std::size_t(k + kAheadOffset)] >= 0 && cells[std::size_t(k + kAheadOffset)] < nCells)
+          if (located(k + kAheadOffset))
             access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
-          if (k + kAheadCorners < end && cells[std::size_t(k + kAheadCorners)] >= 0 && cells[std::size_t(k + kAheadCorners)] < nCells)
+          if (located(k + kAheadCorners))
             access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
           const vtkIdType p = sortedQueries ? vtkIdType(order[std::size_t(k)]) : k;
           vtkIdType cell = vtkIdType(cells[std::size_t(k)]);

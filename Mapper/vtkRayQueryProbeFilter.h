@@ -99,9 +99,9 @@ public:
   ///@{
   /**
    * Query the points along the Morton curve, in buckets of about eight points (default on; the output
-   * keeps the input's order): neighbouring
-   * kernel invocations then take the same paths through the acceleration structures, which makes the
-   * kernels faster on random or scattered points. Off: the input's order.
+   * keeps the input's order): neighbouring kernel invocations then take the same paths through the
+   * acceleration structures, and the host's walks start near the last point's cell, which makes both
+   * faster on random or scattered points. Off: the input's order.
    */
   vtkSetMacro(SortPoints, vtkTypeBool);
   vtkGetMacro(SortPoints, vtkTypeBool);
