@@ -130,20 +130,17 @@ inline int cornerCount(Linear type)
   return counts[static_cast<int>(type)];
 }
 
-// VTK's own shape functions of the linear type (weights in the cell's point order).
+// VTK's own shape functions of the linear type (weights in the cell's point order): the kernels' reference
+// copy of them (Kernels/reference, tested against VTK's) where it has the type, a call into this library
+// rather than one through the PLT per point; VTK's for the voxel.
 inline void shapeFunctions(Linear type, const double pcoords[3], double* weights)
 {
   switch (type)
   {
-    case Linear::Tetra: // vtkTetra::InterpolationFunctions written out: a call (through the PLT) per point
-      weights[0] = 1.0 - pcoords[0] - pcoords[1] - pcoords[2];
-      weights[1] = pcoords[0];
-      weights[2] = pcoords[1];
-      weights[3] = pcoords[2];
-      break;
-    case Linear::Pyramid: vtkPyramid::InterpolationFunctions(pcoords, weights); break;
-    case Linear::Wedge: vtkWedge::InterpolationFunctions(pcoords, weights); break;
-    case Linear::Hexahedron: vtkHexahedron::InterpolationFunctions(pcoords, weights); break;
+    case Linear::Tetra: rqv::reference::shapeFunctions(rqv::CellType::Tetra, pcoords, weights); break;
+    case Linear::Pyramid: rqv::reference::shapeFunctions(rqv::CellType::Pyramid, pcoords, weights); break;
+    case Linear::Wedge: rqv::reference::shapeFunctions(rqv::CellType::Wedge, pcoords, weights); break;
+    case Linear::Hexahedron: rqv::reference::shapeFunctions(rqv::CellType::Hexahedron, pcoords, weights); break;
     case Linear::Voxel: vtkVoxel::InterpolationFunctions(pcoords, weights); break;
     default: break;
   }
