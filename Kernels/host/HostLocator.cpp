@@ -581,8 +581,8 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   if (flags_[cell] & kDegenerate)
     return false;
   const CellType type = mesh_.cellType(cell);
-  const bool affine = type == CellType::Tetra || (flags_[cell] & kAffine);
-  if (affine)
+  const bool solvedInFrame = type == CellType::Tetra || (flags_[cell] & kAffine);
+  if (solvedInFrame)
   {
     // A tet: the reference's barycentric solve, without its per-call volume check (done once, above). An
     // affine hex or wedge: the same solve in its frame is the exact inverse (isAffine), no Newton.
@@ -609,7 +609,7 @@ bool HostLocator::test(std::size_t cell, const double p[3], reference::CellLocat
   for (int k = 0; k < n; ++k)
     if (constraints[k] < margin) // NaN never is: no direction
       margin = constraints[k], worst = k;
-  if (affine && margin >= -reference::kInsideTolerance)
+  if (solvedInFrame && margin >= -reference::kInsideTolerance)
   {
     where.cell = static_cast<std::int64_t>(cell);
     where.margin = margin;
@@ -795,6 +795,11 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       start = lane.last;
     }
   };
+  auto fromGrid = [&](Lane& lane) { // where no walk can take the point: the reference's grid
+    ++statistics.gridLookups;
+    lane.where = grid_.locate(lane.p);
+    finish(lane, lane.where.cell);
+  };
   // Gives a lane the next point whose walk has a start; points without one are answered here. False when
   // no points are left.
   std::size_t next = 0;
@@ -825,9 +830,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
         current = -1;
       if (current < 0)
       {
-        ++statistics.gridLookups;
-        lane.where = grid_.locate(p);
-        finish(lane, lane.where.cell);
+        fromGrid(lane);
         continue;
       }
       lane.current = current;
@@ -887,11 +890,7 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
       if (step == Step::Found)
         finish(lane, lane.current);
       else
-      {
-        ++statistics.gridLookups;
-        lane.where = grid_.locate(lane.p);
-        finish(lane, lane.where.cell);
-      }
+        fromGrid(lane);
       if (begin(lane))
         ++k;
       else

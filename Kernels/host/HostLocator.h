@@ -2,7 +2,8 @@
 //
 // For machines whose only Vulkan device is a CPU (lavapipe: its ray queries cap near 1.4 M/s, so every
 // ray-query method is slower there than plain C++) or that have no Vulkan device at all. A batch of points
-// is sorted along the Morton curve, split into one contiguous range per thread and gathered in blocks.
+// is put in buckets along the Morton curve, split into one contiguous range per thread and gathered in
+// blocks.
 // Within a range each point walks across shared faces from the nearer of its lane's last cell and the cell
 // a seed grid of four bins a cell keeps for the point's bin. Eight walks (lanes) take turns a step at a
 // time, each step prefetching what its walk reads next, so that their cache misses overlap.

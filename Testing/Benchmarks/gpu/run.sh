@@ -7,7 +7,7 @@
 # leaves out, then the other cell types at about 10 M cells (twisted hexes, the mixed mesh, wedge layers).
 # `run.sh compare`: the build in .gpu/base (bundle.sh's second argument) against .gpu/bin, alternately,
 # on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
-# and without pre-splitting alternating three times, then bvh frames of both builds, the GPU's clocks logged.
+# and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
