@@ -34,6 +34,35 @@ std::vector<double> mortonSorted(const std::vector<double>& xyz)
   return sorted;
 }
 
+// `count` points within 0.03 (parametric) of a face of a random cell (a wedge's slanted face too), on both
+// sides: where a shortcut that rounds or bounds a warped face wrongly would show.
+std::vector<double> pointsNearFaces(const Mesh& mesh, int count, unsigned seed)
+{
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> unit(0, 1), nearFace(-0.03, 0.03);
+  std::vector<double> xyz;
+  for (int i = 0; i < count; ++i)
+  {
+    const std::size_t cell = random() % mesh.cellCount();
+    const CellType type = mesh.cellType(cell);
+    double pc[3] = { unit(random), unit(random), unit(random) };
+    if (type == CellType::Wedge && pc[0] + pc[1] > 1)
+      pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
+    const int axis = int(random() % 3);
+    const bool high = random() % 2 == 1;
+    pc[axis] = (high ? 1.0 : 0.0) + nearFace(random);
+    if (type == CellType::Wedge && axis < 2 && high) // the wedge's slanted face: 1 - r - s near 0
+    {
+      pc[axis] = unit(random);
+      pc[1 - axis] = 1 - pc[axis] + nearFace(random);
+    }
+    double x[3];
+    reference::evaluateLocation(mesh, cell, pc, x, nullptr);
+    xyz.insert(xyz.end(), x, x + 3);
+  }
+  return xyz;
+}
+
 // Every point: the host's mask is the reference's; its cell is the reference's unless the point is within
 // 1e-7 (parametric) of the reference cell's boundary (or, with `overlapping`, anywhere), where any cell that
 // holds it is right; pcoords are those of its cell. The same for cell ids alone (no pcoords asked for: a
@@ -313,21 +342,9 @@ TEST(HostLocator, AffineHexesAndWedgesSkipNewtonWithTheReferencesAnswers)
       EXPECT_EQ(affine, c.affine ? c.mesh.cellCount() : 0u) << c.name;
     else
       EXPECT_LT(affine, c.mesh.cellCount()) << c.name;
-    std::mt19937 random(31);
-    std::uniform_real_distribution<double> unit(0, 1), nearFace(-0.03, 0.03);
     std::vector<double> xyz = pointsInCells(c.mesh, 5000, 0.0, 32);
-    for (int i = 0; i < 5000; ++i)
-    {
-      const std::size_t cell = random() % c.mesh.cellCount();
-      double pc[3] = { unit(random), unit(random), unit(random) };
-      if (c.mesh.cellType(cell) == CellType::Wedge && pc[0] + pc[1] > 1)
-        pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
-      const int axis = int(random() % 3);
-      pc[axis] = (random() % 2 ? 1.0 : 0.0) + nearFace(random);
-      double x[3];
-      reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
-      xyz.insert(xyz.end(), x, x + 3);
-    }
+    const std::vector<double> nearFaces = pointsNearFaces(c.mesh, 5000, 31);
+    xyz.insert(xyz.end(), nearFaces.begin(), nearFaces.end());
     expectAgreesWithReference(c.mesh, mortonSorted(xyz), c.name);
   }
 }
@@ -353,28 +370,7 @@ TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt
     { "a bar of 1600 jittered hexes", bar } };
   for (const Case& c : cases)
   {
-    std::mt19937 random(21);
-    std::uniform_real_distribution<double> unit(0, 1), nearFace(-0.03, 0.03);
-    std::vector<double> xyz;
-    for (int i = 0; i < 20000; ++i)
-    {
-      const std::size_t cell = random() % c.mesh.cellCount();
-      const CellType type = c.mesh.cellType(cell);
-      double pc[3] = { unit(random), unit(random), unit(random) };
-      if (type == CellType::Wedge && pc[0] + pc[1] > 1)
-        pc[0] = 1 - pc[0], pc[1] = 1 - pc[1];
-      const int axis = int(random() % 3);
-      const bool high = random() % 2 == 1;
-      pc[axis] = (high ? 1.0 : 0.0) + nearFace(random);
-      if (type == CellType::Wedge && axis < 2 && high) // the wedge's slanted face: 1 - r - s near 0
-      {
-        pc[axis] = unit(random);
-        pc[1 - axis] = 1 - pc[axis] + nearFace(random);
-      }
-      double x[3];
-      reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
-      xyz.insert(xyz.end(), x, x + 3);
-    }
+    std::vector<double> xyz = pointsNearFaces(c.mesh, 20000, 21);
     const std::vector<double> inside = pointsInCells(c.mesh, 20000, 0.0, 22);
     xyz.insert(xyz.end(), inside.begin(), inside.end());
     HostLocatorStatistics withPcoords, alone;
