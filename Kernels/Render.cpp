@@ -2,8 +2,12 @@
 // scene), the frame's buffers, and the launch of shaders/march.glsl for the chosen method.
 #include "Kernels/SceneImpl.h"
 
+#include "Kernels/ParallelRanges.h"
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <thread>
 
 namespace rqv
 {
@@ -30,6 +34,120 @@ void uploadInto(Device& device, Buffer& buffer, MemoryTracker* owner, const char
   if (!buffer || buffer.size() < bytes)
     buffer = Buffer(device, name, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, owner);
   buffer.upload(data, count * sizeof(T));
+}
+
+// The largest difference, over the four premultiplied RGBA8 channels, between the four colours.
+unsigned colourSpread(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d)
+{
+  unsigned spread = 0;
+  for (int shift = 0; shift < 32; shift += 8)
+  {
+    const unsigned va = (a >> shift) & 255u, vb = (b >> shift) & 255u, vc = (c >> shift) & 255u, vd = (d >> shift) & 255u;
+    spread = std::max(spread, std::max(std::max(va, vb), std::max(vc, vd)) - std::min(std::min(va, vb), std::min(vc, vd)));
+  }
+  return spread;
+}
+
+// Bilinear in premultiplied RGBA8 between the corners c00, c10, c01, c11; fx, fy in [0, 1].
+std::uint32_t blendColours(std::uint32_t c00, std::uint32_t c10, std::uint32_t c01, std::uint32_t c11, float fx, float fy)
+{
+  std::uint32_t out = 0;
+  for (int shift = 0; shift < 32; shift += 8)
+  {
+    const float bottom = float((c00 >> shift) & 255u) + fx * (float((c10 >> shift) & 255u) - float((c00 >> shift) & 255u));
+    const float top = float((c01 >> shift) & 255u) + fx * (float((c11 >> shift) & 255u) - float((c01 >> shift) & 255u));
+    out |= std::uint32_t(bottom + fy * (top - bottom) + 0.5f) << shift;
+  }
+  return out;
+}
+
+// Adaptive sampling (beyond the paper; VTK's ray casters only subsample uniformly, ImageSampleDistance):
+// one launch traces a lattice of every adaptiveBlock-th pixel; a block whose four corners agree to
+// adaptiveTolerance (and, with opaque geometry, whose pixels all share one depth) is filled by bilinear
+// interpolation on the host; one more launch traces the pixels of every other block. Traced pixels are
+// exactly those of a full frame (same rays, same jitter); the smooth interior of a volume, and the
+// background, cost a ray per block instead of a ray per pixel.
+template <class Launch>
+void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::RenderFrame& frame, Launch&& launch,
+  std::uint32_t* rgba)
+{
+  auto& state = impl.render;
+  Device& device = *impl.device;
+  const std::uint32_t width = request.width, height = request.height, step = request.adaptiveBlock;
+  const std::uint32_t columns = (width - 1 + step - 1) / step + 1, rows = (height - 1 + step - 1) / step + 1;
+  auto node = [step](std::uint32_t i, std::uint32_t n) { return std::min(i * step, n - 1); };
+
+  const std::size_t nodes = std::size_t(columns) * rows;
+  frame.latticeStep = step;
+  frame.launchCount = static_cast<std::uint32_t>(nodes);
+  launch(frame.launchCount);
+  std::vector<std::uint32_t> lattice(nodes);
+  state.image.download(lattice.data(), nodes * 4);
+
+  const double toleranceUnits = std::clamp(request.adaptiveTolerance, 0.0, 1.0) * 255.0;
+  const float* depth = request.maxDistance;
+  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+  std::vector<std::vector<std::uint32_t>> lists(threads);
+  // Rows of blocks split among threads; each fills its smooth blocks and lists the others' pixels.
+  parallelRanges(rows - 1, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t>& list = lists[t];
+    for (std::size_t by = begin; by < end; ++by)
+    {
+      const std::uint32_t y0 = node(by, height), y1 = node(by + 1, height);
+      const std::uint32_t yEnd = by + 2 == rows ? y1 + 1 : y1; // the last row of blocks owns the top row
+      for (std::uint32_t bx = 0; bx + 1 < columns; ++bx)
+      {
+        const std::uint32_t x0 = node(bx, width), x1 = node(bx + 1, width);
+        const std::uint32_t xEnd = bx + 2 == columns ? x1 + 1 : x1;
+        const std::uint32_t c00 = lattice[by * columns + bx], c10 = lattice[by * columns + bx + 1];
+        const std::uint32_t c01 = lattice[(by + 1) * columns + bx], c11 = lattice[(by + 1) * columns + bx + 1];
+        bool smooth = colourSpread(c00, c10, c01, c11) <= toleranceUnits;
+        if (smooth && depth)
+        {
+          const float d = depth[std::size_t(y0) * width + x0];
+          for (std::uint32_t y = y0; y < yEnd && smooth; ++y)
+            for (std::uint32_t x = x0; x < xEnd; ++x)
+              if (!(depth[std::size_t(y) * width + x] == d))
+              {
+                smooth = false;
+                break;
+              }
+        }
+        const float sx = 1.0f / float(x1 - x0), sy = 1.0f / float(y1 - y0);
+        for (std::uint32_t y = y0; y < yEnd; ++y)
+        {
+          const bool nodeRow = y == y0 || y == y1;
+          for (std::uint32_t x = x0; x < xEnd; ++x)
+          {
+            const std::size_t pixel = std::size_t(y) * width + x;
+            if (nodeRow && (x == x0 || x == x1))
+              rgba[pixel] = lattice[(y == y0 ? by : by + 1) * columns + (x == x0 ? bx : bx + 1)];
+            else if (smooth)
+              rgba[pixel] = blendColours(c00, c10, c01, c11, float(x - x0) * sx, float(y - y0) * sy);
+            else
+              list.push_back(static_cast<std::uint32_t>(pixel));
+          }
+        }
+      }
+    }
+  });
+  std::vector<std::uint32_t> traced;
+  for (const std::vector<std::uint32_t>& list : lists)
+    traced.insert(traced.end(), list.begin(), list.end());
+  state.lastRays = nodes + traced.size();
+  if (traced.empty())
+    return;
+
+  uploadInto(device, state.pixelList, &state.memory, "adaptive pixel list", traced.data(), traced.size());
+  frame.latticeStep = 0;
+  frame.flags |= RQV_RENDER_PIXEL_LIST;
+  frame.pixelList = state.pixelList.address();
+  frame.launchCount = static_cast<std::uint32_t>(traced.size());
+  launch(frame.launchCount);
+  std::vector<std::uint32_t> colours(traced.size());
+  state.image.download(colours.data(), colours.size() * 4);
+  for (std::size_t i = 0; i < traced.size(); ++i)
+    rgba[traced[i]] = colours[i];
 }
 
 } // namespace
@@ -175,7 +293,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();
-  uploadInto(device, state.frame, &state.memory, "frame", &frame, 1);
+  uploadInto(device, state.frame, &state.memory, "frame", &frame, 1); // the buffer, for its address
 
   gpu::QueryParams params{};
   params.vertices = vertices.address();
@@ -185,15 +303,35 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   params.rayLength = data.longestEdge;
   methodImpl.fill(params);
   params.frame = state.frame.address();
-  params.queryCount = static_cast<std::uint32_t>(pixels);
 
   if (pixels > kernel.maxLaunch())
     throw std::invalid_argument("render: images above " + std::to_string(kernel.maxLaunch()) + " pixels are not supported");
-  const auto start = std::chrono::steady_clock::now();
-  device.submit([&](VkCommandBuffer cmd) { kernel.record(cmd, params, static_cast<std::uint32_t>(pixels)); },
-    &impl.lastGpuSeconds);
-  impl.lastKernelSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  state.image.download(rgba, pixels * 4);
+  // One launch of `count` rays as `frame` says; its time adds to the frame's.
+  auto launch = [&](std::uint32_t count) {
+    state.frame.upload(&frame, sizeof(frame));
+    params.queryCount = count;
+    double gpuSeconds = -1;
+    const auto start = std::chrono::steady_clock::now();
+    device.submit([&](VkCommandBuffer cmd) { kernel.record(cmd, params, count); }, &gpuSeconds);
+    impl.lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (gpuSeconds >= 0)
+      impl.lastGpuSeconds = std::max(impl.lastGpuSeconds, 0.0) + gpuSeconds;
+  };
+
+  const std::uint32_t block = request.adaptiveBlock;
+  if (block <= 1 || request.width < 2 || request.height < 2)
+  {
+    launch(static_cast<std::uint32_t>(pixels));
+    state.image.download(rgba, pixels * 4);
+    impl.render.lastRays = pixels;
+    return;
+  }
+  renderAdaptive(impl, request, frame, launch, rgba);
+}
+
+std::size_t Scene::lastRenderRays() const
+{
+  return impl_->render.lastRays;
 }
 
 MemoryReport Scene::renderMemory()

@@ -135,6 +135,11 @@ struct RenderRequest
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;
   std::uint32_t seed = 0; // of the per-pixel jitter
+  // Adaptive sampling: rays through every adaptiveBlock-th pixel of each axis first; a block whose four
+  // corner colours differ by at most adaptiveTolerance (any premultiplied channel, in [0, 1]) is
+  // interpolated, the others' pixels traced. 1 (the default): every pixel traced.
+  std::uint32_t adaptiveBlock = 1;
+  double adaptiveTolerance = 0.02;
 };
 
 class Scene
@@ -168,6 +173,8 @@ public:
   // Renders one frame into `rgba` (width * height premultiplied RGBA8, rows bottom-up). The scene needs
   // scalars. lastKernelSeconds() then holds the marcher's time.
   void render(Method method, const RenderRequest& request, std::uint32_t* rgba);
+  // Rays the last frame traced: width * height, or fewer with adaptive sampling.
+  std::size_t lastRenderRays() const;
   // Device memory of the marcher's own structures (walk table, boundary shell, frame buffers).
   MemoryReport renderMemory();
 

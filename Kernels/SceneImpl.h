@@ -41,6 +41,8 @@ struct Scene::Impl
     Buffer shellCells;
     bool shellBuilt = false;
     Buffer frame, transfer, opaqueFrom, depth, image;
+    Buffer pixelList; // adaptive sampling: the pixels its second launch traces
+    std::size_t lastRays = 0; // rays the last frame traced
     std::map<Method, std::unique_ptr<Kernel>> kernels;
   } render;
 

@@ -47,6 +47,7 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   vtkMTimeType CellSizeTime = 0;
   vtkUnstructuredGrid* CellSizeGrid = nullptr;
   double MeanCellSize = 0;
+  double TracedFraction = 0;
 };
 
 vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
@@ -76,6 +77,11 @@ vtkUnstructuredGridVolumeRayQueryMapper::~vtkUnstructuredGridVolumeRayQueryMappe
 const char* vtkUnstructuredGridVolumeRayQueryMapper::GetResolvedMethod()
 {
   return this->Impl->Locator->GetResolvedMethod();
+}
+
+double vtkUnstructuredGridVolumeRayQueryMapper::GetLastTracedFraction()
+{
+  return this->Impl->TracedFraction;
 }
 
 double vtkUnstructuredGridVolumeRayQueryMapper::GetLastKernelSeconds()
@@ -290,6 +296,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   request.sampleDistance = this->EffectiveSampleDistance;
   request.coherent = this->Coherent != 0;
   request.seed = static_cast<std::uint32_t>(this->JitterSeed);
+  request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
+  request.adaptiveTolerance = this->AdaptiveTolerance;
   buildTransferTable(vol->GetProperty(), request.sampleDistance, request);
 
   // Opaque geometry already drawn: march each ray only up to the depth it left.
@@ -338,6 +346,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   try
   {
     internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
+    impl.TracedFraction = double(internals.Scene->lastRenderRays()) / double(impl.Image.size());
   }
   catch (const std::exception& e)
   {
@@ -361,6 +370,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent i
   os << indent << "ResolvedMethod: " << this->GetResolvedMethod() << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << " (effective " << this->EffectiveSampleDistance << ")\n";
   os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << "\n";
+  os << indent << "AdaptiveBlockSize: " << this->AdaptiveBlockSize << "\n";
+  os << indent << "AdaptiveTolerance: " << this->AdaptiveTolerance << "\n";
   os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";
   os << indent << "IntermixIntersectingGeometry: " << (this->IntermixIntersectingGeometry ? "On" : "Off") << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";

@@ -66,6 +66,22 @@ public:
   ///@}
 
   ///@{
+  /**
+   * Adaptive sampling: rays through every AdaptiveBlockSize-th pixel of each axis first; a block whose
+   * four corner colours differ by at most AdaptiveTolerance (any premultiplied RGBA channel, 0 to 1) is
+   * filled by bilinear interpolation, every pixel of the other blocks is traced. Traced pixels are those
+   * of a full frame; detail smaller than a block between agreeing corners can be missed. 1 (the
+   * default): every pixel traced.
+   */
+  vtkSetClampMacro(AdaptiveBlockSize, int, 1, 64);
+  vtkGetMacro(AdaptiveBlockSize, int);
+  vtkSetClampMacro(AdaptiveTolerance, double, 0.0, 1.0);
+  vtkGetMacro(AdaptiveTolerance, double);
+  ///@}
+  /** Rays the last render traced, over the image's pixels (1 without adaptive sampling). */
+  double GetLastTracedFraction();
+
+  ///@{
   /** Walk from cell to neighbour along each ray (default on); off locates every sample from scratch. */
   vtkSetMacro(Coherent, vtkTypeBool);
   vtkGetMacro(Coherent, vtkTypeBool);
@@ -114,6 +130,8 @@ protected:
   double SampleDistance = 0.0;
   double EffectiveSampleDistance = 0.0;
   double ImageSampleDistance = 1.0;
+  int AdaptiveBlockSize = 1;
+  double AdaptiveTolerance = 0.02;
   vtkTypeBool Coherent = 1;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   int VectorComponent = -1;

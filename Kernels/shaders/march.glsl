@@ -185,9 +185,29 @@ float hashUnit(uint x)
 void main()
 {
   RenderFrameBuffer frame = params.frame;
-  const uint index = pixelIndex();
-  if (index >= frame.f.width * frame.f.height)
-    return;
+  const uint slot = pixelIndex(); // where the colour goes
+  uint index;                     // the pixel traced: its ray, jitter and depth
+  if (frame.f.latticeStep > 0u || (frame.f.flags & RQV_RENDER_PIXEL_LIST) != 0u)
+  {
+    if (slot >= frame.f.launchCount)
+      return;
+    if (frame.f.latticeStep > 0u)
+    {
+      // Node (i, j) of the adaptive lattice: every latticeStep-th pixel, the last row and column included.
+      const uint columns = (frame.f.width - 1u + frame.f.latticeStep - 1u) / frame.f.latticeStep + 1u;
+      const uint nx = min((slot % columns) * frame.f.latticeStep, frame.f.width - 1u);
+      const uint ny = min((slot / columns) * frame.f.latticeStep, frame.f.height - 1u);
+      index = ny * frame.f.width + nx;
+    }
+    else
+      index = frame.f.pixelList.v[slot];
+  }
+  else
+  {
+    if (slot >= frame.f.width * frame.f.height)
+      return;
+    index = slot;
+  }
   const uint x = index % frame.f.width, y = index / frame.f.width;
   const vec3 target = frame.f.pixel00 + float(x) * frame.f.pixelDx + float(y) * frame.f.pixelDy;
   const bool parallel = (frame.f.flags & RQV_RENDER_PARALLEL) != 0u;
@@ -317,5 +337,5 @@ void main()
     previousPc = pc;
     k += 1.0;
   }
-  frame.f.image.v[index] = packUnorm4x8(colour);
+  frame.f.image.v[slot] = packUnorm4x8(colour);
 }

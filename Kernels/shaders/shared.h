@@ -84,6 +84,7 @@ struct BilinearQuad
 #define RQV_RENDER_COHERENT 2u   // test the previous sample's cell, walk to neighbours, enter by the shell
 #define RQV_RENDER_DEPTH 4u      // stop each ray at maxDistance (the opaque geometry's depth)
 #define RQV_RENDER_SHELL 8u      // a boundary-shell acceleration structure is bound (entries by one ray)
+#define RQV_RENDER_PIXEL_LIST 16u // invocation i traces pixel pixelList[i] (adaptive sampling's second launch)
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -111,8 +112,14 @@ struct RenderFrame
   uint neighbourStride;
   uint seed;
   std::uint64_t opaqueFrom;  // uint per transfer entry: the first entry at or after it with opacity > 0
+  // Adaptive sampling's two launches (Render.cpp): invocation i traces lattice node i (every
+  // latticeStep-th pixel of each axis, and the last one), or pixel pixelList[i]; it writes its colour to
+  // image[i]. Neither: invocation i traces pixel i into image[i].
+  std::uint64_t pixelList;   // uint per invocation: the pixel it traces (RQV_RENDER_PIXEL_LIST)
+  uint latticeStep;          // > 0: trace the lattice (0: none)
+  uint launchCount;          // invocations with a pixel, in either launch
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 16, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -138,6 +145,9 @@ struct RenderFrame
   uint neighbourStride;
   uint seed;
   UintBuffer opaqueFrom;
+  UintBuffer pixelList;
+  uint latticeStep;
+  uint launchCount;
 };
 #endif
 

@@ -87,6 +87,8 @@ int main(int argc, char** argv)
   std::uint32_t image = 1024;
   double stepCells = 0.5;
   bool plain = true;
+  std::uint32_t adaptiveBlock = 1;
+  double adaptiveTolerance = 0.02;
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -105,10 +107,14 @@ int main(int argc, char** argv)
       stepCells = std::stod(next());
     else if (a == "--no-plain")
       plain = false;
+    else if (a == "--adaptive")
+      adaptiveBlock = static_cast<std::uint32_t>(std::stoul(next()));
+    else if (a == "--adaptive-tolerance")
+      adaptiveTolerance = std::stod(next());
     else
     {
       std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
-                   " [--step-cells 0.5] [--no-plain]\n";
+                   " [--step-cells 0.5] [--no-plain] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
       return 2;
     }
   }
@@ -147,12 +153,54 @@ int main(int argc, char** argv)
       double alpha = 0;
       for (std::uint32_t p : pixels)
         alpha += double(p >> 24) / 255.0;
+      // Adaptive sampling against the full frame just made: its time, the rays it traced, how far its
+      // pixels are from the full frame's, and whether its lattice nodes are exactly the full frame's.
+      std::string adaptive;
+      if (adaptiveBlock > 1)
+      {
+        request.coherent = true;
+        request.adaptiveBlock = adaptiveBlock;
+        request.adaptiveTolerance = adaptiveTolerance;
+        std::vector<std::uint32_t> sparse(pixels.size());
+        double best = 1e30;
+        for (int f = 0; f <= frames; ++f)
+        {
+          scene.render(method, request, sparse.data());
+          if (f > 0 || frames == 0)
+            best = std::min(best, scene.lastKernelSeconds());
+        }
+        const double traced = double(scene.lastRenderRays()) / double(pixels.size());
+        request.adaptiveBlock = 1;
+        std::size_t latticeMismatches = 0;
+        double squared = 0;
+        unsigned worst = 0;
+        for (std::uint32_t y = 0; y < image; ++y)
+          for (std::uint32_t x = 0; x < image; ++x)
+          {
+            const std::size_t i = std::size_t(y) * image + x;
+            const bool node = (x % adaptiveBlock == 0 || x == image - 1) && (y % adaptiveBlock == 0 || y == image - 1);
+            latticeMismatches += node && sparse[i] != pixels[i];
+            for (int c = 0; c < 32; c += 8)
+            {
+              const int d = int((sparse[i] >> c) & 255u) - int((pixels[i] >> c) & 255u);
+              squared += double(d * d);
+              worst = std::max(worst, unsigned(std::abs(d)));
+            }
+          }
+        char text[320];
+        std::snprintf(text, sizeof text,
+          ", \"adaptive_block\": %u, \"adaptive_tolerance\": %.3g, \"adaptive_frame_s\": %.4f, \"adaptive_traced\": %.4f,"
+          " \"adaptive_rmse_vs_full\": %.5f, \"adaptive_max_vs_full\": %.4f, \"adaptive_lattice_mismatches\": %zu",
+          adaptiveBlock, adaptiveTolerance, best, traced, std::sqrt(squared / (4.0 * pixels.size())) / 255.0,
+          worst / 255.0, latticeMismatches);
+        adaptive = text;
+      }
       std::printf("{\"mesh\": \"%s\", \"cells\": %zu, \"method\": \"%s\", \"device\": \"%s\", \"path\": \"%s\","
                   " \"image\": %u, \"step\": %.5g, \"first_frame_s\": %.4f, \"coherent_frame_s\": %.4f,"
-                  " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"coherent_gpu_frame_s\": %.4g, \"mean_alpha\": %.4f}\n",
+                  " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"coherent_gpu_frame_s\": %.4g, \"mean_alpha\": %.4f%s}\n",
         mesh.c_str(), m.cellCount(), name.c_str(), device->info().describe().c_str(), rayPathName(device->rayPath()),
         image, request.sampleDistance, coherent.first, coherent.second, plainTimes.second, 1.0 / coherent.second,
-        bestGpu < 1e30 ? bestGpu : -1.0, alpha / pixels.size());
+        bestGpu < 1e30 ? bestGpu : -1.0, alpha / pixels.size(), adaptive.c_str());
       std::fflush(stdout);
     }
   }

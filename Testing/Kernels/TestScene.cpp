@@ -307,3 +307,122 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
 }
 
 } // namespace
+
+namespace
+{
+
+// A parallel view of the unit cube, tilted so that its edges and faces cross the image obliquely.
+RenderRequest tiltedView(std::uint32_t size)
+{
+  RenderRequest r;
+  r.width = r.height = size;
+  r.parallel = true;
+  const double direction[3] = { -0.35, -0.25, -1.0 };
+  for (int a = 0; a < 3; ++a)
+    r.viewDirection[a] = direction[a];
+  // The image plane at z = 2, wide enough that the cube's shadow leaves a background border.
+  const double lo[3] = { -0.1 + 0.7, -0.1 + 0.5, 2.0 };
+  for (int a = 0; a < 3; ++a)
+  {
+    r.pixelDx[a] = a == 0 ? 1.3 / size : 0.0;
+    r.pixelDy[a] = a == 1 ? 1.3 / size : 0.0;
+    r.pixel00[a] = lo[a] + 0.5 * (r.pixelDx[a] + r.pixelDy[a]);
+  }
+  r.sampleDistance = 0.02;
+  r.scalarMin = 0;
+  r.scalarMax = 1;
+  for (int i = 0; i < 32; ++i)
+  {
+    const float x = i / 31.0f;
+    r.transfer.insert(r.transfer.end(), { x, 1 - x, 0.5f, 0.03f + 0.2f * x });
+  }
+  return r;
+}
+
+unsigned channelDistance(std::uint32_t a, std::uint32_t b)
+{
+  unsigned worst = 0;
+  for (int c = 0; c < 32; c += 8)
+    worst = std::max(worst, unsigned(std::abs(int((a >> c) & 255u) - int((b >> c) & 255u))));
+  return worst;
+}
+
+} // namespace
+
+// Adaptive sampling: the lattice's rays are the full frame's, bit for bit; every other pixel is the full
+// frame's too (traced) or lies within its block's corners (interpolated); the tolerance decides how many
+// are traced, from the lattice alone (tolerance 1) to nearly all.
+TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners)
+{
+  Mesh m = procedural::mixedMesh(6);
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  const std::uint32_t size = 61, block = 4; // 61 - 1 = 15 blocks of 4: the last node is a multiple
+  RenderRequest request = tiltedView(size);
+  std::vector<std::uint32_t> full(size * size), sparse(size * size);
+  scene.render(Method::Bvh, request, full.data());
+  EXPECT_EQ(scene.lastRenderRays(), full.size());
+  std::size_t visible = 0;
+  for (std::uint32_t p : full)
+    visible += (p >> 24) > 0;
+  ASSERT_GT(visible, full.size() / 5) << "the cube fills part of the view";
+  ASSERT_LT(visible, full.size() * 9 / 10) << "and leaves background";
+
+  auto node = [&](std::uint32_t i) { return std::min(i * block, size - 1); };
+  const std::uint32_t nodes = (size - 1 + block - 1) / block + 1;
+  std::size_t previousRays = 0;
+  for (double tolerance : { 1.0, 0.1, 0.02, 0.0 })
+  {
+    SCOPED_TRACE(tolerance);
+    request.adaptiveBlock = block;
+    request.adaptiveTolerance = tolerance;
+    scene.render(Method::Bvh, request, sparse.data());
+    const std::size_t rays = scene.lastRenderRays();
+    if (tolerance == 1.0)
+      EXPECT_EQ(rays, std::size_t(nodes) * nodes);
+    EXPECT_GE(rays, previousRays);
+    previousRays = rays;
+    std::size_t traced = 0;
+    for (std::uint32_t by = 0; by + 1 < nodes; ++by)
+      for (std::uint32_t bx = 0; bx + 1 < nodes; ++bx)
+      {
+        const std::uint32_t x0 = node(bx), x1 = node(bx + 1), y0 = node(by), y1 = node(by + 1);
+        const std::uint32_t corners[4] = { full[y0 * size + x0], full[y0 * size + x1], full[y1 * size + x0],
+          full[y1 * size + x1] };
+        for (std::uint32_t c : { 0u, 1u, 2u, 3u })
+          EXPECT_EQ(sparse[(c < 2 ? y0 : y1) * size + (c % 2 ? x1 : x0)], corners[c]);
+        // A block owns its bottom and left edges (and the image's top and right ones).
+        const std::uint32_t yLast = by + 2 == nodes ? y1 : y1 - 1, xLast = bx + 2 == nodes ? x1 : x1 - 1;
+        for (std::uint32_t y = y0; y <= yLast; ++y)
+          for (std::uint32_t x = x0; x <= xLast; ++x)
+          {
+            const std::uint32_t p = sparse[y * size + x];
+            if (p == full[y * size + x])
+            {
+              ++traced;
+              continue;
+            }
+            for (int c = 0; c < 32; c += 8)
+            {
+              unsigned lo = 255, hi = 0;
+              for (std::uint32_t corner : corners)
+              {
+                lo = std::min(lo, (corner >> c) & 255u);
+                hi = std::max(hi, (corner >> c) & 255u);
+              }
+              EXPECT_GE((p >> c) & 255u, lo) << x << ", " << y;
+              EXPECT_LE((p >> c) & 255u, hi) << x << ", " << y;
+            }
+            // Interpolated only where the corners agree to the tolerance.
+            unsigned spread = 0;
+            for (std::uint32_t a : corners)
+              for (std::uint32_t b : corners)
+                spread = std::max(spread, channelDistance(a, b));
+            EXPECT_LE(spread, tolerance * 255.0 + 1e-9) << x << ", " << y;
+          }
+      }
+    EXPECT_GT(traced, 0u);
+  }
+  EXPECT_GT(previousRays, std::size_t(nodes) * nodes + full.size() / 10) << "tolerance 0 refines the cube's blocks";
+  EXPECT_LT(previousRays, full.size()) << "and interpolates the background's";
+}

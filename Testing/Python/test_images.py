@@ -124,6 +124,55 @@ class Paths(unittest.TestCase):
         self.assertIn("marcher:", m.GetMemoryReport())
 
 
+class AdaptiveSampling(unittest.TestCase):
+    """AdaptiveBlockSize through the mapper: the tolerance decides how many rays are traced, the image stays
+    close to the full frame's, and opaque geometry's edges are traced."""
+    BLOCK = 4
+
+    def adaptive(self, scene, tolerance, block=BLOCK):
+        m = mapper("bvh")
+        m.SetAdaptiveBlockSize(block)
+        m.SetAdaptiveTolerance(tolerance)
+        image, _ = s.render(scene, m)
+        self.assertEqual(m.GetLastError(), "")
+        self.last = image
+        return s.rgb_array(image), m.GetLastTracedFraction()
+
+    def lattice(self, n, block=BLOCK):
+        return sorted(set(range(0, n, block)) | {n - 1})
+
+    def test_close_to_the_full_frame_for_a_fraction_of_the_rays(self):
+        # (TestScene's Render test checks the kernel's image pixel by pixel; the window's copy of it is
+        # resampled by the display, so here the image as a whole.)
+        scene = s.mixed_mesh()
+        full = s.rgb_array(s.render(scene, mapper("bvh"))[0])
+        image, traced = self.adaptive(scene, 0.05)
+        h, w, _ = image.shape
+        self.assertGreater(traced, len(self.lattice(w)) * len(self.lattice(h)) / (w * h), "some blocks refined")
+        self.assertLess(traced, 0.9, "some blocks interpolated")
+        self.assertLess(float(np.sqrt(np.mean((image - full) ** 2))), 0.01)
+        self.assertGreater(full.max(), 0.2, "the scene shows something")
+
+    def test_tolerance_one_traces_the_lattice_alone_and_none_the_full_frame(self):
+        scene = s.mixed_mesh()
+        image, traced = self.adaptive(scene, 1.0)
+        h, w, _ = image.shape
+        self.assertAlmostEqual(traced, len(self.lattice(w)) * len(self.lattice(h)) / (w * h), places=9)
+        _, off = self.adaptive(scene, 0.05, block=1)
+        self.assertEqual(off, 1.0)
+
+    def test_opaque_geometry_edges_are_traced(self):
+        # VTK's iron protein scene has an opaque isosurface: blocks across its depth edges are traced even
+        # where the volume's colours agree.
+        scene = s.iron_protein()
+        image, traced = self.adaptive(scene, 1.0)
+        h, w, _ = image.shape
+        self.assertGreater(traced, len(self.lattice(w)) * len(self.lattice(h)) / (w * h) + 0.01)
+        # and the picture still passes VTK's own baseline
+        error = s.image_error(self.last, os.path.join(VTK_BASELINES, "VolumeRendering__TestProjectedTetrahedra.png"))
+        self.assertLess(error, VTK_THRESHOLD)
+
+
 class BadInput(unittest.TestCase):
     def render_error(self, grid, array="field", cell=False, method="bvh"):
         scene = s.mixed_mesh()
