@@ -36,6 +36,55 @@ void uploadInto(Device& device, Buffer& buffer, MemoryTracker* owner, const char
   buffer.upload(data, count * sizeof(T));
 }
 
+// The occupancy grid over the box (state.boxLo to boxHi): about one voxel a cell, at most 256 a side,
+// each voxel's bit set where some cell's query box (grown by what the cell tests accept) touches it. A
+// sample in an empty voxel is outside every cell: on a concave mesh without a boundary shell (bvh) that
+// spares a failing point query for every sample between the mesh's parts, and the image is unchanged.
+void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderState& state)
+{
+  double extent[3], volume = 1;
+  int flat = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    extent[a] = double(state.boxHi[a]) - double(state.boxLo[a]);
+    if (extent[a] > 0)
+      volume *= extent[a];
+    else
+      ++flat;
+  }
+  const double voxels = std::max<double>(1, double(data.cellCount()));
+  const double side = flat == 3 ? 1 : std::pow(volume / voxels, 1.0 / (3 - flat)); // a voxel's edge
+  std::size_t total = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    state.occupancyDims[a] = extent[a] > 0 ? std::uint32_t(std::clamp(std::ceil(extent[a] / side), 1.0, 256.0)) : 1u;
+    state.occupancyScale[a] = extent[a] > 0 ? float(state.occupancyDims[a] / extent[a]) : 0.0f;
+    total *= state.occupancyDims[a];
+  }
+  std::vector<std::uint32_t> bits((total + 31) / 32, 0u);
+  const std::uint32_t* dims = state.occupancyDims;
+  for (const Box& box : data.queryBoxes())
+  {
+    std::uint32_t from[3], to[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      // As the kernel maps a point (float, then clamped), with a margin of a thousandth of a voxel.
+      const float lo = (box.lo[a] - state.boxLo[a]) * state.occupancyScale[a];
+      const float hi = (box.hi[a] - state.boxLo[a]) * state.occupancyScale[a];
+      from[a] = std::uint32_t(std::clamp(std::floor(double(lo) - 1e-3), 0.0, double(dims[a] - 1)));
+      to[a] = std::uint32_t(std::clamp(std::floor(double(hi) + 1e-3), 0.0, double(dims[a] - 1)));
+    }
+    for (std::uint32_t z = from[2]; z <= to[2]; ++z)
+      for (std::uint32_t y = from[1]; y <= to[1]; ++y)
+        for (std::uint32_t x = from[0]; x <= to[0]; ++x)
+        {
+          const std::size_t bit = (std::size_t(z) * dims[1] + y) * dims[0] + x;
+          bits[bit >> 5] |= 1u << (bit & 31u);
+        }
+  }
+  uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
+}
+
 // The largest difference, over the four premultiplied RGBA8 channels, between the four colours.
 unsigned colourSpread(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d)
 {
@@ -266,21 +315,34 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     request.viewDirection[1] * request.viewDirection[1] + request.viewDirection[2] * request.viewDirection[2]);
   for (int a = 0; a < 3 && length > 0; ++a)
     frame.viewDirection[a] = static_cast<float>(request.viewDirection[a] / length);
-  // The mesh's box, recentred (slightly grown: float rounding must not clip cells at the box).
-  float lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
-  for (std::size_t i = 0; i < data.pointCount(); ++i)
+  if (!state.boxKnown)
+  {
+    // The mesh's box, recentred (slightly grown: float rounding must not clip cells at the box).
+    float lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
+    for (std::size_t i = 0; i < data.pointCount(); ++i)
+      for (int a = 0; a < 3; ++a)
+      {
+        const float v = data.vertices[3 * i + a];
+        lo[a] = i ? std::min(lo[a], v) : v;
+        hi[a] = i ? std::max(hi[a], v) : v;
+      }
     for (int a = 0; a < 3; ++a)
     {
-      const float v = data.vertices[3 * i + a];
-      lo[a] = i ? std::min(lo[a], v) : v;
-      hi[a] = i ? std::max(hi[a], v) : v;
+      const float grow = 1e-4f * (hi[a] - lo[a]) + 1e-30f;
+      state.boxLo[a] = lo[a] - grow;
+      state.boxHi[a] = hi[a] + grow;
     }
+    buildOccupancy(device, data, state);
+    state.boxKnown = true;
+  }
   for (int a = 0; a < 3; ++a)
   {
-    const float grow = 1e-4f * (hi[a] - lo[a]) + 1e-30f;
-    frame.boxLo[a] = lo[a] - grow;
-    frame.boxHi[a] = hi[a] + grow;
+    frame.boxLo[a] = state.boxLo[a];
+    frame.boxHi[a] = state.boxHi[a];
+    frame.occupancyDims[a] = state.occupancyDims[a];
+    frame.occupancyScale[a] = state.occupancyScale[a];
   }
+  frame.occupancy = state.occupancy.address();
   frame.width = request.width;
   frame.height = request.height;
   frame.sampleDistance = static_cast<float>(request.sampleDistance);
@@ -289,7 +351,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.scalarScale = static_cast<float>(range > 0 ? double(entries - 1) / range : 0.0);
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
-    (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u);
+    (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
+    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();

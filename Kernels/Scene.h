@@ -135,6 +135,9 @@ struct RenderRequest
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;
   std::uint32_t seed = 0; // of the per-pixel jitter
+  // Skip the point query of a sample whose voxel of the occupancy grid touches no cell (the default):
+  // the same image. Off: every sample outside the mesh costs a point query (to measure what it saves).
+  bool occupancy = true;
   // Adaptive sampling: rays through every adaptiveBlock-th pixel of each axis first; a block whose four
   // corner colours differ by at most adaptiveTolerance (any premultiplied channel, in [0, 1]) is
   // interpolated, the others' pixels traced. 1 (the default): every pixel traced.

@@ -42,6 +42,11 @@ struct Scene::Impl
     bool shellBuilt = false;
     Buffer frame, transfer, opaqueFrom, depth, image;
     Buffer pixelList; // adaptive sampling: the pixels its second launch traces
+    Buffer occupancy; // one bit a voxel: some cell's box touches it
+    std::uint32_t occupancyDims[3] = { 0, 0, 0 };
+    float occupancyLo[3] = { 0, 0, 0 }, occupancyScale[3] = { 0, 0, 0 };
+    float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };
+    bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced
     std::map<Method, std::unique_ptr<Kernel>> kernels;
   } render;

@@ -172,6 +172,20 @@ vec4 transferFunction(RenderFrameBuffer frame, float scalar)
   return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i));
 }
 
+// Whether p may lie in a cell: false where the occupancy grid's voxel touches no cell's box.
+bool mayHoldCell(RenderFrameBuffer frame, vec3 p)
+{
+  if ((frame.f.flags & RQV_RENDER_OCCUPANCY) == 0u)
+    return true;
+  const vec3 v = (p - frame.f.boxLo) * frame.f.occupancyScale;
+  if (any(lessThan(v, vec3(0.0))))
+    return false;
+  const uvec3 dims = frame.f.occupancyDims;
+  const uvec3 i = min(uvec3(v), dims - 1u);
+  const uint bit = (i.z * dims.y + i.y) * dims.x + i.x;
+  return (frame.f.occupancy.v[bit >> 5] & (1u << (bit & 31u))) != 0u;
+}
+
 float hashUnit(uint x)
 {
   x ^= x >> 16;
@@ -287,7 +301,7 @@ void main()
     }
     if (found < 0 && walking)
       found = walk(frame, cell, previousPc, p, pc);
-    if (found < 0)
+    if (found < 0 && mayHoldCell(frame, p))
       found = locate(p, index * 4096u + uint(k), pc);
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {

@@ -85,6 +85,7 @@ struct BilinearQuad
 #define RQV_RENDER_DEPTH 4u      // stop each ray at maxDistance (the opaque geometry's depth)
 #define RQV_RENDER_SHELL 8u      // a boundary-shell acceleration structure is bound (entries by one ray)
 #define RQV_RENDER_PIXEL_LIST 16u // invocation i traces pixel pixelList[i] (adaptive sampling's second launch)
+#define RQV_RENDER_OCCUPANCY 32u  // the occupancy grid is bound
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -118,8 +119,13 @@ struct RenderFrame
   std::uint64_t pixelList;   // uint per invocation: the pixel it traces (RQV_RENDER_PIXEL_LIST)
   uint latticeStep;          // > 0: trace the lattice (0: none)
   uint launchCount;          // invocations with a pixel, in either launch
+  // Which voxels of a grid over the box (boxLo up) some cell's box touches, one bit each, x fastest
+  // (RQV_RENDER_OCCUPANCY): a sample in an empty voxel is outside the mesh without a point query.
+  std::uint64_t occupancy;
+  uint occupancyDims[3];
+  float occupancyScale[3];   // voxels per unit length, per axis
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -148,6 +154,9 @@ struct RenderFrame
   UintBuffer pixelList;
   uint latticeStep;
   uint launchCount;
+  UintBuffer occupancy;
+  uvec3 occupancyDims;
+  vec3 occupancyScale;
 };
 #endif
 

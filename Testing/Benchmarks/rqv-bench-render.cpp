@@ -86,7 +86,7 @@ int main(int argc, char** argv)
   int size = 24, frames = 3;
   std::uint32_t image = 1024;
   double stepCells = 0.5;
-  bool plain = true;
+  bool plain = true, occupancy = true;
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
   for (int i = 1; i < argc; ++i)
@@ -107,6 +107,8 @@ int main(int argc, char** argv)
       stepCells = std::stod(next());
     else if (a == "--no-plain")
       plain = false;
+    else if (a == "--no-occupancy")
+      occupancy = false;
     else if (a == "--adaptive")
       adaptiveBlock = static_cast<std::uint32_t>(std::stoul(next()));
     else if (a == "--adaptive-tolerance")
@@ -114,7 +116,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
-                   " [--step-cells 0.5] [--no-plain] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
+                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
       return 2;
     }
   }
@@ -125,6 +127,7 @@ int main(int argc, char** argv)
     auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
     const double cellSize = 1.0 / size;
     RenderRequest request = frame(image, stepCells * cellSize);
+    request.occupancy = occupancy;
     std::vector<std::uint32_t> pixels(std::size_t(image) * image);
     std::stringstream list(methods);
     std::string name;

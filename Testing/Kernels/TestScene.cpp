@@ -426,3 +426,45 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
   EXPECT_GT(previousRays, std::size_t(nodes) * nodes + full.size() / 10) << "tolerance 0 refines the cube's blocks";
   EXPECT_LT(previousRays, full.size()) << "and interpolates the background's";
 }
+
+// The occupancy grid changes no pixel: on a mesh of two blocks with a gap between them (where, without a
+// boundary shell, bvh's samples each cost a failing point query), with the grid and without, every
+// method's frame is the same, bit for bit.
+TEST(Render, OccupancyGridLeavesTheImageUnchanged)
+{
+  const Mesh block = procedural::hexGrid(8, 8, 8, 0.3, 0.1, 1);
+  Mesh m;
+  for (std::size_t p = 0; p < block.pointCount(); ++p)
+    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
+  for (std::size_t c = 0; c < block.cellCount(); ++c)
+  {
+    double x = 0;
+    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
+      x += block.points[3 * block.cellPoints(c)[k]];
+    x /= double(block.cellSize(c));
+    if (x < 0.35 || x > 0.65) // the middle slab removed
+      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
+  }
+  ASSERT_LT(m.cellCount(), block.cellCount());
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  RenderRequest request = tiltedView(48);
+  std::vector<std::uint32_t> with(48 * 48), without(48 * 48);
+  for (Method method : { Method::Bvh, Method::SharedFaces })
+  {
+    SCOPED_TRACE(methodName(method));
+    for (bool coherent : { true, false })
+    {
+      request.coherent = coherent;
+      request.occupancy = true;
+      scene.render(method, request, with.data());
+      request.occupancy = false;
+      scene.render(method, request, without.data());
+      std::size_t visible = 0;
+      for (std::uint32_t p : with)
+        visible += (p >> 24) > 0;
+      EXPECT_GT(visible, with.size() / 5);
+      EXPECT_EQ(with, without) << (coherent ? "coherent" : "plain");
+    }
+  }
+}
