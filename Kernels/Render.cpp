@@ -97,106 +97,163 @@ unsigned colourSpread(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::ui
   return spread;
 }
 
-// Bilinear in premultiplied RGBA8 between the corners c00, c10, c01, c11; fx, fy in [0, 1].
-std::uint32_t blendColours(std::uint32_t c00, std::uint32_t c10, std::uint32_t c01, std::uint32_t c11, float fx, float fy)
+// Channel c (0 to 3: R, G, B, A) of a packed RGBA8 colour.
+inline float channel(std::uint32_t colour, int c)
 {
-  std::uint32_t out = 0;
-  for (int shift = 0; shift < 32; shift += 8)
-  {
-    const float bottom = float((c00 >> shift) & 255u) + fx * (float((c10 >> shift) & 255u) - float((c00 >> shift) & 255u));
-    const float top = float((c01 >> shift) & 255u) + fx * (float((c11 >> shift) & 255u) - float((c01 >> shift) & 255u));
-    out |= std::uint32_t(bottom + fy * (top - bottom) + 0.5f) << shift;
-  }
-  return out;
+  return float((colour >> (8 * c)) & 255u);
 }
 
-// Adaptive sampling (beyond the paper; VTK's ray casters only subsample uniformly, ImageSampleDistance):
-// one launch traces a lattice of every adaptiveBlock-th pixel; a block whose four corners agree to
-// adaptiveTolerance (and, with opaque geometry, whose pixels all share one depth) is filled by bilinear
-// interpolation on the host; one more launch traces the pixels of every other block. Traced pixels are
-// exactly those of a full frame (same rays, same jitter); the smooth interior of a volume, and the
-// background, cost a ray per block instead of a ray per pixel.
+// Adaptive sampling (beyond the paper; VTK's ray casters only subsample uniformly, ImageSampleDistance),
+// coarse to fine: the first launch traces the corners of blocks of adaptiveBlock pixels (rounded down to
+// a power of two). A block whose four corners agree to adaptiveTolerance (and, with opaque geometry, whose
+// pixels all share one depth) is filled by bilinear interpolation on the host; every other block is split
+// in four, and the next launch traces the new corners, down to single pixels. Traced pixels are exactly
+// those of a full frame (same rays, same jitter); the smooth interior of a volume and the background cost
+// a ray per block, and an edge a ray per pixel along it (with a few more at each coarser level).
 template <class Launch>
 void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::RenderFrame& frame, Launch&& launch,
   std::uint32_t* rgba)
 {
   auto& state = impl.render;
   Device& device = *impl.device;
-  const std::uint32_t width = request.width, height = request.height, step = request.adaptiveBlock;
-  const std::uint32_t columns = (width - 1 + step - 1) / step + 1, rows = (height - 1 + step - 1) / step + 1;
-  auto node = [step](std::uint32_t i, std::uint32_t n) { return std::min(i * step, n - 1); };
-
-  const std::size_t nodes = std::size_t(columns) * rows;
-  frame.latticeStep = step;
-  frame.launchCount = static_cast<std::uint32_t>(nodes);
-  launch(frame.launchCount);
-  std::vector<std::uint32_t> lattice(nodes);
-  state.image.download(lattice.data(), nodes * 4);
-
+  const std::uint32_t width = request.width, height = request.height;
+  std::uint32_t step = 1;
+  while (step * 2 <= request.adaptiveBlock && step < (1u << 15))
+    step *= 2;
   const double toleranceUnits = std::clamp(request.adaptiveTolerance, 0.0, 1.0) * 255.0;
   const float* depth = request.maxDistance;
-  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
-  std::vector<std::vector<std::uint32_t>> lists(threads);
-  // Rows of blocks split among threads; each fills its smooth blocks and lists the others' pixels.
-  parallelRanges(rows - 1, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
-    std::vector<std::uint32_t>& list = lists[t];
-    for (std::size_t by = begin; by < end; ++by)
+
+  // Pixels: 0 unknown, 1 queued for this level's launch, 2 traced.
+  std::vector<std::uint8_t> known(std::size_t(width) * height, 0);
+  std::vector<std::uint32_t> queue;
+  auto enqueue = [&](std::uint32_t x, std::uint32_t y) {
+    const std::size_t p = std::size_t(y) * width + x;
+    if (!known[p])
     {
-      const std::uint32_t y0 = node(by, height), y1 = node(by + 1, height);
-      const std::uint32_t yEnd = by + 2 == rows ? y1 + 1 : y1; // the last row of blocks owns the top row
-      for (std::uint32_t bx = 0; bx + 1 < columns; ++bx)
+      known[p] = 1;
+      queue.push_back(static_cast<std::uint32_t>(p));
+    }
+  };
+  struct Block
+  {
+    std::uint32_t x0, y0, x1, y1;
+  };
+  std::vector<Block> blocks, smooth, next;
+  for (std::uint32_t y0 = 0; y0 + 1 < height; y0 += step)
+    for (std::uint32_t x0 = 0; x0 + 1 < width; x0 += step)
+      blocks.push_back({ x0, y0, std::min(x0 + step, width - 1), std::min(y0 + step, height - 1) });
+  for (const Block& b : blocks)
+  {
+    enqueue(b.x0, b.y0);
+    enqueue(b.x1, b.y0);
+    enqueue(b.x0, b.y1);
+    enqueue(b.x1, b.y1);
+  }
+
+  std::uint32_t level = step; // the side of this level's blocks (less at the image's top and right)
+  std::vector<std::uint32_t> colours;
+  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+  std::size_t rays = 0;
+  frame.flags |= RQV_RENDER_PIXEL_LIST;
+  while (!queue.empty())
+  {
+    // This level's corners, traced.
+    uploadInto(device, state.pixelList, &state.memory, "adaptive pixel list", queue.data(), queue.size());
+    frame.pixelList = state.pixelList.address();
+    frame.launchCount = static_cast<std::uint32_t>(queue.size());
+    launch(frame.launchCount);
+    colours.resize(queue.size());
+    state.image.download(colours.data(), colours.size() * 4);
+    for (std::size_t i = 0; i < queue.size(); ++i)
+    {
+      rgba[queue[i]] = colours[i];
+      known[queue[i]] = 2;
+    }
+    rays += queue.size();
+    queue.clear();
+
+    // Each block: smooth (interpolated below), or split in four with its new corners queued.
+    smooth.clear();
+    next.clear();
+    for (const Block& b : blocks)
+    {
+      const std::uint32_t c00 = rgba[std::size_t(b.y0) * width + b.x0], c10 = rgba[std::size_t(b.y0) * width + b.x1];
+      const std::uint32_t c01 = rgba[std::size_t(b.y1) * width + b.x0], c11 = rgba[std::size_t(b.y1) * width + b.x1];
+      bool flat = colourSpread(c00, c10, c01, c11) <= toleranceUnits;
+      if (flat && depth)
       {
-        const std::uint32_t x0 = node(bx, width), x1 = node(bx + 1, width);
-        const std::uint32_t xEnd = bx + 2 == columns ? x1 + 1 : x1;
-        const std::uint32_t c00 = lattice[by * columns + bx], c10 = lattice[by * columns + bx + 1];
-        const std::uint32_t c01 = lattice[(by + 1) * columns + bx], c11 = lattice[(by + 1) * columns + bx + 1];
-        bool smooth = colourSpread(c00, c10, c01, c11) <= toleranceUnits;
-        if (smooth && depth)
+        const float d = depth[std::size_t(b.y0) * width + b.x0];
+        for (std::uint32_t y = b.y0; y <= b.y1 && flat; ++y)
+          for (std::uint32_t x = b.x0; x <= b.x1; ++x)
+            if (!(depth[std::size_t(y) * width + x] == d))
+            {
+              flat = false;
+              break;
+            }
+      }
+      if (flat || (b.x1 - b.x0 <= 1 && b.y1 - b.y0 <= 1))
+      {
+        smooth.push_back(b);
+        continue;
+      }
+      const std::uint32_t half = level / 2; // the level below's step: blocks stay on its lattice
+      const std::uint32_t xm = std::min(b.x0 + half, b.x1), ym = std::min(b.y0 + half, b.y1);
+      const std::uint32_t xs[3] = { b.x0, xm, b.x1 }, ys[3] = { b.y0, ym, b.y1 };
+      for (std::uint32_t y : ys)
+        for (std::uint32_t x : xs)
+          enqueue(x, y);
+      for (int j = 0; j < 2; ++j)
+        for (int i = 0; i < 2; ++i)
+          if (xs[i] < xs[i + 1] && ys[j] < ys[j + 1])
+            next.push_back({ xs[i], ys[j], xs[i + 1], ys[j + 1] });
+    }
+
+    // The smooth blocks' pixels: a block owns its bottom and left edges (and the image's top and right
+    // ones), so no two write the same pixel; corners and pixels traced before are kept.
+    parallelRanges(smooth.size(), threads, [&](unsigned, std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k)
+      {
+        const Block& b = smooth[k];
+        const std::uint32_t c00 = rgba[std::size_t(b.y0) * width + b.x0], c10 = rgba[std::size_t(b.y0) * width + b.x1];
+        const std::uint32_t c01 = rgba[std::size_t(b.y1) * width + b.x0], c11 = rgba[std::size_t(b.y1) * width + b.x1];
+        const std::uint32_t xEnd = b.x1 == width - 1 ? b.x1 : b.x1 - 1, yEnd = b.y1 == height - 1 ? b.y1 : b.y1 - 1;
+        const bool uniform = c00 == c10 && c00 == c01 && c00 == c11; // the background, mostly
+        const float sx = 1.0f / float(b.x1 - b.x0), sy = 1.0f / float(b.y1 - b.y0);
+        for (std::uint32_t y = b.y0; y <= yEnd; ++y)
         {
-          const float d = depth[std::size_t(y0) * width + x0];
-          for (std::uint32_t y = y0; y < yEnd && smooth; ++y)
-            for (std::uint32_t x = x0; x < xEnd; ++x)
-              if (!(depth[std::size_t(y) * width + x] == d))
-              {
-                smooth = false;
-                break;
-              }
-        }
-        const float sx = 1.0f / float(x1 - x0), sy = 1.0f / float(y1 - y0);
-        for (std::uint32_t y = y0; y < yEnd; ++y)
-        {
-          const bool nodeRow = y == y0 || y == y1;
-          for (std::uint32_t x = x0; x < xEnd; ++x)
+          // Along the row: linear from the left edge's colour to the right edge's, a step a pixel.
+          float left[4], delta[4];
+          const float fy = float(y - b.y0) * sy;
+          for (int c = 0; c < 4; ++c)
           {
-            const std::size_t pixel = std::size_t(y) * width + x;
-            if (nodeRow && (x == x0 || x == x1))
-              rgba[pixel] = lattice[(y == y0 ? by : by + 1) * columns + (x == x0 ? bx : bx + 1)];
-            else if (smooth)
-              rgba[pixel] = blendColours(c00, c10, c01, c11, float(x - x0) * sx, float(y - y0) * sy);
-            else
-              list.push_back(static_cast<std::uint32_t>(pixel));
+            const float l = channel(c00, c) + fy * (channel(c01, c) - channel(c00, c));
+            const float r = channel(c10, c) + fy * (channel(c11, c) - channel(c10, c));
+            left[c] = l + 0.5f; // rounded below by truncation
+            delta[c] = (r - l) * sx;
+          }
+          std::uint32_t* row = rgba + std::size_t(y) * width;
+          const std::uint8_t* rowKnown = known.data() + std::size_t(y) * width;
+          for (std::uint32_t x = b.x0; x <= xEnd; ++x)
+          {
+            if (rowKnown[x] == 2)
+              continue;
+            if (uniform)
+            {
+              row[x] = c00;
+              continue;
+            }
+            const float i = float(x - b.x0);
+            row[x] = std::uint32_t(left[0] + i * delta[0]) | std::uint32_t(left[1] + i * delta[1]) << 8 |
+              std::uint32_t(left[2] + i * delta[2]) << 16 | std::uint32_t(left[3] + i * delta[3]) << 24;
           }
         }
       }
-    }
-  });
-  std::vector<std::uint32_t> traced;
-  for (const std::vector<std::uint32_t>& list : lists)
-    traced.insert(traced.end(), list.begin(), list.end());
-  state.lastRays = nodes + traced.size();
-  if (traced.empty())
-    return;
+    });
+    blocks.swap(next);
+    level /= 2;
+  }
+  state.lastRays = rays;
 
-  uploadInto(device, state.pixelList, &state.memory, "adaptive pixel list", traced.data(), traced.size());
-  frame.latticeStep = 0;
-  frame.flags |= RQV_RENDER_PIXEL_LIST;
-  frame.pixelList = state.pixelList.address();
-  frame.launchCount = static_cast<std::uint32_t>(traced.size());
-  launch(frame.launchCount);
-  std::vector<std::uint32_t> colours(traced.size());
-  state.image.download(colours.data(), colours.size() * 4);
-  for (std::size_t i = 0; i < traced.size(); ++i)
-    rgba[traced[i]] = colours[i];
 }
 
 } // namespace

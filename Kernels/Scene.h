@@ -138,9 +138,10 @@ struct RenderRequest
   // Skip the point query of a sample whose voxel of the occupancy grid touches no cell (the default):
   // the same image. Off: every sample outside the mesh costs a point query (to measure what it saves).
   bool occupancy = true;
-  // Adaptive sampling: rays through every adaptiveBlock-th pixel of each axis first; a block whose four
-  // corner colours differ by at most adaptiveTolerance (any premultiplied channel, in [0, 1]) is
-  // interpolated, the others' pixels traced. 1 (the default): every pixel traced.
+  // Adaptive sampling, coarse to fine: rays through the corners of blocks of adaptiveBlock pixels (rounded
+  // down to a power of two) first; a block whose four corner colours differ by at most adaptiveTolerance
+  // (any premultiplied channel, in [0, 1]) is interpolated, any other split in four, down to single
+  // pixels. 1 (the default): every pixel traced. lastRenderRays() tells how many were traced.
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
 };

@@ -67,11 +67,12 @@ public:
 
   ///@{
   /**
-   * Adaptive sampling: rays through every AdaptiveBlockSize-th pixel of each axis first; a block whose
-   * four corner colours differ by at most AdaptiveTolerance (any premultiplied RGBA channel, 0 to 1) is
-   * filled by bilinear interpolation, every pixel of the other blocks is traced. Traced pixels are those
-   * of a full frame; detail smaller than a block between agreeing corners can be missed. 1 (the
-   * default): every pixel traced.
+   * Adaptive sampling, coarse to fine: rays through the corners of blocks of AdaptiveBlockSize pixels
+   * (rounded down to a power of two) first; a block whose four corner colours differ by at most
+   * AdaptiveTolerance (any premultiplied RGBA channel, 0 to 1) is filled by bilinear interpolation, any
+   * other is split in four and its new corners traced, down to single pixels. Traced pixels are those of
+   * a full frame; detail smaller than a block between agreeing corners can be missed. 1 (the default):
+   * every pixel traced.
    */
   vtkSetClampMacro(AdaptiveBlockSize, int, 1, 64);
   vtkGetMacro(AdaptiveBlockSize, int);

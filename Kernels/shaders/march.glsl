@@ -201,20 +201,11 @@ void main()
   RenderFrameBuffer frame = params.frame;
   const uint slot = pixelIndex(); // where the colour goes
   uint index;                     // the pixel traced: its ray, jitter and depth
-  if (frame.f.latticeStep > 0u || (frame.f.flags & RQV_RENDER_PIXEL_LIST) != 0u)
+  if ((frame.f.flags & RQV_RENDER_PIXEL_LIST) != 0u)
   {
     if (slot >= frame.f.launchCount)
       return;
-    if (frame.f.latticeStep > 0u)
-    {
-      // Node (i, j) of the adaptive lattice: every latticeStep-th pixel, the last row and column included.
-      const uint columns = (frame.f.width - 1u + frame.f.latticeStep - 1u) / frame.f.latticeStep + 1u;
-      const uint nx = min((slot % columns) * frame.f.latticeStep, frame.f.width - 1u);
-      const uint ny = min((slot / columns) * frame.f.latticeStep, frame.f.height - 1u);
-      index = ny * frame.f.width + nx;
-    }
-    else
-      index = frame.f.pixelList.v[slot];
+    index = frame.f.pixelList.v[slot];
   }
   else
   {

@@ -113,12 +113,11 @@ struct RenderFrame
   uint neighbourStride;
   uint seed;
   std::uint64_t opaqueFrom;  // uint per transfer entry: the first entry at or after it with opacity > 0
-  // Adaptive sampling's two launches (Render.cpp): invocation i traces lattice node i (every
-  // latticeStep-th pixel of each axis, and the last one), or pixel pixelList[i]; it writes its colour to
-  // image[i]. Neither: invocation i traces pixel i into image[i].
-  std::uint64_t pixelList;   // uint per invocation: the pixel it traces (RQV_RENDER_PIXEL_LIST)
-  uint latticeStep;          // > 0: trace the lattice (0: none)
-  uint launchCount;          // invocations with a pixel, in either launch
+  // Adaptive sampling's launches (Render.cpp): invocation i traces pixel pixelList[i] and writes its
+  // colour to image[i] (RQV_RENDER_PIXEL_LIST). Otherwise invocation i traces pixel i into image[i].
+  std::uint64_t pixelList;   // uint per invocation: the pixel it traces
+  uint launchCount;          // invocations with a pixel
+  uint unused;
   // Which voxels of a grid over the box (boxLo up) some cell's box touches, one bit each, x fastest
   // (RQV_RENDER_OCCUPANCY): a sample in an empty voxel is outside the mesh without a point query.
   std::uint64_t occupancy;
@@ -152,8 +151,8 @@ struct RenderFrame
   uint seed;
   UintBuffer opaqueFrom;
   UintBuffer pixelList;
-  uint latticeStep;
   uint launchCount;
+  uint unused;
   UintBuffer occupancy;
   uvec3 occupancyDims;
   vec3 occupancyScale;

@@ -57,6 +57,31 @@
           Distance between samples along a ray, in world units; 0: half the mean cell size.
         </Documentation>
       </DoubleVectorProperty>
+
+      <IntVectorProperty name="AdaptiveBlockSize"
+        command="SetAdaptiveBlockSize"
+        number_of_elements="1"
+        default_values="1"
+        panel_visibility="advanced">
+        <IntRangeDomain name="range" min="1" max="64" />
+        <Documentation>
+          Adaptive sampling, coarse to fine: rays through the corners of blocks of AdaptiveBlockSize pixels
+          first; blocks whose corner colours agree to AdaptiveTolerance are interpolated, the others split
+          in four and refined, down to single pixels. 1: every pixel traced.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="AdaptiveTolerance"
+        command="SetAdaptiveTolerance"
+        number_of_elements="1"
+        default_values="0.02"
+        panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>
+          The largest difference of a block's corner colours (any premultiplied channel, 0 to 1) that
+          adaptive sampling interpolates across.
+        </Documentation>
+      </DoubleVectorProperty>
     </RepresentationProxy>
 
     <!-- "Ray Query Volume" in the representation list of unstructured grids, as Surface LIC adds
@@ -80,6 +105,8 @@
           <PropertyGroup label="Ray Query Volume">
             <Property name="Method" />
             <Property name="SampleDistance" />
+            <Property name="AdaptiveBlockSize" />
+            <Property name="AdaptiveTolerance" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
                 property="Representation" value="Ray Query Volume" />

@@ -56,6 +56,26 @@ double vtkRayQueryVolumeRepresentation::GetSampleDistance()
   return this->RayQueryMapper->GetSampleDistance();
 }
 
+void vtkRayQueryVolumeRepresentation::SetAdaptiveBlockSize(int block)
+{
+  this->RayQueryMapper->SetAdaptiveBlockSize(block);
+}
+
+int vtkRayQueryVolumeRepresentation::GetAdaptiveBlockSize()
+{
+  return this->RayQueryMapper->GetAdaptiveBlockSize();
+}
+
+void vtkRayQueryVolumeRepresentation::SetAdaptiveTolerance(double tolerance)
+{
+  this->RayQueryMapper->SetAdaptiveTolerance(tolerance);
+}
+
+double vtkRayQueryVolumeRepresentation::GetAdaptiveTolerance()
+{
+  return this->RayQueryMapper->GetAdaptiveTolerance();
+}
+
 void vtkRayQueryVolumeRepresentation::SetActiveAssembly(const char* name)
 {
   this->BlockExtractor->SetAssemblyName(name);

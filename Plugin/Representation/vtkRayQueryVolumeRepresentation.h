@@ -62,6 +62,14 @@ public:
   ///@}
 
   ///@{
+  /** Forwarded to the mapper: adaptive sampling's block size (1: off) and colour tolerance. */
+  void SetAdaptiveBlockSize(int block);
+  int GetAdaptiveBlockSize();
+  void SetAdaptiveTolerance(double tolerance);
+  double GetAdaptiveTolerance();
+  ///@}
+
+  ///@{
   /**
    * Block selection for composite input. These hide the superclass's (non-virtual) methods of the same
    * names, which configure its preprocessor; both are kept in step, so the selection holds for the

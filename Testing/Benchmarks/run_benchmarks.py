@@ -304,22 +304,26 @@ def frame_scene(grid, array, association):
     return prop, cam, diag
 
 
-def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps, frames=3, method="auto"):
+def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps, frames=3, method="auto",
+                      adaptive=()):
     """Our mapper's frames, for the frames table and the error-vs-time curves: a list of
     {"label", "sample_distance", "frame_s", "first_frame_s", "image"} (image as vtk_peers.grab returns it: float
     RGB, row 0 at the bottom), one per sample distance diag / n for n in `steps`, rendered exactly as the VTK
     peers are (vtk_peers.render_frames: the same window, property and camera, a warm-up frame, the median of
-    the timed frames)."""
+    the timed frames). `adaptive`: (block, tolerance) pairs, each one more row per sample distance with
+    AdaptiveBlockSize and AdaptiveTolerance set (and "traced", the fraction of rays it traced)."""
     import rayqueryvolume as rqv
     import vtk_peers
     results = []
-    for n in steps:
+    for n, (block, tolerance) in [(n, v) for n in steps for v in [(1, 0.0)] + list(adaptive)]:
         made = []
 
         def make_mapper(distance=diag / n):
             m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
             m.SetMethod(method)
             m.SetSampleDistance(distance)
+            m.SetAdaptiveBlockSize(block)
+            m.SetAdaptiveTolerance(tolerance)
             made.append(m)
             return m
         vtk_peers.MAPPERS["rqv"] = (make_mapper, False)
@@ -328,14 +332,16 @@ def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps,
         finally:
             del vtk_peers.MAPPERS["rqv"]
         resolved = made[0].GetResolvedMethod() if made else method
-        label = "rqv %s d=1/%d" % (resolved, n)
+        label = "rqv %s d=1/%d" % (resolved, n) + (" adaptive %d/%g" % (block, tolerance) if block > 1 else "")
         results.append({"label": label, "sample_distance": diag / n, "frame_s": r["frame_s"],
-                        "first_frame_s": r["first_frame_s"], "image": image})
+                        "first_frame_s": r["first_frame_s"], "image": image, "adaptive_block": block,
+                        "adaptive_tolerance": tolerance, "traced": made[-1].GetLastTracedFraction() if made else 1.0})
         log("  frames: %s: %.3f s a frame (first %.3f s)" % (label, r["frame_s"], r["first_frame_s"]))
     return results
 
 
-def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=1000, steps=(50, 100, 200, 400, 800)):
+def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=1000, steps=(50, 100, 200, 400, 800),
+               adaptive=()):
     import vtk_peers
     grid = ds.grid()
     prop, cam, diag = frame_scene(grid, ds.array, ds.association)
@@ -373,13 +379,15 @@ def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=100
             r["rmse"], r["max"] = rr.image_error(img, ref_rgb)
             res["mappers"][name] = r
             images[name] = img
-    ours = rqv_mapper_frames(grid, ds.array, ds.association, cam, size, prop, diag, steps, frames=frames)
+    ours = rqv_mapper_frames(grid, ds.array, ds.association, cam, size, prop, diag, steps, frames=frames,
+                             adaptive=adaptive)
     res["rqv_mapper"] = None
     if ours:
         res["rqv_mapper"] = []
         for o in ours:
             e = rr.image_error(o["image"], ref_rgb)
-            res["rqv_mapper"].append({k: o[k] for k in ("label", "sample_distance", "frame_s", "first_frame_s")} |
+            res["rqv_mapper"].append({k: o[k] for k in ("label", "sample_distance", "frame_s", "first_frame_s",
+                                                         "adaptive_block", "adaptive_tolerance", "traced")} |
                                      {"rmse": e[0], "max": e[1]})
             images[o["label"]] = o["image"]
     if plots:
@@ -534,9 +542,11 @@ def frame_goal_lines(frames):
             continue
         o = min(ok, key=lambda o: o["frame_s"])
         ratio = t / o["frame_s"]
-        lines.append("- %s: %s %.3g s at RMSE %.4f against %s %.3g s at %.4f: **%.2fx %s** (goal 5x: %s)"
-                     % (f["dataset"], o["label"], o["frame_s"], o["rmse"], name.replace("vtk-", ""), t, rmse,
-                        ratio if ratio >= 1 else 1 / ratio, "faster" if ratio >= 1 else "slower",
+        peer_max = next(m["max"] for n, m in f["mappers"].items() if n == name)
+        lines.append("- %s: %s %.3g s at RMSE %.4f (max %.3f) against %s %.3g s at %.4f (max %.3f): **%.2fx %s** "
+                     "(goal 5x: %s)"
+                     % (f["dataset"], o["label"], o["frame_s"], o["rmse"], o["max"], name.replace("vtk-", ""), t, rmse,
+                        peer_max, ratio if ratio >= 1 else 1 / ratio, "faster" if ratio >= 1 else "slower",
                         "met" if ratio >= 5 else "not met"))
     return lines
 
@@ -666,7 +676,8 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
                           "%.2fx" % (r["frame_s"] / fastest), "%.4f" % r["rmse"], "%.3f" % r["max"]])
         if f.get("rqv_mapper"):
             for o in f["rqv_mapper"]:
-                frows.append([f["dataset"], "{:,}".format(f["cells"]), o["label"], "%.3g" % o["frame_s"],
+                label = o["label"] + (", %.1f %% of rays" % (100 * o["traced"]) if o.get("adaptive_block", 1) > 1 else "")
+                frows.append([f["dataset"], "{:,}".format(f["cells"]), label, "%.3g" % o["frame_s"],
                               "%.3g" % o["first_frame_s"] if o.get("first_frame_s") else "",
                               "%.2fx" % (o["frame_s"] / fastest) if fastest else "", "%.4f" % o["rmse"], "%.3f" % o["max"]])
         else:
@@ -693,7 +704,10 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "\n".join(frame_goal_lines(frames)), "",
         "Our rows: `vtkUnstructuredGridVolumeRayQueryMapper`, the method `auto` resolves to, one row per sample "
         "distance (*d* as a fraction of the bounding-box diagonal; the mapper's default is half the mean cell size), "
-        "coherent marcher; *vs fastest* below 1 means faster than the fastest VTK mapper.", "",
+        "coherent marcher; *adaptive B/T*: adaptive sampling (AdaptiveBlockSize B, AdaptiveTolerance T: rays "
+        "through the corners of B-pixel blocks, blocks whose corners agree to T interpolated, the others split "
+        "in four and refined down to pixels), with the share of the image's rays it traced; *vs fastest* below "
+        "1 means faster than the fastest VTK mapper.", "",
         table(["dataset", "cells", "mapper", "frame (s)", "first (s)", "vs fastest", "RMSE", "max"], frows), "",
         "References: " + "; ".join(refs) + ".", "",
         " ".join("![%s](%s/frames-%s.png)" % (f["dataset"], plots_rel, f["dataset"]) for f in frames),
@@ -751,6 +765,8 @@ def main():
     ap.add_argument("--frames", type=int, default=3, help="timed frames per mapper after the warm-up")
     ap.add_argument("--frame-steps", default="50,100,200,400,800",
                     help="our mapper's sample distances: the bounding-box diagonal over each of these")
+    ap.add_argument("--frame-adaptive", default="8:0.3",
+                    help="our mapper's adaptive-sampling rows, BLOCK:TOLERANCE comma separated ('' for none)")
     ap.add_argument("--frame-cells", type=int, default=100000, help="cells of the gmsh meshes the frames use")
     ap.add_argument("--frame-datasets", default="ironProt.vtk,gmsh-tet-part,gmsh-wedge-ocean,gmsh-warped-hex,gmsh-mixed")
     ap.add_argument("--skip-frames", action="store_true")
@@ -914,7 +930,9 @@ def main():
                 try:
                     frames.append(frames_for(ds, (args.frame_size, args.frame_size), workdir, plots, args.frames,
                                              False, args.reference_steps,
-                                             [int(n) for n in args.frame_steps.split(",")]))
+                                             [int(n) for n in args.frame_steps.split(",")],
+                                             [(int(b), float(t)) for b, t in
+                                              (v.split(":") for v in args.frame_adaptive.split(",") if v)]))
                 except Exception as e:  # reported, and the rest of the run goes on
                     log("frames failed on", ds.name, repr(e))
                 ds.release()

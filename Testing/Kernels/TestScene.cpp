@@ -349,15 +349,16 @@ unsigned channelDistance(std::uint32_t a, std::uint32_t b)
 
 } // namespace
 
-// Adaptive sampling: the lattice's rays are the full frame's, bit for bit; every other pixel is the full
-// frame's too (traced) or lies within its block's corners (interpolated); the tolerance decides how many
-// are traced, from the lattice alone (tolerance 1) to nearly all.
+// Adaptive sampling: the coarsest lattice's rays are the full frame's, bit for bit; every other pixel is
+// the full frame's too (traced) or lies within the corners of its block at some level, corners that agree
+// to the tolerance; the tolerance decides how many are traced, from the lattice alone (tolerance 1) to
+// nearly all.
 TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners)
 {
   Mesh m = procedural::mixedMesh(6);
   procedural::addPointField(m, procedural::smoothField);
   Scene scene(testDevice(), m);
-  const std::uint32_t size = 61, block = 4; // 61 - 1 = 15 blocks of 4: the last node is a multiple
+  const std::uint32_t size = 70, block = 8; // 69 = 8 * 8 + 5: partial blocks at the top and right
   RenderRequest request = tiltedView(size);
   std::vector<std::uint32_t> full(size * size), sparse(size * size);
   scene.render(Method::Bvh, request, full.data());
@@ -368,7 +369,7 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
   ASSERT_GT(visible, full.size() / 5) << "the cube fills part of the view";
   ASSERT_LT(visible, full.size() * 9 / 10) << "and leaves background";
 
-  auto node = [&](std::uint32_t i) { return std::min(i * block, size - 1); };
+  auto node = [&](std::uint32_t i, std::uint32_t s) { return std::min(i * s, size - 1); };
   const std::uint32_t nodes = (size - 1 + block - 1) / block + 1;
   std::size_t previousRays = 0;
   for (double tolerance : { 1.0, 0.1, 0.02, 0.0 })
@@ -383,43 +384,40 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
     EXPECT_GE(rays, previousRays);
     previousRays = rays;
     std::size_t traced = 0;
-    for (std::uint32_t by = 0; by + 1 < nodes; ++by)
-      for (std::uint32_t bx = 0; bx + 1 < nodes; ++bx)
+    for (std::uint32_t y = 0; y < size; ++y)
+      for (std::uint32_t x = 0; x < size; ++x)
       {
-        const std::uint32_t x0 = node(bx), x1 = node(bx + 1), y0 = node(by), y1 = node(by + 1);
-        const std::uint32_t corners[4] = { full[y0 * size + x0], full[y0 * size + x1], full[y1 * size + x0],
-          full[y1 * size + x1] };
-        for (std::uint32_t c : { 0u, 1u, 2u, 3u })
-          EXPECT_EQ(sparse[(c < 2 ? y0 : y1) * size + (c % 2 ? x1 : x0)], corners[c]);
-        // A block owns its bottom and left edges (and the image's top and right ones).
-        const std::uint32_t yLast = by + 2 == nodes ? y1 : y1 - 1, xLast = bx + 2 == nodes ? x1 : x1 - 1;
-        for (std::uint32_t y = y0; y <= yLast; ++y)
-          for (std::uint32_t x = x0; x <= xLast; ++x)
+        const std::uint32_t p = sparse[y * size + x], f = full[y * size + x];
+        if ((x % block == 0 || x == size - 1) && (y % block == 0 || y == size - 1))
+          EXPECT_EQ(p, f) << "lattice node " << x << ", " << y;
+        if (p == f)
+        {
+          ++traced;
+          continue;
+        }
+        bool explained = false;
+        for (std::uint32_t s = block; s >= 2 && !explained; s /= 2)
+        {
+          const std::uint32_t bx = std::min(x / s, (size - 2) / s), by = std::min(y / s, (size - 2) / s);
+          const std::uint32_t corners[4] = { full[node(by, s) * size + node(bx, s)],
+            full[node(by, s) * size + node(bx + 1, s)], full[node(by + 1, s) * size + node(bx, s)],
+            full[node(by + 1, s) * size + node(bx + 1, s)] };
+          unsigned spread = 0;
+          bool within = true;
+          for (int c = 0; c < 32; c += 8)
           {
-            const std::uint32_t p = sparse[y * size + x];
-            if (p == full[y * size + x])
+            unsigned lo = 255, hi = 0;
+            for (std::uint32_t corner : corners)
             {
-              ++traced;
-              continue;
+              lo = std::min(lo, (corner >> c) & 255u);
+              hi = std::max(hi, (corner >> c) & 255u);
             }
-            for (int c = 0; c < 32; c += 8)
-            {
-              unsigned lo = 255, hi = 0;
-              for (std::uint32_t corner : corners)
-              {
-                lo = std::min(lo, (corner >> c) & 255u);
-                hi = std::max(hi, (corner >> c) & 255u);
-              }
-              EXPECT_GE((p >> c) & 255u, lo) << x << ", " << y;
-              EXPECT_LE((p >> c) & 255u, hi) << x << ", " << y;
-            }
-            // Interpolated only where the corners agree to the tolerance.
-            unsigned spread = 0;
-            for (std::uint32_t a : corners)
-              for (std::uint32_t b : corners)
-                spread = std::max(spread, channelDistance(a, b));
-            EXPECT_LE(spread, tolerance * 255.0 + 1e-9) << x << ", " << y;
+            spread = std::max(spread, hi - lo);
+            within = within && ((p >> c) & 255u) >= lo && ((p >> c) & 255u) <= hi;
           }
+          explained = within && spread <= tolerance * 255.0 + 1e-9;
+        }
+        EXPECT_TRUE(explained) << "pixel " << x << ", " << y << ": neither traced nor between agreeing corners";
       }
     EXPECT_GT(traced, 0u);
   }

@@ -3,8 +3,8 @@
     pvpython --force-offscreen-rendering test_paraview_plugin.py     (ctest: paraview.plugin)
 
 - The plugin loads; unstructured grids get "Ray Query Volume" in their representation list, with the
-  properties Method and SampleDistance beside the volume representation's (colour and opacity maps, unit
-  distance, the colouring array).
+  properties Method, SampleDistance, AdaptiveBlockSize and AdaptiveTolerance beside the volume
+  representation's (colour and opacity maps, unit distance, the colouring array).
 - disk_out_ref.ex2 (ParaView's Exodus reader) coloured by the point array Temp, and can.vtk by the cell array
   EQPS, as screenshots against the baselines test_images.py uses for the same scenes (disk_hexes.png,
   can_cell_data.png): made by make_baselines.py with the reference renderer (vtkProbeFilter in double at 1/8
@@ -57,7 +57,7 @@ class Plugin(unittest.TestCase):
         display = simple.Show(source, view)
         self.assertIn(pv.REPRESENTATION, display.Representation.Available)
         display.SetRepresentationType(pv.REPRESENTATION)
-        for name in ("Method", "SampleDistance", "ScalarOpacityFunction", "ScalarOpacityUnitDistance",
+        for name in ("Method", "SampleDistance", "AdaptiveBlockSize", "AdaptiveTolerance", "ScalarOpacityFunction", "ScalarOpacityUnitDistance",
                      "LookupTable", "ColorArrayName"):
             self.assertIn(name, display.ListProperties())
         self.assertEqual(display.Method, "auto")
@@ -112,6 +112,13 @@ class Images(unittest.TestCase):
         self.assertEqual(mapper.GetResolvedMethod(), "bvh")
         self.assertAlmostEqual(mapper.GetEffectiveSampleDistance(), 0.05)
         self.assertEqual(mapper.GetLastError(), "")
+        self.assertEqual(mapper.GetLastTracedFraction(), 1.0)
+        display.AdaptiveBlockSize = 8
+        display.AdaptiveTolerance = 1.0
+        simple.Render(view)
+        self.assertEqual(mapper.GetAdaptiveBlockSize(), 8)
+        self.assertAlmostEqual(mapper.GetAdaptiveTolerance(), 1.0)
+        self.assertLess(mapper.GetLastTracedFraction(), 0.05, "a ray every 8 pixels, every block interpolated")
 
 
 class BadInput(unittest.TestCase):
