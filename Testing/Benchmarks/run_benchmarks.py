@@ -470,8 +470,13 @@ def plot_error_vs_time(frames, path):
             if "rmse" in r:
                 ax.scatter([r["frame_s"]], [r["rmse"]], marker=markers.get(name, "x"), label=name.replace("vtk-", ""))
         if f.get("rqv_mapper"):
-            pts = sorted(f["rqv_mapper"], key=lambda p: p["frame_s"])
-            ax.plot([p["frame_s"] for p in pts], [p["rmse"] for p in pts], "-x", label="rqv mapper")
+            # One curve per adaptive setting (block 1: every pixel traced), each over the sample distances.
+            settings = sorted({(p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0)) for p in f["rqv_mapper"]})
+            for block, tolerance in settings:
+                pts = sorted((p for p in f["rqv_mapper"] if (p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0))
+                              == (block, tolerance)), key=lambda p: p["sample_distance"], reverse=True)
+                ax.plot([p["frame_s"] for p in pts], [p["rmse"] for p in pts], "-x",
+                        label="rqv" + (" adaptive %d/%g" % (block, tolerance) if block > 1 else ""))
         else:
             ax.text(0.02, 0.02, "rqv mapper: not measured yet", transform=ax.transAxes, fontsize=6)
         ax.set_xscale("log")
@@ -715,7 +720,8 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
     s["error-vs-time"] = "\n".join([
         "## Image error against frame time", "", stamp(frames_ctx), "",
         "One point per VTK mapper (none of them has a sample distance: Bunyk and projected tetrahedra integrate "
-        "cell by cell, Z-sweep too); our mapper's curve has one point per sample distance (the frames table's rows).", "",
+        "cell by cell, Z-sweep too); our mapper has one curve per adaptive-sampling setting (plain: every pixel "
+        "traced), one point per sample distance, coarse to fine (the frames table's rows).", "",
         "![error vs time](%s/error_vs_time.png)" % plots_rel,
     ])
     order = ["machine", "datasets", "queries", "memory", "prepare", "specialised", "frames", "error-vs-time"]
