@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <thread>
 
 namespace rqv
@@ -83,6 +84,59 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
         }
   }
   uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
+}
+
+// The tets' records (shared.h's RenderFrame::tetRecords): per tet the rows of the inverse of its edge
+// matrix, computed in double, with v0 in their w, then its scalars; other cells' records stay zero.
+void buildTetRecords(Device& device, const SceneData& data, Scene::Impl::RenderState& state)
+{
+  std::vector<float> records(16 * data.cellCount(), 0.0f);
+  const bool cellScalars = data.association == ScalarAssociation::Cells;
+  for (std::size_t c = 0; c < data.cellCount(); ++c)
+  {
+    if (data.cellSize(c) != 4)
+      continue;
+    const std::uint32_t* ids = data.cellIndices.data() + data.cellFirst(c);
+    double v[4][3];
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a)
+        v[k][a] = data.vertex(ids[k])[a];
+    double e[3][3]; // columns: v1 - v0, v2 - v0, v3 - v0
+    for (int j = 0; j < 3; ++j)
+      for (int a = 0; a < 3; ++a)
+        e[a][j] = v[j + 1][a] - v[0][a];
+    const double det = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+      e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
+    float* r = records.data() + 16 * c;
+    if (det != 0 && std::isfinite(det))
+    {
+      // The inverse by cofactors: row i, column j.
+      const double inv[3][3] = {
+        { (e[1][1] * e[2][2] - e[1][2] * e[2][1]) / det, (e[0][2] * e[2][1] - e[0][1] * e[2][2]) / det,
+          (e[0][1] * e[1][2] - e[0][2] * e[1][1]) / det },
+        { (e[1][2] * e[2][0] - e[1][0] * e[2][2]) / det, (e[0][0] * e[2][2] - e[0][2] * e[2][0]) / det,
+          (e[0][2] * e[1][0] - e[0][0] * e[1][2]) / det },
+        { (e[1][0] * e[2][1] - e[1][1] * e[2][0]) / det, (e[0][1] * e[2][0] - e[0][0] * e[2][1]) / det,
+          (e[0][0] * e[1][1] - e[0][1] * e[1][0]) / det } };
+      for (int i = 0; i < 3; ++i)
+      {
+        for (int j = 0; j < 3; ++j)
+          r[4 * i + j] = static_cast<float>(inv[i][j]);
+        r[4 * i + 3] = static_cast<float>(v[0][i]);
+      }
+    }
+    else
+    {
+      // A flat tet: coordinates that reject every point, as the shader's own inverse would not.
+      for (int i = 0; i < 3; ++i)
+        r[4 * i + 3] = static_cast<float>(v[0][i]);
+      r[0] = std::numeric_limits<float>::quiet_NaN();
+    }
+    for (int k = 0; k < 4; ++k)
+      r[12 + k] = data.scalars.empty() ? 0.0f : cellScalars ? data.scalars[c] : data.scalars[ids[k]];
+  }
+  uploadInto(device, state.tetRecords, &state.memory, "tet records", records.data(), records.size());
+  state.tetRecordsValid = true;
 }
 
 // The largest difference, over the four premultiplied RGBA8 channels, between the four colours.
@@ -400,6 +454,10 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.occupancyScale[a] = state.occupancyScale[a];
   }
   frame.occupancy = state.occupancy.address();
+  const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0];
+  if (tetRecords && !state.tetRecordsValid)
+    buildTetRecords(device, data, state);
+  frame.tetRecords = tetRecords ? state.tetRecords.address() : 0;
   frame.width = request.width;
   frame.height = request.height;
   frame.sampleDistance = static_cast<float>(request.sampleDistance);
@@ -409,7 +467,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
-    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u);
+    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();

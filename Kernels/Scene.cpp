@@ -337,6 +337,7 @@ void Scene::setScalars(std::vector<float> scalars, ScalarAssociation association
     impl_->render.kernels.clear();
   }
   d.association = association;
+  impl_->render.tetRecordsValid = false; // they hold the scalars
   impl_->buffers.dropScalars();
 }
 

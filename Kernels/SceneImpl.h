@@ -43,6 +43,8 @@ struct Scene::Impl
     Buffer frame, transfer, opaqueFrom, depth, image;
     Buffer pixelList; // adaptive sampling: the pixels its second launch traces
     Buffer occupancy; // one bit a voxel: some cell's box touches it
+    Buffer tetRecords; // four vec4 a cell, for its tets (shared.h's RenderFrame::tetRecords)
+    bool tetRecordsValid = false; // false again when the scalars change
     std::uint32_t occupancyDims[3] = { 0, 0, 0 };
     float occupancyLo[3] = { 0, 0, 0 }, occupancyScale[3] = { 0, 0, 0 };
     float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };

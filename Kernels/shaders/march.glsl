@@ -130,8 +130,20 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
 // Along a ray, barycentric coordinates are affine in t: in a tetrahedron they advance by a constant per
 // step, so a tet that holds several samples costs one 3x3 inverse (for the coordinates of p and their
 // change per step together), then four additions a sample.
-void tetraEnter(uint cell, vec3 p, vec3 stepVector, out vec4 lambda, out vec4 lambdaStep)
+void tetraEnter(RenderFrameBuffer frame, uint cell, vec3 p, vec3 stepVector, out vec4 lambda, out vec4 lambdaStep)
 {
+  if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
+  {
+    // The inverse's rows, v0 in their w (shared.h): one contiguous read.
+    const vec4 a = frame.f.tetRecords.v[4u * cell], b = frame.f.tetRecords.v[4u * cell + 1u];
+    const vec4 c = frame.f.tetRecords.v[4u * cell + 2u];
+    const vec3 q = p - vec3(a.w, b.w, c.w);
+    const vec3 l = vec3(dot(a.xyz, q), dot(b.xyz, q), dot(c.xyz, q));
+    const vec3 d = vec3(dot(a.xyz, stepVector), dot(b.xyz, stepVector), dot(c.xyz, stepVector));
+    lambda = vec4(1.0 - l.x - l.y - l.z, l);
+    lambdaStep = vec4(-(d.x + d.y + d.z), d);
+    return;
+  }
   const uint first = cellFirstIndex(cell);
   const vec3 v0 = meshVertex(cellPoint(first, 0));
   const mat3 toBarycentric = inverse(mat3(meshVertex(cellPoint(first, 1)) - v0,
@@ -287,7 +299,7 @@ void main()
           break;
         }
         tetraCell = next;
-        tetraEnter(uint(next), p, step * direction, lambda, lambdaStep);
+        tetraEnter(frame, uint(next), p, step * direction, lambda, lambdaStep);
       }
     }
     if (found < 0 && walking)
@@ -298,12 +310,17 @@ void main()
     {
       // A tet reached another way (or a new one of the hops above): its state and scalars.
       if (found != tetraCell)
-        tetraEnter(uint(found), p, step * direction, lambda, lambdaStep);
+        tetraEnter(frame, uint(found), p, step * direction, lambda, lambdaStep);
       tetraCell = found;
       // The tet's four point scalars (or its one cell scalar), kept while the ray stays in it.
-      const uint first = cellFirstIndex(uint(found));
-      tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
-        params.scalars.v[cellPoint(first, 1)], params.scalars.v[cellPoint(first, 2)], params.scalars.v[cellPoint(first, 3)]);
+      if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
+        tetraScalars = frame.f.tetRecords.v[4u * uint(found) + 3u];
+      else
+      {
+        const uint first = cellFirstIndex(uint(found));
+        tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
+          params.scalars.v[cellPoint(first, 1)], params.scalars.v[cellPoint(first, 2)], params.scalars.v[cellPoint(first, 3)]);
+      }
       cachedScalar = true;
       // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples
       // are skipped up to the last one still inside it (the coordinates tell which that is).

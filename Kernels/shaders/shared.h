@@ -86,6 +86,7 @@ struct BilinearQuad
 #define RQV_RENDER_SHELL 8u      // a boundary-shell acceleration structure is bound (entries by one ray)
 #define RQV_RENDER_PIXEL_LIST 16u // invocation i traces pixel pixelList[i] (adaptive sampling's second launch)
 #define RQV_RENDER_OCCUPANCY 32u  // the occupancy grid is bound
+#define RQV_RENDER_TET_RECORDS 64u // the tets' records are bound
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -123,8 +124,13 @@ struct RenderFrame
   std::uint64_t occupancy;
   uint occupancyDims[3];
   float occupancyScale[3];   // voxels per unit length, per axis
+  // Four vec4 per cell, read for tets (RQV_RENDER_TET_RECORDS): the rows of the inverse of
+  // (v1 - v0, v2 - v0, v3 - v0) with v0 in their w, so that barycentric coordinates 1 to 3 are
+  // row . (p - v0); then the four point scalars (or the cell scalar four times). A tet a ray enters costs
+  // one 64-byte read instead of four vertices, a 3x3 inverse and four scalars.
+  std::uint64_t tetRecords;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 8, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -156,6 +162,7 @@ struct RenderFrame
   UintBuffer occupancy;
   uvec3 occupancyDims;
   vec3 occupancyScale;
+  Vec4Buffer tetRecords;
 };
 #endif
 

@@ -86,7 +86,7 @@ int main(int argc, char** argv)
   int size = 24, frames = 3;
   std::uint32_t image = 1024;
   double stepCells = 0.5;
-  bool plain = true, occupancy = true;
+  bool plain = true, occupancy = true, tetRecords = true;
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
   for (int i = 1; i < argc; ++i)
@@ -109,6 +109,8 @@ int main(int argc, char** argv)
       plain = false;
     else if (a == "--no-occupancy")
       occupancy = false;
+    else if (a == "--no-tet-records")
+      tetRecords = false;
     else if (a == "--adaptive")
       adaptiveBlock = static_cast<std::uint32_t>(std::stoul(next()));
     else if (a == "--adaptive-tolerance")
@@ -116,7 +118,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
-                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
+                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--no-tet-records] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
       return 2;
     }
   }
@@ -128,6 +130,7 @@ int main(int argc, char** argv)
     const double cellSize = 1.0 / size;
     RenderRequest request = frame(image, stepCells * cellSize);
     request.occupancy = occupancy;
+    request.tetRecords = tetRecords;
     std::vector<std::uint32_t> pixels(std::size_t(image) * image);
     std::stringstream list(methods);
     std::string name;

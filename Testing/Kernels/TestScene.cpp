@@ -466,3 +466,41 @@ TEST(Render, OccupancyGridLeavesTheImageUnchanged)
     }
   }
 }
+
+// The tets' records (inverse edge matrix and scalars, one read a tet) give the image of the path that
+// reads vertices and scalars, up to float rounding on faces; and they follow new scalars, point or cell.
+TEST(Render, TetRecordsGiveTheVertexPathsImageAndFollowTheScalars)
+{
+  Mesh m = procedural::tetGrid(7, 0.2, 3);
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  RenderRequest request = tiltedView(64);
+  std::vector<std::uint32_t> records(64 * 64), vertices(64 * 64);
+  auto compare = [&](const char* what) {
+    SCOPED_TRACE(what);
+    request.tetRecords = true;
+    scene.render(Method::Bvh, request, records.data());
+    request.tetRecords = false;
+    scene.render(Method::Bvh, request, vertices.data());
+    std::size_t close = 0, visible = 0;
+    for (std::size_t i = 0; i < records.size(); ++i)
+    {
+      close += channelDistance(records[i], vertices[i]) <= 2;
+      visible += (vertices[i] >> 24) > 0;
+    }
+    EXPECT_GT(visible, records.size() / 5);
+    EXPECT_GE(close, records.size() * 998 / 1000);
+  };
+  compare("point scalars");
+  // New values, then cell scalars: records built for the old ones must not be reused.
+  std::vector<float> reversed(m.pointCount());
+  for (std::size_t p = 0; p < m.pointCount(); ++p)
+    reversed[p] = 1.0f - m.scalars[p];
+  scene.setScalars(reversed, ScalarAssociation::Points);
+  compare("new point scalars");
+  std::vector<float> perCell(m.cellCount());
+  for (std::size_t c = 0; c < m.cellCount(); ++c)
+    perCell[c] = float(c % 7) / 6.0f;
+  scene.setScalars(perCell, ScalarAssociation::Cells);
+  compare("cell scalars");
+}
