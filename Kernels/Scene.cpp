@@ -291,6 +291,22 @@ Scene::Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOption
 {
 }
 
+Scene::Scene(std::shared_ptr<Device> device, const Mesh& mesh)
+  : Scene(device, mesh, BuildOptions::forDevice(*device))
+{
+}
+
+BuildOptions BuildOptions::forDevice(const Device& device)
+{
+  BuildOptions options;
+  if (!device.info().isCpu)
+  {
+    options.presplit = false;
+    options.bvhLeafSize = 2;
+  }
+  return options;
+}
+
 void Scene::setQueryOptions(const QueryOptions& options)
 {
   impl_->queryOptions = options;

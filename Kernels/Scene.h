@@ -98,11 +98,13 @@ struct QueryOptions
   bool secondRay = true;
 };
 
-// How preparation builds acceleration structures.
+// How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);
+// forDevice() gives a device's own, which Scene(device, mesh) uses.
 struct BuildOptions
 {
   // The paper's pre-splitting: one BLAS per 2^20 primitives under one TLAS, which bounds the build's
-  // scratch memory. Off: one BLAS for everything (to measure the peak it saves).
+  // scratch memory (lavapipe's builder needs it). Off: one BLAS for everything (the peak it saves; on an
+  // H100 rt-bvh's random queries 1.16x faster without it, BENCHMARKS.md "A fifth run").
   bool presplit = true;
   // Face methods: bound each ray by the cells near its origin (a grid of largest diameters), not by the
   // largest cell of its BLAS group: one long cell would otherwise lengthen every ray (STABILITY.md).
@@ -110,6 +112,10 @@ struct BuildOptions
   bool localRayLength = true;
   // bvh: cells a leaf holds at most (fewer: more traversal steps; more: more point-in-cell tests).
   unsigned bvhLeafSize = 4;
+
+  // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
+  // queries against 4; BENCHMARKS.md "A fifth run"). A CPU's: the members' defaults.
+  static BuildOptions forDevice(const Device& device);
 };
 
 // One frame of the volume ray marcher. Rays leave `eye` through the pixel centres (perspective), or go
@@ -154,7 +160,9 @@ class Scene
 public:
   // Validates the mesh (InvalidMesh on bad input) and keeps a device-ready copy, sorted along a Morton
   // curve and recentred on the bounding-box centre in double before the conversion to float.
-  Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build = BuildOptions());
+  Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build);
+  // With BuildOptions::forDevice(*device).
+  Scene(std::shared_ptr<Device> device, const Mesh& mesh);
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats]
 //                     [--no-queries] [--dump-points FILE]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -106,7 +106,9 @@ int main(int argc, char** argv)
   std::string mesh = "tets", meshFile, methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
   int size = 20, repeat = 3;
   std::size_t count = 0;
-  BuildOptions build;
+  BuildOptions build;  // the device's (BuildOptions::forDevice), then these where given
+  int presplit = -1;   // --presplit 1, --no-presplit 0
+  unsigned bvhLeaf = 0; // --bvh-leaf N
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
   unsigned seed = 7;
@@ -125,9 +127,11 @@ int main(int argc, char** argv)
     else if (a == "--repeat")
       repeat = std::stoi(next());
     else if (a == "--no-presplit")
-      build.presplit = false;
+      presplit = 0;
+    else if (a == "--presplit")
+      presplit = 1;
     else if (a == "--bvh-leaf")
-      build.bvhLeafSize = unsigned(std::stoul(next()));
+      bvhLeaf = unsigned(std::stoul(next()));
     else if (a == "--generic")
       generic = true;
     else if (a == "--mesh-file")
@@ -143,7 +147,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R]"
-                   " [--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -190,6 +194,11 @@ int main(int argc, char** argv)
         ", \"same_winding\": " + std::to_string(f.sameWinding) + "}";
     }
     auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
+    build = BuildOptions::forDevice(*device);
+    if (presplit >= 0)
+      build.presplit = presplit == 1;
+    if (bvhLeaf > 0)
+      build.bvhLeafSize = bvhLeaf;
     std::stringstream list(methods);
     std::string name;
     while (std::getline(list, name, ','))

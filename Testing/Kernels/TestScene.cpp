@@ -504,3 +504,14 @@ TEST(Render, TetRecordsGiveTheVertexPathsImageAndFollowTheScalars)
   scene.setScalars(perCell, ScalarAssociation::Cells);
   compare("cell scalars");
 }
+
+// Build options by device: a CPU device (lavapipe) keeps the pre-split its BVH builder needs and leaves of
+// 4 cells; a GPU drops the pre-split and takes leaves of 2 (BENCHMARKS.md, "A fifth run").
+TEST(BuildOptions, ForDeviceFollowsTheDeviceType)
+{
+  const std::shared_ptr<Device> device = testDevice();
+  const BuildOptions options = BuildOptions::forDevice(*device);
+  EXPECT_EQ(options.presplit, device->info().isCpu);
+  EXPECT_EQ(options.bvhLeafSize, device->info().isCpu ? 4u : 2u);
+  EXPECT_TRUE(options.localRayLength);
+}

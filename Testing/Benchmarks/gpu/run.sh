@@ -35,7 +35,8 @@ if [ "$1" = steady ]; then
     for o in presplit no-presplit; do
       # bvh rides along: beside the defaults its leaves of 4 cells (its one steady rate, the machine's
       # yardstick), beside --no-presplit leaves of 2 (363 against 286 M/s uniform in that run).
-      flag=""; [ $o = no-presplit ] && flag="--no-presplit --bvh-leaf 2"
+      # Explicit both ways: a GPU's defaults are now no pre-split and leaves of 2 (BuildOptions::forDevice).
+      flag="--presplit --bvh-leaf 4"; [ $o = no-presplit ] && flag="--no-presplit --bvh-leaf 2"
       timeout 90 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods rt-bvh,bvh $flag >> "$R/kernels_tets12M_rtbvh_$o.jsonl" 2>&1
       echo "rt-bvh,bvh $o round $r: "; tail -2 "$R/kernels_tets12M_rtbvh_$o.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; echo; clocks; pack
     done
