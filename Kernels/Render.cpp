@@ -1,5 +1,6 @@
-// The volume ray marcher on the host: the walk table and the boundary shell it needs (built once per
-// scene), the frame's buffers, and the launch of shaders/march.glsl for the chosen method.
+// The volume ray marcher on the host: what it needs built once per scene (the walk table, the boundary
+// shell, the occupancy grid, the tets' records), the frame's buffers, and the launches of
+// shaders/march.glsl for the chosen method: one for every pixel, or adaptive sampling's, level by level.
 #include "Kernels/SceneImpl.h"
 
 #include "Kernels/ParallelRanges.h"
@@ -307,7 +308,6 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
     level /= 2;
   }
   state.lastRays = rays;
-
 }
 
 } // namespace
