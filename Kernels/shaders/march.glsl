@@ -8,7 +8,9 @@
 // tested first, then the walk goes to the neighbour across the face the point lies beyond, and only when
 // the walk fails (a boundary, a degenerate cell, too many steps) does a sample cost a point query. Where
 // the ray is outside the mesh, one ray against the boundary shell finds where it enters next, instead of
-// stepping through empty space. Sample positions are the same either way: the images agree.
+// stepping through empty space; a sample whose voxel of the occupancy grid touches no cell is outside
+// without a query. Sample positions are the same either way: the images agree. Adaptive sampling's
+// launches trace a list of pixels (RQV_RENDER_PIXEL_LIST), each with the very ray of a full frame.
 #extension GL_GOOGLE_include_directive : require
 
 #define RQV_MARCHER
