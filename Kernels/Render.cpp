@@ -454,7 +454,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.occupancyScale[a] = state.occupancyScale[a];
   }
   frame.occupancy = state.occupancy.address();
-  const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0];
+  // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
+  // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
+  const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu;
   if (tetRecords && !state.tetRecordsValid)
     buildTetRecords(device, data, state);
   frame.tetRecords = tetRecords ? state.tetRecords.address() : 0;

@@ -144,8 +144,9 @@ struct RenderRequest
   // Skip the point query of a sample whose voxel of the occupancy grid touches no cell (the default):
   // the same image. Off: every sample outside the mesh costs a point query (to measure what it saves).
   bool occupancy = true;
-  // Tets read one 64-byte record each (inverse edge matrix and scalars, built once per scene and
-  // scalars) where a ray enters them, not their vertices and scalars (the default). Off: to measure it.
+  // On a CPU device, tets read one 64-byte record each (inverse edge matrix and scalars, built once per
+  // scene and scalars) where a ray enters them, not their vertices and scalars (the default; a GPU always
+  // reads the vertices). Off: to measure it.
   bool tetRecords = true;
   // Adaptive sampling, coarse to fine: rays through the corners of blocks of adaptiveBlock pixels (rounded
   // down to a power of two) first; a block whose four corner colours differ by at most adaptiveTolerance
