@@ -160,7 +160,7 @@ inline float channel(std::uint32_t colour, int c)
 
 // Adaptive sampling (beyond the paper; VTK's ray casters only subsample uniformly, ImageSampleDistance),
 // coarse to fine: the first launch traces the corners of blocks of adaptiveBlock pixels (rounded down to
-// a power of two). A block whose four corners agree to adaptiveTolerance (and, with opaque geometry, whose
+// a power of two, at most an eighth of the image's shorter side). A block whose four corners agree to adaptiveTolerance (and, with opaque geometry, whose
 // pixels all share one depth) is filled by bilinear interpolation on the host; every other block is split
 // in four, and the next launch traces the new corners, down to single pixels. Traced pixels are exactly
 // those of a full frame (same rays, same jitter); the smooth interior of a volume and the background cost
@@ -172,8 +172,11 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
   auto& state = impl.render;
   Device& device = *impl.device;
   const std::uint32_t width = request.width, height = request.height;
+  // A power of two, at most an eighth of the image's shorter side: four corners must not stand for a
+  // whole small image.
+  const std::uint32_t largest = std::max(1u, std::min(request.adaptiveBlock, std::min(width, height) / 8));
   std::uint32_t step = 1;
-  while (step * 2 <= request.adaptiveBlock && step < (1u << 15))
+  while (step * 2 <= largest)
     step *= 2;
   const double toleranceUnits = std::clamp(request.adaptiveTolerance, 0.0, 1.0) * 255.0;
   const float* depth = request.maxDistance;

@@ -149,7 +149,7 @@ struct RenderRequest
   // reads the vertices). Off: to measure it.
   bool tetRecords = true;
   // Adaptive sampling, coarse to fine: rays through the corners of blocks of adaptiveBlock pixels (rounded
-  // down to a power of two) first; a block whose four corner colours differ by at most adaptiveTolerance
+  // down to a power of two, at most an eighth of the image's shorter side) first; a block whose four corner colours differ by at most adaptiveTolerance
   // (any premultiplied channel, in [0, 1]) is interpolated, any other split in four, down to single
   // pixels. 1 (the default): every pixel traced. lastRenderRays() tells how many were traced.
   std::uint32_t adaptiveBlock = 1;

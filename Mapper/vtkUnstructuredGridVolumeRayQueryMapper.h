@@ -68,7 +68,7 @@ public:
   ///@{
   /**
    * Adaptive sampling, coarse to fine: rays through the corners of blocks of AdaptiveBlockSize pixels
-   * (rounded down to a power of two) first; a block whose four corner colours differ by at most
+   * (rounded down to a power of two, at most an eighth of the image's shorter side) first; a block whose four corner colours differ by at most
    * AdaptiveTolerance (any premultiplied RGBA channel, 0 to 1) is filled by bilinear interpolation, any
    * other is split in four and its new corners traced, down to single pixels. Traced pixels are those of
    * a full frame; detail smaller than a block between agreeing corners can be missed. 1 (the default):
