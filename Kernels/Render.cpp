@@ -128,10 +128,13 @@ void buildTetRecords(Device& device, const SceneData& data, Scene::Impl::RenderS
     }
     else
     {
-      // A flat tet: coordinates that reject every point, as the shader's own inverse would not.
+      // A flat tet holds no volume: NaN coordinates, which fail the inside test, so the walk moves on.
       for (int i = 0; i < 3; ++i)
+      {
+        for (int j = 0; j < 3; ++j)
+          r[4 * i + j] = std::numeric_limits<float>::quiet_NaN();
         r[4 * i + 3] = static_cast<float>(v[0][i]);
-      r[0] = std::numeric_limits<float>::quiet_NaN();
+      }
     }
     for (int k = 0; k < 4; ++k)
       r[12 + k] = data.scalars.empty() ? 0.0f : cellScalars ? data.scalars[c] : data.scalars[ids[k]];
