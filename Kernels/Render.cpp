@@ -42,6 +42,8 @@ void uploadInto(Device& device, Buffer& buffer, MemoryTracker* owner, const char
 // each voxel's bit set where some cell's query box (grown by what the cell tests accept) touches it. A
 // sample in an empty voxel is outside every cell: on a concave mesh without a boundary shell (bvh) that
 // spares a failing point query for every sample between the mesh's parts, and the image is unchanged.
+// Each voxel's seed, the touching cell with the centre nearest the voxel's, starts the walk of a sample
+// entering the mesh there, which would otherwise cost a point query.
 void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderState& state)
 {
   double extent[3], volume = 1;
@@ -64,9 +66,18 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
     total *= state.occupancyDims[a];
   }
   std::vector<std::uint32_t> bits((total + 31) / 32, 0u);
+  std::vector<std::int32_t> seeds(total, -1);
+  std::vector<float> seedDistance(total, std::numeric_limits<float>::infinity());
   const std::uint32_t* dims = state.occupancyDims;
-  for (const Box& box : data.queryBoxes())
+  const std::vector<Box> boxes = data.queryBoxes();
+  for (std::size_t c = 0; c < boxes.size(); ++c)
   {
+    const Box& box = boxes[c];
+    float centre[3] = { 0, 0, 0 };
+    const std::uint32_t first = data.cellFirst(c), n = data.cellSize(c);
+    for (std::uint32_t k = 0; k < n; ++k)
+      for (int a = 0; a < 3; ++a)
+        centre[a] += data.vertex(data.cellIndices[first + k])[a] / float(n);
     std::uint32_t from[3], to[3];
     for (int a = 0; a < 3; ++a)
     {
@@ -82,9 +93,23 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
         {
           const std::size_t bit = (std::size_t(z) * dims[1] + y) * dims[0] + x;
           bits[bit >> 5] |= 1u << (bit & 31u);
+          // The seed: the touching cell whose centre is nearest the voxel's.
+          const std::uint32_t at[3] = { x, y, z };
+          float distance = 0;
+          for (int a = 0; a < 3; ++a)
+          {
+            const float d = state.boxLo[a] + (float(at[a]) + 0.5f) / std::max(state.occupancyScale[a], 1e-30f) - centre[a];
+            distance += state.occupancyScale[a] > 0 ? d * d : 0.0f;
+          }
+          if (distance < seedDistance[bit])
+          {
+            seedDistance[bit] = distance;
+            seeds[bit] = static_cast<std::int32_t>(c);
+          }
         }
   }
   uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
+  uploadInto(device, state.occupancySeeds, &state.memory, "occupancy seeds", seeds.data(), seeds.size());
 }
 
 // The tets' records (shared.h's RenderFrame::tetRecords): per tet the rows of the inverse of its edge
@@ -460,6 +485,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.occupancyScale[a] = state.occupancyScale[a];
   }
   frame.occupancy = state.occupancy.address();
+  frame.occupancySeeds = state.occupancySeeds.address();
   // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
   // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
   const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu;

@@ -186,9 +186,11 @@ vec4 transferFunction(RenderFrameBuffer frame, float scalar)
   return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i));
 }
 
-// Whether p may lie in a cell: false where the occupancy grid's voxel touches no cell's box.
-bool mayHoldCell(RenderFrameBuffer frame, vec3 p)
+// Whether p may lie in a cell: false where the occupancy grid's voxel touches no cell's box. seed: the
+// voxel's seed cell, where a walk to p may start (-1: none).
+bool mayHoldCell(RenderFrameBuffer frame, vec3 p, out int seed)
 {
+  seed = -1;
   if ((frame.f.flags & RQV_RENDER_OCCUPANCY) == 0u)
     return true;
   const vec3 v = (p - frame.f.boxLo) * frame.f.occupancyScale;
@@ -197,7 +199,11 @@ bool mayHoldCell(RenderFrameBuffer frame, vec3 p)
   const uvec3 dims = frame.f.occupancyDims;
   const uvec3 i = min(uvec3(v), dims - 1u);
   const uint bit = (i.z * dims.y + i.y) * dims.x + i.x;
-  return (frame.f.occupancy.v[bit >> 5] & (1u << (bit & 31u))) != 0u;
+  if ((frame.f.occupancy.v[bit >> 5] & (1u << (bit & 31u))) == 0u)
+    return false;
+  if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u)
+    seed = frame.f.occupancySeeds.v[bit];
+  return true;
 }
 
 float hashUnit(uint x)
@@ -306,8 +312,15 @@ void main()
     }
     if (found < 0 && walking)
       found = walk(frame, cell, previousPc, p, pc);
-    if (found < 0 && mayHoldCell(frame, p))
-      found = locate(p, index * 4096u + uint(k), pc);
+    int seed;
+    if (found < 0 && mayHoldCell(frame, p, seed))
+    {
+      // Entering the mesh (or lost by the walk): from the voxel's seed cell, then by a point query.
+      if (walking && seed >= 0)
+        found = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, pc);
+      if (found < 0)
+        found = locate(p, index * 4096u + uint(k), pc);
+    }
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
       // A tet reached another way (or a new one of the hops above): its state and scalars.

@@ -129,8 +129,12 @@ struct RenderFrame
   // row . (p - v0); then the four point scalars (or the cell scalar four times). A tet a ray enters costs
   // one 64-byte read instead of four vertices, a 3x3 inverse and four scalars.
   std::uint64_t tetRecords;
+  // int per voxel of the occupancy grid: the cell whose centre is nearest the voxel's among those
+  // touching it (-1: none). A walk from it, not a point query, finds the cell of a sample entering the
+  // mesh (RQV_RENDER_COHERENT).
+  std::uint64_t occupancySeeds;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 8, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 16, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -163,6 +167,7 @@ struct RenderFrame
   uvec3 occupancyDims;
   vec3 occupancyScale;
   Vec4Buffer tetRecords;
+  IntBuffer occupancySeeds;
 };
 #endif
 
