@@ -92,9 +92,17 @@ double renderDemo(vtkUnstructuredGrid* grid, int size, const std::string& output
   png->SetInputConnection(grab->GetOutputPort());
   png->SetFileName(output.c_str());
   png->Write();
+  const double frame = mapper->GetLastRenderTime();
   std::printf("rendered %s: %dx%d, method %s, first frame %.2f s (with preparation), then %.3f s a frame\n",
-    output.c_str(), size, size, method.c_str(), first, mapper->GetLastRenderTime());
-  return mapper->GetLastRenderTime();
+    output.c_str(), size, size, method.c_str(), first, frame);
+  // The same view with adaptive sampling (not written): what it costs and how many rays it traces.
+  mapper->SetAdaptiveBlockSize(16);
+  mapper->SetAdaptiveTolerance(0.3);
+  renderer->GetActiveCamera()->Azimuth(1e-3); // a new frame, not the last one's image
+  window->Render();
+  std::printf("adaptive sampling (AdaptiveBlockSize 16, AdaptiveTolerance 0.3): %.3f s a frame, %.1f %% of the rays\n",
+    mapper->GetLastRenderTime(), 100.0 * mapper->GetLastTracedFraction());
+  return frame;
 }
 
 } // namespace

@@ -34,7 +34,7 @@ set_tests_properties(cli.query_disk_out_ref PROPERTIES
 add_test(NAME demo.runs COMMAND $<TARGET_FILE:rqv-demo> --output ${CMAKE_CURRENT_BINARY_DIR}/demo-smoke.png
   --size 256 --resolution 8 --points 20000)
 set_tests_properties(demo.runs PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
-  PASS_REGULAR_EXPRESSION "rendered .*demo-smoke.png.*points where a method picked another cell than bvh: [0-9]+ of 20000")
+  PASS_REGULAR_EXPRESSION "rendered .*demo-smoke.png.*adaptive sampling .*: [0-9.]+ s a frame, [0-9.]+ % of the rays.*points where a method picked another cell than bvh: [0-9]+ of 20000")
 
 # The ray-tracing-pipeline path (what a GPU without ray queries runs), forced on lavapipe: the marcher's
 # ray-generation shaders must give the images the compute path gives.
