@@ -200,12 +200,7 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
   auto& state = impl.render;
   Device& device = *impl.device;
   const std::uint32_t width = request.width, height = request.height;
-  // A power of two, at most an eighth of the image's shorter side: four corners must not stand for a
-  // whole small image.
-  const std::uint32_t largest = std::max(1u, std::min(request.adaptiveBlock, std::min(width, height) / 8));
-  std::uint32_t step = 1;
-  while (step * 2 <= largest)
-    step *= 2;
+  const std::uint32_t step = adaptiveLatticeStep(request);
   const double toleranceUnits = std::clamp(request.adaptiveTolerance, 0.0, 1.0) * 255.0;
   const float* depth = request.maxDistance;
 
@@ -505,7 +500,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();
-  uploadInto(device, state.frame, &state.memory, "frame", &frame, 1); // the buffer, for its address
+  if (!state.frame) // its address goes into params; each launch fills it
+    state.frame = Buffer(device, "frame", sizeof(frame), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &state.memory);
 
   gpu::QueryParams params{};
   params.vertices = vertices.address();
@@ -535,10 +531,22 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   {
     launch(static_cast<std::uint32_t>(pixels));
     state.image.download(rgba, pixels * 4);
-    impl.render.lastRays = pixels;
+    state.lastRays = pixels;
     return;
   }
   renderAdaptive(impl, request, frame, launch, rgba);
+}
+
+std::uint32_t adaptiveLatticeStep(const RenderRequest& request)
+{
+  // A power of two, at most an eighth of the image's shorter side: four corners must not stand for a
+  // whole small image.
+  const std::uint32_t largest =
+    std::max(1u, std::min(request.adaptiveBlock, std::min(request.width, request.height) / 8));
+  std::uint32_t step = 1;
+  while (step * 2 <= largest)
+    step *= 2;
+  return step;
 }
 
 std::size_t Scene::lastRenderRays() const

@@ -156,6 +156,10 @@ struct RenderRequest
   double adaptiveTolerance = 0.02;
 };
 
+// The side of adaptive sampling's coarsest blocks for `request` (its adaptiveBlock rounded down to a power
+// of two, at most an eighth of the image's shorter side): its rays go through the multiples of it.
+std::uint32_t adaptiveLatticeStep(const RenderRequest& request);
+
 class Scene
 {
 public:

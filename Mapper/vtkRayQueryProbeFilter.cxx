@@ -751,8 +751,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 15 ms against
   // 13 to 20 alone). Neighbouring invocations of a kernel (lanes of one SIMD group on lavapipe, of one
   // warp on a GPU) then walk the same part of the BVH or meet the same faces, the host's walks start near
-  // the last point's cell, and the interpolation reads the source's cells and points in a coherent order. `cells` and `pcoords`
-  // are in query order; query k is input point order[k] (the identity when `order` is empty).
+  // the last point's cell, and the interpolation reads the source's cells and points in a coherent order.
+  // `cells` and `pcoords` are in query order; query k is input point order[k] (the identity when `order`
+  // is empty).
   std::vector<std::uint32_t>& order = impl.Scratch.Order;
   std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
   bool sortedQueries = false; // order and sortedXyz hold this run's sort (else stale scratch, unread)

@@ -176,6 +176,7 @@ int main(int argc, char** argv)
             best = std::min(best, scene.lastKernelSeconds());
         }
         const double traced = double(scene.lastRenderRays()) / double(pixels.size());
+        const std::uint32_t step = adaptiveLatticeStep(request); // the lattice's spacing
         request.adaptiveBlock = 1;
         std::size_t latticeMismatches = 0;
         double squared = 0;
@@ -184,7 +185,7 @@ int main(int argc, char** argv)
           for (std::uint32_t x = 0; x < image; ++x)
           {
             const std::size_t i = std::size_t(y) * image + x;
-            const bool node = (x % adaptiveBlock == 0 || x == image - 1) && (y % adaptiveBlock == 0 || y == image - 1);
+            const bool node = (x % step == 0 || x == image - 1) && (y % step == 0 || y == image - 1);
             latticeMismatches += node && sparse[i] != pixels[i];
             for (int c = 0; c < 32; c += 8)
             {
