@@ -139,3 +139,50 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes)
 }
 
 } // namespace rqv
+
+namespace rqv
+{
+std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
+  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last)
+{
+  // Each pair's range of cells. Pairs are in depth-first order, children after their parent, so one
+  // pass from the back sees every child before its parent.
+  const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> lo(pairs.size(), none), hi(pairs.size(), 0);
+  auto isInner = [](const gpu::BvhChild& c) { return c.count == 0 && c.index != 0; };
+  for (std::size_t p = pairs.size(); p-- > 0;)
+    for (const gpu::BvhChild& c : pairs[p].child)
+    {
+      if (isInner(c))
+      {
+        lo[p] = std::min(lo[p], lo[c.index]);
+        hi[p] = std::max(hi[p], hi[c.index]);
+      }
+      else if (c.count != 0)
+      {
+        lo[p] = std::min(lo[p], c.index);
+        hi[p] = std::max(hi[p], c.index + c.count - 1);
+      }
+    }
+  std::vector<std::uint32_t> starts(first.size(), 0);
+  for (std::size_t i = 0; i < first.size(); ++i)
+  {
+    if (first[i] > last[i] || pairs.empty())
+      continue;
+    std::uint32_t p = 0;
+    for (bool deeper = true; deeper;)
+    {
+      deeper = false;
+      for (const gpu::BvhChild& c : pairs[p].child)
+        if (isInner(c) && lo[c.index] <= first[i] && last[i] <= hi[c.index])
+        {
+          p = c.index;
+          deeper = true;
+          break;
+        }
+    }
+    starts[i] = p;
+  }
+  return starts;
+}
+} // namespace rqv

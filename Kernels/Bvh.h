@@ -34,6 +34,13 @@ std::vector<BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSiz
 // first child follows it). A tree that is a single leaf becomes one pair with an empty second child.
 std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 
+// For each range [first[i], last[i]] of cells, the deepest pair whose subtree holds every cell of the
+// range (0, the root, where none below does; for an empty range, first > last, 0 too). A traversal that
+// starts at that pair meets every leaf holding such a cell, as one from the root does, in the same order:
+// the ray marcher starts there the point queries of samples in a voxel whose touching cells the range
+// spans (cells are in the tree's order, so a subtree holds a contiguous range of them).
+std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
+  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last);
 constexpr unsigned kBvhMaxDepth = 60;
 
 } // namespace rqv

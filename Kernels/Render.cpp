@@ -44,6 +44,27 @@ void uploadInto(Device& device, Buffer& buffer, MemoryTracker* owner, const char
 // spares a failing point query for every sample between the mesh's parts, and the image is unchanged.
 // Each voxel's seed, the touching cell with the centre nearest the voxel's, starts the walk of a sample
 // entering the mesh there, which would otherwise cost a point query.
+// Calls visit(voxel, xyz) for each voxel of the occupancy grid that `box` touches: as the kernel maps a
+// point (float, then clamped), with a margin of a thousandth of a voxel.
+template <class Visit>
+void forEachTouchedVoxel(const Scene::Impl::RenderState& state, const Box& box, Visit&& visit)
+{
+  const std::uint32_t* dims = state.occupancyDims;
+  std::uint32_t from[3], to[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const float lo = (box.lo[a] - state.boxLo[a]) * state.occupancyScale[a];
+    const float hi = (box.hi[a] - state.boxLo[a]) * state.occupancyScale[a];
+    from[a] = std::uint32_t(std::clamp(std::floor(double(lo) - 1e-3), 0.0, double(dims[a] - 1)));
+    to[a] = std::uint32_t(std::clamp(std::floor(double(hi) + 1e-3), 0.0, double(dims[a] - 1)));
+  }
+  std::uint32_t at[3];
+  for (at[2] = from[2]; at[2] <= to[2]; ++at[2])
+    for (at[1] = from[1]; at[1] <= to[1]; ++at[1])
+      for (at[0] = from[0]; at[0] <= to[0]; ++at[0])
+        visit((std::size_t(at[2]) * dims[1] + at[1]) * dims[0] + at[0], static_cast<const std::uint32_t*>(at));
+}
+
 void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderState& state)
 {
   double extent[3], volume = 1;
@@ -68,7 +89,6 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
   std::vector<std::uint32_t> bits((total + 31) / 32, 0u);
   std::vector<std::int32_t> seeds(total, -1);
   std::vector<float> seedDistance(total, std::numeric_limits<float>::infinity());
-  const std::uint32_t* dims = state.occupancyDims;
   const std::vector<Box> boxes = data.queryBoxes();
   for (std::size_t c = 0; c < boxes.size(); ++c)
   {
@@ -78,38 +98,41 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
     for (std::uint32_t k = 0; k < n; ++k)
       for (int a = 0; a < 3; ++a)
         centre[a] += data.vertex(data.cellIndices[first + k])[a] / float(n);
-    std::uint32_t from[3], to[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      // As the kernel maps a point (float, then clamped), with a margin of a thousandth of a voxel.
-      const float lo = (box.lo[a] - state.boxLo[a]) * state.occupancyScale[a];
-      const float hi = (box.hi[a] - state.boxLo[a]) * state.occupancyScale[a];
-      from[a] = std::uint32_t(std::clamp(std::floor(double(lo) - 1e-3), 0.0, double(dims[a] - 1)));
-      to[a] = std::uint32_t(std::clamp(std::floor(double(hi) + 1e-3), 0.0, double(dims[a] - 1)));
-    }
-    for (std::uint32_t z = from[2]; z <= to[2]; ++z)
-      for (std::uint32_t y = from[1]; y <= to[1]; ++y)
-        for (std::uint32_t x = from[0]; x <= to[0]; ++x)
-        {
-          const std::size_t bit = (std::size_t(z) * dims[1] + y) * dims[0] + x;
-          bits[bit >> 5] |= 1u << (bit & 31u);
-          // The seed: the touching cell whose centre is nearest the voxel's.
-          const std::uint32_t at[3] = { x, y, z };
-          float distance = 0;
-          for (int a = 0; a < 3; ++a)
-          {
-            const float d = state.boxLo[a] + (float(at[a]) + 0.5f) / std::max(state.occupancyScale[a], 1e-30f) - centre[a];
-            distance += state.occupancyScale[a] > 0 ? d * d : 0.0f;
-          }
-          if (distance < seedDistance[bit])
-          {
-            seedDistance[bit] = distance;
-            seeds[bit] = static_cast<std::int32_t>(c);
-          }
-        }
+    forEachTouchedVoxel(state, box, [&](std::size_t bit, const std::uint32_t* at) {
+      bits[bit >> 5] |= 1u << (bit & 31u);
+      // The seed: the touching cell whose centre is nearest the voxel's.
+      float distance = 0;
+      for (int a = 0; a < 3; ++a)
+      {
+        const float d = state.boxLo[a] + (float(at[a]) + 0.5f) / std::max(state.occupancyScale[a], 1e-30f) - centre[a];
+        distance += state.occupancyScale[a] > 0 ? d * d : 0.0f;
+      }
+      if (distance < seedDistance[bit])
+      {
+        seedDistance[bit] = distance;
+        seeds[bit] = static_cast<std::int32_t>(c);
+      }
+    });
   }
   uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
   uploadInto(device, state.occupancySeeds, &state.memory, "occupancy seeds", seeds.data(), seeds.size());
+}
+
+// bvh (RenderFrame::occupancyStarts): per voxel, the deepest pair of the tree holding every cell whose box
+// touches it. Cells are in the tree's order, so that is the pair holding the range from the lowest to
+// the highest of them.
+void buildBvhStarts(Device& device, const SceneData& data, const MethodImpl& bvh, Scene::Impl::RenderState& state)
+{
+  const std::size_t voxels = std::size_t(state.occupancyDims[0]) * state.occupancyDims[1] * state.occupancyDims[2];
+  std::vector<std::uint32_t> first(voxels, std::numeric_limits<std::uint32_t>::max()), last(voxels, 0);
+  const std::vector<Box> boxes = data.queryBoxes();
+  for (std::size_t c = 0; c < boxes.size(); ++c)
+    forEachTouchedVoxel(state, boxes[c], [&](std::size_t v, const std::uint32_t*) {
+      first[v] = std::min(first[v], static_cast<std::uint32_t>(c));
+      last[v] = std::max(last[v], static_cast<std::uint32_t>(c));
+    });
+  const std::vector<std::uint32_t> starts = bvh.subtreeStarts(first, last);
+  uploadInto(device, state.occupancyStarts, &state.memory, "occupancy bvh starts", starts.data(), starts.size());
 }
 
 // The tets' records (shared.h's RenderFrame::tetRecords): per tet the rows of the inverse of its edge
@@ -481,6 +504,10 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   }
   frame.occupancy = state.occupancy.address();
   frame.occupancySeeds = state.occupancySeeds.address();
+  const bool bvhStarts = method == Method::Bvh && request.coherent && request.occupancy && request.bvhStarts;
+  if (bvhStarts && !state.occupancyStarts)
+    buildBvhStarts(device, data, methodImpl, state);
+  frame.occupancyStarts = bvhStarts ? state.occupancyStarts.address() : 0;
   // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
   // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
   const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu;
@@ -496,7 +523,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
-    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u);
+    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();

@@ -148,6 +148,9 @@ struct RenderRequest
   // scene and scalars) where a ray enters them, not their vertices and scalars (the default; a GPU always
   // reads the vertices). Off: to measure it.
   bool tetRecords = true;
+  // bvh: a sample's point query starts at the deepest node of the tree that holds every cell touching
+  // its voxel of the occupancy grid, not at the root (the default; the same image). Off: to measure it.
+  bool bvhStarts = true;
   // Adaptive sampling, coarse to fine: rays through the corners of blocks of adaptiveBlock pixels (rounded
   // down to a power of two, at most an eighth of the image's shorter side) first; a block whose four corner colours differ by at most adaptiveTolerance
   // (any premultiplied channel, in [0, 1]) is interpolated, any other split in four, down to single

@@ -44,6 +44,7 @@ struct Scene::Impl
     Buffer pixelList; // adaptive sampling: the pixels its second launch traces
     Buffer occupancy; // one bit a voxel: some cell's box touches it
     Buffer occupancySeeds; // int a voxel: the touching cell with the nearest centre, or -1
+    Buffer occupancyStarts; // bvh, uint a voxel: the deepest pair holding every touching cell
     Buffer tetRecords; // four vec4 a cell, for its tets (shared.h's RenderFrame::tetRecords)
     bool tetRecordsValid = false; // false again when the scalars change
     std::uint32_t occupancyDims[3] = { 0, 0, 0 };

@@ -43,6 +43,15 @@ public:
   virtual KernelShaders shaders(RayPath path) const = 0;
   // Face methods decide whether the final test and the bilinear-patch test are needed.
   virtual void specialise(Specialisation& specialisation) const { (void)specialisation; }
+  // bvh only: for each range [first[i], last[i]] of cells, the tree's deepest pair that holds them all
+  // (Bvh.h's deepestPairsHolding), where a point query may start. Empty: the method has no such tree.
+  virtual std::vector<std::uint32_t> subtreeStarts(
+    const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last) const
+  {
+    (void)first;
+    (void)last;
+    return {};
+  }
 
   MemoryTracker& memory() { return memory_; }
   bool built = false;

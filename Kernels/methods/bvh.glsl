@@ -28,12 +28,14 @@ int leafCell(BvhChild c, vec3 p, inout vec3 pc)
   return -1;
 }
 
-int locate(vec3 p, uint query, out vec3 pc)
+// The traversal from pair `root` down: every cell that may hold p must lie in its subtree (0: the whole
+// tree; the ray marcher passes a deeper one, RenderFrame::occupancyStarts).
+int locateBelow(vec3 p, uint root, out vec3 pc)
 {
   pc = vec3(0.0);
   uint stack[RQV_BVH_STACK];
   int top = 0;
-  uint pair = 0;
+  uint pair = root;
   for (;;)
   {
     const BvhPair n = params.bvhPairs.v[pair];
@@ -65,4 +67,9 @@ int locate(vec3 p, uint query, out vec3 pc)
     else
       pair = stack[--top];
   }
+}
+
+int locate(vec3 p, uint query, out vec3 pc)
+{
+  return locateBelow(p, 0u, pc);
 }

@@ -187,10 +187,12 @@ vec4 transferFunction(RenderFrameBuffer frame, float scalar)
 }
 
 // Whether p may lie in a cell: false where the occupancy grid's voxel touches no cell's box. seed: the
-// voxel's seed cell, where a walk to p may start (-1: none).
-bool mayHoldCell(RenderFrameBuffer frame, vec3 p, out int seed)
+// voxel's seed cell, where a walk to p may start (-1: none); start: bvh's pair where a point query for p
+// may start (0: the root).
+bool mayHoldCell(RenderFrameBuffer frame, vec3 p, out int seed, out uint start)
 {
   seed = -1;
+  start = 0u;
   if ((frame.f.flags & RQV_RENDER_OCCUPANCY) == 0u)
     return true;
   const vec3 v = (p - frame.f.boxLo) * frame.f.occupancyScale;
@@ -203,6 +205,8 @@ bool mayHoldCell(RenderFrameBuffer frame, vec3 p, out int seed)
     return false;
   if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u)
     seed = frame.f.occupancySeeds.v[bit];
+  if ((frame.f.flags & RQV_RENDER_BVH_STARTS) != 0u)
+    start = frame.f.occupancyStarts.v[bit];
   return true;
 }
 
@@ -313,13 +317,19 @@ void main()
     if (found < 0 && walking)
       found = walk(frame, cell, previousPc, p, pc);
     int seed;
-    if (found < 0 && mayHoldCell(frame, p, seed))
+    uint start;
+    if (found < 0 && mayHoldCell(frame, p, seed, start))
     {
       // Entering the mesh (or lost by the walk): from the voxel's seed cell, then by a point query.
       if (walking && seed >= 0)
         found = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, pc);
+#if RQV_METHOD == RQV_METHOD_BVH
+      if (found < 0)
+        found = locateBelow(p, start, pc);
+#else
       if (found < 0)
         found = locate(p, index * 4096u + uint(k), pc);
+#endif
     }
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {

@@ -87,6 +87,7 @@ struct BilinearQuad
 #define RQV_RENDER_PIXEL_LIST 16u // invocation i traces pixel pixelList[i] (adaptive sampling's second launch)
 #define RQV_RENDER_OCCUPANCY 32u  // the occupancy grid is bound
 #define RQV_RENDER_TET_RECORDS 64u // the tets' records are bound
+#define RQV_RENDER_BVH_STARTS 128u // bvh: a sample's point query starts at its voxel's pair (occupancyStarts)
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -133,8 +134,13 @@ struct RenderFrame
   // touching it (-1: none). A walk from it, not a point query, finds the cell of a sample entering the
   // mesh (RQV_RENDER_COHERENT).
   std::uint64_t occupancySeeds;
+  // bvh, uint per voxel of the occupancy grid: the deepest pair of the tree holding every cell that
+  // touches the voxel (RQV_RENDER_BVH_STARTS). A point in the voxel lies in none of the cells outside that
+  // subtree, so its query starts there instead of at the root: fewer steps, above all for the points near
+  // the mesh that lie in no cell, which otherwise search the tree from the top.
+  std::uint64_t occupancyStarts;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 16, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -168,6 +174,7 @@ struct RenderFrame
   vec3 occupancyScale;
   Vec4Buffer tetRecords;
   IntBuffer occupancySeeds;
+  UintBuffer occupancyStarts;
 };
 #endif
 

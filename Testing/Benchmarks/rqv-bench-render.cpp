@@ -86,7 +86,7 @@ int main(int argc, char** argv)
   int size = 24, frames = 3;
   std::uint32_t image = 1024;
   double stepCells = 0.5;
-  bool plain = true, occupancy = true, tetRecords = true;
+  bool plain = true, occupancy = true, tetRecords = true, bvhStarts = true;
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
   for (int i = 1; i < argc; ++i)
@@ -111,6 +111,8 @@ int main(int argc, char** argv)
       occupancy = false;
     else if (a == "--no-tet-records")
       tetRecords = false;
+    else if (a == "--no-bvh-starts")
+      bvhStarts = false;
     else if (a == "--adaptive")
       adaptiveBlock = static_cast<std::uint32_t>(std::stoul(next()));
     else if (a == "--adaptive-tolerance")
@@ -118,7 +120,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
-                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--no-tet-records] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
+                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--no-tet-records] [--no-bvh-starts] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
       return 2;
     }
   }
@@ -131,6 +133,7 @@ int main(int argc, char** argv)
     RenderRequest request = frame(image, stepCells * cellSize);
     request.occupancy = occupancy;
     request.tetRecords = tetRecords;
+    request.bvhStarts = bvhStarts;
     std::vector<std::uint32_t> pixels(std::size_t(image) * image);
     std::stringstream list(methods);
     std::string name;

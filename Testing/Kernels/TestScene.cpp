@@ -349,6 +349,107 @@ unsigned channelDistance(std::uint32_t a, std::uint32_t b)
 
 } // namespace
 
+// The ray marcher's bvh starts (RenderFrame::occupancyStarts): for a range of cells, the pair returned
+// holds every cell of the range in its subtree and neither of its inner children does; a range within one
+// leaf starts below the root.
+TEST(Bvh, DeepestPairsHoldingTheirRangesAndNoChildDoes)
+{
+  std::mt19937 random(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<Box> boxes(3000);
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const float c = a == 0 ? float(i) / float(boxes.size()) : unit(random);
+      boxes[i].lo[a] = c - 0.01f;
+      boxes[i].hi[a] = c + 0.01f;
+    }
+  const std::vector<gpu::BvhPair> pairs = pairBvh(buildBvh(boxes));
+  // Each pair's cells, by walking its subtree.
+  auto cellsBelow = [&](std::uint32_t root) {
+    std::uint32_t lo = ~0u, hi = 0;
+    std::vector<std::uint32_t> stack{ root };
+    while (!stack.empty())
+    {
+      const gpu::BvhPair& pair = pairs[stack.back()];
+      stack.pop_back();
+      for (const gpu::BvhChild& c : pair.child)
+        if (c.count > 0)
+        {
+          lo = std::min(lo, c.index);
+          hi = std::max(hi, c.index + c.count - 1);
+        }
+        else if (c.index != 0)
+          stack.push_back(c.index);
+    }
+    return std::make_pair(lo, hi);
+  };
+  std::vector<std::uint32_t> first, last;
+  for (int i = 0; i < 300; ++i)
+  {
+    const std::uint32_t a = std::uint32_t(unit(random) * 2999), width = std::uint32_t(unit(random) * unit(random) * 200);
+    first.push_back(a);
+    last.push_back(std::min<std::uint32_t>(2999, a + width));
+  }
+  first.push_back(5); // one cell
+  last.push_back(5);
+  first.push_back(1); // empty: starts at the root
+  last.push_back(0);
+  const std::vector<std::uint32_t> starts = deepestPairsHolding(pairs, first, last);
+  ASSERT_EQ(starts.size(), first.size());
+  for (std::size_t i = 0; i + 1 < first.size(); ++i)
+  {
+    const auto [lo, hi] = cellsBelow(starts[i]);
+    EXPECT_LE(lo, first[i]);
+    EXPECT_GE(hi, last[i]);
+    for (const gpu::BvhChild& c : pairs[starts[i]].child)
+      if (c.count == 0 && c.index != 0)
+      {
+        const auto [clo, chi] = cellsBelow(c.index);
+        EXPECT_FALSE(clo <= first[i] && last[i] <= chi) << "a child holds the range too: not the deepest";
+      }
+  }
+  EXPECT_NE(starts[first.size() - 2], 0u) << "a single cell's range starts below the root";
+  EXPECT_EQ(starts.back(), 0u);
+}
+
+// bvh's point queries in the marcher start at the voxel's deepest pair (the default) or at the root: the
+// same cells are met in the same order, so the image is the same, on a mesh whose gap makes samples near
+// the blocks search the tree and find no cell.
+TEST(Render, BvhStartsLeaveTheImageUnchanged)
+{
+  const Mesh block = procedural::hexGrid(10, 10, 10, 0.3, 0.1, 1);
+  Mesh m;
+  for (std::size_t p = 0; p < block.pointCount(); ++p)
+    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
+  for (std::size_t c = 0; c < block.cellCount(); ++c)
+  {
+    double x = 0, y = 0;
+    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
+    {
+      x += block.points[3 * block.cellPoints(c)[k]];
+      y += block.points[3 * block.cellPoints(c)[k] + 1];
+    }
+    x /= double(block.cellSize(c));
+    y /= double(block.cellSize(c));
+    if (std::fmod(std::floor(x * 5) + std::floor(y * 5), 2.0) == 0.0) // columns in a checkerboard
+      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
+  }
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  RenderRequest request = tiltedView(48);
+  std::vector<std::uint32_t> with(48 * 48), without(48 * 48);
+  request.bvhStarts = true;
+  scene.render(Method::Bvh, request, with.data());
+  request.bvhStarts = false;
+  scene.render(Method::Bvh, request, without.data());
+  std::size_t visible = 0;
+  for (std::uint32_t p : with)
+    visible += (p >> 24) > 0;
+  EXPECT_GT(visible, with.size() / 5);
+  EXPECT_EQ(with, without);
+}
+
 // Adaptive sampling: the coarsest lattice's rays are the full frame's, bit for bit; every other pixel is
 // the full frame's too (traced) or lies within the corners of its block at some level, corners that agree
 // to the tolerance; the tolerance decides how many are traced, from the lattice alone (tolerance 1) to
