@@ -2,7 +2,7 @@
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
 //                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats]
-//                     [--no-queries] [--dump-points FILE]
+//                     [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
 // Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
@@ -105,6 +105,7 @@ int main(int argc, char** argv)
 {
   std::string mesh = "tets", meshFile, methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
   int size = 20, repeat = 3;
+  double warmupSeconds = 0; // queries run untimed first, so that a GPU's clock has risen from idle
   std::size_t count = 0;
   BuildOptions build;  // the device's (BuildOptions::forDevice), then these where given
   int presplit = -1;   // --presplit 1, --no-presplit 0
@@ -126,6 +127,8 @@ int main(int argc, char** argv)
       count = std::stoul(next());
     else if (a == "--repeat")
       repeat = std::stoi(next());
+    else if (a == "--warmup")
+      warmupSeconds = std::stod(next());
     else if (a == "--no-presplit")
       presplit = 0;
     else if (a == "--presplit")
@@ -146,7 +149,7 @@ int main(int argc, char** argv)
       dumpPoints = next(); // the query points, for peers to probe the same ones
     else
     {
-      std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R]"
+      std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
                    " [--presplit|--no-presplit] [--bvh-leaf N] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
@@ -287,6 +290,9 @@ int main(int argc, char** argv)
             *gpuRate = fastestGpu < 1e30 ? double(n) / fastestGpu : 0.0;
           return double(n) / fastest;
         };
+        // Untimed queries first: a GPU idles at a low clock and takes a while under load to raise it.
+        for (auto w = std::chrono::steady_clock::now(); runQueries && seconds(w) < warmupSeconds;)
+          scene.locate(method, random.data(), std::min(random.size() / 3, queries), cells.data());
         const double uniformIds = best(uniform, false, &gpuIds[0]), uniformScalars = best(uniform, true);
         const double randomIds = best(random, false, &gpuIds[1]), randomScalars = best(random, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"

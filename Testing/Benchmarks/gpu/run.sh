@@ -8,6 +8,8 @@
 # `run.sh compare`: the build in .gpu/base (bundle.sh's second argument) against .gpu/bin, alternately,
 # on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
+# `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
+# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -22,6 +24,21 @@ if [ "$1" = types ]; then
   done
   timeout 90 $B/rqv-bench-render --mesh twisted --size 216 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_twisted216.jsonl" 2>&1; echo "render twisted rc=$?"; pack
   cut -c1-300 "$R"/*.jsonl
+  date -u
+  exit 0
+fi
+if [ "$1" = clocked ]; then
+  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
+  sampler=$!
+  for r in 1 2; do
+    date -u +"round $r %T" | tee -a "$R/rounds.txt"
+    timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 --methods rt-bvh,bvh,shared-faces >> "$R/kernels_tets12M_clocked.jsonl" 2>&1
+    echo "round $r rc=$?"; tail -3 "$R/kernels_tets12M_clocked.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; echo; pack
+  done
+  date -u +"end %T" | tee -a "$R/rounds.txt"
+  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  kill $sampler; pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
   date -u
   exit 0
 fi
