@@ -5,8 +5,10 @@ set(classes
   vtkRayQueryProbeFilter
   vtkUnstructuredGridVolumeRayQueryMapper)
 set(private_sources
+  vtkRayQueryImageDisplay.cxx
   vtkRayQueryMeshConversion.cxx)
 set(private_headers
+  vtkRayQueryImageDisplay.h
   vtkRayQueryLocatorInternals.h
   vtkRayQueryMeshConversion.h)
 

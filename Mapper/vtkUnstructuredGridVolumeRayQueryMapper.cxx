@@ -1,4 +1,5 @@
 #include "vtkUnstructuredGridVolumeRayQueryMapper.h"
+#include "vtkRayQueryImageDisplay.h"
 
 #include "vtkRayQueryLocator.h"
 #include "vtkRayQueryLocatorInternals.h"
@@ -14,9 +15,9 @@
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
+#include <vtkOpenGLRenderWindow.h>
 #include <vtkPiecewiseFunction.h>
 #include <vtkPointData.h>
-#include <vtkRayCastImageDisplayHelper.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkTimerLog.h>
@@ -39,7 +40,7 @@ vtkStandardNewMacro(vtkUnstructuredGridVolumeRayQueryMapper);
 struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
 {
   vtkNew<vtkRayQueryLocator> Locator;
-  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+  vtkRayQueryImageDisplay Display;
   vtkNew<vtkTimerLog> Timer;
   std::vector<std::uint32_t> Image;
   std::vector<float> Depth;
@@ -54,10 +55,6 @@ vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper
   : Impl(new Internals)
 {
   this->SetMethod("auto");
-  this->Impl->Display = vtkSmartPointer<vtkRayCastImageDisplayHelper>::Take(vtkRayCastImageDisplayHelper::New());
-  // The marcher composites front to back into premultiplied colour, as VTK's unstructured ray caster does.
-  if (this->Impl->Display)
-    this->Impl->Display->PreMultipliedColorsOn();
   // Preparation progress reaches observers of the mapper.
   vtkNew<vtkCallbackCommand> forward;
   forward->SetClientData(this);
@@ -125,8 +122,7 @@ const char* vtkUnstructuredGridVolumeRayQueryMapper::GetMemoryReport()
 
 void vtkUnstructuredGridVolumeRayQueryMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
-  if (this->Impl->Display)
-    this->Impl->Display->ReleaseGraphicsResources(window);
+  this->Impl->Display.ReleaseGraphicsResources(window);
 }
 
 namespace
@@ -218,8 +214,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     return fail("the input is not a vtkUnstructuredGrid");
   if (grid->GetNumberOfCells() == 0)
     return fail("the unstructured grid is empty (no cells)");
-  if (!impl.Display)
-    return fail("no image display helper (is VTK's RenderingVolumeOpenGL2 module available?)");
+  if (!vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()))
+    return fail("the render window is not an OpenGL window: the mapper draws its image with OpenGL");
   int cellFlag = 0;
   vtkDataArray* scalars =
     this->GetScalars(grid, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
@@ -354,11 +350,17 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   if (ren->GetRenderWindow()->GetAbortRender())
     return;
-  int memorySize[2] = { width, height }, viewportSize[2] = { width, height }, inUse[2] = { width, height };
-  int origin[2] = { 0, 0 };
-  impl.Display->RenderTexture(vol, ren, memorySize, viewportSize, inUse, origin,
-    static_cast<float>(this->IntermixIntersectingGeometry ? minimumBoundsDepth(ren, vol) : -1.0),
-    reinterpret_cast<unsigned char*>(impl.Image.data()));
+  // The quad's depth: the nearest of the volume's bounds when geometry is intermixed (the rays already
+  // stopped at it), else the volume's centre, as VTK's ray casters place their image.
+  double depth = this->IntermixIntersectingGeometry ? minimumBoundsDepth(ren, vol) : -1.0;
+  if (!(depth > 0.0 && depth <= 1.0))
+  {
+    const double* centre = vol->GetCenter();
+    ren->SetWorldPoint(centre[0], centre[1], centre[2], 1.0);
+    ren->WorldToDisplay();
+    depth = std::clamp(ren->GetDisplayPoint()[2], 0.0, 1.0);
+  }
+  impl.Display.Draw(ren, impl.Image.data(), width, height, static_cast<float>(2.0 * depth - 1.0));
   impl.Timer->StopTimer();
   this->TimeToDraw = impl.Timer->GetElapsedTime();
 }

@@ -173,6 +173,49 @@ class AdaptiveSampling(unittest.TestCase):
         self.assertLess(error, VTK_THRESHOLD)
 
 
+class Display(unittest.TestCase):
+    """The image on screen: only the rectangle around the volume's pixels is drawn (vtkRayQueryImageDisplay),
+    over whatever the renderer holds, and a smaller image (ImageSampleDistance) is magnified in place."""
+
+    def grab(self, win):
+        g = vtk.vtkWindowToImageFilter()
+        g.SetInput(win)
+        g.ReadFrontBufferOff()
+        g.Update()
+        return s.rgb_array(g.GetOutput())
+
+    def test_background_shows_outside_and_under_the_volume(self):
+        scene = s.mixed_mesh()
+        black, win = s.render(scene, mapper("bvh"))
+        black = s.rgb_array(black)
+        background = np.array([0.2, 0.4, 0.6])
+        win.GetRenderers().GetFirstRenderer().SetBackground(*background)
+        win.Render()
+        over = self.grab(win)
+        empty = black.max(axis=2) == 0
+        self.assertGreater(empty.mean(), 0.05, "some pixels show no volume")
+        self.assertLess(empty.mean(), 0.95, "and some do")
+        self.assertLessEqual(np.abs(over[empty] - background).max(), 1.5 / 255)
+        # Premultiplied colour over the background: never darker than the volume alone, and brighter
+        # where the volume is not opaque.
+        self.assertGreaterEqual((over - black).min(), -1.5 / 255)
+        self.assertGreater(float(np.mean(over[~empty] - black[~empty])), 0.01)
+
+    def test_image_sample_distance_two_magnifies_a_quarter_image_in_place(self):
+        scene = s.mixed_mesh()
+        full = s.rgb_array(s.render(scene, mapper("bvh"))[0])
+        m = mapper("bvh")
+        m.SetImageSampleDistance(2.0)
+        half = s.rgb_array(s.render(scene, m)[0])
+        self.assertEqual(m.GetLastError(), "")
+        rmse = float(np.sqrt(np.mean((half - full) ** 2)))
+        # shifted by a pixel, the same image is further off than in place
+        shifted = float(np.sqrt(np.mean((half[:, 1:] - full[:, :-1]) ** 2)))
+        print("ImageSampleDistance 2 against 1: RMSE %.4f (shifted a pixel: %.4f)" % (rmse, shifted))
+        self.assertLess(rmse, 0.03)
+        self.assertLess(rmse, shifted)
+
+
 class BadInput(unittest.TestCase):
     def render_error(self, grid, array="field", cell=False, method="bvh"):
         scene = s.mixed_mesh()
