@@ -771,7 +771,7 @@ def main():
     ap.add_argument("--frames", type=int, default=3, help="timed frames per mapper after the warm-up")
     ap.add_argument("--frame-steps", default="50,100,200,400,800",
                     help="our mapper's sample distances: the bounding-box diagonal over each of these")
-    ap.add_argument("--frame-adaptive", default="16:0.3,8:0.3",
+    ap.add_argument("--frame-adaptive", default="16:0.3,16:0.5,8:0.3",
                     help="our mapper's adaptive-sampling rows, BLOCK:TOLERANCE comma separated ('' for none)")
     ap.add_argument("--frame-cells", type=int, default=100000, help="cells of the gmsh meshes the frames use")
     ap.add_argument("--frame-datasets", default="ironProt.vtk,gmsh-tet-part,gmsh-wedge-ocean,gmsh-warped-hex,gmsh-mixed")
