@@ -41,6 +41,19 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 // spans (cells are in the tree's order, so a subtree holds a contiguous range of them).
 std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
   const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last);
+
+// bvh's start grid: over the box of `boxes` (the cells in the tree's order), grown a little, about
+// `cellsPerVoxel` cells a voxel (at most 1023 a side, 2^24 in all); per voxel the deepest pair holding every
+// cell whose box touches it, RQV_BVH_NO_CELL where no box does. A point query starts at its voxel's pair,
+// not at the root, and ends at once in an empty voxel or outside the grid; it meets the same leaves in the
+// same order, so its answer is the same.
+struct BvhStartGrid
+{
+  gpu::BvhStartGridHeader header;
+  std::vector<std::uint32_t> starts;
+};
+BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel = 4);
+
 constexpr unsigned kBvhMaxDepth = 60;
 
 } // namespace rqv

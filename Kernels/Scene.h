@@ -112,6 +112,10 @@ struct BuildOptions
   bool localRayLength = true;
   // bvh: cells a leaf holds at most (fewer: more traversal steps; more: more point-in-cell tests).
   unsigned bvhLeafSize = 4;
+  // bvh: a grid over the mesh (about 4 cells a voxel, 1 byte a cell) names for each voxel the deepest pair
+  // of the tree holding every cell that touches it, where point queries start (Bvh.h buildBvhStartGrid).
+  // Off: every query starts at the root (to measure what the grid saves).
+  bool bvhStartGrid = true;
 
   // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
   // queries against 4; BENCHMARKS.md "A fifth run"). A CPU's: the members' defaults.

@@ -2,6 +2,8 @@
 // 64-byte pairs of children; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
 #include "Kernels/methods/Method.h"
 
+#include <cstring>
+
 namespace rqv
 {
 namespace
@@ -30,11 +32,26 @@ public:
     nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhPair), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
       MemoryUse::Device, &memory_);
     nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
+    // Without the grid, a header alone whose resolution 0 starts every query at the root.
+    BvhStartGrid grid;
+    if (context_.build.bvhStartGrid)
+      grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+    const std::size_t bytes = sizeof(grid.header) + grid.starts.size() * sizeof(std::uint32_t);
+    startGrid_ = Buffer(context_.device, "bvh start grid", bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &memory_);
+    std::vector<std::uint8_t> packed(bytes);
+    std::memcpy(packed.data(), &grid.header, sizeof(grid.header));
+    if (!grid.starts.empty())
+      std::memcpy(packed.data() + sizeof(grid.header), grid.starts.data(), grid.starts.size() * sizeof(std::uint32_t));
+    startGrid_.upload(packed.data(), bytes);
     if (context_.progress)
       context_.progress(1.0, "bvh: built");
   }
 
-  void fill(gpu::QueryParams& params) const override { params.bvhPairs = nodes_.address(); }
+  void fill(gpu::QueryParams& params) const override
+  {
+    params.bvhPairs = nodes_.address();
+    params.faceGroups = startGrid_.address(); // the slot bvh.glsl reads its start grid from
+  }
 
   KernelShaders shaders(RayPath) const override
   {
@@ -54,6 +71,7 @@ public:
 
 private:
   Buffer nodes_;
+  Buffer startGrid_;
 };
 
 } // namespace

@@ -69,7 +69,22 @@ int locateBelow(vec3 p, uint root, out vec3 pc)
   }
 }
 
+// The start grid (shared.h's BvhStartGridHeader) in the push constants' face-group slot, which bvh does not
+// otherwise use. A resolution of 0 means no grid: every query starts at the root.
+BvhStartGridBuffer startGrid() { return BvhStartGridBuffer(params.faceGroups); }
+
 int locate(vec3 p, uint query, out vec3 pc)
 {
-  return locateBelow(p, 0u, pc);
+  BvhStartGridBuffer grid = startGrid();
+  const uint packed = grid.header.resolution;
+  if (packed == 0u)
+    return locateBelow(p, 0u, pc);
+  pc = vec3(0.0);
+  const uvec3 resolution = uvec3(packed & 1023u, (packed >> 10) & 1023u, packed >> 20);
+  const vec3 at = (p - grid.header.lo) * grid.header.scale;
+  if (!all(greaterThanEqual(at, vec3(0.0))) || !all(lessThan(at, vec3(resolution))))
+    return -1; // outside every cell's box (or NaN)
+  const uvec3 voxel = min(uvec3(at), resolution - 1u);
+  const uint start = grid.starts[voxel.x + resolution.x * (voxel.y + resolution.y * voxel.z)];
+  return start == RQV_BVH_NO_CELL ? -1 : locateBelow(p, start, pc);
 }

@@ -16,6 +16,7 @@ layout(buffer_reference) buffer BvhPairBuffer;
 layout(buffer_reference) buffer FaceGroupBuffer;
 layout(buffer_reference) buffer BilinearQuadBuffer;
 layout(buffer_reference) buffer RenderFrameBuffer;
+layout(buffer_reference) buffer BvhStartGridBuffer;
 
 #include "shared.h"
 
@@ -29,6 +30,11 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuf
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
 
 layout(buffer_reference, scalar, buffer_reference_align = 8) buffer RenderFrameBuffer { RenderFrame f; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhStartGridBuffer
+{
+  BvhStartGridHeader header;
+  uint starts[];
+};
 
 layout(constant_id = RQV_SC_HAS_TETRA) const bool HAS_TETRA = true;
 layout(constant_id = RQV_SC_HAS_PYRAMID) const bool HAS_PYRAMID = true;

@@ -208,6 +208,29 @@ struct BvhPair
 };
 #endif
 
+// bvh's start grid (methods/bvh.glsl): a header, then one uint a voxel, x fastest: the deepest pair holding
+// every cell whose query box touches the voxel (Bvh.h's buildBvhStartGrid), RQV_BVH_NO_CELL where none does.
+#define RQV_BVH_NO_CELL 0xffffffffu
+#define RQV_BVH_START_GRID_HEADER_WORDS 8u
+#ifdef __cplusplus
+struct BvhStartGridHeader
+{
+  float lo[3];     // the grid's low corner
+  uint resolution; // voxels along x, y, z, 10 bits each
+  float scale[3];  // voxels per unit length
+  uint unused;
+};
+static_assert(sizeof(BvhStartGridHeader) == 4 * RQV_BVH_START_GRID_HEADER_WORDS, "the header's words");
+#else
+struct BvhStartGridHeader
+{
+  vec3 lo;
+  uint resolution;
+  vec3 scale;
+  uint unused;
+};
+#endif
+
 // ---- push constants of the query kernels: every buffer by device address ----
 #define RQV_QUERY_PARAMS                                                                            \
   RQV_REF(Vec3Buffer) queries;        /* points to locate, recentred, float */                   \
@@ -221,7 +244,8 @@ struct BvhPair
   RQV_REF(BvhPairBuffer) bvhPairs;    /* software BVH (bvh method) */                            \
   RQV_REF(IntBuffer) faceCells;       /* face methods: cell(s) on each triangle's sides */       \
   RQV_REF(BilinearQuadBuffer) faceQuads; /* shared-bilinear-faces: the non-planar quads */        \
-  RQV_REF(FaceGroupBuffer) faceGroups;   /* face methods: box and ray length per BLAS group */   \
+  RQV_REF(FaceGroupBuffer) faceGroups;   /* face methods: box and ray length per BLAS group; */  \
+                                      /* bvh: its start grid (the slot is free there) */       \
   uint queryCount;                                                                               \
   uint queryBase;                     /* index of the first query of this launch */              \
   float rayLength;                    /* the longest cell diameter of the mesh */                \

@@ -413,6 +413,143 @@ TEST(Bvh, DeepestPairsHoldingTheirRangesAndNoChildDoes)
   EXPECT_EQ(starts.back(), 0u);
 }
 
+// The start grid: every cell whose box holds a point lies below its voxel's start (so a traversal from
+// there meets it), and a voxel no box touches is marked empty; on a mesh with a gap, queries with the grid
+// and from the root answer the same, inside, in the gap, on faces and outside.
+TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
+{
+  const Mesh block = procedural::mixedMesh(8);
+  Mesh m;
+  for (std::size_t p = 0; p < block.pointCount(); ++p)
+    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
+  for (std::size_t c = 0; c < block.cellCount(); ++c)
+  {
+    double x = 0;
+    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
+      x += block.points[3 * block.cellPoints(c)[k]] / double(block.cellSize(c));
+    if (std::fmod(std::floor(x * 3), 2.0) == 0.0) // slabs with gaps between them
+      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
+  }
+  double lo[3] = { 1e30, 1e30, 1e30 }, hi[3] = { -1e30, -1e30, -1e30 };
+  for (std::size_t p = 0; p < m.pointCount(); ++p)
+    for (int a = 0; a < 3; ++a)
+    {
+      lo[a] = std::min(lo[a], m.points[3 * p + a]);
+      hi[a] = std::max(hi[a], m.points[3 * p + a]);
+    }
+  std::mt19937 random(5);
+  std::vector<double> xyz;
+  for (int i = 0; i < 4000; ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const double margin = 0.1 * (hi[a] - lo[a]);
+      xyz.push_back(std::uniform_real_distribution<double>(lo[a] - margin, hi[a] + margin)(random));
+    }
+  for (std::size_t p = 0; p < m.pointCount(); p += 7) // mesh points: on faces, edges and corners
+    xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+  const std::size_t n = xyz.size() / 3;
+
+  BuildOptions build = BuildOptions::forDevice(*testDevice());
+  build.bvhStartGrid = true;
+  Scene withGrid(testDevice(), m, build);
+  build.bvhStartGrid = false;
+  Scene fromRoot(testDevice(), m, build);
+  std::vector<std::int64_t> with(n), without(n);
+  withGrid.locate(Method::Bvh, xyz.data(), n, with.data());
+  fromRoot.locate(Method::Bvh, xyz.data(), n, without.data());
+  std::size_t inside = 0;
+  for (std::int64_t c : with)
+    inside += c >= 0;
+  EXPECT_GT(inside, n / 5);
+  EXPECT_LT(inside, n - n / 5);
+  EXPECT_EQ(with, without);
+
+  // The grid itself, on boxes in Morton order with gaps: for random points, every box holding the point
+  // lies in the subtree of the voxel's start.
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<Box> boxes;
+  for (int i = 0; i < 4000; ++i)
+  {
+    const float x = float(i) / 4000.0f;
+    if (std::fmod(std::floor(x * 4.0f), 2.0f) != 0.0f)
+      continue;
+    Box b;
+    for (int a = 0; a < 3; ++a)
+    {
+      const float c = a == 0 ? x : unit(random), r = 0.01f + 0.04f * unit(random);
+      b.lo[a] = c - r;
+      b.hi[a] = c + r;
+    }
+    boxes.push_back(b);
+  }
+  const std::vector<gpu::BvhPair> pairs = pairBvh(buildBvh(boxes));
+  const BvhStartGrid grid = buildBvhStartGrid(pairs, boxes);
+  const std::uint32_t packed = grid.header.resolution;
+  const std::uint32_t resolution[3] = { packed & 1023u, (packed >> 10) & 1023u, packed >> 20 };
+  ASSERT_EQ(grid.starts.size(), std::size_t(resolution[0]) * resolution[1] * resolution[2]);
+  EXPECT_GT(grid.starts.size(), boxes.size() / 8);
+  auto cellsBelow = [&](std::uint32_t root) {
+    std::uint32_t from = ~0u, to = 0;
+    std::vector<std::uint32_t> stack{ root };
+    while (!stack.empty())
+    {
+      const gpu::BvhPair& pair = pairs[stack.back()];
+      stack.pop_back();
+      for (const gpu::BvhChild& c : pair.child)
+        if (c.count > 0)
+        {
+          from = std::min(from, c.index);
+          to = std::max(to, c.index + c.count - 1);
+        }
+        else if (c.index != 0)
+          stack.push_back(c.index);
+    }
+    return std::make_pair(from, to);
+  };
+  std::size_t empty = 0, belowRoot = 0, held = 0;
+  for (int i = 0; i < 20000; ++i)
+  {
+    float p[3], at[3];
+    bool outside = false;
+    for (int a = 0; a < 3; ++a)
+    {
+      p[a] = -0.05f + 1.1f * unit(random);
+      at[a] = (p[a] - grid.header.lo[a]) * grid.header.scale[a]; // as the kernel maps it, in float
+      outside = outside || !(at[a] >= 0.0f && at[a] < float(resolution[a]));
+    }
+    std::vector<std::uint32_t> holders;
+    for (std::uint32_t c = 0; c < boxes.size(); ++c)
+      if (p[0] >= boxes[c].lo[0] && p[0] <= boxes[c].hi[0] && p[1] >= boxes[c].lo[1] && p[1] <= boxes[c].hi[1] &&
+          p[2] >= boxes[c].lo[2] && p[2] <= boxes[c].hi[2])
+        holders.push_back(c);
+    if (outside)
+    {
+      EXPECT_TRUE(holders.empty()) << "a box holds a point outside the grid";
+      continue;
+    }
+    std::uint32_t v[3];
+    for (int a = 0; a < 3; ++a)
+      v[a] = std::min(std::uint32_t(at[a]), resolution[a] - 1);
+    const std::uint32_t start = grid.starts[v[0] + resolution[0] * (v[1] + resolution[1] * v[2])];
+    if (start == RQV_BVH_NO_CELL)
+    {
+      ++empty;
+      EXPECT_TRUE(holders.empty()) << "a voxel marked empty has a box holding a point in it";
+      continue;
+    }
+    belowRoot += start != 0;
+    const auto [from, to] = cellsBelow(start);
+    for (std::uint32_t c : holders)
+    {
+      ++held;
+      EXPECT_TRUE(from <= c && c <= to) << "box " << c << " is not below the voxel's start " << start;
+    }
+  }
+  EXPECT_GT(empty, 1000u);
+  EXPECT_GT(belowRoot, 10000u);
+  EXPECT_GT(held, 5000u);
+}
+
 // bvh's point queries in the marcher start at the voxel's deepest pair (the default) or at the root: the
 // same cells are met in the same order, so the image is the same, on a mesh whose gap makes samples near
 // the blocks search the tree and find no cell.
