@@ -9,7 +9,9 @@
 # on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 # `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
-# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout.
+# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh startgrid`: bvh with
+# its start grid (the default) and without (--no-bvh-start-grid) alternating twice on the 12.3 M tets, rt-bvh
+# beside the first arm as the machine's yardstick, after warm-up, the SM clock sampled; then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -24,6 +26,24 @@ if [ "$1" = types ]; then
   done
   timeout 90 $B/rqv-bench-render --mesh twisted --size 216 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_twisted216.jsonl" 2>&1; echo "render twisted rc=$?"; pack
   cut -c1-300 "$R"/*.jsonl
+  date -u
+  exit 0
+fi
+if [ "$1" = startgrid ]; then
+  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
+  sampler=$!
+  for r in 1 2; do
+    for arm in grid no-grid; do
+      flags="--methods bvh,rt-bvh"; [ $arm = no-grid ] && flags="--methods bvh --no-bvh-start-grid"
+      date -u +"round $r $arm %T" | tee -a "$R/rounds.txt"
+      timeout 120 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$arm.jsonl" 2>&1
+      echo -n "round $r $arm rc=$? "; tail -2 "$R/kernels_tets12M_$arm.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    done
+  done
+  date -u +"end %T" | tee -a "$R/rounds.txt"
+  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  kill $sampler; pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
   date -u
   exit 0
 fi
