@@ -1,4 +1,5 @@
 #include "Kernels/Bvh.h"
+#include "Kernels/BoxGrid.h"
 
 #include <algorithm>
 #include <cmath>
@@ -192,72 +193,24 @@ BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std
   BvhStartGrid grid{};
   if (boxes.empty() || pairs.empty())
     return grid; // resolution 0: every point is outside
-  Box box = emptyBox();
-  for (const Box& b : boxes)
-    for (int a = 0; a < 3; ++a)
-    {
-      box.lo[a] = std::min(box.lo[a], b.lo[a]);
-      box.hi[a] = std::max(box.hi[a], b.hi[a]);
-    }
-  double largest = 0, extent[3];
-  for (int a = 0; a < 3; ++a)
-    largest = std::max(largest, double(box.hi[a]) - double(box.lo[a]));
-  for (int a = 0; a < 3; ++a)
-  {
-    // Grown, so that a point the kernel maps from a box's side in float still lands inside.
-    const double grow = 1e-4 * largest + 4 * std::numeric_limits<float>::epsilon() * std::max(std::abs(box.lo[a]), std::abs(box.hi[a]));
-    box.lo[a] = float(box.lo[a] - grow);
-    box.hi[a] = float(box.hi[a] + grow);
-    extent[a] = std::max(double(box.hi[a]) - double(box.lo[a]), 1e-6 * std::max(largest, 1e-30));
-  }
-  const double target = std::clamp(double(boxes.size()) / std::max(cellsPerVoxel, 1e-3), 1.0, double(1 << 24));
-  const double edge = std::cbrt(extent[0] * extent[1] * extent[2] / target);
-  std::uint32_t resolution[3];
-  double scale[3];
-  for (int a = 0; a < 3; ++a)
-    resolution[a] = std::uint32_t(std::clamp(std::ceil(extent[a] / edge), 1.0, 1023.0));
-  while (double(resolution[0]) * resolution[1] * resolution[2] > double(1 << 24))
-  {
-    const int widest = int(std::max_element(resolution, resolution + 3) - resolution);
-    resolution[widest] = std::max(1u, resolution[widest] * 3 / 4);
-  }
-  for (int a = 0; a < 3; ++a)
-    scale[a] = resolution[a] / extent[a];
-  const std::size_t voxels = std::size_t(resolution[0]) * resolution[1] * resolution[2];
-  const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> first(voxels, none), last(voxels, 0);
+  const BoxGrid frame = fitBoxGrid(boxes, double(boxes.size()) / std::max(cellsPerVoxel, 1e-3), 1, double(1 << 24));
+  const std::size_t voxels = frame.voxelCount();
+  std::vector<std::uint32_t> first(voxels, std::numeric_limits<std::uint32_t>::max()), last(voxels, 0);
   for (std::size_t c = 0; c < boxes.size(); ++c)
-  {
-    std::uint32_t from[3], to[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      // A hundredth of a voxel of slack: the kernel's float index of a point on a voxel's side may round across.
-      const double slack = 0.01 / scale[a];
-      auto index = [&](double x) {
-        return std::uint32_t(std::clamp(std::floor((x - box.lo[a]) * scale[a]), 0.0, double(resolution[a] - 1)));
-      };
-      from[a] = index(boxes[c].lo[a] - slack);
-      to[a] = index(boxes[c].hi[a] + slack);
-    }
-    for (std::uint32_t k = from[2]; k <= to[2]; ++k)
-      for (std::uint32_t j = from[1]; j <= to[1]; ++j)
-        for (std::uint32_t i = from[0]; i <= to[0]; ++i)
-        {
-          const std::size_t v = i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k);
-          first[v] = std::min(first[v], std::uint32_t(c));
-          last[v] = std::max(last[v], std::uint32_t(c));
-        }
-  }
+    frame.forEachVoxelTouching(boxes[c], [&](std::size_t v) {
+      first[v] = std::min(first[v], std::uint32_t(c));
+      last[v] = std::max(last[v], std::uint32_t(c));
+    });
   grid.starts = deepestPairsHolding(pairs, first, last);
   for (std::size_t v = 0; v < voxels; ++v)
     if (first[v] > last[v])
       grid.starts[v] = RQV_BVH_NO_CELL;
   for (int a = 0; a < 3; ++a)
   {
-    grid.header.lo[a] = box.lo[a];
-    grid.header.scale[a] = float(scale[a]);
+    grid.header.lo[a] = frame.lo[a];
+    grid.header.scale[a] = float(frame.scale[a]);
   }
-  grid.header.resolution = resolution[0] | (resolution[1] << 10) | (resolution[2] << 20);
+  grid.header.resolution = frame.packedResolution();
   return grid;
 }
 

@@ -56,6 +56,7 @@ file(GENERATE OUTPUT "${_rqv_registry}" CONTENT "${_rqv_registry_text}")
 add_library(rqv_kernels SHARED
   Device.cpp
   Bvh.cpp
+  BoxGrid.cpp
   AccelerationStructure.cpp
   Kernel.cpp
   Scene.cpp

@@ -2,6 +2,7 @@
 // per-triangle cell records the kernels read (methods/rep_faces.glsl, methods/shared_faces.glsl), the
 // per-group ray lengths, and the acceleration structure over the triangles.
 #include "Kernels/AccelerationStructure.h"
+#include "Kernels/BoxGrid.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Morton.h"
 #include "Kernels/methods/Method.h"
@@ -134,68 +135,21 @@ void appendQueryFrame(const SceneData& data, const CellExtents& extents, bool gr
     groups.push_back(header);
     return;
   }
-  Box box{ { inf, inf, inf }, { -inf, -inf, -inf } };
-  for (const Box& b : extents.boxes)
-    for (int a = 0; a < 3; ++a)
-    {
-      box.lo[a] = std::min(box.lo[a], b.lo[a]);
-      box.hi[a] = std::max(box.hi[a], b.hi[a]);
-    }
-  double extent[3], largest = 0;
-  for (int a = 0; a < 3; ++a)
-    largest = std::max(largest, double(box.hi[a]) - double(box.lo[a]));
-  for (int a = 0; a < 3; ++a)
-  {
-    // Grown a little, so that points on the mesh's boundary (and the cell tests' tolerance) are inside.
-    const double grow = 1e-4 * largest + 4 * std::numeric_limits<float>::epsilon() * std::max(std::abs(box.lo[a]), std::abs(box.hi[a]));
-    box.lo[a] = float(box.lo[a] - grow);
-    box.hi[a] = float(box.hi[a] + grow);
-    extent[a] = std::max(double(box.hi[a]) - double(box.lo[a]), 1e-6 * largest);
-  }
-  const double target = std::clamp(double(data.cellCount()) / 2, 1.0, double(1 << 18));
-  const double edge = std::cbrt(extent[0] * extent[1] * extent[2] / target);
   // Cubic bins, but at least 8 across each axis: a long, thin box (one long cell beside the rest) would
   // otherwise be cut only along its length, and every bin across it would reach the long cell.
-  std::uint32_t resolution[3];
-  double inverse[3];
-  for (int a = 0; a < 3; ++a)
-    resolution[a] = std::uint32_t(std::clamp(std::ceil(extent[a] / edge), 8.0, 1023.0));
-  while (double(resolution[0]) * resolution[1] * resolution[2] > double(1 << 18))
-  {
-    const int widest = int(std::max_element(resolution, resolution + 3) - resolution);
-    resolution[widest] = std::max(1u, resolution[widest] * 3 / 4);
-  }
-  for (int a = 0; a < 3; ++a)
-    inverse[a] = resolution[a] / extent[a];
+  const BoxGrid frame = fitBoxGrid(extents.boxes, double(data.cellCount()) / 2, 8, double(1 << 18));
   // x, y, z: the sum (then mean) of the centroids; w: the largest diameter.
-  std::vector<std::array<float, 4>> bins(std::size_t(resolution[0]) * resolution[1] * resolution[2], { 0, 0, 0, 0 });
+  std::vector<std::array<float, 4>> bins(frame.voxelCount(), { 0, 0, 0, 0 });
   std::vector<std::uint32_t> counts(bins.size(), 0);
   for (std::size_t c = 0; c < extents.boxes.size(); ++c)
-  {
-    std::uint32_t first[3], last[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      // A hundredth of a bin of slack: the kernel's float index of a point on a bin's side may round across.
-      const double slack = 0.01 / inverse[a];
-      auto index = [&](double x) {
-        return std::uint32_t(std::clamp(std::floor((x - box.lo[a]) * inverse[a]), 0.0, double(resolution[a] - 1)));
-      };
-      first[a] = index(extents.boxes[c].lo[a] - slack);
-      last[a] = index(extents.boxes[c].hi[a] + slack);
-    }
-    for (std::uint32_t k = first[2]; k <= last[2]; ++k)
-      for (std::uint32_t j = first[1]; j <= last[1]; ++j)
-        for (std::uint32_t i = first[0]; i <= last[0]; ++i)
-        {
-          const std::size_t b = i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k);
-          for (int a = 0; a < 3; ++a)
-            bins[b][a] += extents.centroids[3 * c + a];
-          bins[b][3] = std::max(bins[b][3], extents.diameters[c]);
-          ++counts[b];
-        }
-  }
-  header = { { box.lo[0], box.lo[1], box.lo[2] }, 0.0f, { float(inverse[0]), float(inverse[1]), float(inverse[2]) },
-    resolution[0] | (resolution[1] << 10) | (resolution[2] << 20) };
+    frame.forEachVoxelTouching(extents.boxes[c], [&](std::size_t b) {
+      for (int a = 0; a < 3; ++a)
+        bins[b][a] += extents.centroids[3 * c + a];
+      bins[b][3] = std::max(bins[b][3], extents.diameters[c]);
+      ++counts[b];
+    });
+  header = { { frame.lo[0], frame.lo[1], frame.lo[2] }, 0.0f,
+    { float(frame.scale[0]), float(frame.scale[1]), float(frame.scale[2]) }, frame.packedResolution() };
   groups.push_back(header);
   const std::size_t first = groups.size();
   for (std::size_t b = 0; b < bins.size(); ++b)

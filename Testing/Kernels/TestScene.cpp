@@ -35,6 +35,27 @@ std::string errorOf(F&& f)
   return "";
 }
 
+// The range of cells [first, last] in the subtree below pair `root`, by walking it.
+std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::BvhPair>& pairs, std::uint32_t root)
+{
+  std::uint32_t first = ~0u, last = 0;
+  std::vector<std::uint32_t> stack{ root };
+  while (!stack.empty())
+  {
+    const gpu::BvhPair& pair = pairs[stack.back()];
+    stack.pop_back();
+    for (const gpu::BvhChild& c : pair.child)
+      if (c.count > 0)
+      {
+        first = std::min(first, c.index);
+        last = std::max(last, c.index + c.count - 1);
+      }
+      else if (c.index != 0)
+        stack.push_back(c.index);
+  }
+  return { first, last };
+}
+
 TEST(BadInput, EmptyMesh)
 {
   EXPECT_NE(errorOf([] { Scene(testDevice(), Mesh()); }).find("empty"), std::string::npos);
@@ -366,24 +387,7 @@ TEST(Bvh, DeepestPairsHoldingTheirRangesAndNoChildDoes)
     }
   const std::vector<gpu::BvhPair> pairs = pairBvh(buildBvh(boxes));
   // Each pair's cells, by walking its subtree.
-  auto cellsBelow = [&](std::uint32_t root) {
-    std::uint32_t lo = ~0u, hi = 0;
-    std::vector<std::uint32_t> stack{ root };
-    while (!stack.empty())
-    {
-      const gpu::BvhPair& pair = pairs[stack.back()];
-      stack.pop_back();
-      for (const gpu::BvhChild& c : pair.child)
-        if (c.count > 0)
-        {
-          lo = std::min(lo, c.index);
-          hi = std::max(hi, c.index + c.count - 1);
-        }
-        else if (c.index != 0)
-          stack.push_back(c.index);
-    }
-    return std::make_pair(lo, hi);
-  };
+  auto cellsBelow = [&](std::uint32_t root) { return cellRangeBelow(pairs, root); };
   std::vector<std::uint32_t> first, last;
   for (int i = 0; i < 300; ++i)
   {
@@ -488,24 +492,7 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
   const std::uint32_t resolution[3] = { packed & 1023u, (packed >> 10) & 1023u, packed >> 20 };
   ASSERT_EQ(grid.starts.size(), std::size_t(resolution[0]) * resolution[1] * resolution[2]);
   EXPECT_GT(grid.starts.size(), boxes.size() / 8);
-  auto cellsBelow = [&](std::uint32_t root) {
-    std::uint32_t from = ~0u, to = 0;
-    std::vector<std::uint32_t> stack{ root };
-    while (!stack.empty())
-    {
-      const gpu::BvhPair& pair = pairs[stack.back()];
-      stack.pop_back();
-      for (const gpu::BvhChild& c : pair.child)
-        if (c.count > 0)
-        {
-          from = std::min(from, c.index);
-          to = std::max(to, c.index + c.count - 1);
-        }
-        else if (c.index != 0)
-          stack.push_back(c.index);
-    }
-    return std::make_pair(from, to);
-  };
+  auto cellsBelow = [&](std::uint32_t root) { return cellRangeBelow(pairs, root); };
   std::size_t empty = 0, belowRoot = 0, held = 0;
   for (int i = 0; i < 20000; ++i)
   {

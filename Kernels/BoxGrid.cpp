@@ -1,0 +1,45 @@
+#include "Kernels/BoxGrid.h"
+
+#include <limits>
+
+namespace rqv
+{
+
+BoxGrid fitBoxGrid(const std::vector<Box>& boxes, double voxelsWanted, std::uint32_t minPerAxis, double maxVoxels)
+{
+  BoxGrid grid;
+  if (boxes.empty())
+    return grid;
+  const float inf = std::numeric_limits<float>::infinity();
+  Box box{ { inf, inf, inf }, { -inf, -inf, -inf } };
+  for (const Box& b : boxes)
+    for (int a = 0; a < 3; ++a)
+    {
+      box.lo[a] = std::min(box.lo[a], b.lo[a]);
+      box.hi[a] = std::max(box.hi[a], b.hi[a]);
+    }
+  double largest = 0, extent[3];
+  for (int a = 0; a < 3; ++a)
+    largest = std::max(largest, double(box.hi[a]) - double(box.lo[a]));
+  for (int a = 0; a < 3; ++a)
+  {
+    const double grow = 1e-4 * largest + 4 * std::numeric_limits<float>::epsilon() * std::max(std::abs(box.lo[a]), std::abs(box.hi[a]));
+    grid.lo[a] = float(box.lo[a] - grow);
+    const float hi = float(box.hi[a] + grow);
+    extent[a] = std::max(double(hi) - double(grid.lo[a]), 1e-6 * std::max(largest, 1e-30));
+  }
+  const double target = std::clamp(voxelsWanted, 1.0, maxVoxels);
+  const double edge = std::cbrt(extent[0] * extent[1] * extent[2] / target);
+  for (int a = 0; a < 3; ++a)
+    grid.resolution[a] = std::uint32_t(std::clamp(std::ceil(extent[a] / edge), double(std::max(minPerAxis, 1u)), 1023.0));
+  while (double(grid.voxelCount()) > maxVoxels)
+  {
+    const int widest = int(std::max_element(grid.resolution, grid.resolution + 3) - grid.resolution);
+    grid.resolution[widest] = std::max(1u, grid.resolution[widest] * 3 / 4);
+  }
+  for (int a = 0; a < 3; ++a)
+    grid.scale[a] = grid.resolution[a] / extent[a];
+  return grid;
+}
+
+} // namespace rqv
