@@ -29,31 +29,19 @@ if [ "$1" = types ]; then
   date -u
   exit 0
 fi
-if [ "$1" = startgrid ]; then
+if [ "$1" = clocked ] || [ "$1" = startgrid ]; then
+  # Each arm: a name, then rqv-bench-kernels' options.
+  arms=("all --methods rt-bvh,bvh,shared-faces")
+  [ "$1" = startgrid ] && arms=("grid --methods bvh,rt-bvh" "no-grid --methods bvh --no-bvh-start-grid")
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
   for r in 1 2; do
-    for arm in grid no-grid; do
-      flags="--methods bvh,rt-bvh"; [ $arm = no-grid ] && flags="--methods bvh --no-bvh-start-grid"
-      date -u +"round $r $arm %T" | tee -a "$R/rounds.txt"
-      timeout 120 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$arm.jsonl" 2>&1
-      echo -n "round $r $arm rc=$? "; tail -2 "$R/kernels_tets12M_$arm.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    for arm in "${arms[@]}"; do
+      name=${arm%% *} flags=${arm#* }
+      date -u +"round $r $name %T" | tee -a "$R/rounds.txt"
+      timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$name.jsonl" 2>&1
+      echo -n "round $r $name rc=$? "; tail -3 "$R/kernels_tets12M_$name.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
-  done
-  date -u +"end %T" | tee -a "$R/rounds.txt"
-  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
-  kill $sampler; pack
-  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
-  date -u
-  exit 0
-fi
-if [ "$1" = clocked ]; then
-  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
-  sampler=$!
-  for r in 1 2; do
-    date -u +"round $r %T" | tee -a "$R/rounds.txt"
-    timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 --methods rt-bvh,bvh,shared-faces >> "$R/kernels_tets12M_clocked.jsonl" 2>&1
-    echo "round $r rc=$?"; tail -3 "$R/kernels_tets12M_clocked.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' | tr '\n' ' '; echo; pack
   done
   date -u +"end %T" | tee -a "$R/rounds.txt"
   timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
