@@ -22,6 +22,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   : device_(device)
   , shaders_(shaders)
   , localSize_(values[RQV_SC_LOCAL_SIZE])
+  , pushBytes_(shaders.pushConstantBytes ? shaders.pushConstantBytes : std::uint32_t(sizeof(gpu::QueryParams)))
 {
   if (shaders.pipeline && !device.info().rayTracingPipeline)
     throw Unsupported("ray-tracing pipeline kernel on a device without rayTracingPipeline");
@@ -56,7 +57,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
     alloc.pSetLayouts = &setLayout_;
     checkVk(vkAllocateDescriptorSets(device.handle(), &alloc, &set_), "allocate descriptor set");
   }
-  VkPushConstantRange push{ stages, 0, sizeof(gpu::QueryParams) };
+  VkPushConstantRange push{ stages, 0, pushBytes_ };
   VkPipelineLayoutCreateInfo layoutInfo{ VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO };
   layoutInfo.setLayoutCount = setLayout_ ? 1 : 0;
   layoutInfo.pSetLayouts = &setLayout_;
@@ -202,29 +203,33 @@ std::uint32_t Kernel::maxLaunch() const
 
 void Kernel::record(VkCommandBuffer cmd, const gpu::QueryParams& params, std::uint32_t count) const
 {
-  const VkPipelineBindPoint bind =
-    shaders_.pipeline ? VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR : VK_PIPELINE_BIND_POINT_COMPUTE;
-  vkCmdBindPipeline(cmd, bind, pipeline_);
+  if (!shaders_.pipeline)
+  {
+    dispatch(cmd, &params, count);
+    return;
+  }
+  const VkShaderStageFlags stages = kAllStages & ~VK_SHADER_STAGE_COMPUTE_BIT;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, pipeline_);
   if (set_)
-    vkCmdBindDescriptorSets(cmd, bind, layout_, 0, 1, &set_, 0, nullptr);
-  const VkShaderStageFlags stages = shaders_.pipeline
-    ? (kAllStages & ~VK_SHADER_STAGE_COMPUTE_BIT)
-    : VK_SHADER_STAGE_COMPUTE_BIT;
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, layout_, 0, 1, &set_, 0, nullptr);
   vkCmdPushConstants(cmd, layout_, stages, 0, sizeof(params), &params);
-  if (shaders_.pipeline)
-  {
-    // Two-dimensional launch: the kernel reads its index as y * width + x.
-    const std::uint32_t width = std::min<std::uint32_t>(count, 1u << 16);
-    const std::uint32_t height = (count + width - 1) / width;
-    device_.rt().cmdTraceRays(cmd, &raygenRegion_, &missRegion_, &hitRegion_, &callableRegion_, width, height, 1);
-  }
-  else
-  {
-    const std::uint32_t groups = (count + localSize_ - 1) / localSize_;
-    const std::uint32_t x = std::min<std::uint32_t>(groups, 65535u);
-    const std::uint32_t y = (groups + x - 1) / x;
-    vkCmdDispatch(cmd, x, y, 1);
-  }
+  // Two-dimensional launch: the kernel reads its index as y * width + x.
+  const std::uint32_t width = std::min<std::uint32_t>(count, 1u << 16);
+  const std::uint32_t height = (count + width - 1) / width;
+  device_.rt().cmdTraceRays(cmd, &raygenRegion_, &missRegion_, &hitRegion_, &callableRegion_, width, height, 1);
+}
+
+void Kernel::dispatch(VkCommandBuffer cmd, const void* pushConstants, std::uint32_t count) const
+{
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  if (set_)
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+  vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_, pushConstants);
+  // Workgroups on a 2D grid: the kernels read their index as (y * groupsX + x) * localSize + local.
+  const std::uint32_t groups = (count + localSize_ - 1) / localSize_;
+  const std::uint32_t x = std::min<std::uint32_t>(groups, 65535u);
+  const std::uint32_t y = (groups + x - 1) / x;
+  vkCmdDispatch(cmd, x, y, 1);
 }
 
 } // namespace rqv

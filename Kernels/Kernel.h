@@ -31,6 +31,7 @@ struct KernelShaders
   std::vector<HitGroup> hitGroups; // pipeline path: group i answers traces with sbtRecordOffset i
   bool pipeline = false;
   std::uint32_t accelerationStructures = 0; // bound at set 0, bindings 0 .. n - 1
+  std::uint32_t pushConstantBytes = 0;      // 0: gpu::QueryParams (the query and march kernels)
 };
 
 class Kernel
@@ -44,6 +45,9 @@ public:
   void bindAccelerationStructure(std::uint32_t binding, VkAccelerationStructureKHR structure);
   // Records one launch of `count` invocations (count <= maxLaunch()).
   void record(VkCommandBuffer cmd, const gpu::QueryParams& params, std::uint32_t count) const;
+  // A compute kernel's launch of `count` invocations with push constants of its own layout
+  // (KernelShaders::pushConstantBytes of them).
+  void dispatch(VkCommandBuffer cmd, const void* pushConstants, std::uint32_t count) const;
   std::uint32_t maxLaunch() const;
   std::uint32_t localSize() const { return localSize_; }
 
@@ -53,6 +57,7 @@ private:
   Device& device_;
   KernelShaders shaders_;
   std::uint32_t localSize_ = 64;
+  std::uint32_t pushBytes_ = sizeof(gpu::QueryParams);
   std::vector<VkShaderModule> modules_;
   VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;

@@ -96,6 +96,10 @@ struct QueryOptions
   // When a ray finds no face (or rep-faces' test fails): a second ray the opposite way, a third towards
   // the mesh's centre.
   bool secondRay = true;
+  // Batches of at least QueryOrder::minimumBatch points are binned along a Morton curve on the device
+  // first (Kernels/QueryOrder.h), so that neighbouring invocations locate neighbouring points; the
+  // results are the same either way. Off: the points run in the order given.
+  bool spatialOrder = true;
 };
 
 // How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);

@@ -5,10 +5,12 @@
 #include "Kernels/AccelerationStructure.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
+#include "Kernels/QueryOrder.h"
 #include "Kernels/Scene.h"
 #include "Kernels/SceneData.h"
 #include "Kernels/methods/Method.h"
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -180,6 +182,24 @@ struct Scene::Impl
     std::size_t capacity = 0;
   };
   IoBuffer ioQueries, ioCells, ioValues, ioParametric;
+  IoBuffer ioOrdered;                // the points in spatial order (QueryOrder), 16 bytes each
+  std::unique_ptr<QueryOrder> order; // made on the first ordered batch
+
+  QueryOrder& queryOrder()
+  {
+    if (!order)
+    {
+      // The bins cover the mesh's box: points outside it are outside every cell and go to its border bins.
+      float lo[3] = { 1e30f, 1e30f, 1e30f }, hi[3] = { -1e30f, -1e30f, -1e30f };
+      for (std::size_t i = 0; i < data.vertices.size(); ++i)
+      {
+        lo[i % 3] = std::min(lo[i % 3], data.vertices[i]);
+        hi[i % 3] = std::max(hi[i % 3], data.vertices[i]);
+      }
+      order = std::make_unique<QueryOrder>(*device, lo, hi);
+    }
+    return *order;
+  }
 
   std::uint64_t ioAddress(IoBuffer& io, std::size_t n, std::size_t bytesEach, const char* name)
   {
@@ -244,9 +264,24 @@ struct Scene::Impl
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);
       params.queryBase = static_cast<std::uint32_t>(first);
+      // The order's passes run in the same submission: their time is the queries' time.
+      const bool ordered = queryOptions.spatialOrder && count >= QueryOrder::minimumBatch;
+      gpu::QueryParams launch = params;
+      if (ordered)
+      {
+        launch.queries = ioAddress(ioOrdered, chunk, 16, "query points in order");
+        launch.flags |= RQV_FLAG_ORDERED_QUERIES;
+      }
+      QueryOrder* sorter = ordered ? &queryOrder() : nullptr;
       const auto start = std::chrono::steady_clock::now();
       double gpu = -1;
-      device->submit([&](VkCommandBuffer cmd) { k.record(cmd, params, params.queryCount); }, &gpu);
+      device->submit(
+        [&](VkCommandBuffer cmd) {
+          if (sorter)
+            sorter->record(cmd, params.queries, launch.queries, params.queryCount);
+          k.record(cmd, launch, params.queryCount);
+        },
+        &gpu);
       lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       gpuTimed = gpuTimed && gpu >= 0;
       gpuSeconds += gpu;

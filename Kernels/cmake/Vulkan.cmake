@@ -35,6 +35,10 @@ foreach (entry IN LISTS _rqv_ray_methods)
   rqv_spirv(march_${stem}_rgen rgen shaders/march.glsl -DRQV_METHOD=${number} -DRQV_RAY_PIPELINE)
 endforeach ()
 rqv_spirv(march_bvh comp shaders/march.glsl -DRQV_METHOD=1)
+# The query order's five passes (QueryOrder.cpp), one module each.
+foreach (pass RANGE 1 5)
+  rqv_spirv(query_order_${pass} comp shaders/query_order.comp -DRQV_ORDER_PASS=${pass})
+endforeach ()
 rqv_spirv(cell_box_rint rint shaders/cell_box.rint)
 rqv_spirv(cell_box_rchit rchit shaders/cell_box.rchit)
 rqv_spirv(face_rchit rchit shaders/face.rchit)
@@ -59,6 +63,7 @@ add_library(rqv_kernels SHARED
   BoxGrid.cpp
   AccelerationStructure.cpp
   Kernel.cpp
+  QueryOrder.cpp
   Scene.cpp
   Render.cpp
   FaceSharing.cpp

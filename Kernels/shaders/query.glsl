@@ -44,10 +44,19 @@ uint queryIndex()
 
 void main()
 {
-  const uint i = queryIndex();
+  uint i = queryIndex();
   if (i >= params.queryCount)
     return;
-  const vec3 p = params.queries.v[i];
+  vec3 p;
+  if ((params.flags & RQV_FLAG_ORDERED_QUERIES) != 0u)
+  {
+    // Invocation i takes the i-th point in spatial order; its results go to its query's own index.
+    const OrderedQuery q = OrderedQueryBuffer(params.queries).v[i];
+    p = q.point;
+    i = q.index;
+  }
+  else
+    p = params.queries.v[i];
   vec3 pc;
   const int cell = locate(p, i, pc);
   if (OUTPUT == RQV_OUTPUT_SCALAR)

@@ -49,6 +49,8 @@ using uint = std::uint32_t;
 #define RQV_FLAG_RETRY 1u           // face methods: more rays (opposite, to the centre) when one finds nothing
 #define RQV_FLAG_FIXED_DIRECTION 2u // first ray along a fixed direction (measurements of grazing rays)
 #define RQV_FIXED_DIRECTION_SHIFT 2 // two bits: 0 (1,1,1)/sqrt(3), 1 +x, 2 +y, 3 +z
+#define RQV_FLAG_ORDERED_QUERIES 16u // `queries` holds OrderedQuery records (a point and its query's index) in
+                                     // spatial order (shaders/query_order.comp); results go to that index
 
 #ifdef __cplusplus
 struct FaceGroup
@@ -228,6 +230,41 @@ struct BvhStartGridHeader
   uint resolution;
   vec3 scale;
   uint unused;
+};
+#endif
+
+// ---- the query order's passes (shaders/query_order.comp, Kernels/QueryOrder.cpp) ----
+// A counting sort of the queries by their bin along a Morton curve: count per bin, scan the counts in
+// blocks of RQV_ORDER_BLOCK (RQV_ORDER_GROUP invocations, RQV_ORDER_PER_INVOCATION counts each), scan the
+// block sums in one workgroup, then scatter. At most RQV_ORDER_BLOCK blocks: 2^24 bins, 8 bits an axis.
+#define RQV_ORDER_GROUP 256u
+#define RQV_ORDER_PER_INVOCATION 16u
+#define RQV_ORDER_BLOCK (RQV_ORDER_GROUP * RQV_ORDER_PER_INVOCATION)
+#define RQV_ORDER_MAX_BITS 8u
+
+#define RQV_ORDER_PARAMS                                                                            \
+  RQV_REF(Vec3Buffer) points;  /* the queries as uploaded, recentred, float */                    \
+  RQV_REF(OrderedQueryBuffer) ordered; /* out: each point and its index, in bin order */       \
+  RQV_REF(UintBuffer) slots;   /* each query's rank within its bin */                             \
+  RQV_REF(UintBuffer) counts;  /* per bin: queries in it, then (scanned) its first slot */        \
+  RQV_REF(UintBuffer) blockSums; /* per block of RQV_ORDER_BLOCK bins */                          \
+  float lo[3];                 /* the bins' low corner */                                          \
+  uint pointCount;                                                                                 \
+  float scale[3];              /* bins per unit length, per axis */                               \
+  uint bits;                   /* bits per axis: 2^bits bins a side, 8^bits in all */              \
+  uint blockCount
+
+#ifdef __cplusplus
+struct QueryOrderParams
+{
+  RQV_ORDER_PARAMS;
+};
+static_assert(sizeof(QueryOrderParams) <= 128, "push constants must fit the guaranteed 128 bytes");
+#else
+struct OrderedQuery
+{
+  vec3 point;
+  uint index; // the query's own index: its results go there
 };
 #endif
 

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -111,6 +111,7 @@ int main(int argc, char** argv)
   int presplit = -1;   // --presplit 1, --no-presplit 0
   unsigned bvhLeaf = 0; // --bvh-leaf N
   bool bvhStartGrid = true;
+  bool queryOrder = true;
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
   unsigned seed = 7;
@@ -148,12 +149,14 @@ int main(int argc, char** argv)
       withFaceStats = true;
     else if (a == "--no-queries")
       runQueries = false; // preparation and memory only; the rates print as 0
+    else if (a == "--no-query-order")
+      queryOrder = false; // the points run in the order given, not binned along a Morton curve first
     else if (a == "--dump-points")
       dumpPoints = next(); // the query points, for peers to probe the same ones
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -265,6 +268,9 @@ int main(int argc, char** argv)
         t0 = std::chrono::steady_clock::now();
         Scene scene(device, m, build);
         scene.setGenericKernels(generic);
+        QueryOptions queryOptions = scene.queryOptions();
+        queryOptions.spatialOrder = queryOrder;
+        scene.setQueryOptions(queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
         scene.prepare(method, Output::Scalar);
@@ -300,7 +306,7 @@ int main(int argc, char** argv)
         const double uniformIds = best(uniform, false, &gpuIds[0]), uniformScalars = best(uniform, true);
         const double randomIds = best(random, false, &gpuIds[1]), randomScalars = best(random, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
@@ -308,7 +314,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", queryOrder ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],

@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 
 #include "Kernels/Bvh.h"
+#include "Kernels/QueryOrder.h"
+
+#include <algorithm>
+#include <cstring>
 
 #include <cmath>
 #include <cstdlib>
@@ -739,4 +743,114 @@ TEST(BuildOptions, ForDeviceFollowsTheDeviceType)
   EXPECT_EQ(options.presplit, device->info().isCpu);
   EXPECT_EQ(options.bvhLeafSize, device->info().isCpu ? 4u : 2u);
   EXPECT_TRUE(options.localRayLength);
+}
+
+// The query order's passes on their own: every query comes back exactly once, with its own point, and
+// the records run along the Morton curve of their bins (points outside the box and NaN included).
+TEST(QueryOrder, EveryQueryOnceInBinOrder)
+{
+  auto device = testDevice();
+  const float lo[3] = { 0.0f, 0.0f, 0.0f }, hi[3] = { 1.0f, 2.0f, 4.0f };
+  QueryOrder order(*device, lo, hi);
+  std::mt19937 random(11);
+  std::uniform_real_distribution<float> unit(-0.1f, 1.1f);
+  const std::uint32_t n = 20011;
+  std::vector<float> points(3 * n);
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      points[3 * i + a] = unit(random) * hi[a];
+  points[3 * 17 + 1] = std::nanf("");
+  Buffer in(*device, "points", points.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+  Buffer out(*device, "ordered", std::size_t(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+  in.upload(points.data(), points.size() * 4);
+  device->submit([&](VkCommandBuffer cmd) { order.record(cmd, in.address(), out.address(), n); });
+  struct Record
+  {
+    float p[3];
+    std::uint32_t index;
+  };
+  std::vector<Record> records(n);
+  out.download(records.data(), records.size() * sizeof(Record));
+
+  const std::uint32_t bits = QueryOrder::binBits(n);
+  EXPECT_GE(bits, 2u);
+  auto bin = [&](const float* p) {
+    std::uint32_t key = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      float at = (p[a] - lo[a]) * (float(1u << bits) / (hi[a] - lo[a]));
+      if (std::isnan(p[0]) || std::isnan(p[1]) || std::isnan(p[2]))
+        at = 0.0f;
+      const auto q = std::uint32_t(std::clamp(at, 0.0f, float((1u << bits) - 1)));
+      for (std::uint32_t b = 0; b < bits; ++b)
+        key |= ((q >> b) & 1u) << (3 * b + a);
+    }
+    return key;
+  };
+  std::vector<int> seen(n, 0);
+  std::uint32_t previous = 0;
+  for (std::uint32_t k = 0; k < n; ++k)
+  {
+    const Record& r = records[k];
+    ASSERT_LT(r.index, n);
+    ++seen[r.index];
+    for (int a = 0; a < 3; ++a)
+      if (!std::isnan(points[3 * r.index + a]))
+        EXPECT_EQ(r.p[a], points[3 * r.index + a]);
+    const std::uint32_t key = bin(points.data() + 3 * r.index);
+    EXPECT_GE(key, previous) << "record " << k << " is out of bin order";
+    previous = key;
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(n));
+  EXPECT_GT(order.memoryBytes(), 0u);
+}
+
+// Every method answers an ordered batch exactly as the same points in the order given: cell ids, values
+// and parametric coordinates, bit for bit (each query is computed alike; the face methods' random ray
+// directions follow the query's own index), on a mixed mesh with points outside it and a NaN.
+TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
+{
+  Mesh m = procedural::mixedMesh(6);
+  procedural::addPointField(m, procedural::smoothField);
+  std::vector<double> xyz;
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> unit(-0.1, 1.1);
+  for (int i = 0; i < 6000; ++i)
+    for (int a = 0; a < 3; ++a)
+      xyz.push_back(unit(random));
+  xyz[3 * 100 + 2] = std::nan("");
+  const std::size_t n = xyz.size() / 3;
+  ASSERT_GE(n, std::size_t(QueryOrder::minimumBatch));
+  // Two scenes: one's output buffers never hold the other's answers.
+  Scene scenes[2] = { Scene(testDevice(), m), Scene(testDevice(), m) };
+  QueryOptions given = scenes[0].queryOptions();
+  given.spatialOrder = false;
+  scenes[0].setQueryOptions(given);
+  ASSERT_TRUE(scenes[1].queryOptions().spatialOrder) << "the default";
+  for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
+  {
+    std::vector<std::int64_t> cells[2];
+    std::vector<float> values[2];
+    std::vector<double> pcoords[2];
+    for (int k = 0; k < 2; ++k)
+    {
+      Scene& scene = scenes[k];
+      cells[k].resize(n);
+      values[k].resize(n);
+      pcoords[k].resize(3 * n);
+      scene.locate(method, xyz.data(), n, cells[k].data());
+      scene.sample(method, xyz.data(), n, values[k].data());
+      std::vector<std::int64_t> withParametric(n);
+      scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
+      EXPECT_EQ(withParametric, cells[k]) << methodName(method);
+    }
+    std::size_t inside = 0;
+    for (std::int64_t c : cells[0])
+      inside += c >= 0;
+    EXPECT_GT(inside, n / 2) << methodName(method);
+    EXPECT_LT(inside, n) << methodName(method);
+    EXPECT_EQ(cells[0], cells[1]) << methodName(method);
+    EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << methodName(method);
+    EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method);
+  }
 }

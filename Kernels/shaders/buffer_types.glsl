@@ -1,0 +1,41 @@
+// The buffer reference types every kernel reads through, and shared.h with them (the structures and
+// push constant layouts refer to these types). The query order's passes include this alone.
+#ifndef RQV_BUFFER_TYPES_GLSL
+#define RQV_BUFFER_TYPES_GLSL
+
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_scalar_block_layout : require
+
+// Forward declarations: shared.h's structures and push constants refer to these.
+layout(buffer_reference) buffer Vec3Buffer;
+layout(buffer_reference) buffer Vec4Buffer;
+layout(buffer_reference) buffer FloatBuffer;
+layout(buffer_reference) buffer IntBuffer;
+layout(buffer_reference) buffer UintBuffer;
+layout(buffer_reference) buffer BvhPairBuffer;
+layout(buffer_reference) buffer FaceGroupBuffer;
+layout(buffer_reference) buffer BilinearQuadBuffer;
+layout(buffer_reference) buffer RenderFrameBuffer;
+layout(buffer_reference) buffer BvhStartGridBuffer;
+layout(buffer_reference) buffer OrderedQueryBuffer;
+
+#include "shared.h"
+
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec3Buffer { vec3 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer { float v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec4Buffer { vec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhPairBuffer { BvhPair v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
+
+layout(buffer_reference, scalar, buffer_reference_align = 8) buffer RenderFrameBuffer { RenderFrame f; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer OrderedQueryBuffer { OrderedQuery v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhStartGridBuffer
+{
+  BvhStartGridHeader header;
+  uint starts[];
+};
+
+#endif
