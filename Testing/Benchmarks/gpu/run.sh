@@ -9,9 +9,10 @@
 # on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 # `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
-# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh startgrid`: bvh with
-# its start grid (the default) and without (--no-bvh-start-grid) alternating twice on the 12.3 M tets, rt-bvh
-# beside the first arm as the machine's yardstick, after warm-up, the SM clock sampled; then TestScene.
+# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: three arms
+# alternating twice on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh with the query
+# order (the default), the same in the order given (--no-query-order), and bvh without its start grid as
+# well (--no-bvh-start-grid); then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -29,10 +30,11 @@ if [ "$1" = types ]; then
   date -u
   exit 0
 fi
-if [ "$1" = clocked ] || [ "$1" = startgrid ]; then
+if [ "$1" = clocked ] || [ "$1" = order ]; then
   # Each arm: a name, then rqv-bench-kernels' options.
   arms=("all --methods rt-bvh,bvh,shared-faces")
-  [ "$1" = startgrid ] && arms=("grid --methods bvh,rt-bvh" "no-grid --methods bvh --no-bvh-start-grid")
+  [ "$1" = order ] && arms=("order --methods bvh,rt-bvh" "given-order --methods bvh,rt-bvh --no-query-order"
+    "no-grid --methods bvh --no-query-order --no-bvh-start-grid")
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
   for r in 1 2; do
