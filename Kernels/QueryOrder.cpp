@@ -47,6 +47,12 @@ std::uint32_t QueryOrder::binBits(std::uint32_t count)
   return bits;
 }
 
+void QueryOrder::binsPerUnit(std::uint32_t count, float scale[3]) const
+{
+  for (int a = 0; a < 3; ++a)
+    scale[a] = float(1u << binBits(count)) / extent_[a];
+}
+
 void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count)
 {
   const std::uint32_t bits = binBits(count);
@@ -72,11 +78,9 @@ void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAdd
   params.pointCount = count;
   params.bits = bits;
   params.blockCount = (bins + RQV_ORDER_BLOCK - 1) / RQV_ORDER_BLOCK;
+  binsPerUnit(count, params.scale);
   for (int a = 0; a < 3; ++a)
-  {
     params.lo[a] = lo_[a];
-    params.scale[a] = float(1u << bits) / extent_[a];
-  }
   vkCmdFillBuffer(cmd, counts_.handle(), 0, std::uint64_t(bins) * 4, 0);
   computeBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
   const std::uint32_t invocations[5] = { count, params.blockCount * RQV_ORDER_GROUP, RQV_ORDER_GROUP,

@@ -22,8 +22,13 @@ public:
 
   // Batches smaller than this run unordered: the passes would cost more than the order saves.
   static constexpr std::uint32_t minimumBatch = 1024;
-  // Bits per axis of the bins for a batch of `count` points: about 8 points a bin, at most 8 bits.
+  // A batch whose consecutive points lie fewer bins apart than this on average (along their longest
+  // axis) is already in a spatial order and runs as given.
+  static constexpr double coherentBinSteps = 2.0;
+  // Bits per axis of the bins for a batch of `count` points: 8 to 64 points a bin, at most 8 bits.
   static std::uint32_t binBits(std::uint32_t count);
+  // The bins' size for a batch of `count` points, as bins per unit length along each axis.
+  void binsPerUnit(std::uint32_t count, float scale[3]) const;
 
   // Records the passes: `count` points (vec3, float) at `points` into OrderedQuery records (16 bytes
   // each) at `ordered`, then a barrier before the query kernel's stages (compute or ray tracing).

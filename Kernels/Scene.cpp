@@ -427,6 +427,11 @@ double Scene::lastGpuSeconds() const
   return impl_->lastGpuSeconds;
 }
 
+bool Scene::lastQueriesOrdered() const
+{
+  return impl_->lastOrdered;
+}
+
 void Scene::setProgress(Progress progress)
 {
   impl_->progress = std::move(progress);

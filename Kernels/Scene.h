@@ -223,6 +223,9 @@ public:
   // The same kernels' time on the device itself (its timestamps: without recording, submission and the
   // host's wake-up), or -1 where the device has no timestamps.
   double lastGpuSeconds() const;
+  // Whether the last locate/sample call put (some of) its points in the query order first
+  // (QueryOptions::spatialOrder): not for small batches, nor for points already in a spatial order.
+  bool lastQueriesOrdered() const;
 
   // Called with a fraction in [0, 1] and a stage name during long preparation steps.
   using Progress = std::function<void(double fraction, const char* stage)>;

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <memory>
 
@@ -32,6 +33,7 @@ struct Scene::Impl
   std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
   double lastKernelSeconds = 0;
   double lastGpuSeconds = -1; // the device's timestamps around the same kernels; -1 without timestamps
+  bool lastOrdered = false;   // some batch of the last call ran in the query order
 
   // The ray marcher's own state (Render.cpp): walk table, boundary shell, per-frame buffers, kernels.
   struct RenderState
@@ -216,6 +218,7 @@ struct Scene::Impl
   {
     lastKernelSeconds = 0;
     lastGpuSeconds = -1;
+    lastOrdered = false;
     if (n == 0)
       return;
     prepare(m, output);
@@ -258,21 +261,37 @@ struct Scene::Impl
     {
       const std::size_t count = std::min(chunk, n - first);
       const double* p = xyz + 3 * first;
+      QueryOrder* sorter = queryOptions.spatialOrder && count >= QueryOrder::minimumBatch ? &queryOrder() : nullptr;
+      float binsPerUnit[3] = { 0, 0, 0 };
+      if (sorter)
+        sorter->binsPerUnit(std::uint32_t(count), binsPerUnit);
+      // Beside the conversion, how far apart consecutive points are in bins: a batch that already runs
+      // through space (cell centres in cell order, a ray's samples) gains nothing from the order.
+      double binSteps = 0;
       for (std::size_t i = 0; i < count; ++i)
+      {
+        float step = 0;
         for (int a = 0; a < 3; ++a)
+        {
           points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
+          if (i > 0)
+            step = std::max(step, std::abs(points[3 * i + a] - points[3 * i + a - 3]) * binsPerUnit[a]);
+        }
+        binSteps += std::isfinite(step) ? step : 0.0f;
+      }
+      if (sorter && binSteps < QueryOrder::coherentBinSteps * double(count - 1))
+        sorter = nullptr;
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);
       params.queryBase = static_cast<std::uint32_t>(first);
       // The order's passes run in the same submission: their time is the queries' time.
-      const bool ordered = queryOptions.spatialOrder && count >= QueryOrder::minimumBatch;
       gpu::QueryParams launch = params;
-      if (ordered)
+      lastOrdered = lastOrdered || sorter;
+      if (sorter)
       {
         launch.queries = ioAddress(ioOrdered, chunk, 16, "query points in order");
         launch.flags |= RQV_FLAG_ORDERED_QUERIES;
       }
-      QueryOrder* sorter = ordered ? &queryOrder() : nullptr;
       const auto start = std::chrono::steady_clock::now();
       double gpu = -1;
       device->submit(

@@ -303,10 +303,14 @@ int main(int argc, char** argv)
         // Untimed queries first: a GPU idles at a low clock and takes a while under load to raise it.
         for (auto w = std::chrono::steady_clock::now(); runQueries && seconds(w) < warmupSeconds;)
           scene.locate(method, random.data(), std::min(random.size() / 3, queries), cells.data());
-        const double uniformIds = best(uniform, false, &gpuIds[0]), uniformScalars = best(uniform, true);
-        const double randomIds = best(random, false, &gpuIds[1]), randomScalars = best(random, true);
+        const double uniformIds = best(uniform, false, &gpuIds[0]);
+        const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
+        const double uniformScalars = best(uniform, true);
+        const double randomIds = best(random, false, &gpuIds[1]);
+        const bool randomOrdered = scene.lastQueriesOrdered();
+        const double randomScalars = best(random, true);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
@@ -314,7 +318,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", queryOrder ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "Kernels/Bvh.h"
+#include "Kernels/Morton.h"
 #include "Kernels/QueryOrder.h"
 
 #include <algorithm>
@@ -839,6 +840,7 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
       values[k].resize(n);
       pcoords[k].resize(3 * n);
       scene.locate(method, xyz.data(), n, cells[k].data());
+      EXPECT_EQ(scene.lastQueriesOrdered(), k == 1) << methodName(method);
       scene.sample(method, xyz.data(), n, values[k].data());
       std::vector<std::int64_t> withParametric(n);
       scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
@@ -853,4 +855,38 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << methodName(method);
     EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method);
   }
+}
+
+// Points already in a spatial order (cell centres along the cells' Morton order) and small batches run as
+// given: the order would cost its passes and gain nothing.
+TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
+{
+  Mesh m = procedural::tetGrid(12);
+  const std::vector<double> centres = procedural::cellCentres(m);
+  std::vector<std::uint32_t> byMorton = mortonOrder(std::vector<float>(centres.begin(), centres.end()));
+  std::vector<double> sorted;
+  for (std::uint32_t i : byMorton)
+    sorted.insert(sorted.end(), centres.begin() + 3 * i, centres.begin() + 3 * i + 3);
+  const std::size_t n = sorted.size() / 3;
+  ASSERT_GE(n, std::size_t(QueryOrder::minimumBatch));
+  Scene scene(testDevice(), m);
+  std::vector<std::int64_t> cells(n);
+  scene.locate(Method::Bvh, sorted.data(), n, cells.data());
+  EXPECT_FALSE(scene.lastQueriesOrdered());
+  for (std::size_t k = 0; k < n; ++k)
+    ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
+  // The same points shuffled are ordered, and give the same cells.
+  std::vector<std::size_t> shuffle(n);
+  for (std::size_t k = 0; k < n; ++k)
+    shuffle[k] = k;
+  std::shuffle(shuffle.begin(), shuffle.end(), std::mt19937(9));
+  std::vector<double> shuffled;
+  for (std::size_t k : shuffle)
+    shuffled.insert(shuffled.end(), sorted.begin() + 3 * k, sorted.begin() + 3 * k + 3);
+  scene.locate(Method::Bvh, shuffled.data(), n, cells.data());
+  EXPECT_TRUE(scene.lastQueriesOrdered());
+  for (std::size_t k = 0; k < n; ++k)
+    ASSERT_EQ(cells[k], std::int64_t(byMorton[shuffle[k]]));
+  scene.locate(Method::Bvh, shuffled.data(), QueryOrder::minimumBatch - 1, cells.data());
+  EXPECT_FALSE(scene.lastQueriesOrdered());
 }
