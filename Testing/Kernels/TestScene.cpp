@@ -822,38 +822,44 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
   xyz[3 * 100 + 2] = std::nan("");
   const std::size_t n = xyz.size() / 3;
   ASSERT_GE(n, std::size_t(QueryOrder::minimumBatch));
-  // Two scenes: one's output buffers never hold the other's answers.
-  Scene scenes[2] = { Scene(testDevice(), m), Scene(testDevice(), m) };
-  QueryOptions given = scenes[0].queryOptions();
-  given.spatialOrder = false;
-  scenes[0].setQueryOptions(given);
-  ASSERT_TRUE(scenes[1].queryOptions().spatialOrder) << "the default";
-  for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
+  // On both dispatch paths (the ray-tracing pipeline's shaders wait on the order's passes by another stage).
+  for (RayPath path : rayPaths())
   {
-    std::vector<std::int64_t> cells[2];
-    std::vector<float> values[2];
-    std::vector<double> pcoords[2];
-    for (int k = 0; k < 2; ++k)
+    std::shared_ptr<Device> device = deviceIfAvailable(path);
+    ASSERT_TRUE(device) << rayPathName(path);
+    // Two scenes: one's output buffers never hold the other's answers.
+    Scene scenes[2] = { Scene(device, m), Scene(device, m) };
+    QueryOptions given = scenes[0].queryOptions();
+    given.spatialOrder = false;
+    scenes[0].setQueryOptions(given);
+    ASSERT_TRUE(scenes[1].queryOptions().spatialOrder) << "the default";
+    for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
-      Scene& scene = scenes[k];
-      cells[k].resize(n);
-      values[k].resize(n);
-      pcoords[k].resize(3 * n);
-      scene.locate(method, xyz.data(), n, cells[k].data());
-      EXPECT_EQ(scene.lastQueriesOrdered(), k == 1) << methodName(method);
-      scene.sample(method, xyz.data(), n, values[k].data());
-      std::vector<std::int64_t> withParametric(n);
-      scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
-      EXPECT_EQ(withParametric, cells[k]) << methodName(method);
+      std::vector<std::int64_t> cells[2];
+      std::vector<float> values[2];
+      std::vector<double> pcoords[2];
+      for (int k = 0; k < 2; ++k)
+      {
+        Scene& scene = scenes[k];
+        cells[k].resize(n);
+        values[k].resize(n);
+        pcoords[k].resize(3 * n);
+        scene.locate(method, xyz.data(), n, cells[k].data());
+        EXPECT_EQ(scene.lastQueriesOrdered(), k == 1) << methodName(method) << ", " << rayPathName(path);
+        scene.sample(method, xyz.data(), n, values[k].data());
+        std::vector<std::int64_t> withParametric(n);
+        scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
+        EXPECT_EQ(withParametric, cells[k]) << methodName(method) << ", " << rayPathName(path);
+      }
+      std::size_t inside = 0;
+      for (std::int64_t c : cells[0])
+        inside += c >= 0;
+      EXPECT_GT(inside, n / 2) << methodName(method) << ", " << rayPathName(path);
+      EXPECT_LT(inside, n) << methodName(method) << ", " << rayPathName(path);
+      EXPECT_EQ(cells[0], cells[1]) << methodName(method) << ", " << rayPathName(path);
+      EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << methodName(method) << ", " << rayPathName(path);
+      EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method) << ", " << rayPathName(path);
     }
-    std::size_t inside = 0;
-    for (std::int64_t c : cells[0])
-      inside += c >= 0;
-    EXPECT_GT(inside, n / 2) << methodName(method);
-    EXPECT_LT(inside, n) << methodName(method);
-    EXPECT_EQ(cells[0], cells[1]) << methodName(method);
-    EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << methodName(method);
-    EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method);
   }
 }
 
