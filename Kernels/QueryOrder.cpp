@@ -3,6 +3,7 @@
 #include "Kernels/shaders/shared.h"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace rqv
@@ -42,7 +43,7 @@ QueryOrder::QueryOrder(Device& device, const float lo[3], const float hi[3])
 std::uint32_t QueryOrder::binBits(std::uint32_t count)
 {
   std::uint32_t bits = 1;
-  while (bits < RQV_ORDER_MAX_BITS && (std::uint64_t(8) << (3 * bits)) * 8 <= count)
+  while (bits < RQV_ORDER_MAX_BITS && (std::uint64_t(8) << (3 * bits)) * 2 <= count)
     ++bits;
   return bits;
 }
@@ -51,6 +52,15 @@ void QueryOrder::binsPerUnit(std::uint32_t count, float scale[3]) const
 {
   for (int a = 0; a < 3; ++a)
     scale[a] = float(1u << binBits(count)) / extent_[a];
+}
+
+double QueryOrder::spacingsPerUnit(std::uint32_t count) const
+{
+  const double largest = std::max({ extent_[0], extent_[1], extent_[2] });
+  double volume = 1;
+  for (int a = 0; a < 3; ++a)
+    volume *= std::max(double(extent_[a]), 1e-6 * largest); // a flat box still has points apart
+  return std::cbrt(double(count) / volume);
 }
 
 void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count)

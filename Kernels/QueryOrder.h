@@ -22,13 +22,15 @@ public:
 
   // Batches smaller than this run unordered: the passes would cost more than the order saves.
   static constexpr std::uint32_t minimumBatch = 1024;
-  // A batch whose consecutive points lie fewer bins apart than this on average (along their longest
-  // axis) is already in a spatial order and runs as given.
-  static constexpr double coherentBinSteps = 2.0;
-  // Bits per axis of the bins for a batch of `count` points: 8 to 64 points a bin, at most 8 bits.
+  // A batch whose consecutive points lie fewer point spacings apart than this on average (along their
+  // longest axis) already runs through space and is left as given. The spacing of `count` points is the
+  // side of the box's share of each, cbrt(volume / count): one cell's size for cell centres.
+  static constexpr double coherentSpacings = 3.0;
+  // Bits per axis of the bins for a batch of `count` points: 2 to 16 points a bin, at most 8 bits (on
+  // lavapipe, 1 M random queries on 1 M tets: 4 a bin 1.06 to 1.29x faster than 32, and than 0.5).
   static std::uint32_t binBits(std::uint32_t count);
-  // The bins' size for a batch of `count` points, as bins per unit length along each axis.
-  void binsPerUnit(std::uint32_t count, float scale[3]) const;
+  // 1 / the point spacing of `count` points in the box.
+  double spacingsPerUnit(std::uint32_t count) const;
 
   // Records the passes: `count` points (vec3, float) at `points` into OrderedQuery records (16 bytes
   // each) at `ordered`, then a barrier before the query kernel's stages (compute or ray tracing).
@@ -38,6 +40,8 @@ public:
   std::uint64_t memoryBytes() const;
 
 private:
+  void binsPerUnit(std::uint32_t count, float scale[3]) const; // the bins' size, per axis
+
   Device& device_;
   float lo_[3], extent_[3];
   std::unique_ptr<Kernel> passes_[5];

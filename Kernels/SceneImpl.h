@@ -262,12 +262,9 @@ struct Scene::Impl
       const std::size_t count = std::min(chunk, n - first);
       const double* p = xyz + 3 * first;
       QueryOrder* sorter = queryOptions.spatialOrder && count >= QueryOrder::minimumBatch ? &queryOrder() : nullptr;
-      float binsPerUnit[3] = { 0, 0, 0 };
-      if (sorter)
-        sorter->binsPerUnit(std::uint32_t(count), binsPerUnit);
-      // Beside the conversion, how far apart consecutive points are in bins: a batch that already runs
-      // through space (cell centres in cell order, a ray's samples) gains nothing from the order.
-      double binSteps = 0;
+      // Beside the conversion, how far apart consecutive points are: a batch that already runs through
+      // space (cell centres in cell order, a ray's samples) gains nothing from the order.
+      double steps = 0;
       for (std::size_t i = 0; i < count; ++i)
       {
         float step = 0;
@@ -275,11 +272,11 @@ struct Scene::Impl
         {
           points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
           if (i > 0)
-            step = std::max(step, std::abs(points[3 * i + a] - points[3 * i + a - 3]) * binsPerUnit[a]);
+            step = std::max(step, std::abs(points[3 * i + a] - points[3 * i + a - 3]));
         }
-        binSteps += std::isfinite(step) ? step : 0.0f;
+        steps += std::isfinite(step) ? step : 0.0f;
       }
-      if (sorter && binSteps < QueryOrder::coherentBinSteps * double(count - 1))
+      if (sorter && steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
         sorter = nullptr;
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);
