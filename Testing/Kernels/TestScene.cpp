@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include <cmath>
+#include <functional>
 #include <cstdlib>
 #include <random>
 
@@ -59,6 +60,27 @@ std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::Bv
         stack.push_back(c.index);
   }
   return { first, last };
+}
+
+// The cells of `block` whose centre (the mean of their points) `keep` accepts, on all of its points: a
+// mesh with gaps in it.
+Mesh cellsWhoseCentre(const Mesh& block, const std::function<bool(double x, double y)>& keep)
+{
+  Mesh m;
+  for (std::size_t p = 0; p < block.pointCount(); ++p)
+    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
+  for (std::size_t c = 0; c < block.cellCount(); ++c)
+  {
+    double x = 0, y = 0;
+    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
+    {
+      x += block.points[3 * block.cellPoints(c)[k]] / double(block.cellSize(c));
+      y += block.points[3 * block.cellPoints(c)[k] + 1] / double(block.cellSize(c));
+    }
+    if (keep(x, y))
+      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
+  }
+  return m;
 }
 
 TEST(BadInput, EmptyMesh)
@@ -427,18 +449,8 @@ TEST(Bvh, DeepestPairsHoldingTheirRangesAndNoChildDoes)
 // and from the root answer the same, inside, in the gap, on faces and outside.
 TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
 {
-  const Mesh block = procedural::mixedMesh(8);
-  Mesh m;
-  for (std::size_t p = 0; p < block.pointCount(); ++p)
-    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
-  for (std::size_t c = 0; c < block.cellCount(); ++c)
-  {
-    double x = 0;
-    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
-      x += block.points[3 * block.cellPoints(c)[k]] / double(block.cellSize(c));
-    if (std::fmod(std::floor(x * 3), 2.0) == 0.0) // slabs with gaps between them
-      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
-  }
+  // Slabs with gaps between them.
+  const Mesh m = cellsWhoseCentre(procedural::mixedMesh(8), [](double x, double) { return std::fmod(std::floor(x * 3), 2.0) == 0.0; });
   double lo[3] = { 1e30, 1e30, 1e30 }, hi[3] = { -1e30, -1e30, -1e30 };
   for (std::size_t p = 0; p < m.pointCount(); ++p)
     for (int a = 0; a < 3; ++a)
@@ -547,23 +559,9 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
 // the blocks search the tree and find no cell.
 TEST(Render, BvhStartsLeaveTheImageUnchanged)
 {
-  const Mesh block = procedural::hexGrid(10, 10, 10, 0.3, 0.1, 1);
-  Mesh m;
-  for (std::size_t p = 0; p < block.pointCount(); ++p)
-    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
-  for (std::size_t c = 0; c < block.cellCount(); ++c)
-  {
-    double x = 0, y = 0;
-    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
-    {
-      x += block.points[3 * block.cellPoints(c)[k]];
-      y += block.points[3 * block.cellPoints(c)[k] + 1];
-    }
-    x /= double(block.cellSize(c));
-    y /= double(block.cellSize(c));
-    if (std::fmod(std::floor(x * 5) + std::floor(y * 5), 2.0) == 0.0) // columns in a checkerboard
-      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
-  }
+  // Columns in a checkerboard.
+  Mesh m = cellsWhoseCentre(procedural::hexGrid(10, 10, 10, 0.3, 0.1, 1),
+    [](double x, double y) { return std::fmod(std::floor(x * 5) + std::floor(y * 5), 2.0) == 0.0; });
   procedural::addPointField(m, procedural::smoothField);
   Scene scene(testDevice(), m);
   RenderRequest request = tiltedView(48);
@@ -661,18 +659,7 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
 TEST(Render, OccupancyGridLeavesTheImageUnchanged)
 {
   const Mesh block = procedural::hexGrid(8, 8, 8, 0.3, 0.1, 1);
-  Mesh m;
-  for (std::size_t p = 0; p < block.pointCount(); ++p)
-    m.addPoint(block.points[3 * p], block.points[3 * p + 1], block.points[3 * p + 2]);
-  for (std::size_t c = 0; c < block.cellCount(); ++c)
-  {
-    double x = 0;
-    for (std::int64_t k = 0; k < block.cellSize(c); ++k)
-      x += block.points[3 * block.cellPoints(c)[k]];
-    x /= double(block.cellSize(c));
-    if (x < 0.35 || x > 0.65) // the middle slab removed
-      m.addCell(block.cellPoints(c), std::size_t(block.cellSize(c)));
-  }
+  Mesh m = cellsWhoseCentre(block, [](double x, double) { return x < 0.35 || x > 0.65; }); // the middle slab removed
   ASSERT_LT(m.cellCount(), block.cellCount());
   procedural::addPointField(m, procedural::smoothField);
   Scene scene(testDevice(), m);
