@@ -25,5 +25,12 @@ if (RQV_WITH_VTK)
   set_tests_properties(bench.smoke_probe PROPERTIES PASS_REGULAR_EXPRESSION "vtkRayQueryProbeFilter host \\|")
   set_tests_properties(bench.smoke_host PROPERTIES PASS_REGULAR_EXPRESSION "\\| mixed \\| [0-9,]+ \\| host \\|")
 endif ()
+# The options the GPU runs use (Testing/Benchmarks/gpu/run.sh) at a toy size: a random batch in the query
+# order, and the same points in the order given by turns (--both-orders), bvh without its start grid.
+add_test(NAME bench.smoke_gpu_options
+  COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh,rt-bvh --repeat 1 --warmup 0 --both-orders
+          --no-bvh-start-grid)
+set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"random_given_ids_per_s\": [1-9]")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)

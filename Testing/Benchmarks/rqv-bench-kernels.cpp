@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -112,6 +112,7 @@ int main(int argc, char** argv)
   unsigned bvhLeaf = 0; // --bvh-leaf N
   bool bvhStartGrid = true;
   bool queryOrder = true;
+  bool bothOrders = false;
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
   unsigned seed = 7;
@@ -149,6 +150,8 @@ int main(int argc, char** argv)
       withFaceStats = true;
     else if (a == "--no-queries")
       runQueries = false; // preparation and memory only; the rates print as 0
+    else if (a == "--both-orders")
+      bothOrders = true; // random ids in the order given too, alternating with the query order, one scene
     else if (a == "--no-query-order")
       queryOrder = false; // the points run in the order given, not binned along a Morton curve first
     else if (a == "--dump-points")
@@ -156,7 +159,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -306,9 +309,34 @@ int main(int argc, char** argv)
         const double uniformIds = best(uniform, false, &gpuIds[0]);
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
-        const double randomIds = best(random, false, &gpuIds[1]);
+        double randomIds = best(random, false, &gpuIds[1]);
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
+        // --both-orders: the random ids again, in the order given and in the scene's order by turns, on the
+        // same scene and warm device; the row's random ids are then those of the turns, so that both orders
+        // count the best of as many runs, taken alike.
+        std::string orders;
+        if (bothOrders && runQueries)
+        {
+          double given = 0, givenGpu = 0, again = 0, againGpu = 0;
+          for (int round = 0; round < 2; ++round)
+          {
+            double gpu = 0;
+            queryOptions.spatialOrder = false;
+            scene.setQueryOptions(queryOptions);
+            given = std::max(given, best(random, false, &gpu));
+            givenGpu = std::max(givenGpu, gpu);
+            queryOptions.spatialOrder = queryOrder;
+            scene.setQueryOptions(queryOptions);
+            again = std::max(again, best(random, false, &gpu));
+            againGpu = std::max(againGpu, gpu);
+          }
+          randomIds = again;
+          gpuIds[1] = againGpu;
+          char text[160];
+          std::snprintf(text, sizeof text, ", \"random_given_ids_per_s\": %.4g, \"random_given_gpu_ids_per_s\": %.4g", given, givenGpu);
+          orders = text;
+        }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
@@ -322,7 +350,7 @@ int main(int argc, char** argv)
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],
-          queries, extra.c_str());
+          queries, (orders + extra).c_str());
         std::fflush(stdout);
       }
       catch (const std::exception& e)

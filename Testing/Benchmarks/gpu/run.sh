@@ -10,9 +10,9 @@
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 # `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
 # untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: three arms
-# on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh with the query order (the
-# default) and in the order given (--no-query-order), alternating twice, and once bvh without its start
-# grid as well (--no-bvh-start-grid); then TestScene.
+# on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their random queries with the
+# query order and in the order given by turns in each run (--both-orders), and bvh without its start grid
+# (--no-bvh-start-grid), alternating twice; then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -33,14 +33,11 @@ fi
 if [ "$1" = clocked ] || [ "$1" = order ]; then
   # Each arm: a name, then rqv-bench-kernels' options.
   arms=("all --methods rt-bvh,bvh,shared-faces")
-  [ "$1" = order ] && arms=("order --methods bvh,rt-bvh" "given-order --methods bvh,rt-bvh --no-query-order"
-    "no-grid --methods bvh --no-query-order --no-bvh-start-grid")
+  [ "$1" = order ] && arms=("grid --methods bvh,rt-bvh --both-orders" "no-grid --methods bvh --no-bvh-start-grid --both-orders")
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
   for r in 1 2; do
     for arm in "${arms[@]}"; do
-      # The order mode's third arm once: the device time a session gets is short.
-      [ "$1" = order ] && [ $r = 2 ] && [ "${arm%% *}" = no-grid ] && continue
       name=${arm%% *} flags=${arm#* }
       date -u +"round $r $name %T" | tee -a "$R/rounds.txt"
       timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$name.jsonl" 2>&1
