@@ -1,6 +1,6 @@
 # Benchmarks: tools that measure (run by ./rqv bench), never timed tests.
 add_executable(rqv-bench-kernels rqv-bench-kernels.cpp)
-target_link_libraries(rqv-bench-kernels PRIVATE rqv_kernels rqv_host rqv_procedural)
+target_link_libraries(rqv-bench-kernels PRIVATE rqv_kernels rqv_host rqv_procedural rqv_reference)
 
 # The benchmark's smoke run (tiny procedural meshes, 48x48 frames, no gmsh), into the build folder: it keeps
 # ./rqv bench from rotting. The real runs are not tests. Frames need an X display (./rqv test starts Xvfb);
@@ -32,5 +32,10 @@ add_test(NAME bench.smoke_gpu_options
           --no-bvh-start-grid)
 set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"random_given_ids_per_s\": [1-9]")
+# bvh's traversal replayed on the host (--bvh-visits): from the start grid every cell centre is still found.
+add_test(NAME bench.smoke_bvh_visits
+  COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-visits)
+set_tests_properties(bench.smoke_bvh_visits PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"bvh_leaf\": 2, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)

@@ -1,8 +1,8 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--generic] [--seed S]
-//                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--bvh-visits] [--generic] [--seed S]
+//                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS] [--bvh-visits]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
 // Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
@@ -11,9 +11,12 @@
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Morton.h"
 #include "Kernels/Scene.h"
+#include "Kernels/SceneData.h"
+#include "Kernels/reference/CpuReference.h"
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -86,6 +89,92 @@ std::size_t replicatedFaces(const Mesh& m)
   return n;
 }
 
+// --bvh-visits: bvh's traversal replayed on the host, step for step as methods/bvh.glsl takes it (the
+// nearer child first, leaves tested where met, the first cell that holds the point wins), with the
+// reference's cell test: pairs read, cells tested and stack pushes per query, from the root and from the
+// start grid's voxel. The work a query costs, whatever the device; every `stride`-th query.
+struct BvhVisits
+{
+  double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0;
+};
+
+BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhPair>& tree,
+  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride)
+{
+  auto holds = [](const gpu::BvhChild& c, const float* p) {
+    return p[0] >= c.lo[0] && p[0] <= c.hi[0] && p[1] >= c.lo[1] && p[1] <= c.hi[1] && p[2] >= c.lo[2] && p[2] <= c.hi[2];
+  };
+  auto offCentre = [](const gpu::BvhChild& c, const float* p) {
+    float worst = 0;
+    for (int a = 0; a < 3; ++a)
+      worst = std::max(worst, std::abs(2.0f * p[a] - (c.lo[a] + c.hi[a])) / std::max(c.hi[a] - c.lo[a], 1e-30f));
+    return worst;
+  };
+  BvhVisits v;
+  for (std::size_t i = 0; i < points.size() / 3; i += stride)
+  {
+    v.queries++;
+    const double* x = points.data() + 3 * i;
+    float p[3];
+    for (int a = 0; a < 3; ++a)
+      p[a] = float(x[a] - data.origin[a]);
+    std::uint32_t pair = 0;
+    if (grid && grid->header.resolution)
+    {
+      const std::uint32_t packed = grid->header.resolution;
+      const std::uint32_t resolution[3] = { packed & 1023u, (packed >> 10) & 1023u, packed >> 20 };
+      std::uint32_t voxel[3];
+      bool outside = false;
+      for (int a = 0; a < 3; ++a)
+      {
+        const float at = (p[a] - grid->header.lo[a]) * grid->header.scale[a];
+        outside = outside || !(at >= 0.0f && at < float(resolution[a]));
+        voxel[a] = outside ? 0 : std::min(std::uint32_t(at), resolution[a] - 1);
+      }
+      pair = outside ? RQV_BVH_NO_CELL : grid->starts[voxel[0] + resolution[0] * (voxel[1] + resolution[1] * voxel[2])];
+      if (pair == RQV_BVH_NO_CELL)
+        continue;
+    }
+    std::uint32_t stack[64];
+    int top = 0;
+    for (bool done = false; !done;)
+    {
+      v.pairs++;
+      const gpu::BvhPair& n = tree[pair];
+      const bool in[2] = { holds(n.child[0], p), holds(n.child[1], p) };
+      for (int k = 0; k < 2 && !done; ++k)
+        for (std::uint32_t c = n.child[k].index; in[k] && n.child[k].count && c < n.child[k].index + n.child[k].count; ++c)
+        {
+          v.cells++;
+          reference::CellLocation where;
+          if (reference::evaluatePosition(mesh, std::size_t(data.sortedToOriginal[c]), x, where))
+          {
+            v.found++;
+            done = true;
+            break;
+          }
+        }
+      if (done)
+        break;
+      const bool down0 = in[0] && !n.child[0].count, down1 = in[1] && !n.child[1].count;
+      if (down0 && down1)
+      {
+        const bool first = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
+        stack[top++] = n.child[first ? 1 : 0].index;
+        pair = n.child[first ? 0 : 1].index;
+        v.pushes++;
+      }
+      else if (down0 || down1)
+        pair = n.child[down0 ? 0 : 1].index;
+      else if (top == 0)
+        done = true;
+      else
+        pair = stack[--top];
+    }
+  }
+  return v;
+}
+
 double seconds(std::chrono::steady_clock::time_point since)
 {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -113,6 +202,7 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   bool queryOrder = true;
   bool bothOrders = false;
+  bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
   unsigned seed = 7;
@@ -150,6 +240,8 @@ int main(int argc, char** argv)
       withFaceStats = true;
     else if (a == "--no-queries")
       runQueries = false; // preparation and memory only; the rates print as 0
+    else if (a == "--bvh-visits")
+      bvhVisits = true; // bvh's traversal replayed on the host: pairs and cells a query visits
     else if (a == "--both-orders")
       bothOrders = true; // random ids in the order given too, alternating with the query order, one scene
     else if (a == "--no-query-order")
@@ -159,7 +251,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -212,6 +304,26 @@ int main(int argc, char** argv)
     if (bvhLeaf > 0)
       build.bvhLeafSize = bvhLeaf;
     build.bvhStartGrid = bvhStartGrid;
+    if (bvhVisits)
+    {
+      // About 100 k queries of each kind, from the root and from the start grid.
+      const SceneData data = SceneData::fromMesh(m);
+      const std::vector<Box> boxes = data.queryBoxes();
+      const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(boxes, build.bvhLeafSize));
+      const BvhStartGrid grid = buildBvhStartGrid(tree, boxes);
+      const std::size_t stride = std::max<std::size_t>(1, queries / 100000);
+      for (const char* kind : { "uniform", "random" })
+        for (const BvhStartGrid* start : { static_cast<const BvhStartGrid*>(nullptr), &grid })
+        {
+          const BvhVisits v = replayBvh(m, data, tree, start, kind[0] == 'u' ? uniform : random, stride);
+          std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"bvh_leaf\": %u, \"bvh_start_grid\": %s,"
+                      " \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
+                      " \"found\": %.4f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
+            jsonString(mesh).c_str(), m.cellCount(), kind, build.bvhLeafSize, start ? "true" : "false",
+            v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries, v.found / v.queries, v.queries, tree.size());
+        }
+      std::fflush(stdout);
+    }
     std::stringstream list(methods);
     std::string name;
     while (std::getline(list, name, ','))
