@@ -98,8 +98,15 @@ struct QueryOptions
   bool secondRay = true;
   // Batches of at least QueryOrder::minimumBatch points are binned along a Morton curve on the device
   // first (Kernels/QueryOrder.h), so that neighbouring invocations locate neighbouring points; the
-  // results are the same either way. Off: the points run in the order given.
-  bool spatialOrder = true;
+  // results are the same either way. Auto: unless the points already run through space; Always: every
+  // such batch (to measure what the order does to those); Off: the points run in the order given.
+  enum class SpatialOrder
+  {
+    Off,
+    Auto,
+    Always
+  };
+  SpatialOrder spatialOrder = SpatialOrder::Auto;
 };
 
 // How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);

@@ -261,7 +261,9 @@ struct Scene::Impl
     {
       const std::size_t count = std::min(chunk, n - first);
       const double* p = xyz + 3 * first;
-      QueryOrder* sorter = queryOptions.spatialOrder && count >= QueryOrder::minimumBatch ? &queryOrder() : nullptr;
+      QueryOrder* sorter = queryOptions.spatialOrder != QueryOptions::SpatialOrder::Off && count >= QueryOrder::minimumBatch
+        ? &queryOrder()
+        : nullptr;
       // Beside the conversion, how far apart consecutive points are: a batch that already runs through
       // space (cell centres in cell order, a ray's samples) gains nothing from the order.
       double steps = 0;
@@ -276,7 +278,8 @@ struct Scene::Impl
         }
         steps += std::isfinite(step) ? step : 0.0f;
       }
-      if (sorter && steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
+      if (sorter && queryOptions.spatialOrder == QueryOptions::SpatialOrder::Auto &&
+          steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
         sorter = nullptr;
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);

@@ -243,7 +243,7 @@ int main(int argc, char** argv)
     else if (a == "--bvh-visits")
       bvhVisits = true; // bvh's traversal replayed on the host: pairs and cells a query visits
     else if (a == "--both-orders")
-      bothOrders = true; // random ids in the order given too, alternating with the query order, one scene
+      bothOrders = true; // both point sets in the order given and in the query order by turns, one scene
     else if (a == "--no-query-order")
       queryOrder = false; // the points run in the order given, not binned along a Morton curve first
     else if (a == "--dump-points")
@@ -384,7 +384,7 @@ int main(int argc, char** argv)
         Scene scene(device, m, build);
         scene.setGenericKernels(generic);
         QueryOptions queryOptions = scene.queryOptions();
-        queryOptions.spatialOrder = queryOrder;
+        queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
         scene.setQueryOptions(queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
@@ -421,33 +421,38 @@ int main(int argc, char** argv)
         const double uniformIds = best(uniform, false, &gpuIds[0]);
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
-        double randomIds = best(random, false, &gpuIds[1]);
+        const double randomIds = best(random, false, &gpuIds[1]);
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
-        // --both-orders: the random ids again, in the order given and in the scene's order by turns, on the
-        // same scene and warm device; the row's random ids are then those of the turns, so that both orders
-        // count the best of as many runs, taken alike.
+        // --both-orders: the ids of both point sets again, in the order given and in the query order
+        // (forced, even for the uniform points the default leaves as given) by turns, on the same scene and
+        // warm device, the best of each; the row's rates above stay the default's.
         std::string orders;
         if (bothOrders && runQueries)
         {
-          double given = 0, givenGpu = 0, again = 0, againGpu = 0;
-          for (int round = 0; round < 2; ++round)
+          const struct
           {
-            double gpu = 0;
-            queryOptions.spatialOrder = false;
-            scene.setQueryOptions(queryOptions);
-            given = std::max(given, best(random, false, &gpu));
-            givenGpu = std::max(givenGpu, gpu);
-            queryOptions.spatialOrder = queryOrder;
-            scene.setQueryOptions(queryOptions);
-            again = std::max(again, best(random, false, &gpu));
-            againGpu = std::max(againGpu, gpu);
+            const char* name;
+            const std::vector<double>* points;
+          } sets[2] = { { "uniform", &uniform }, { "random", &random } };
+          for (const auto& set : sets)
+          {
+            double rate[2] = { 0, 0 }, gpuRate[2] = { 0, 0 }; // given, ordered
+            for (int round = 0; round < 2; ++round)
+              for (int ordered = 0; ordered < 2; ++ordered)
+              {
+                double gpu = 0;
+                queryOptions.spatialOrder = ordered ? QueryOptions::SpatialOrder::Always : QueryOptions::SpatialOrder::Off;
+                scene.setQueryOptions(queryOptions);
+                rate[ordered] = std::max(rate[ordered], best(*set.points, false, &gpu));
+                gpuRate[ordered] = std::max(gpuRate[ordered], gpu);
+              }
+            char text[256];
+            std::snprintf(text, sizeof text,
+              ", \"%s_given_ids_per_s\": %.4g, \"%s_given_gpu_ids_per_s\": %.4g, \"%s_ordered_ids_per_s\": %.4g, \"%s_ordered_gpu_ids_per_s\": %.4g",
+              set.name, rate[0], set.name, gpuRate[0], set.name, rate[1], set.name, gpuRate[1]);
+            orders += text;
           }
-          randomIds = again;
-          gpuIds[1] = againGpu;
-          char text[160];
-          std::snprintf(text, sizeof text, ", \"random_given_ids_per_s\": %.4g, \"random_given_gpu_ids_per_s\": %.4g", given, givenGpu);
-          orders = text;
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"

@@ -817,9 +817,9 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     // Two scenes: one's output buffers never hold the other's answers.
     Scene scenes[2] = { Scene(device, m), Scene(device, m) };
     QueryOptions given = scenes[0].queryOptions();
-    given.spatialOrder = false;
+    given.spatialOrder = QueryOptions::SpatialOrder::Off;
     scenes[0].setQueryOptions(given);
-    ASSERT_TRUE(scenes[1].queryOptions().spatialOrder) << "the default";
+    ASSERT_EQ(scenes[1].queryOptions().spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
     for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
       std::vector<std::int64_t> cells[2];
@@ -851,7 +851,7 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
 }
 
 // Points already in a spatial order (cell centres along the cells' Morton order) and small batches run as
-// given: the order would cost its passes and gain nothing.
+// given by default: the order would cost its passes and gain nothing. Always orders them too.
 TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
 {
   Mesh m = procedural::tetGrid(12);
@@ -882,4 +882,12 @@ TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[shuffle[k]]));
   scene.locate(Method::Bvh, shuffled.data(), QueryOrder::minimumBatch - 1, cells.data());
   EXPECT_FALSE(scene.lastQueriesOrdered());
+  // Always: the coherent batch too, with the same cells.
+  QueryOptions always = scene.queryOptions();
+  always.spatialOrder = QueryOptions::SpatialOrder::Always;
+  scene.setQueryOptions(always);
+  scene.locate(Method::Bvh, sorted.data(), n, cells.data());
+  EXPECT_TRUE(scene.lastQueriesOrdered());
+  for (std::size_t k = 0; k < n; ++k)
+    ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
 }

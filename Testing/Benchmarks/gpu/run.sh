@@ -10,9 +10,9 @@
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 # `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
 # untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: three arms
-# on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their random queries with the
-# query order and in the order given by turns in each run (--both-orders), and bvh without its start grid
-# (--no-bvh-start-grid), alternating twice; then TestScene.
+# on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their uniform and random queries
+# in the query order and in the order given by turns in each run (--both-orders), and bvh without its
+# start grid (--no-bvh-start-grid), alternating twice; then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
