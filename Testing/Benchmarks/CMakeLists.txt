@@ -37,6 +37,6 @@ set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME
 add_test(NAME bench.smoke_bvh_visits
   COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-visits)
 set_tests_properties(bench.smoke_bvh_visits PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"bvh_leaf\": 2, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
+  PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)

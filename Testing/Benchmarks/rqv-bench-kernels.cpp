@@ -92,14 +92,17 @@ std::size_t replicatedFaces(const Mesh& m)
 // --bvh-visits: bvh's traversal replayed on the host, step for step as methods/bvh.glsl takes it (the
 // nearer child first, leaves tested where met, the first cell that holds the point wins), with the
 // reference's cell test: pairs read, cells tested and stack pushes per query, from the root and from the
-// start grid's voxel. The work a query costs, whatever the device; every `stride`-th query.
+// start grid's voxel. The work a query costs, whatever the device. Queries go in warps of 32 consecutive
+// ones (in `order`, or as given), every `stride`-th warp: the distinct pairs a warp reads say how much of
+// that work its invocations share on a GPU (32 threads reading one pair is one read).
 struct BvhVisits
 {
-  double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0;
+  double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0, warpPairs = 0, warps = 0;
 };
 
 BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhPair>& tree,
-  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride)
+  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
+  const std::vector<std::uint32_t>* order = nullptr)
 {
   auto holds = [](const gpu::BvhChild& c, const float* p) {
     return p[0] >= c.lo[0] && p[0] <= c.hi[0] && p[1] >= c.lo[1] && p[1] <= c.hi[1] && p[2] >= c.lo[2] && p[2] <= c.hi[2];
@@ -111,8 +114,24 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
     return worst;
   };
   BvhVisits v;
-  for (std::size_t i = 0; i < points.size() / 3; i += stride)
+  constexpr std::size_t warp = 32;
+  const std::size_t n = points.size() / 3;
+  std::vector<std::uint32_t> warpRead; // the pairs this warp has read
+  for (std::size_t q = 0; q < n; ++q)
   {
+    if (q % warp == 0)
+    {
+      std::sort(warpRead.begin(), warpRead.end());
+      v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
+      warpRead.clear();
+      if ((q / warp) % stride != 0)
+      {
+        q += warp - 1; // skip this warp
+        continue;
+      }
+      v.warps++;
+    }
+    const std::size_t i = order ? (*order)[q] : q;
     v.queries++;
     const double* x = points.data() + 3 * i;
     float p[3];
@@ -140,6 +159,7 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
     for (bool done = false; !done;)
     {
       v.pairs++;
+      warpRead.push_back(pair);
       const gpu::BvhPair& n = tree[pair];
       const bool in[2] = { holds(n.child[0], p), holds(n.child[1], p) };
       for (int k = 0; k < 2 && !done; ++k)
@@ -172,6 +192,8 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
         pair = stack[--top];
     }
   }
+  std::sort(warpRead.begin(), warpRead.end());
+  v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
   return v;
 }
 
@@ -306,22 +328,30 @@ int main(int argc, char** argv)
     build.bvhStartGrid = bvhStartGrid;
     if (bvhVisits)
     {
-      // About 100 k queries of each kind, from the root and from the start grid.
+      // About 100 k queries of each kind, in warps of 32, from the root and from the start grid; as given,
+      // and along the Morton curve (the host's full sort: the query order's limit, its bins being 2 to 16
+      // points).
       const SceneData data = SceneData::fromMesh(m);
       const std::vector<Box> boxes = data.queryBoxes();
       const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(boxes, build.bvhLeafSize));
       const BvhStartGrid grid = buildBvhStartGrid(tree, boxes);
       const std::size_t stride = std::max<std::size_t>(1, queries / 100000);
       for (const char* kind : { "uniform", "random" })
-        for (const BvhStartGrid* start : { static_cast<const BvhStartGrid*>(nullptr), &grid })
-        {
-          const BvhVisits v = replayBvh(m, data, tree, start, kind[0] == 'u' ? uniform : random, stride);
-          std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"bvh_leaf\": %u, \"bvh_start_grid\": %s,"
-                      " \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
-                      " \"found\": %.4f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
-            jsonString(mesh).c_str(), m.cellCount(), kind, build.bvhLeafSize, start ? "true" : "false",
-            v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries, v.found / v.queries, v.queries, tree.size());
-        }
+      {
+        const std::vector<double>& points = kind[0] == 'u' ? uniform : random;
+        const std::vector<std::uint32_t> morton = mortonOrder(std::vector<float>(points.begin(), points.end()));
+        for (const std::vector<std::uint32_t>* order : { static_cast<const std::vector<std::uint32_t>*>(nullptr), &morton })
+          for (const BvhStartGrid* start : { static_cast<const BvhStartGrid*>(nullptr), &grid })
+          {
+            const BvhVisits v = replayBvh(m, data, tree, start, points, stride, order);
+            std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"order\": \"%s\", \"bvh_leaf\": %u, \"bvh_start_grid\": %s,"
+                        " \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
+                        " \"found\": %.4f, \"pairs_per_warp\": %.1f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
+              jsonString(mesh).c_str(), m.cellCount(), kind, order ? "morton" : "given", build.bvhLeafSize,
+              start ? "true" : "false", v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
+              v.found / v.queries, v.warpPairs / v.warps, v.queries, tree.size());
+          }
+      }
       std::fflush(stdout);
     }
     std::stringstream list(methods);
