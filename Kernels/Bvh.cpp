@@ -188,6 +188,23 @@ std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& 
   return starts;
 }
 
+std::uint32_t BvhStartGrid::startOf(const float p[3]) const
+{
+  const std::uint32_t packed = header.resolution;
+  if (packed == 0)
+    return 0;
+  const std::uint32_t resolution[3] = { packed & 1023u, (packed >> 10) & 1023u, packed >> 20 };
+  std::uint32_t voxel[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const float at = (p[a] - header.lo[a]) * header.scale[a];
+    if (!(at >= 0.0f && at < float(resolution[a])))
+      return RQV_BVH_NO_CELL;
+    voxel[a] = std::min(std::uint32_t(at), resolution[a] - 1);
+  }
+  return starts[voxel[0] + resolution[0] * (voxel[1] + resolution[1] * voxel[2])];
+}
+
 BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel)
 {
   BvhStartGrid grid{};

@@ -51,6 +51,10 @@ struct BvhStartGrid
 {
   gpu::BvhStartGridHeader header;
   std::vector<std::uint32_t> starts;
+
+  // The pair a query for p (recentred, float) starts at, mapped as methods/bvh.glsl maps it:
+  // RQV_BVH_NO_CELL outside the grid, for NaN and in an empty voxel; 0 without a grid.
+  std::uint32_t startOf(const float p[3]) const;
 };
 BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel = 4);
 

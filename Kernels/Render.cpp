@@ -478,19 +478,12 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   if (!state.boxKnown)
   {
     // The mesh's box, recentred (slightly grown: float rounding must not clip cells at the box).
-    float lo[3] = { 0, 0, 0 }, hi[3] = { 0, 0, 0 };
-    for (std::size_t i = 0; i < data.pointCount(); ++i)
-      for (int a = 0; a < 3; ++a)
-      {
-        const float v = data.vertices[3 * i + a];
-        lo[a] = i ? std::min(lo[a], v) : v;
-        hi[a] = i ? std::max(hi[a], v) : v;
-      }
+    const Box box = data.vertexBox();
     for (int a = 0; a < 3; ++a)
     {
-      const float grow = 1e-4f * (hi[a] - lo[a]) + 1e-30f;
-      state.boxLo[a] = lo[a] - grow;
-      state.boxHi[a] = hi[a] + grow;
+      const float grow = 1e-4f * (box.hi[a] - box.lo[a]) + 1e-30f;
+      state.boxLo[a] = box.lo[a] - grow;
+      state.boxHi[a] = box.hi[a] + grow;
     }
     buildOccupancy(device, data, state);
     state.boxKnown = true;

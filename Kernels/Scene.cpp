@@ -173,6 +173,19 @@ SceneData SceneData::fromMesh(const Mesh& mesh)
   return d;
 }
 
+Box SceneData::vertexBox() const
+{
+  Box box{ { 0, 0, 0 }, { 0, 0, 0 } };
+  for (std::size_t i = 0; i < pointCount(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const float v = vertices[3 * i + a];
+      box.lo[a] = i ? std::min(box.lo[a], v) : v;
+      box.hi[a] = i ? std::max(box.hi[a], v) : v;
+    }
+  return box;
+}
+
 std::vector<Box> SceneData::cellBoxes() const
 {
   const float inf = std::numeric_limits<float>::infinity();

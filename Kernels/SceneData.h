@@ -36,6 +36,8 @@ struct SceneData
   }
   const float* vertex(std::uint32_t point) const { return vertices.data() + 3 * std::size_t(point); }
   std::vector<Box> cellBoxes() const;
+  // The box of the vertices, recentred (all zero without vertices).
+  Box vertexBox() const;
   // cellBoxes() grown by what the point-in-cell tests accept beyond a cell (RQV_INSIDE_TOLERANCE of its
   // size) and by float rounding: every point a test accepts lies in its cell's box (bvh, rt-bvh).
   std::vector<Box> queryBoxes() const;

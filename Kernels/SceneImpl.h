@@ -192,13 +192,8 @@ struct Scene::Impl
     if (!order)
     {
       // The bins cover the mesh's box: points outside it are outside every cell and go to its border bins.
-      float lo[3] = { 1e30f, 1e30f, 1e30f }, hi[3] = { -1e30f, -1e30f, -1e30f };
-      for (std::size_t i = 0; i < data.vertices.size(); ++i)
-      {
-        lo[i % 3] = std::min(lo[i % 3], data.vertices[i]);
-        hi[i % 3] = std::max(hi[i % 3], data.vertices[i]);
-      }
-      order = std::make_unique<QueryOrder>(*device, lo, hi);
+      const Box box = data.vertexBox();
+      order = std::make_unique<QueryOrder>(*device, box.lo, box.hi);
     }
     return *order;
   }
@@ -264,8 +259,9 @@ struct Scene::Impl
       QueryOrder* sorter = queryOptions.spatialOrder != QueryOptions::SpatialOrder::Off && count >= QueryOrder::minimumBatch
         ? &queryOrder()
         : nullptr;
-      // Beside the conversion, how far apart consecutive points are: a batch that already runs through
-      // space (cell centres in cell order, a ray's samples) gains nothing from the order.
+      // Auto: beside the conversion, how far apart consecutive points are; a batch that already runs
+      // through space (cell centres in cell order, a ray's samples) gains nothing from the order.
+      const bool judge = sorter && queryOptions.spatialOrder == QueryOptions::SpatialOrder::Auto;
       double steps = 0;
       for (std::size_t i = 0; i < count; ++i)
       {
@@ -273,13 +269,12 @@ struct Scene::Impl
         for (int a = 0; a < 3; ++a)
         {
           points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
-          if (i > 0)
+          if (judge && i > 0)
             step = std::max(step, std::abs(points[3 * i + a] - points[3 * i + a - 3]));
         }
         steps += std::isfinite(step) ? step : 0.0f;
       }
-      if (sorter && queryOptions.spatialOrder == QueryOptions::SpatialOrder::Auto &&
-          steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
+      if (judge && steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
         sorter = nullptr;
       ioQueries.buffer.upload(points.data(), count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);

@@ -2,7 +2,7 @@
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
 //                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--bvh-visits] [--generic] [--seed S]
-//                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS] [--bvh-visits]
+//                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
 // Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
@@ -137,23 +137,10 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
     float p[3];
     for (int a = 0; a < 3; ++a)
       p[a] = float(x[a] - data.origin[a]);
-    std::uint32_t pair = 0;
-    if (grid && grid->header.resolution)
-    {
-      const std::uint32_t packed = grid->header.resolution;
-      const std::uint32_t resolution[3] = { packed & 1023u, (packed >> 10) & 1023u, packed >> 20 };
-      std::uint32_t voxel[3];
-      bool outside = false;
-      for (int a = 0; a < 3; ++a)
-      {
-        const float at = (p[a] - grid->header.lo[a]) * grid->header.scale[a];
-        outside = outside || !(at >= 0.0f && at < float(resolution[a]));
-        voxel[a] = outside ? 0 : std::min(std::uint32_t(at), resolution[a] - 1);
-      }
-      pair = outside ? RQV_BVH_NO_CELL : grid->starts[voxel[0] + resolution[0] * (voxel[1] + resolution[1] * voxel[2])];
-      if (pair == RQV_BVH_NO_CELL)
-        continue;
-    }
+    const std::uint32_t pair0 = grid ? grid->startOf(p) : 0;
+    if (pair0 == RQV_BVH_NO_CELL)
+      continue;
+    std::uint32_t pair = pair0;
     std::uint32_t stack[64];
     int top = 0;
     for (bool done = false; !done;)

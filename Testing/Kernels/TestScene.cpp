@@ -531,10 +531,7 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
       EXPECT_TRUE(holders.empty()) << "a box holds a point outside the grid";
       continue;
     }
-    std::uint32_t v[3];
-    for (int a = 0; a < 3; ++a)
-      v[a] = std::min(std::uint32_t(at[a]), resolution[a] - 1);
-    const std::uint32_t start = grid.starts[v[0] + resolution[0] * (v[1] + resolution[1] * v[2])];
+    const std::uint32_t start = grid.startOf(p);
     if (start == RQV_BVH_NO_CELL)
     {
       ++empty;
