@@ -42,4 +42,17 @@ BoxGrid fitBoxGrid(const std::vector<Box>& boxes, double voxelsWanted, std::uint
   return grid;
 }
 
+VoxelBoxRanges boxRangesPerVoxel(const BoxGrid& grid, const std::vector<Box>& boxes)
+{
+  VoxelBoxRanges r;
+  r.first.assign(grid.voxelCount(), std::numeric_limits<std::uint32_t>::max());
+  r.last.assign(grid.voxelCount(), 0);
+  for (std::size_t c = 0; c < boxes.size(); ++c)
+    grid.forEachVoxelTouching(boxes[c], [&](std::size_t v) {
+      r.first[v] = std::min(r.first[v], std::uint32_t(c));
+      r.last[v] = std::max(r.last[v], std::uint32_t(c));
+    });
+  return r;
+}
+
 } // namespace rqv

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace rqv
@@ -23,14 +24,20 @@ struct BoxGrid
   std::size_t voxelCount() const { return std::size_t(resolution[0]) * resolution[1] * resolution[2]; }
   std::uint32_t packedResolution() const { return resolution[0] | (resolution[1] << 10) | (resolution[2] << 20); }
 
-  // Calls visit(voxel index) for every voxel a box touches, with a hundredth of a voxel of slack on each
-  // side: the kernel's float index of a point on a voxel's side may round across it.
+  // Calls visit(voxel index), or visit(voxel index, its i, j, k), for every voxel a box touches, with a
+  // hundredth of a voxel of slack on each side: the kernel's float index of a point on a voxel's side may
+  // round across it. A flat axis (scale 0) has one layer of voxels.
   template <typename Visit>
   void forEachVoxelTouching(const Box& b, Visit&& visit) const
   {
     std::uint32_t from[3], to[3];
     for (int a = 0; a < 3; ++a)
     {
+      if (!(scale[a] > 0))
+      {
+        from[a] = to[a] = 0;
+        continue;
+      }
       const double slack = 0.01 / scale[a];
       auto index = [&](double x) {
         return std::uint32_t(std::clamp(std::floor((x - lo[a]) * scale[a]), 0.0, double(resolution[a] - 1)));
@@ -38,10 +45,17 @@ struct BoxGrid
       from[a] = index(b.lo[a] - slack);
       to[a] = index(b.hi[a] + slack);
     }
-    for (std::uint32_t k = from[2]; k <= to[2]; ++k)
-      for (std::uint32_t j = from[1]; j <= to[1]; ++j)
-        for (std::uint32_t i = from[0]; i <= to[0]; ++i)
-          visit(i + std::size_t(resolution[0]) * (j + std::size_t(resolution[1]) * k));
+    std::uint32_t at[3];
+    for (at[2] = from[2]; at[2] <= to[2]; ++at[2])
+      for (at[1] = from[1]; at[1] <= to[1]; ++at[1])
+        for (at[0] = from[0]; at[0] <= to[0]; ++at[0])
+        {
+          const std::size_t v = at[0] + std::size_t(resolution[0]) * (at[1] + std::size_t(resolution[1]) * at[2]);
+          if constexpr (std::is_invocable_v<Visit&, std::size_t, const std::uint32_t*>)
+            visit(v, static_cast<const std::uint32_t*>(at));
+          else
+            visit(v);
+        }
   }
 };
 
@@ -49,5 +63,13 @@ struct BoxGrid
 // most maxVoxels in all), over the boxes' union grown a little, so that a point on the mesh's boundary,
 // mapped in float and within the cell tests' tolerance, lands inside. Empty boxes: a grid of no voxels.
 BoxGrid fitBoxGrid(const std::vector<Box>& boxes, double voxelsWanted, std::uint32_t minPerAxis, double maxVoxels);
+
+// Per voxel of `grid`, the lowest and the highest index of the boxes touching it (first > last where none
+// does). With the cells in a BVH's order these are the ranges Bvh.h's startsPerVoxel looks up.
+struct VoxelBoxRanges
+{
+  std::vector<std::uint32_t> first, last;
+};
+VoxelBoxRanges boxRangesPerVoxel(const BoxGrid& grid, const std::vector<Box>& boxes);
 
 } // namespace rqv

@@ -205,23 +205,23 @@ std::uint32_t BvhStartGrid::startOf(const float p[3]) const
   return starts[voxel[0] + resolution[0] * (voxel[1] + resolution[1] * voxel[2])];
 }
 
+std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhPair>& pairs, const BoxGrid& grid, const std::vector<Box>& boxes)
+{
+  const VoxelBoxRanges ranges = boxRangesPerVoxel(grid, boxes);
+  std::vector<std::uint32_t> starts = deepestPairsHolding(pairs, ranges.first, ranges.last);
+  for (std::size_t v = 0; v < starts.size(); ++v)
+    if (ranges.first[v] > ranges.last[v])
+      starts[v] = RQV_BVH_NO_CELL;
+  return starts;
+}
+
 BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel)
 {
   BvhStartGrid grid{};
   if (boxes.empty() || pairs.empty())
     return grid; // resolution 0: every point is outside
   const BoxGrid frame = fitBoxGrid(boxes, double(boxes.size()) / std::max(cellsPerVoxel, 1e-3), 1, double(1 << 24));
-  const std::size_t voxels = frame.voxelCount();
-  std::vector<std::uint32_t> first(voxels, std::numeric_limits<std::uint32_t>::max()), last(voxels, 0);
-  for (std::size_t c = 0; c < boxes.size(); ++c)
-    frame.forEachVoxelTouching(boxes[c], [&](std::size_t v) {
-      first[v] = std::min(first[v], std::uint32_t(c));
-      last[v] = std::max(last[v], std::uint32_t(c));
-    });
-  grid.starts = deepestPairsHolding(pairs, first, last);
-  for (std::size_t v = 0; v < voxels; ++v)
-    if (first[v] > last[v])
-      grid.starts[v] = RQV_BVH_NO_CELL;
+  grid.starts = startsPerVoxel(pairs, frame, boxes);
   for (int a = 0; a < 3; ++a)
   {
     grid.header.lo[a] = frame.lo[a];

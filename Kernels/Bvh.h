@@ -36,9 +36,8 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 
 // For each range [first[i], last[i]] of cells, the deepest pair whose subtree holds every cell of the
 // range (0, the root, where none below does; for an empty range, first > last, 0 too). A traversal that
-// starts at that pair meets every leaf holding such a cell, as one from the root does, in the same order:
-// the ray marcher starts there the point queries of samples in a voxel whose touching cells the range
-// spans (cells are in the tree's order, so a subtree holds a contiguous range of them).
+// starts at that pair meets every leaf holding such a cell, as one from the root does, in the same order
+// (cells are in the tree's order, so a subtree holds a contiguous range of them).
 std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
   const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last);
 
@@ -47,6 +46,12 @@ std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& 
 // cell whose box touches it, RQV_BVH_NO_CELL where no box does. A point query starts at its voxel's pair,
 // not at the root, and ends at once in an empty voxel or outside the grid; it meets the same leaves in the
 // same order, so its answer is the same.
+// Per voxel of `grid`, the deepest pair holding every cell whose box touches it (`boxes` in the tree's
+// order), RQV_BVH_NO_CELL where none does: bvh's start grid below, and the ray marcher's starts over its
+// occupancy grid (RenderFrame::occupancyStarts).
+struct BoxGrid;
+std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhPair>& pairs, const BoxGrid& grid, const std::vector<Box>& boxes);
+
 struct BvhStartGrid
 {
   gpu::BvhStartGridHeader header;

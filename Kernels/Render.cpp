@@ -44,27 +44,6 @@ void uploadInto(Device& device, Buffer& buffer, MemoryTracker* owner, const char
 // spares a failing point query for every sample between the mesh's parts, and the image is unchanged.
 // Each voxel's seed, the touching cell with the centre nearest the voxel's, starts the walk of a sample
 // entering the mesh there, which would otherwise cost a point query.
-// Calls visit(voxel, xyz) for each voxel of the occupancy grid that `box` touches: as the kernel maps a
-// point (float, then clamped), with a margin of a thousandth of a voxel.
-template <class Visit>
-void forEachTouchedVoxel(const Scene::Impl::RenderState& state, const Box& box, Visit&& visit)
-{
-  const std::uint32_t* dims = state.occupancyDims;
-  std::uint32_t from[3], to[3];
-  for (int a = 0; a < 3; ++a)
-  {
-    const float lo = (box.lo[a] - state.boxLo[a]) * state.occupancyScale[a];
-    const float hi = (box.hi[a] - state.boxLo[a]) * state.occupancyScale[a];
-    from[a] = std::uint32_t(std::clamp(std::floor(double(lo) - 1e-3), 0.0, double(dims[a] - 1)));
-    to[a] = std::uint32_t(std::clamp(std::floor(double(hi) + 1e-3), 0.0, double(dims[a] - 1)));
-  }
-  std::uint32_t at[3];
-  for (at[2] = from[2]; at[2] <= to[2]; ++at[2])
-    for (at[1] = from[1]; at[1] <= to[1]; ++at[1])
-      for (at[0] = from[0]; at[0] <= to[0]; ++at[0])
-        visit((std::size_t(at[2]) * dims[1] + at[1]) * dims[0] + at[0], static_cast<const std::uint32_t*>(at));
-}
-
 void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderState& state)
 {
   double extent[3], volume = 1;
@@ -79,13 +58,15 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
   }
   const double voxels = std::max<double>(1, double(data.cellCount()));
   const double side = flat == 3 ? 1 : std::pow(volume / voxels, 1.0 / (3 - flat)); // a voxel's edge
-  std::size_t total = 1;
+  BoxGrid& grid = state.occupancyGrid;
   for (int a = 0; a < 3; ++a)
   {
-    state.occupancyDims[a] = extent[a] > 0 ? std::uint32_t(std::clamp(std::ceil(extent[a] / side), 1.0, 256.0)) : 1u;
-    state.occupancyScale[a] = extent[a] > 0 ? float(state.occupancyDims[a] / extent[a]) : 0.0f;
-    total *= state.occupancyDims[a];
+    grid.lo[a] = state.boxLo[a];
+    grid.resolution[a] = extent[a] > 0 ? std::uint32_t(std::clamp(std::ceil(extent[a] / side), 1.0, 256.0)) : 1u;
+    // The kernel's scale is a float: the host maps with that same value.
+    grid.scale[a] = extent[a] > 0 ? double(float(grid.resolution[a] / extent[a])) : 0.0;
   }
+  const std::size_t total = grid.voxelCount();
   std::vector<std::uint32_t> bits((total + 31) / 32, 0u);
   std::vector<std::int32_t> seeds(total, -1);
   std::vector<float> seedDistance(total, std::numeric_limits<float>::infinity());
@@ -98,14 +79,16 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
     for (std::uint32_t k = 0; k < n; ++k)
       for (int a = 0; a < 3; ++a)
         centre[a] += data.vertex(data.cellIndices[first + k])[a] / float(n);
-    forEachTouchedVoxel(state, box, [&](std::size_t bit, const std::uint32_t* at) {
+    grid.forEachVoxelTouching(box, [&](std::size_t bit, const std::uint32_t* at) {
       bits[bit >> 5] |= 1u << (bit & 31u);
       // The seed: the touching cell whose centre is nearest the voxel's.
       float distance = 0;
       for (int a = 0; a < 3; ++a)
       {
-        const float d = state.boxLo[a] + (float(at[a]) + 0.5f) / std::max(state.occupancyScale[a], 1e-30f) - centre[a];
-        distance += state.occupancyScale[a] > 0 ? d * d : 0.0f;
+        if (!(grid.scale[a] > 0))
+          continue;
+        const float d = grid.lo[a] + (float(at[a]) + 0.5f) / float(grid.scale[a]) - centre[a];
+        distance += d * d;
       }
       if (distance < seedDistance[bit])
       {
@@ -118,20 +101,11 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
   uploadInto(device, state.occupancySeeds, &state.memory, "occupancy seeds", seeds.data(), seeds.size());
 }
 
-// bvh (RenderFrame::occupancyStarts): per voxel, the deepest pair of the tree holding every cell whose box
-// touches it. Cells are in the tree's order, so that is the pair holding the range from the lowest to
-// the highest of them.
+// bvh (RenderFrame::occupancyStarts): per voxel of the occupancy grid, the deepest pair of the tree holding
+// every cell whose box touches it, as bvh's start grid for point queries has it (Bvh.h startsPerVoxel).
 void buildBvhStarts(Device& device, const SceneData& data, const MethodImpl& bvh, Scene::Impl::RenderState& state)
 {
-  const std::size_t voxels = std::size_t(state.occupancyDims[0]) * state.occupancyDims[1] * state.occupancyDims[2];
-  std::vector<std::uint32_t> first(voxels, std::numeric_limits<std::uint32_t>::max()), last(voxels, 0);
-  const std::vector<Box> boxes = data.queryBoxes();
-  for (std::size_t c = 0; c < boxes.size(); ++c)
-    forEachTouchedVoxel(state, boxes[c], [&](std::size_t v, const std::uint32_t*) {
-      first[v] = std::min(first[v], static_cast<std::uint32_t>(c));
-      last[v] = std::max(last[v], static_cast<std::uint32_t>(c));
-    });
-  const std::vector<std::uint32_t> starts = bvh.subtreeStarts(first, last);
+  const std::vector<std::uint32_t> starts = bvh.subtreeStarts(state.occupancyGrid, data.queryBoxes());
   uploadInto(device, state.occupancyStarts, &state.memory, "occupancy bvh starts", starts.data(), starts.size());
 }
 
@@ -492,8 +466,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   {
     frame.boxLo[a] = state.boxLo[a];
     frame.boxHi[a] = state.boxHi[a];
-    frame.occupancyDims[a] = state.occupancyDims[a];
-    frame.occupancyScale[a] = state.occupancyScale[a];
+    frame.occupancyDims[a] = state.occupancyGrid.resolution[a];
+    frame.occupancyScale[a] = float(state.occupancyGrid.scale[a]);
   }
   frame.occupancy = state.occupancy.address();
   frame.occupancySeeds = state.occupancySeeds.address();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "Kernels/BoundaryShell.h"
+#include "Kernels/BoxGrid.h"
 #include "Kernels/AccelerationStructure.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
@@ -51,8 +52,7 @@ struct Scene::Impl
     Buffer occupancyStarts; // bvh, uint a voxel: the deepest pair holding every touching cell
     Buffer tetRecords; // four vec4 a cell, for its tets (shared.h's RenderFrame::tetRecords)
     bool tetRecordsValid = false; // false again when the scalars change
-    std::uint32_t occupancyDims[3] = { 0, 0, 0 };
-    float occupancyLo[3] = { 0, 0, 0 }, occupancyScale[3] = { 0, 0, 0 };
+    BoxGrid occupancyGrid; // from boxLo, as the marcher maps a sample (RenderFrame::occupancyDims, occupancyScale)
     float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };
     bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced

@@ -60,13 +60,12 @@ public:
     return s;
   }
 
-  std::vector<std::uint32_t> subtreeStarts(
-    const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last) const override
+  std::vector<std::uint32_t> subtreeStarts(const BoxGrid& grid, const std::vector<Box>& boxes) const override
   {
     // The tree is read back once for this (the host keeps no copy of it).
     std::vector<gpu::BvhPair> tree(nodes_.size() / sizeof(gpu::BvhPair));
     nodes_.download(tree.data(), tree.size() * sizeof(gpu::BvhPair));
-    return deepestPairsHolding(tree, first, last);
+    return startsPerVoxel(tree, grid, boxes);
   }
 
 private:

@@ -2,6 +2,7 @@
 // GLSL (methods/<name>.glsl); the query kernel (shaders/query.glsl) includes the method's locate().
 #pragma once
 
+#include "Kernels/BoxGrid.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
 #include "Kernels/SceneData.h"
@@ -43,13 +44,12 @@ public:
   virtual KernelShaders shaders(RayPath path) const = 0;
   // Face methods decide whether the final test and the bilinear-patch test are needed.
   virtual void specialise(Specialisation& specialisation) const { (void)specialisation; }
-  // bvh only: for each range [first[i], last[i]] of cells, the tree's deepest pair that holds them all
-  // (Bvh.h's deepestPairsHolding), where a point query may start. Empty: the method has no such tree.
-  virtual std::vector<std::uint32_t> subtreeStarts(
-    const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last) const
+  // bvh only: Bvh.h's startsPerVoxel over its tree, where the point queries of samples in each voxel of
+  // `grid` may start. Empty: the method has no such tree.
+  virtual std::vector<std::uint32_t> subtreeStarts(const BoxGrid& grid, const std::vector<Box>& boxes) const
   {
-    (void)first;
-    (void)last;
+    (void)grid;
+    (void)boxes;
     return {};
   }
 
