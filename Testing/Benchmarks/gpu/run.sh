@@ -12,7 +12,8 @@
 # untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: three arms
 # on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their uniform and random queries
 # in the query order and in the order given by turns in each run (--both-orders), and bvh without its
-# start grid (--no-bvh-start-grid), alternating twice; then TestScene.
+# start grid (--no-bvh-start-grid), alternating twice (RQV_GPU_ROUNDS=1: once, for a nearly spent device
+# budget); then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -36,7 +37,7 @@ if [ "$1" = clocked ] || [ "$1" = order ]; then
   [ "$1" = order ] && arms=("grid --methods bvh,rt-bvh --both-orders" "no-grid --methods bvh --no-bvh-start-grid --both-orders")
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
-  for r in 1 2; do
+  for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
     for arm in "${arms[@]}"; do
       name=${arm%% *} flags=${arm#* }
       date -u +"round $r $name %T" | tee -a "$R/rounds.txt"
