@@ -107,6 +107,19 @@ struct QueryOptions
     Always
   };
   SpatialOrder spatialOrder = SpatialOrder::Auto;
+  // A measuring option, not for answers: the query kernel stops after one stage of its work, to tell
+  // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
+  // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);
+  // Boxes also traverses the tree without cell tests, to the first leaf whose box holds the point (that
+  // leaf's first cell). Cell-id queries only; anything else is refused (std::invalid_argument).
+  enum class Stage
+  {
+    Full,
+    ReadPoint,
+    Start,
+    Boxes
+  };
+  Stage stage = Stage::Full;
 };
 
 // How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <memory>
 
 namespace rqv
@@ -31,7 +32,7 @@ struct Scene::Impl
   Progress progress;
   MethodContext context;
   std::map<Method, std::unique_ptr<MethodImpl>> methods;
-  std::map<std::pair<Method, Output>, std::unique_ptr<Kernel>> kernels;
+  std::map<std::tuple<Method, Output, QueryOptions::Stage>, std::unique_ptr<Kernel>> kernels;
   double lastKernelSeconds = 0;
   double lastGpuSeconds = -1; // the device's timestamps around the same kernels; -1 without timestamps
   bool lastOrdered = false;   // some batch of the last call ran in the query order
@@ -152,7 +153,7 @@ struct Scene::Impl
 
   Kernel& kernel(Method m, Output output)
   {
-    auto key = std::make_pair(m, output);
+    auto key = std::make_tuple(m, output, queryOptions.stage);
     auto it = kernels.find(key);
     if (it != kernels.end())
       return *it->second;
@@ -171,6 +172,8 @@ struct Scene::Impl
     values[RQV_SC_CELL_SCALARS] = s.cellScalars;
     values[RQV_SC_BILINEAR] = s.bilinear;
     values[RQV_SC_FINAL_TEST] = s.finalTest;
+    values[RQV_SC_STAGE] = static_cast<std::uint32_t>(queryOptions.stage);
+    static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
     auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
     if (impl.accelerationStructure())
       k->bindAccelerationStructure(0, impl.accelerationStructure());
@@ -214,6 +217,9 @@ struct Scene::Impl
     lastKernelSeconds = 0;
     lastGpuSeconds = -1;
     lastOrdered = false;
+    if (queryOptions.stage != QueryOptions::Stage::Full &&
+      (output != Output::CellId || (queryOptions.stage != QueryOptions::Stage::ReadPoint && m != Method::Bvh)))
+      throw std::invalid_argument("a query stage other than Full is for cell-id queries, and Start and Boxes for bvh");
     if (n == 0)
       return;
     prepare(m, output);

@@ -22,6 +22,8 @@ float offCentre(BvhChild c, vec3 p)
 
 int leafCell(BvhChild c, vec3 p, inout vec3 pc)
 {
+  if (STAGE == RQV_STAGE_BOXES)
+    return int(c.index); // a measuring stage: the traversal without its cell tests
   for (uint cell = c.index; cell < c.index + c.count; ++cell)
     if (pointInCell(cell, p, pc))
       return int(cell);
@@ -78,7 +80,7 @@ int locate(vec3 p, uint query, out vec3 pc)
   BvhStartGridBuffer grid = startGrid();
   const uint packed = grid.header.resolution;
   if (packed == 0u)
-    return locateBelow(p, 0u, pc);
+    return STAGE == RQV_STAGE_START ? 0 : locateBelow(p, 0u, pc);
   pc = vec3(0.0);
   const uvec3 resolution = uvec3(packed & 1023u, (packed >> 10) & 1023u, packed >> 20);
   const vec3 at = (p - grid.header.lo) * grid.header.scale;
@@ -86,5 +88,7 @@ int locate(vec3 p, uint query, out vec3 pc)
     return -1; // outside every cell's box (or NaN)
   const uvec3 voxel = min(uvec3(at), resolution - 1u);
   const uint start = grid.starts[voxel.x + resolution.x * (voxel.y + resolution.y * voxel.z)];
+  if (STAGE == RQV_STAGE_START)
+    return start == RQV_BVH_NO_CELL ? -1 : 0; // a measuring stage: the lookup alone
   return start == RQV_BVH_NO_CELL ? -1 : locateBelow(p, start, pc);
 }

@@ -57,8 +57,9 @@ void main()
   }
   else
     p = params.queries.v[i];
-  vec3 pc;
-  const int cell = locate(p, i, pc);
+  vec3 pc = vec3(0.0);
+  // A measuring stage (STAGE, never set for answers) stops here, having read the point alone.
+  const int cell = STAGE == RQV_STAGE_READ_POINT ? (isinf(p.x) ? 0 : -1) : locate(p, i, pc);
   if (OUTPUT == RQV_OUTPUT_SCALAR)
     params.outValues.v[i] = cell < 0 ? -RQV_INF : sampleScalar(uint(cell), pc);
   else

@@ -28,7 +28,14 @@ using uint = std::uint32_t;
 #define RQV_SC_CELL_SCALARS 7 // scalar output reads one value per cell (no interpolation)
 #define RQV_SC_BILINEAR 8     // the scene has non-planar quads (bounding tetrahedra, patch test)
 #define RQV_SC_FINAL_TEST 9   // face methods: confirm the found cell with a point-in-cell test
-#define RQV_SC_COUNT 10
+#define RQV_SC_STAGE 10      // RQV_STAGE_*: where a measuring run stops the query (QueryOptions::Stage)
+#define RQV_SC_COUNT 11
+
+// Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
+#define RQV_STAGE_FULL 0u
+#define RQV_STAGE_READ_POINT 1u // read the point, write -1
+#define RQV_STAGE_START 2u      // bvh: and look up its start pair (0 where there is one, -1 where none)
+#define RQV_STAGE_BOXES 3u      // bvh: and traverse to the first leaf whose box holds it: that leaf's first cell
 
 #define RQV_OUTPUT_CELL_ID 0    // cell id, -1 outside
 #define RQV_OUTPUT_SCALAR 1     // interpolated or per-cell scalar, -inf outside

@@ -27,12 +27,12 @@ if (RQV_WITH_VTK)
 endif ()
 # The options the GPU runs use (Testing/Benchmarks/gpu/run.sh) at a toy size: a random batch in the query
 # order, both point sets in the order given and in the query order by turns (--both-orders), bvh without
-# its start grid.
+# its start grid, the kernel stopped after each of its stages (--stages).
 add_test(NAME bench.smoke_gpu_options
   COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh,rt-bvh --repeat 1 --warmup 0 --both-orders
-          --no-bvh-start-grid)
+          --no-bvh-start-grid --stages)
 set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"uniform_ordered_ids_per_s\": [1-9].*\"random_given_ids_per_s\": [1-9]")
+  PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"random_boxes_gpu_ids_per_s\": [1-9].*\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"uniform_ordered_ids_per_s\": [1-9].*\"random_given_ids_per_s\": [1-9]")
 # bvh's traversal replayed on the host (--bvh-visits): from the start grid every cell centre is still found.
 add_test(NAME bench.smoke_bvh_visits
   COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-visits)

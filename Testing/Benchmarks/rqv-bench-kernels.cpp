@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -211,6 +211,7 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   bool queryOrder = true;
   bool bothOrders = false;
+  bool stages = false;
   bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
@@ -253,6 +254,8 @@ int main(int argc, char** argv)
       bvhVisits = true; // bvh's traversal replayed on the host: pairs and cells a query visits
     else if (a == "--both-orders")
       bothOrders = true; // both point sets in the order given and in the query order by turns, one scene
+    else if (a == "--stages")
+      stages = true; // the ids again, the kernel stopped after each stage of its work (QueryOptions::Stage)
     else if (a == "--no-query-order")
       queryOrder = false; // the points run in the order given, not binned along a Morton curve first
     else if (a == "--dump-points")
@@ -260,7 +263,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -470,6 +473,32 @@ int main(int argc, char** argv)
               set.name, rate[0], set.name, gpuRate[0], set.name, rate[1], set.name, gpuRate[1]);
             orders += text;
           }
+        }
+        // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
+        // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;
+        // the differences between stages say where a query's time goes.
+        if (stages && runQueries)
+        {
+          const QueryOptions kept = scene.queryOptions();
+          std::vector<std::pair<const char*, QueryOptions::Stage>> list = { { "read_point", QueryOptions::Stage::ReadPoint } };
+          if (method == Method::Bvh)
+            list.insert(list.end(), { { "start", QueryOptions::Stage::Start }, { "boxes", QueryOptions::Stage::Boxes } });
+          for (const auto& [stageName, stage] : list)
+          {
+            QueryOptions staged = kept;
+            staged.stage = stage;
+            scene.setQueryOptions(staged);
+            for (const auto& [setName, points] : { std::make_pair("uniform", &uniform), std::make_pair("random", &random) })
+            {
+              double gpu = 0;
+              const double rate = best(*points, false, &gpu);
+              char text[160];
+              std::snprintf(text, sizeof text, ", \"%s_%s_ids_per_s\": %.4g, \"%s_%s_gpu_ids_per_s\": %.4g", setName,
+                stageName, rate, setName, stageName, gpu);
+              orders += text;
+            }
+          }
+          scene.setQueryOptions(kept);
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"

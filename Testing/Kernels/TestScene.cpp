@@ -888,3 +888,76 @@ TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
   for (std::size_t k = 0; k < n; ++k)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
 }
+
+// The measuring stages (QueryOptions::Stage) return what they promise, and leave the full query's
+// kernel as it was: a stage is its own kernel, never the answers'.
+TEST(QueryStage, EachStageReturnsWhatItPromises)
+{
+  const Mesh m = procedural::tetGrid(8);
+  std::vector<double> xyz = procedural::cellCentres(m);
+  const std::size_t inside = xyz.size() / 3;
+  for (double far : { -5.0, 7.0 })
+    xyz.insert(xyz.end(), { far, 0.5, 0.5 });
+  const std::size_t n = xyz.size() / 3;
+  Scene scene(testDevice(), m);
+  std::vector<std::int64_t> full(n), cells(n);
+  scene.locate(Method::Bvh, xyz.data(), n, full.data());
+  for (std::size_t k = 0; k < inside; ++k)
+    ASSERT_EQ(full[k], std::int64_t(k));
+  auto staged = [&](QueryOptions::Stage stage, Method method) {
+    QueryOptions options = scene.queryOptions();
+    options.stage = stage;
+    scene.setQueryOptions(options);
+    std::fill(cells.begin(), cells.end(), std::int64_t(-7));
+    scene.locate(method, xyz.data(), n, cells.data());
+  };
+  for (Method method : { Method::Bvh, Method::RtBvh })
+  {
+    staged(QueryOptions::Stage::ReadPoint, method);
+    EXPECT_EQ(std::count(cells.begin(), cells.end(), std::int64_t(-1)), std::ptrdiff_t(n)) << methodName(method);
+  }
+  staged(QueryOptions::Stage::Start, Method::Bvh);
+  // Cell 0 of the scene's own (Morton) order for every point with a start, whatever its id in the mesh.
+  ASSERT_GE(cells[0], 0);
+  EXPECT_EQ(std::count(cells.begin(), cells.begin() + inside, cells[0]), std::ptrdiff_t(inside));
+  EXPECT_EQ(cells[inside], -1);
+  EXPECT_EQ(cells[inside + 1], -1);
+  staged(QueryOptions::Stage::Boxes, Method::Bvh);
+  std::size_t notItsOwn = 0;
+  for (std::size_t k = 0; k < inside; ++k)
+  {
+    ASSERT_GE(cells[k], 0) << k;
+    // The first cell of a leaf whose box holds the point: near it, if not always its own cell.
+    const std::int64_t c = cells[k];
+    for (int a = 0; a < 3; ++a)
+    {
+      double lo = 1e30, hi = -1e30;
+      for (std::int64_t j = m.cellOffsets[c]; j < m.cellOffsets[c + 1]; ++j)
+      {
+        lo = std::min(lo, m.points[3 * m.connectivity[j] + a]);
+        hi = std::max(hi, m.points[3 * m.connectivity[j] + a]);
+      }
+      // Within a leaf of at most BuildOptions::bvhLeafSize cells of the grid's 1/8 cubes.
+      EXPECT_LT(std::abs(xyz[3 * k + a] - 0.5 * (lo + hi)), 4.0 / 8) << k;
+    }
+    notItsOwn += c != std::int64_t(k);
+  }
+  EXPECT_GT(notItsOwn, 0u) << "the cell tests were skipped, so some leaves answer with a neighbour";
+  EXPECT_EQ(cells[inside], -1);
+  // Back to the whole query: the answers are the first run's.
+  staged(QueryOptions::Stage::Full, Method::Bvh);
+  EXPECT_EQ(cells, full);
+  // Stages are for cell ids; Start and Boxes for bvh alone.
+  QueryOptions options = scene.queryOptions();
+  options.stage = QueryOptions::Stage::Start;
+  scene.setQueryOptions(options);
+  EXPECT_NE(errorOf([&] { scene.locate(Method::RtBvh, xyz.data(), n, cells.data()); }), "");
+  std::vector<float> values(n);
+  options.stage = QueryOptions::Stage::ReadPoint;
+  scene.setQueryOptions(options);
+  Mesh withField = m;
+  procedural::addPointField(withField, procedural::smoothField);
+  Scene sampled(testDevice(), withField);
+  sampled.setQueryOptions(options);
+  EXPECT_NE(errorOf([&] { sampled.sample(Method::Bvh, xyz.data(), n, values.data()); }), "");
+}

@@ -9,11 +9,12 @@
 # on the 12.3 M tets and 10 M twisted hexes, after the kernel tests of .gpu/bin. `run.sh steady`: rt-bvh with
 # and without pre-splitting alternating twice, then bvh frames of both builds, the GPU's clocks logged.
 # `run.sh clocked`: the query rates of rt-bvh, bvh and shared-faces on the 12.3 M tets after 3 s of
-# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: three arms
+# untimed queries (--warmup), twice, the SM clock sampled every 200 ms throughout. `run.sh order`: two arms
 # on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their uniform and random queries
-# in the query order and in the order given by turns in each run (--both-orders), and bvh without its
-# start grid (--no-bvh-start-grid), alternating twice (RQV_GPU_ROUNDS=1: once, for a nearly spent device
-# budget); then TestScene.
+# in the query order and in the order given by turns in each run (--both-orders), each stage of the kernel
+# timed alone (--stages: reading the point, bvh's start lookup, its traversal without cell tests); and bvh
+# without its start grid (--no-bvh-start-grid); alternating twice (RQV_GPU_ROUNDS=1: once, for a nearly
+# spent device budget); then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -34,7 +35,7 @@ fi
 if [ "$1" = clocked ] || [ "$1" = order ]; then
   # Each arm: a name, then rqv-bench-kernels' options.
   arms=("all --methods rt-bvh,bvh,shared-faces")
-  [ "$1" = order ] && arms=("grid --methods bvh,rt-bvh --both-orders" "no-grid --methods bvh --no-bvh-start-grid --both-orders")
+  [ "$1" = order ] && arms=("grid --methods bvh,rt-bvh --both-orders --stages" "no-grid --methods bvh --no-bvh-start-grid --both-orders")
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
