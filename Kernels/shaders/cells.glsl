@@ -20,14 +20,20 @@ bool pointBefore(vec3 a, vec3 b)
   return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
 }
 
-float faceOrientation(vec3 p, vec3 a, vec3 b, vec3 c)
+// det(a - p, b - p, c - p) of corners already in lexicographic order.
+float sortedOrientation(vec3 p, vec3 a, vec3 b, vec3 c) { return dot(a - p, cross(b - p, c - p)); }
+
+// The orientation of face (a, b, c), given in the cell's order, from which of its corners come before which
+// in lexicographic order (ab: b before a; ac: c before a; bc: c before b): the corners sorted as a stable
+// sort puts them, and the sort's parity.
+float faceOrientation(vec3 p, vec3 a, vec3 b, vec3 c, bool ab, bool ac, bool bc)
 {
-  vec3 t;
-  float parity = 1.0;
-  if (pointBefore(b, a)) { t = a; a = b; b = t; parity = -parity; }
-  if (pointBefore(c, b)) { t = b; b = c; c = t; parity = -parity; }
-  if (pointBefore(b, a)) { t = a; a = b; b = t; parity = -parity; }
-  return parity * dot(a - p, cross(b - p, c - p));
+  const uint atA = uint(ab) + uint(ac), atB = uint(!ab) + uint(bc); // each corner's place in the order
+  const vec3 first = atA == 0u ? a : atB == 0u ? b : c;
+  const vec3 second = atA == 1u ? a : atB == 1u ? b : c;
+  const vec3 third = atA == 2u ? a : atB == 2u ? b : c;
+  const float parity = (ab != ac) != bc ? -1.0 : 1.0;
+  return parity * sortedOrientation(p, first, second, third);
 }
 
 // pc = (l1, l2, l3): VTK's tetra parametric coordinates (weights 1 - r - s - t, r, s, t).
@@ -37,11 +43,14 @@ bool pointInTetra(uint first, vec3 p, out vec3 pc)
   // a GPU these dependent loads, not the arithmetic, are what a candidate costs.
   const vec3 x0 = meshVertex(cellPoint(first, 0)), x1 = meshVertex(cellPoint(first, 1));
   const vec3 x2 = meshVertex(cellPoint(first, 2)), x3 = meshVertex(cellPoint(first, 3));
+  // The corners' lexicographic order, compared once for the four faces (each pair of corners shares two).
+  const bool s01 = pointBefore(x1, x0), s02 = pointBefore(x2, x0), s03 = pointBefore(x3, x0);
+  const bool s12 = pointBefore(x2, x1), s13 = pointBefore(x3, x1), s23 = pointBefore(x3, x2);
   // Each numerator is the orientation of the tetra with one corner replaced by p.
-  const float d0 = faceOrientation(p, x1, x2, x3);
-  const float d1 = -faceOrientation(p, x0, x2, x3);
-  const float d2 = faceOrientation(p, x0, x1, x3);
-  const float d3 = -faceOrientation(p, x0, x1, x2);
+  const float d0 = faceOrientation(p, x1, x2, x3, s12, s13, s23);
+  const float d1 = -faceOrientation(p, x0, x2, x3, s02, s03, s23);
+  const float d2 = faceOrientation(p, x0, x1, x3, s01, s03, s13);
+  const float d3 = -faceOrientation(p, x0, x1, x2, s01, s02, s12);
   const float volume = d0 + d1 + d2 + d3; // six times the signed volume; negative for inverted cells
   pc = vec3(d1, d2, d3) / volume;
   if (!(abs(volume) > 0.0))
