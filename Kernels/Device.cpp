@@ -1,6 +1,7 @@
 #include "Kernels/Device.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -524,6 +525,19 @@ void Device::createLogicalDevice()
     extensions.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME);
   if (info_.rayTracingPipeline)
     extensions.push_back(VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME);
+  {
+    std::uint32_t count = 0;
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, nullptr);
+    std::vector<VkExtensionProperties> available(count);
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, available.data());
+    const char* wanted = std::getenv("RQV_PIPELINE_STATISTICS");
+    pipelineStatistics_ = wanted && *wanted && hasExtension(available, VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME);
+    if (wanted && *wanted && !pipelineStatistics_)
+      std::fprintf(stderr, "rqv: RQV_PIPELINE_STATISTICS: %s has no %s\n", info_.name.c_str(),
+        VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME);
+    if (pipelineStatistics_)
+      extensions.push_back(VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME);
+  }
 
   FeatureChain chain;
   chain.link(info_.accelerationStructure, info_.rayQuery, info_.rayTracingPipeline);
@@ -535,6 +549,15 @@ void Device::createLogicalDevice()
   VkPhysicalDeviceFeatures supported;
   vkGetPhysicalDeviceFeatures(physical_, &supported);
   chain.base.features.shaderInt64 = supported.shaderInt64;
+  VkPhysicalDevicePipelineExecutablePropertiesFeaturesKHR executables{
+    VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PIPELINE_EXECUTABLE_PROPERTIES_FEATURES_KHR
+  };
+  if (pipelineStatistics_)
+  {
+    executables.pipelineExecutableInfo = VK_TRUE;
+    executables.pNext = chain.base.pNext;
+    chain.base.pNext = &executables;
+  }
 
   VkDeviceCreateInfo info{ VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO, &chain.base };
   info.queueCreateInfoCount = 1;
@@ -591,6 +614,13 @@ void Device::createLogicalDevice()
     rt_.getAddress = reinterpret_cast<PFN_vkGetAccelerationStructureDeviceAddressKHR>(
       load("vkGetAccelerationStructureDeviceAddressKHR"));
   }
+  if (pipelineStatistics_)
+  {
+    getExecutableProperties_ =
+      reinterpret_cast<PFN_vkGetPipelineExecutablePropertiesKHR>(load("vkGetPipelineExecutablePropertiesKHR"));
+    getExecutableStatistics_ =
+      reinterpret_cast<PFN_vkGetPipelineExecutableStatisticsKHR>(load("vkGetPipelineExecutableStatisticsKHR"));
+  }
   if (info_.rayTracingPipeline)
   {
     rt_.createRayTracingPipelines =
@@ -606,6 +636,48 @@ void Device::requireRayPath(const char* method) const
   if (rayPath_ == RayPath::None)
     throw Unsupported(std::string("method ") + method + " needs acceleration structures with ray queries or " +
       "ray-tracing pipelines; " + info_.name + " lacks:" + info_.missing + " (the software 'bvh' method runs here)");
+}
+
+void Device::printStatistics(VkPipeline pipeline, const std::string& name) const
+{
+  if (!pipelineStatistics_)
+    return;
+  VkPipelineInfoKHR info{ VK_STRUCTURE_TYPE_PIPELINE_INFO_KHR };
+  info.pipeline = pipeline;
+  std::uint32_t count = 0;
+  if (getExecutableProperties_(device_, &info, &count, nullptr) != VK_SUCCESS)
+  {
+    std::fprintf(stderr, "rqv pipeline statistics: %s: none reported\n", name.c_str());
+    return;
+  }
+  std::vector<VkPipelineExecutablePropertiesKHR> executables(count, { VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_PROPERTIES_KHR });
+  getExecutableProperties_(device_, &info, &count, executables.data());
+  for (std::uint32_t e = 0; e < count; ++e)
+  {
+    VkPipelineExecutableInfoKHR which{ VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_INFO_KHR };
+    which.pipeline = pipeline;
+    which.executableIndex = e;
+    std::uint32_t n = 0;
+    getExecutableStatistics_(device_, &which, &n, nullptr);
+    std::vector<VkPipelineExecutableStatisticKHR> stats(n, { VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_STATISTIC_KHR });
+    getExecutableStatistics_(device_, &which, &n, stats.data());
+    std::string line = "rqv pipeline statistics: " + name + " [" + executables[e].name + ", subgroup " +
+      std::to_string(executables[e].subgroupSize) + "]";
+    for (std::uint32_t k = 0; k < n; ++k)
+    {
+      const VkPipelineExecutableStatisticKHR& s = stats[k];
+      std::string value;
+      switch (s.format)
+      {
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_BOOL32_KHR: value = s.value.b32 ? "true" : "false"; break;
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_INT64_KHR: value = std::to_string(s.value.i64); break;
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_UINT64_KHR: value = std::to_string(s.value.u64); break;
+      default: value = std::to_string(s.value.f64); break;
+      }
+      line += std::string("; ") + s.name + " = " + value;
+    }
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
 }
 
 std::uint32_t Device::memoryType(std::uint32_t typeBits, MemoryUse use, bool* hostVisible) const

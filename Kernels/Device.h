@@ -196,6 +196,12 @@ public:
 
   std::uint32_t memoryType(std::uint32_t typeBits, MemoryUse use, bool* hostVisible) const;
 
+  // A diagnostic: with RQV_PIPELINE_STATISTICS set in the environment and VK_KHR_pipeline_executable_properties
+  // on the device, pipelines are created to capture the compiler's statistics (registers, spills: whatever
+  // the driver reports), and printStatistics writes them to stderr, a line per executable.
+  bool capturesPipelineStatistics() const { return pipelineStatistics_; }
+  void printStatistics(VkPipeline pipeline, const std::string& name) const;
+
 private:
   void pickPhysicalDevice(const DeviceOptions& options);
   void createLogicalDevice();
@@ -213,6 +219,9 @@ private:
   std::mutex submitMutex_;
   DeviceInfo info_;
   RayPath rayPath_ = RayPath::None;
+  bool pipelineStatistics_ = false;
+  PFN_vkGetPipelineExecutablePropertiesKHR getExecutableProperties_ = nullptr;
+  PFN_vkGetPipelineExecutableStatisticsKHR getExecutableStatistics_ = nullptr;
   RayTracingFunctions rt_;
   MemoryTracker memory_;
   VkPhysicalDeviceMemoryProperties memoryProperties_{};

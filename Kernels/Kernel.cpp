@@ -79,8 +79,11 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
     info.stage.pName = "main";
     info.stage.pSpecializationInfo = &specialisation;
     info.layout = layout_;
+    if (device.capturesPipelineStatistics())
+      info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
     checkVk(vkCreateComputePipelines(device.handle(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_),
       ("create compute pipeline " + shaders.main).c_str());
+    device.printStatistics(pipeline_, shaders.main);
     return;
   }
 
@@ -122,9 +125,12 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   info.pGroups = groups.data();
   info.maxPipelineRayRecursionDepth = 1;
   info.layout = layout_;
+  if (device.capturesPipelineStatistics())
+    info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
   checkVk(device.rt().createRayTracingPipelines(device.handle(), VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &info, nullptr,
             &pipeline_),
     ("create ray-tracing pipeline " + shaders.main).c_str());
+  device.printStatistics(pipeline_, shaders.main);
 
   // Shader binding table: raygen, miss, and the hit groups one after another; no per-record data.
   const DeviceInfo& di = device.info();
