@@ -13,9 +13,9 @@
 # on the 12.3 M tets after warm-up, the SM clock sampled: bvh and rt-bvh, their uniform and random queries
 # in the query order and in the order given by turns in each run (--both-orders), each stage of the kernel
 # timed alone (--stages: reading the point, bvh's start lookup, its traversal without cell tests); and bvh
-# without its start grid (--no-bvh-start-grid); alternating twice (RQV_GPU_ROUNDS=1: once, for a nearly
-# spent device budget); then TestScene. First, on a toy mesh, the compiler's statistics of each kernel
-# (RQV_PIPELINE_STATISTICS).
+# without its start grid (--no-bvh-start-grid); alternating twice (RQV_GPU_ROUNDS=1: once, and
+# RQV_GPU_ARMS=1: the first arm alone, for a nearly spent device budget); then TestScene. First, on a toy
+# mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS).
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -37,6 +37,8 @@ if [ "$1" = clocked ] || [ "$1" = order ]; then
   # Each arm: a name, then rqv-bench-kernels' options.
   arms=("all --methods rt-bvh,bvh,shared-faces")
   [ "$1" = order ] && arms=("grid --methods bvh,rt-bvh --both-orders --stages" "no-grid --methods bvh --no-bvh-start-grid --both-orders")
+  # RQV_GPU_ARMS=1: the first arm alone (a nearly spent budget).
+  arms=("${arms[@]:0:${RQV_GPU_ARMS:-${#arms[@]}}}")
   # The compiler's statistics of each kernel (registers, spills, as the driver reports them), on a toy mesh.
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-kernels --mesh tets --size 12 --methods bvh,rt-bvh --repeat 1 --stages > "$R/pipeline_statistics.txt" 2>&1
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-render --mesh tets --size 12 --image 64 --frames 1 --no-plain --methods bvh,rt-bvh >> "$R/pipeline_statistics.txt" 2>&1
