@@ -65,6 +65,13 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   layoutInfo.pPushConstantRanges = &push;
   checkVk(vkCreatePipelineLayout(device.handle(), &layoutInfo, nullptr, &layout_), "create pipeline layout");
 
+  // The kernel's name in its compiler statistics (RQV_PIPELINE_STATISTICS): the shader and its
+  // specialisation constants in RQV_SC_* order (the stage last), as one kernel is built for several.
+  std::string label = shaders.main + " [constants";
+  for (std::uint32_t v : values)
+    label += " " + std::to_string(v);
+  label += "]";
+
   std::array<VkSpecializationMapEntry, RQV_SC_COUNT> entries;
   for (std::uint32_t i = 0; i < RQV_SC_COUNT; ++i)
     entries[i] = { i, i * 4u, 4u };
@@ -83,7 +90,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
       info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
     checkVk(vkCreateComputePipelines(device.handle(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_),
       ("create compute pipeline " + shaders.main).c_str());
-    device.printStatistics(pipeline_, shaders.main);
+    device.printStatistics(pipeline_, label);
     return;
   }
 
@@ -130,7 +137,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   checkVk(device.rt().createRayTracingPipelines(device.handle(), VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &info, nullptr,
             &pipeline_),
     ("create ray-tracing pipeline " + shaders.main).c_str());
-  device.printStatistics(pipeline_, shaders.main);
+  device.printStatistics(pipeline_, label);
 
   // Shader binding table: raygen, miss, and the hit groups one after another; no per-record data.
   const DeviceInfo& di = device.info();
