@@ -42,7 +42,7 @@ if [ "$1" = clocked ] || [ "$1" = order ]; then
   # The compiler's statistics of each kernel (registers, spills, as the driver reports them), on a toy mesh.
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-kernels --mesh tets --size 12 --methods bvh,rt-bvh --repeat 1 --stages > "$R/pipeline_statistics.txt" 2>&1
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-render --mesh tets --size 12 --image 64 --frames 1 --no-plain --methods bvh,rt-bvh >> "$R/pipeline_statistics.txt" 2>&1
-  grep -i "pipeline statistics" "$R/pipeline_statistics.txt" | cut -c1-600; pack
+  grep -iE "pipeline.statistics" "$R/pipeline_statistics.txt" | cut -c1-600; pack
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
   sampler=$!
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
