@@ -473,6 +473,8 @@ int main(int argc, char** argv)
               set.name, rate[0], set.name, gpuRate[0], set.name, rate[1], set.name, gpuRate[1]);
             orders += text;
           }
+          queryOptions.spatialOrder = QueryOptions::SpatialOrder::Auto; // the default again, for --stages
+          scene.setQueryOptions(queryOptions);
         }
         // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
         // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;
