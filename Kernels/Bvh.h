@@ -41,17 +41,17 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
   const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last);
 
-// bvh's start grid: over the box of `boxes` (the cells in the tree's order), grown a little, about
-// `cellsPerVoxel` cells a voxel (at most 1023 a side, 2^24 in all); per voxel the deepest pair holding every
-// cell whose box touches it, RQV_BVH_NO_CELL where no box does. A point query starts at its voxel's pair,
-// not at the root, and ends at once in an empty voxel or outside the grid; it meets the same leaves in the
-// same order, so its answer is the same.
 // Per voxel of `grid`, the deepest pair holding every cell whose box touches it (`boxes` in the tree's
 // order), RQV_BVH_NO_CELL where none does: bvh's start grid below, and the ray marcher's starts over its
 // occupancy grid (RenderFrame::occupancyStarts).
 struct BoxGrid;
 std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhPair>& pairs, const BoxGrid& grid, const std::vector<Box>& boxes);
 
+// bvh's start grid: over the box of `boxes` (the cells in the tree's order), grown a little, about
+// `cellsPerVoxel` cells a voxel (at most 1023 a side, 2^24 in all); per voxel the deepest pair holding every
+// cell whose box touches it, RQV_BVH_NO_CELL where no box does. A point query starts at its voxel's pair,
+// not at the root, and ends at once in an empty voxel or outside the grid; it meets the same leaves in the
+// same order, so its answer is the same.
 struct BvhStartGrid
 {
   gpu::BvhStartGridHeader header;

@@ -67,10 +67,14 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
 
   // The kernel's name in its compiler statistics (RQV_PIPELINE_STATISTICS): the shader and its
   // specialisation constants in RQV_SC_* order (the stage last), as one kernel is built for several.
-  std::string label = shaders.main + " [constants";
-  for (std::uint32_t v : values)
-    label += " " + std::to_string(v);
-  label += "]";
+  std::string label;
+  if (device.capturesPipelineStatistics())
+  {
+    label = shaders.main + " [constants";
+    for (std::uint32_t v : values)
+      label += " " + std::to_string(v);
+    label += "]";
+  }
 
   std::array<VkSpecializationMapEntry, RQV_SC_COUNT> entries;
   for (std::uint32_t i = 0; i < RQV_SC_COUNT; ++i)

@@ -954,7 +954,6 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   EXPECT_NE(errorOf([&] { scene.locate(Method::RtBvh, xyz.data(), n, cells.data()); }), "");
   std::vector<float> values(n);
   options.stage = QueryOptions::Stage::ReadPoint;
-  scene.setQueryOptions(options);
   Mesh withField = m;
   procedural::addPointField(withField, procedural::smoothField);
   Scene sampled(testDevice(), withField);
