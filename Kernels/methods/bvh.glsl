@@ -31,43 +31,64 @@ int leafCell(BvhChild c, vec3 p, inout vec3 pc)
 }
 
 // The traversal from pair `root` down: every cell that may hold p must lie in its subtree (0: the whole
-// tree; the ray marcher passes a deeper one, RenderFrame::occupancyStarts).
+// tree; the ray marcher passes a deeper one, RenderFrame::occupancyStarts). Two loops, as Aila and Laine's
+// while-while: the inner one only walks pairs until this invocation has a leaf that holds p; the leaf's
+// cell tests, the costly part, then run for every invocation of a subgroup at once rather than each while
+// the others wait on it.
 int locateBelow(vec3 p, uint root, out vec3 pc)
 {
   pc = vec3(0.0);
   uint stack[RQV_BVH_STACK];
   int top = 0;
   uint pair = root;
+  // A pair holding p in both of its leaves: the second waits here while the first is tested.
+  BvhChild pending;
+  pending.count = 0u;
   for (;;)
   {
-    const BvhPair n = params.bvhPairs.v[pair];
-    const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
-    // Leaves are tested where they are met; inner children are descended into.
-    if (in0 && n.child[0].count != 0)
+    BvhChild leaf;
+    leaf.count = 0u;
+    while (leaf.count == 0u)
     {
-      const int cell = leafCell(n.child[0], p, pc);
-      if (cell >= 0)
-        return cell;
+      if (pending.count != 0u)
+      {
+        leaf = pending;
+        pending.count = 0u;
+        break;
+      }
+      if (pair == RQV_BVH_NO_CELL)
+      {
+        if (top == 0)
+          return -1;
+        pair = stack[--top];
+      }
+      const BvhPair n = params.bvhPairs.v[pair];
+      const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
+      // Leaves are tested in the order met, before the walk goes deeper.
+      if (in0 && n.child[0].count != 0u)
+        leaf = n.child[0];
+      if (in1 && n.child[1].count != 0u)
+      {
+        if (leaf.count != 0u)
+          pending = n.child[1];
+        else
+          leaf = n.child[1];
+      }
+      const bool down0 = in0 && n.child[0].count == 0u, down1 = in1 && n.child[1].count == 0u;
+      if (down0 && down1)
+      {
+        const bool firstIsNearer = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
+        stack[top++] = firstIsNearer ? n.child[1].index : n.child[0].index;
+        pair = firstIsNearer ? n.child[0].index : n.child[1].index;
+      }
+      else if (down0 || down1)
+        pair = down0 ? n.child[0].index : n.child[1].index;
+      else
+        pair = RQV_BVH_NO_CELL;
     }
-    if (in1 && n.child[1].count != 0)
-    {
-      const int cell = leafCell(n.child[1], p, pc);
-      if (cell >= 0)
-        return cell;
-    }
-    const bool down0 = in0 && n.child[0].count == 0, down1 = in1 && n.child[1].count == 0;
-    if (down0 && down1)
-    {
-      const bool firstIsNearer = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
-      stack[top++] = firstIsNearer ? n.child[1].index : n.child[0].index;
-      pair = firstIsNearer ? n.child[0].index : n.child[1].index;
-    }
-    else if (down0 || down1)
-      pair = down0 ? n.child[0].index : n.child[1].index;
-    else if (top == 0)
-      return -1;
-    else
-      pair = stack[--top];
+    const int cell = leafCell(leaf, p, pc);
+    if (cell >= 0)
+      return cell;
   }
 }
 

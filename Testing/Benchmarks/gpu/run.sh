@@ -15,7 +15,8 @@
 # timed alone (--stages: reading the point, bvh's start lookup, its traversal without cell tests); and bvh
 # without its start grid (--no-bvh-start-grid); alternating twice (RQV_GPU_ROUNDS=1: once, and
 # RQV_GPU_ARMS=1: the first arm alone, for a nearly spent device budget); then TestScene. First, on a toy
-# mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS).
+# mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS). `run.sh ab`: bvh's queries
+# (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
 B=.gpu/bin R=/tmp/rqv-gpu-results
@@ -52,6 +53,37 @@ if [ "$1" = clocked ] || [ "$1" = order ]; then
       timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$name.jsonl" 2>&1
       echo -n "round $r $name rc=$? "; tail -3 "$R/kernels_tets12M_$name.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
+  done
+  date -u +"end %T" | tee -a "$R/rounds.txt"
+  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  kill $sampler; pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
+  date -u
+  exit 0
+fi
+if [ "$1" = ab ]; then
+  # The build in .gpu/base against .gpu/bin, alternating: bvh's queries on the 12.3 M tets after warm-up,
+  # each stage timed too (--stages), the SM clock sampled; first the compiler's statistics of both builds'
+  # bvh kernels (toy mesh); then bvh's frames of both; then TestScene of .gpu/bin. RQV_GPU_ROUNDS (2).
+  [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh ab: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
+  echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
+  for v in bin base; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v RQV_PIPELINE_STATISTICS=1 timeout 60 .gpu/$v/rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 > "$R/pipeline_statistics_$v.txt" 2>&1
+    echo "$v:"; grep -iE "pipeline.statistics" "$R/pipeline_statistics_$v.txt" | cut -c1-600
+  done
+  pack
+  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
+  sampler=$!
+  for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
+    for v in base bin; do
+      date -u +"round $r $v %T" | tee -a "$R/rounds.txt"
+      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 120 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 --methods bvh --stages >> "$R/kernels_tets12M_$v.jsonl" 2>&1
+      echo -n "round $r $v rc=$? "; tail -1 "$R/kernels_tets12M_$v.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    done
+  done
+  for v in base bin; do
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1
+    echo -n "render $v rc=$? "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
   done
   date -u +"end %T" | tee -a "$R/rounds.txt"
   timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
