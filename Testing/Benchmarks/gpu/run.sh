@@ -18,10 +18,31 @@
 # mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS). `run.sh ab`: bvh's queries
 # (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
-export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=gpu
+# RQV_DEVICE=cpu: a dry run on lavapipe.
+export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
 B=.gpu/bin R=/tmp/rqv-gpu-results
+# The tets' size (127: 12.3 M cells) of the sampled modes; a toy size for a dry run on lavapipe.
+size=${RQV_GPU_SIZE:-127}
 mkdir -p "$R"
 pack() { tar czf "$OUT/results.tgz" -C "$R" .; }
+# The SM clock, power and load every 200 ms into clocks_sampled.txt, while a mode's queries run.
+start_clock_sampler() {
+  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
+  sampler=$!
+}
+# A sampled mode's end: TestScene of .gpu/bin, the sampler stopped, the clocks it saw most often.
+finish_sampled() {
+  date -u +"end %T" | tee -a "$R/rounds.txt"
+  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  kill $sampler; pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
+  date -u
+}
+# The modes that measure .gpu/base against .gpu/bin need it staged.
+need_base() {
+  [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh $1: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
+  echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
+}
 nvidia-smi -L | tee "$R/gpu.txt"
 if [ "$1" = types ]; then
   timeout 100 $B/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods rep-faces,shared-faces > "$R/render_tets12M_faces.jsonl" 2>&1; echo "render faces rc=$?"; pack
@@ -44,52 +65,41 @@ if [ "$1" = clocked ] || [ "$1" = order ]; then
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-kernels --mesh tets --size 12 --methods bvh,rt-bvh --repeat 1 --stages > "$R/pipeline_statistics.txt" 2>&1
   RQV_PIPELINE_STATISTICS=1 timeout 60 $B/rqv-bench-render --mesh tets --size 12 --image 64 --frames 1 --no-plain --methods bvh,rt-bvh >> "$R/pipeline_statistics.txt" 2>&1
   grep -iE "pipeline.statistics" "$R/pipeline_statistics.txt" | cut -c1-600; pack
-  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
-  sampler=$!
+  start_clock_sampler
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
     for arm in "${arms[@]}"; do
       name=${arm%% *} flags=${arm#* }
       date -u +"round $r $name %T" | tee -a "$R/rounds.txt"
-      timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$name.jsonl" 2>&1
+      timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 3 $flags >> "$R/kernels_tets12M_$name.jsonl" 2>&1
       echo -n "round $r $name rc=$? "; tail -3 "$R/kernels_tets12M_$name.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
   done
-  date -u +"end %T" | tee -a "$R/rounds.txt"
-  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
-  kill $sampler; pack
-  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
-  date -u
+  finish_sampled
   exit 0
 fi
 if [ "$1" = ab ]; then
   # The build in .gpu/base against .gpu/bin, alternating: bvh's queries on the 12.3 M tets after warm-up,
   # each stage timed too (--stages), the SM clock sampled; first the compiler's statistics of both builds'
   # bvh kernels (toy mesh); then bvh's frames of both; then TestScene of .gpu/bin. RQV_GPU_ROUNDS (2).
-  [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh ab: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
-  echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
+  need_base ab
   for v in bin base; do
     LD_LIBRARY_PATH=$PWD/.gpu/$v RQV_PIPELINE_STATISTICS=1 timeout 60 .gpu/$v/rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 > "$R/pipeline_statistics_$v.txt" 2>&1
     echo "$v:"; grep -iE "pipeline.statistics" "$R/pipeline_statistics_$v.txt" | cut -c1-600
   done
   pack
-  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
-  sampler=$!
+  start_clock_sampler
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
     for v in base bin; do
       date -u +"round $r $v %T" | tee -a "$R/rounds.txt"
-      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 120 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 5 --warmup 3 --methods bvh --stages >> "$R/kernels_tets12M_$v.jsonl" 2>&1
+      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 150 .gpu/$v/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --stages >> "$R/kernels_tets12M_$v.jsonl" 2>&1
       echo -n "round $r $v rc=$? "; tail -1 "$R/kernels_tets12M_$v.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
   done
   for v in base bin; do
-    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size $size --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1
     echo -n "render $v rc=$? "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
   done
-  date -u +"end %T" | tee -a "$R/rounds.txt"
-  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
-  kill $sampler; pack
-  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
-  date -u
+  finish_sampled
   exit 0
 fi
 if [ "$1" = steady ]; then
@@ -120,9 +130,8 @@ if [ "$1" = steady ]; then
   exit 0
 fi
 if [ "$1" = compare ]; then
-  [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh compare: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
+  need_base compare
   # Most telling first, so that a run cut short by the device budget still returns it.
-  echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
   for v in base bin; do
     LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 90 .gpu/$v/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh > "$R/kernels_tets12M_$v.jsonl" 2>&1; echo "kernels $v rc=$?"; pack
   done
