@@ -806,11 +806,15 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
   xyz[3 * 100 + 2] = std::nan("");
   const std::size_t n = xyz.size() / 3;
   ASSERT_GE(n, std::size_t(QueryOrder::minimumBatch));
-  // On both dispatch paths (the ray-tracing pipeline's shaders wait on the order's passes by another stage).
+  // On both dispatch paths (the ray-tracing pipeline's shaders wait on the order's passes by another stage);
+  // a GPU whose driver offers one path only tests that one (deviceIfAvailable fails lavapipe without both).
+  int pathsRun = 0;
   for (RayPath path : rayPaths())
   {
     std::shared_ptr<Device> device = deviceIfAvailable(path);
-    ASSERT_TRUE(device) << rayPathName(path);
+    if (!device)
+      continue;
+    ++pathsRun;
     // Two scenes: one's output buffers never hold the other's answers.
     Scene scenes[2] = { Scene(device, m), Scene(device, m) };
     QueryOptions given = scenes[0].queryOptions();
@@ -845,6 +849,7 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
       EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method) << ", " << rayPathName(path);
     }
   }
+  EXPECT_GE(pathsRun, 1) << "no dispatch path on this device";
 }
 
 // Points already in a spatial order (cell centres along the cells' Morton order) and small batches run as
