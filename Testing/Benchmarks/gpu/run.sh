@@ -17,6 +17,8 @@
 # RQV_GPU_ARMS=1: the first arm alone, for a nearly spent device budget); then TestScene. First, on a toy
 # mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS). `run.sh ab`: bvh's queries
 # (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
+# `run.sh leaves`: bvh's leaves of 2, 4 and 8 cells and no start grid, then both builds' frames, each
+# with its clock log, then TestScene and TestMethods.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -100,6 +102,35 @@ if [ "$1" = ab ]; then
     echo -n "render $v rc=$? "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
   done
   finish_sampled
+  exit 0
+fi
+if [ "$1" = leaves ]; then
+  # Under bvh's while-while traversal (the cell tests deferred until a subgroup's walks hold leaves), do
+  # larger leaves or no start grid now pay on the GPU? Then bvh's frames of .gpu/base and .gpu/bin, each
+  # with its own clock log; then TestScene and TestMethods of .gpu/bin. The 12.3 M tets; one round.
+  start_clock_sampler
+  for arm in "leaf2 --bvh-leaf 2" "leaf4 --bvh-leaf 4" "leaf8 --bvh-leaf 8" "no-grid --bvh-leaf 2 --no-bvh-start-grid"; do
+    name=${arm%% *} flags=${arm#* }
+    date -u +"$name %T" | tee -a "$R/rounds.txt"
+    timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh $flags > "$R/kernels_tets12M_$name.jsonl" 2>&1
+    echo -n "$name rc=$? "; tail -1 "$R/kernels_tets12M_$name.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+  done
+  kill $sampler
+  if [ -x .gpu/base/rqv-bench-render ]; then
+    for v in base bin; do
+      nvidia-smi --query-gpu=timestamp,clocks.sm --format=csv,noheader -lms 100 > "$R/clocks_render_$v.txt" &
+      sampler=$!
+      LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size $size --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1
+      echo -n "render $v rc=$? "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '
+      kill $sampler; echo -n "clocks: "; awk -F', ' '{print $2}' "$R/clocks_render_$v.txt" | sort | uniq -c | sort -rn | head -3 | tr '\n' ' '; echo; pack
+    done
+  fi
+  for t in TestScene TestMethods; do
+    timeout 90 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -8
+  done
+  pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
+  date -u
   exit 0
 fi
 if [ "$1" = steady ]; then
