@@ -581,7 +581,8 @@ void Device::createLogicalDevice()
     {
       VkQueryPoolCreateInfo queryInfo{ VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO };
       queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
-      queryInfo.queryCount = 2;
+      marksWanted_ = std::getenv("RQV_GPU_MARKS") != nullptr;
+      queryInfo.queryCount = 2 + (marksWanted_ ? kMaxMarks : 0);
       if (vkCreateQueryPool(device_, &queryInfo, nullptr, &timestamps_) == VK_SUCCESS)
       {
         timestampPeriod_ = properties.limits.timestampPeriod;
@@ -728,15 +729,19 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record, double* 
   vkBeginCommandBuffer(cmd, &begin);
   if (timed)
   {
-    vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
+    vkCmdResetQueryPool(cmd, timestamps_, 0, 2 + (marksWanted_ ? kMaxMarks : 0));
     vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
   }
+  markLabels_.clear();
+  marking_ = timed && marksWanted_;
   try
   {
     record(cmd);
+    marking_ = false;
   }
   catch (...)
   {
+    marking_ = false;
     vkEndCommandBuffer(cmd);
     vkFreeCommandBuffers(device_, commandPool_, 1, &cmd);
     throw;
@@ -757,6 +762,36 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record, double* 
   if (timed && vkGetQueryPoolResults(device_, timestamps_, 0, 2, sizeof(ticks), ticks, sizeof(ticks[0]),
                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) == VK_SUCCESS)
     *gpuSeconds = double((ticks[1] - ticks[0]) & timestampMask_) * timestampPeriod_ * 1e-9;
+  if (timed && !markLabels_.empty())
+    printMarks(ticks[0], ticks[1]);
+}
+
+void Device::mark(VkCommandBuffer cmd, const char* label)
+{
+  if (!marking_ || markLabels_.size() >= kMaxMarks)
+    return;
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_, 2 + std::uint32_t(markLabels_.size()));
+  markLabels_.push_back(label);
+}
+
+void Device::printMarks(std::uint64_t startTick, std::uint64_t endTick) const
+{
+  std::vector<std::uint64_t> ticks(markLabels_.size());
+  if (vkGetQueryPoolResults(device_, timestamps_, 2, std::uint32_t(ticks.size()), ticks.size() * sizeof(ticks[0]), ticks.data(),
+        sizeof(ticks[0]), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS)
+    return;
+  const auto ms = [&](std::uint64_t from, std::uint64_t to) { return double((to - from) & timestampMask_) * timestampPeriod_ * 1e-6; };
+  std::string line = "rqv gpu marks (ms):";
+  std::uint64_t before = startTick;
+  char field[96];
+  for (std::size_t k = 0; k < ticks.size(); ++k)
+  {
+    std::snprintf(field, sizeof(field), " %s %.4f;", markLabels_[k], ms(before, ticks[k]));
+    line += field;
+    before = ticks[k];
+  }
+  std::snprintf(field, sizeof(field), " rest %.4f; total %.4f", ms(before, endTick), ms(startTick, endTick));
+  std::fprintf(stderr, "%s\n", (line + field).c_str());
 }
 
 } // namespace rqv

@@ -202,8 +202,16 @@ public:
   bool capturesPipelineStatistics() const { return pipelineStatistics_; }
   void printStatistics(VkPipeline pipeline, const std::string& name) const;
 
+  // A diagnostic: with RQV_GPU_MARKS set in the environment, mark() inside a timed submission's recording
+  // writes a timestamp once the commands before it have finished, and the submission then prints to
+  // stderr a line of each mark's milliseconds since the one before (the first since the start), to tell
+  // the passes of one submission apart. Without it, or untimed, or past kMaxMarks, mark() does nothing.
+  void mark(VkCommandBuffer cmd, const char* label);
+  static constexpr std::uint32_t kMaxMarks = 14;
+
 private:
   void pickPhysicalDevice(const DeviceOptions& options);
+  void printMarks(std::uint64_t startTick, std::uint64_t endTick) const;
   void createLogicalDevice();
 
   VkInstance instance_ = VK_NULL_HANDLE;
@@ -213,7 +221,10 @@ private:
   std::uint32_t queueFamily_ = 0;
   VkCommandPool commandPool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
-  VkQueryPool timestamps_ = VK_NULL_HANDLE; // two: before and after a timed submission's commands
+  VkQueryPool timestamps_ = VK_NULL_HANDLE; // two: before and after a timed submission's commands; then the marks
+  bool marksWanted_ = false;                // RQV_GPU_MARKS
+  bool marking_ = false;                    // a timed submission is recording
+  std::vector<const char*> markLabels_;     // this submission's marks (string literals)
   double timestampPeriod_ = 0;              // nanoseconds a tick
   std::uint64_t timestampMask_ = 0;         // the queue's valid timestamp bits
   std::mutex submitMutex_;

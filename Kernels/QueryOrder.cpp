@@ -93,6 +93,8 @@ void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAdd
     params.lo[a] = lo_[a];
   vkCmdFillBuffer(cmd, counts_.handle(), 0, std::uint64_t(bins) * 4, 0);
   computeBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
+  device_.mark(cmd, "order fill");
+  static const char* const passNames[5] = { "order count", "order reduce", "order sums", "order scan", "order scatter" };
   const std::uint32_t invocations[5] = { count, params.blockCount * RQV_ORDER_GROUP, RQV_ORDER_GROUP,
     params.blockCount * RQV_ORDER_GROUP, count };
   for (int pass = 0; pass < 5; ++pass)
@@ -102,6 +104,7 @@ void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAdd
     if (pass == 4 && device_.rayPath() == RayPath::Pipeline)
       next |= VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
     computeBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, next, VK_ACCESS_SHADER_WRITE_BIT);
+    device_.mark(cmd, passNames[pass]);
   }
 }
 

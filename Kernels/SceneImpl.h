@@ -300,6 +300,7 @@ struct Scene::Impl
           if (sorter)
             sorter->record(cmd, params.queries, launch.queries, params.queryCount);
           k.record(cmd, launch, params.queryCount);
+          device->mark(cmd, "query kernel");
         },
         &gpu);
       lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

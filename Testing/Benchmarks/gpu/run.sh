@@ -18,7 +18,8 @@
 # mesh, the compiler's statistics of each kernel (RQV_PIPELINE_STATISTICS). `run.sh ab`: bvh's queries
 # (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
 # `run.sh leaves`: bvh's leaves of 2, 4 and 8 cells and no start grid, then both builds' frames, each
-# with its clock log, then TestScene and TestMethods.
+# with its clock log, then TestScene and TestMethods. `run.sh marks`: each pass's time within the
+# submissions of bvh and rt-bvh (RQV_GPU_MARKS), about a minute.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -131,6 +132,20 @@ if [ "$1" = leaves ]; then
   pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
   date -u
+  exit 0
+fi
+if [ "$1" = marks ]; then
+  # Where a submission's time goes, pass by pass (RQV_GPU_MARKS: the query order's fill and five passes,
+  # then the query kernel), for bvh and rt-bvh on the 12.3 M tets; then TestScene. About a minute.
+  RQV_GPU_MARKS=1 timeout 120 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh,rt-bvh > "$R/marks.txt" 2>&1
+  echo "kernels rc=$?"; pack
+  # bvh's ordered submissions come first, rt-bvh's last; a submission of each that is not ordered.
+  grep "rqv gpu marks" "$R/marks.txt" | grep order | head -4 | cut -c1-330
+  grep "rqv gpu marks" "$R/marks.txt" | grep order | tail -3 | cut -c1-330
+  grep "rqv gpu marks" "$R/marks.txt" | grep -v order | sed -n '3p;$p'
+  grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' "$R/marks.txt" | tr '\n' ' '; echo
+  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -4
+  pack; date -u
   exit 0
 fi
 if [ "$1" = steady ]; then
