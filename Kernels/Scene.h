@@ -107,6 +107,18 @@ struct QueryOptions
     Always
   };
   SpatialOrder spatialOrder = SpatialOrder::Auto;
+  // What the order's last pass writes for each point: Records, the point with its query's index (16 bytes,
+  // then read in order); Indices, the index alone (4 bytes, into the batch's own buffer, after its points;
+  // the kernel then reads each point from the batch as uploaded). Records' scattered 16-byte writes were
+  // 80 % of the order's time on an H100 (BENCHMARKS.md, "Where a submission's time goes"); Indices writes a
+  // quarter of the bytes, into a buffer that fits the GPU's L2, for a scattered read of the point instead.
+  // The same answers either way.
+  enum class OrderPayload
+  {
+    Records,
+    Indices
+  };
+  OrderPayload orderPayload = OrderPayload::Records;
   // A measuring option, not for answers: the query kernel stops after one stage of its work, to tell
   // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
   // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);

@@ -228,7 +228,8 @@ struct Scene::Impl
     const BufferNeeds needs = impl.needs(output);
     const std::size_t chunk = std::min<std::size_t>(n, std::min<std::size_t>(k.maxLaunch(), 1u << 22));
     gpu::QueryParams params{};
-    params.queries = ioAddress(ioQueries, chunk, 12, "query points");
+    // 16 bytes a point: the points, then room for their indices in the query order (OrderPayload::Indices).
+    params.queries = ioAddress(ioQueries, chunk, 16, "query points");
     if (output == Output::Scalar)
       params.outValues = ioAddress(ioValues, chunk, 4, "query values");
     else
@@ -288,17 +289,21 @@ struct Scene::Impl
       // The order's passes run in the same submission: their time is the queries' time.
       gpu::QueryParams launch = params;
       lastOrdered = lastOrdered || sorter;
+      const bool indicesOnly = queryOptions.orderPayload == QueryOptions::OrderPayload::Indices;
+      std::uint64_t ordered = 0;
       if (sorter)
       {
-        launch.queries = ioAddress(ioOrdered, chunk, 16, "query points in order");
-        launch.flags |= RQV_FLAG_ORDERED_QUERIES;
+        ordered = indicesOnly ? params.queries + 12 * std::uint64_t(count) : ioAddress(ioOrdered, chunk, 16, "query points in order");
+        if (!indicesOnly)
+          launch.queries = ordered;
+        launch.flags |= RQV_FLAG_ORDERED_QUERIES | (indicesOnly ? RQV_FLAG_ORDERED_INDICES : 0u);
       }
       const auto start = std::chrono::steady_clock::now();
       double gpu = -1;
       device->submit(
         [&](VkCommandBuffer cmd) {
           if (sorter)
-            sorter->record(cmd, params.queries, launch.queries, params.queryCount);
+            sorter->record(cmd, params.queries, ordered, params.queryCount, indicesOnly);
           k.record(cmd, launch, params.queryCount);
           device->mark(cmd, "query kernel");
         },

@@ -6,7 +6,7 @@
 //   2 reduce   one sum per block of RQV_ORDER_BLOCK counts
 //   3 sums     the block sums scanned (exclusive), one workgroup
 //   4 scan     each block's counts scanned (exclusive) from its block's sum: a bin's first slot
-//   5 scatter  each point, with its own index, to its bin's first slot plus its rank
+//   5 scatter  each point, with its own index (or the index alone), to its bin's first slot plus its rank
 // Kernels/QueryOrder.cpp records them with barriers between; the query kernel then reads the records
 // (RQV_FLAG_ORDERED_QUERIES). The order within a bin is the atomics' and does not matter: every result is
 // written back to its query's own index.
@@ -117,7 +117,11 @@ void main()
   if (i >= params.pointCount)
     return;
   const vec3 p = params.points.v[i];
-  params.ordered.v[params.counts.v[binOf(p)] + params.slots.v[i]] = OrderedQuery(p, i);
+  const uint slot = params.counts.v[binOf(p)] + params.slots.v[i];
+  if (params.indicesOnly != 0u)
+    UintBuffer(params.ordered).v[slot] = i;
+  else
+    params.ordered.v[slot] = OrderedQuery(p, i);
 #else
 #error "RQV_ORDER_PASS names no pass"
 #endif

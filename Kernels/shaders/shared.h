@@ -58,6 +58,8 @@ using uint = std::uint32_t;
 #define RQV_FIXED_DIRECTION_SHIFT 2 // two bits: 0 (1,1,1)/sqrt(3), 1 +x, 2 +y, 3 +z
 #define RQV_FLAG_ORDERED_QUERIES 16u // `queries` holds OrderedQuery records (a point and its query's index) in
                                      // spatial order (shaders/query_order.comp); results go to that index
+#define RQV_FLAG_ORDERED_INDICES 32u // with ORDERED_QUERIES: `queries` holds the points as given, then (from
+                                     // word 3 * queryCount) the queries' indices in spatial order
 
 #ifdef __cplusplus
 struct FaceGroup
@@ -251,7 +253,8 @@ struct BvhStartGridHeader
 
 #define RQV_ORDER_PARAMS                                                                            \
   RQV_REF(Vec3Buffer) points;  /* the queries as uploaded, recentred, float */                    \
-  RQV_REF(OrderedQueryBuffer) ordered; /* out: each point and its index, in bin order */       \
+  RQV_REF(OrderedQueryBuffer) ordered; /* out: each point and its index, or the index alone */  \
+                               /* (indicesOnly: a UintBuffer), in bin order */                   \
   RQV_REF(UintBuffer) slots;   /* each query's rank within its bin */                             \
   RQV_REF(UintBuffer) counts;  /* per bin: queries in it, then (scanned) its first slot */        \
   RQV_REF(UintBuffer) blockSums; /* per block of RQV_ORDER_BLOCK bins */                          \
@@ -259,7 +262,8 @@ struct BvhStartGridHeader
   uint pointCount;                                                                                 \
   float scale[3];              /* bins per unit length, per axis */                               \
   uint bits;                   /* bits per axis: 2^bits bins a side, 8^bits in all */              \
-  uint blockCount
+  uint blockCount;                                                                                 \
+  uint indicesOnly             /* 1: the scatter writes each query's index alone */
 
 #ifdef __cplusplus
 struct QueryOrderParams

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -211,6 +211,7 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   bool queryOrder = true;
   bool bothOrders = false;
+  bool orderIndices = false, bothPayloads = false;
   bool stages = false;
   bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
@@ -254,6 +255,10 @@ int main(int argc, char** argv)
       bvhVisits = true; // bvh's traversal replayed on the host: pairs and cells a query visits
     else if (a == "--both-orders")
       bothOrders = true; // both point sets in the order given and in the query order by turns, one scene
+    else if (a == "--order-indices")
+      orderIndices = true; // the query order writes indices alone (QueryOptions::OrderPayload::Indices)
+    else if (a == "--both-payloads")
+      bothPayloads = true; // the random ids with the order writing records and indices alone by turns
     else if (a == "--stages")
       stages = true; // the ids again, the kernel stopped after each stage of its work (QueryOptions::Stage)
     else if (a == "--no-query-order")
@@ -263,7 +268,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -405,6 +410,8 @@ int main(int argc, char** argv)
         scene.setGenericKernels(generic);
         QueryOptions queryOptions = scene.queryOptions();
         queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
+        if (orderIndices)
+          queryOptions.orderPayload = QueryOptions::OrderPayload::Indices;
         scene.setQueryOptions(queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
@@ -475,6 +482,30 @@ int main(int argc, char** argv)
           }
           queryOptions.spatialOrder = QueryOptions::SpatialOrder::Auto; // the default again, for --stages
           scene.setQueryOptions(queryOptions);
+        }
+        // --both-payloads: the random ids in the query order, its last pass writing records (point and
+        // index) and indices alone by turns, twice, the best of each; the row's rates stay the default's.
+        if (bothPayloads && runQueries)
+        {
+          const QueryOptions kept = scene.queryOptions();
+          double rate[2] = { 0, 0 }, gpuRate[2] = { 0, 0 }; // records, indices
+          for (int round = 0; round < 2; ++round)
+            for (int indices = 0; indices < 2; ++indices)
+            {
+              QueryOptions payload = kept;
+              payload.spatialOrder = QueryOptions::SpatialOrder::Always;
+              payload.orderPayload = indices ? QueryOptions::OrderPayload::Indices : QueryOptions::OrderPayload::Records;
+              scene.setQueryOptions(payload);
+              double gpu = 0;
+              rate[indices] = std::max(rate[indices], best(random, false, &gpu));
+              gpuRate[indices] = std::max(gpuRate[indices], gpu);
+            }
+          char text[256];
+          std::snprintf(text, sizeof text,
+            ", \"random_records_ids_per_s\": %.4g, \"random_records_gpu_ids_per_s\": %.4g, \"random_indices_ids_per_s\": %.4g, \"random_indices_gpu_ids_per_s\": %.4g",
+            rate[0], gpuRate[0], rate[1], gpuRate[1]);
+          orders += text;
+          scene.setQueryOptions(kept);
         }
         // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
         // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;

@@ -731,7 +731,8 @@ TEST(BuildOptions, ForDeviceFollowsTheDeviceType)
 }
 
 // The query order's passes on their own: every query comes back exactly once, with its own point, and
-// the records run along the Morton curve of their bins (points outside the box and NaN included).
+// the records run along the Morton curve of their bins (points outside the box and NaN included); the
+// indices alone likewise.
 TEST(QueryOrder, EveryQueryOnceInBinOrder)
 {
   auto device = testDevice();
@@ -788,11 +789,27 @@ TEST(QueryOrder, EveryQueryOnceInBinOrder)
   }
   EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(n));
   EXPECT_GT(order.memoryBytes(), 0u);
+
+  // With indices alone: each the index of the record at the same place (the order within a bin is the
+  // atomics', so compared by bins and as a set).
+  Buffer indicesOut(*device, "ordered indices", std::size_t(n) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+  device->submit([&](VkCommandBuffer cmd) { order.record(cmd, in.address(), indicesOut.address(), n, true); });
+  std::vector<std::uint32_t> indices(n);
+  indicesOut.download(indices.data(), indices.size() * 4);
+  std::fill(seen.begin(), seen.end(), 0);
+  for (std::uint32_t k = 0; k < n; ++k)
+  {
+    ASSERT_LT(indices[k], n);
+    ++seen[indices[k]];
+    EXPECT_EQ(bin(points.data() + 3 * indices[k]), bin(points.data() + 3 * records[k].index)) << "index " << k;
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(n));
 }
 
 // Every method answers an ordered batch exactly as the same points in the order given: cell ids, values
 // and parametric coordinates, bit for bit (each query is computed alike; the face methods' random ray
-// directions follow the query's own index), on a mixed mesh with points outside it and a NaN.
+// directions follow the query's own index), on a mixed mesh with points outside it and a NaN; with the
+// order writing records (point and index) and indices alone.
 TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
 {
   Mesh m = procedural::mixedMesh(6);
@@ -815,25 +832,29 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     if (!device)
       continue;
     ++pathsRun;
-    // Two scenes: one's output buffers never hold the other's answers.
-    Scene scenes[2] = { Scene(device, m), Scene(device, m) };
+    // Three scenes (as given, ordered with records, ordered with indices): one's output buffers never
+    // hold another's answers.
+    Scene scenes[3] = { Scene(device, m), Scene(device, m), Scene(device, m) };
     QueryOptions given = scenes[0].queryOptions();
     given.spatialOrder = QueryOptions::SpatialOrder::Off;
     scenes[0].setQueryOptions(given);
     ASSERT_EQ(scenes[1].queryOptions().spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
+    QueryOptions indices = scenes[2].queryOptions();
+    indices.orderPayload = QueryOptions::OrderPayload::Indices;
+    scenes[2].setQueryOptions(indices);
     for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
-      std::vector<std::int64_t> cells[2];
-      std::vector<float> values[2];
-      std::vector<double> pcoords[2];
-      for (int k = 0; k < 2; ++k)
+      std::vector<std::int64_t> cells[3];
+      std::vector<float> values[3];
+      std::vector<double> pcoords[3];
+      for (int k = 0; k < 3; ++k)
       {
         Scene& scene = scenes[k];
         cells[k].resize(n);
         values[k].resize(n);
         pcoords[k].resize(3 * n);
         scene.locate(method, xyz.data(), n, cells[k].data());
-        EXPECT_EQ(scene.lastQueriesOrdered(), k == 1) << methodName(method) << ", " << rayPathName(path);
+        EXPECT_EQ(scene.lastQueriesOrdered(), k >= 1) << methodName(method) << ", " << rayPathName(path);
         scene.sample(method, xyz.data(), n, values[k].data());
         std::vector<std::int64_t> withParametric(n);
         scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
@@ -844,9 +865,13 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
         inside += c >= 0;
       EXPECT_GT(inside, n / 2) << methodName(method) << ", " << rayPathName(path);
       EXPECT_LT(inside, n) << methodName(method) << ", " << rayPathName(path);
-      EXPECT_EQ(cells[0], cells[1]) << methodName(method) << ", " << rayPathName(path);
-      EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << methodName(method) << ", " << rayPathName(path);
-      EXPECT_EQ(pcoords[0], pcoords[1]) << methodName(method) << ", " << rayPathName(path);
+      for (int k = 1; k < 3; ++k)
+      {
+        const std::string what = std::string(methodName(method)) + ", " + rayPathName(path) + (k == 1 ? ", records" : ", indices");
+        EXPECT_EQ(cells[0], cells[k]) << what;
+        EXPECT_EQ(0, std::memcmp(values[0].data(), values[k].data(), n * sizeof(float))) << what;
+        EXPECT_EQ(pcoords[0], pcoords[k]) << what;
+      }
     }
   }
   EXPECT_GE(pathsRun, 1) << "no dispatch path on this device";

@@ -19,7 +19,8 @@
 # (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
 # `run.sh leaves`: bvh's leaves of 2, 4 and 8 cells and no start grid, then both builds' frames, each
 # with its clock log, then TestScene and TestMethods. `run.sh marks`: each pass's time within the
-# submissions of bvh and rt-bvh (RQV_GPU_MARKS), about a minute.
+# submissions of bvh and rt-bvh (RQV_GPU_MARKS), then the order writing indices alone against records
+# (--order-indices, --both-payloads), about three minutes.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -136,7 +137,7 @@ if [ "$1" = leaves ]; then
 fi
 if [ "$1" = marks ]; then
   # Where a submission's time goes, pass by pass (RQV_GPU_MARKS: the query order's fill and five passes,
-  # then the query kernel), for bvh and rt-bvh on the 12.3 M tets; then TestScene. About a minute.
+  # then the query kernel), for bvh and rt-bvh on the 12.3 M tets; then TestScene.
   RQV_GPU_MARKS=1 timeout 120 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh,rt-bvh > "$R/marks.txt" 2>&1
   echo "kernels rc=$?"; pack
   # bvh's ordered submissions come first, rt-bvh's last; a submission of each that is not ordered.
@@ -144,6 +145,12 @@ if [ "$1" = marks ]; then
   grep "rqv gpu marks" "$R/marks.txt" | grep order | tail -3 | cut -c1-330
   grep "rqv gpu marks" "$R/marks.txt" | grep -v order | sed -n '3p;$p'
   grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' "$R/marks.txt" | tr '\n' ' '; echo
+  # The order writing indices alone (QueryOptions::OrderPayload::Indices): its passes, then both payloads
+  # by turns on one scene.
+  RQV_GPU_MARKS=1 timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh --order-indices > "$R/marks_indices.txt" 2>&1
+  echo "kernels, indices rc=$?"; grep "rqv gpu marks" "$R/marks_indices.txt" | grep order | head -3 | cut -c1-330; pack
+  timeout 120 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh,rt-bvh --both-payloads > "$R/kernels_tets12M_payloads.jsonl" 2>&1
+  echo -n "payloads rc=$? "; grep -o '"method": "[a-z-]*"\|"random_[a-z]*gpu_ids_per_s": [0-9.e+]*' "$R/kernels_tets12M_payloads.jsonl" | tr '\n' ' '; echo; pack
   timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -4
   pack; date -u
   exit 0
