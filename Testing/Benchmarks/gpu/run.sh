@@ -150,7 +150,7 @@ if [ "$1" = marks ]; then
   RQV_GPU_MARKS=1 timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh --order-indices > "$R/marks_indices.txt" 2>&1
   echo "kernels, indices rc=$?"; grep "rqv gpu marks" "$R/marks_indices.txt" | grep order | head -3 | cut -c1-330; pack
   timeout 120 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh,rt-bvh --both-payloads > "$R/kernels_tets12M_payloads.jsonl" 2>&1
-  echo -n "payloads rc=$? "; grep -o '"method": "[a-z-]*"\|"random_[a-z]*gpu_ids_per_s": [0-9.e+]*' "$R/kernels_tets12M_payloads.jsonl" | tr '\n' ' '; echo; pack
+  echo -n "payloads rc=$? "; grep -o '"method": "[a-z-]*"\|"random_[a-z_]*gpu_ids_per_s": [0-9.e+]*' "$R/kernels_tets12M_payloads.jsonl" | tr '\n' ' '; echo; pack
   timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -4
   pack; date -u
   exit 0
