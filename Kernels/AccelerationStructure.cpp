@@ -186,7 +186,8 @@ AccelerationStructure AccelerationStructure::fromBoxes(
 }
 
 AccelerationStructure AccelerationStructure::fromTriangles(Device& device, MemoryTracker* owner,
-  const Buffer& vertices, std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit)
+  const Buffer& vertices, std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit,
+  std::uint32_t vertexStride)
 {
   AccelerationStructure result;
   result.device_ = &device;
@@ -204,7 +205,7 @@ AccelerationStructure AccelerationStructure::fromTriangles(Device& device, Memor
     t.sType = VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_TRIANGLES_DATA_KHR;
     t.vertexFormat = VK_FORMAT_R32G32B32_SFLOAT;
     t.vertexData.deviceAddress = vertices.address();
-    t.vertexStride = 3 * sizeof(float);
+    t.vertexStride = vertexStride;
     t.maxVertex = vertexCount ? vertexCount - 1 : 0;
     t.indexType = VK_INDEX_TYPE_UINT32;
     t.indexData.deviceAddress = input.address();

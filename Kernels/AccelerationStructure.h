@@ -24,9 +24,11 @@ public:
   // `presplit` false builds one BLAS for everything (measurements of what pre-splitting saves).
   static AccelerationStructure fromBoxes(
     Device& device, MemoryTracker* owner, const std::vector<Box>& boxes, bool presplit = true);
-  // Triangles (face methods): 3 point ids each into `vertices` (float xyz); primitive i is triangle i.
+  // Triangles (face methods): 3 point ids each into `vertices` (float xyz, vertexStride bytes apart);
+  // primitive i is triangle i.
   static AccelerationStructure fromTriangles(Device& device, MemoryTracker* owner, const Buffer& vertices,
-    std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit = true);
+    std::uint32_t vertexCount, const std::vector<std::uint32_t>& triangleIndices, bool presplit = true,
+    std::uint32_t vertexStride = 3 * sizeof(float));
 
   explicit operator bool() const { return tlas_ != VK_NULL_HANDLE; }
   VkAccelerationStructureKHR tlas() const { return tlas_; }

@@ -368,7 +368,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
     impl.data.statistics.boundaryShellNonManifoldFaces = shell.nonManifoldFaces;
     state.shell = AccelerationStructure::fromTriangles(
-      device, &state.memory, vertices, static_cast<std::uint32_t>(impl.data.pointCount()), shell.triangles);
+      device, &state.memory, vertices, static_cast<std::uint32_t>(impl.data.pointCount()), shell.triangles, true,
+      SharedBuffers::kVertexStride);
     uploadInto(device, state.shellCells, &state.memory, "shell cells", shell.cells.data(), shell.cells.size());
     state.shellBuilt = true;
   }

@@ -258,7 +258,15 @@ const Buffer& uploadOnce(Buffer& buffer, Device& device, MemoryTracker& tracker,
 
 const Buffer& SharedBuffers::vertices()
 {
-  return uploadOnce(vertices_, device_, memory_, "points", data_.vertices);
+  if (!vertices_ && !data_.vertices.empty())
+  {
+    std::vector<float> padded(4 * data_.pointCount(), 0.0f);
+    for (std::size_t i = 0; i < data_.pointCount(); ++i)
+      for (int a = 0; a < 3; ++a)
+        padded[4 * i + a] = data_.vertices[3 * i + a];
+    uploadOnce(vertices_, device_, memory_, "points", padded);
+  }
+  return vertices_;
 }
 
 const Buffer& SharedBuffers::cellIndices()

@@ -61,7 +61,10 @@ public:
     , data_(data)
   {
   }
+  // The points as 16-byte records (x, y, z, 0): a GPU reads each with one aligned 16-byte load, where
+  // 12-byte points take three loads and a fifth of them straddle two 32-byte sectors.
   const Buffer& vertices();
+  static constexpr std::uint32_t kVertexStride = 4 * sizeof(float);
   const Buffer& cellIndices();
   const Buffer& cellOffsets(); // an empty handle for uniform meshes (the kernel never reads it)
   const Buffer& scalars();

@@ -8,6 +8,8 @@
 
 // Forward declarations: shared.h's structures and push constants refer to these.
 layout(buffer_reference) buffer Vec3Buffer;
+layout(buffer_reference) buffer PointBuffer;
+layout(buffer_reference) buffer TetIndexBuffer;
 layout(buffer_reference) buffer Vec4Buffer;
 layout(buffer_reference) buffer FloatBuffer;
 layout(buffer_reference) buffer IntBuffer;
@@ -26,6 +28,10 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer 
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec4Buffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
+// The mesh's points, 16 bytes each (SharedBuffers::vertices), and a tets-only mesh's point ids, a cell's
+// four in one 16-byte load.
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer PointBuffer { vec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer TetIndexBuffer { uvec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhPairBuffer { BvhPair v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };

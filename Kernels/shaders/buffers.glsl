@@ -24,7 +24,7 @@ layout(push_constant, scalar) uniform QueryParamsBlock
 
 #define RQV_INF uintBitsToFloat(0x7f800000u)
 
-vec3 meshVertex(uint point) { return params.vertices.v[point]; }
+vec3 meshVertex(uint point) { return params.vertices.v[point].xyz; }
 
 uint cellFirstIndex(uint cell)
 {
@@ -37,5 +37,14 @@ uint cellPointCount(uint cell)
 }
 
 uint cellPoint(uint first, uint k) { return params.cellIndices.v[first + k]; }
+
+// A tet's four point ids from its first index: one 16-byte load where every cell is a tet (a stride of 4,
+// so first is a multiple of 4), else four.
+uvec4 tetPoints(uint first)
+{
+  if (CELL_STRIDE == 4u)
+    return TetIndexBuffer(params.cellIndices).v[first >> 2];
+  return uvec4(cellPoint(first, 0), cellPoint(first, 1), cellPoint(first, 2), cellPoint(first, 3));
+}
 
 #endif

@@ -41,8 +41,8 @@ bool pointInTetra(uint first, vec3 p, out vec3 pc)
 {
   // The four corners are read once and kept in registers: each is shared by three of the faces, and on
   // a GPU these dependent loads, not the arithmetic, are what a candidate costs.
-  const vec3 x0 = meshVertex(cellPoint(first, 0)), x1 = meshVertex(cellPoint(first, 1));
-  const vec3 x2 = meshVertex(cellPoint(first, 2)), x3 = meshVertex(cellPoint(first, 3));
+  const uvec4 ids = tetPoints(first);
+  const vec3 x0 = meshVertex(ids.x), x1 = meshVertex(ids.y), x2 = meshVertex(ids.z), x3 = meshVertex(ids.w);
   // The corners' lexicographic order, compared once for the four faces (each pair of corners shares two).
   const bool s01 = pointBefore(x1, x0), s02 = pointBefore(x2, x0), s03 = pointBefore(x3, x0);
   const bool s12 = pointBefore(x2, x1), s13 = pointBefore(x3, x1), s23 = pointBefore(x3, x2);

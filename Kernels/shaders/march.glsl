@@ -147,9 +147,9 @@ void tetraEnter(RenderFrameBuffer frame, uint cell, vec3 p, vec3 stepVector, out
     return;
   }
   const uint first = cellFirstIndex(cell);
-  const vec3 v0 = meshVertex(cellPoint(first, 0));
-  const mat3 toBarycentric = inverse(mat3(meshVertex(cellPoint(first, 1)) - v0,
-    meshVertex(cellPoint(first, 2)) - v0, meshVertex(cellPoint(first, 3)) - v0));
+  const uvec4 ids = tetPoints(first);
+  const vec3 v0 = meshVertex(ids.x);
+  const mat3 toBarycentric = inverse(mat3(meshVertex(ids.y) - v0, meshVertex(ids.z) - v0, meshVertex(ids.w) - v0));
   const vec3 l = toBarycentric * (p - v0), d = toBarycentric * stepVector;
   lambda = vec4(1.0 - l.x - l.y - l.z, l);
   lambdaStep = vec4(-(d.x + d.y + d.z), d);
@@ -343,8 +343,9 @@ void main()
       else
       {
         const uint first = cellFirstIndex(uint(found));
-        tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[cellPoint(first, 0)],
-          params.scalars.v[cellPoint(first, 1)], params.scalars.v[cellPoint(first, 2)], params.scalars.v[cellPoint(first, 3)]);
+        const uvec4 ids = CELL_SCALARS ? uvec4(0u) : tetPoints(first);
+        tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[ids.x],
+          params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
       }
       cachedScalar = true;
       // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples

@@ -285,7 +285,7 @@ struct OrderedQuery
   RQV_REF(IntBuffer) outCells;        /* cell id per query (sorted order), -1 outside */         \
   RQV_REF(FloatBuffer) outValues;     /* scalar per query, -inf outside */                       \
   RQV_REF(Vec3Buffer) outParametric;  /* parametric coordinates per query */                     \
-  RQV_REF(Vec3Buffer) vertices;       /* mesh points, recentred */                               \
+  RQV_REF(PointBuffer) vertices;      /* mesh points, recentred, 16 bytes each (x, y, z, 0) */   \
   RQV_REF(UintBuffer) cellIndices;    /* point ids of each cell, VTK order */                    \
   RQV_REF(UintBuffer) cellOffsets;    /* first index of each cell (mixed meshes only) */         \
   RQV_REF(FloatBuffer) scalars;       /* per point or per cell */                                \
