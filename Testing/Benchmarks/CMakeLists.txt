@@ -33,6 +33,12 @@ add_test(NAME bench.smoke_gpu_options
           --no-bvh-start-grid --stages)
 set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"random_boxes_gpu_ids_per_s\": [1-9].*\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"uniform_ordered_ids_per_s\": [1-9].*\"random_given_ids_per_s\": [1-9]")
+# The query order writing indices alone, both payloads by turns, and the pass timestamps (RQV_GPU_MARKS):
+# each submission's passes are printed (stderr, before the row) and both payloads' rates are measured.
+add_test(NAME bench.smoke_order_payloads
+  COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 --warmup 0 --order-indices --both-payloads)
+set_tests_properties(bench.smoke_order_payloads PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp;RQV_GPU_MARKS=1" LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "rqv gpu marks \\(ms\\): order fill [0-9.]+; order count [0-9.]+;.*order scatter [0-9.]+; query kernel [0-9.]+; rest [0-9.]+; total [0-9.]+.*\"random_records_gpu_ids_per_s\": [1-9].*\"random_indices_gpu_ids_per_s\": [1-9]")
 # bvh's traversal replayed on the host (--bvh-visits): from the start grid every cell centre is still found.
 add_test(NAME bench.smoke_bvh_visits
   COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-visits)
