@@ -192,7 +192,8 @@ TEST_P(Stability, EveryMethod)
       if (c.rays == Rays::Default)
         for (bool cpu : { true, false })
           for (MethodUse use : { MethodUse::Queries, MethodUse::Frames })
-            EXPECT_NE(chooseMethod(true, cpu, use), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
+            for (bool tetsOnly : { false, true })
+              EXPECT_NE(chooseMethod(true, cpu, use, tetsOnly), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
       continue;
     }
     EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
@@ -279,8 +280,8 @@ TEST(StabilityCost, EdgeRatioRayLength)
   }
 }
 
-// Auto: bvh without acceleration structures and on a CPU; on a GPU rt-bvh for queries and bvh for
-// frames (the fastest measured there), whatever the scene. whyInexact names what keeps the face methods from
+// Auto: bvh without acceleration structures and on a CPU; on a GPU bvh for frames and for queries on a mesh
+// of tets only, rt-bvh for other queries (the fastest measured there). whyInexact names what keeps the face methods from
 // being exact, and nothing where they are: exact on stitched hanging nodes, a crack, a pinch-out and slivers
 // of 1e-6; not where a face bounds three cells, where an interface overlaps without tiling, where a cell
 // is thinner than float resolves along a ray, nor (shared-faces only) at non-planar quads.
@@ -292,6 +293,9 @@ TEST(StabilityAuto, MeasuredRuleAndWhyFaceMethodsAreInexact)
   EXPECT_EQ(chooseMethod(true, true, MethodUse::Frames), Method::Bvh);
   EXPECT_EQ(chooseMethod(true, false), Method::RtBvh);
   EXPECT_EQ(chooseMethod(true, false, MethodUse::Frames), Method::Bvh);
+  EXPECT_EQ(chooseMethod(true, false, MethodUse::Queries, true), Method::Bvh) << "a GPU, a mesh of tets only";
+  EXPECT_EQ(chooseMethod(true, false, MethodUse::Frames, true), Method::Bvh);
+  EXPECT_EQ(chooseMethod(true, true, MethodUse::Queries, true), Method::Bvh);
   auto why = [](const Mesh& mesh, Method m) {
     Scene scene(rayTracingDevice(), mesh);
     return whyInexact(scene, m);
