@@ -582,7 +582,7 @@ void Device::createLogicalDevice()
       VkQueryPoolCreateInfo queryInfo{ VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO };
       queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
       marksWanted_ = std::getenv("RQV_GPU_MARKS") != nullptr;
-      queryInfo.queryCount = 2 + (marksWanted_ ? kMaxMarks : 0);
+      queryInfo.queryCount = timestampSlots();
       if (vkCreateQueryPool(device_, &queryInfo, nullptr, &timestamps_) == VK_SUCCESS)
       {
         timestampPeriod_ = properties.limits.timestampPeriod;
@@ -729,7 +729,7 @@ void Device::submit(const std::function<void(VkCommandBuffer)>& record, double* 
   vkBeginCommandBuffer(cmd, &begin);
   if (timed)
   {
-    vkCmdResetQueryPool(cmd, timestamps_, 0, 2 + (marksWanted_ ? kMaxMarks : 0));
+    vkCmdResetQueryPool(cmd, timestamps_, 0, timestampSlots());
     vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, 0);
   }
   markLabels_.clear();

@@ -212,6 +212,8 @@ public:
 private:
   void pickPhysicalDevice(const DeviceOptions& options);
   void printMarks(std::uint64_t startTick, std::uint64_t endTick) const;
+  // The timestamp pool's size: a submission's start and end, then room for the marks where wanted.
+  std::uint32_t timestampSlots() const { return 2 + (marksWanted_ ? kMaxMarks : 0); }
   void createLogicalDevice();
 
   VkInstance instance_ = VK_NULL_HANDLE;

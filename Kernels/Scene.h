@@ -110,7 +110,7 @@ struct QueryOptions
   // What the order's last pass writes for each point: Records, the point with its query's index (16 bytes,
   // then read in order); Indices, the index alone (4 bytes, into the batch's own buffer, after its points;
   // the kernel then reads each point from the batch as uploaded). Records' scattered 16-byte writes were
-  // 80 % of the order's time on an H100 (BENCHMARKS.md, "Where a submission's time goes"); Indices writes a
+  // 80 % of the order's time on an H100 (BENCHMARKS.md, "A sixth run": the order's passes one by one); Indices writes a
   // quarter of the bytes, into a buffer that fits the GPU's L2, for a scattered read of the point instead.
   // The same answers either way.
   enum class OrderPayload

@@ -340,12 +340,12 @@ void main()
       // The tet's four point scalars (or its one cell scalar), kept while the ray stays in it.
       if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
         tetraScalars = frame.f.tetRecords.v[4u * uint(found) + 3u];
+      else if (CELL_SCALARS)
+        tetraScalars = vec4(params.scalars.v[found]);
       else
       {
-        const uint first = cellFirstIndex(uint(found));
-        const uvec4 ids = CELL_SCALARS ? uvec4(0u) : tetPoints(first);
-        tetraScalars = CELL_SCALARS ? vec4(params.scalars.v[found]) : vec4(params.scalars.v[ids.x],
-          params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
+        const uvec4 ids = tetPoints(cellFirstIndex(uint(found)));
+        tetraScalars = vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
       }
       cachedScalar = true;
       // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples

@@ -454,6 +454,26 @@ int main(int argc, char** argv)
         // --both-orders: the ids of both point sets again, in the order given and in the query order
         // (forced, even for the uniform points the default leaves as given) by turns, on the same scene and
         // warm device, the best of each; the row's rates above stay the default's.
+        // Two query options by turns on this scene, twice, the best ids rates of each (the host's and the
+        // device's) for `points`; the scene's own options are set back after.
+        struct TurnRates
+        {
+          double rate[2] = { 0, 0 }, gpu[2] = { 0, 0 };
+        };
+        auto byTurns = [&](const std::vector<double>& points, const QueryOptions (&arms)[2]) {
+          const QueryOptions kept = scene.queryOptions();
+          TurnRates r;
+          for (int round = 0; round < 2; ++round)
+            for (int arm = 0; arm < 2; ++arm)
+            {
+              scene.setQueryOptions(arms[arm]);
+              double gpu = 0;
+              r.rate[arm] = std::max(r.rate[arm], best(points, false, &gpu));
+              r.gpu[arm] = std::max(r.gpu[arm], gpu);
+            }
+          scene.setQueryOptions(kept);
+          return r;
+        };
         std::string orders;
         if (bothOrders && runQueries)
         {
@@ -462,22 +482,16 @@ int main(int argc, char** argv)
             const char* name;
             const std::vector<double>* points;
           } sets[2] = { { "uniform", &uniform }, { "random", &random } };
+          QueryOptions arms[2] = { queryOptions, queryOptions }; // given, ordered
+          arms[0].spatialOrder = QueryOptions::SpatialOrder::Off;
+          arms[1].spatialOrder = QueryOptions::SpatialOrder::Always;
           for (const auto& set : sets)
           {
-            double rate[2] = { 0, 0 }, gpuRate[2] = { 0, 0 }; // given, ordered
-            for (int round = 0; round < 2; ++round)
-              for (int ordered = 0; ordered < 2; ++ordered)
-              {
-                double gpu = 0;
-                queryOptions.spatialOrder = ordered ? QueryOptions::SpatialOrder::Always : QueryOptions::SpatialOrder::Off;
-                scene.setQueryOptions(queryOptions);
-                rate[ordered] = std::max(rate[ordered], best(*set.points, false, &gpu));
-                gpuRate[ordered] = std::max(gpuRate[ordered], gpu);
-              }
+            const TurnRates r = byTurns(*set.points, arms);
             char text[256];
             std::snprintf(text, sizeof text,
               ", \"%s_given_ids_per_s\": %.4g, \"%s_given_gpu_ids_per_s\": %.4g, \"%s_ordered_ids_per_s\": %.4g, \"%s_ordered_gpu_ids_per_s\": %.4g",
-              set.name, rate[0], set.name, gpuRate[0], set.name, rate[1], set.name, gpuRate[1]);
+              set.name, r.rate[0], set.name, r.gpu[0], set.name, r.rate[1], set.name, r.gpu[1]);
             orders += text;
           }
           queryOptions.spatialOrder = QueryOptions::SpatialOrder::Auto; // the default again, for --stages
@@ -487,25 +501,17 @@ int main(int argc, char** argv)
         // index) and indices alone by turns, twice, the best of each; the row's rates stay the default's.
         if (bothPayloads && runQueries)
         {
-          const QueryOptions kept = scene.queryOptions();
-          double rate[2] = { 0, 0 }, gpuRate[2] = { 0, 0 }; // records, indices
-          for (int round = 0; round < 2; ++round)
-            for (int indices = 0; indices < 2; ++indices)
-            {
-              QueryOptions payload = kept;
-              payload.spatialOrder = QueryOptions::SpatialOrder::Always;
-              payload.orderPayload = indices ? QueryOptions::OrderPayload::Indices : QueryOptions::OrderPayload::Records;
-              scene.setQueryOptions(payload);
-              double gpu = 0;
-              rate[indices] = std::max(rate[indices], best(random, false, &gpu));
-              gpuRate[indices] = std::max(gpuRate[indices], gpu);
-            }
+          QueryOptions arms[2] = { scene.queryOptions(), scene.queryOptions() }; // records, indices
+          for (QueryOptions& arm : arms)
+            arm.spatialOrder = QueryOptions::SpatialOrder::Always;
+          arms[0].orderPayload = QueryOptions::OrderPayload::Records;
+          arms[1].orderPayload = QueryOptions::OrderPayload::Indices;
+          const TurnRates r = byTurns(random, arms);
           char text[256];
           std::snprintf(text, sizeof text,
             ", \"random_records_ids_per_s\": %.4g, \"random_records_gpu_ids_per_s\": %.4g, \"random_indices_ids_per_s\": %.4g, \"random_indices_gpu_ids_per_s\": %.4g",
-            rate[0], gpuRate[0], rate[1], gpuRate[1]);
+            r.rate[0], r.gpu[0], r.rate[1], r.gpu[1]);
           orders += text;
-          scene.setQueryOptions(kept);
         }
         // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
         // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;
