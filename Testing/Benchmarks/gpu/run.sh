@@ -29,9 +29,9 @@ B=.gpu/bin R=/tmp/rqv-gpu-results
 size=${RQV_GPU_SIZE:-127}
 mkdir -p "$R"
 pack() { tar czf "$OUT/results.tgz" -C "$R" .; }
-# The SM clock, power and load every 200 ms into clocks_sampled.txt, while a mode's queries run.
+# The SM clock, power and load every ${2:-200} ms into ${1:-clocks_sampled.txt}, while a mode's work runs.
 start_clock_sampler() {
-  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms 200 > "$R/clocks_sampled.txt" &
+  nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms "${2:-200}" > "$R/${1:-clocks_sampled.txt}" &
   sampler=$!
 }
 # A sampled mode's end: TestScene of .gpu/bin, the sampler stopped, the clocks it saw most often.
@@ -120,8 +120,7 @@ if [ "$1" = leaves ]; then
   kill $sampler
   if [ -x .gpu/base/rqv-bench-render ]; then
     for v in base bin; do
-      nvidia-smi --query-gpu=timestamp,clocks.sm --format=csv,noheader -lms 100 > "$R/clocks_render_$v.txt" &
-      sampler=$!
+      start_clock_sampler "clocks_render_$v.txt" 100
       LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 60 .gpu/$v/rqv-bench-render --mesh tets --size $size --image 1024 --frames 5 --no-plain --methods bvh > "$R/render_tets12M_$v.jsonl" 2>&1
       echo -n "render $v rc=$? "; tail -1 "$R/render_tets12M_$v.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '
       kill $sampler; echo -n "clocks: "; awk -F', ' '{print $2}' "$R/clocks_render_$v.txt" | sort | uniq -c | sort -rn | head -3 | tr '\n' ' '; echo; pack
