@@ -25,7 +25,7 @@ layout(buffer_reference) buffer OrderedQueryBuffer;
 
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec3Buffer { vec3 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer { float v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec4Buffer { vec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer Vec4Buffer { vec4 v[]; }; // whole buffers only
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
 // The mesh's points, 16 bytes each (SharedBuffers::vertices), and a tets-only mesh's point ids, a cell's

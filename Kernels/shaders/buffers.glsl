@@ -24,7 +24,13 @@ layout(push_constant, scalar) uniform QueryParamsBlock
 
 #define RQV_INF uintBitsToFloat(0x7f800000u)
 
-vec3 meshVertex(uint point) { return params.vertices.v[point].xyz; }
+// Loaded whole before the swizzle: glslang marks `v[point].xyz` as 4-byte aligned (the component's
+// alignment), and a GPU's compiler then reads the point as four words instead of one 16-byte load.
+vec3 meshVertex(uint point)
+{
+  const vec4 v = params.vertices.v[point];
+  return v.xyz;
+}
 
 uint cellFirstIndex(uint cell)
 {
