@@ -330,6 +330,9 @@ BuildOptions BuildOptions::forDevice(const Device& device)
 
 void Scene::setQueryOptions(const QueryOptions& options)
 {
+  const unsigned w = options.workgroupSize;
+  if (w < 32 || w > 1024 || (w & (w - 1)) != 0)
+    throw std::invalid_argument("QueryOptions::workgroupSize must be a power of two from 32 to 1024, not " + std::to_string(w));
   impl_->queryOptions = options;
 }
 

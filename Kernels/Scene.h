@@ -132,6 +132,9 @@ struct QueryOptions
     Boxes
   };
   Stage stage = Stage::Full;
+  // Invocations per workgroup of the compute query kernels (a measuring option: rqv-bench-kernels
+  // --workgroup); a power of two from 32 to 1024. The ray-tracing pipeline path has no workgroups.
+  unsigned workgroupSize = 64;
 };
 
 // How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);

@@ -32,7 +32,7 @@ struct Scene::Impl
   Progress progress;
   MethodContext context;
   std::map<Method, std::unique_ptr<MethodImpl>> methods;
-  std::map<std::tuple<Method, Output, QueryOptions::Stage>, std::unique_ptr<Kernel>> kernels;
+  std::map<std::tuple<Method, Output, QueryOptions::Stage, unsigned>, std::unique_ptr<Kernel>> kernels;
   double lastKernelSeconds = 0;
   double lastGpuSeconds = -1; // the device's timestamps around the same kernels; -1 without timestamps
   bool lastOrdered = false;   // some batch of the last call ran in the query order
@@ -153,14 +153,14 @@ struct Scene::Impl
 
   Kernel& kernel(Method m, Output output)
   {
-    auto key = std::make_tuple(m, output, queryOptions.stage);
+    auto key = std::make_tuple(m, output, queryOptions.stage, queryOptions.workgroupSize);
     auto it = kernels.find(key);
     if (it != kernels.end())
       return *it->second;
     MethodImpl& impl = methodImpl(m);
     const Specialisation s = specialisation(m, output);
     SpecialisationValues values{};
-    values[RQV_SC_LOCAL_SIZE] = 64;
+    values[RQV_SC_LOCAL_SIZE] = queryOptions.workgroupSize;
     values[RQV_SC_HAS_TETRA] = s.tetra;
     values[RQV_SC_HAS_PYRAMID] = s.pyramid;
     values[RQV_SC_HAS_WEDGE] = s.wedge;
@@ -226,7 +226,9 @@ struct Scene::Impl
     MethodImpl& impl = methodImpl(m);
     Kernel& k = kernel(m, output);
     const BufferNeeds needs = impl.needs(output);
-    const std::size_t chunk = std::min<std::size_t>(n, std::min<std::size_t>(k.maxLaunch(), 1u << 22));
+    // As many points a submission as one launch takes (2^24): each submission's wait costs wall time
+    // (1 to 1.4 % of the 12.3 M tets' random queries on an H100 in chunks of 2^22).
+    const std::size_t chunk = std::min<std::size_t>(n, k.maxLaunch());
     gpu::QueryParams params{};
     // 16 bytes a point: the points, then room for their indices in the query order (OrderPayload::Indices).
     params.queries = ioAddress(ioQueries, chunk, 16, "query points");

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -213,6 +213,7 @@ int main(int argc, char** argv)
   bool bothOrders = false;
   bool orderIndices = false, bothPayloads = false;
   bool stages = false;
+  unsigned workgroup = 0; // --workgroup N: the compute kernels' workgroup size (0: the default)
   bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
   std::string dumpPoints;
@@ -259,6 +260,8 @@ int main(int argc, char** argv)
       orderIndices = true; // the query order writes indices alone (QueryOptions::OrderPayload::Indices)
     else if (a == "--both-payloads")
       bothPayloads = true; // the random ids with the order writing records and indices alone by turns
+    else if (a == "--workgroup" && i + 1 < argc)
+      workgroup = unsigned(std::stoul(argv[++i])); // invocations per workgroup of the compute query kernels
     else if (a == "--stages")
       stages = true; // the ids again, the kernel stopped after each stage of its work (QueryOptions::Stage)
     else if (a == "--no-query-order")
@@ -268,7 +271,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -412,6 +415,8 @@ int main(int argc, char** argv)
         queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
         if (orderIndices)
           queryOptions.orderPayload = QueryOptions::OrderPayload::Indices;
+        if (workgroup)
+          queryOptions.workgroupSize = workgroup;
         scene.setQueryOptions(queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
@@ -540,7 +545,7 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_start_grid\": %s, \"workgroup\": %u, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
@@ -548,7 +553,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhStartGrid ? "true" : "false", scene.queryOptions().workgroupSize, queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],
