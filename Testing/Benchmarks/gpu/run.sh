@@ -20,7 +20,8 @@
 # `run.sh leaves`: bvh's leaves of 2, 4 and 8 cells and no start grid, then both builds' frames, each
 # with its clock log, then TestScene and TestMethods. `run.sh marks`: each pass's time within the
 # submissions of bvh and rt-bvh (RQV_GPU_MARKS), then the order writing indices alone against records
-# (--order-indices, --both-payloads), about three minutes.
+# (--order-indices, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
+# workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -132,6 +133,17 @@ if [ "$1" = leaves ]; then
   pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
   date -u
+  exit 0
+fi
+if [ "$1" = workgroups ]; then
+  # Does the workgroup size matter to bvh on the GPU (occupancy, scheduling)? One round, each size once.
+  start_clock_sampler
+  for w in 64 32 128 256; do
+    date -u +"workgroup $w %T" | tee -a "$R/rounds.txt"
+    timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --workgroup $w > "$R/kernels_tets12M_wg$w.jsonl" 2>&1
+    echo -n "workgroup $w rc=$? "; tail -1 "$R/kernels_tets12M_wg$w.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+  done
+  finish_sampled
   exit 0
 fi
 if [ "$1" = marks ]; then
