@@ -2,8 +2,11 @@
 #include "Kernels/BoxGrid.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <stdexcept>
 
 namespace rqv
 {
@@ -140,45 +143,290 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes)
   return pairs;
 }
 
+namespace
+{
+
+// One axis of a wide node's frame: an origin and a step of 2^exponent; bounds decode as origin + q * step.
+struct QuantizedAxis
+{
+  float origin = 0;
+  int exponent = 0;
+  float decode(std::uint32_t q) const { return origin + float(q) * std::ldexp(1.0f, exponent); }
+};
+
+// The steps' exponents: normal floats (a biased exponent of 1 or more), and 255 steps finite.
+constexpr int kMinStepExponent = -126, kMaxStepExponent = 119;
+
+// The frame of one axis for children [lo[k], hi[k]] inside [nodeLo, nodeHi], and each child's bytes: the
+// largest q whose decoded bound is at or below lo, the smallest at or above hi. The step starts at the
+// smallest power of two that spans the node in 255 steps and doubles until every hi fits in a byte.
+QuantizedAxis quantizeAxis(float nodeLo, float nodeHi, const float* lo, const float* hi, int n, std::uint8_t* qlo, std::uint8_t* qhi)
+{
+  QuantizedAxis axis;
+  axis.origin = nodeLo;
+  const double extent = double(nodeHi) - double(nodeLo);
+  int e = kMinStepExponent;
+  if (extent > 0)
+    e = std::max(e, int(std::ceil(std::log2(extent / 255.0))) - 1);
+  for (;; ++e)
+  {
+    if (e > kMaxStepExponent)
+      throw std::length_error("bvh: a node too large to quantize (coordinates beyond 1e36)");
+    axis.exponent = e;
+    bool fits = true;
+    for (int k = 0; k < n && fits; ++k)
+    {
+      const double step = std::ldexp(1.0, e);
+      double q = std::floor((double(lo[k]) - double(nodeLo)) / step);
+      q = std::min(255.0, std::max(0.0, q));
+      while (q > 0 && axis.decode(std::uint32_t(q)) > lo[k])
+        --q;
+      double r = std::ceil((double(hi[k]) - double(nodeLo)) / step);
+      r = std::min(255.0, std::max(0.0, r));
+      while (r < 255 && axis.decode(std::uint32_t(r)) < hi[k])
+        ++r;
+      fits = axis.decode(std::uint32_t(q)) <= lo[k] && axis.decode(std::uint32_t(r)) >= hi[k];
+      qlo[k] = std::uint8_t(q);
+      qhi[k] = std::uint8_t(r);
+    }
+    if (fits)
+      return axis;
+  }
+}
+
+} // namespace
+
+std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
+{
+  auto isInner = [](const BvhNode& n) { return n.count == 0 && n.leftOrFirst != 0; };
+  auto leafRef = [](const BvhNode& n) {
+    if (n.count > 8 || n.leftOrFirst + n.count > RQV_BVH_LEAF_FIRST_MASK)
+      throw std::length_error("bvh: the wide tree takes leaves of at most 8 cells and fewer than 2^28 cells");
+    return RQV_BVH_LEAF | (n.count - 1) << RQV_BVH_LEAF_COUNT_SHIFT | n.leftOrFirst;
+  };
+  // A node's children in the wide tree: its two, then the largest inner one split while fewer than four.
+  auto collapse = [&](const BvhNode& n) {
+    std::vector<std::uint32_t> children{ n.leftOrFirst, n.leftOrFirst + 1 };
+    while (children.size() < 4)
+    {
+      int widest = -1;
+      float area = -1;
+      for (std::size_t k = 0; k < children.size(); ++k)
+      {
+        const BvhNode& c = nodes[children[k]];
+        if (!isInner(c))
+          continue;
+        const Box b{ { c.lo[0], c.lo[1], c.lo[2] }, { c.hi[0], c.hi[1], c.hi[2] } };
+        if (halfArea(b) > area)
+        {
+          area = halfArea(b);
+          widest = int(k);
+        }
+      }
+      if (widest < 0)
+        break;
+      const std::uint32_t split = nodes[children[std::size_t(widest)]].leftOrFirst;
+      children[std::size_t(widest)] = split;
+      children.insert(children.begin() + widest + 1, split + 1);
+    }
+    return children;
+  };
+  // The node for a set of children: frame, quantized boxes, references (inner ones patched in later).
+  auto encode = [&](const BvhNode& parent, const std::vector<std::uint32_t>& children) {
+    gpu::BvhQuad q{};
+    float lo[3][4], hi[3][4];
+    std::uint32_t mask = 0;
+    const int n = int(children.size());
+    for (int k = 0; k < n; ++k)
+    {
+      const BvhNode& c = nodes[children[std::size_t(k)]];
+      for (int a = 0; a < 3; ++a)
+      {
+        lo[a][k] = c.lo[a];
+        hi[a][k] = c.hi[a];
+      }
+      if (isInner(c) || c.count > 0)
+        mask |= 1u << k;
+      q.words[12 + k] = isInner(c) ? 0u : c.count > 0 ? leafRef(c) : 0u;
+    }
+    std::uint32_t exponents = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      std::uint8_t qlo[4] = { 0, 0, 0, 0 }, qhi[4] = { 0, 0, 0, 0 };
+      // Only existing children count (an empty tree's root has a leaf of no cells and an infinite box).
+      float clo[4], chi[4];
+      int m = 0;
+      for (int k = 0; k < n; ++k)
+        if (mask & (1u << k))
+        {
+          clo[m] = lo[a][k];
+          chi[m] = hi[a][k];
+          ++m;
+        }
+      float nodeLo = parent.lo[a], nodeHi = parent.hi[a];
+      for (int k = 0; k < m; ++k)
+      {
+        nodeLo = std::min(nodeLo, clo[k]);
+        nodeHi = std::max(nodeHi, chi[k]);
+      }
+      std::uint8_t packedLo[4], packedHi[4];
+      const QuantizedAxis axis = m ? quantizeAxis(nodeLo, nodeHi, clo, chi, m, packedLo, packedHi) : QuantizedAxis{};
+      for (int k = 0, j = 0; k < n; ++k)
+        if (mask & (1u << k))
+        {
+          qlo[k] = packedLo[j];
+          qhi[k] = packedHi[j];
+          ++j;
+        }
+      std::memcpy(&q.words[a], &axis.origin, 4);
+      exponents |= std::uint32_t(axis.exponent + 127) << (8 * a);
+      for (int k = 0; k < 4; ++k)
+      {
+        q.words[4 + a] |= std::uint32_t(qlo[k]) << (8 * k);
+        q.words[7 + a] |= std::uint32_t(qhi[k]) << (8 * k);
+      }
+    }
+    q.words[3] = exponents | mask << 24;
+    return q;
+  };
+
+  std::vector<gpu::BvhQuad> quads;
+  if (nodes.empty() || !isInner(nodes[0]))
+  {
+    // A single leaf (or none): one node holding it as its only child.
+    if (nodes.empty() || nodes[0].count == 0)
+    {
+      gpu::BvhQuad empty{};
+      empty.words[3] = 127u | 127u << 8 | 127u << 16; // no children
+      return { empty };
+    }
+    BvhNode root = nodes[0];
+    return { encode(root, { 0 }) };
+  }
+  struct Pending
+  {
+    std::uint32_t node, parentQuad, slot;
+  };
+  quads.reserve(nodes.size() / 3 + 1);
+  std::vector<Pending> todo{ { 0, 0, 0 } };
+  while (!todo.empty())
+  {
+    const Pending t = todo.back();
+    todo.pop_back();
+    const auto here = static_cast<std::uint32_t>(quads.size());
+    if (t.node != 0)
+      quads[t.parentQuad].words[12 + t.slot] = here;
+    const std::vector<std::uint32_t> children = collapse(nodes[t.node]);
+    quads.push_back(encode(nodes[t.node], children));
+    // Later children go on the stack first, so that the first inner child's node directly follows.
+    for (std::size_t k = children.size(); k-- > 0;)
+      if (isInner(nodes[children[k]]))
+        todo.push_back({ children[k], here, std::uint32_t(k) });
+  }
+  return quads;
+}
+
+QuadChild quadChild(const gpu::BvhQuad& node, int k)
+{
+  QuadChild c;
+  c.exists = (node.words[3] >> (24 + k)) & 1u;
+  c.ref = node.words[12 + k];
+  for (int a = 0; a < 3; ++a)
+  {
+    QuantizedAxis axis;
+    std::memcpy(&axis.origin, &node.words[a], 4);
+    axis.exponent = int((node.words[3] >> (8 * a)) & 255u) - 127;
+    c.box.lo[a] = axis.decode((node.words[4 + a] >> (8 * k)) & 255u);
+    c.box.hi[a] = axis.decode((node.words[7 + a] >> (8 * k)) & 255u);
+  }
+  return c;
+}
+
 } // namespace rqv
 
 namespace rqv
 {
-std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
-  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last)
+namespace
 {
-  // Each pair's range of cells. Pairs are in depth-first order, children after their parent, so one
+
+// A tree's children as the start searches see them: up to four a node, each an inner node (by index) or
+// a leaf's cells; first > last where there is none.
+struct ChildRange
+{
+  bool inner = false;
+  std::uint32_t node = 0, first = 1, last = 0;
+};
+using ChildLists = std::vector<std::array<ChildRange, 4>>;
+
+ChildLists childLists(const std::vector<gpu::BvhPair>& pairs)
+{
+  ChildLists lists(pairs.size());
+  for (std::size_t p = 0; p < pairs.size(); ++p)
+    for (int k = 0; k < 2; ++k)
+    {
+      const gpu::BvhChild& c = pairs[p].child[k];
+      if (c.count == 0 && c.index != 0)
+        lists[p][k] = { true, c.index, 1, 0 };
+      else if (c.count != 0)
+        lists[p][k] = { false, 0, c.index, c.index + c.count - 1 };
+    }
+  return lists;
+}
+
+ChildLists childLists(const std::vector<gpu::BvhQuad>& quads)
+{
+  ChildLists lists(quads.size());
+  for (std::size_t q = 0; q < quads.size(); ++q)
+    for (int k = 0; k < 4; ++k)
+    {
+      const QuadChild c = quadChild(quads[q], k);
+      if (!c.exists)
+        continue;
+      if ((c.ref & RQV_BVH_LEAF) == 0)
+        lists[q][k] = { true, c.ref, 1, 0 };
+      else
+      {
+        const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+        lists[q][k] = { false, 0, first, first + count - 1 };
+      }
+    }
+  return lists;
+}
+
+std::vector<std::uint32_t> deepestHolding(const ChildLists& tree, const std::vector<std::uint32_t>& first,
+  const std::vector<std::uint32_t>& last)
+{
+  // Each node's range of cells. Nodes are in depth-first order, children after their parent, so one
   // pass from the back sees every child before its parent.
   const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> lo(pairs.size(), none), hi(pairs.size(), 0);
-  auto isInner = [](const gpu::BvhChild& c) { return c.count == 0 && c.index != 0; };
-  for (std::size_t p = pairs.size(); p-- > 0;)
-    for (const gpu::BvhChild& c : pairs[p].child)
+  std::vector<std::uint32_t> lo(tree.size(), none), hi(tree.size(), 0);
+  for (std::size_t p = tree.size(); p-- > 0;)
+    for (const ChildRange& c : tree[p])
     {
-      if (isInner(c))
+      if (c.inner)
       {
-        lo[p] = std::min(lo[p], lo[c.index]);
-        hi[p] = std::max(hi[p], hi[c.index]);
+        lo[p] = std::min(lo[p], lo[c.node]);
+        hi[p] = std::max(hi[p], hi[c.node]);
       }
-      else if (c.count != 0)
+      else if (c.first <= c.last)
       {
-        lo[p] = std::min(lo[p], c.index);
-        hi[p] = std::max(hi[p], c.index + c.count - 1);
+        lo[p] = std::min(lo[p], c.first);
+        hi[p] = std::max(hi[p], c.last);
       }
     }
   std::vector<std::uint32_t> starts(first.size(), 0);
   for (std::size_t i = 0; i < first.size(); ++i)
   {
-    if (first[i] > last[i] || pairs.empty())
+    if (first[i] > last[i] || tree.empty())
       continue;
     std::uint32_t p = 0;
     for (bool deeper = true; deeper;)
     {
       deeper = false;
-      for (const gpu::BvhChild& c : pairs[p].child)
-        if (isInner(c) && lo[c.index] <= first[i] && last[i] <= hi[c.index])
+      for (const ChildRange& c : tree[p])
+        if (c.inner && lo[c.node] <= first[i] && last[i] <= hi[c.node])
         {
-          p = c.index;
+          p = c.node;
           deeper = true;
           break;
         }
@@ -186,6 +434,48 @@ std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& 
     starts[i] = p;
   }
   return starts;
+}
+
+template <class Tree>
+std::vector<std::uint32_t> startsPerVoxelOf(const Tree& tree, const BoxGrid& grid, const std::vector<Box>& boxes)
+{
+  const VoxelBoxRanges ranges = boxRangesPerVoxel(grid, boxes);
+  std::vector<std::uint32_t> starts = deepestHolding(childLists(tree), ranges.first, ranges.last);
+  for (std::size_t v = 0; v < starts.size(); ++v)
+    if (ranges.first[v] > ranges.last[v])
+      starts[v] = RQV_BVH_NO_CELL;
+  return starts;
+}
+
+template <class Tree>
+BvhStartGrid buildBvhStartGridOf(const Tree& tree, const std::vector<Box>& boxes, double cellsPerVoxel)
+{
+  BvhStartGrid grid{};
+  if (boxes.empty() || tree.empty())
+    return grid; // resolution 0: every point is outside
+  const BoxGrid frame = fitBoxGrid(boxes, double(boxes.size()) / std::max(cellsPerVoxel, 1e-3), 1, double(1 << 24));
+  grid.starts = startsPerVoxelOf(tree, frame, boxes);
+  for (int a = 0; a < 3; ++a)
+  {
+    grid.header.lo[a] = frame.lo[a];
+    grid.header.scale[a] = float(frame.scale[a]);
+  }
+  grid.header.resolution = frame.packedResolution();
+  return grid;
+}
+
+} // namespace
+
+std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& pairs,
+  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last)
+{
+  return deepestHolding(childLists(pairs), first, last);
+}
+
+std::vector<std::uint32_t> deepestQuadsHolding(const std::vector<gpu::BvhQuad>& quads,
+  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last)
+{
+  return deepestHolding(childLists(quads), first, last);
 }
 
 std::uint32_t BvhStartGrid::startOf(const float p[3]) const
@@ -207,28 +497,22 @@ std::uint32_t BvhStartGrid::startOf(const float p[3]) const
 
 std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhPair>& pairs, const BoxGrid& grid, const std::vector<Box>& boxes)
 {
-  const VoxelBoxRanges ranges = boxRangesPerVoxel(grid, boxes);
-  std::vector<std::uint32_t> starts = deepestPairsHolding(pairs, ranges.first, ranges.last);
-  for (std::size_t v = 0; v < starts.size(); ++v)
-    if (ranges.first[v] > ranges.last[v])
-      starts[v] = RQV_BVH_NO_CELL;
-  return starts;
+  return startsPerVoxelOf(pairs, grid, boxes);
+}
+
+std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhQuad>& quads, const BoxGrid& grid, const std::vector<Box>& boxes)
+{
+  return startsPerVoxelOf(quads, grid, boxes);
 }
 
 BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel)
 {
-  BvhStartGrid grid{};
-  if (boxes.empty() || pairs.empty())
-    return grid; // resolution 0: every point is outside
-  const BoxGrid frame = fitBoxGrid(boxes, double(boxes.size()) / std::max(cellsPerVoxel, 1e-3), 1, double(1 << 24));
-  grid.starts = startsPerVoxel(pairs, frame, boxes);
-  for (int a = 0; a < 3; ++a)
-  {
-    grid.header.lo[a] = frame.lo[a];
-    grid.header.scale[a] = float(frame.scale[a]);
-  }
-  grid.header.resolution = frame.packedResolution();
-  return grid;
+  return buildBvhStartGridOf(pairs, boxes, cellsPerVoxel);
+}
+
+BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhQuad>& quads, const std::vector<Box>& boxes, double cellsPerVoxel)
+{
+  return buildBvhStartGridOf(quads, boxes, cellsPerVoxel);
 }
 
 } // namespace rqv

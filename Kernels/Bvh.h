@@ -34,6 +34,23 @@ std::vector<BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSiz
 // first child follows it). A tree that is a single leaf becomes one pair with an empty second child.
 std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 
+// The same tree collapsed into nodes of up to four children (shared.h's BvhQuad), in depth-first order
+// (a node's first inner child follows it): each binary node's two children, then the child of largest
+// surface area replaced by its own two while fewer than four. Child boxes are quantized conservatively: a
+// point in a cell's box is in its leaf's decoded box and in every ancestor's. Leaves of at most 8 cells and
+// fewer than 2^28 cells in all (std::length_error otherwise). A tree that is a single leaf becomes one node.
+std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes);
+
+// Child k of a wide node, decoded as the kernel decodes it (methods/bvh.glsl): whether it exists, its box,
+// and its reference (a node index, or RQV_BVH_LEAF | ...).
+struct QuadChild
+{
+  bool exists = false;
+  Box box{};
+  std::uint32_t ref = 0;
+};
+QuadChild quadChild(const gpu::BvhQuad& node, int k);
+
 // For each range [first[i], last[i]] of cells, the deepest pair whose subtree holds every cell of the
 // range (0, the root, where none below does; for an empty range, first > last, 0 too). A traversal that
 // starts at that pair meets every leaf holding such a cell, as one from the root does, in the same order
@@ -44,8 +61,13 @@ std::vector<std::uint32_t> deepestPairsHolding(const std::vector<gpu::BvhPair>& 
 // Per voxel of `grid`, the deepest pair holding every cell whose box touches it (`boxes` in the tree's
 // order), RQV_BVH_NO_CELL where none does: bvh's start grid below, and the ray marcher's starts over its
 // occupancy grid (RenderFrame::occupancyStarts).
+// The same for the wide tree: the deepest node (its index) holding each range.
+std::vector<std::uint32_t> deepestQuadsHolding(const std::vector<gpu::BvhQuad>& quads,
+  const std::vector<std::uint32_t>& first, const std::vector<std::uint32_t>& last);
+
 struct BoxGrid;
 std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhPair>& pairs, const BoxGrid& grid, const std::vector<Box>& boxes);
+std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhQuad>& quads, const BoxGrid& grid, const std::vector<Box>& boxes);
 
 // bvh's start grid: over the box of `boxes` (the cells in the tree's order), grown a little, about
 // `cellsPerVoxel` cells a voxel (at most 1023 a side, 2^24 in all); per voxel the deepest pair holding every
@@ -62,6 +84,8 @@ struct BvhStartGrid
   std::uint32_t startOf(const float p[3]) const;
 };
 BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhPair>& pairs, const std::vector<Box>& boxes, double cellsPerVoxel = 4);
+// Over the wide tree: per voxel the deepest node.
+BvhStartGrid buildBvhStartGrid(const std::vector<gpu::BvhQuad>& quads, const std::vector<Box>& boxes, double cellsPerVoxel = 4);
 
 constexpr unsigned kBvhMaxDepth = 60;
 

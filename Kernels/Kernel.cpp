@@ -66,7 +66,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   checkVk(vkCreatePipelineLayout(device.handle(), &layoutInfo, nullptr, &layout_), "create pipeline layout");
 
   // The kernel's name in its compiler statistics (RQV_PIPELINE_STATISTICS): the shader and its
-  // specialisation constants in RQV_SC_* order (the stage last), as one kernel is built for several.
+  // specialisation constants in RQV_SC_* order, as one kernel is built for several.
   std::string label;
   if (device.capturesPipelineStatistics())
   {

@@ -401,6 +401,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_CELL_SCALARS] = s.cellScalars;
     values[RQV_SC_BILINEAR] = s.bilinear;
     values[RQV_SC_FINAL_TEST] = s.finalTest;
+    values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced)
       kernel->bindAccelerationStructure(0, methodImpl.accelerationStructure());

@@ -56,6 +56,8 @@ std::string Specialisation::describe() const
     s << (cellScalars ? " (per cell)" : " (interpolated)");
   s << "; newton: " << (newton() ? "yes" : "no") << "; bilinear: " << (bilinear ? "yes" : "no")
     << "; final test: " << (finalTest ? "yes" : "no");
+  if (bvhWidth != 2)
+    s << "; bvh width: " << bvhWidth;
   return s.str();
 }
 

@@ -48,6 +48,7 @@ struct Specialisation
   bool cellScalars = false; // scalar output reads per-cell values: no interpolation
   bool bilinear = false;    // bounding tetrahedra and the bilinear-patch test
   bool finalTest = true;    // face methods: final point-in-cell test
+  std::uint32_t bvhWidth = 2; // bvh: its tree read as pairs (2) or as quantized nodes of four (4)
   bool newton() const { return pyramid || wedge || hexahedron; }
   std::string describe() const;
 };
@@ -155,6 +156,10 @@ struct BuildOptions
   // of the tree holding every cell that touches it, where point queries start (Bvh.h buildBvhStartGrid).
   // Off: every query starts at the root (to measure what the grid saves).
   bool bvhStartGrid = true;
+  // bvh: the tree as the kernel reads it. 2: pairs of children with float boxes (64 bytes a binary node);
+  // 4: the same tree collapsed into nodes of four children with boxes quantized to a byte per bound (64
+  // bytes for two binary levels; the paper's cuda-bvh reads a four-wide quantized tree). Same answers.
+  unsigned bvhWidth = 2;
 
   // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
   // queries against 4; BENCHMARKS.md "A fifth run"). A CPU's: the members' defaults.

@@ -173,6 +173,7 @@ struct Scene::Impl
     values[RQV_SC_BILINEAR] = s.bilinear;
     values[RQV_SC_FINAL_TEST] = s.finalTest;
     values[RQV_SC_STAGE] = static_cast<std::uint32_t>(queryOptions.stage);
+    values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
     auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
     if (impl.accelerationStructure())

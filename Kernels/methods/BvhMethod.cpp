@@ -1,8 +1,11 @@
 // bvh: the software reference. Host-built binary BVH over the (Morton-sorted) cell boxes, uploaded as
-// 64-byte pairs of children; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
+// 64-byte pairs of children or, with BuildOptions::bvhWidth 4, collapsed into 64-byte quantized nodes of
+// four; traversal and cell tests in methods/bvh.glsl. Runs on any Vulkan compute device.
 #include "Kernels/methods/Method.h"
 
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 namespace rqv
 {
@@ -28,14 +31,27 @@ public:
   {
     if (context_.progress)
       context_.progress(0.0, "bvh: building");
-    const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(context_.data.queryBoxes(), context_.build.bvhLeafSize));
-    nodes_ = Buffer(context_.device, "bvh nodes", tree.size() * sizeof(gpu::BvhPair), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-      MemoryUse::Device, &memory_);
-    nodes_.upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
-    // Without the grid, a header alone whose resolution 0 starts every query at the root.
+    width_ = context_.build.bvhWidth;
+    if (width_ != 2 && width_ != 4)
+      throw std::invalid_argument("BuildOptions::bvhWidth must be 2 or 4, not " + std::to_string(width_));
+    const std::vector<BvhNode> binary = buildBvh(context_.data.queryBoxes(), context_.build.bvhLeafSize);
+    // The tree in the form the kernel reads (BVH_WIDTH), and its start grid over the same nodes.
     BvhStartGrid grid;
-    if (context_.build.bvhStartGrid)
-      grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+    if (width_ == 4)
+    {
+      const std::vector<gpu::BvhQuad> tree = quadBvh(binary);
+      upload(tree.data(), tree.size() * sizeof(gpu::BvhQuad));
+      if (context_.build.bvhStartGrid)
+        grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+    }
+    else
+    {
+      const std::vector<gpu::BvhPair> tree = pairBvh(binary);
+      upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
+      if (context_.build.bvhStartGrid)
+        grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+    }
+    // Without the grid, a header alone whose resolution 0 starts every query at the root.
     const std::size_t bytes = sizeof(grid.header) + grid.starts.size() * sizeof(std::uint32_t);
     startGrid_ = Buffer(context_.device, "bvh start grid", bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &memory_);
     std::vector<std::uint8_t> packed(bytes);
@@ -46,6 +62,8 @@ public:
     if (context_.progress)
       context_.progress(1.0, "bvh: built");
   }
+
+  void specialise(Specialisation& s) const override { s.bvhWidth = width_; }
 
   void fill(gpu::QueryParams& params) const override
   {
@@ -63,12 +81,25 @@ public:
   std::vector<std::uint32_t> subtreeStarts(const BoxGrid& grid, const std::vector<Box>& boxes) const override
   {
     // The tree is read back once for this (the host keeps no copy of it).
+    if (width_ == 4)
+    {
+      std::vector<gpu::BvhQuad> tree(nodes_.size() / sizeof(gpu::BvhQuad));
+      nodes_.download(tree.data(), tree.size() * sizeof(gpu::BvhQuad));
+      return startsPerVoxel(tree, grid, boxes);
+    }
     std::vector<gpu::BvhPair> tree(nodes_.size() / sizeof(gpu::BvhPair));
     nodes_.download(tree.data(), tree.size() * sizeof(gpu::BvhPair));
     return startsPerVoxel(tree, grid, boxes);
   }
 
 private:
+  void upload(const void* tree, std::size_t bytes)
+  {
+    nodes_ = Buffer(context_.device, "bvh nodes", bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &memory_);
+    nodes_.upload(tree, bytes);
+  }
+
+  unsigned width_ = 2;
   Buffer nodes_;
   Buffer startGrid_;
 };

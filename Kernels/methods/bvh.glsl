@@ -1,6 +1,7 @@
-// bvh: the paper's software reference (cuda-bvh). Depth-first traversal of a binary BVH over cell
-// boxes, read as pairs of children (one 64-byte record a step); point-in-cell tests at the leaves; the
-// first cell that holds p wins. Needs no ray-tracing hardware or driver support: the fallback on every
+// bvh: the paper's software reference (cuda-bvh). Depth-first traversal of a BVH over cell boxes, read
+// as pairs of children (one 64-byte record a step) or, with BVH_WIDTH 4, as nodes of four children with
+// quantized boxes (one 64-byte record for two levels, as the paper's four-wide tree); point-in-cell tests
+// at the leaves; the first cell that holds p wins. Needs no ray-tracing hardware or driver support: the fallback on every
 // device.
 
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
@@ -35,7 +36,7 @@ int leafCell(BvhChild c, vec3 p, inout vec3 pc)
 // while-while: the inner one only walks pairs until this invocation has a leaf that holds p; the leaf's
 // cell tests, the costly part, then run for every invocation of a subgroup at once rather than each while
 // the others wait on it.
-int locateBelow(vec3 p, uint root, out vec3 pc)
+int locateBelowPairs(vec3 p, uint root, out vec3 pc)
 {
   pc = vec3(0.0);
   uint stack[RQV_BVH_STACK];
@@ -90,6 +91,114 @@ int locateBelow(vec3 p, uint root, out vec3 pc)
     if (cell >= 0)
       return cell;
   }
+}
+
+// The wide tree's stack: a node leaves at most three of its children waiting, along a path no longer than
+// the binary tree's depth limit.
+#define RQV_BVH_QUAD_STACK 184
+
+bool isLeafRef(uint ref) { return (ref & RQV_BVH_LEAF) != 0u; }
+
+int leafRefCell(uint ref, vec3 p, inout vec3 pc)
+{
+  const uint first = ref & RQV_BVH_LEAF_FIRST_MASK;
+  if (STAGE == RQV_STAGE_BOXES)
+    return int(first);
+  const uint count = ((ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1u;
+  for (uint cell = first; cell < first + count; ++cell)
+    if (pointInCell(cell, p, pc))
+      return int(cell);
+  return -1;
+}
+
+// The same walk over the wide tree from node `root`: per node the four children's boxes are decoded from
+// their bytes (origin + q * step, as Bvh.cpp's quadBvh checked they hold the children) and tested at once.
+// Leaves met are tested before the walk goes deeper, the held inner child nearest its centre goes next,
+// the others wait on the stack.
+int locateBelowQuads(vec3 p, uint root, out vec3 pc)
+{
+  pc = vec3(0.0);
+  BvhQuadBuffer tree = BvhQuadBuffer(params.bvhPairs);
+  uint stack[RQV_BVH_QUAD_STACK];
+  int top = 0;
+  uint ref = root;
+  const uvec4 bytes = uvec4(0u, 8u, 16u, 24u);
+  for (;;)
+  {
+    uint leaf = RQV_BVH_NO_CELL;
+    while (leaf == RQV_BVH_NO_CELL)
+    {
+      if (ref == RQV_BVH_NO_CELL)
+      {
+        if (top == 0)
+          return -1;
+        ref = stack[--top];
+      }
+      if (isLeafRef(ref))
+      {
+        leaf = ref;
+        ref = RQV_BVH_NO_CELL;
+        break;
+      }
+      const uvec4 frame = tree.v[4u * ref], bounds = tree.v[4u * ref + 1u], more = tree.v[4u * ref + 2u];
+      const uvec4 children = tree.v[4u * ref + 3u];
+      const vec3 origin = uintBitsToFloat(frame.xyz);
+      const vec3 step = uintBitsToFloat(((uvec3(frame.w) >> uvec3(0u, 8u, 16u)) & 255u) << 23);
+      const vec4 lox = fma(vec4((uvec4(bounds.x) >> bytes) & 255u), vec4(step.x), vec4(origin.x));
+      const vec4 loy = fma(vec4((uvec4(bounds.y) >> bytes) & 255u), vec4(step.y), vec4(origin.y));
+      const vec4 loz = fma(vec4((uvec4(bounds.z) >> bytes) & 255u), vec4(step.z), vec4(origin.z));
+      const vec4 hix = fma(vec4((uvec4(bounds.w) >> bytes) & 255u), vec4(step.x), vec4(origin.x));
+      const vec4 hiy = fma(vec4((uvec4(more.x) >> bytes) & 255u), vec4(step.y), vec4(origin.y));
+      const vec4 hiz = fma(vec4((uvec4(more.y) >> bytes) & 255u), vec4(step.z), vec4(origin.z));
+      const uvec4 held = ((uvec4(frame.w >> 24) >> uvec4(0u, 1u, 2u, 3u)) & 1u) &
+        uvec4(greaterThanEqual(vec4(p.x), lox)) & uvec4(greaterThanEqual(vec4(p.y), loy)) &
+        uvec4(greaterThanEqual(vec4(p.z), loz)) & uvec4(lessThanEqual(vec4(p.x), hix)) &
+        uvec4(lessThanEqual(vec4(p.y), hiy)) & uvec4(lessThanEqual(vec4(p.z), hiz));
+      // How far p is from each child's centre (offCentre), for the inner ones.
+      const vec4 dx = abs(2.0 * p.x - (lox + hix)) / max(hix - lox, vec4(1e-30));
+      const vec4 dy = abs(2.0 * p.y - (loy + hiy)) / max(hiy - loy, vec4(1e-30));
+      const vec4 dz = abs(2.0 * p.z - (loz + hiz)) / max(hiz - loz, vec4(1e-30));
+      const vec4 off = max(max(dx, dy), dz);
+      uint next = RQV_BVH_NO_CELL;
+      float nextOff = 0.0;
+      for (int k = 0; k < 4; ++k)
+        if (held[k] != 0u && !isLeafRef(children[k]))
+        {
+          if (next == RQV_BVH_NO_CELL || off[k] < nextOff)
+          {
+            if (next != RQV_BVH_NO_CELL)
+              stack[top++] = next;
+            next = children[k];
+            nextOff = off[k];
+          }
+          else
+            stack[top++] = children[k];
+        }
+      for (int k = 0; k < 4; ++k)
+        if (held[k] != 0u && isLeafRef(children[k]))
+        {
+          if (leaf == RQV_BVH_NO_CELL)
+          {
+            // The leaves first: the walk goes deeper only after them.
+            if (next != RQV_BVH_NO_CELL)
+              stack[top++] = next;
+            next = RQV_BVH_NO_CELL;
+            leaf = children[k];
+          }
+          else
+            stack[top++] = children[k];
+        }
+      ref = next;
+    }
+    const int cell = leafRefCell(leaf, p, pc);
+    if (cell >= 0)
+      return cell;
+  }
+}
+
+int locateBelow(vec3 p, uint root, out vec3 pc)
+{
+  return BVH_WIDTH == 4u ? locateBelowQuads(p, root, pc) : locateBelowPairs(p, root, pc);
 }
 
 // The start grid (shared.h's BvhStartGridHeader) in the push constants' face-group slot, which bvh does not

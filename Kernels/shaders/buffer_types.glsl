@@ -33,6 +33,8 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer {
 layout(buffer_reference, scalar, buffer_reference_align = 16) buffer PointBuffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) buffer TetIndexBuffer { uvec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhPairBuffer { BvhPair v[]; };
+// bvh's wide tree (shared.h's BvhQuad): four words a node, in the bvhPairs slot.
+layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhQuadBuffer { uvec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
 

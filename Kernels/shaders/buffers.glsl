@@ -16,6 +16,7 @@ layout(constant_id = RQV_SC_CELL_SCALARS) const bool CELL_SCALARS = false;
 layout(constant_id = RQV_SC_BILINEAR) const bool BILINEAR = false;
 layout(constant_id = RQV_SC_FINAL_TEST) const bool FINAL_TEST = true;
 layout(constant_id = RQV_SC_STAGE) const uint STAGE = RQV_STAGE_FULL;
+layout(constant_id = RQV_SC_BVH_WIDTH) const uint BVH_WIDTH = 2;
 
 layout(push_constant, scalar) uniform QueryParamsBlock
 {

@@ -29,7 +29,8 @@ using uint = std::uint32_t;
 #define RQV_SC_BILINEAR 8     // the scene has non-planar quads (bounding tetrahedra, patch test)
 #define RQV_SC_FINAL_TEST 9   // face methods: confirm the found cell with a point-in-cell test
 #define RQV_SC_STAGE 10      // RQV_STAGE_*: where a measuring run stops the query (QueryOptions::Stage)
-#define RQV_SC_COUNT 11
+#define RQV_SC_BVH_WIDTH 11  // bvh: 2, the tree as pairs (BvhPair); 4, as quantized nodes of four (BvhQuad)
+#define RQV_SC_COUNT 12
 
 // Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
 #define RQV_STAGE_FULL 0u
@@ -217,6 +218,26 @@ struct BvhPair
 {
   BvhChild child[2];
 };
+#endif
+
+// bvh's wide tree (BuildOptions::bvhWidth 4): the binary tree collapsed into nodes of up to four children,
+// whose boxes are quantized to a byte per bound in the node's frame, so that one 64-byte read covers two
+// levels of the binary tree (Bvh.h quadBvh). Sixteen words, read as four uvec4:
+//   0-2  the frame's origin (float); 3: the frame's steps per axis as biased float exponents (bits 0-7 x,
+//        8-15 y, 16-23 z; a step is exactly 2^(e-127)), and in bits 24-27 which of the four children exist;
+//   4-9  the children's bounds, child k in bits 8k..8k+7: lo x, lo y, lo z, hi x, hi y, hi z. Decoded as
+//        origin + q * step (the product exact, one rounding in the sum), they hold the child's own box;
+//   10-11 unused; 12-15 the children: an inner child's node index, or a leaf, RQV_BVH_LEAF | (cells - 1)
+//        << RQV_BVH_LEAF_COUNT_SHIFT | its first cell.
+#define RQV_BVH_LEAF 0x80000000u
+#define RQV_BVH_LEAF_COUNT_SHIFT 28
+#define RQV_BVH_LEAF_FIRST_MASK 0x0fffffffu
+#ifdef __cplusplus
+struct BvhQuad
+{
+  uint words[16];
+};
+static_assert(sizeof(BvhQuad) == 64, "BvhQuad is four uvec4");
 #endif
 
 // bvh's start grid (methods/bvh.glsl): a header, then one uint a voxel, x fastest: the deepest pair holding

@@ -89,6 +89,7 @@ int main(int argc, char** argv)
   bool plain = true, occupancy = true, tetRecords = true, bvhStarts = true;
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
+  unsigned bvhWidth = 0; // --bvh-width 2|4 (0: the device's default)
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -113,6 +114,8 @@ int main(int argc, char** argv)
       tetRecords = false;
     else if (a == "--no-bvh-starts")
       bvhStarts = false;
+    else if (a == "--bvh-width")
+      bvhWidth = static_cast<unsigned>(std::stoul(next()));
     else if (a == "--adaptive")
       adaptiveBlock = static_cast<std::uint32_t>(std::stoul(next()));
     else if (a == "--adaptive-tolerance")
@@ -120,7 +123,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-render --mesh KIND --size N [--image 1024] [--methods a,b] [--frames 3]"
-                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--no-tet-records] [--no-bvh-starts] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
+                   " [--step-cells 0.5] [--no-plain] [--no-occupancy] [--no-tet-records] [--no-bvh-starts] [--bvh-width 2|4] [--adaptive BLOCK [--adaptive-tolerance 0.02]]\n";
       return 2;
     }
   }
@@ -140,7 +143,10 @@ int main(int argc, char** argv)
     while (std::getline(list, name, ','))
     {
       const Method method = parseMethod(name);
-      Scene scene(device, m);
+      BuildOptions build = BuildOptions::forDevice(*device);
+      if (bvhWidth)
+        build.bvhWidth = bvhWidth;
+      Scene scene(device, m, build);
       double bestGpu = 1e30; // the coherent frames' device time (timestamps)
       auto timeFrames = [&](bool coherent) {
         request.coherent = coherent;
@@ -206,10 +212,10 @@ int main(int argc, char** argv)
         adaptive = text;
       }
       std::printf("{\"mesh\": \"%s\", \"cells\": %zu, \"method\": \"%s\", \"device\": \"%s\", \"path\": \"%s\","
-                  " \"image\": %u, \"step\": %.5g, \"first_frame_s\": %.4f, \"coherent_frame_s\": %.4f,"
+                  " \"bvh_width\": %u, \"image\": %u, \"step\": %.5g, \"first_frame_s\": %.4f, \"coherent_frame_s\": %.4f,"
                   " \"plain_frame_s\": %.4f, \"coherent_fps\": %.2f, \"coherent_gpu_frame_s\": %.4g, \"mean_alpha\": %.4f%s}\n",
         mesh.c_str(), m.cellCount(), name.c_str(), device->info().describe().c_str(), rayPathName(device->rayPath()),
-        image, request.sampleDistance, coherent.first, coherent.second, plainTimes.second, 1.0 / coherent.second,
+        build.bvhWidth, image, request.sampleDistance, coherent.first, coherent.second, plainTimes.second, 1.0 / coherent.second,
         bestGpu < 1e30 ? bestGpu : -1.0, alpha / pixels.size(), adaptive.c_str());
       std::fflush(stdout);
     }

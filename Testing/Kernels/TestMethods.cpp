@@ -19,11 +19,13 @@ struct MethodCase
   Method method;
   RayPath path;
   std::size_t mesh;
+  unsigned bvhWidth = 2; // bvh: its tree as pairs (2) or as quantized nodes of four (4)
 };
 
 std::string caseName(const ::testing::TestParamInfo<MethodCase>& info)
 {
-  std::string name = std::string(methodName(info.param.method)) + "_" + rayPathName(info.param.path) + "_" +
+  std::string name = std::string(methodName(info.param.method)) + (info.param.bvhWidth == 4 ? "4" : "") + "_" +
+    rayPathName(info.param.path) + "_" +
     meshCases()[info.param.mesh].name;
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c)))
@@ -44,7 +46,11 @@ std::vector<MethodCase> allCases()
       if (m == Method::Bvh && path != RayPath::RayQuery)
         continue;
       for (std::size_t i = 0; i < meshCases().size(); ++i)
+      {
         cases.push_back({ m, path, i });
+        if (m == Method::Bvh)
+          cases.push_back({ m, path, i, 4 });
+      }
     }
   }
   return cases;
@@ -65,7 +71,9 @@ TEST_P(MethodsAgainstReference, SameCellsAndScalars)
   procedural::addPointField(mesh, procedural::smoothField);
   const Queries q = makeQueries(mesh, 3000, 1000, 11);
   ASSERT_GT(q.outside.size(), 0u);
-  Scene scene(device, mesh);
+  BuildOptions build = BuildOptions::forDevice(*device);
+  build.bvhWidth = param.bvhWidth;
+  Scene scene(device, mesh, build);
   // rep-faces and shared-faces represent a non-planar quad by two triangles: the paper's approximation,
   // exact outside the quad's bounding tetrahedron only. There they are not held to the reference.
   const bool approximate = param.method == Method::RepFaces || param.method == Method::SharedFaces;

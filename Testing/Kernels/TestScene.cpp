@@ -354,6 +354,259 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
     EXPECT_FALSE(holds(c.lo, c.hi, inside));
 }
 
+
+// The wide tree (quadBvh): every decoded child box holds the boxes below it, so a walk over the decoded
+// boxes reaches every leaf whose cells' boxes hold a point (and only leaves whose decoded box does); inner
+// children come after their parent, the first one directly; every cell is in exactly one leaf. On boxes
+// at ordinary, huge and tiny scales, offset far from the origin, and flat.
+TEST(Bvh, QuadsHoldTheirSubtreesAndReachEveryLeafThatHoldsAPoint)
+{
+  auto holds = [](const Box& b, const float p[3]) {
+    return p[0] >= b.lo[0] && p[1] >= b.lo[1] && p[2] >= b.lo[2] && p[0] <= b.hi[0] && p[1] <= b.hi[1] && p[2] <= b.hi[2];
+  };
+  auto contains = [](const Box& outer, const Box& inner) {
+    for (int a = 0; a < 3; ++a)
+      if (!(outer.lo[a] <= inner.lo[a] && inner.hi[a] <= outer.hi[a]))
+        return false;
+    return true;
+  };
+  struct Scale
+  {
+    double size, offset;
+    bool flat;
+  };
+  for (const Scale sc : { Scale{ 1, 0, false }, Scale{ 1e20, -3e20, false }, Scale{ 1e-20, 0, false },
+         Scale{ 1e-3, 1e3, false }, Scale{ 1, 0.5, true } })
+  {
+    SCOPED_TRACE("scale " + std::to_string(sc.size) + " offset " + std::to_string(sc.offset));
+    std::mt19937 random(13);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    std::vector<Box> boxes(3000);
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+    {
+      const double x = double(i) / double(boxes.size());
+      for (int a = 0; a < 3; ++a)
+      {
+        const double c = a == 0 ? x : unit(random), half = sc.flat && a == 2 ? 0.0 : 0.02 * unit(random) + 0.001;
+        boxes[i].lo[a] = float(sc.offset + sc.size * (sc.flat && a == 2 ? 0.5 : c - half));
+        boxes[i].hi[a] = float(sc.offset + sc.size * (sc.flat && a == 2 ? 0.5 : c + half));
+      }
+    }
+    const std::vector<BvhNode> nodes = buildBvh(boxes, 2);
+    const std::vector<gpu::BvhQuad> quads = quadBvh(nodes);
+    ASSERT_GT(quads.size(), 1u);
+    ASSERT_LT(quads.size(), nodes.size() / 2) << "four children a node, mostly";
+    // The true box below each inner child, from the binary tree: the union of its leaves' cells' boxes.
+    std::vector<std::uint32_t> leafCells(boxes.size(), 0);
+    std::function<Box(std::uint32_t)> boxBelow = [&](std::uint32_t q) {
+      Box b{ { INFINITY, INFINITY, INFINITY }, { -INFINITY, -INFINITY, -INFINITY } };
+      for (int k = 0; k < 4; ++k)
+      {
+        const QuadChild c = quadChild(quads[q], k);
+        if (!c.exists)
+          continue;
+        Box child{ { INFINITY, INFINITY, INFINITY }, { -INFINITY, -INFINITY, -INFINITY } };
+        if (c.ref & RQV_BVH_LEAF)
+        {
+          const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+          EXPECT_LE(count, 2u);
+          for (std::uint32_t i = first; i < first + count; ++i)
+          {
+            ++leafCells[i];
+            for (int a = 0; a < 3; ++a)
+            {
+              child.lo[a] = std::min(child.lo[a], boxes[i].lo[a]);
+              child.hi[a] = std::max(child.hi[a], boxes[i].hi[a]);
+            }
+          }
+        }
+        else
+        {
+          EXPECT_GT(c.ref, q) << "an inner child's node comes after its parent's";
+          child = boxBelow(c.ref);
+        }
+        EXPECT_TRUE(contains(c.box, child)) << "node " << q << " child " << k << ": its decoded box misses its subtree";
+        for (int a = 0; a < 3; ++a)
+        {
+          b.lo[a] = std::min(b.lo[a], child.lo[a]);
+          b.hi[a] = std::max(b.hi[a], child.hi[a]);
+        }
+      }
+      return b;
+    };
+    boxBelow(0);
+    for (std::uint32_t n : leafCells)
+      ASSERT_EQ(n, 1u) << "every cell in exactly one leaf";
+    for (std::size_t q = 0; q < quads.size(); ++q)
+      for (int k = 0; k < 4; ++k)
+      {
+        const QuadChild c = quadChild(quads[q], k);
+        if (c.exists && !(c.ref & RQV_BVH_LEAF))
+        {
+          EXPECT_EQ(c.ref, q + 1) << "depth-first: the first inner child's node follows";
+          break;
+        }
+      }
+    // Walks over the decoded boxes find every cell whose box holds the point.
+    for (int t = 0; t < 1500; ++t)
+    {
+      float p[3];
+      for (int a = 0; a < 3; ++a)
+        p[a] = float(sc.offset + sc.size * (sc.flat && a == 2 ? 0.5 : unit(random)));
+      if (t % 3 == 0) // a box's corner: on its bounds exactly
+      {
+        const Box& b = boxes[std::size_t(unit(random) * 2999)];
+        for (int a = 0; a < 3; ++a)
+          p[a] = a == 1 ? b.hi[a] : b.lo[a];
+      }
+      std::vector<std::uint32_t> expected, found;
+      for (std::uint32_t i = 0; i < boxes.size(); ++i)
+        if (holds(boxes[i], p))
+          expected.push_back(i);
+      std::vector<std::uint32_t> stack{ 0 };
+      while (!stack.empty())
+      {
+        const gpu::BvhQuad& node = quads[stack.back()];
+        stack.pop_back();
+        for (int k = 0; k < 4; ++k)
+        {
+          const QuadChild c = quadChild(node, k);
+          if (!c.exists || !holds(c.box, p))
+            continue;
+          if (c.ref & RQV_BVH_LEAF)
+          {
+            const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+            for (std::uint32_t i = first; i < first + count; ++i)
+              if (holds(boxes[i], p))
+                found.push_back(i);
+          }
+          else
+            stack.push_back(c.ref);
+        }
+      }
+      std::sort(found.begin(), found.end());
+      ASSERT_EQ(found, expected) << "point " << t;
+    }
+  }
+  // A single leaf and an empty tree.
+  const float inside[3] = { 0.5f, 0.5f, 0.5f };
+  const std::vector<gpu::BvhQuad> one = quadBvh(buildBvh({ Box{ { 0, 0, 0 }, { 1, 1, 1 } } }));
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_TRUE(quadChild(one[0], 0).exists);
+  EXPECT_TRUE(holds(quadChild(one[0], 0).box, inside));
+  EXPECT_EQ(quadChild(one[0], 0).ref, RQV_BVH_LEAF | 0u);
+  for (int k = 1; k < 4; ++k)
+    EXPECT_FALSE(quadChild(one[0], k).exists);
+  const std::vector<gpu::BvhQuad> none = quadBvh(buildBvh({}));
+  ASSERT_EQ(none.size(), 1u);
+  for (int k = 0; k < 4; ++k)
+    EXPECT_FALSE(quadChild(none[0], k).exists);
+  EXPECT_THROW(quadBvh(buildBvh(std::vector<Box>(20, Box{ { 0, 0, 0 }, { 1, 1, 1 } }), 16)), std::length_error)
+    << "leaves of more than 8 cells";
+}
+
+// The wide tree's starts: the deepest node holding each range, as for pairs, and the start grid over it
+// keeps every answer of a walk from the root (Scene-level: the same cells, with and without the grid).
+TEST(Bvh, DeepestQuadsHoldTheirRangesAndTheGridKeepsTheAnswers)
+{
+  std::mt19937 random(17);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<Box> boxes(3000);
+  for (std::size_t i = 0; i < boxes.size(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const float c = a == 0 ? float(i) / float(boxes.size()) : unit(random);
+      boxes[i].lo[a] = c - 0.01f;
+      boxes[i].hi[a] = c + 0.01f;
+    }
+  const std::vector<gpu::BvhQuad> quads = quadBvh(buildBvh(boxes, 2));
+  // Each node's cells, by walking its subtree.
+  std::function<std::pair<std::uint32_t, std::uint32_t>(std::uint32_t)> cellsBelow = [&](std::uint32_t q) {
+    std::pair<std::uint32_t, std::uint32_t> r{ UINT32_MAX, 0 };
+    for (int k = 0; k < 4; ++k)
+    {
+      const QuadChild c = quadChild(quads[q], k);
+      if (!c.exists)
+        continue;
+      std::pair<std::uint32_t, std::uint32_t> below;
+      if (c.ref & RQV_BVH_LEAF)
+      {
+        const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK;
+        below = { first, first + ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) };
+      }
+      else
+        below = cellsBelow(c.ref);
+      r = { std::min(r.first, below.first), std::max(r.second, below.second) };
+    }
+    return r;
+  };
+  std::vector<std::uint32_t> first, last;
+  for (int i = 0; i < 300; ++i)
+  {
+    const std::uint32_t a = std::uint32_t(unit(random) * 2999), width = std::uint32_t(unit(random) * unit(random) * 200);
+    first.push_back(a);
+    last.push_back(std::min<std::uint32_t>(2999, a + width));
+  }
+  const std::vector<std::uint32_t> starts = deepestQuadsHolding(quads, first, last);
+  ASSERT_EQ(starts.size(), first.size());
+  std::size_t belowRoot = 0;
+  for (std::size_t i = 0; i < first.size(); ++i)
+  {
+    const auto [lo, hi] = cellsBelow(starts[i]);
+    EXPECT_LE(lo, first[i]);
+    EXPECT_GE(hi, last[i]);
+    belowRoot += starts[i] != 0;
+    for (int k = 0; k < 4; ++k)
+    {
+      const QuadChild c = quadChild(quads[starts[i]], k);
+      if (c.exists && !(c.ref & RQV_BVH_LEAF))
+      {
+        const auto [clo, chi] = cellsBelow(c.ref);
+        EXPECT_FALSE(clo <= first[i] && last[i] <= chi) << "a child holds the range too: not the deepest";
+      }
+    }
+  }
+  EXPECT_GT(belowRoot, first.size() / 2);
+
+  // Scene level: a mesh with a gap, the wide tree with and without its grid, and the pairs: the same
+  // inside/outside everywhere, and the same cells where a point is inside exactly one cell.
+  const Mesh m = procedural::tetGrid(10, 0.2, 3);
+  std::vector<double> xyz;
+  for (int i = 0; i < 4000; ++i)
+    for (int a = 0; a < 3; ++a)
+      xyz.push_back(-0.1 + 1.2 * double(unit(random)));
+  for (std::size_t p = 0; p < m.pointCount(); p += 5)
+    xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+  const std::size_t n = xyz.size() / 3;
+  BuildOptions build = BuildOptions::forDevice(*testDevice());
+  build.bvhWidth = 4;
+  build.bvhStartGrid = true;
+  Scene wideGrid(testDevice(), m, build);
+  build.bvhStartGrid = false;
+  Scene wideRoot(testDevice(), m, build);
+  build.bvhWidth = 2;
+  Scene pairs(testDevice(), m, build);
+  std::vector<std::int64_t> a(n), b(n), c(n);
+  wideGrid.locate(Method::Bvh, xyz.data(), n, a.data());
+  wideRoot.locate(Method::Bvh, xyz.data(), n, b.data());
+  pairs.locate(Method::Bvh, xyz.data(), n, c.data());
+  EXPECT_EQ(a, b) << "the grid keeps the wide tree's answers";
+  std::size_t inside = 0, differ = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    EXPECT_EQ(a[i] >= 0, c[i] >= 0) << "point " << i << ": inside for one tree, outside for the other";
+    inside += a[i] >= 0;
+    // Random points are inside one cell almost surely; the mesh's points lie on several, where the trees
+    // may meet them in another order and name another.
+    differ += i < 4000 && a[i] != c[i];
+  }
+  EXPECT_GT(inside, n / 2);
+  EXPECT_LE(differ, 2u);
+  BuildOptions bad = build;
+  bad.bvhWidth = 3;
+  Scene refused(testDevice(), m, bad);
+  EXPECT_THROW(refused.locate(Method::Bvh, xyz.data(), 1, a.data()), std::invalid_argument);
+}
 } // namespace
 
 namespace
@@ -572,6 +825,22 @@ TEST(Render, BvhStartsLeaveTheImageUnchanged)
     visible += (p >> 24) > 0;
   EXPECT_GT(visible, with.size() / 5);
   EXPECT_EQ(with, without);
+
+  // The wide tree (BuildOptions::bvhWidth 4) with its own starts: the same image to a rounding step (a
+  // sample on a face may meet its other cell first, whose interpolation differs in the last bits).
+  BuildOptions wide = BuildOptions::forDevice(*testDevice());
+  wide.bvhWidth = 4;
+  Scene wideScene(testDevice(), m, wide);
+  for (bool starts : { true, false })
+  {
+    request.bvhStarts = starts;
+    std::vector<std::uint32_t> image(48 * 48);
+    wideScene.render(Method::Bvh, request, image.data());
+    unsigned worst = 0;
+    for (std::size_t i = 0; i < image.size(); ++i)
+      worst = std::max(worst, channelDistance(image[i], with[i]));
+    EXPECT_LE(worst, 1u) << "starts " << starts;
+  }
 }
 
 // Adaptive sampling: the coarsest lattice's rays are the full frame's, bit for bit; every other pixel is

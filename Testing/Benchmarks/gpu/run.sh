@@ -22,6 +22,8 @@
 # submissions of bvh and rt-bvh (RQV_GPU_MARKS), then the order writing indices alone against records
 # (--order-indices, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
+# `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
+# twice, each stage timed; then both widths' frames; then TestScene and TestMethods, the clock sampled.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -133,6 +135,23 @@ if [ "$1" = leaves ]; then
   pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
   date -u
+  exit 0
+fi
+if [ "$1" = wide ]; then
+  start_clock_sampler
+  for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
+    for w in 2 4; do
+      date -u +"round $r width $w %T" | tee -a "$R/rounds.txt"
+      timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --bvh-width $w --stages >> "$R/kernels_tets12M_width$w.jsonl" 2>&1
+      echo -n "round $r width $w rc=$? "; tail -1 "$R/kernels_tets12M_width$w.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    done
+  done
+  for w in 2 4; do
+    timeout 60 $B/rqv-bench-render --mesh tets --size $size --image 1024 --frames 5 --no-plain --methods bvh --bvh-width $w > "$R/render_tets12M_width$w.jsonl" 2>&1
+    echo -n "render width $w rc=$? "; tail -1 "$R/render_tets12M_width$w.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
+  done
+  timeout 90 $B/TestMethods > "$R/TestMethods.log" 2>&1; echo "TestMethods rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestMethods.log" | head -8
+  finish_sampled
   exit 0
 fi
 if [ "$1" = workgroups ]; then
