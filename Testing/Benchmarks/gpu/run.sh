@@ -23,7 +23,7 @@
 # (--order-indices, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 # `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
-# twice, each stage timed; then both widths' frames; then TestScene and TestMethods, the clock sampled.
+# twice (the wide tree with leaves of 4 too, once), each stage timed; then both widths' frames; then TestScene and TestMethods, the clock sampled.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
 export LD_LIBRARY_PATH=$PWD/.gpu/bin XDG_RUNTIME_DIR=/tmp RQV_DEVICE=${RQV_DEVICE:-gpu}
@@ -140,9 +140,12 @@ fi
 if [ "$1" = wide ]; then
   start_clock_sampler
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
-    for w in 2 4; do
+    # Leaves of 2 (the GPU's default) for both widths; the wide tree's leaves of 4 in the first round.
+    arms="2 4"; [ $r = 1 ] && arms="2 4 4l4"
+    for w in $arms; do
+      flags="--bvh-width ${w%l4}"; [ $w = 4l4 ] && flags="$flags --bvh-leaf 4"
       date -u +"round $r width $w %T" | tee -a "$R/rounds.txt"
-      timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --bvh-width $w --stages >> "$R/kernels_tets12M_width$w.jsonl" 2>&1
+      timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh $flags --stages >> "$R/kernels_tets12M_width$w.jsonl" 2>&1
       echo -n "round $r width $w rc=$? "; tail -1 "$R/kernels_tets12M_width$w.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"prepare_s": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
   done
