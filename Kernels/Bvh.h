@@ -76,7 +76,7 @@ std::vector<std::uint32_t> startsPerVoxel(const std::vector<gpu::BvhQuad>& quads
 // same order, so its answer is the same.
 struct BvhStartGrid
 {
-  gpu::BvhStartGridHeader header;
+  gpu::BvhStartGridHeader header{}; // zeros: resolution 0, no grid
   std::vector<std::uint32_t> starts;
 
   // The pair a query for p (recentred, float) starts at, mapped as methods/bvh.glsl maps it:

@@ -36,7 +36,7 @@ public:
       throw std::invalid_argument("BuildOptions::bvhWidth must be 2 or 4, not " + std::to_string(width_));
     const std::vector<BvhNode> binary = buildBvh(context_.data.queryBoxes(), context_.build.bvhLeafSize);
     // The tree in the form the kernel reads (BVH_WIDTH), and its start grid over the same nodes.
-    BvhStartGrid grid;
+    BvhStartGrid grid{};
     if (width_ == 4)
     {
       const std::vector<gpu::BvhQuad> tree = quadBvh(binary);
