@@ -108,18 +108,18 @@ struct QueryOptions
     Always
   };
   SpatialOrder spatialOrder = SpatialOrder::Auto;
-  // What the order's last pass writes for each point: Records, the point with its query's index (16 bytes,
-  // then read in order); Indices, the index alone (4 bytes, into the batch's own buffer, after its points;
-  // the kernel then reads each point from the batch as uploaded). Records' scattered 16-byte writes were
-  // 80 % of the order's time on an H100 (BENCHMARKS.md, "A sixth run": the order's passes one by one); Indices writes a
-  // quarter of the bytes, into a buffer that fits the GPU's L2, for a scattered read of the point instead.
-  // The same answers either way.
+  // What the order's last pass writes for each point: Indices, the index alone (4 bytes, into the batch's
+  // own buffer, after its points; the kernel then reads each point from the batch as uploaded); Records,
+  // the point with its query's index (16 bytes, then read in order). Indices' scatter writes a quarter of
+  // the bytes: on an H200 it took 2.2 ms against 5.5 for 12.3 M random points, and bvh's random queries
+  // ran 1.09x faster, rt-bvh's 1.04x (BENCHMARKS.md, "A seventh run"); on lavapipe the two are within
+  // noise. The same answers either way.
   enum class OrderPayload
   {
     Records,
     Indices
   };
-  OrderPayload orderPayload = OrderPayload::Records;
+  OrderPayload orderPayload = OrderPayload::Indices;
   // A measuring option, not for answers: the query kernel stops after one stage of its work, to tell
   // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
   // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -212,7 +212,7 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   bool queryOrder = true;
   bool bothOrders = false;
-  bool orderIndices = false, bothPayloads = false;
+  bool orderIndices = false, orderRecords = false, bothPayloads = false;
   bool stages = false;
   unsigned workgroup = 0; // --workgroup N: the compute kernels' workgroup size (0: the default)
   bool bvhVisits = false;
@@ -260,7 +260,9 @@ int main(int argc, char** argv)
     else if (a == "--both-orders")
       bothOrders = true; // both point sets in the order given and in the query order by turns, one scene
     else if (a == "--order-indices")
-      orderIndices = true; // the query order writes indices alone (QueryOptions::OrderPayload::Indices)
+      orderIndices = true; // the query order writes indices alone (QueryOptions::OrderPayload::Indices, the default)
+    else if (a == "--order-records")
+      orderRecords = true; // the query order writes each point with its index (OrderPayload::Records)
     else if (a == "--both-payloads")
       bothPayloads = true; // the random ids with the order writing records and indices alone by turns
     else if (a == "--workgroup" && i + 1 < argc)
@@ -274,7 +276,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -420,6 +422,8 @@ int main(int argc, char** argv)
         queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
         if (orderIndices)
           queryOptions.orderPayload = QueryOptions::OrderPayload::Indices;
+        if (orderRecords)
+          queryOptions.orderPayload = QueryOptions::OrderPayload::Records;
         if (workgroup)
           queryOptions.workgroupSize = workgroup;
         scene.setQueryOptions(queryOptions);

@@ -1101,16 +1101,17 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     if (!device)
       continue;
     ++pathsRun;
-    // Three scenes (as given, ordered with records, ordered with indices): one's output buffers never
+    // Three scenes (as given, ordered with indices, ordered with records): one's output buffers never
     // hold another's answers.
     Scene scenes[3] = { Scene(device, m), Scene(device, m), Scene(device, m) };
     QueryOptions given = scenes[0].queryOptions();
     given.spatialOrder = QueryOptions::SpatialOrder::Off;
     scenes[0].setQueryOptions(given);
     ASSERT_EQ(scenes[1].queryOptions().spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
-    QueryOptions indices = scenes[2].queryOptions();
-    indices.orderPayload = QueryOptions::OrderPayload::Indices;
-    scenes[2].setQueryOptions(indices);
+    ASSERT_EQ(scenes[1].queryOptions().orderPayload, QueryOptions::OrderPayload::Indices) << "the default";
+    QueryOptions records = scenes[2].queryOptions();
+    records.orderPayload = QueryOptions::OrderPayload::Records;
+    scenes[2].setQueryOptions(records);
     for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
       std::vector<std::int64_t> cells[3];

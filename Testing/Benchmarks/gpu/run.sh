@@ -19,8 +19,8 @@
 # (each stage too) and frames of .gpu/base against .gpu/bin, alternating, after both builds' statistics.
 # `run.sh leaves`: bvh's leaves of 2, 4 and 8 cells and no start grid, then both builds' frames, each
 # with its clock log, then TestScene and TestMethods. `run.sh marks`: each pass's time within the
-# submissions of bvh and rt-bvh (RQV_GPU_MARKS), then the order writing indices alone against records
-# (--order-indices, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
+# submissions of bvh and rt-bvh (RQV_GPU_MARKS), then the order writing records against indices alone
+# (--order-records, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 # `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
 # twice (the wide tree with leaves of 4 too, once), each stage timed; then both widths' frames; then TestScene and TestMethods, the clock sampled.
@@ -178,10 +178,10 @@ if [ "$1" = marks ]; then
   grep "rqv gpu marks" "$R/marks.txt" | grep order | tail -3 | cut -c1-330
   grep "rqv gpu marks" "$R/marks.txt" | grep -v order | sed -n '3p;$p'
   grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*' "$R/marks.txt" | tr '\n' ' '; echo
-  # The order writing indices alone (QueryOptions::OrderPayload::Indices): its passes, then both payloads
-  # by turns on one scene.
-  RQV_GPU_MARKS=1 timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh --order-indices > "$R/marks_indices.txt" 2>&1
-  echo "kernels, indices rc=$?"; grep "rqv gpu marks" "$R/marks_indices.txt" | grep order | head -3 | cut -c1-330; pack
+  # The order writing records (point and index; QueryOptions::OrderPayload::Records, not the default): its
+  # passes, then both payloads by turns on one scene.
+  RQV_GPU_MARKS=1 timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 2 --warmup 1 --methods bvh --order-records > "$R/marks_records.txt" 2>&1
+  echo "kernels, records rc=$?"; grep "rqv gpu marks" "$R/marks_records.txt" | grep order | head -3 | cut -c1-330; pack
   timeout 120 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh,rt-bvh --both-payloads > "$R/kernels_tets12M_payloads.jsonl" 2>&1
   echo -n "payloads rc=$? "; grep -o '"method": "[a-z-]*"\|"random_[a-z_]*gpu_ids_per_s": [0-9.e+]*' "$R/kernels_tets12M_payloads.jsonl" | tr '\n' ' '; echo; pack
   timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -4
