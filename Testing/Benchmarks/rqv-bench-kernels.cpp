@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -214,6 +214,7 @@ int main(int argc, char** argv)
   bool bothOrders = false;
   bool orderIndices = false, orderRecords = false, bothPayloads = false;
   bool stages = false;
+  bool samePoint = false; // --same-point: the uniform set as one point, repeated
   unsigned workgroup = 0; // --workgroup N: the compute kernels' workgroup size (0: the default)
   bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
@@ -267,6 +268,8 @@ int main(int argc, char** argv)
       bothPayloads = true; // the random ids with the order writing records and indices alone by turns
     else if (a == "--workgroup" && i + 1 < argc)
       workgroup = unsigned(std::stoul(argv[++i])); // invocations per workgroup of the compute query kernels
+    else if (a == "--same-point")
+      samePoint = true; // the uniform queries all at one cell's centre (what a query costs without divergence)
     else if (a == "--stages")
       stages = true; // the ids again, the kernel stopped after each stage of its work (QueryOptions::Stage)
     else if (a == "--no-query-order")
@@ -276,7 +279,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -300,7 +303,19 @@ int main(int argc, char** argv)
     }
     const double generate = seconds(t0);
     const std::size_t queries = count ? count : m.cellCount();
-    const std::vector<double> uniform = procedural::cellCentres(m);
+    // --same-point: every "uniform" query at the middle cell's centre, so that every invocation of a
+    // subgroup walks the same pairs: a query's cost with no divergence and every read cached.
+    const std::vector<double> uniform = [&] {
+      std::vector<double> centres = procedural::cellCentres(m);
+      if (samePoint && !centres.empty())
+      {
+        const std::size_t mid = centres.size() / 6 * 3;
+        const double c[3] = { centres[mid], centres[mid + 1], centres[mid + 2] };
+        for (std::size_t i = 0; i < centres.size(); ++i)
+          centres[i] = c[i % 3];
+      }
+      return centres;
+    }();
     const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed);
     if (!dumpPoints.empty())
     {
@@ -554,7 +569,7 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"workgroup\": %u, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
@@ -562,7 +577,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", scene.queryOptions().workgroupSize, queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", scene.queryOptions().workgroupSize, samePoint ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],

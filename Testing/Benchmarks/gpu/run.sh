@@ -23,6 +23,9 @@
 # (--order-records, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 # `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
+# `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
+# both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
+# about 10 M cells (as `types`, without its frames), the clock sampled.
 # twice (the wide tree with leaves of 4 too, once), each stage timed; then both widths' frames; then TestScene and TestMethods, the clock sampled.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
 # RQV_DEVICE=cpu: a dry run on lavapipe.
@@ -133,6 +136,24 @@ if [ "$1" = leaves ]; then
     timeout 90 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -8
   done
   pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
+  date -u
+  exit 0
+fi
+if [ "$1" = probe ]; then
+  start_clock_sampler
+  for w in 2 4; do
+    date -u +"same point width $w %T" | tee -a "$R/rounds.txt"
+    timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --bvh-width $w --same-point --stages > "$R/kernels_tets12M_same_width$w.jsonl" 2>&1
+    echo -n "same point width $w rc=$? "; tail -1 "$R/kernels_tets12M_same_width$w.jsonl" | grep -o '"uniform[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+  done
+  for m in "twisted 216" "mixed 116" "wedges 215"; do
+    set -- $m
+    date -u +"kernels $1 %T" | tee -a "$R/rounds.txt"
+    timeout 130 $B/rqv-bench-kernels --mesh $1 --size $2 --repeat 3 --warmup 2 --methods bvh,rt-bvh,shared-bilinear-faces > "$R/kernels_$1_$2.jsonl" 2>&1
+    echo "kernels $1 rc=$? "; grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' "$R/kernels_$1_$2.jsonl" | tr '\n' ' '; echo; pack
+  done
+  kill $sampler; pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
   date -u
   exit 0
