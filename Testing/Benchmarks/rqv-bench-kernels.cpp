@@ -184,6 +184,138 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
   return v;
 }
 
+// The same replay over the wide tree (BuildOptions::bvhWidth 4), step for step as locateBelowQuads takes
+// it: per node the held inner children, the one nearest its centre next and the others pushed; the held
+// leaves tested first, in child order, before the walk goes deeper. `pairs` counts the nodes read.
+BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhQuad>& tree,
+  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
+  const std::vector<std::uint32_t>* order = nullptr)
+{
+  auto holds = [](const Box& b, const float* p) {
+    return p[0] >= b.lo[0] && p[0] <= b.hi[0] && p[1] >= b.lo[1] && p[1] <= b.hi[1] && p[2] >= b.lo[2] && p[2] <= b.hi[2];
+  };
+  auto offCentre = [](const Box& b, const float* p) {
+    float worst = 0;
+    for (int a = 0; a < 3; ++a)
+      worst = std::max(worst, std::abs(2.0f * p[a] - (b.lo[a] + b.hi[a])) / std::max(b.hi[a] - b.lo[a], 1e-30f));
+    return worst;
+  };
+  BvhVisits v;
+  constexpr std::size_t warp = 32;
+  const std::size_t n = points.size() / 3;
+  std::vector<std::uint32_t> warpRead;
+  for (std::size_t q = 0; q < n; ++q)
+  {
+    if (q % warp == 0)
+    {
+      std::sort(warpRead.begin(), warpRead.end());
+      v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
+      warpRead.clear();
+      if ((q / warp) % stride != 0)
+      {
+        q += warp - 1;
+        continue;
+      }
+      v.warps++;
+    }
+    const std::size_t i = order ? (*order)[q] : q;
+    v.queries++;
+    const double* x = points.data() + 3 * i;
+    float p[3];
+    for (int a = 0; a < 3; ++a)
+      p[a] = float(x[a] - data.origin[a]);
+    const std::uint32_t root = grid ? grid->startOf(p) : 0;
+    if (root == RQV_BVH_NO_CELL)
+      continue;
+    std::vector<std::uint32_t> stack;
+    std::uint32_t ref = root;
+    bool done = false;
+    while (!done)
+    {
+      std::uint32_t leaf = RQV_BVH_NO_CELL;
+      while (leaf == RQV_BVH_NO_CELL)
+      {
+        if (ref == RQV_BVH_NO_CELL)
+        {
+          if (stack.empty())
+            break;
+          ref = stack.back();
+          stack.pop_back();
+        }
+        if (ref & RQV_BVH_LEAF)
+        {
+          leaf = ref;
+          ref = RQV_BVH_NO_CELL;
+          break;
+        }
+        v.pairs++;
+        warpRead.push_back(ref);
+        QuadChild c[4];
+        for (int k = 0; k < 4; ++k)
+          c[k] = quadChild(tree[ref], k);
+        std::uint32_t next = RQV_BVH_NO_CELL;
+        float nextOff = 0;
+        for (int k = 0; k < 4; ++k)
+          if (c[k].exists && holds(c[k].box, p) && !(c[k].ref & RQV_BVH_LEAF))
+          {
+            const float off = offCentre(c[k].box, p);
+            if (next == RQV_BVH_NO_CELL || off < nextOff)
+            {
+              if (next != RQV_BVH_NO_CELL)
+              {
+                stack.push_back(next);
+                v.pushes++;
+              }
+              next = c[k].ref;
+              nextOff = off;
+            }
+            else
+            {
+              stack.push_back(c[k].ref);
+              v.pushes++;
+            }
+          }
+        for (int k = 0; k < 4; ++k)
+          if (c[k].exists && holds(c[k].box, p) && (c[k].ref & RQV_BVH_LEAF))
+          {
+            if (leaf == RQV_BVH_NO_CELL)
+            {
+              if (next != RQV_BVH_NO_CELL)
+              {
+                stack.push_back(next);
+                v.pushes++;
+              }
+              next = RQV_BVH_NO_CELL;
+              leaf = c[k].ref;
+            }
+            else
+            {
+              stack.push_back(c[k].ref);
+              v.pushes++;
+            }
+          }
+        ref = next;
+      }
+      if (leaf == RQV_BVH_NO_CELL)
+        break;
+      const std::uint32_t first = leaf & RQV_BVH_LEAF_FIRST_MASK, count = ((leaf >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+      for (std::uint32_t cell = first; cell < first + count && !done; ++cell)
+      {
+        v.cells++;
+        reference::CellLocation where;
+        if (reference::evaluatePosition(mesh, std::size_t(data.sortedToOriginal[cell]), x, where))
+        {
+          v.found++;
+          done = true;
+        }
+      }
+    }
+  }
+  std::sort(warpRead.begin(), warpRead.end());
+  v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
+  return v;
+}
+
 double seconds(std::chrono::steady_clock::time_point since)
 {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -353,8 +485,10 @@ int main(int argc, char** argv)
       // points).
       const SceneData data = SceneData::fromMesh(m);
       const std::vector<Box> boxes = data.queryBoxes();
-      const std::vector<gpu::BvhPair> tree = pairBvh(buildBvh(boxes, build.bvhLeafSize));
-      const BvhStartGrid grid = buildBvhStartGrid(tree, boxes);
+      const std::vector<BvhNode> binary = buildBvh(boxes, build.bvhLeafSize);
+      const std::vector<gpu::BvhPair> tree = pairBvh(binary);
+      const std::vector<gpu::BvhQuad> quads = build.bvhWidth == 4 ? quadBvh(binary) : std::vector<gpu::BvhQuad>{};
+      const BvhStartGrid grid = build.bvhWidth == 4 ? buildBvhStartGrid(quads, boxes) : buildBvhStartGrid(tree, boxes);
       const std::size_t stride = std::max<std::size_t>(1, queries / 100000);
       for (const char* kind : { "uniform", "random" })
       {
@@ -363,13 +497,14 @@ int main(int argc, char** argv)
         for (const std::vector<std::uint32_t>* order : { static_cast<const std::vector<std::uint32_t>*>(nullptr), &morton })
           for (const BvhStartGrid* start : { static_cast<const BvhStartGrid*>(nullptr), &grid })
           {
-            const BvhVisits v = replayBvh(m, data, tree, start, points, stride, order);
-            std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"order\": \"%s\", \"bvh_leaf\": %u, \"bvh_start_grid\": %s,"
+            const BvhVisits v = build.bvhWidth == 4 ? replayBvhQuads(m, data, quads, start, points, stride, order)
+                                                    : replayBvh(m, data, tree, start, points, stride, order);
+            std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"order\": \"%s\", \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s,"
                         " \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
                         " \"found\": %.4f, \"pairs_per_warp\": %.1f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
-              jsonString(mesh).c_str(), m.cellCount(), kind, order ? "morton" : "given", build.bvhLeafSize,
+              jsonString(mesh).c_str(), m.cellCount(), kind, order ? "morton" : "given", build.bvhLeafSize, build.bvhWidth,
               start ? "true" : "false", v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
-              v.found / v.queries, v.warpPairs / v.warps, v.queries, tree.size());
+              v.found / v.queries, v.warpPairs / v.warps, v.queries, build.bvhWidth == 4 ? quads.size() : tree.size());
           }
       }
       std::fflush(stdout);
