@@ -19,12 +19,9 @@ enum class MethodUse
   Frames
 };
 
-// Picks a method from what the device offers and what it is for; documented in README.md.
-Method chooseMethod(Scene& scene, MethodUse use = MethodUse::Queries);
-
-// The same rule for a device described by these flags (what chooseMethod reads from the scene's device)
-// and a mesh of tets only or not, so that the GPU branch can be tested on any machine.
-Method chooseMethod(bool rayTracing, bool cpu, MethodUse use = MethodUse::Queries, bool tetsOnly = false);
+// Picks a method for the scene and what it is for; documented in README.md (bvh, as measured on every
+// device and mesh so far).
+Method chooseMethod(const Scene& scene, MethodUse use = MethodUse::Queries);
 
 // Why `method` cannot be exact on this scene (STABILITY.md), or "" where it can: the face methods on a face
 // of more than two cells, an unresolved non-conforming interface or a cell thinner than float resolves

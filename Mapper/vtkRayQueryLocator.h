@@ -15,8 +15,9 @@
  * each point walking from the previous one across shared faces; the probe filter's choice on CPU-only
  * machines) and "reference" (the tests' ground truth, one thread). "auto" runs "host" where the only Vulkan
  * device is a CPU (lavapipe: every ray-query method is slower there) and, with a warning (GetWarnings()),
- * where there is none; on a GPU it is "rt-bvh" (the fastest measured there on queries). The volume mapper's
- * "auto" is always a ray-query method: "bvh", the fastest measured on frames on a CPU and on a GPU.
+ * where there is none; on a GPU it is "bvh" (the fastest measured there on queries, on every cell type).
+ * The volume mapper's "auto" is always a ray-query method: "bvh", the fastest measured on frames on a CPU
+ * and on a GPU.
  * GetWarnings() also says when a shared-face method asked for by name cannot be exact on the mesh.
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.

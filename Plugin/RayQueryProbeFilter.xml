@@ -48,7 +48,7 @@
         </StringListDomain>
         <Documentation>
           Point-location method; auto is host where the only Vulkan device is a CPU (or there is none)
-          and rt-bvh on a GPU (the fastest measured there); host locates exactly on the CPU's threads
+          and bvh on a GPU (the fastest measured there); host locates exactly on the CPU's threads
           (no Vulkan), reference is the single-threaded CPU reference (double precision, no Vulkan).
         </Documentation>
       </StringVectorProperty>
