@@ -12,12 +12,13 @@ bool boxHolds(BvhChild c, vec3 p)
   return all(greaterThanEqual(p, c.lo)) && all(lessThanEqual(p, c.hi));
 }
 
-// How far p is from the box's centre, in units of its half extent along the worst axis (below 1 inside):
-// where both children's boxes hold p, the one that holds it more centrally more likely holds its cell,
-// and taking it first ends more traversals early.
-float offCentre(BvhChild c, vec3 p)
+// How far p lies outside the box along its worst axis, doubled: below 0 inside, the more so the deeper.
+// Where both children's boxes hold p, the one that holds it deeper more likely holds its cell, and taking
+// it first ends more traversals early. No division: a step's arithmetic is what a GPU spends its time on
+// (BENCHMARKS.md, "A ninth run"); dividing by the extent, as before, met 2 to 3 % fewer pairs and cells.
+float outsideBy(vec3 lo, vec3 hi, vec3 p)
 {
-  const vec3 d = abs(2.0 * p - (c.lo + c.hi)) / max(c.hi - c.lo, vec3(1e-30));
+  const vec3 d = abs(2.0 * p - (lo + hi)) - (hi - lo);
   return max(max(d.x, d.y), d.z);
 }
 
@@ -78,7 +79,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
       const bool down0 = in0 && n.child[0].count == 0u, down1 = in1 && n.child[1].count == 0u;
       if (down0 && down1)
       {
-        const bool firstIsNearer = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
+        const bool firstIsNearer = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
         stack[top++] = firstIsNearer ? n.child[1].index : n.child[0].index;
         pair = firstIsNearer ? n.child[0].index : n.child[1].index;
       }
@@ -113,7 +114,7 @@ int leafRefCell(uint ref, vec3 p, inout vec3 pc)
 
 // The same walk over the wide tree from node `root`: per node the four children's boxes are decoded from
 // their bytes (origin + q * step, as Bvh.cpp's quadBvh checked they hold the children) and tested at once.
-// Leaves met are tested before the walk goes deeper, the held inner child nearest its centre goes next,
+// Leaves met are tested before the walk goes deeper, the held inner child that holds p deepest goes next,
 // the others wait on the stack.
 int locateBelowQuads(vec3 p, uint root, out vec3 pc)
 {
@@ -154,10 +155,10 @@ int locateBelowQuads(vec3 p, uint root, out vec3 pc)
         uvec4(greaterThanEqual(vec4(p.x), lox)) & uvec4(greaterThanEqual(vec4(p.y), loy)) &
         uvec4(greaterThanEqual(vec4(p.z), loz)) & uvec4(lessThanEqual(vec4(p.x), hix)) &
         uvec4(lessThanEqual(vec4(p.y), hiy)) & uvec4(lessThanEqual(vec4(p.z), hiz));
-      // How far p is from each child's centre (offCentre), for the inner ones.
-      const vec4 dx = abs(2.0 * p.x - (lox + hix)) / max(hix - lox, vec4(1e-30));
-      const vec4 dy = abs(2.0 * p.y - (loy + hiy)) / max(hiy - loy, vec4(1e-30));
-      const vec4 dz = abs(2.0 * p.z - (loz + hiz)) / max(hiz - loz, vec4(1e-30));
+      // How far p lies outside each child's box (outsideBy), for the inner ones.
+      const vec4 dx = abs(2.0 * p.x - (lox + hix)) - (hix - lox);
+      const vec4 dy = abs(2.0 * p.y - (loy + hiy)) - (hiy - loy);
+      const vec4 dz = abs(2.0 * p.z - (loz + hiz)) - (hiz - loz);
       const vec4 off = max(max(dx, dy), dz);
       uint next = RQV_BVH_NO_CELL;
       float nextOff = 0.0;

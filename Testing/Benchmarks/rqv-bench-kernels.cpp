@@ -107,10 +107,10 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
   auto holds = [](const gpu::BvhChild& c, const float* p) {
     return p[0] >= c.lo[0] && p[0] <= c.hi[0] && p[1] >= c.lo[1] && p[1] <= c.hi[1] && p[2] >= c.lo[2] && p[2] <= c.hi[2];
   };
-  auto offCentre = [](const gpu::BvhChild& c, const float* p) {
-    float worst = 0;
+  auto outsideBy = [](const gpu::BvhChild& c, const float* p) { // methods/bvh.glsl's
+    float worst = -INFINITY;
     for (int a = 0; a < 3; ++a)
-      worst = std::max(worst, std::abs(2.0f * p[a] - (c.lo[a] + c.hi[a])) / std::max(c.hi[a] - c.lo[a], 1e-30f));
+      worst = std::max(worst, std::abs(2.0f * p[a] - (c.lo[a] + c.hi[a])) - (c.hi[a] - c.lo[a]));
     return worst;
   };
   BvhVisits v;
@@ -166,7 +166,7 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
       const bool down0 = in[0] && !n.child[0].count, down1 = in[1] && !n.child[1].count;
       if (down0 && down1)
       {
-        const bool first = offCentre(n.child[0], p) <= offCentre(n.child[1], p);
+        const bool first = outsideBy(n.child[0], p) <= outsideBy(n.child[1], p);
         stack[top++] = n.child[first ? 1 : 0].index;
         pair = n.child[first ? 0 : 1].index;
         v.pushes++;
@@ -185,7 +185,7 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
 }
 
 // The same replay over the wide tree (BuildOptions::bvhWidth 4), step for step as locateBelowQuads takes
-// it: per node the held inner children, the one nearest its centre next and the others pushed; the held
+// it: per node the held inner children, the one holding the point deepest next and the others pushed; the held
 // leaves tested first, in child order, before the walk goes deeper. `pairs` counts the nodes read.
 BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhQuad>& tree,
   const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
@@ -194,10 +194,10 @@ BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vec
   auto holds = [](const Box& b, const float* p) {
     return p[0] >= b.lo[0] && p[0] <= b.hi[0] && p[1] >= b.lo[1] && p[1] <= b.hi[1] && p[2] >= b.lo[2] && p[2] <= b.hi[2];
   };
-  auto offCentre = [](const Box& b, const float* p) {
-    float worst = 0;
+  auto outsideBy = [](const Box& b, const float* p) {
+    float worst = -INFINITY;
     for (int a = 0; a < 3; ++a)
-      worst = std::max(worst, std::abs(2.0f * p[a] - (b.lo[a] + b.hi[a])) / std::max(b.hi[a] - b.lo[a], 1e-30f));
+      worst = std::max(worst, std::abs(2.0f * p[a] - (b.lo[a] + b.hi[a])) - (b.hi[a] - b.lo[a]));
     return worst;
   };
   BvhVisits v;
@@ -258,7 +258,7 @@ BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vec
         for (int k = 0; k < 4; ++k)
           if (c[k].exists && holds(c[k].box, p) && !(c[k].ref & RQV_BVH_LEAF))
           {
-            const float off = offCentre(c[k].box, p);
+            const float off = outsideBy(c[k].box, p);
             if (next == RQV_BVH_NO_CELL || off < nextOff)
             {
               if (next != RQV_BVH_NO_CELL)
