@@ -39,10 +39,19 @@ add_test(NAME bench.smoke_order_payloads
   COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 --warmup 0 --order-indices --both-payloads)
 set_tests_properties(bench.smoke_order_payloads PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp;RQV_GPU_MARKS=1" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "rqv gpu marks \\(ms\\): order fill [0-9.]+; order count [0-9.]+;.*order scatter [0-9.]+; query kernel [0-9.]+; rest [0-9.]+; total [0-9.]+.*\"random_records_gpu_ids_per_s\": [1-9].*\"random_indices_gpu_ids_per_s\": [1-9]")
-# bvh's traversal replayed on the host (--bvh-visits): from the start grid every cell centre is still found.
-add_test(NAME bench.smoke_bvh_visits
-  COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-visits)
-set_tests_properties(bench.smoke_bvh_visits PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
+# bvh's traversal replayed on the host (--bvh-visits), over pairs and over the wide tree: from the start
+# grid every cell centre is still found.
+foreach (width 2 4)
+  add_test(NAME bench.smoke_bvh_visits_width${width}
+    COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-width ${width} --bvh-visits)
+  set_tests_properties(bench.smoke_bvh_visits_width${width} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
+endforeach ()
+# The wide tree's queries with every uniform query at one point and a workgroup of 128, each stage timed.
+add_test(NAME bench.smoke_wide_same_point
+  COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh --repeat 1 --warmup 0 --bvh-width 4 --same-point
+          --workgroup 128 --stages)
+set_tests_properties(bench.smoke_wide_same_point PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9]")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
