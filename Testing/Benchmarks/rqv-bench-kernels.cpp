@@ -100,30 +100,28 @@ struct BvhVisits
   double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0, warpPairs = 0, warps = 0;
 };
 
-BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhPair>& tree,
-  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
-  const std::vector<std::uint32_t>* order = nullptr)
+// The queries of a replay in warps of 32 (in `order`, or as given), every `stride`-th warp: each query's
+// point recentred to float and its start from the grid (the root without one); `walk(p, x, start, v,
+// read)` replays one query's traversal, counting into v and appending the nodes it reads to `read`, whose
+// distinct entries per warp are counted here.
+template <class Walk>
+BvhVisits replayQueries(const SceneData& data, const BvhStartGrid* grid, const std::vector<double>& points,
+  std::size_t stride, const std::vector<std::uint32_t>* order, Walk walk)
 {
-  auto holds = [](const gpu::BvhChild& c, const float* p) {
-    return p[0] >= c.lo[0] && p[0] <= c.hi[0] && p[1] >= c.lo[1] && p[1] <= c.hi[1] && p[2] >= c.lo[2] && p[2] <= c.hi[2];
-  };
-  auto outsideBy = [](const gpu::BvhChild& c, const float* p) { // methods/bvh.glsl's
-    float worst = -INFINITY;
-    for (int a = 0; a < 3; ++a)
-      worst = std::max(worst, std::abs(2.0f * p[a] - (c.lo[a] + c.hi[a])) - (c.hi[a] - c.lo[a]));
-    return worst;
-  };
   BvhVisits v;
   constexpr std::size_t warp = 32;
   const std::size_t n = points.size() / 3;
-  std::vector<std::uint32_t> warpRead; // the pairs this warp has read
+  std::vector<std::uint32_t> warpRead; // the nodes this warp has read
+  auto countWarp = [&] {
+    std::sort(warpRead.begin(), warpRead.end());
+    v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
+    warpRead.clear();
+  };
   for (std::size_t q = 0; q < n; ++q)
   {
     if (q % warp == 0)
     {
-      std::sort(warpRead.begin(), warpRead.end());
-      v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
-      warpRead.clear();
+      countWarp();
       if ((q / warp) % stride != 0)
       {
         q += warp - 1; // skip this warp
@@ -137,51 +135,74 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
     float p[3];
     for (int a = 0; a < 3; ++a)
       p[a] = float(x[a] - data.origin[a]);
-    const std::uint32_t pair0 = grid ? grid->startOf(p) : 0;
-    if (pair0 == RQV_BVH_NO_CELL)
-      continue;
-    std::uint32_t pair = pair0;
-    std::uint32_t stack[64];
-    int top = 0;
-    for (bool done = false; !done;)
-    {
-      v.pairs++;
-      warpRead.push_back(pair);
-      const gpu::BvhPair& n = tree[pair];
-      const bool in[2] = { holds(n.child[0], p), holds(n.child[1], p) };
-      for (int k = 0; k < 2 && !done; ++k)
-        for (std::uint32_t c = n.child[k].index; in[k] && n.child[k].count && c < n.child[k].index + n.child[k].count; ++c)
-        {
-          v.cells++;
-          reference::CellLocation where;
-          if (reference::evaluatePosition(mesh, std::size_t(data.sortedToOriginal[c]), x, where))
-          {
-            v.found++;
-            done = true;
-            break;
-          }
-        }
-      if (done)
-        break;
-      const bool down0 = in[0] && !n.child[0].count, down1 = in[1] && !n.child[1].count;
-      if (down0 && down1)
-      {
-        const bool first = outsideBy(n.child[0], p) <= outsideBy(n.child[1], p);
-        stack[top++] = n.child[first ? 1 : 0].index;
-        pair = n.child[first ? 0 : 1].index;
-        v.pushes++;
-      }
-      else if (down0 || down1)
-        pair = n.child[down0 ? 0 : 1].index;
-      else if (top == 0)
-        done = true;
-      else
-        pair = stack[--top];
-    }
+    const std::uint32_t start = grid ? grid->startOf(p) : 0;
+    if (start != RQV_BVH_NO_CELL)
+      walk(p, x, start, v, warpRead);
   }
-  std::sort(warpRead.begin(), warpRead.end());
-  v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
+  countWarp();
   return v;
+}
+
+// Whether `cell` (in the tree's order) holds x, by the reference's test, counted.
+bool replayCellTest(const Mesh& mesh, const SceneData& data, std::uint32_t cell, const double* x, BvhVisits& v)
+{
+  v.cells++;
+  reference::CellLocation where;
+  if (!reference::evaluatePosition(mesh, std::size_t(data.sortedToOriginal[cell]), x, where))
+    return false;
+  v.found++;
+  return true;
+}
+
+// How far p lies outside a box along its worst axis, doubled (methods/bvh.glsl's outsideBy).
+float outsideBy(const float* lo, const float* hi, const float* p)
+{
+  float worst = -INFINITY;
+  for (int a = 0; a < 3; ++a)
+    worst = std::max(worst, std::abs(2.0f * p[a] - (lo[a] + hi[a])) - (hi[a] - lo[a]));
+  return worst;
+}
+
+bool boxHolds(const float* lo, const float* hi, const float* p)
+{
+  return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] && p[2] <= hi[2];
+}
+
+BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhPair>& tree,
+  const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
+  const std::vector<std::uint32_t>* order = nullptr)
+{
+  return replayQueries(data, grid, points, stride, order,
+    [&](const float* p, const double* x, std::uint32_t pair, BvhVisits& v, std::vector<std::uint32_t>& read) {
+      std::uint32_t stack[64];
+      int top = 0;
+      for (bool done = false; !done;)
+      {
+        v.pairs++;
+        read.push_back(pair);
+        const gpu::BvhPair& n = tree[pair];
+        const bool in[2] = { boxHolds(n.child[0].lo, n.child[0].hi, p), boxHolds(n.child[1].lo, n.child[1].hi, p) };
+        for (int k = 0; k < 2 && !done; ++k)
+          for (std::uint32_t c = n.child[k].index; in[k] && n.child[k].count && c < n.child[k].index + n.child[k].count && !done; ++c)
+            done = replayCellTest(mesh, data, c, x, v);
+        if (done)
+          break;
+        const bool down0 = in[0] && !n.child[0].count, down1 = in[1] && !n.child[1].count;
+        if (down0 && down1)
+        {
+          const bool first = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
+          stack[top++] = n.child[first ? 1 : 0].index;
+          pair = n.child[first ? 0 : 1].index;
+          v.pushes++;
+        }
+        else if (down0 || down1)
+          pair = n.child[down0 ? 0 : 1].index;
+        else if (top == 0)
+          done = true;
+        else
+          pair = stack[--top];
+      }
+    });
 }
 
 // The same replay over the wide tree (BuildOptions::bvhWidth 4), step for step as locateBelowQuads takes
@@ -191,129 +212,77 @@ BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vec
   const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
   const std::vector<std::uint32_t>* order = nullptr)
 {
-  auto holds = [](const Box& b, const float* p) {
-    return p[0] >= b.lo[0] && p[0] <= b.hi[0] && p[1] >= b.lo[1] && p[1] <= b.hi[1] && p[2] >= b.lo[2] && p[2] <= b.hi[2];
-  };
-  auto outsideBy = [](const Box& b, const float* p) {
-    float worst = -INFINITY;
-    for (int a = 0; a < 3; ++a)
-      worst = std::max(worst, std::abs(2.0f * p[a] - (b.lo[a] + b.hi[a])) - (b.hi[a] - b.lo[a]));
-    return worst;
-  };
-  BvhVisits v;
-  constexpr std::size_t warp = 32;
-  const std::size_t n = points.size() / 3;
-  std::vector<std::uint32_t> warpRead;
-  for (std::size_t q = 0; q < n; ++q)
-  {
-    if (q % warp == 0)
-    {
-      std::sort(warpRead.begin(), warpRead.end());
-      v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
-      warpRead.clear();
-      if ((q / warp) % stride != 0)
+  return replayQueries(data, grid, points, stride, order,
+    [&](const float* p, const double* x, std::uint32_t root, BvhVisits& v, std::vector<std::uint32_t>& read) {
+      std::vector<std::uint32_t> stack;
+      auto push = [&](std::uint32_t ref) {
+        stack.push_back(ref);
+        v.pushes++;
+      };
+      std::uint32_t ref = root;
+      for (bool done = false; !done;)
       {
-        q += warp - 1;
-        continue;
-      }
-      v.warps++;
-    }
-    const std::size_t i = order ? (*order)[q] : q;
-    v.queries++;
-    const double* x = points.data() + 3 * i;
-    float p[3];
-    for (int a = 0; a < 3; ++a)
-      p[a] = float(x[a] - data.origin[a]);
-    const std::uint32_t root = grid ? grid->startOf(p) : 0;
-    if (root == RQV_BVH_NO_CELL)
-      continue;
-    std::vector<std::uint32_t> stack;
-    std::uint32_t ref = root;
-    bool done = false;
-    while (!done)
-    {
-      std::uint32_t leaf = RQV_BVH_NO_CELL;
-      while (leaf == RQV_BVH_NO_CELL)
-      {
-        if (ref == RQV_BVH_NO_CELL)
+        std::uint32_t leaf = RQV_BVH_NO_CELL;
+        while (leaf == RQV_BVH_NO_CELL)
         {
-          if (stack.empty())
+          if (ref == RQV_BVH_NO_CELL)
+          {
+            if (stack.empty())
+              return;
+            ref = stack.back();
+            stack.pop_back();
+          }
+          if (ref & RQV_BVH_LEAF)
+          {
+            leaf = ref;
+            ref = RQV_BVH_NO_CELL;
             break;
-          ref = stack.back();
-          stack.pop_back();
-        }
-        if (ref & RQV_BVH_LEAF)
-        {
-          leaf = ref;
-          ref = RQV_BVH_NO_CELL;
-          break;
-        }
-        v.pairs++;
-        warpRead.push_back(ref);
-        QuadChild c[4];
-        for (int k = 0; k < 4; ++k)
-          c[k] = quadChild(tree[ref], k);
-        std::uint32_t next = RQV_BVH_NO_CELL;
-        float nextOff = 0;
-        for (int k = 0; k < 4; ++k)
-          if (c[k].exists && holds(c[k].box, p) && !(c[k].ref & RQV_BVH_LEAF))
-          {
-            const float off = outsideBy(c[k].box, p);
-            if (next == RQV_BVH_NO_CELL || off < nextOff)
-            {
-              if (next != RQV_BVH_NO_CELL)
-              {
-                stack.push_back(next);
-                v.pushes++;
-              }
-              next = c[k].ref;
-              nextOff = off;
-            }
-            else
-            {
-              stack.push_back(c[k].ref);
-              v.pushes++;
-            }
           }
-        for (int k = 0; k < 4; ++k)
-          if (c[k].exists && holds(c[k].box, p) && (c[k].ref & RQV_BVH_LEAF))
+          v.pairs++;
+          read.push_back(ref);
+          QuadChild c[4];
+          bool held[4];
+          for (int k = 0; k < 4; ++k)
           {
-            if (leaf == RQV_BVH_NO_CELL)
-            {
-              if (next != RQV_BVH_NO_CELL)
-              {
-                stack.push_back(next);
-                v.pushes++;
-              }
-              next = RQV_BVH_NO_CELL;
-              leaf = c[k].ref;
-            }
-            else
-            {
-              stack.push_back(c[k].ref);
-              v.pushes++;
-            }
+            c[k] = quadChild(tree[ref], k);
+            held[k] = c[k].exists && boxHolds(c[k].box.lo, c[k].box.hi, p);
           }
-        ref = next;
-      }
-      if (leaf == RQV_BVH_NO_CELL)
-        break;
-      const std::uint32_t first = leaf & RQV_BVH_LEAF_FIRST_MASK, count = ((leaf >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
-      for (std::uint32_t cell = first; cell < first + count && !done; ++cell)
-      {
-        v.cells++;
-        reference::CellLocation where;
-        if (reference::evaluatePosition(mesh, std::size_t(data.sortedToOriginal[cell]), x, where))
-        {
-          v.found++;
-          done = true;
+          std::uint32_t next = RQV_BVH_NO_CELL;
+          float nextOff = 0;
+          for (int k = 0; k < 4; ++k)
+            if (held[k] && !(c[k].ref & RQV_BVH_LEAF))
+            {
+              const float off = outsideBy(c[k].box.lo, c[k].box.hi, p);
+              if (next == RQV_BVH_NO_CELL || off < nextOff)
+              {
+                if (next != RQV_BVH_NO_CELL)
+                  push(next);
+                next = c[k].ref;
+                nextOff = off;
+              }
+              else
+                push(c[k].ref);
+            }
+          for (int k = 0; k < 4; ++k)
+            if (held[k] && (c[k].ref & RQV_BVH_LEAF))
+            {
+              if (leaf == RQV_BVH_NO_CELL)
+              {
+                if (next != RQV_BVH_NO_CELL)
+                  push(next);
+                next = RQV_BVH_NO_CELL;
+                leaf = c[k].ref;
+              }
+              else
+                push(c[k].ref);
+            }
+          ref = next;
         }
+        const std::uint32_t first = leaf & RQV_BVH_LEAF_FIRST_MASK, count = ((leaf >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+        for (std::uint32_t cell = first; cell < first + count && !done; ++cell)
+          done = replayCellTest(mesh, data, cell, x, v);
       }
-    }
-  }
-  std::sort(warpRead.begin(), warpRead.end());
-  v.warpPairs += double(std::unique(warpRead.begin(), warpRead.end()) - warpRead.begin());
-  return v;
+    });
 }
 
 double seconds(std::chrono::steady_clock::time_point since)

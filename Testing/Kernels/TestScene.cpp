@@ -62,6 +62,60 @@ std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::Bv
   return { first, last };
 }
 
+// The same below node `root` of the wide tree.
+std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::BvhQuad>& quads, std::uint32_t root)
+{
+  std::uint32_t first = ~0u, last = 0;
+  std::vector<std::uint32_t> stack{ root };
+  while (!stack.empty())
+  {
+    const gpu::BvhQuad& node = quads[stack.back()];
+    stack.pop_back();
+    for (int k = 0; k < 4; ++k)
+    {
+      const QuadChild c = quadChild(node, k);
+      if (!c.exists)
+        continue;
+      if (c.ref & RQV_BVH_LEAF)
+      {
+        const std::uint32_t f = c.ref & RQV_BVH_LEAF_FIRST_MASK;
+        first = std::min(first, f);
+        last = std::max(last, f + ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u));
+      }
+      else
+        stack.push_back(c.ref);
+    }
+  }
+  return { first, last };
+}
+
+// `n` boxes of half size 0.01 spread along x in order (as cell boxes in Morton order are), random in y, z.
+std::vector<Box> boxesAlongX(std::size_t n, std::mt19937& random)
+{
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<Box> boxes(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const float c = a == 0 ? float(i) / float(n) : unit(random);
+      boxes[i].lo[a] = c - 0.01f;
+      boxes[i].hi[a] = c + 0.01f;
+    }
+  return boxes;
+}
+
+// 300 random ranges [first[i], last[i]] of up to 200 of `n` cells, mostly short.
+void randomRanges(std::size_t n, std::mt19937& random, std::vector<std::uint32_t>& first, std::vector<std::uint32_t>& last)
+{
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int i = 0; i < 300; ++i)
+  {
+    const std::uint32_t a = std::uint32_t(unit(random) * float(n - 1)), width = std::uint32_t(unit(random) * unit(random) * 200);
+    first.push_back(a);
+    last.push_back(std::min<std::uint32_t>(std::uint32_t(n - 1), a + width));
+  }
+}
+
 // The cells of `block` whose centre (the mean of their points) `keep` accepts, on all of its points: a
 // mesh with gaps in it.
 Mesh cellsWhoseCentre(const Mesh& block, const std::function<bool(double x, double y)>& keep)
@@ -511,42 +565,10 @@ TEST(Bvh, DeepestQuadsHoldTheirRangesAndTheGridKeepsTheAnswers)
 {
   std::mt19937 random(17);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::vector<Box> boxes(3000);
-  for (std::size_t i = 0; i < boxes.size(); ++i)
-    for (int a = 0; a < 3; ++a)
-    {
-      const float c = a == 0 ? float(i) / float(boxes.size()) : unit(random);
-      boxes[i].lo[a] = c - 0.01f;
-      boxes[i].hi[a] = c + 0.01f;
-    }
-  const std::vector<gpu::BvhQuad> quads = quadBvh(buildBvh(boxes, 2));
-  // Each node's cells, by walking its subtree.
-  std::function<std::pair<std::uint32_t, std::uint32_t>(std::uint32_t)> cellsBelow = [&](std::uint32_t q) {
-    std::pair<std::uint32_t, std::uint32_t> r{ UINT32_MAX, 0 };
-    for (int k = 0; k < 4; ++k)
-    {
-      const QuadChild c = quadChild(quads[q], k);
-      if (!c.exists)
-        continue;
-      std::pair<std::uint32_t, std::uint32_t> below;
-      if (c.ref & RQV_BVH_LEAF)
-      {
-        const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK;
-        below = { first, first + ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) };
-      }
-      else
-        below = cellsBelow(c.ref);
-      r = { std::min(r.first, below.first), std::max(r.second, below.second) };
-    }
-    return r;
-  };
+  const std::vector<gpu::BvhQuad> quads = quadBvh(buildBvh(boxesAlongX(3000, random), 2));
+  auto cellsBelow = [&](std::uint32_t root) { return cellRangeBelow(quads, root); };
   std::vector<std::uint32_t> first, last;
-  for (int i = 0; i < 300; ++i)
-  {
-    const std::uint32_t a = std::uint32_t(unit(random) * 2999), width = std::uint32_t(unit(random) * unit(random) * 200);
-    first.push_back(a);
-    last.push_back(std::min<std::uint32_t>(2999, a + width));
-  }
+  randomRanges(3000, random, first, last);
   const std::vector<std::uint32_t> starts = deepestQuadsHolding(quads, first, last);
   ASSERT_EQ(starts.size(), first.size());
   std::size_t belowRoot = 0;
@@ -656,25 +678,10 @@ unsigned channelDistance(std::uint32_t a, std::uint32_t b)
 TEST(Bvh, DeepestPairsHoldingTheirRangesAndNoChildDoes)
 {
   std::mt19937 random(11);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  std::vector<Box> boxes(3000);
-  for (std::size_t i = 0; i < boxes.size(); ++i)
-    for (int a = 0; a < 3; ++a)
-    {
-      const float c = a == 0 ? float(i) / float(boxes.size()) : unit(random);
-      boxes[i].lo[a] = c - 0.01f;
-      boxes[i].hi[a] = c + 0.01f;
-    }
-  const std::vector<gpu::BvhPair> pairs = pairBvh(buildBvh(boxes));
-  // Each pair's cells, by walking its subtree.
+  const std::vector<gpu::BvhPair> pairs = pairBvh(buildBvh(boxesAlongX(3000, random)));
   auto cellsBelow = [&](std::uint32_t root) { return cellRangeBelow(pairs, root); };
   std::vector<std::uint32_t> first, last;
-  for (int i = 0; i < 300; ++i)
-  {
-    const std::uint32_t a = std::uint32_t(unit(random) * 2999), width = std::uint32_t(unit(random) * unit(random) * 200);
-    first.push_back(a);
-    last.push_back(std::min<std::uint32_t>(2999, a + width));
-  }
+  randomRanges(3000, random, first, last);
   first.push_back(5); // one cell
   last.push_back(5);
   first.push_back(1); // empty: starts at the root
