@@ -25,7 +25,7 @@ struct MethodCase
 std::string caseName(const ::testing::TestParamInfo<MethodCase>& info)
 {
   std::string name = std::string(methodName(info.param.method)) + (info.param.bvhWidth == 4 ? "4" : "") + "_" +
-    rayPathName(info.param.path) + "_" +
+    (info.param.path == RayPath::None ? "compute" : rayPathName(info.param.path)) + "_" +
     meshCases()[info.param.mesh].name;
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c)))
@@ -42,9 +42,12 @@ std::vector<MethodCase> allCases()
       continue;
     for (RayPath path : rayPaths())
     {
-      // The software BVH never touches the ray path: one path is enough for it.
-      if (m == Method::Bvh && path != RayPath::RayQuery)
+      // The software BVH never touches a ray path: it runs once, on the device as the library picks it
+      // (RayPath::None here), so that it runs on a GPU without ray queries too.
+      if (m == Method::Bvh && path != rayPaths().front())
         continue;
+      if (m == Method::Bvh)
+        path = RayPath::None;
       for (std::size_t i = 0; i < meshCases().size(); ++i)
       {
         cases.push_back({ m, path, i });
@@ -64,7 +67,7 @@ TEST_P(MethodsAgainstReference, SameCellsAndScalars)
 {
   const MethodCase& param = GetParam();
   std::string why;
-  const std::shared_ptr<Device> device = deviceIfAvailable(param.path, &why);
+  const std::shared_ptr<Device> device = param.path == RayPath::None ? rayTracingDevice() : deviceIfAvailable(param.path, &why);
   if (!device)
     GTEST_SKIP() << why;
   Mesh mesh = meshCases()[param.mesh].make();
