@@ -326,6 +326,7 @@ BuildOptions BuildOptions::forDevice(const Device& device)
   {
     options.presplit = false;
     options.bvhLeafSize = 2;
+    options.bvhWidth = 2;
   }
   return options;
 }

@@ -159,10 +159,13 @@ struct BuildOptions
   // bvh: the tree as the kernel reads it. 2: pairs of children with float boxes (64 bytes a binary node);
   // 4: the same tree collapsed into nodes of four children with boxes quantized to a byte per bound (64
   // bytes for two binary levels; the paper's cuda-bvh reads a four-wide quantized tree). Same answers.
-  unsigned bvhWidth = 2;
+  // On lavapipe 4 is faster (1.05 to 1.24x uniform, up to 1.13x random on 1 M tets and the mixed mesh)
+  // and 28 % smaller; on an H100 2 is 1.35x faster (BENCHMARKS.md, "An eighth run", "The wide tree on
+  // lavapipe").
+  unsigned bvhWidth = 4;
 
   // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
-  // queries against 4; BENCHMARKS.md "A fifth run"). A CPU's: the members' defaults.
+  // queries against 4; BENCHMARKS.md "A fifth run"), bvh's tree as pairs. A CPU's: the members' defaults.
   static BuildOptions forDevice(const Device& device);
 };
 

@@ -833,16 +833,17 @@ TEST(Render, BvhStartsLeaveTheImageUnchanged)
   EXPECT_GT(visible, with.size() / 5);
   EXPECT_EQ(with, without);
 
-  // The wide tree (BuildOptions::bvhWidth 4) with its own starts: the same image to a rounding step (a
-  // sample on a face may meet its other cell first, whose interpolation differs in the last bits).
-  BuildOptions wide = BuildOptions::forDevice(*testDevice());
-  wide.bvhWidth = 4;
-  Scene wideScene(testDevice(), m, wide);
+  // The other tree (pairs or the wide tree, BuildOptions::bvhWidth 2 or 4, whichever the device does not
+  // default to) with its own starts: the same image to a rounding step (a sample on a face may meet its
+  // other cell first, whose interpolation differs in the last bits).
+  BuildOptions other = BuildOptions::forDevice(*testDevice());
+  other.bvhWidth = other.bvhWidth == 4 ? 2 : 4;
+  Scene otherScene(testDevice(), m, other);
   for (bool starts : { true, false })
   {
     request.bvhStarts = starts;
     std::vector<std::uint32_t> image(48 * 48);
-    wideScene.render(Method::Bvh, request, image.data());
+    otherScene.render(Method::Bvh, request, image.data());
     unsigned worst = 0;
     for (std::size_t i = 0; i < image.size(); ++i)
       worst = std::max(worst, channelDistance(image[i], with[i]));
@@ -1003,6 +1004,7 @@ TEST(BuildOptions, ForDeviceFollowsTheDeviceType)
   const BuildOptions options = BuildOptions::forDevice(*device);
   EXPECT_EQ(options.presplit, device->info().isCpu);
   EXPECT_EQ(options.bvhLeafSize, device->info().isCpu ? 4u : 2u);
+  EXPECT_EQ(options.bvhWidth, device->info().isCpu ? 4u : 2u);
   EXPECT_TRUE(options.localRayLength);
 }
 
