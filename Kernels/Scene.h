@@ -161,7 +161,8 @@ struct BuildOptions
   // bytes for two binary levels; the paper's cuda-bvh reads a four-wide quantized tree). Same answers.
   // On lavapipe 4 is faster (1.05 to 1.24x uniform, up to 1.13x random on 1 M tets and the mixed mesh)
   // and 28 % smaller; on an H100 2 is 1.35x faster (BENCHMARKS.md, "An eighth run", "The wide tree on
-  // lavapipe").
+  // lavapipe"). Where the wide tree cannot name its leaves (2^28 cells or more, leaves of more than 8),
+  // bvh builds pairs.
   unsigned bvhWidth = 4;
 
   // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random

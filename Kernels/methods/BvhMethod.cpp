@@ -34,7 +34,11 @@ public:
     width_ = context_.build.bvhWidth;
     if (width_ != 2 && width_ != 4)
       throw std::invalid_argument("BuildOptions::bvhWidth must be 2 or 4, not " + std::to_string(width_));
-    const std::vector<BvhNode> binary = buildBvh(context_.data.queryBoxes(), context_.build.bvhLeafSize);
+    const std::vector<Box> boxes = context_.data.queryBoxes();
+    const std::vector<BvhNode> binary = buildBvh(boxes, context_.build.bvhLeafSize);
+    // The wide tree names a leaf's first cell in 28 bits and its count in 3: beyond that, pairs.
+    if (width_ == 4 && (boxes.size() > RQV_BVH_LEAF_FIRST_MASK || context_.build.bvhLeafSize > 8))
+      width_ = 2;
     // The tree in the form the kernel reads (BVH_WIDTH), and its start grid over the same nodes.
     BvhStartGrid grid{};
     if (width_ == 4)
@@ -42,14 +46,14 @@ public:
       const std::vector<gpu::BvhQuad> tree = quadBvh(binary);
       upload(tree.data(), tree.size() * sizeof(gpu::BvhQuad));
       if (context_.build.bvhStartGrid)
-        grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+        grid = buildBvhStartGrid(tree, boxes);
     }
     else
     {
       const std::vector<gpu::BvhPair> tree = pairBvh(binary);
       upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
       if (context_.build.bvhStartGrid)
-        grid = buildBvhStartGrid(tree, context_.data.queryBoxes());
+        grid = buildBvhStartGrid(tree, boxes);
     }
     // Without the grid, a header alone whose resolution 0 starts every query at the root.
     const std::size_t bytes = sizeof(grid.header) + grid.starts.size() * sizeof(std::uint32_t);

@@ -624,6 +624,18 @@ TEST(Bvh, DeepestQuadsHoldTheirRangesAndTheGridKeepsTheAnswers)
   }
   EXPECT_GT(inside, n / 2);
   EXPECT_LE(differ, 2u);
+  // Leaves of more than 8 cells: the wide tree cannot name them, so bvh builds pairs, with their answers.
+  BuildOptions bigLeaves = build;
+  bigLeaves.bvhLeafSize = 16;
+  bigLeaves.bvhWidth = 4;
+  Scene bigWide(testDevice(), m, bigLeaves);
+  bigLeaves.bvhWidth = 2;
+  Scene bigPairs(testDevice(), m, bigLeaves);
+  bigWide.locate(Method::Bvh, xyz.data(), n, a.data());
+  bigPairs.locate(Method::Bvh, xyz.data(), n, b.data());
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(bigWide.specialisation(Method::Bvh, Output::CellId).bvhWidth, 2u);
+  EXPECT_EQ(wideGrid.specialisation(Method::Bvh, Output::CellId).bvhWidth, 4u);
   BuildOptions bad = build;
   bad.bvhWidth = 3;
   Scene refused(testDevice(), m, bad);
