@@ -51,6 +51,14 @@ finish_sampled() {
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
   date -u
 }
+# A sampled mode's end without the tests: the sampler stopped, the clocks it saw most often.
+stop_sampled() {
+  kill $sampler; pack
+  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
+  date -u
+}
+# The uniform queries' rates (each stage's too) in the last row of file $1, on one line.
+uniform_rates() { tail -1 "$1" | grep -o '"uniform[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; }
 # The modes that measure .gpu/base against .gpu/bin need it staged.
 need_base() {
   [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh $1: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
@@ -151,12 +159,10 @@ if [ "$1" = waves ]; then
       name="waves$n${points:+_same}"
       date -u +"$name %T" | tee -a "$R/rounds.txt"
       timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh --count $((n * wave)) $points --stages > "$R/kernels_tets12M_$name.jsonl" 2>&1
-      echo -n "$name rc=$? "; tail -1 "$R/kernels_tets12M_$name.jsonl" | grep -o '"uniform[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+      echo -n "$name rc=$? "; uniform_rates "$R/kernels_tets12M_$name.jsonl"; pack
     done
   done
-  kill $sampler; pack
-  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
-  date -u
+  stop_sampled
   exit 0
 fi
 if [ "$1" = probe ]; then
@@ -164,7 +170,7 @@ if [ "$1" = probe ]; then
   for w in 2 4; do
     date -u +"same point width $w %T" | tee -a "$R/rounds.txt"
     timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --bvh-width $w --same-point --stages > "$R/kernels_tets12M_same_width$w.jsonl" 2>&1
-    echo -n "same point width $w rc=$? "; tail -1 "$R/kernels_tets12M_same_width$w.jsonl" | grep -o '"uniform[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    echo -n "same point width $w rc=$? "; uniform_rates "$R/kernels_tets12M_same_width$w.jsonl"; pack
   done
   for m in "twisted 216" "mixed 116" "wedges 215"; do
     set -- $m
@@ -172,9 +178,7 @@ if [ "$1" = probe ]; then
     timeout 130 $B/rqv-bench-kernels --mesh $1 --size $2 --repeat 3 --warmup 2 --methods bvh,rt-bvh,shared-bilinear-faces > "$R/kernels_$1_$2.jsonl" 2>&1
     echo "kernels $1 rc=$? "; grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' "$R/kernels_$1_$2.jsonl" | tr '\n' ' '; echo; pack
   done
-  kill $sampler; pack
-  awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
-  date -u
+  stop_sampled
   exit 0
 fi
 if [ "$1" = wide ]; then
