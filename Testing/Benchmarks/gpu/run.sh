@@ -23,9 +23,9 @@
 # (--order-records, --both-payloads), about three minutes. `run.sh workgroups`: bvh's queries with
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 # `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
-# `run.sh waves`: bvh's uniform queries, real and all at one point, in batches of 1 to 32 waves of the
-# GPU (WAVE points: 132 SMs x 36 resident warps x 32 on an H100 at 54 registers), each stage timed: how a
-# batch's time grows with its size tells a warp's latency from the GPU's throughput.
+# `run.sh waves`: bvh's uniform queries, real and all at one point, in batches of an eighth of a wave of
+# the GPU to 32 waves (a wave, WAVE points: 132 SMs x 36 resident warps x 32 on an H100 at 54 registers),
+# each stage timed: how a batch's time grows with its size tells a warp's latency from the GPU's throughput.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -155,10 +155,12 @@ if [ "$1" = waves ]; then
   start_clock_sampler
   wave=${RQV_GPU_WAVE:-152064}
   for points in "" "--same-point"; do
-    for n in 1 2 4 8 32; do
-      name="waves$n${points:+_same}"
+    # Eighths of a wave: fewer warps a scheduler. If a batch of an eighth takes as long as a whole wave,
+    # a warp's latency is the limit (too few warps to hide it); if an eighth of the time, the throughput.
+    for eighths in 1 2 4 8 16 64 256; do
+      name="waves${eighths}of8${points:+_same}"
       date -u +"$name %T" | tee -a "$R/rounds.txt"
-      timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh --count $((n * wave)) $points --stages > "$R/kernels_tets12M_$name.jsonl" 2>&1
+      timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh --count $((eighths * wave / 8)) $points --stages > "$R/kernels_tets12M_$name.jsonl" 2>&1
       echo -n "$name rc=$? "; uniform_rates "$R/kernels_tets12M_$name.jsonl"; pack
     done
   done
