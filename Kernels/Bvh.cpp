@@ -200,7 +200,7 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
 {
   auto isInner = [](const BvhNode& n) { return n.count == 0 && n.leftOrFirst != 0; };
   auto leafRef = [](const BvhNode& n) {
-    if (n.count > 8 || n.leftOrFirst + n.count > RQV_BVH_LEAF_FIRST_MASK)
+    if (!quadBvhTakes(n.leftOrFirst + n.count, n.count))
       throw std::length_error("bvh: the wide tree takes leaves of at most 8 cells and fewer than 2^28 cells");
     return RQV_BVH_LEAF | (n.count - 1) << RQV_BVH_LEAF_COUNT_SHIFT | n.leftOrFirst;
   };
@@ -214,12 +214,10 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
       for (std::size_t k = 0; k < children.size(); ++k)
       {
         const BvhNode& c = nodes[children[k]];
-        if (!isInner(c))
-          continue;
-        const Box b{ { c.lo[0], c.lo[1], c.lo[2] }, { c.hi[0], c.hi[1], c.hi[2] } };
-        if (halfArea(b) > area)
+        const float a = isInner(c) ? halfArea(Box{ { c.lo[0], c.lo[1], c.lo[2] }, { c.hi[0], c.hi[1], c.hi[2] } }) : -1;
+        if (a > area)
         {
-          area = halfArea(b);
+          area = a;
           widest = int(k);
         }
       }
@@ -231,53 +229,27 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
     }
     return children;
   };
-  // The node for a set of children: frame, quantized boxes, references (inner ones patched in later).
-  auto encode = [&](const BvhNode& parent, const std::vector<std::uint32_t>& children) {
+  // The node for a set of children (every one a leaf of cells or an inner node): per axis a frame over
+  // their boxes and each one's quantized bounds; their references (inner ones patched in later).
+  auto encode = [&](const std::vector<std::uint32_t>& children) {
     gpu::BvhQuad q{};
-    float lo[3][4], hi[3][4];
-    std::uint32_t mask = 0;
     const int n = int(children.size());
     for (int k = 0; k < n; ++k)
     {
       const BvhNode& c = nodes[children[std::size_t(k)]];
-      for (int a = 0; a < 3; ++a)
-      {
-        lo[a][k] = c.lo[a];
-        hi[a][k] = c.hi[a];
-      }
-      if (isInner(c) || c.count > 0)
-        mask |= 1u << k;
-      q.words[12 + k] = isInner(c) ? 0u : c.count > 0 ? leafRef(c) : 0u;
+      q.words[12 + k] = isInner(c) ? 0u : leafRef(c);
     }
     std::uint32_t exponents = 0;
     for (int a = 0; a < 3; ++a)
     {
-      std::uint8_t qlo[4] = { 0, 0, 0, 0 }, qhi[4] = { 0, 0, 0, 0 };
-      // Only existing children count (an empty tree's root has a leaf of no cells and an infinite box).
-      float clo[4], chi[4];
-      int m = 0;
+      float lo[4], hi[4];
       for (int k = 0; k < n; ++k)
-        if (mask & (1u << k))
-        {
-          clo[m] = lo[a][k];
-          chi[m] = hi[a][k];
-          ++m;
-        }
-      float nodeLo = parent.lo[a], nodeHi = parent.hi[a];
-      for (int k = 0; k < m; ++k)
       {
-        nodeLo = std::min(nodeLo, clo[k]);
-        nodeHi = std::max(nodeHi, chi[k]);
+        lo[k] = nodes[children[std::size_t(k)]].lo[a];
+        hi[k] = nodes[children[std::size_t(k)]].hi[a];
       }
-      std::uint8_t packedLo[4], packedHi[4];
-      const QuantizedAxis axis = m ? quantizeAxis(nodeLo, nodeHi, clo, chi, m, packedLo, packedHi) : QuantizedAxis{};
-      for (int k = 0, j = 0; k < n; ++k)
-        if (mask & (1u << k))
-        {
-          qlo[k] = packedLo[j];
-          qhi[k] = packedHi[j];
-          ++j;
-        }
+      std::uint8_t qlo[4] = { 0, 0, 0, 0 }, qhi[4] = { 0, 0, 0, 0 };
+      const QuantizedAxis axis = quantizeAxis(*std::min_element(lo, lo + n), *std::max_element(hi, hi + n), lo, hi, n, qlo, qhi);
       std::memcpy(&q.words[a], &axis.origin, 4);
       exponents |= std::uint32_t(axis.exponent + 127) << (8 * a);
       for (int k = 0; k < 4; ++k)
@@ -286,11 +258,10 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
         q.words[7 + a] |= std::uint32_t(qhi[k]) << (8 * k);
       }
     }
-    q.words[3] = exponents | mask << 24;
+    q.words[3] = exponents | ((1u << n) - 1u) << 24; // the children that exist: the first n
     return q;
   };
 
-  std::vector<gpu::BvhQuad> quads;
   if (nodes.empty() || !isInner(nodes[0]))
   {
     // A single leaf (or none): one node holding it as its only child.
@@ -300,9 +271,9 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
       empty.words[3] = 127u | 127u << 8 | 127u << 16; // no children
       return { empty };
     }
-    BvhNode root = nodes[0];
-    return { encode(root, { 0 }) };
+    return { encode({ 0 }) };
   }
+  std::vector<gpu::BvhQuad> quads;
   struct Pending
   {
     std::uint32_t node, parentQuad, slot;
@@ -317,7 +288,7 @@ std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes)
     if (t.node != 0)
       quads[t.parentQuad].words[12 + t.slot] = here;
     const std::vector<std::uint32_t> children = collapse(nodes[t.node]);
-    quads.push_back(encode(nodes[t.node], children));
+    quads.push_back(encode(children));
     // Later children go on the stack first, so that the first inner child's node directly follows.
     for (std::size_t k = children.size(); k-- > 0;)
       if (isInner(nodes[children[k]]))
@@ -386,8 +357,7 @@ ChildLists childLists(const std::vector<gpu::BvhQuad>& quads)
         lists[q][k] = { true, c.ref, 1, 0 };
       else
       {
-        const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
-        lists[q][k] = { false, 0, first, first + count - 1 };
+        lists[q][k] = { false, 0, quadLeafFirst(c.ref), quadLeafFirst(c.ref) + quadLeafCount(c.ref) - 1 };
       }
     }
   return lists;

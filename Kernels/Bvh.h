@@ -41,6 +41,16 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 // fewer than 2^28 cells in all (std::length_error otherwise). A tree that is a single leaf becomes one node.
 std::vector<gpu::BvhQuad> quadBvh(const std::vector<BvhNode>& nodes);
 
+// Whether the wide tree can name the leaves of a tree over `cells` cells with leaves of up to `leafSize`
+// (a leaf's first cell in 28 bits, its count in 3).
+constexpr bool quadBvhTakes(std::size_t cells, std::size_t leafSize)
+{
+  return cells <= RQV_BVH_LEAF_FIRST_MASK && leafSize <= 8;
+}
+// A wide node's leaf reference (RQV_BVH_LEAF | ...): its first cell and its count of cells.
+constexpr std::uint32_t quadLeafFirst(std::uint32_t ref) { return ref & RQV_BVH_LEAF_FIRST_MASK; }
+constexpr std::uint32_t quadLeafCount(std::uint32_t ref) { return ((ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1; }
+
 // Child k of a wide node, decoded as the kernel decodes it (methods/bvh.glsl): whether it exists, its box,
 // and its reference (a node index, or RQV_BVH_LEAF | ...).
 struct QuadChild

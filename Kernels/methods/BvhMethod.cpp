@@ -36,8 +36,8 @@ public:
       throw std::invalid_argument("BuildOptions::bvhWidth must be 2 or 4, not " + std::to_string(width_));
     const std::vector<Box> boxes = context_.data.queryBoxes();
     const std::vector<BvhNode> binary = buildBvh(boxes, context_.build.bvhLeafSize);
-    // The wide tree names a leaf's first cell in 28 bits and its count in 3: beyond that, pairs.
-    if (width_ == 4 && (boxes.size() > RQV_BVH_LEAF_FIRST_MASK || context_.build.bvhLeafSize > 8))
+    // Where the wide tree cannot name the leaves, pairs.
+    if (width_ == 4 && !quadBvhTakes(boxes.size(), context_.build.bvhLeafSize))
       width_ = 2;
     // The tree in the form the kernel reads (BVH_WIDTH), and its start grid over the same nodes.
     BvhStartGrid grid{};

@@ -278,7 +278,7 @@ BvhVisits replayBvhQuads(const Mesh& mesh, const SceneData& data, const std::vec
             }
           ref = next;
         }
-        const std::uint32_t first = leaf & RQV_BVH_LEAF_FIRST_MASK, count = ((leaf >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+        const std::uint32_t first = quadLeafFirst(leaf), count = quadLeafCount(leaf);
         for (std::uint32_t cell = first; cell < first + count && !done; ++cell)
           done = replayCellTest(mesh, data, cell, x, v);
       }

@@ -78,9 +78,8 @@ std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::Bv
         continue;
       if (c.ref & RQV_BVH_LEAF)
       {
-        const std::uint32_t f = c.ref & RQV_BVH_LEAF_FIRST_MASK;
-        first = std::min(first, f);
-        last = std::max(last, f + ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u));
+        first = std::min(first, quadLeafFirst(c.ref));
+        last = std::max(last, quadLeafFirst(c.ref) + quadLeafCount(c.ref) - 1);
       }
       else
         stack.push_back(c.ref);
@@ -462,7 +461,7 @@ TEST(Bvh, QuadsHoldTheirSubtreesAndReachEveryLeafThatHoldsAPoint)
         Box child{ { INFINITY, INFINITY, INFINITY }, { -INFINITY, -INFINITY, -INFINITY } };
         if (c.ref & RQV_BVH_LEAF)
         {
-          const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+          const std::uint32_t first = quadLeafFirst(c.ref), count = quadLeafCount(c.ref);
           EXPECT_LE(count, 2u);
           for (std::uint32_t i = first; i < first + count; ++i)
           {
@@ -529,7 +528,7 @@ TEST(Bvh, QuadsHoldTheirSubtreesAndReachEveryLeafThatHoldsAPoint)
             continue;
           if (c.ref & RQV_BVH_LEAF)
           {
-            const std::uint32_t first = c.ref & RQV_BVH_LEAF_FIRST_MASK, count = ((c.ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1;
+            const std::uint32_t first = quadLeafFirst(c.ref), count = quadLeafCount(c.ref);
             for (std::uint32_t i = first; i < first + count; ++i)
               if (holds(boxes[i], p))
                 found.push_back(i);
