@@ -1,8 +1,8 @@
 // bvh: the paper's software reference (cuda-bvh). Depth-first traversal of a BVH over cell boxes, read
 // as pairs of children (one 64-byte record a step) or, with BVH_WIDTH 4, as nodes of four children with
 // quantized boxes (one 64-byte record for two levels, as the paper's four-wide tree); point-in-cell tests
-// at the leaves; the first cell that holds p wins. Needs no ray-tracing hardware or driver support: the fallback on every
-// device.
+// at the leaves; the first cell that holds p wins. Needs no ray-tracing hardware or driver support: the
+// fallback on every device.
 
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
 #define RQV_BVH_STACK 64
@@ -23,11 +23,12 @@ float outsideBy(vec3 lo, vec3 hi, vec3 p)
   return max(max(d.x, d.y), d.z);
 }
 
-int leafCell(BvhChild c, vec3 p, inout vec3 pc)
+// The first of a leaf's `count` cells from `first` that holds p, -1 if none (either tree's leaves).
+int leafCell(uint first, uint count, vec3 p, inout vec3 pc)
 {
   if (STAGE == RQV_STAGE_BOXES)
-    return int(c.index); // a measuring stage: the traversal without its cell tests
-  for (uint cell = c.index; cell < c.index + c.count; ++cell)
+    return int(first); // a measuring stage: the traversal without its cell tests
+  for (uint cell = first; cell < first + count; ++cell)
     if (pointInCell(cell, p, pc))
       return int(cell);
   return -1;
@@ -89,7 +90,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
       else
         pair = RQV_BVH_NO_CELL;
     }
-    const int cell = leafCell(leaf, p, pc);
+    const int cell = leafCell(leaf.index, leaf.count, p, pc);
     if (cell >= 0)
       return cell;
   }
@@ -100,18 +101,6 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
 #define RQV_BVH_QUAD_STACK 184
 
 bool isLeafRef(uint ref) { return (ref & RQV_BVH_LEAF) != 0u; }
-
-int leafRefCell(uint ref, vec3 p, inout vec3 pc)
-{
-  const uint first = ref & RQV_BVH_LEAF_FIRST_MASK;
-  if (STAGE == RQV_STAGE_BOXES)
-    return int(first);
-  const uint count = ((ref >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1u;
-  for (uint cell = first; cell < first + count; ++cell)
-    if (pointInCell(cell, p, pc))
-      return int(cell);
-  return -1;
-}
 
 // The same walk over the wide tree from node `root`: per node the four children's boxes are decoded from
 // their bytes (origin + q * step, as Bvh.cpp's quadBvh checked they hold the children) and tested at once.
@@ -192,7 +181,7 @@ int locateBelowQuads(vec3 p, uint root, out vec3 pc)
         }
       ref = next;
     }
-    const int cell = leafRefCell(leaf, p, pc);
+    const int cell = leafCell(leaf & RQV_BVH_LEAF_FIRST_MASK, ((leaf >> RQV_BVH_LEAF_COUNT_SHIFT) & 7u) + 1u, p, pc);
     if (cell >= 0)
       return cell;
   }
