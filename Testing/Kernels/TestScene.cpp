@@ -62,6 +62,12 @@ std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::Bv
   return { first, last };
 }
 
+// Whether the box [lo, hi] holds p, its bounds included.
+bool boxHolds(const float lo[3], const float hi[3], const float p[3])
+{
+  return p[0] >= lo[0] && p[1] >= lo[1] && p[2] >= lo[2] && p[0] <= hi[0] && p[1] <= hi[1] && p[2] <= hi[2];
+}
+
 // The same below node `root` of the wide tree.
 std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::BvhQuad>& quads, std::uint32_t root)
 {
@@ -351,9 +357,6 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
   const std::vector<BvhNode> nodes = buildBvh(boxes);
   const std::vector<gpu::BvhPair> pairs = pairBvh(nodes);
   ASSERT_GT(pairs.size(), 1u);
-  auto holds = [](const float lo[3], const float hi[3], const float p[3]) {
-    return p[0] >= lo[0] && p[1] >= lo[1] && p[2] >= lo[2] && p[0] <= hi[0] && p[1] <= hi[1] && p[2] <= hi[2];
-  };
   std::size_t leafCells = 0;
   for (std::size_t i = 0; i < pairs.size(); ++i)
     for (const gpu::BvhChild& c : pairs[i].child)
@@ -371,7 +374,7 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
     const float p[3] = { unit(random), unit(random), unit(random) };
     std::vector<std::uint32_t> expected, found;
     for (const BvhNode& n : nodes)
-      if (n.count > 0 && holds(n.lo, n.hi, p))
+      if (n.count > 0 && boxHolds(n.lo, n.hi, p))
         expected.push_back(n.leftOrFirst);
     std::vector<std::uint32_t> stack{ 0 };
     std::size_t visits = 0; // a wrong index could cycle: each pair is visited at most once per point
@@ -380,7 +383,7 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
       const gpu::BvhPair& pair = pairs[stack.back()];
       stack.pop_back();
       for (const gpu::BvhChild& c : pair.child)
-        if (holds(c.lo, c.hi, p))
+        if (boxHolds(c.lo, c.hi, p))
         {
           if (c.count > 0)
             found.push_back(c.index);
@@ -399,12 +402,12 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
   const std::vector<gpu::BvhPair> one = pairBvh(buildBvh({ Box{ { 0, 0, 0 }, { 1, 1, 1 } } }));
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(one[0].child[0].count, 1u);
-  EXPECT_TRUE(holds(one[0].child[0].lo, one[0].child[0].hi, inside));
-  EXPECT_FALSE(holds(one[0].child[1].lo, one[0].child[1].hi, inside));
+  EXPECT_TRUE(boxHolds(one[0].child[0].lo, one[0].child[0].hi, inside));
+  EXPECT_FALSE(boxHolds(one[0].child[1].lo, one[0].child[1].hi, inside));
   const std::vector<gpu::BvhPair> none = pairBvh(buildBvh({}));
   ASSERT_EQ(none.size(), 1u);
   for (const gpu::BvhChild& c : none[0].child)
-    EXPECT_FALSE(holds(c.lo, c.hi, inside));
+    EXPECT_FALSE(boxHolds(c.lo, c.hi, inside));
 }
 
 
@@ -414,9 +417,7 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
 // at ordinary, huge and tiny scales, offset far from the origin, and flat.
 TEST(Bvh, QuadsHoldTheirSubtreesAndReachEveryLeafThatHoldsAPoint)
 {
-  auto holds = [](const Box& b, const float p[3]) {
-    return p[0] >= b.lo[0] && p[1] >= b.lo[1] && p[2] >= b.lo[2] && p[0] <= b.hi[0] && p[1] <= b.hi[1] && p[2] <= b.hi[2];
-  };
+  auto holds = [](const Box& b, const float p[3]) { return boxHolds(b.lo, b.hi, p); };
   auto contains = [](const Box& outer, const Box& inner) {
     for (int a = 0; a < 3; ++a)
       if (!(outer.lo[a] <= inner.lo[a] && inner.hi[a] <= outer.hi[a]))
@@ -794,8 +795,7 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
     }
     std::vector<std::uint32_t> holders;
     for (std::uint32_t c = 0; c < boxes.size(); ++c)
-      if (p[0] >= boxes[c].lo[0] && p[0] <= boxes[c].hi[0] && p[1] >= boxes[c].lo[1] && p[1] <= boxes[c].hi[1] &&
-          p[2] >= boxes[c].lo[2] && p[2] <= boxes[c].hi[2])
+      if (boxHolds(boxes[c].lo, boxes[c].hi, p))
         holders.push_back(c);
     if (outside)
     {
