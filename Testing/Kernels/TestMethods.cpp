@@ -40,21 +40,18 @@ std::vector<MethodCase> allCases()
   {
     if (!methodIsImplemented(m))
       continue;
-    for (RayPath path : rayPaths())
+    // The software BVH never touches a ray path: it runs once per tree layout, on the device as the
+    // library picks it (RayPath::None here), so that it runs on a GPU without ray queries too.
+    if (m == Method::Bvh)
     {
-      // The software BVH never touches a ray path: it runs once, on the device as the library picks it
-      // (RayPath::None here), so that it runs on a GPU without ray queries too.
-      if (m == Method::Bvh && path != rayPaths().front())
-        continue;
-      if (m == Method::Bvh)
-        path = RayPath::None;
       for (std::size_t i = 0; i < meshCases().size(); ++i)
-      {
-        cases.push_back({ m, path, i });
-        if (m == Method::Bvh)
-          cases.push_back({ m, path, i, 4 });
-      }
+        for (unsigned width : { 2u, 4u })
+          cases.push_back({ m, RayPath::None, i, width });
+      continue;
     }
+    for (RayPath path : rayPaths())
+      for (std::size_t i = 0; i < meshCases().size(); ++i)
+        cases.push_back({ m, path, i });
   }
   return cases;
 }
