@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -316,6 +316,7 @@ int main(int argc, char** argv)
   bool orderIndices = false, orderRecords = false, bothPayloads = false;
   bool stages = false;
   bool samePoint = false; // --same-point: the uniform set as one point, repeated
+  std::vector<std::size_t> batches; // --batches N,N,...: uniform batches of these sizes timed by stage
   unsigned workgroup = 0; // --workgroup N: the compute kernels' workgroup size (0: the default)
   bool bvhVisits = false;
   bool generic = false, withFaceStats = false, runQueries = true;
@@ -371,6 +372,15 @@ int main(int argc, char** argv)
       workgroup = unsigned(std::stoul(argv[++i])); // invocations per workgroup of the compute query kernels
     else if (a == "--same-point")
       samePoint = true; // the uniform queries all at one cell's centre (what a query costs without divergence)
+    else if (a == "--batches")
+    {
+      // Uniform batches of these sizes (the first N cell centres, and as many queries at one point), each
+      // timed by stage: how a batch's time grows with its size tells a warp's latency from the GPU's
+      // throughput (run.sh waves).
+      std::stringstream sizes(next());
+      for (std::string item; std::getline(sizes, item, ',');)
+        batches.push_back(std::stoul(item));
+    }
     else if (a == "--stages")
       stages = true; // the ids again, the kernel stopped after each stage of its work (QueryOptions::Stage)
     else if (a == "--no-query-order")
@@ -380,7 +390,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -670,6 +680,44 @@ int main(int argc, char** argv)
               orders += text;
             }
           }
+          scene.setQueryOptions(kept);
+        }
+        // --batches: per batch size, the device's seconds (best of --repeat) for the uniform ids, real and at
+        // one point, with the kernel whole and stopped after its traversal (bvh) or after reading the point.
+        if (!batches.empty() && runQueries)
+        {
+          const QueryOptions kept = scene.queryOptions();
+          const std::size_t mid = uniform.size() / 6 * 3;
+          std::vector<double> onePoint(uniform.size());
+          for (std::size_t i = 0; i < onePoint.size(); ++i)
+            onePoint[i] = uniform[mid + i % 3];
+          const QueryOptions::Stage partial = method == Method::Bvh ? QueryOptions::Stage::Boxes : QueryOptions::Stage::ReadPoint;
+          orders += ", \"batches\": [";
+          for (std::size_t b = 0; b < batches.size(); ++b)
+          {
+            const std::size_t n = std::min(batches[b], uniform.size() / 3);
+            char text[320];
+            std::snprintf(text, sizeof text, "%s{\"points\": %zu", b ? ", " : "", n);
+            orders += text;
+            for (const auto& [setName, points] : { std::make_pair("uniform", &uniform), std::make_pair("same", static_cast<const std::vector<double>*>(&onePoint)) })
+              for (const QueryOptions::Stage stage : { QueryOptions::Stage::Full, partial })
+              {
+                QueryOptions staged = kept;
+                staged.stage = stage;
+                scene.setQueryOptions(staged);
+                double fastest = 1e30;
+                for (int r = 0; r < repeat; ++r)
+                {
+                  scene.locate(method, points->data(), n, cells.data());
+                  fastest = std::min(fastest, scene.lastGpuSeconds() > 0 ? scene.lastGpuSeconds() : scene.lastKernelSeconds());
+                }
+                std::snprintf(text, sizeof text, ", \"%s_%s_s\": %.4g", setName,
+                  stage == QueryOptions::Stage::Full ? "full" : stage == QueryOptions::Stage::Boxes ? "boxes" : "read_point", fastest);
+                orders += text;
+              }
+            orders += "}";
+          }
+          orders += "]";
           scene.setQueryOptions(kept);
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"

@@ -24,8 +24,9 @@
 # workgroups of 32, 64 (the default), 128 and 256 invocations, the SM clock sampled; then TestScene.
 # `run.sh wide`: bvh's tree as pairs (--bvh-width 2) against quantized nodes of four (4), alternating
 # `run.sh waves`: bvh's uniform queries, real and all at one point, in batches of an eighth of a wave of
-# the GPU to 32 waves (a wave, WAVE points: 132 SMs x 36 resident warps x 32 on an H100 at 54 registers),
-# each stage timed: how a batch's time grows with its size tells a warp's latency from the GPU's throughput.
+# the GPU to 32 waves and the whole mesh (a wave, WAVE points: 132 SMs x 36 resident warps x 32 on an H100
+# at 54 registers), whole and the traversal alone (--batches), from the start grid and from the root: how
+# a batch's time grows with its size tells a warp's latency from the GPU's throughput.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -154,15 +155,15 @@ fi
 if [ "$1" = waves ]; then
   start_clock_sampler
   wave=${RQV_GPU_WAVE:-152064}
-  for points in "" "--same-point"; do
-    # Eighths of a wave: fewer warps a scheduler. If a batch of an eighth takes as long as a whole wave,
-    # a warp's latency is the limit (too few warps to hide it); if an eighth of the time, the throughput.
-    for eighths in 1 2 4 8 16 64 256; do
-      name="waves${eighths}of8${points:+_same}"
-      date -u +"$name %T" | tee -a "$R/rounds.txt"
-      timeout 80 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh --count $((eighths * wave / 8)) $points --stages > "$R/kernels_tets12M_$name.jsonl" 2>&1
-      echo -n "$name rc=$? "; uniform_rates "$R/kernels_tets12M_$name.jsonl"; pack
-    done
+  # Eighths of a wave up to 32 waves and the whole mesh, in one process a start (the grid, the root):
+  # if a batch of an eighth takes as long as a whole wave, a warp's latency is the limit (too few warps
+  # to hide it); if an eighth of the time, the throughput. Real uniform points and all at one point.
+  counts=$(for e in 1 2 4 8 16 64 256; do echo -n "$((e * wave / 8)),"; done)99999999
+  for start in grid root; do
+    flags=""; [ $start = root ] && flags="--no-bvh-start-grid"
+    date -u +"waves $start %T" | tee -a "$R/rounds.txt"
+    timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh $flags --batches $counts > "$R/kernels_tets12M_waves_$start.jsonl" 2>&1
+    echo "waves $start rc=$?"; tail -1 "$R/kernels_tets12M_waves_$start.jsonl" | grep -o '{"points[^}]*}\|"uniform_gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"'; pack
   done
   stop_sampled
   exit 0
