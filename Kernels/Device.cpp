@@ -1,6 +1,7 @@
 #include "Kernels/Device.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -554,6 +555,19 @@ void Device::createLogicalDevice()
   };
   if (pipelineStatistics_)
   {
+    const char* irFolder = std::getenv("RQV_PIPELINE_IR");
+    if (irFolder && *irFolder)
+    {
+      VkPhysicalDevicePipelineExecutablePropertiesFeaturesKHR offered{
+        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PIPELINE_EXECUTABLE_PROPERTIES_FEATURES_KHR
+      };
+      VkPhysicalDeviceFeatures2 query{ VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &offered };
+      vkGetPhysicalDeviceFeatures2(physical_, &query);
+      if (offered.pipelineExecutableInfo)
+        pipelineIrFolder_ = irFolder;
+      else
+        std::fprintf(stderr, "rqv: RQV_PIPELINE_IR: %s offers no pipeline executable info\n", info_.name.c_str());
+    }
     executables.pipelineExecutableInfo = VK_TRUE;
     executables.pNext = chain.base.pNext;
     chain.base.pNext = &executables;
@@ -621,6 +635,9 @@ void Device::createLogicalDevice()
       reinterpret_cast<PFN_vkGetPipelineExecutablePropertiesKHR>(load("vkGetPipelineExecutablePropertiesKHR"));
     getExecutableStatistics_ =
       reinterpret_cast<PFN_vkGetPipelineExecutableStatisticsKHR>(load("vkGetPipelineExecutableStatisticsKHR"));
+    if (!pipelineIrFolder_.empty())
+      getExecutableIr_ = reinterpret_cast<PFN_vkGetPipelineExecutableInternalRepresentationsKHR>(
+        load("vkGetPipelineExecutableInternalRepresentationsKHR"));
   }
   if (info_.rayTracingPipeline)
   {
@@ -678,6 +695,34 @@ void Device::printStatistics(VkPipeline pipeline, const std::string& name) const
       line += std::string("; ") + s.name + " = " + value;
     }
     std::fprintf(stderr, "%s\n", line.c_str());
+    if (!getExecutableIr_)
+      continue;
+    std::uint32_t irs = 0;
+    getExecutableIr_(device_, &which, &irs, nullptr);
+    std::vector<VkPipelineExecutableInternalRepresentationKHR> ir(irs, { VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_INTERNAL_REPRESENTATION_KHR });
+    getExecutableIr_(device_, &which, &irs, ir.data()); // sizes first
+    std::vector<std::vector<char>> data(irs);
+    for (std::uint32_t k = 0; k < irs; ++k)
+    {
+      data[k].resize(ir[k].dataSize);
+      ir[k].pData = data[k].data();
+    }
+    getExecutableIr_(device_, &which, &irs, ir.data());
+    for (std::uint32_t k = 0; k < irs; ++k)
+    {
+      std::string stem = name + "_" + std::to_string(e) + "_" + std::to_string(k);
+      for (char& c : stem)
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-')
+          c = '_';
+      const std::string file = pipelineIrFolder_ + "/" + stem + (ir[k].isText ? ".txt" : ".bin");
+      if (FILE* out = std::fopen(file.c_str(), "wb"))
+      {
+        std::fwrite(data[k].data(), 1, data[k].size(), out);
+        std::fclose(out);
+      }
+      std::fprintf(stderr, "rqv pipeline ir: %s [%s] %s: %zu bytes -> %s\n", name.c_str(), executables[e].name, ir[k].name,
+        data[k].size(), file.c_str());
+    }
   }
 }
 

@@ -199,7 +199,11 @@ public:
   // A diagnostic: with RQV_PIPELINE_STATISTICS set in the environment and VK_KHR_pipeline_executable_properties
   // on the device, pipelines are created to capture the compiler's statistics (registers, spills: whatever
   // the driver reports), and printStatistics writes them to stderr, a line per executable.
+  // With RQV_PIPELINE_IR naming a folder as well, the pipelines also capture the driver's internal
+  // representations (its intermediate and machine code, where it offers them), which printStatistics
+  // writes there, a file per representation: what a kernel's loop compiled to.
   bool capturesPipelineStatistics() const { return pipelineStatistics_; }
+  bool capturesPipelineIr() const { return !pipelineIrFolder_.empty(); }
   void printStatistics(VkPipeline pipeline, const std::string& name) const;
 
   // A diagnostic: with RQV_GPU_MARKS set in the environment, mark() inside a timed submission's recording
@@ -233,6 +237,8 @@ private:
   DeviceInfo info_;
   RayPath rayPath_ = RayPath::None;
   bool pipelineStatistics_ = false;
+  std::string pipelineIrFolder_; // RQV_PIPELINE_IR, where the device offers internal representations
+  PFN_vkGetPipelineExecutableInternalRepresentationsKHR getExecutableIr_ = nullptr;
   PFN_vkGetPipelineExecutablePropertiesKHR getExecutableProperties_ = nullptr;
   PFN_vkGetPipelineExecutableStatisticsKHR getExecutableStatistics_ = nullptr;
   RayTracingFunctions rt_;

@@ -92,6 +92,8 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
     info.layout = layout_;
     if (device.capturesPipelineStatistics())
       info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
+    if (device.capturesPipelineIr())
+      info.flags |= VK_PIPELINE_CREATE_CAPTURE_INTERNAL_REPRESENTATIONS_BIT_KHR;
     checkVk(vkCreateComputePipelines(device.handle(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_),
       ("create compute pipeline " + shaders.main).c_str());
     device.printStatistics(pipeline_, label);
@@ -138,6 +140,8 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   info.layout = layout_;
   if (device.capturesPipelineStatistics())
     info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
+  if (device.capturesPipelineIr())
+    info.flags |= VK_PIPELINE_CREATE_CAPTURE_INTERNAL_REPRESENTATIONS_BIT_KHR;
   checkVk(device.rt().createRayTracingPipelines(device.handle(), VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &info, nullptr,
             &pipeline_),
     ("create ray-tracing pipeline " + shaders.main).c_str());

@@ -26,7 +26,8 @@
 # `run.sh waves`: bvh's uniform queries, real and all at one point, in batches of an eighth of a wave of
 # the GPU to 32 waves and the whole mesh (a wave, WAVE points: 132 SMs x 36 resident warps x 32 on an H100
 # at 54 registers), whole and the traversal alone (--batches), from the start grid and from the root: how
-# a batch's time grows with its size tells a warp's latency from the GPU's throughput.
+# a batch's time grows with its size tells a warp's latency from the GPU's throughput. First the driver's
+# internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -153,6 +154,10 @@ if [ "$1" = leaves ]; then
   exit 0
 fi
 if [ "$1" = waves ]; then
+  # First, on a toy mesh, what the driver compiled bvh's kernels to, where it says (RQV_PIPELINE_IR).
+  mkdir -p "$R/ir"
+  RQV_PIPELINE_STATISTICS=1 RQV_PIPELINE_IR="$R/ir" timeout 60 $B/rqv-bench-kernels --mesh tets --size 10 --repeat 1 --methods bvh --stages > "$R/ir.log" 2>&1
+  echo "ir rc=$?"; grep "pipeline ir" "$R/ir.log" | head -8; grep "pipeline statistics" "$R/ir.log" | head -2; pack
   start_clock_sampler
   wave=${RQV_GPU_WAVE:-152064}
   # Eighths of a wave up to 32 waves and the whole mesh, in one process a start (the grid, the root):
