@@ -23,24 +23,26 @@ layout(buffer_reference) buffer OrderedQueryBuffer;
 
 #include "shared.h"
 
+// The mesh, the trees and the start grid (below) are read-only and alias no output: declared so (readonly
+// restrict), a driver may load them through its read-only data path.
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer Vec3Buffer { vec3 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FloatBuffer { float v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer Vec4Buffer { vec4 v[]; }; // whole buffers only
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer Vec4Buffer { vec4 v[]; }; // whole buffers only
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer IntBuffer { int v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer { uint v[]; };
 // The mesh's points, 16 bytes each (SharedBuffers::vertices), and a tets-only mesh's point ids, a cell's
 // four in one 16-byte load.
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer PointBuffer { vec4 v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer TetIndexBuffer { uvec4 v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhPairBuffer { BvhPair v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer PointBuffer { vec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer TetIndexBuffer { uvec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer BvhPairBuffer { BvhPair v[]; };
 // bvh's wide tree (shared.h's BvhQuad): four words a node, in the bvhPairs slot.
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer BvhQuadBuffer { uvec4 v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 4) buffer FaceGroupBuffer { FaceGroup v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BilinearQuadBuffer { BilinearQuad v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer BvhQuadBuffer { uvec4 v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict buffer FaceGroupBuffer { FaceGroup v[]; };
+layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict buffer BilinearQuadBuffer { BilinearQuad v[]; };
 
 layout(buffer_reference, scalar, buffer_reference_align = 8) buffer RenderFrameBuffer { RenderFrame f; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) buffer OrderedQueryBuffer { OrderedQuery v[]; };
-layout(buffer_reference, scalar, buffer_reference_align = 4) buffer BvhStartGridBuffer
+layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict buffer BvhStartGridBuffer
 {
   BvhStartGridHeader header;
   uint starts[];
