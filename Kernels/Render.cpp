@@ -402,6 +402,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_BILINEAR] = s.bilinear;
     values[RQV_SC_FINAL_TEST] = s.finalTest;
     values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
+    values[RQV_SC_TET_CORNERS] = s.tetCorners;
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced)
       kernel->bindAccelerationStructure(0, methodImpl.accelerationStructure());
@@ -506,6 +507,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   params.scalars = impl.buffers.scalars().address();
   params.rayLength = data.longestEdge;
   methodImpl.fill(params);
+  if (impl.specialisation(method, Output::Scalar).tetCorners)
+    params.faceCells = impl.buffers.tetCorners().address(); // bvh's slot for them (shared.h)
   params.frame = state.frame.address();
 
   if (pixels > kernel.maxLaunch())

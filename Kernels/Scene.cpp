@@ -281,6 +281,20 @@ const Buffer& SharedBuffers::cellOffsets()
   return uploadOnce(cellOffsets_, device_, memory_, "cell offsets", data_.cellOffsets);
 }
 
+const Buffer& SharedBuffers::tetCorners()
+{
+  if (!tetCorners_ && data_.cellStride == 4 && data_.cellCount() > 0)
+  {
+    std::vector<float> corners(12 * data_.cellCount());
+    for (std::size_t c = 0; c < data_.cellCount(); ++c)
+      for (int k = 0; k < 4; ++k)
+        for (int a = 0; a < 3; ++a)
+          corners[12 * c + 3 * k + a] = data_.vertices[3 * std::size_t(data_.cellIndices[4 * c + k]) + a];
+    uploadOnce(tetCorners_, device_, memory_, "tet corners", corners);
+  }
+  return tetCorners_;
+}
+
 const Buffer& SharedBuffers::scalars()
 {
   const char* name = data_.association == ScalarAssociation::Cells ? "cell scalars" : "point scalars";
@@ -305,6 +319,8 @@ void SharedBuffers::report(const BufferNeeds& needs, MemoryReport& report) const
   }
   if (needs.scalars)
     add(scalars_);
+  if (needs.tetCorners)
+    add(tetCorners_);
 }
 
 // ---- Scene ----

@@ -51,6 +51,7 @@ struct BufferNeeds
   bool vertices = false;
   bool cells = false; // indices, plus offsets for mixed meshes
   bool scalars = false;
+  bool tetCorners = false; // each tet's four corners in cell order (BuildOptions::tetCorners)
 };
 
 class SharedBuffers
@@ -68,6 +69,9 @@ public:
   const Buffer& cellIndices();
   const Buffer& cellOffsets(); // an empty handle for uniform meshes (the kernel never reads it)
   const Buffer& scalars();
+  // A mesh of tets only: each tet's four corners (the points' floats) in cell order, 12 floats a tet,
+  // read as three 16-byte loads.
+  const Buffer& tetCorners();
   void dropScalars() { scalars_.reset(); }
   // Bytes of the buffers `needs` names, by name.
   void report(const BufferNeeds& needs, MemoryReport& report) const;
@@ -76,7 +80,7 @@ private:
   Device& device_;
   const SceneData& data_;
   MemoryTracker memory_;
-  Buffer vertices_, cellIndices_, cellOffsets_, scalars_;
+  Buffer vertices_, cellIndices_, cellOffsets_, scalars_, tetCorners_;
 };
 
 } // namespace rqv

@@ -149,6 +149,8 @@ struct Scene::Impl
     }
     if (needs.scalars)
       buffers.scalars();
+    if (needs.tetCorners)
+      buffers.tetCorners();
   }
 
   Kernel& kernel(Method m, Output output)
@@ -174,6 +176,7 @@ struct Scene::Impl
     values[RQV_SC_FINAL_TEST] = s.finalTest;
     values[RQV_SC_STAGE] = static_cast<std::uint32_t>(queryOptions.stage);
     values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
+    values[RQV_SC_TET_CORNERS] = s.tetCorners;
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
     auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
     if (impl.accelerationStructure())
@@ -248,6 +251,8 @@ struct Scene::Impl
     }
     if (needs.scalars)
       params.scalars = buffers.scalars().address();
+    if (needs.tetCorners)
+      params.faceCells = buffers.tetCorners().address(); // the slot is free in bvh (shared.h)
     params.rayLength = data.longestEdge;
     impl.fill(params);
     if (!queryOptions.secondRay)

@@ -22,7 +22,11 @@ public:
   BufferNeeds needs(Output output) const override
   {
     BufferNeeds n;
-    n.vertices = n.cells = true; // the point-in-cell tests at the leaves
+    n.tetCorners = tetCorners();
+    // The point-in-cell tests at the leaves; with the tets' own corners, the point ids and points only
+    // for interpolating per-point scalars in the cell found.
+    const bool interpolates = output == Output::Scalar && context_.data.association != ScalarAssociation::Cells;
+    n.vertices = n.cells = !n.tetCorners || interpolates;
     n.scalars = output == Output::Scalar;
     return n;
   }
@@ -67,7 +71,11 @@ public:
       context_.progress(1.0, "bvh: built");
   }
 
-  void specialise(Specialisation& s) const override { s.bvhWidth = width_; }
+  void specialise(Specialisation& s) const override
+  {
+    s.bvhWidth = width_;
+    s.tetCorners = tetCorners();
+  }
 
   void fill(gpu::QueryParams& params) const override
   {
@@ -97,6 +105,9 @@ public:
   }
 
 private:
+  // BuildOptions::tetCorners, where every cell is a tet.
+  bool tetCorners() const { return context_.build.tetCorners && context_.data.cellStride == 4; }
+
   void upload(const void* tree, std::size_t bytes)
   {
     nodes_ = Buffer(context_.device, "bvh nodes", bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &memory_);

@@ -20,6 +20,7 @@ layout(buffer_reference) buffer BilinearQuadBuffer;
 layout(buffer_reference) buffer RenderFrameBuffer;
 layout(buffer_reference) buffer BvhStartGridBuffer;
 layout(buffer_reference) buffer OrderedQueryBuffer;
+layout(buffer_reference) buffer TetCornerBuffer;
 
 #include "shared.h"
 
@@ -34,6 +35,8 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) buffer UintBuffer {
 // four in one 16-byte load.
 layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer PointBuffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer TetIndexBuffer { uvec4 v[]; };
+// A mesh of tets only, with BuildOptions::tetCorners: each tet's four corners (12 floats) in cell order.
+layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer TetCornerBuffer { vec4 v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer BvhPairBuffer { BvhPair v[]; };
 // bvh's wide tree (shared.h's BvhQuad): four words a node, in the bvhPairs slot.
 layout(buffer_reference, scalar, buffer_reference_align = 16) readonly restrict buffer BvhQuadBuffer { uvec4 v[]; };

@@ -36,13 +36,10 @@ float faceOrientation(vec3 p, vec3 a, vec3 b, vec3 c, bool ab, bool ac, bool bc)
   return parity * sortedOrientation(p, first, second, third);
 }
 
-// pc = (l1, l2, l3): VTK's tetra parametric coordinates (weights 1 - r - s - t, r, s, t).
-bool pointInTetra(uint first, vec3 p, out vec3 pc)
+// pc = (l1, l2, l3): VTK's tetra parametric coordinates (weights 1 - r - s - t, r, s, t), of the tet with
+// corners x0 to x3 in VTK's order.
+bool pointInTetraCorners(vec3 x0, vec3 x1, vec3 x2, vec3 x3, vec3 p, out vec3 pc)
 {
-  // The four corners are read once and kept in registers: each is shared by three of the faces, and on
-  // a GPU these dependent loads, not the arithmetic, are what a candidate costs.
-  const uvec4 ids = tetPoints(first);
-  const vec3 x0 = meshVertex(ids.x), x1 = meshVertex(ids.y), x2 = meshVertex(ids.z), x3 = meshVertex(ids.w);
   // The corners' lexicographic order, compared once for the four faces (each pair of corners shares two).
   const bool s01 = pointBefore(x1, x0), s02 = pointBefore(x2, x0), s03 = pointBefore(x3, x0);
   const bool s12 = pointBefore(x2, x1), s13 = pointBefore(x3, x1), s23 = pointBefore(x3, x2);
@@ -61,6 +58,24 @@ bool pointInTetra(uint first, vec3 p, out vec3 pc)
   // edge, and on the mesh's boundary, a point rounded to float may fall a few ulps outside every cell.
   const float least = volume > 0.0 ? min(min(d0, d1), min(d2, d3)) : -max(max(d0, d1), max(d2, d3));
   return least >= -RQV_INSIDE_TOLERANCE * abs(volume);
+}
+
+// The tet whose point ids start at `first`. Its four corners are read once and kept in registers: each
+// is shared by three of the faces, and on a GPU these dependent loads, not the arithmetic, are what a
+// candidate costs.
+bool pointInTetra(uint first, vec3 p, out vec3 pc)
+{
+  const uvec4 ids = tetPoints(first);
+  return pointInTetraCorners(meshVertex(ids.x), meshVertex(ids.y), meshVertex(ids.z), meshVertex(ids.w), p, pc);
+}
+
+// Tet `cell` from its own copy of its corners (TET_CORNERS): three 16-byte loads side by side, where
+// the ids and then four points gathered from the mesh are two dependent rounds of five.
+bool pointInTetraCell(uint cell, vec3 p, out vec3 pc)
+{
+  TetCornerBuffer corners = TetCornerBuffer(params.faceCells);
+  const vec4 a = corners.v[3u * cell], b = corners.v[3u * cell + 1u], c = corners.v[3u * cell + 2u];
+  return pointInTetraCorners(a.xyz, vec3(a.w, b.xy), vec3(b.zw, c.x), c.yzw, p, pc);
 }
 
 // ---- pyramids, wedges, hexahedra: Newton-Raphson on VTK's shape functions ----
@@ -355,6 +370,8 @@ bool cellParametric(uint cell, vec3 p, out vec3 pc)
 // True when p lies in the cell; pc gets its parametric coordinates.
 bool pointInCell(uint cell, vec3 p, out vec3 pc)
 {
+  if (TET_CORNERS)
+    return pointInTetraCell(cell, p, pc);
   const uint first = cellFirstIndex(cell);
   const uint n = cellPointCount(cell);
   pc = vec3(0.0);

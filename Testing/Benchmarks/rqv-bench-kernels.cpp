@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -311,6 +311,7 @@ int main(int argc, char** argv)
   unsigned bvhLeaf = 0; // --bvh-leaf N
   unsigned bvhWidth = 0; // --bvh-width 2|4 (0: the device's default)
   bool bvhStartGrid = true;
+  int tetCorners = -1; // --tet-corners 1, --no-tet-corners 0 (-1: the device's default)
   bool queryOrder = true;
   bool bothOrders = false;
   bool orderIndices = false, orderRecords = false, bothPayloads = false;
@@ -346,6 +347,10 @@ int main(int argc, char** argv)
       bvhLeaf = unsigned(std::stoul(next()));
     else if (a == "--bvh-width")
       bvhWidth = unsigned(std::stoul(next())); // bvh's tree as pairs (2) or quantized nodes of four (4)
+    else if (a == "--tet-corners")
+      tetCorners = 1; // bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
+    else if (a == "--no-tet-corners")
+      tetCorners = 0;
     else if (a == "--no-bvh-start-grid")
       bvhStartGrid = false; // bvh's queries from the root
     else if (a == "--generic")
@@ -390,7 +395,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -455,6 +460,8 @@ int main(int argc, char** argv)
     if (bvhLeaf > 0)
       build.bvhLeafSize = bvhLeaf;
     build.bvhStartGrid = bvhStartGrid;
+    if (tetCorners >= 0)
+      build.tetCorners = tetCorners == 1;
     if (bvhWidth > 0)
       build.bvhWidth = bvhWidth;
     if (bvhVisits)
@@ -721,7 +728,7 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
-                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
+                    " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
                     " \"faces\": %zu, \"nonplanar_quads\": %zu,"
                     " \"uniform_ids_per_s\": %.4g, \"uniform_scalars_per_s\": %.4g,"
@@ -729,7 +736,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", scene.queryOptions().workgroupSize, samePoint ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", build.tetCorners ? "true" : "false", scene.queryOptions().workgroupSize, samePoint ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],

@@ -28,6 +28,7 @@
 # at 54 registers), whole and the traversal alone (--batches), from the start grid and from the root: how
 # a batch's time grows with its size tells a warp's latency from the GPU's throughput. First the driver's
 # internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them.
+# `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -151,6 +152,20 @@ if [ "$1" = leaves ]; then
   pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -4
   date -u
+  exit 0
+fi
+if [ "$1" = corners ]; then
+  # bvh on the 12.3 M tets without and with each tet's corners in cell order (BuildOptions::tetCorners),
+  # alternating RQV_GPU_ROUNDS (2) times, each stage timed, the SM clock sampled.
+  start_clock_sampler
+  for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
+    for arm in no-tet-corners tet-corners; do
+      date -u +"round $r $arm %T" | tee -a "$R/rounds.txt"
+      timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --$arm --stages >> "$R/kernels_tets12M_$arm.jsonl" 2>&1
+      echo -n "round $r $arm rc=$? "; tail -1 "$R/kernels_tets12M_$arm.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    done
+  done
+  stop_sampled
   exit 0
 fi
 if [ "$1" = waves ]; then
