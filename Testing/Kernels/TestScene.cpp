@@ -822,6 +822,65 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
   EXPECT_GT(held, 5000u);
 }
 
+// bvh with each tet's corners in cell order (BuildOptions::tetCorners) runs the same test on the same
+// floats: the same cells, parametric coordinates and scalars bit for bit, and the same image; cell-id
+// queries then read neither the point ids nor the points, which the memory report shows. A mesh with
+// other cells than tets ignores the option.
+TEST(Bvh, TetCornersGiveTheSameAnswersAndReadNoPointsForIds)
+{
+  Mesh m = procedural::tetGrid(9, 0.25, 11);
+  procedural::addPointField(m, procedural::smoothField);
+  std::vector<double> xyz = procedural::pointsInCells(m, 3000, 0.05, 3);
+  for (std::size_t p = 0; p < m.pointCount(); p += 5) // mesh points: on faces, edges and corners
+    xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+  const std::size_t n = xyz.size() / 3;
+  BuildOptions build = BuildOptions::forDevice(*testDevice());
+  for (const unsigned width : { 2u, 4u })
+  {
+    SCOPED_TRACE(width);
+    build.bvhWidth = width;
+    build.tetCorners = false;
+    Scene shared(testDevice(), m, build);
+    build.tetCorners = true;
+    Scene own(testDevice(), m, build);
+    EXPECT_FALSE(shared.specialisation(Method::Bvh, Output::CellId).tetCorners);
+    EXPECT_TRUE(own.specialisation(Method::Bvh, Output::CellId).tetCorners);
+    std::vector<std::int64_t> cellsShared(n), cellsOwn(n);
+    std::vector<double> pcShared(3 * n), pcOwn(3 * n);
+    std::vector<float> valuesShared(n), valuesOwn(n);
+    shared.locateParametric(Method::Bvh, xyz.data(), n, cellsShared.data(), pcShared.data());
+    own.locateParametric(Method::Bvh, xyz.data(), n, cellsOwn.data(), pcOwn.data());
+    EXPECT_EQ(cellsShared, cellsOwn);
+    EXPECT_EQ(pcShared, pcOwn);
+    shared.sample(Method::Bvh, xyz.data(), n, valuesShared.data());
+    own.sample(Method::Bvh, xyz.data(), n, valuesOwn.data());
+    EXPECT_EQ(0, std::memcmp(valuesShared.data(), valuesOwn.data(), n * sizeof(float)));
+    std::size_t inside = 0;
+    for (std::int64_t c : cellsOwn)
+      inside += c >= 0;
+    EXPECT_GT(inside, n / 2);
+
+    const MemoryReport ids = own.memory(Method::Bvh, Output::CellId);
+    EXPECT_EQ(ids.buffers.count("tet corners"), 1u);
+    EXPECT_EQ(ids.buffers.count("points"), 0u);
+    EXPECT_EQ(ids.buffers.count("cell point ids"), 0u);
+    const MemoryReport values = own.memory(Method::Bvh, Output::Scalar);
+    EXPECT_EQ(values.buffers.count("points"), 1u) << "interpolation reads the points' ids and values";
+    EXPECT_EQ(shared.memory(Method::Bvh, Output::CellId).buffers.count("tet corners"), 0u);
+
+    RenderRequest request = tiltedView(48);
+    std::vector<std::uint32_t> imageShared(48 * 48), imageOwn(48 * 48);
+    shared.render(Method::Bvh, request, imageShared.data());
+    own.render(Method::Bvh, request, imageOwn.data());
+    EXPECT_EQ(imageShared, imageOwn);
+  }
+  build.tetCorners = true;
+  Mesh mixed = procedural::mixedMesh(4);
+  Scene notTets(testDevice(), mixed, build);
+  EXPECT_FALSE(notTets.specialisation(Method::Bvh, Output::CellId).tetCorners);
+  EXPECT_EQ(notTets.memory(Method::Bvh, Output::CellId).buffers.count("tet corners"), 0u);
+}
+
 // bvh's point queries in the marcher start at the voxel's deepest pair (the default) or at the root: the
 // same cells are met in the same order, so the image is the same, on a mesh whose gap makes samples near
 // the blocks search the tree and find no cell.
