@@ -27,7 +27,7 @@
 # the GPU to 32 waves and the whole mesh (a wave, WAVE points: 132 SMs x 36 resident warps x 32 on an H100
 # at 54 registers), whole and the traversal alone (--batches), from the start grid and from the root: how
 # a batch's time grows with its size tells a warp's latency from the GPU's throughput. First the driver's
-# internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them.
+# internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them; TestScene last.
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
@@ -185,7 +185,7 @@ if [ "$1" = waves ]; then
     timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 5 --warmup 2 --methods bvh $flags --batches $counts > "$R/kernels_tets12M_waves_$start.jsonl" 2>&1
     echo "waves $start rc=$?"; tail -1 "$R/kernels_tets12M_waves_$start.jsonl" | grep -o '{"points[^}]*}\|"uniform_gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"'; pack
   done
-  stop_sampled
+  finish_sampled
   exit 0
 fi
 if [ "$1" = probe ]; then
