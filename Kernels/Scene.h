@@ -49,7 +49,7 @@ struct Specialisation
   bool bilinear = false;    // bounding tetrahedra and the bilinear-patch test
   bool finalTest = true;    // face methods: final point-in-cell test
   std::uint32_t bvhWidth = 2; // bvh: its tree read as pairs (2) or as quantized nodes of four (4)
-  bool tetCorners = false;    // bvh: the tets' corners in cell order (BuildOptions::tetCorners)
+  bool tetCorners = false;    // bvh, rt-bvh: the tets' corners in cell order (BuildOptions::tetCorners)
   bool newton() const { return pyramid || wedge || hexahedron; }
   std::string describe() const;
 };
@@ -165,8 +165,8 @@ struct BuildOptions
   // lavapipe"). Where the wide tree cannot name its leaves (2^28 cells or more, leaves of more than 8),
   // bvh builds pairs.
   unsigned bvhWidth = 4;
-  // bvh on a mesh of tets only: each tet's four corners copied in cell order (48 bytes a tet), so that a
-  // candidate's test reads them in three 16-byte loads, instead of its point ids and then four points
+  // bvh and rt-bvh on a mesh of tets only: each tet's four corners copied in cell order (48 bytes a tet),
+  // so that a candidate's test reads them in three 16-byte loads, instead of its point ids and then four points
   // gathered from all over the mesh. The same floats, the same test, the same answers; cell-id queries
   // then read neither the point ids nor the points. Off: the shared points (less memory).
   bool tetCorners = false;

@@ -19,17 +19,7 @@ public:
   Method method() const override { return Method::Bvh; }
   bool usesRayTracing() const override { return false; }
 
-  BufferNeeds needs(Output output) const override
-  {
-    BufferNeeds n;
-    n.tetCorners = tetCorners();
-    // The point-in-cell tests at the leaves; with the tets' own corners, the point ids and points only
-    // for interpolating per-point scalars in the cell found.
-    const bool interpolates = output == Output::Scalar && context_.data.association != ScalarAssociation::Cells;
-    n.vertices = n.cells = !n.tetCorners || interpolates;
-    n.scalars = output == Output::Scalar;
-    return n;
-  }
+  BufferNeeds needs(Output output) const override { return candidateTestNeeds(output); } // the leaves' tests
 
   void build() override
   {
@@ -74,7 +64,7 @@ public:
   void specialise(Specialisation& s) const override
   {
     s.bvhWidth = width_;
-    s.tetCorners = tetCorners();
+    s.tetCorners = usesTetCorners();
   }
 
   void fill(gpu::QueryParams& params) const override
@@ -105,9 +95,6 @@ public:
   }
 
 private:
-  // BuildOptions::tetCorners, where every cell is a tet.
-  bool tetCorners() const { return context_.build.tetCorners && context_.data.cellStride == 4; }
-
   void upload(const void* tree, std::size_t bytes)
   {
     nodes_ = Buffer(context_.device, "bvh nodes", bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &memory_);

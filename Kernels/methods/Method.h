@@ -57,6 +57,20 @@ public:
   bool built = false;
 
 protected:
+  // bvh and rt-bvh, which test candidate cells: BuildOptions::tetCorners where every cell is a tet.
+  bool usesTetCorners() const { return context_.build.tetCorners && context_.data.cellStride == 4; }
+  // What their candidates' tests read: the tets' own corners, or the point ids and points; with the
+  // corners, the ids and points only for interpolating per-point scalars in the cell found.
+  BufferNeeds candidateTestNeeds(Output output) const
+  {
+    BufferNeeds n;
+    n.tetCorners = usesTetCorners();
+    const bool interpolates = output == Output::Scalar && context_.data.association != ScalarAssociation::Cells;
+    n.vertices = n.cells = !n.tetCorners || interpolates;
+    n.scalars = output == Output::Scalar;
+    return n;
+  }
+
   MethodContext& context_;
   MemoryTracker memory_;
 };

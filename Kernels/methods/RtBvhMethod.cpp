@@ -14,13 +14,8 @@ public:
   using MethodImpl::MethodImpl;
   Method method() const override { return Method::RtBvh; }
 
-  BufferNeeds needs(Output output) const override
-  {
-    BufferNeeds n;
-    n.vertices = n.cells = true;
-    n.scalars = output == Output::Scalar;
-    return n;
-  }
+  BufferNeeds needs(Output output) const override { return candidateTestNeeds(output); } // each candidate's test
+  void specialise(Specialisation& s) const override { s.tetCorners = usesTetCorners(); }
 
   void build() override
   {

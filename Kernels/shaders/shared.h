@@ -30,7 +30,7 @@ using uint = std::uint32_t;
 #define RQV_SC_FINAL_TEST 9   // face methods: confirm the found cell with a point-in-cell test
 #define RQV_SC_STAGE 10      // RQV_STAGE_*: where a measuring run stops the query (QueryOptions::Stage)
 #define RQV_SC_BVH_WIDTH 11  // bvh: 2, the tree as pairs (BvhPair); 4, as quantized nodes of four (BvhQuad)
-#define RQV_SC_TET_CORNERS 12 // tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
+#define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
 #define RQV_SC_COUNT 13
 
 // Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
@@ -313,7 +313,7 @@ struct OrderedQuery
   RQV_REF(FloatBuffer) scalars;       /* per point or per cell */                                \
   RQV_REF(BvhPairBuffer) bvhPairs;    /* software BVH (bvh method) */                            \
   RQV_REF(IntBuffer) faceCells;       /* face methods: cell(s) on each triangle's sides; */      \
-                                      /* bvh: its tets' corners (TET_CORNERS)                */  \
+                                      /* bvh, rt-bvh: the tets' corners (TET_CORNERS)        */  \
   RQV_REF(BilinearQuadBuffer) faceQuads; /* shared-bilinear-faces: the non-planar quads */        \
   RQV_REF(FaceGroupBuffer) faceGroups;   /* face methods: box and ray length per BLAS group; */  \
                                       /* bvh: its start grid (the slot is free there) */       \

@@ -824,8 +824,8 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
 
 // bvh with each tet's corners in cell order (BuildOptions::tetCorners) runs the same test on the same
 // floats: the same cells, parametric coordinates and scalars bit for bit, and the same image; cell-id
-// queries then read neither the point ids nor the points, which the memory report shows. A mesh with
-// other cells than tets ignores the option.
+// queries then read neither the point ids nor the points, which the memory report shows. rt-bvh's
+// candidates likewise. A mesh with other cells than tets ignores the option.
 TEST(Bvh, TetCornersGiveTheSameAnswersAndReadNoPointsForIds)
 {
   Mesh m = procedural::tetGrid(9, 0.25, 11);
@@ -874,7 +874,22 @@ TEST(Bvh, TetCornersGiveTheSameAnswersAndReadNoPointsForIds)
     own.render(Method::Bvh, request, imageOwn.data());
     EXPECT_EQ(imageShared, imageOwn);
   }
+  // rt-bvh's candidates read them too.
+  build.tetCorners = false;
+  Scene shared(testDevice(), m, build);
   build.tetCorners = true;
+  Scene own(testDevice(), m, build);
+  if (testDevice()->rayPath() != RayPath::None)
+  {
+    std::vector<std::int64_t> cellsShared(n), cellsOwn(n);
+    std::vector<double> pcShared(3 * n), pcOwn(3 * n);
+    shared.locateParametric(Method::RtBvh, xyz.data(), n, cellsShared.data(), pcShared.data());
+    own.locateParametric(Method::RtBvh, xyz.data(), n, cellsOwn.data(), pcOwn.data());
+    EXPECT_EQ(cellsShared, cellsOwn);
+    EXPECT_EQ(pcShared, pcOwn);
+    EXPECT_TRUE(own.specialisation(Method::RtBvh, Output::CellId).tetCorners);
+    EXPECT_EQ(own.memory(Method::RtBvh, Output::CellId).buffers.count("cell point ids"), 0u);
+  }
   Mesh mixed = procedural::mixedMesh(4);
   Scene notTets(testDevice(), mixed, build);
   EXPECT_FALSE(notTets.specialisation(Method::Bvh, Output::CellId).tetCorners);
