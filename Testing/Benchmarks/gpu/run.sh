@@ -156,13 +156,13 @@ if [ "$1" = leaves ]; then
 fi
 if [ "$1" = corners ]; then
   # bvh on the 12.3 M tets without and with each tet's corners in cell order (BuildOptions::tetCorners),
-  # alternating RQV_GPU_ROUNDS (2) times, each stage timed, the SM clock sampled.
+  # alternating RQV_GPU_ROUNDS (2) times, each stage timed, the SM clock sampled; RQV_GPU_METHODS (bvh).
   start_clock_sampler
   for r in $(seq "${RQV_GPU_ROUNDS:-2}"); do
     for arm in no-tet-corners tet-corners; do
       date -u +"round $r $arm %T" | tee -a "$R/rounds.txt"
-      timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --$arm --stages >> "$R/kernels_tets12M_$arm.jsonl" 2>&1
-      echo -n "round $r $arm rc=$? "; tail -1 "$R/kernels_tets12M_$arm.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+      timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_METHODS:-bvh} --$arm --stages >> "$R/kernels_tets12M_$arm.jsonl" 2>&1
+      echo -n "round $r $arm rc=$? "; tail -n $(echo ${RQV_GPU_METHODS:-bvh} | tr ',' '\n' | wc -l) "$R/kernels_tets12M_$arm.jsonl" | grep -o '"method": "[a-z-]*"\|"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bytes_per_cell": [0-9.]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
     done
   done
   stop_sampled
