@@ -47,11 +47,12 @@ foreach (width 2 4)
   set_tests_properties(bench.smoke_bvh_visits_width${width} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
     PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 endforeach ()
-# The wide tree's queries with every uniform query at one point and a workgroup of 128, each stage timed.
+# The wide tree's queries with every uniform query at one point, a workgroup of 128 and the tets' own
+# corners, each stage timed, and two batch sizes timed (--batches, run.sh waves).
 add_test(NAME bench.smoke_wide_same_point
   COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh --repeat 1 --warmup 0 --bvh-width 4 --same-point
-          --workgroup 128 --stages)
+          --workgroup 128 --tet-corners --stages --batches 100,1000)
 set_tests_properties(bench.smoke_wide_same_point PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9]")
+  PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"tet_corners\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"batches\": \\[{\"points\": 100, \"uniform_full_s\": [0-9.e-]+, \"uniform_boxes_s\": [0-9.e-]+, \"same_full_s\": [0-9.e-]+, \"same_boxes_s\": [0-9.e-]+}, {\"points\": 1000")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
