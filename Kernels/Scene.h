@@ -157,6 +157,9 @@ struct BuildOptions
   // of the tree holding every cell that touches it, where point queries start (Bvh.h buildBvhStartGrid).
   // Off: every query starts at the root (to measure what the grid saves).
   bool bvhStartGrid = true;
+  // bvh: the start grid's fineness, cells a voxel (4 bytes a voxel): finer voxels touch fewer cells, whose
+  // deepest common pair lies deeper.
+  double bvhStartGridCells = 4;
   // bvh: the tree as the kernel reads it. 2: pairs of children with float boxes (64 bytes a binary node);
   // 4: the same tree collapsed into nodes of four children with boxes quantized to a byte per bound (64
   // bytes for two binary levels; the paper's cuda-bvh reads a four-wide quantized tree). Same answers.

@@ -40,14 +40,14 @@ public:
       const std::vector<gpu::BvhQuad> tree = quadBvh(binary);
       upload(tree.data(), tree.size() * sizeof(gpu::BvhQuad));
       if (context_.build.bvhStartGrid)
-        grid = buildBvhStartGrid(tree, boxes);
+        grid = buildBvhStartGrid(tree, boxes, context_.build.bvhStartGridCells);
     }
     else
     {
       const std::vector<gpu::BvhPair> tree = pairBvh(binary);
       upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
       if (context_.build.bvhStartGrid)
-        grid = buildBvhStartGrid(tree, boxes);
+        grid = buildBvhStartGrid(tree, boxes, context_.build.bvhStartGridCells);
     }
     // Without the grid, a header alone whose resolution 0 starts every query at the root.
     const std::size_t bytes = sizeof(grid.header) + grid.starts.size() * sizeof(std::uint32_t);

@@ -45,7 +45,7 @@ foreach (width 2 4)
   add_test(NAME bench.smoke_bvh_visits_width${width}
     COMMAND rqv-bench-kernels --mesh mixed --size 6 --methods "" --bvh-leaf 2 --bvh-width ${width} --bvh-visits)
   set_tests_properties(bench.smoke_bvh_visits_width${width} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-    PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
+    PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"grid_cells\": 4, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 endforeach ()
 # The wide tree's queries with every uniform query at one point, a workgroup of 128 and the tets' own
 # corners, each stage timed, and two batch sizes timed (--batches, run.sh waves).

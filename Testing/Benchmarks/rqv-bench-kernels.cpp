@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -311,6 +311,7 @@ int main(int argc, char** argv)
   unsigned bvhLeaf = 0; // --bvh-leaf N
   unsigned bvhWidth = 0; // --bvh-width 2|4 (0: the device's default)
   bool bvhStartGrid = true;
+  double gridCells = 0; // --bvh-grid-cells X: the start grid's cells a voxel (0: the default)
   int tetCorners = -1; // --tet-corners 1, --no-tet-corners 0 (-1: the device's default)
   bool queryOrder = true;
   bool bothOrders = false;
@@ -347,6 +348,8 @@ int main(int argc, char** argv)
       bvhLeaf = unsigned(std::stoul(next()));
     else if (a == "--bvh-width")
       bvhWidth = unsigned(std::stoul(next())); // bvh's tree as pairs (2) or quantized nodes of four (4)
+    else if (a == "--bvh-grid-cells")
+      gridCells = std::stod(next()); // bvh's start grid: cells a voxel (BuildOptions::bvhStartGridCells)
     else if (a == "--tet-corners")
       tetCorners = 1; // bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
     else if (a == "--no-tet-corners")
@@ -395,7 +398,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -462,6 +465,8 @@ int main(int argc, char** argv)
     build.bvhStartGrid = bvhStartGrid;
     if (tetCorners >= 0)
       build.tetCorners = tetCorners == 1;
+    if (gridCells > 0)
+      build.bvhStartGridCells = gridCells;
     if (bvhWidth > 0)
       build.bvhWidth = bvhWidth;
     if (bvhVisits)
@@ -474,7 +479,8 @@ int main(int argc, char** argv)
       const std::vector<BvhNode> binary = buildBvh(boxes, build.bvhLeafSize);
       const std::vector<gpu::BvhPair> tree = pairBvh(binary);
       const std::vector<gpu::BvhQuad> quads = build.bvhWidth == 4 ? quadBvh(binary) : std::vector<gpu::BvhQuad>{};
-      const BvhStartGrid grid = build.bvhWidth == 4 ? buildBvhStartGrid(quads, boxes) : buildBvhStartGrid(tree, boxes);
+      const BvhStartGrid grid = build.bvhWidth == 4 ? buildBvhStartGrid(quads, boxes, build.bvhStartGridCells)
+                                                         : buildBvhStartGrid(tree, boxes, build.bvhStartGridCells);
       const std::size_t stride = std::max<std::size_t>(1, queries / 100000);
       for (const char* kind : { "uniform", "random" })
       {
@@ -486,10 +492,10 @@ int main(int argc, char** argv)
             const BvhVisits v = build.bvhWidth == 4 ? replayBvhQuads(m, data, quads, start, points, stride, order)
                                                     : replayBvh(m, data, tree, start, points, stride, order);
             std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"order\": \"%s\", \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s,"
-                        " \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
+                        " \"grid_cells\": %.3g, \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
                         " \"found\": %.4f, \"pairs_per_warp\": %.1f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
               jsonString(mesh).c_str(), m.cellCount(), kind, order ? "morton" : "given", build.bvhLeafSize, build.bvhWidth,
-              start ? "true" : "false", v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
+              start ? "true" : "false", build.bvhStartGridCells, v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
               v.found / v.queries, v.warpPairs / v.warps, v.queries, build.bvhWidth == 4 ? quads.size() : tree.size());
           }
       }
