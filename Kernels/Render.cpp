@@ -507,8 +507,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   params.scalars = impl.buffers.scalars().address();
   params.rayLength = data.longestEdge;
   methodImpl.fill(params);
-  if (impl.specialisation(method, Output::Scalar).tetCorners)
-    params.faceCells = impl.buffers.tetCorners().address(); // bvh's slot for them (shared.h)
+  if (methodImpl.needs(Output::Scalar).tetCorners)
+    params.faceCells = impl.buffers.tetCorners().address(); // bvh's and rt-bvh's slot for them (shared.h)
   params.frame = state.frame.address();
 
   if (pixels > kernel.maxLaunch())

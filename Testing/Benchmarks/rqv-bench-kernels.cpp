@@ -89,6 +89,17 @@ std::size_t replicatedFaces(const Mesh& m)
   return n;
 }
 
+// As many points as `points` holds (xyz), all at its middle one: the "uniform" queries of --same-point and
+// --batches, where every invocation of a subgroup walks the same pairs (no divergence, every read cached).
+std::vector<double> allAtMiddlePoint(const std::vector<double>& points)
+{
+  std::vector<double> same(points.size());
+  const std::size_t mid = points.size() / 6 * 3;
+  for (std::size_t i = 0; i < same.size(); ++i)
+    same[i] = points[mid + i % 3];
+  return same;
+}
+
 // --bvh-visits: bvh's traversal replayed on the host, step for step as methods/bvh.glsl takes it (the
 // nearer child first, leaves tested where met, the first cell that holds the point wins), with the
 // reference's cell test: pairs read, cells tested and stack pushes per query, from the root and from the
@@ -351,7 +362,7 @@ int main(int argc, char** argv)
     else if (a == "--bvh-grid-cells")
       gridCells = std::stod(next()); // bvh's start grid: cells a voxel (BuildOptions::bvhStartGridCells)
     else if (a == "--tet-corners")
-      tetCorners = 1; // bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
+      tetCorners = 1; // bvh and rt-bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
     else if (a == "--no-tet-corners")
       tetCorners = 0;
     else if (a == "--no-bvh-start-grid")
@@ -422,19 +433,9 @@ int main(int argc, char** argv)
     }
     const double generate = seconds(t0);
     const std::size_t queries = count ? count : m.cellCount();
-    // --same-point: every "uniform" query at the middle cell's centre, so that every invocation of a
-    // subgroup walks the same pairs: a query's cost with no divergence and every read cached.
-    const std::vector<double> uniform = [&] {
-      std::vector<double> centres = procedural::cellCentres(m);
-      if (samePoint && !centres.empty())
-      {
-        const std::size_t mid = centres.size() / 6 * 3;
-        const double c[3] = { centres[mid], centres[mid + 1], centres[mid + 2] };
-        for (std::size_t i = 0; i < centres.size(); ++i)
-          centres[i] = c[i % 3];
-      }
-      return centres;
-    }();
+    // --same-point: every "uniform" query at the middle cell's centre: a query's cost without divergence.
+    const std::vector<double> centres = procedural::cellCentres(m);
+    const std::vector<double> uniform = samePoint ? allAtMiddlePoint(centres) : centres;
     const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed);
     if (!dumpPoints.empty())
     {
@@ -700,10 +701,7 @@ int main(int argc, char** argv)
         if (!batches.empty() && runQueries)
         {
           const QueryOptions kept = scene.queryOptions();
-          const std::size_t mid = uniform.size() / 6 * 3;
-          std::vector<double> onePoint(uniform.size());
-          for (std::size_t i = 0; i < onePoint.size(); ++i)
-            onePoint[i] = uniform[mid + i % 3];
+          const std::vector<double> onePoint = allAtMiddlePoint(uniform);
           const QueryOptions::Stage partial = method == Method::Bvh ? QueryOptions::Stage::Boxes : QueryOptions::Stage::ReadPoint;
           orders += ", \"batches\": [";
           for (std::size_t b = 0; b < batches.size(); ++b)
