@@ -407,6 +407,7 @@ void Device::pickPhysicalDevice(const DeviceOptions& options)
     info.rayQuery = hasRq && chain.rq.rayQuery;
     info.rayTracingPipeline = hasRt && chain.rt.rayTracingPipeline;
     info.maxComputeWorkGroupCount = props.properties.limits.maxComputeWorkGroupCount[0];
+    info.maxComputeSharedMemorySize = props.properties.limits.maxComputeSharedMemorySize;
     std::ostringstream missing;
     if (!info.bufferDeviceAddress)
       missing << " bufferDeviceAddress";

@@ -63,6 +63,7 @@ struct DeviceInfo
   bool rayTracingPipeline = false;
   std::uint32_t subgroupSize = 0;
   std::uint32_t maxComputeWorkGroupCount = 0;
+  std::uint32_t maxComputeSharedMemorySize = 0; // bytes a workgroup
   std::uint32_t maxRayDispatchInvocations = 0;
   std::uint32_t shaderGroupHandleSize = 0;
   std::uint32_t shaderGroupHandleAlignment = 0;

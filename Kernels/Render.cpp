@@ -403,6 +403,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_FINAL_TEST] = s.finalTest;
     values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
     values[RQV_SC_TET_CORNERS] = s.tetCorners;
+    values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(device, s.bvhSharedStack, values[RQV_SC_LOCAL_SIZE]);
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced)
       kernel->bindAccelerationStructure(0, methodImpl.accelerationStructure());

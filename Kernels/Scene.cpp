@@ -58,6 +58,10 @@ std::string Specialisation::describe() const
     << "; final test: " << (finalTest ? "yes" : "no");
   if (bvhWidth != 2)
     s << "; bvh width: " << bvhWidth;
+  if (tetCorners)
+    s << "; tet corners";
+  if (bvhSharedStack)
+    s << "; bvh stack: shared, " << bvhSharedStack << " deep";
   return s.str();
 }
 

@@ -45,6 +45,7 @@ public:
     else
     {
       const std::vector<gpu::BvhPair> tree = pairBvh(binary);
+      stackDepth_ = context_.build.bvhSharedStack ? pairBvhDepth(tree) : 0;
       upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
       if (context_.build.bvhStartGrid)
         grid = buildBvhStartGrid(tree, boxes, context_.build.bvhStartGridCells);
@@ -65,6 +66,7 @@ public:
   {
     s.bvhWidth = width_;
     s.tetCorners = usesTetCorners();
+    s.bvhSharedStack = stackDepth_;
   }
 
   void fill(gpu::QueryParams& params) const override
@@ -102,6 +104,7 @@ private:
   }
 
   unsigned width_ = 2;
+  std::uint32_t stackDepth_ = 0; // BuildOptions::bvhSharedStack: the pairs' depth; 0: a local stack
   Buffer nodes_;
   Buffer startGrid_;
 };

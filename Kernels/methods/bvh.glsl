@@ -7,6 +7,14 @@
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
 #define RQV_BVH_STACK 64
 
+// Where the pairs' traversal keeps its stack (BuildOptions::bvhSharedStack). 0: an array of RQV_BVH_STACK
+// entries in each invocation's local memory; n > 0: n entries an invocation (the tree's depth) in the
+// workgroup's shared memory, entry k of invocation i at k * workgroup size + i, so that a subgroup's
+// entries at one depth lie in distinct banks. Only compute kernels include this file.
+layout(constant_id = RQV_SC_BVH_SHARED_STACK) const uint BVH_SHARED_STACK = 0;
+layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
+shared uint bvhSharedStack[BVH_SHARED_STACK * gl_WorkGroupSize.x + 1u];
+
 bool boxHolds(BvhChild c, vec3 p)
 {
   return all(greaterThanEqual(p, c.lo)) && all(lessThanEqual(p, c.hi));
@@ -42,7 +50,7 @@ int leafCell(uint first, uint count, vec3 p, inout vec3 pc)
 int locateBelowPairs(vec3 p, uint root, out vec3 pc)
 {
   pc = vec3(0.0);
-  uint stack[RQV_BVH_STACK];
+  uint stack[BVH_SHARED_STACK == 0u ? RQV_BVH_STACK : 1];
   int top = 0;
   uint pair = root;
   // A pair holding p in both of its leaves: the second waits here while the first is tested.
@@ -64,7 +72,8 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
       {
         if (top == 0)
           return -1;
-        pair = stack[--top];
+        --top;
+        pair = BVH_SHARED_STACK != 0u ? bvhSharedStack[uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex] : stack[top];
       }
       const BvhPair n = params.bvhPairs.v[pair];
       const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
@@ -82,7 +91,12 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
       if (down0 && down1)
       {
         const bool firstIsNearer = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
-        stack[top++] = firstIsNearer ? n.child[1].index : n.child[0].index;
+        const uint later = firstIsNearer ? n.child[1].index : n.child[0].index;
+        if (BVH_SHARED_STACK != 0u)
+          bvhSharedStack[uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex] = later;
+        else
+          stack[top] = later;
+        ++top;
         pair = firstIsNearer ? n.child[0].index : n.child[1].index;
       }
       else if (down0 || down1)

@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -324,6 +324,7 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   double gridCells = 0; // --bvh-grid-cells X: the start grid's cells a voxel (0: the default)
   int tetCorners = -1; // --tet-corners 1, --no-tet-corners 0 (-1: the device's default)
+  bool sharedStack = false;
   bool queryOrder = true;
   bool bothOrders = false;
   bool orderIndices = false, orderRecords = false, bothPayloads = false;
@@ -365,6 +366,8 @@ int main(int argc, char** argv)
       tetCorners = 1; // bvh and rt-bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
     else if (a == "--no-tet-corners")
       tetCorners = 0;
+    else if (a == "--bvh-shared-stack")
+      sharedStack = true; // bvh's pairs: the traversal's stack in shared memory (BuildOptions::bvhSharedStack)
     else if (a == "--no-bvh-start-grid")
       bvhStartGrid = false; // bvh's queries from the root
     else if (a == "--generic")
@@ -409,7 +412,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -466,6 +469,7 @@ int main(int argc, char** argv)
     build.bvhStartGrid = bvhStartGrid;
     if (tetCorners >= 0)
       build.tetCorners = tetCorners == 1;
+    build.bvhSharedStack = sharedStack;
     if (gridCells > 0)
       build.bvhStartGridCells = gridCells;
     if (bvhWidth > 0)
@@ -731,6 +735,9 @@ int main(int argc, char** argv)
           orders += "]";
           scene.setQueryOptions(kept);
         }
+        // bvh's stack entries an invocation in shared memory (0: local), as specialised.
+        const std::string stackField = ", \"bvh_shared_stack\": " +
+          std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
@@ -744,7 +751,7 @@ int main(int argc, char** argv)
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],
-          queries, (orders + extra).c_str());
+          queries, (orders + stackField + extra).c_str());
         std::fflush(stdout);
       }
       catch (const std::exception& e)
