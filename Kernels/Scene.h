@@ -126,13 +126,17 @@ struct QueryOptions
   // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
   // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);
   // Boxes also traverses the tree without cell tests, to the first leaf whose box holds the point (that
-  // leaf's first cell). Cell-id queries only; anything else is refused (std::invalid_argument).
+  // leaf's first cell). Descent, instead of the traversal, goes from the start into the first child whose
+  // box holds the point, level after level, with no stack (the leaf reached, its first cell; -1 where no
+  // child holds the point): a bare step's cost (the wide tree: as Boxes). Cell-id queries only; anything
+  // else is refused (std::invalid_argument).
   enum class Stage
   {
     Full,
     ReadPoint,
     Start,
-    Boxes
+    Boxes,
+    Descent
   };
   Stage stage = Stage::Full;
   // Invocations per workgroup of the compute query kernels (a measuring option: rqv-bench-kernels

@@ -179,6 +179,7 @@ struct Scene::Impl
     values[RQV_SC_TET_CORNERS] = s.tetCorners;
     values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(*device, s.bvhSharedStack, queryOptions.workgroupSize);
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
+    static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
     auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
     if (impl.accelerationStructure())
       k->bindAccelerationStructure(0, impl.accelerationStructure());

@@ -39,6 +39,7 @@ using uint = std::uint32_t;
 #define RQV_STAGE_READ_POINT 1u // read the point, write -1
 #define RQV_STAGE_START 2u      // bvh: and look up its start pair (0 where there is one, -1 where none)
 #define RQV_STAGE_BOXES 3u      // bvh: and traverse to the first leaf whose box holds it: that leaf's first cell
+#define RQV_STAGE_DESCENT 4u    // bvh: instead of traversing, descend into the first child holding it, no stack
 
 #define RQV_OUTPUT_CELL_ID 0    // cell id, -1 outside
 #define RQV_OUTPUT_SCALAR 1     // interpolated or per-cell scalar, -inf outside

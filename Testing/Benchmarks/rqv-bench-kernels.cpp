@@ -109,6 +109,9 @@ std::vector<double> allAtMiddlePoint(const std::vector<double>& points)
 struct BvhVisits
 {
   double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0, warpPairs = 0, warps = 0;
+  // The pairs only: pairs read up to the first leaf whose box holds the point (the kernel's boxes stage),
+  // and those its descent stage reads (into the first child holding the point, no stack).
+  double firstLeafPairs = 0, descentPairs = 0;
 };
 
 // The queries of a replay in warps of 32 (in `order`, or as given), every `stride`-th warp: each query's
@@ -185,14 +188,27 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
 {
   return replayQueries(data, grid, points, stride, order,
     [&](const float* p, const double* x, std::uint32_t pair, BvhVisits& v, std::vector<std::uint32_t>& read) {
+      // The descent stage's walk: into the first child holding p, to a leaf or to none.
+      for (std::uint32_t d = pair;;)
+      {
+        v.descentPairs++;
+        const gpu::BvhPair& n = tree[d];
+        const int k = boxHolds(n.child[0].lo, n.child[0].hi, p) ? 0 : boxHolds(n.child[1].lo, n.child[1].hi, p) ? 1 : -1;
+        if (k < 0 || n.child[k].count)
+          break;
+        d = n.child[k].index;
+      }
       std::uint32_t stack[64];
       int top = 0;
+      bool leafMet = false;
       for (bool done = false; !done;)
       {
         v.pairs++;
+        v.firstLeafPairs += !leafMet;
         read.push_back(pair);
         const gpu::BvhPair& n = tree[pair];
         const bool in[2] = { boxHolds(n.child[0].lo, n.child[0].hi, p), boxHolds(n.child[1].lo, n.child[1].hi, p) };
+        leafMet = leafMet || (in[0] && n.child[0].count) || (in[1] && n.child[1].count);
         for (int k = 0; k < 2 && !done; ++k)
           for (std::uint32_t c = n.child[k].index; in[k] && n.child[k].count && c < n.child[k].index + n.child[k].count && !done; ++c)
             done = replayCellTest(mesh, data, c, x, v);
@@ -498,10 +514,13 @@ int main(int argc, char** argv)
                                                     : replayBvh(m, data, tree, start, points, stride, order);
             std::printf("{\"mesh\": %s, \"cells\": %zu, \"bvh_visits\": \"%s\", \"order\": \"%s\", \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s,"
                         " \"grid_cells\": %.3g, \"pairs_per_query\": %.2f, \"cells_per_query\": %.2f, \"pushes_per_query\": %.2f,"
-                        " \"found\": %.4f, \"pairs_per_warp\": %.1f, \"queries\": %.0f, \"tree_pairs\": %zu}\n",
+                        " \"found\": %.4f, \"pairs_per_warp\": %.1f, \"queries\": %.0f, \"tree_pairs\": %zu%s}\n",
               jsonString(mesh).c_str(), m.cellCount(), kind, order ? "morton" : "given", build.bvhLeafSize, build.bvhWidth,
               start ? "true" : "false", build.bvhStartGridCells, v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
-              v.found / v.queries, v.warpPairs / v.warps, v.queries, build.bvhWidth == 4 ? quads.size() : tree.size());
+              v.found / v.queries, v.warpPairs / v.warps, v.queries, build.bvhWidth == 4 ? quads.size() : tree.size(),
+              build.bvhWidth == 4 ? ""
+                                  : (", \"first_leaf_pairs_per_query\": " + std::to_string(v.firstLeafPairs / v.queries) +
+                                      ", \"descent_pairs_per_query\": " + std::to_string(v.descentPairs / v.queries)).c_str());
           }
       }
       std::fflush(stdout);
@@ -682,7 +701,8 @@ int main(int argc, char** argv)
           const QueryOptions kept = scene.queryOptions();
           std::vector<std::pair<const char*, QueryOptions::Stage>> list = { { "read_point", QueryOptions::Stage::ReadPoint } };
           if (method == Method::Bvh)
-            list.insert(list.end(), { { "start", QueryOptions::Stage::Start }, { "boxes", QueryOptions::Stage::Boxes } });
+            list.insert(list.end(), { { "start", QueryOptions::Stage::Start }, { "boxes", QueryOptions::Stage::Boxes },
+                                      { "descent", QueryOptions::Stage::Descent } });
           for (const auto& [stageName, stage] : list)
           {
             QueryOptions staged = kept;
@@ -701,12 +721,16 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         // --batches: per batch size, the device's seconds (best of --repeat) for the uniform ids, real and at
+        // one point, by stage (bvh: whole, to the first leaf, the bare descent; the others: whole, the point read).
         // one point, with the kernel whole and stopped after its traversal (bvh) or after reading the point.
         if (!batches.empty() && runQueries)
         {
           const QueryOptions kept = scene.queryOptions();
           const std::vector<double> onePoint = allAtMiddlePoint(uniform);
-          const QueryOptions::Stage partial = method == Method::Bvh ? QueryOptions::Stage::Boxes : QueryOptions::Stage::ReadPoint;
+          // bvh: whole, to the first leaf, and the bare descent; the others: whole and the point read.
+          const std::vector<QueryOptions::Stage> timedStages = method == Method::Bvh
+            ? std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::Boxes, QueryOptions::Stage::Descent }
+            : std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::ReadPoint };
           orders += ", \"batches\": [";
           for (std::size_t b = 0; b < batches.size(); ++b)
           {
@@ -715,7 +739,7 @@ int main(int argc, char** argv)
             std::snprintf(text, sizeof text, "%s{\"points\": %zu", b ? ", " : "", n);
             orders += text;
             for (const auto& [setName, points] : { std::make_pair("uniform", &uniform), std::make_pair("same", static_cast<const std::vector<double>*>(&onePoint)) })
-              for (const QueryOptions::Stage stage : { QueryOptions::Stage::Full, partial })
+              for (const QueryOptions::Stage stage : timedStages)
               {
                 QueryOptions staged = kept;
                 staged.stage = stage;
@@ -727,7 +751,11 @@ int main(int argc, char** argv)
                   fastest = std::min(fastest, scene.lastGpuSeconds() > 0 ? scene.lastGpuSeconds() : scene.lastKernelSeconds());
                 }
                 std::snprintf(text, sizeof text, ", \"%s_%s_s\": %.4g", setName,
-                  stage == QueryOptions::Stage::Full ? "full" : stage == QueryOptions::Stage::Boxes ? "boxes" : "read_point", fastest);
+                  stage == QueryOptions::Stage::Full      ? "full"
+                    : stage == QueryOptions::Stage::Boxes ? "boxes"
+                    : stage == QueryOptions::Stage::Descent ? "descent"
+                                                            : "read_point",
+                  fastest);
                 orders += text;
               }
             orders += "}";

@@ -1404,6 +1404,42 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   }
   EXPECT_GT(notItsOwn, 0u) << "the cell tests were skipped, so some leaves answer with a neighbour";
   EXPECT_EQ(cells[inside], -1);
+  {
+    // The bare descent over pairs: a leaf near the point where the first child holding it led to one,
+    // else -1 (at cell centres, rarely); never further than a leaf's cells from the point.
+    BuildOptions pairs = BuildOptions::forDevice(*testDevice());
+    pairs.bvhWidth = 2;
+    Scene paired(testDevice(), m, pairs);
+    QueryOptions descent = paired.queryOptions();
+    descent.stage = QueryOptions::Stage::Descent;
+    paired.setQueryOptions(descent);
+    std::fill(cells.begin(), cells.end(), std::int64_t(-7));
+    paired.locate(Method::Bvh, xyz.data(), n, cells.data());
+    std::size_t reached = 0, missed = 0;
+    for (std::size_t k = 0; k < inside; ++k)
+    {
+      ASSERT_GE(cells[k], -1) << k;
+      if (cells[k] < 0)
+      {
+        ++missed;
+        continue;
+      }
+      ++reached;
+      const std::int64_t c = cells[k];
+      for (int a = 0; a < 3; ++a)
+      {
+        double lo = 1e30, hi = -1e30;
+        for (std::int64_t j = m.cellOffsets[c]; j < m.cellOffsets[c + 1]; ++j)
+        {
+          lo = std::min(lo, m.points[3 * m.connectivity[j] + a]);
+          hi = std::max(hi, m.points[3 * m.connectivity[j] + a]);
+        }
+        EXPECT_LT(std::abs(xyz[3 * k + a] - 0.5 * (lo + hi)), 4.0 / 8) << k;
+      }
+    }
+    EXPECT_GT(reached, inside / 2) << missed << " missed";
+    EXPECT_EQ(cells[inside], -1);
+  }
   // Back to the whole query: the answers are the first run's.
   staged(QueryOptions::Stage::Full, Method::Bvh);
   EXPECT_EQ(cells, full);
