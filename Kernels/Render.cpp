@@ -352,10 +352,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const bool rayTraced = methodImpl.usesRayTracing();
   Impl::RenderState& state = impl.render;
 
-  // The walk reads cell tests, so the points and cells, whatever the method itself reads.
+  // The walk reads cell tests, so the points and cells, whatever the method itself reads (their addresses:
+  // fillSharedAddresses below).
   const Buffer& vertices = impl.buffers.vertices();
-  const Buffer& cellIndices = impl.buffers.cellIndices();
-  const Buffer& cellOffsets = impl.buffers.cellOffsets();
   if (request.coherent && !state.neighbours)
   {
     const CellNeighbours n = cellNeighbours(impl.data, impl.faceSet());
@@ -502,14 +501,11 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     state.frame = Buffer(device, "frame", sizeof(frame), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device, &state.memory);
 
   gpu::QueryParams params{};
-  params.vertices = vertices.address();
-  params.cellIndices = cellIndices.address();
-  params.cellOffsets = data.cellStride ? 0 : cellOffsets.address();
-  params.scalars = impl.buffers.scalars().address();
-  params.rayLength = data.longestEdge;
+  // What the method's scalar queries read, and the points and cells for the walk's cell tests.
+  BufferNeeds needs = methodImpl.needs(Output::Scalar);
+  needs.vertices = needs.cells = needs.scalars = true;
+  impl.fillSharedAddresses(params, needs);
   methodImpl.fill(params);
-  if (methodImpl.needs(Output::Scalar).tetCorners)
-    params.faceCells = impl.buffers.tetCorners().address(); // bvh's and rt-bvh's slot for them (shared.h)
   params.frame = state.frame.address();
 
   if (pixels > kernel.maxLaunch())

@@ -217,6 +217,24 @@ struct Scene::Impl
     return io.buffer.address();
   }
 
+  // The shared buffers a kernel reads (`needs`), by address in its push constants, and the mesh's longest
+  // cell: the query kernels and the ray marcher fill them alike, before the method's own (MethodImpl::fill).
+  void fillSharedAddresses(gpu::QueryParams& params, const BufferNeeds& needs)
+  {
+    if (needs.vertices)
+      params.vertices = buffers.vertices().address();
+    if (needs.cells)
+    {
+      params.cellIndices = buffers.cellIndices().address();
+      params.cellOffsets = data.cellStride ? 0 : buffers.cellOffsets().address();
+    }
+    if (needs.scalars)
+      params.scalars = buffers.scalars().address();
+    if (needs.tetCorners)
+      params.faceCells = buffers.tetCorners().address(); // the slot is free in bvh and rt-bvh (shared.h)
+    params.rayLength = data.longestEdge;
+  }
+
   void run(Method m, Output output, const double* xyz, std::size_t n, std::int64_t* cells, float* values,
     double* pcoords)
   {
@@ -244,18 +262,7 @@ struct Scene::Impl
       params.outCells = ioAddress(ioCells, chunk, 4, "query cells");
     if (output == Output::Parametric)
       params.outParametric = ioAddress(ioParametric, chunk, 12, "query parametric");
-    if (needs.vertices)
-      params.vertices = buffers.vertices().address();
-    if (needs.cells)
-    {
-      params.cellIndices = buffers.cellIndices().address();
-      params.cellOffsets = data.cellStride ? 0 : buffers.cellOffsets().address();
-    }
-    if (needs.scalars)
-      params.scalars = buffers.scalars().address();
-    if (needs.tetCorners)
-      params.faceCells = buffers.tetCorners().address(); // the slot is free in bvh (shared.h)
-    params.rayLength = data.longestEdge;
+    fillSharedAddresses(params, needs);
     impl.fill(params);
     if (!queryOptions.secondRay)
       params.flags &= ~RQV_FLAG_RETRY;
