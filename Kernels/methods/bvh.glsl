@@ -15,9 +15,30 @@ layout(constant_id = RQV_SC_BVH_SHARED_STACK) const uint BVH_SHARED_STACK = 0;
 layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
 shared uint bvhSharedStack[BVH_SHARED_STACK * gl_WorkGroupSize.x + 1u];
 
+// Without `&&`, whose short circuit glslang writes as branches: one mask of the six comparisons.
 bool boxHolds(BvhChild c, vec3 p)
 {
-  return all(greaterThanEqual(p, c.lo)) && all(lessThanEqual(p, c.hi));
+  const uvec3 held = uvec3(greaterThanEqual(p, c.lo)) & uvec3(lessThanEqual(p, c.hi));
+  return (held.x & held.y & held.z) != 0u;
+}
+
+// Pair `pair` as four 16-byte words (shared.h's BvhPair: lo, index, hi, count a child), so that the driver
+// sees four aligned 16-byte loads rather than a structure of three-float members to take apart.
+BvhPair loadPair(uint pair)
+{
+  BvhQuadBuffer words = BvhQuadBuffer(params.bvhPairs);
+  const uvec4 a = words.v[4u * pair], b = words.v[4u * pair + 1u];
+  const uvec4 c = words.v[4u * pair + 2u], d = words.v[4u * pair + 3u];
+  BvhPair n;
+  n.child[0].lo = uintBitsToFloat(a.xyz);
+  n.child[0].index = a.w;
+  n.child[0].hi = uintBitsToFloat(b.xyz);
+  n.child[0].count = b.w;
+  n.child[1].lo = uintBitsToFloat(c.xyz);
+  n.child[1].index = c.w;
+  n.child[1].hi = uintBitsToFloat(d.xyz);
+  n.child[1].count = d.w;
+  return n;
 }
 
 // How far p lies outside the box along its worst axis, doubled: below 0 inside, the more so the deeper.
@@ -50,7 +71,7 @@ int descendPairs(vec3 p, uint root)
   uint pair = root;
   for (;;)
   {
-    const BvhPair n = params.bvhPairs.v[pair];
+    const BvhPair n = loadPair(pair);
     const int k = boxHolds(n.child[0], p) ? 0 : boxHolds(n.child[1], p) ? 1 : -1;
     if (k < 0)
       return -1;
@@ -95,7 +116,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
         --top;
         pair = BVH_SHARED_STACK != 0u ? bvhSharedStack[uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex] : stack[top];
       }
-      const BvhPair n = params.bvhPairs.v[pair];
+      const BvhPair n = loadPair(pair);
       const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
       // Leaves are tested in the order met, before the walk goes deeper.
       if (in0 && n.child[0].count != 0u)
