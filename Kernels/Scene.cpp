@@ -356,6 +356,8 @@ void Scene::setQueryOptions(const QueryOptions& options)
   const unsigned w = options.workgroupSize;
   if (w < 32 || w > 1024 || (w & (w - 1)) != 0)
     throw std::invalid_argument("QueryOptions::workgroupSize must be a power of two from 32 to 1024, not " + std::to_string(w));
+  if (options.launches < 1 || options.launches > 1000)
+    throw std::invalid_argument("QueryOptions::launches must be from 1 to 1000, not " + std::to_string(options.launches));
   impl_->queryOptions = options;
 }
 

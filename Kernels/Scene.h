@@ -142,6 +142,12 @@ struct QueryOptions
   // Invocations per workgroup of the compute query kernels (a measuring option: rqv-bench-kernels
   // --workgroup); a power of two from 32 to 1024. The ray-tracing pipeline path has no workgroups.
   unsigned workgroupSize = 64;
+  // A measuring option (rqv-bench-kernels --launches): each submission runs a batch's queries (the query
+  // order's passes too) this many times back to back, and its time divided by it is the batch's. A GPU's
+  // power management keeps a low clock while the device idles between submissions, as it does while the
+  // host converts each batch; back-to-back launches show the rate of a device kept busy. 1 to 1000; the
+  // answers are the same.
+  unsigned launches = 1;
 };
 
 // How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);

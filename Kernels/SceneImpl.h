@@ -317,17 +317,30 @@ struct Scene::Impl
       }
       const auto start = std::chrono::steady_clock::now();
       double gpu = -1;
+      const unsigned launches = queryOptions.launches;
       device->submit(
         [&](VkCommandBuffer cmd) {
-          if (sorter)
-            sorter->record(cmd, params.queries, ordered, params.queryCount, indicesOnly);
-          k.record(cmd, launch, params.queryCount);
+          for (unsigned r = 0; r < launches; ++r)
+          {
+            if (r > 0)
+            {
+              // The repeat reads what the last one read and writes what it wrote: after it.
+              VkMemoryBarrier barrier{ VK_STRUCTURE_TYPE_MEMORY_BARRIER };
+              barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
+              barrier.dstAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT;
+              vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 1,
+                &barrier, 0, nullptr, 0, nullptr);
+            }
+            if (sorter)
+              sorter->record(cmd, params.queries, ordered, params.queryCount, indicesOnly);
+            k.record(cmd, launch, params.queryCount);
+          }
           device->mark(cmd, "query kernel");
         },
         &gpu);
-      lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / launches;
       gpuTimed = gpuTimed && gpu >= 0;
-      gpuSeconds += gpu;
+      gpuSeconds += gpu / launches;
       lastGpuSeconds = gpuTimed ? gpuSeconds : -1;
       if (output == Output::Scalar)
       {

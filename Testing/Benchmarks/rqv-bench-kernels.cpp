@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -341,6 +341,7 @@ int main(int argc, char** argv)
   double gridCells = 0; // --bvh-grid-cells X: the start grid's cells a voxel (0: the default)
   int tetCorners = -1; // --tet-corners 1, --no-tet-corners 0 (-1: the device's default)
   bool sharedStack = false;
+  unsigned launches = 1;
   bool queryOrder = true;
   bool bothOrders = false;
   bool orderIndices = false, orderRecords = false, bothPayloads = false;
@@ -382,6 +383,8 @@ int main(int argc, char** argv)
       tetCorners = 1; // bvh and rt-bvh on tets: each tet's corners in cell order (BuildOptions::tetCorners)
     else if (a == "--no-tet-corners")
       tetCorners = 0;
+    else if (a == "--launches" && i + 1 < argc)
+      launches = unsigned(std::stoul(argv[++i])); // each submission's queries run N times back to back (QueryOptions::launches)
     else if (a == "--bvh-shared-stack")
       sharedStack = true; // bvh's pairs: the traversal's stack in shared memory (BuildOptions::bvhSharedStack)
     else if (a == "--no-bvh-start-grid")
@@ -428,7 +431,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -592,6 +595,7 @@ int main(int argc, char** argv)
           queryOptions.orderPayload = QueryOptions::OrderPayload::Records;
         if (workgroup)
           queryOptions.workgroupSize = workgroup;
+        queryOptions.launches = launches;
         scene.setQueryOptions(queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
@@ -765,7 +769,8 @@ int main(int argc, char** argv)
         }
         // bvh's stack entries an invocation in shared memory (0: local), as specialised.
         const std::string stackField = ", \"bvh_shared_stack\": " +
-          std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u);
+          std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
+          ", \"launches\": " + std::to_string(scene.queryOptions().launches);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"

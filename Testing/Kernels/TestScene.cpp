@@ -1349,6 +1349,37 @@ TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
 }
 
+// QueryOptions::launches repeats each submission's queries back to back: the same answers, for a batch put
+// in the query order too; out-of-range counts are refused.
+TEST(QueryLaunches, RepeatedLaunchesGiveTheSameAnswers)
+{
+  const Mesh m = procedural::tetGrid(10, 0.2, 5);
+  const std::vector<double> xyz = procedural::pointsInCells(m, std::max<std::size_t>(QueryOrder::minimumBatch, 5000), 0.0, 9);
+  const std::size_t n = xyz.size() / 3;
+  Scene scene(testDevice(), m);
+  QueryOptions options = scene.queryOptions();
+  options.spatialOrder = QueryOptions::SpatialOrder::Always;
+  scene.setQueryOptions(options);
+  std::vector<std::int64_t> once(n), repeated(n);
+  for (Method method : { Method::Bvh, Method::RtBvh })
+  {
+    options.launches = 1;
+    scene.setQueryOptions(options);
+    scene.locate(method, xyz.data(), n, once.data());
+    options.launches = 4;
+    scene.setQueryOptions(options);
+    scene.locate(method, xyz.data(), n, repeated.data());
+    EXPECT_TRUE(scene.lastQueriesOrdered());
+    EXPECT_EQ(once, repeated) << methodName(method);
+    EXPECT_EQ(std::count(once.begin(), once.end(), std::int64_t(-1)), 0) << methodName(method);
+  }
+  for (unsigned bad : { 0u, 1001u })
+  {
+    options.launches = bad;
+    EXPECT_NE(errorOf([&] { scene.setQueryOptions(options); }), "") << bad;
+  }
+}
+
 // The measuring stages (QueryOptions::Stage) return what they promise, and leave the full query's
 // kernel as it was: a stage is its own kernel, never the answers'.
 TEST(QueryStage, EachStageReturnsWhatItPromises)

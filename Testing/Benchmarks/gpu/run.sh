@@ -30,6 +30,7 @@
 # internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them; TestScene last.
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh stack`: bvh with its traversal's stack in local and in shared memory (--bvh-shared-stack).
+# `run.sh launches`: bvh's queries launched once and 30 times back to back a submission (--launches).
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -167,6 +168,19 @@ if [ "$1" = corners ]; then
     done
   done
   stop_sampled
+  exit 0
+fi
+if [ "$1" = launches ]; then
+  # bvh on the 12.3 M tets with each submission's queries launched once and RQV_GPU_LAUNCHES (30) times back
+  # to back (--launches): does the GPU's clock, sampled every 100 ms, rise once the device is kept busy?
+  # Then TestScene.
+  start_clock_sampler clocks_sampled.txt 100
+  for n in 1 ${RQV_GPU_LAUNCHES:-30}; do
+    date -u +"launches $n %T" | tee -a "$R/rounds.txt"
+    timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
+    echo -n "launches $n rc=$? "; tail -1 "$R/kernels_tets12M_launches$n.jsonl" | grep -o '"[a-z_]*_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+  done
+  finish_sampled
   exit 0
 fi
 if [ "$1" = stack ]; then
