@@ -823,6 +823,16 @@ TEST(Bvh, StartGridHoldsEveryCellThatMayHoldAPointAndKeepsTheAnswers)
   EXPECT_GT(held, 5000u);
 }
 
+// 3000 points in cells near their faces, and every fifth mesh point (on faces, edges and corners): where two
+// ways of reading the same cells would first part.
+std::vector<double> pointsInCellsAndOnFaces(const Mesh& m)
+{
+  std::vector<double> xyz = procedural::pointsInCells(m, 3000, 0.05, 3);
+  for (std::size_t p = 0; p < m.pointCount(); p += 5)
+    xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+  return xyz;
+}
+
 // bvh with each tet's corners in cell order (BuildOptions::tetCorners) runs the same test on the same
 // floats: the same cells, parametric coordinates and scalars bit for bit, and the same image; cell-id
 // queries then read neither the point ids nor the points, which the memory report shows. rt-bvh's
@@ -831,9 +841,7 @@ TEST(Bvh, TetCornersGiveTheSameAnswersAndReadNoPointsForIds)
 {
   Mesh m = procedural::tetGrid(9, 0.25, 11);
   procedural::addPointField(m, procedural::smoothField);
-  std::vector<double> xyz = procedural::pointsInCells(m, 3000, 0.05, 3);
-  for (std::size_t p = 0; p < m.pointCount(); p += 5) // mesh points: on faces, edges and corners
-    xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+  const std::vector<double> xyz = pointsInCellsAndOnFaces(m);
   const std::size_t n = xyz.size() / 3;
   BuildOptions build = BuildOptions::forDevice(*testDevice());
   for (const unsigned width : { 2u, 4u })
@@ -907,9 +915,7 @@ TEST(Bvh, SharedStackGivesTheSameAnswersAsTheLocalOne)
     SCOPED_TRACE(tets);
     Mesh m = tets ? procedural::tetGrid(9, 0.25, 11) : procedural::mixedMesh(5);
     procedural::addPointField(m, procedural::smoothField);
-    std::vector<double> xyz = procedural::pointsInCells(m, 3000, 0.05, 3);
-    for (std::size_t p = 0; p < m.pointCount(); p += 5) // mesh points: on faces, edges and corners
-      xyz.insert(xyz.end(), m.points.begin() + std::ptrdiff_t(3 * p), m.points.begin() + std::ptrdiff_t(3 * p + 3));
+    const std::vector<double> xyz = pointsInCellsAndOnFaces(m);
     const std::size_t n = xyz.size() / 3;
     BuildOptions build = BuildOptions::forDevice(*testDevice());
     build.bvhWidth = 2;
@@ -1413,13 +1419,9 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   EXPECT_EQ(std::count(cells.begin(), cells.begin() + inside, cells[0]), std::ptrdiff_t(inside));
   EXPECT_EQ(cells[inside], -1);
   EXPECT_EQ(cells[inside + 1], -1);
-  staged(QueryOptions::Stage::Boxes, Method::Bvh);
-  std::size_t notItsOwn = 0;
-  for (std::size_t k = 0; k < inside; ++k)
-  {
-    ASSERT_GE(cells[k], 0) << k;
-    // The first cell of a leaf whose box holds the point: near it, if not always its own cell.
-    const std::int64_t c = cells[k];
+  // Cell c, the first of a leaf whose box holds point k: near it, within a leaf of at most
+  // BuildOptions::bvhLeafSize cells of the grid's 1/8 cubes, if not always its own cell.
+  auto expectNear = [&](std::size_t k, std::int64_t c) {
     for (int a = 0; a < 3; ++a)
     {
       double lo = 1e30, hi = -1e30;
@@ -1428,10 +1430,16 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
         lo = std::min(lo, m.points[3 * m.connectivity[j] + a]);
         hi = std::max(hi, m.points[3 * m.connectivity[j] + a]);
       }
-      // Within a leaf of at most BuildOptions::bvhLeafSize cells of the grid's 1/8 cubes.
       EXPECT_LT(std::abs(xyz[3 * k + a] - 0.5 * (lo + hi)), 4.0 / 8) << k;
     }
-    notItsOwn += c != std::int64_t(k);
+  };
+  staged(QueryOptions::Stage::Boxes, Method::Bvh);
+  std::size_t notItsOwn = 0;
+  for (std::size_t k = 0; k < inside; ++k)
+  {
+    ASSERT_GE(cells[k], 0) << k;
+    expectNear(k, cells[k]);
+    notItsOwn += cells[k] != std::int64_t(k);
   }
   EXPECT_GT(notItsOwn, 0u) << "the cell tests were skipped, so some leaves answer with a neighbour";
   EXPECT_EQ(cells[inside], -1);
@@ -1456,17 +1464,7 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
         continue;
       }
       ++reached;
-      const std::int64_t c = cells[k];
-      for (int a = 0; a < 3; ++a)
-      {
-        double lo = 1e30, hi = -1e30;
-        for (std::int64_t j = m.cellOffsets[c]; j < m.cellOffsets[c + 1]; ++j)
-        {
-          lo = std::min(lo, m.points[3 * m.connectivity[j] + a]);
-          hi = std::max(hi, m.points[3 * m.connectivity[j] + a]);
-        }
-        EXPECT_LT(std::abs(xyz[3 * k + a] - 0.5 * (lo + hi)), 4.0 / 8) << k;
-      }
+      expectNear(k, cells[k]);
     }
     EXPECT_GT(reached, inside / 2) << missed << " missed";
     EXPECT_EQ(cells[inside], -1);
