@@ -171,14 +171,14 @@ if [ "$1" = corners ]; then
   exit 0
 fi
 if [ "$1" = launches ]; then
-  # bvh on the 12.3 M tets with each submission's queries launched once and RQV_GPU_LAUNCHES (30) times back
-  # to back (--launches): does the GPU's clock, sampled every 100 ms, rise once the device is kept busy?
-  # Then TestScene.
+  # RQV_GPU_METHODS (bvh,rt-bvh) on the 12.3 M tets with each submission's queries launched once and
+  # RQV_GPU_LAUNCHES (30) times back to back (--launches): does the GPU's clock, sampled every 100 ms, rise
+  # once the device is kept busy, and the rates with it? Then TestScene.
   start_clock_sampler clocks_sampled.txt 100
   for n in 1 ${RQV_GPU_LAUNCHES:-30}; do
     date -u +"launches $n %T" | tee -a "$R/rounds.txt"
-    timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
-    echo -n "launches $n rc=$? "; tail -1 "$R/kernels_tets12M_launches$n.jsonl" | grep -o '"[a-z_]*_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
+    timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_METHODS:-bvh,rt-bvh} --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
+    echo -n "launches $n rc=$? "; grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"error": "[^"]*"' "$R/kernels_tets12M_launches$n.jsonl" | tr '\n' ' '; echo; pack
   done
   finish_sampled
   exit 0
