@@ -388,21 +388,8 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
       if (shaders.pipeline)
         shaders.hitGroups.push_back(HitGroup{ "face_rchit", "" }); // the shell's triangles
     }
-    const Specialisation s = impl.specialisation(method, Output::Scalar);
-    SpecialisationValues values{};
-    values[RQV_SC_LOCAL_SIZE] = 64;
-    values[RQV_SC_HAS_TETRA] = s.tetra;
-    values[RQV_SC_HAS_PYRAMID] = s.pyramid;
-    values[RQV_SC_HAS_WEDGE] = s.wedge;
-    values[RQV_SC_HAS_HEX] = s.hexahedron;
-    values[RQV_SC_CELL_STRIDE] = s.cellStride;
-    values[RQV_SC_OUTPUT] = RQV_OUTPUT_SCALAR;
-    values[RQV_SC_CELL_SCALARS] = s.cellScalars;
-    values[RQV_SC_BILINEAR] = s.bilinear;
-    values[RQV_SC_FINAL_TEST] = s.finalTest;
-    values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
-    values[RQV_SC_TET_CORNERS] = s.tetCorners;
-    values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(device, s.bvhSharedStack, values[RQV_SC_LOCAL_SIZE]);
+    const SpecialisationValues values =
+      Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced)
       kernel->bindAccelerationStructure(0, methodImpl.accelerationStructure());

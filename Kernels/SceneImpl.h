@@ -153,6 +153,33 @@ struct Scene::Impl
       buffers.tetCorners();
   }
 
+  // The constants of a kernel specialised to `s` with workgroups of `localSize` (compute kernels) and
+  // stopped after `stage`: the query kernels' and the marcher's alike.
+  static SpecialisationValues specialisationValues(const Device& device, const Specialisation& s,
+    std::uint32_t localSize, QueryOptions::Stage stage = QueryOptions::Stage::Full)
+  {
+    SpecialisationValues values{};
+    values[RQV_SC_LOCAL_SIZE] = localSize;
+    values[RQV_SC_HAS_TETRA] = s.tetra;
+    values[RQV_SC_HAS_PYRAMID] = s.pyramid;
+    values[RQV_SC_HAS_WEDGE] = s.wedge;
+    values[RQV_SC_HAS_HEX] = s.hexahedron;
+    values[RQV_SC_CELL_STRIDE] = s.cellStride;
+    values[RQV_SC_OUTPUT] = s.output == Output::CellId ? RQV_OUTPUT_CELL_ID
+      : s.output == Output::Scalar                     ? RQV_OUTPUT_SCALAR
+                                                       : RQV_OUTPUT_PARAMETRIC;
+    values[RQV_SC_CELL_SCALARS] = s.cellScalars;
+    values[RQV_SC_BILINEAR] = s.bilinear;
+    values[RQV_SC_FINAL_TEST] = s.finalTest;
+    values[RQV_SC_STAGE] = static_cast<std::uint32_t>(stage);
+    values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
+    values[RQV_SC_TET_CORNERS] = s.tetCorners;
+    values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(device, s.bvhSharedStack, localSize);
+    static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
+    static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
+    return values;
+  }
+
   Kernel& kernel(Method m, Output output)
   {
     auto key = std::make_tuple(m, output, queryOptions.stage, queryOptions.workgroupSize);
@@ -160,26 +187,8 @@ struct Scene::Impl
     if (it != kernels.end())
       return *it->second;
     MethodImpl& impl = methodImpl(m);
-    const Specialisation s = specialisation(m, output);
-    SpecialisationValues values{};
-    values[RQV_SC_LOCAL_SIZE] = queryOptions.workgroupSize;
-    values[RQV_SC_HAS_TETRA] = s.tetra;
-    values[RQV_SC_HAS_PYRAMID] = s.pyramid;
-    values[RQV_SC_HAS_WEDGE] = s.wedge;
-    values[RQV_SC_HAS_HEX] = s.hexahedron;
-    values[RQV_SC_CELL_STRIDE] = s.cellStride;
-    values[RQV_SC_OUTPUT] = output == Output::CellId ? RQV_OUTPUT_CELL_ID
-      : output == Output::Scalar                     ? RQV_OUTPUT_SCALAR
-                                                     : RQV_OUTPUT_PARAMETRIC;
-    values[RQV_SC_CELL_SCALARS] = s.cellScalars;
-    values[RQV_SC_BILINEAR] = s.bilinear;
-    values[RQV_SC_FINAL_TEST] = s.finalTest;
-    values[RQV_SC_STAGE] = static_cast<std::uint32_t>(queryOptions.stage);
-    values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
-    values[RQV_SC_TET_CORNERS] = s.tetCorners;
-    values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(*device, s.bvhSharedStack, queryOptions.workgroupSize);
-    static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
-    static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
+    const SpecialisationValues values =
+      specialisationValues(*device, specialisation(m, output), queryOptions.workgroupSize, queryOptions.stage);
     auto k = std::make_unique<Kernel>(*device, impl.shaders(impl.usesRayTracing() ? device->rayPath() : RayPath::None), values);
     if (impl.accelerationStructure())
       k->bindAccelerationStructure(0, impl.accelerationStructure());

@@ -14,6 +14,7 @@
 layout(constant_id = RQV_SC_BVH_SHARED_STACK) const uint BVH_SHARED_STACK = 0;
 layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
 shared uint bvhSharedStack[BVH_SHARED_STACK * gl_WorkGroupSize.x + 1u];
+uint sharedStackSlot(int top) { return uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex; }
 
 // Without `&&`, whose short circuit glslang writes as branches: one mask of the six comparisons.
 bool boxHolds(BvhChild c, vec3 p)
@@ -114,7 +115,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
         if (top == 0)
           return -1;
         --top;
-        pair = BVH_SHARED_STACK != 0u ? bvhSharedStack[uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex] : stack[top];
+        pair = BVH_SHARED_STACK != 0u ? bvhSharedStack[sharedStackSlot(top)] : stack[top];
       }
       const BvhPair n = loadPair(pair);
       const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
@@ -134,7 +135,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
         const bool firstIsNearer = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
         const uint later = firstIsNearer ? n.child[1].index : n.child[0].index;
         if (BVH_SHARED_STACK != 0u)
-          bvhSharedStack[uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex] = later;
+          bvhSharedStack[sharedStackSlot(top)] = later;
         else
           stack[top] = later;
         ++top;
