@@ -458,7 +458,8 @@ int main(int argc, char** argv)
     // --same-point: every "uniform" query at the middle cell's centre: a query's cost without divergence.
     const std::vector<double> centres = procedural::cellCentres(m);
     const std::vector<double> uniform = samePoint ? allAtMiddlePoint(centres) : centres;
-    const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed);
+    std::vector<std::int64_t> randomCells; // the cell each random point was made in: the answer to check
+    const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed, &randomCells);
     if (!dumpPoints.empty())
     {
       // uint64 uniform count, uint64 random count, then the points (double xyz), uniform first.
@@ -629,10 +630,25 @@ int main(int argc, char** argv)
         // Untimed queries first: a GPU idles at a low clock and takes a while under load to raise it.
         for (auto w = std::chrono::steady_clock::now(); runQueries && seconds(w) < warmupSeconds;)
           scene.locate(method, random.data(), std::min(random.size() / 3, queries), cells.data());
+        // How many of the timed ids are not the cell the point was made in (uniform: cell i's centre is
+        // query i), so a rate is never of wrong answers; -1 where not checked (--same-point, --no-queries).
+        // A random point on a shared face (margin 0) may rightly answer the neighbour, so a few can be
+        // right; the library's tests check every answer.
+        auto wrongIds = [&](const std::vector<double>& points, const std::vector<std::int64_t>* expected) {
+          const std::size_t n = std::min(points.size() / 3, queries);
+          if (!runQueries)
+            return std::int64_t(-1);
+          std::int64_t wrong = 0;
+          for (std::size_t i = 0; i < n; ++i)
+            wrong += cells[i] != (expected ? (*expected)[i] : std::int64_t(i));
+          return wrong;
+        };
         const double uniformIds = best(uniform, false, &gpuIds[0]);
+        const std::int64_t uniformWrong = samePoint ? -1 : wrongIds(uniform, nullptr);
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
         const double randomIds = best(random, false, &gpuIds[1]);
+        const std::int64_t randomWrong = wrongIds(random, &randomCells);
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
         // --both-orders: the ids of both point sets again, in the order given and in the query order
@@ -770,7 +786,8 @@ int main(int argc, char** argv)
         // bvh's stack entries an invocation in shared memory (0: local), as specialised.
         const std::string stackField = ", \"bvh_shared_stack\": " +
           std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
-          ", \"launches\": " + std::to_string(scene.queryOptions().launches);
+          ", \"launches\": " + std::to_string(scene.queryOptions().launches) + ", \"uniform_ids_wrong\": " +
+          std::to_string(uniformWrong) + ", \"random_ids_wrong\": " + std::to_string(randomWrong);
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"

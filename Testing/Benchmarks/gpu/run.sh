@@ -30,7 +30,8 @@
 # internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them; TestScene last.
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh stack`: bvh with its traversal's stack in local and in shared memory (--bvh-shared-stack).
-# `run.sh launches`: bvh's queries launched once and 30 times back to back a submission (--launches).
+# `run.sh launches`: bvh's and rt-bvh's queries launched once and 30 times back to back a submission
+# (--launches), the face methods' 30 times, then bvh's frames 5 and 200 back to back.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -173,12 +174,24 @@ fi
 if [ "$1" = launches ]; then
   # RQV_GPU_METHODS (bvh,rt-bvh) on the 12.3 M tets with each submission's queries launched once and
   # RQV_GPU_LAUNCHES (30) times back to back (--launches): does the GPU's clock, sampled every 100 ms, rise
-  # once the device is kept busy, and the rates with it? Then TestScene.
+  # once the device is kept busy, and the rates with it? Each row counts its wrong ids. Then the face
+  # methods (RQV_GPU_FACE_METHODS, rep-faces,shared-faces) kept busy the same way; then bvh's 1024² frames,
+  # 5 and RQV_GPU_FRAMES (200) back to back; then TestScene.
   start_clock_sampler clocks_sampled.txt 100
+  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_wrong": [-0-9]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
   for n in 1 ${RQV_GPU_LAUNCHES:-30}; do
     date -u +"launches $n %T" | tee -a "$R/rounds.txt"
     timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_METHODS:-bvh,rt-bvh} --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
-    echo -n "launches $n rc=$? "; grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"error": "[^"]*"' "$R/kernels_tets12M_launches$n.jsonl" | tr '\n' ' '; echo; pack
+    echo -n "launches $n rc=$? "; rates "$R/kernels_tets12M_launches$n.jsonl"; pack
+  done
+  n=${RQV_GPU_LAUNCHES:-30}; n=${n##* }
+  date -u +"faces launches $n %T" | tee -a "$R/rounds.txt"
+  timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_FACE_METHODS:-rep-faces,shared-faces} --launches $n > "$R/kernels_tets12M_faces_launches$n.jsonl" 2>&1
+  echo -n "faces launches $n rc=$? "; rates "$R/kernels_tets12M_faces_launches$n.jsonl"; pack
+  for frames in 5 ${RQV_GPU_FRAMES:-200}; do
+    date -u +"render frames $frames %T" | tee -a "$R/rounds.txt"
+    timeout 100 $B/rqv-bench-render --mesh tets --size $size --image 1024 --frames $frames --no-plain --methods bvh > "$R/render_tets12M_frames$frames.jsonl" 2>&1
+    echo -n "render frames $frames rc=$? "; tail -1 "$R/render_tets12M_frames$frames.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
   done
   finish_sampled
   exit 0
