@@ -21,6 +21,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -630,25 +631,55 @@ int main(int argc, char** argv)
         // Untimed queries first: a GPU idles at a low clock and takes a while under load to raise it.
         for (auto w = std::chrono::steady_clock::now(); runQueries && seconds(w) < warmupSeconds;)
           scene.locate(method, random.data(), std::min(random.size() / 3, queries), cells.data());
-        // How many of the timed ids are not the cell the point was made in (uniform: cell i's centre is
-        // query i), so a rate is never of wrong answers; -1 where not checked (--same-point, --no-queries).
-        // A random point on a shared face (margin 0) may rightly answer the neighbour, so a few can be
-        // right; the library's tests check every answer.
-        auto wrongIds = [&](const std::vector<double>& points, const std::vector<std::int64_t>* expected) {
-          const std::size_t n = std::min(points.size() / 3, queries);
+        // The timed ids checked: how many are not the cell the point was made in (uniform: query i is cell
+        // i's centre), how many of those the answered cell does not hold either (the point as the device
+        // sees it, in float, within 1e-4 of the cell's parametric domain: on the order of a float's
+        // rounding on these cells), and the deepest outside such an answer was. A random point near a
+        // shared face, rounded to float, may rightly land in the neighbour. -1 where not checked
+        // (--same-point, --no-queries). So a rate is never of wrong answers.
+        struct IdCheck
+        {
+          std::int64_t differ = -1, wrong = -1;
+          double worstMargin = 0;
+          std::string fields(const char* set) const
+          {
+            char text[160];
+            std::snprintf(text, sizeof text, ", \"%s_ids_differ\": %lld, \"%s_ids_wrong\": %lld, \"%s_worst_margin\": %.3g",
+              set, static_cast<long long>(differ), set, static_cast<long long>(wrong), set, worstMargin);
+            return text;
+          }
+        };
+        auto checkIds = [&](const std::vector<double>& points, const std::vector<std::int64_t>* expected) {
+          IdCheck check;
           if (!runQueries)
-            return std::int64_t(-1);
-          std::int64_t wrong = 0;
+            return check;
+          check.differ = check.wrong = 0;
+          const std::size_t n = std::min(points.size() / 3, queries);
           for (std::size_t i = 0; i < n; ++i)
-            wrong += cells[i] != (expected ? (*expected)[i] : std::int64_t(i));
-          return wrong;
+          {
+            if (cells[i] == (expected ? (*expected)[i] : std::int64_t(i)))
+              continue;
+            ++check.differ;
+            double margin = -std::numeric_limits<double>::infinity();
+            if (cells[i] >= 0 && std::size_t(cells[i]) < m.cellCount())
+            {
+              const double seen[3] = { double(float(points[3 * i])), double(float(points[3 * i + 1])),
+                double(float(points[3 * i + 2])) };
+              reference::CellLocation location;
+              reference::evaluatePosition(m, std::size_t(cells[i]), seen, location);
+              margin = location.margin;
+            }
+            check.worstMargin = std::min(check.worstMargin, margin);
+            check.wrong += !(margin >= -1e-4);
+          }
+          return check;
         };
         const double uniformIds = best(uniform, false, &gpuIds[0]);
-        const std::int64_t uniformWrong = samePoint ? -1 : wrongIds(uniform, nullptr);
+        const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr);
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
         const double randomIds = best(random, false, &gpuIds[1]);
-        const std::int64_t randomWrong = wrongIds(random, &randomCells);
+        const IdCheck randomCheck = checkIds(random, &randomCells);
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
         // --both-orders: the ids of both point sets again, in the order given and in the query order
@@ -786,8 +817,8 @@ int main(int argc, char** argv)
         // bvh's stack entries an invocation in shared memory (0: local), as specialised.
         const std::string stackField = ", \"bvh_shared_stack\": " +
           std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
-          ", \"launches\": " + std::to_string(scene.queryOptions().launches) + ", \"uniform_ids_wrong\": " +
-          std::to_string(uniformWrong) + ", \"random_ids_wrong\": " + std::to_string(randomWrong);
+          ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
+          uniformCheck.fields("uniform") + randomCheck.fields("random");
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"

@@ -30,6 +30,8 @@
 # internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them; TestScene last.
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh stack`: bvh with its traversal's stack in local and in shared memory (--bvh-shared-stack).
+# `run.sh busy`: the GPU tables with the GPU kept busy (30 launches a submission, 200 frames), every
+# row counting its wrong ids, about 6 minutes.
 # `run.sh launches`: bvh's and rt-bvh's queries launched once and 30 times back to back a submission
 # (--launches), the face methods' 30 times, then bvh's frames 5 and 200 back to back.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
@@ -178,7 +180,7 @@ if [ "$1" = launches ]; then
   # methods (RQV_GPU_FACE_METHODS, rep-faces,shared-faces) kept busy the same way; then bvh's 1024² frames,
   # 5 and RQV_GPU_FRAMES (200) back to back; then TestScene.
   start_clock_sampler clocks_sampled.txt 100
-  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_wrong": [-0-9]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
+  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_\(differ\|wrong\|margin\)": [-0-9.e+inf]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
   for n in 1 ${RQV_GPU_LAUNCHES:-30}; do
     date -u +"launches $n %T" | tee -a "$R/rounds.txt"
     timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_METHODS:-bvh,rt-bvh} --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
@@ -192,6 +194,31 @@ if [ "$1" = launches ]; then
     date -u +"render frames $frames %T" | tee -a "$R/rounds.txt"
     timeout 100 $B/rqv-bench-render --mesh tets --size $size --image 1024 --frames $frames --no-plain --methods bvh > "$R/render_tets12M_frames$frames.jsonl" 2>&1
     echo -n "render frames $frames rc=$? "; tail -1 "$R/render_tets12M_frames$frames.jsonl" | grep -o '"coherent_[a-z_]*": [0-9.e+]*\|"mean_alpha": [0-9.e+-]*' | tr '\n' ' '; echo; pack
+  done
+  finish_sampled
+  exit 0
+fi
+if [ "$1" = busy ]; then
+  # The GPU tables kept busy: every query submission launched RQV_GPU_LAUNCHES (30) times back to back,
+  # every frame one of RQV_GPU_FRAMES (200) back to back, so that the clock (sampled every 200 ms) is the
+  # busy one. The 12.3 M tets with the four tet methods, then the other cell types at about 10 M cells with
+  # bvh, rt-bvh and shared-bilinear-faces, each row counting its wrong ids; then frames; then TestScene.
+  start_clock_sampler clocks_sampled.txt
+  n=${RQV_GPU_LAUNCHES:-30} frames=${RQV_GPU_FRAMES:-200}
+  # The other meshes' sizes: about 10 M cells, or the dry run's toy size.
+  other() { if [ "$size" = 127 ]; then echo $1; else echo $size; fi; }
+  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*ids_per_s": [0-9.e+]*\|"[a-z_]*_\(differ\|wrong\|margin\)": [-0-9.e+inf]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
+  for m in "tets $size bvh,rt-bvh,rep-faces,shared-faces" "twisted $(other 216) bvh,rt-bvh,shared-bilinear-faces" "mixed $(other 116) bvh,rt-bvh,shared-bilinear-faces" "wedges $(other 215) bvh,rt-bvh,shared-bilinear-faces"; do
+    set -- $m
+    date -u +"kernels $1 %T" | tee -a "$R/rounds.txt"
+    timeout 150 $B/rqv-bench-kernels --mesh $1 --size $2 --repeat 3 --warmup 2 --methods $3 --launches $n > "$R/kernels_$1_$2_busy.jsonl" 2>&1
+    echo -n "kernels $1 rc=$? "; rates "$R/kernels_$1_$2_busy.jsonl"; pack
+  done
+  for m in "tets $size bvh,rt-bvh" "twisted $(other 216) bvh,rt-bvh"; do
+    set -- $m
+    date -u +"render $1 %T" | tee -a "$R/rounds.txt"
+    timeout 100 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames $frames --no-plain --methods $3 > "$R/render_$1_$2_busy.jsonl" 2>&1
+    echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"coherent_[a-z_]*": [0-9.e+]*' "$R/render_$1_$2_busy.jsonl" | tr '\n' ' '; echo; pack
   done
   finish_sampled
   exit 0
