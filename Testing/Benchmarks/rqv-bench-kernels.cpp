@@ -649,7 +649,8 @@ int main(int argc, char** argv)
             return text;
           }
         };
-        auto checkIds = [&](const std::vector<double>& points, const std::vector<std::int64_t>* expected) {
+        auto checkIds = [&](const std::vector<double>& points, const std::vector<std::int64_t>* expected,
+                          const char* set) {
           IdCheck check;
           if (!runQueries)
             return check;
@@ -670,16 +671,19 @@ int main(int argc, char** argv)
               margin = location.margin;
             }
             check.worstMargin = std::min(check.worstMargin, margin);
-            check.wrong += !(margin >= -1e-4);
+            if (!(margin >= -1e-4) && ++check.wrong <= 3) // the first few on stderr, to reproduce them
+              std::fprintf(stderr, "rqv-bench-kernels: %s, %s query %zu at (%.9g, %.9g, %.9g): cell %lld, made in %lld, %.3g outside it\n",
+                name.c_str(), set, i, points[3 * i], points[3 * i + 1], points[3 * i + 2],
+                static_cast<long long>(cells[i]), static_cast<long long>(expected ? (*expected)[i] : std::int64_t(i)), -margin);
           }
           return check;
         };
         const double uniformIds = best(uniform, false, &gpuIds[0]);
-        const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr);
+        const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr, "uniform");
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
         const double randomIds = best(random, false, &gpuIds[1]);
-        const IdCheck randomCheck = checkIds(random, &randomCells);
+        const IdCheck randomCheck = checkIds(random, &randomCells, "random");
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
         // --both-orders: the ids of both point sets again, in the order given and in the query order
