@@ -99,6 +99,10 @@ int locate(vec3 p, uint query, out vec3 pc)
     {
       boundary = cell;
       boundaryDistance = 0.0;
+      // A hit at an edge may name a neighbour around it (faces.glsl): the next ray decides, while one is
+      // left; this answer stands if none names a cell.
+      if (hit.edge < RQV_EDGE_AMBIGUITY && attempt + 2u < attemptsWithProbe())
+        continue;
       break;
     }
     if (inside >= 0 && away < boundaryDistance)

@@ -129,6 +129,13 @@ uint attemptsWithProbe()
   return (params.flags & RQV_FLAG_RETRY) != 0u ? 6u : 1u;
 }
 
+// A hit this near an edge of its triangle (its smallest barycentric) may name a cell that does not hold p:
+// every face around that edge is met at the same t within float rounding, and the traversal may report any
+// of them, whose sides name the cells around the edge. shared-faces tries another direction then. (About
+// 100 times a float's rounding of the barycentrics on cells of 1 % of the mesh's size; such hits are a few
+// in 10,000.)
+const float RQV_EDGE_AMBIGUITY = 1.0e-4;
+
 // Whether the output needs the parametric coordinates of the found cell (interpolation, probing).
 bool outputNeedsParametric()
 {

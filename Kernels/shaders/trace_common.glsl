@@ -7,6 +7,8 @@ struct FaceHit
   int primitive; // global triangle id, -1 for none within tmax
   bool frontFace;
   float t;
+  // traceFaces: the hit's smallest barycentric (1 for none), how near it is to an edge of its triangle.
+  float edge;
 };
 
 // rt-bvh: a point is a ray of vanishing length; any direction works.

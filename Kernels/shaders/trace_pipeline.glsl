@@ -30,6 +30,7 @@ FaceHit traceFaces(vec3 origin, vec3 direction, float tmax, bool cullBackFaces)
   hit.primitive = payload.primitive;
   hit.frontFace = payload.frontFace != 0u;
   hit.t = payload.primitive >= 0 ? payload.t : tmax;
+  hit.edge = payload.primitive >= 0 ? payload.pc.x : 1.0;
   return hit;
 }
 
@@ -47,6 +48,7 @@ FaceHit traceShell(vec3 origin, vec3 direction, float tmin, float tmax)
   hit.primitive = payload.primitive;
   hit.frontFace = true;
   hit.t = payload.primitive >= 0 ? payload.t : tmax;
+  hit.edge = 1.0; // not read by the marcher
   return hit;
 }
 #endif

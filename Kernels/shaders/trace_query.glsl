@@ -48,12 +48,15 @@ FaceHit traceFaces(vec3 origin, vec3 direction, float tmax, bool cullBackFaces)
   hit.primitive = -1;
   hit.frontFace = false;
   hit.t = tmax;
+  hit.edge = 1.0;
   if (rayQueryGetIntersectionTypeEXT(query, true) == gl_RayQueryCommittedIntersectionTriangleEXT)
   {
     hit.primitive = int(globalPrimitive(rayQueryGetIntersectionInstanceIdEXT(query, true),
       rayQueryGetIntersectionPrimitiveIndexEXT(query, true)));
     hit.frontFace = rayQueryGetIntersectionFrontFaceEXT(query, true);
     hit.t = rayQueryGetIntersectionTEXT(query, true);
+    const vec2 barycentrics = rayQueryGetIntersectionBarycentricsEXT(query, true);
+    hit.edge = min(min(barycentrics.x, barycentrics.y), 1.0 - barycentrics.x - barycentrics.y);
   }
   return hit;
 }
@@ -75,6 +78,7 @@ FaceHit traceShell(vec3 origin, vec3 direction, float tmin, float tmax)
   hit.primitive = -1;
   hit.frontFace = true;
   hit.t = tmax;
+  hit.edge = 1.0; // not read by the marcher
   if (rayQueryGetIntersectionTypeEXT(query, true) == gl_RayQueryCommittedIntersectionTriangleEXT)
   {
     hit.primitive = int(globalPrimitive(rayQueryGetIntersectionInstanceIdEXT(query, true),

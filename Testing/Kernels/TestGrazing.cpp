@@ -102,4 +102,51 @@ TEST(Grazing, LatticePointsOnAxisAlignedMeshes)
   }
 }
 
+// Rays that leave the cell holding the point exactly through one of its edges: every face around that
+// edge is met at the same t, and the traversal may report any of them, whose sides name the cells around
+// it. For each tet of a jittered grid and each of its edges, a point a little behind the edge's midpoint
+// along +x (or along (1, 1, 1)) where that is inside the tet; traced along that fixed direction (through the
+// edge within float rounding), each must still be found in its own tet by the face methods.
+TEST(Grazing, RaysThroughAnEdgeOfTheCellHoldingThePoint)
+{
+  const Mesh mesh = procedural::tetGrid(6, 0.2, 3);
+  using D = QueryOptions::Direction;
+  static const int edges[6][2] = { { 0, 1 }, { 1, 2 }, { 2, 0 }, { 0, 3 }, { 1, 3 }, { 2, 3 } };
+  for (const D direction : { D::AxisX, D::Diagonal })
+  {
+    const double back = 0.01, along = direction == D::AxisX ? 0.0 : back; // a fifteenth of the spacing
+    const double step[3] = { back, along, along };
+    std::vector<double> points;
+    std::vector<std::int64_t> holders;
+    for (std::size_t cell = 0; cell < mesh.cellCount(); ++cell)
+      for (const auto& edge : edges)
+      {
+        const double* a = &mesh.points[3 * mesh.cellPoints(cell)[edge[0]]];
+        const double* b = &mesh.points[3 * mesh.cellPoints(cell)[edge[1]]];
+        const double p[3] = { 0.5 * (a[0] + b[0]) - step[0], 0.5 * (a[1] + b[1]) - step[1], 0.5 * (a[2] + b[2]) - step[2] };
+        reference::CellLocation where;
+        if (reference::evaluatePosition(mesh, cell, p, where) && where.margin > 1e-3)
+        {
+          points.insert(points.end(), p, p + 3);
+          holders.push_back(std::int64_t(cell));
+        }
+      }
+    ASSERT_GT(holders.size(), 100u);
+    for (Method method : { Method::SharedFaces, Method::SharedBilinearFaces, Method::RepFaces })
+    {
+      Scene scene(rayTracingDevice(), mesh);
+      QueryOptions options;
+      options.direction = direction;
+      scene.setQueryOptions(options);
+      std::vector<std::int64_t> cells(holders.size());
+      scene.locate(method, points.data(), holders.size(), cells.data());
+      std::size_t wrong = 0;
+      for (std::size_t i = 0; i < holders.size(); ++i)
+        wrong += cells[i] != holders[i];
+      EXPECT_EQ(wrong, 0u) << methodName(method) << ", " << holders.size() << " points, direction "
+                           << (direction == D::AxisX ? "+x" : "(1, 1, 1)");
+    }
+  }
+}
+
 } // namespace
