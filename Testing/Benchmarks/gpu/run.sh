@@ -202,8 +202,13 @@ if [ "$1" = busy ]; then
   # The GPU tables kept busy: every query submission launched RQV_GPU_LAUNCHES (30) times back to back,
   # every frame one of RQV_GPU_FRAMES (200) back to back, so that the clock (sampled every 200 ms) is the
   # busy one. The 12.3 M tets with the four tet methods, then the other cell types at about 10 M cells with
-  # bvh, rt-bvh and shared-bilinear-faces, each row counting its wrong ids; then frames; then TestScene.
+  # bvh, rt-bvh and shared-bilinear-faces, each row counting its wrong ids; then frames. TestScene and
+  # TestGrazing first, and the results packed after each step: a call cut short still says what it measured.
   start_clock_sampler clocks_sampled.txt
+  for t in TestScene TestGrazing; do
+    timeout 90 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -4
+  done
+  pack
   n=${RQV_GPU_LAUNCHES:-30} frames=${RQV_GPU_FRAMES:-200}
   # The other meshes' sizes: about 10 M cells, or the dry run's toy size.
   other() { if [ "$size" = 127 ]; then echo $1; else echo $size; fi; }
@@ -220,7 +225,7 @@ if [ "$1" = busy ]; then
     timeout 100 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames $frames --no-plain --methods $3 > "$R/render_$1_$2_busy.jsonl" 2>&1
     echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"coherent_[a-z_]*": [0-9.e+]*' "$R/render_$1_$2_busy.jsonl" | tr '\n' ' '; echo; pack
   done
-  finish_sampled
+  stop_sampled
   exit 0
 fi
 if [ "$1" = stack ]; then
