@@ -132,19 +132,27 @@ TEST(Grazing, RaysThroughAnEdgeOfTheCellHoldingThePoint)
         }
       }
     ASSERT_GT(holders.size(), 100u);
-    for (Method method : { Method::SharedFaces, Method::SharedBilinearFaces, Method::RepFaces })
+    // Both dispatch paths: each hands the hit's barycentrics over its own way (a ray query's, a hit
+    // shader's attributes).
+    for (const RayPath path : rayPaths())
     {
-      Scene scene(rayTracingDevice(), mesh);
-      QueryOptions options;
-      options.direction = direction;
-      scene.setQueryOptions(options);
-      std::vector<std::int64_t> cells(holders.size());
-      scene.locate(method, points.data(), holders.size(), cells.data());
-      std::size_t wrong = 0;
-      for (std::size_t i = 0; i < holders.size(); ++i)
-        wrong += cells[i] != holders[i];
-      EXPECT_EQ(wrong, 0u) << methodName(method) << ", " << holders.size() << " points, direction "
-                           << (direction == D::AxisX ? "+x" : "(1, 1, 1)");
+      const std::shared_ptr<Device> device = deviceIfAvailable(path);
+      if (!device)
+        continue; // a GPU driver without ray queries (lavapipe must have both)
+      for (Method method : { Method::SharedFaces, Method::SharedBilinearFaces, Method::RepFaces })
+      {
+        Scene scene(device, mesh);
+        QueryOptions options;
+        options.direction = direction;
+        scene.setQueryOptions(options);
+        std::vector<std::int64_t> cells(holders.size());
+        scene.locate(method, points.data(), holders.size(), cells.data());
+        std::size_t wrong = 0;
+        for (std::size_t i = 0; i < holders.size(); ++i)
+          wrong += cells[i] != holders[i];
+        EXPECT_EQ(wrong, 0u) << methodName(method) << " (" << rayPathName(path) << "), " << holders.size()
+                             << " points, direction " << (direction == D::AxisX ? "+x" : "(1, 1, 1)");
+      }
     }
   }
 }
