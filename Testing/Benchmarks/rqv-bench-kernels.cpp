@@ -609,23 +609,37 @@ int main(int argc, char** argv)
         // Rates from the host's wall time around each submission (lastKernelSeconds) and, in gpu, from the
         // device's timestamps (lastGpuSeconds; 0 without them): the gap is submission and wake-up.
         double gpuIds[2] = { 0, 0 };
-        auto best = [&](const std::vector<double>& points, bool scalar, double* gpuRate = nullptr) {
+        // The ids rates of the whole call (the host's conversion, upload, readback and renumbering around
+        // the submission; one launch's share of it), and the host's own seconds in it: what a caller sees.
+        double callIds[2] = { 0, 0 }, hostSeconds[2] = { 0, 0 };
+        auto best = [&](const std::vector<double>& points, bool scalar, double* gpuRate = nullptr,
+                      double* callRate = nullptr, double* hostPart = nullptr) {
           if (!runQueries)
             return 0.0;
-          double fastest = 1e30, fastestGpu = 1e30;
+          double fastest = 1e30, fastestGpu = 1e30, fastestCall = 1e30, leastHost = 1e30;
           const std::size_t n = std::min(points.size() / 3, queries);
           for (int r = 0; r < repeat; ++r)
           {
+            const auto callStart = std::chrono::steady_clock::now();
             if (scalar)
               scene.sample(method, points.data(), n, values.data());
             else
               scene.locate(method, points.data(), n, cells.data());
+            const double call = seconds(callStart);
+            const unsigned launches = scene.queryOptions().launches;
+            const double host = call - launches * scene.lastKernelSeconds();
+            fastestCall = std::min(fastestCall, host + scene.lastKernelSeconds());
+            leastHost = std::min(leastHost, host);
             fastest = std::min(fastest, scene.lastKernelSeconds());
             if (scene.lastGpuSeconds() > 0)
               fastestGpu = std::min(fastestGpu, scene.lastGpuSeconds());
           }
           if (gpuRate)
             *gpuRate = fastestGpu < 1e30 ? double(n) / fastestGpu : 0.0;
+          if (callRate)
+            *callRate = double(n) / fastestCall;
+          if (hostPart)
+            *hostPart = leastHost;
           return double(n) / fastest;
         };
         // Untimed queries first: a GPU idles at a low clock and takes a while under load to raise it.
@@ -678,11 +692,11 @@ int main(int argc, char** argv)
           }
           return check;
         };
-        const double uniformIds = best(uniform, false, &gpuIds[0]);
+        const double uniformIds = best(uniform, false, &gpuIds[0], &callIds[0], &hostSeconds[0]);
         const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr, "uniform");
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
         const double uniformScalars = best(uniform, true);
-        const double randomIds = best(random, false, &gpuIds[1]);
+        const double randomIds = best(random, false, &gpuIds[1], &callIds[1], &hostSeconds[1]);
         const IdCheck randomCheck = checkIds(random, &randomCells, "random");
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
@@ -819,10 +833,17 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         // bvh's stack entries an invocation in shared memory (0: local), as specialised.
-        const std::string stackField = ", \"bvh_shared_stack\": " +
+        std::string stackField = ", \"bvh_shared_stack\": " +
           std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
           ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
           uniformCheck.fields("uniform") + randomCheck.fields("random");
+        {
+          char text[200];
+          std::snprintf(text, sizeof text,
+            ", \"uniform_call_ids_per_s\": %.4g, \"random_call_ids_per_s\": %.4g, \"uniform_host_s\": %.4g, \"random_host_s\": %.4g",
+            callIds[0], callIds[1], hostSeconds[0], hostSeconds[1]);
+          stackField += text;
+        }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"
