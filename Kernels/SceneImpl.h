@@ -6,6 +6,7 @@
 #include "Kernels/AccelerationStructure.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
+#include "Kernels/ParallelRanges.h"
 #include "Kernels/QueryOrder.h"
 #include "Kernels/Scene.h"
 #include "Kernels/SceneData.h"
@@ -14,9 +15,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <map>
 #include <tuple>
 #include <memory>
+#include <thread>
 
 namespace rqv
 {
@@ -203,6 +207,16 @@ struct Scene::Impl
   };
   IoBuffer ioQueries, ioCells, ioValues, ioParametric;
   IoBuffer ioOrdered;                // the points in spatial order (QueryOrder), 16 bytes each
+  // Where the query buffers are not mapped (a discrete GPU's device memory): the points are written into
+  // ioUpload and the answers read from ioReadback, both kept from call to call (a fresh staging buffer
+  // each call costs its allocation and pinning).
+  IoBuffer ioUpload, ioReadback;
+  // RQV_STAGED_IO=1 stages the query buffers even where they are mapped (lavapipe): the tests' way to run
+  // the discrete GPU's path on the CPU.
+  const bool forceStagedIo = [] {
+    const char* v = std::getenv("RQV_STAGED_IO");
+    return v && std::strcmp(v, "1") == 0;
+  }();
   std::unique_ptr<QueryOrder> order; // made on the first ordered batch
 
   QueryOrder& queryOrder()
@@ -214,6 +228,42 @@ struct Scene::Impl
       order = std::make_unique<QueryOrder>(*device, box.lo, box.hi);
     }
     return *order;
+  }
+
+  // Host-visible staging of at least `bytes` (MemoryUse Upload or Readback), grown as needed.
+  void* stagingFor(IoBuffer& io, std::size_t bytes, MemoryUse use, const char* name)
+  {
+    if (bytes > io.capacity)
+    {
+      io.buffer = Buffer(*device, name, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, use);
+      io.capacity = bytes;
+    }
+    return io.buffer.mapped();
+  }
+
+  void copyBuffer(const Buffer& from, const Buffer& to, std::size_t bytes)
+  {
+    device->submit([&](VkCommandBuffer cmd) {
+      const VkBufferCopy copy{ 0, 0, bytes };
+      vkCmdCopyBuffer(cmd, from.handle(), to.handle(), 1, &copy);
+    });
+  }
+
+  // The host's threads for a batch's conversion and renumbering: one under 2^16 points (threads cost more
+  // than they save there), else every core.
+  static unsigned hostThreads(std::size_t count)
+  {
+    return count < (std::size_t(1) << 16) ? 1u : std::max(1u, std::thread::hardware_concurrency());
+  }
+
+  // Where a batch's answers are, `bytes` of them, read back from `io` (mapped, or through ioReadback).
+  const void* answers(const IoBuffer& io, std::size_t bytes, bool staged)
+  {
+    if (!staged)
+      return io.buffer.mapped();
+    void* at = stagingFor(ioReadback, bytes, MemoryUse::Readback, "query answers staging");
+    copyBuffer(io.buffer, ioReadback.buffer, bytes);
+    return at;
   }
 
   std::uint64_t ioAddress(IoBuffer& io, std::size_t n, std::size_t bytesEach, const char* name)
@@ -280,11 +330,10 @@ struct Scene::Impl
         (std::uint32_t(queryOptions.direction) - std::uint32_t(QueryOptions::Direction::Diagonal))
           << RQV_FIXED_DIRECTION_SHIFT;
 
-    std::vector<float> points(3 * chunk);
+    // The points go straight into the query buffer where it is mapped, else into the kept staging.
+    const bool staged = forceStagedIo || !ioQueries.buffer.mapped();
     bool gpuTimed = true; // every chunk's submission had timestamps
     double gpuSeconds = 0;
-    std::vector<std::int32_t> ids(output == Output::Scalar ? 0 : chunk);
-    std::vector<float> parametric(output == Output::Parametric ? 3 * chunk : 0);
     for (std::size_t first = 0; first < n; first += chunk)
     {
       const std::size_t count = std::min(chunk, n - first);
@@ -295,21 +344,34 @@ struct Scene::Impl
       // Auto: beside the conversion, how far apart consecutive points are; a batch that already runs
       // through space (cell centres in cell order, a ray's samples) gains nothing from the order.
       const bool judge = sorter && queryOptions.spatialOrder == QueryOptions::SpatialOrder::Auto;
-      double steps = 0;
-      for (std::size_t i = 0; i < count; ++i)
-      {
-        float step = 0;
-        for (int a = 0; a < 3; ++a)
+      float* points = static_cast<float*>(
+        staged ? stagingFor(ioUpload, count * 12, MemoryUse::Upload, "query points staging") : ioQueries.buffer.mapped());
+      const unsigned threads = hostThreads(count);
+      std::vector<double> rangeSteps(threads, 0.0);
+      parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+        double steps = 0;
+        for (std::size_t i = begin; i < end; ++i)
         {
-          points[3 * i + a] = static_cast<float>(p[3 * i + a] - data.origin[a]);
-          if (judge && i > 0)
-            step = std::max(step, std::abs(points[3 * i + a] - points[3 * i + a - 3]));
+          float step = 0;
+          for (int a = 0; a < 3; ++a)
+          {
+            const float x = static_cast<float>(p[3 * i + a] - data.origin[a]);
+            points[3 * i + a] = x;
+            // The previous point as it was converted (it may be another range's).
+            if (judge && i > 0)
+              step = std::max(step, std::abs(x - static_cast<float>(p[3 * i + a - 3] - data.origin[a])));
+          }
+          steps += std::isfinite(step) ? step : 0.0f;
         }
-        steps += std::isfinite(step) ? step : 0.0f;
-      }
+        rangeSteps[t] = steps;
+      });
+      double steps = 0;
+      for (double s : rangeSteps)
+        steps += s;
       if (judge && steps * sorter->spacingsPerUnit(std::uint32_t(count)) < QueryOrder::coherentSpacings * double(count - 1))
         sorter = nullptr;
-      ioQueries.buffer.upload(points.data(), count * 12);
+      if (staged)
+        copyBuffer(ioUpload.buffer, ioQueries.buffer, count * 12);
       params.queryCount = static_cast<std::uint32_t>(count);
       params.queryBase = static_cast<std::uint32_t>(first);
       // The order's passes run in the same submission: their time is the queries' time.
@@ -353,17 +415,22 @@ struct Scene::Impl
       lastGpuSeconds = gpuTimed ? gpuSeconds : -1;
       if (output == Output::Scalar)
       {
-        ioValues.buffer.download(values + first, count * 4);
+        std::memcpy(values + first, answers(ioValues, count * 4, staged), count * 4);
         continue;
       }
-      ioCells.buffer.download(ids.data(), count * 4);
-      for (std::size_t i = 0; i < count; ++i)
-        cells[first + i] = ids[i] < 0 ? -1 : data.sortedToOriginal[std::size_t(ids[i])];
+      const std::int32_t* ids = static_cast<const std::int32_t*>(answers(ioCells, count * 4, staged));
+      parallelRanges(count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+          cells[first + i] = ids[i] < 0 ? -1 : data.sortedToOriginal[std::size_t(ids[i])];
+      });
       if (output == Output::Parametric)
       {
-        ioParametric.buffer.download(parametric.data(), count * 12);
-        for (std::size_t i = 0; i < 3 * count; ++i)
-          pcoords[3 * first + i] = parametric[i];
+        // (After the ids: both may come through the one readback staging.)
+        const float* parametric = static_cast<const float*>(answers(ioParametric, count * 12, staged));
+        parallelRanges(3 * count, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+          for (std::size_t i = begin; i < end; ++i)
+            pcoords[3 * first + i] = parametric[i];
+        });
       }
     }
   }

@@ -10,6 +10,11 @@ rqv_add_gtest(TestProcedural TestProcedural.cpp LIBS rqv_procedural rqv_referenc
 rqv_add_gtest(TestHostLocator TestHostLocator.cpp LIBS rqv_host rqv_procedural)
 if (RQV_WITH_VULKAN)
   rqv_add_gtest(TestScene TestScene.cpp LIBS rqv_kernel_test_support)
+  # The same tests with the query buffers staged as on a discrete GPU (RQV_STAGED_IO: the points through
+  # a kept upload buffer, the answers through a kept readback buffer), on lavapipe.
+  add_test(NAME TestScene.staged_io COMMAND TestScene)
+  set_tests_properties(TestScene.staged_io PROPERTIES
+    ENVIRONMENT "RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_STAGED_IO=1" LABELS "kernels")
 endif ()
 if (RQV_WITH_VULKAN)
   rqv_add_gtest(TestBilinear TestBilinear.cpp LIBS rqv_kernel_test_support)
