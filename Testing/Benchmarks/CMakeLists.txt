@@ -62,10 +62,11 @@ set_tests_properties(bench.smoke_wide_same_point PROPERTIES ENVIRONMENT "XDG_RUN
   PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"tet_corners\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"batches\": \\[{\"points\": 100, \"uniform_full_s\": [0-9.e-]+, \"uniform_boxes_s\": [0-9.e-]+, \"uniform_descent_s\": [0-9.e-]+, \"same_full_s\": [0-9.e-]+, \"same_boxes_s\": [0-9.e-]+, \"same_descent_s\": [0-9.e-]+}, {\"points\": 1000")
 # The queries launched four times a submission (--launches, run.sh launches): the row checks its own
 # answers. Every uniform id must be its cell, and no random id wrong (one may differ: a point within a
-# float's rounding of a face, in the neighbour as the device sees it).
+# float's rounding of a face, in the neighbour as the device sees it); the scalars within 1e-6 of the
+# field's range of the mesh's own interpolation in double.
 add_test(NAME bench.smoke_launches
   COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh,rt-bvh --repeat 1 --warmup 0 --launches 4)
 set_tests_properties(bench.smoke_launches PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,.*\"method\": \"rt-bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,")
+  PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,.*\"uniform_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9]), \"random_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9])[,}].*\"method\": \"rt-bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,.*\"uniform_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9]), \"random_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9])[,}]")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)

@@ -460,7 +460,8 @@ int main(int argc, char** argv)
     const std::vector<double> centres = procedural::cellCentres(m);
     const std::vector<double> uniform = samePoint ? allAtMiddlePoint(centres) : centres;
     std::vector<std::int64_t> randomCells; // the cell each random point was made in: the answer to check
-    const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed, &randomCells);
+    std::vector<double> randomPcoords;     // and where in it: the scalar to check
+    const std::vector<double> random = procedural::pointsInCells(m, queries, 0.0, seed, &randomCells, &randomPcoords);
     if (!dumpPoints.empty())
     {
       // uint64 uniform count, uint64 random count, then the points (double xyz), uniform first.
@@ -695,11 +696,39 @@ int main(int argc, char** argv)
         const double uniformIds = best(uniform, false, &gpuIds[0], &callIds[0], &hostSeconds[0]);
         const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr, "uniform");
         const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
+        // The timed scalars against the mesh's own interpolation in double at the point's cell and
+        // parametric coordinates (uniform: cell i's centre): the largest difference, relative to the
+        // scalars' range; -1 where not checked (--same-point, --no-queries).
+        auto scalarError = [&](const std::vector<double>& points, const std::vector<std::int64_t>* madeIn,
+                             const std::vector<double>* pcoords) {
+          const std::size_t n = std::min(points.size() / 3, queries);
+          if (!runQueries || m.scalars.empty())
+            return -1.0;
+          const auto [lo, hi] = std::minmax_element(m.scalars.begin(), m.scalars.end());
+          const double range = std::max(double(*hi - *lo), 1e-30);
+          double worst = 0;
+          for (std::size_t i = 0; i < n; ++i)
+          {
+            reference::CellLocation location;
+            location.cell = madeIn ? (*madeIn)[i] : std::int64_t(i);
+            const CellType type = m.cellType(std::size_t(location.cell));
+            if (pcoords)
+              std::copy_n(&(*pcoords)[3 * i], 3, location.pcoords);
+            else
+              reference::parametricCenter(type, location.pcoords);
+            reference::shapeFunctions(type, location.pcoords, location.weights);
+            const double expected = reference::interpolateScalars(m, location);
+            worst = std::max(worst, std::abs(double(values[i]) - expected) / range);
+          }
+          return worst;
+        };
         const double uniformScalars = best(uniform, true);
+        const double uniformScalarError = samePoint ? -1.0 : scalarError(uniform, nullptr, nullptr);
         const double randomIds = best(random, false, &gpuIds[1], &callIds[1], &hostSeconds[1]);
         const IdCheck randomCheck = checkIds(random, &randomCells, "random");
         const bool randomOrdered = scene.lastQueriesOrdered();
         const double randomScalars = best(random, true);
+        const double randomScalarError = scalarError(random, &randomCells, &randomPcoords);
         // --both-orders: the ids of both point sets again, in the order given and in the query order
         // (forced, even for the uniform points the default leaves as given) by turns, on the same scene and
         // warm device, the best of each; the row's rates above stay the default's.
@@ -838,10 +867,11 @@ int main(int argc, char** argv)
           ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
           uniformCheck.fields("uniform") + randomCheck.fields("random");
         {
-          char text[200];
+          char text[320];
           std::snprintf(text, sizeof text,
-            ", \"uniform_call_ids_per_s\": %.4g, \"random_call_ids_per_s\": %.4g, \"uniform_host_s\": %.4g, \"random_host_s\": %.4g",
-            callIds[0], callIds[1], hostSeconds[0], hostSeconds[1]);
+            ", \"uniform_call_ids_per_s\": %.4g, \"random_call_ids_per_s\": %.4g, \"uniform_host_s\": %.4g, \"random_host_s\": %.4g"
+            ", \"uniform_scalar_error\": %.3g, \"random_scalar_error\": %.3g",
+            callIds[0], callIds[1], hostSeconds[0], hostSeconds[1], uniformScalarError, randomScalarError);
           stackField += text;
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
