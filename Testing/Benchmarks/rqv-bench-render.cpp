@@ -2,7 +2,7 @@
 // GPU machine too): one JSON object per method with the frame time of the coherent path (walk + shell
 // entries) and of the plain path (every sample located from scratch, as the paper's marcher does).
 //   rqv-bench-render --mesh tets|hexes|twisted|mixed|wedges --size N [--image 1024] [--methods a,b]
-//                    [--frames 3] [--step-cells 0.5] [--no-plain]
+//                    [--frames 3] [--step-cells 0.5] [--no-plain] [--progress]
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Scene.h"
 
@@ -87,6 +87,7 @@ int main(int argc, char** argv)
   std::uint32_t image = 1024;
   double stepCells = 0.5;
   bool plain = true, occupancy = true, tetRecords = true, bvhStarts = true;
+  bool progress = false; // --progress: each preparation stage's start on stderr, timed
   std::uint32_t adaptiveBlock = 1;
   double adaptiveTolerance = 0.02;
   unsigned bvhWidth = 0; // --bvh-width 2|4 (0: the device's default)
@@ -106,6 +107,8 @@ int main(int argc, char** argv)
       frames = std::stoi(next());
     else if (a == "--step-cells")
       stepCells = std::stod(next());
+    else if (a == "--progress")
+      progress = true;
     else if (a == "--no-plain")
       plain = false;
     else if (a == "--no-occupancy")
@@ -147,6 +150,16 @@ int main(int argc, char** argv)
       if (bvhWidth)
         build.bvhWidth = bvhWidth;
       Scene scene(device, m, build);
+      const auto built = std::chrono::steady_clock::now();
+      std::string lastStage;
+      if (progress)
+        scene.setProgress([&](double, const char* stage) {
+          if (lastStage == stage)
+            return;
+          lastStage = stage;
+          std::fprintf(stderr, "rqv-bench-render: %s: %.3f s: %s\n", name.c_str(),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - built).count(), stage);
+        });
       double bestGpu = 1e30; // the coherent frames' device time (timestamps)
       auto timeFrames = [&](bool coherent) {
         request.coherent = coherent;
