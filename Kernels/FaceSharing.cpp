@@ -1,6 +1,7 @@
 #include "Kernels/FaceSharing.h"
 
 #include "Kernels/CellTopology.h"
+#include "Kernels/ParallelRanges.h"
 
 #include <algorithm>
 #include <array>
@@ -8,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
+#include <thread>
 #include <unordered_map>
 
 namespace rqv
@@ -91,18 +93,33 @@ double longestEdgeCubed(const SceneData& data, std::size_t cell)
   return longest * std::sqrt(longest);
 }
 
-int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6])
+namespace
 {
+
+// A cell's orientation as inwardFaces needs it: 1 positive, -1 inverted, 0 of no volume. A cell of no volume
+// (a hexahedron flattened by repeated points, as pinch-outs in reservoir grids make them) holds no point: it
+// has no faces to trace, and its top and bottom would claim one face three times. `thinness` gets volume
+// over the longest edge cubed (6 times it, as orientedVolume).
+int cellOrientation(const SceneData& data, std::size_t cell, double* thinness = nullptr)
+{
+  const double volume = orientedVolume(data, cell), cube = longestEdgeCubed(data, cell);
+  if (thinness)
+    *thinness = std::abs(volume) / cube;
+  if (!(std::abs(volume) > kDegenerateVolume * cube))
+    return 0;
+  return volume >= 0 ? 1 : -1;
+}
+
+// inwardFaces for a cell whose orientation is known (cellOrientation).
+int orientedInwardFaces(const SceneData& data, std::size_t cell, int orientation, CellFace faces[6])
+{
+  if (orientation == 0)
+    return 0;
   const std::uint32_t first = data.cellFirst(cell), n = data.cellSize(cell);
   const FaceTable& table = faceTable(static_cast<CellType>(n));
-  const double volume = orientedVolume(data, cell);
-  // A cell of no volume (a hexahedron flattened by repeated points, as pinch-outs in reservoir grids make
-  // them) holds no point: it has no faces to trace, and its top and bottom would claim one face three times.
-  if (!(std::abs(volume) > kDegenerateVolume * longestEdgeCubed(data, cell)))
-    return 0;
   // The table's faces are outward for a positive cell: reverse them to face inward; keep them for an
   // inverted one.
-  const bool reverse = volume >= 0;
+  const bool reverse = orientation > 0;
   for (int f = 0; f < table.faceCount; ++f)
   {
     const int size = table.faceSize[f];
@@ -116,6 +133,13 @@ int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6])
       faces[f].ids[3] = faces[f].ids[2];
   }
   return table.faceCount;
+}
+
+} // namespace
+
+int inwardFaces(const SceneData& data, std::size_t cell, CellFace faces[6])
+{
+  return orientedInwardFaces(data, cell, cellOrientation(data, cell), faces);
 }
 
 double quadWarp(const float* a, const float* b, const float* c, const float* d)
@@ -189,95 +213,155 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
 {
   const std::size_t cells = data.cellCount();
   const std::vector<std::uint32_t> welded = weldedPointIds(data);
-  std::vector<FaceRecord> records;
-  records.reserve(cells * 4);
-  CellFace inward[6];
-  for (std::size_t c = 0; c < cells; ++c)
-  {
-    const int count = inwardFaces(data, c, inward);
-    for (int f = 0; f < count; ++f)
+  // The cells in contiguous ranges, one a thread: each range's results go after the ranges before it, so
+  // the faces come out as one thread would make them.
+  const unsigned threads = cells < 65536 ? 1u : std::max(1u, std::thread::hardware_concurrency());
+  // Each cell's orientation once (orientedVolume is most of inwardFaces), and the thinnest cell.
+  std::vector<std::int8_t> orientation(cells);
+  std::vector<double> rangeThinnest(threads, std::numeric_limits<double>::infinity());
+  std::vector<std::vector<FaceRecord>> rangeRecords(threads);
+  parallelRanges(cells, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
+    std::vector<FaceRecord>& records = rangeRecords[t];
+    records.reserve((end - begin) * 4);
+    CellFace inward[6];
+    for (std::size_t c = begin; c < end; ++c)
     {
-      const CellFace face = withoutRepeatedPoints(inward[f], welded);
-      if (face.size == 0)
-        continue; // collapsed to an edge or a point: nothing to cross
-      FaceRecord r{ { welded[face.ids[0]], welded[face.ids[1]], welded[face.ids[2]],
-                      face.size == 4 ? welded[face.ids[3]] : 0xffffffffu },
-        static_cast<std::uint32_t>(c), static_cast<std::uint8_t>(f) };
-      std::sort(r.key.begin(), r.key.end());
-      records.push_back(r);
+      double thinness = 0;
+      orientation[c] = static_cast<std::int8_t>(cellOrientation(data, c, &thinness));
+      if (orientation[c] != 0)
+        rangeThinnest[t] = std::min(rangeThinnest[t], thinness);
+      const int count = orientedInwardFaces(data, c, orientation[c], inward);
+      for (int f = 0; f < count; ++f)
+      {
+        const CellFace face = withoutRepeatedPoints(inward[f], welded);
+        if (face.size == 0)
+          continue; // collapsed to an edge or a point: nothing to cross
+        FaceRecord r{ { welded[face.ids[0]], welded[face.ids[1]], welded[face.ids[2]],
+                        face.size == 4 ? welded[face.ids[3]] : 0xffffffffu },
+          static_cast<std::uint32_t>(c), static_cast<std::uint8_t>(f) };
+        std::sort(r.key.begin(), r.key.end());
+        records.push_back(r);
+      }
     }
-  }
+  });
 
   // Bucket sort by the smallest id, then sort each (small) bucket by the whole key.
   std::vector<std::size_t> start(data.pointCount() + 1, 0);
-  for (const FaceRecord& r : records)
-    ++start[r.key[0] + 1];
+  std::size_t recordCount = 0;
+  for (const std::vector<FaceRecord>& records : rangeRecords)
+  {
+    recordCount += records.size();
+    for (const FaceRecord& r : records)
+      ++start[r.key[0] + 1];
+  }
   for (std::size_t i = 1; i < start.size(); ++i)
     start[i] += start[i - 1];
-  std::vector<FaceRecord> sorted(records.size());
+  std::vector<FaceRecord> sorted(recordCount);
   {
     std::vector<std::size_t> next(start.begin(), start.end() - 1);
-    for (const FaceRecord& r : records)
-      sorted[next[r.key[0]]++] = r;
+    for (std::vector<FaceRecord>& records : rangeRecords)
+    {
+      for (const FaceRecord& r : records)
+        sorted[next[r.key[0]]++] = r;
+      records.clear();
+      records.shrink_to_fit();
+    }
   }
-  records.clear();
-  records.shrink_to_fit();
   auto byKey = [](const FaceRecord& a, const FaceRecord& b) {
     return a.key != b.key ? a.key < b.key : a.cell < b.cell;
   };
-  for (std::size_t p = 0; p + 1 < start.size(); ++p)
-    if (start[p + 1] - start[p] > 1)
-      std::sort(sorted.begin() + std::ptrdiff_t(start[p]), sorted.begin() + std::ptrdiff_t(start[p + 1]), byKey);
-
-  FaceSet set;
-  set.faces.reserve(sorted.size() / 2 + 1);
-  for (std::size_t i = 0; i < sorted.size();)
+  parallelRanges(data.pointCount(), threads, [&](unsigned, std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p)
+      if (start[p + 1] - start[p] > 1)
+        std::sort(sorted.begin() + std::ptrdiff_t(start[p]), sorted.begin() + std::ptrdiff_t(start[p + 1]), byKey);
+  });
+  // The faces from the sorted records, in ranges that each start at a face's first record. A face of more
+  // than two records is an error: the first such face, in order, is the one reported.
+  struct RangeFaces
   {
+    std::vector<SharedFace> faces;
+    std::size_t boundary = 0, interior = 0, nonPlanarQuads = 0;
+    double worstWarp = 0;
+    std::size_t overShared = std::size_t(-1); // the first record of the first face of 3 or more
+  };
+  std::vector<RangeFaces> rangeFaces(threads);
+  auto faceStart = [&](std::size_t i) {
+    while (i > 0 && i < sorted.size() && sorted[i].key == sorted[i - 1].key)
+      ++i;
+    return std::min(i, sorted.size());
+  };
+  parallelRanges(threads, threads, [&](unsigned t, std::size_t, std::size_t) {
+    RangeFaces& out = rangeFaces[t];
+    const std::size_t end = faceStart(sorted.size() * (t + 1) / threads);
+    out.faces.reserve((end - std::min(end, sorted.size() * t / threads)) / 2 + 1);
+    CellFace inward[6];
+    for (std::size_t i = faceStart(sorted.size() * t / threads); i < end;)
+    {
+      std::size_t j = i + 1;
+      while (j < sorted.size() && sorted[j].key == sorted[i].key)
+        ++j;
+      if (j - i > 2)
+      {
+        out.overShared = i;
+        return;
+      }
+      const FaceRecord& r = sorted[i];
+      orientedInwardFaces(data, r.cell, orientation[r.cell], inward); // recomputed rather than stored: 120 bytes a cell saved
+      const CellFace face = withoutRepeatedPoints(inward[r.local], welded);
+      SharedFace shared{};
+      std::copy(face.ids, face.ids + 4, shared.ids);
+      shared.size = face.size;
+      shared.front = static_cast<std::int32_t>(r.cell);
+      shared.frontFace = r.local;
+      shared.back = j - i == 2 ? static_cast<std::int32_t>(sorted[i + 1].cell) : -1;
+      shared.backFace = j - i == 2 ? sorted[i + 1].local : 0;
+      if (face.size == 4)
+      {
+        const double warp =
+          quadWarp(data.vertex(face.ids[0]), data.vertex(face.ids[1]), data.vertex(face.ids[2]), data.vertex(face.ids[3]));
+        shared.nonPlanar = warp > planarTolerance;
+        out.nonPlanarQuads += shared.nonPlanar;
+        out.worstWarp = std::max(out.worstWarp, warp);
+      }
+      (shared.back < 0 ? out.boundary : out.interior) += 1;
+      out.faces.push_back(shared);
+      i = j;
+    }
+  });
+  for (const RangeFaces& range : rangeFaces)
+  {
+    if (range.overShared == std::size_t(-1))
+      continue;
+    const std::size_t i = range.overShared;
     std::size_t j = i + 1;
     while (j < sorted.size() && sorted[j].key == sorted[i].key)
       ++j;
-    if (j - i > 2)
-    {
-      std::ostringstream s;
-      s << "mesh: the face with points";
-      for (std::uint32_t id : sorted[i].key)
-        if (id != 0xffffffffu)
-          s << " " << id;
-      s << " is shared by " << (j - i) << " cells (";
-      for (std::size_t k = i; k < j; ++k)
-        s << (k > i ? ", " : "") << data.sortedToOriginal[sorted[k].cell];
-      s << "); a face may bound at most two cells";
-      throw InvalidMesh(s.str());
-    }
-    const FaceRecord& r = sorted[i];
-    inwardFaces(data, r.cell, inward); // recomputed rather than stored: 120 bytes a cell saved
-    const CellFace face = withoutRepeatedPoints(inward[r.local], welded);
-    SharedFace shared{};
-    std::copy(face.ids, face.ids + 4, shared.ids);
-    shared.size = face.size;
-    shared.front = static_cast<std::int32_t>(r.cell);
-    shared.frontFace = r.local;
-    shared.back = j - i == 2 ? static_cast<std::int32_t>(sorted[i + 1].cell) : -1;
-    shared.backFace = j - i == 2 ? sorted[i + 1].local : 0;
-    if (face.size == 4)
-    {
-      const double warp =
-        quadWarp(data.vertex(face.ids[0]), data.vertex(face.ids[1]), data.vertex(face.ids[2]), data.vertex(face.ids[3]));
-      shared.nonPlanar = warp > planarTolerance;
-      set.nonPlanarQuads += shared.nonPlanar;
-      set.worstWarp = std::max(set.worstWarp, warp);
-    }
-    (shared.back < 0 ? set.boundary : set.interior) += 1;
-    set.faces.push_back(shared);
-    i = j;
+    std::ostringstream s;
+    s << "mesh: the face with points";
+    for (std::uint32_t id : sorted[i].key)
+      if (id != 0xffffffffu)
+        s << " " << id;
+    s << " is shared by " << (j - i) << " cells (";
+    for (std::size_t k = i; k < j; ++k)
+      s << (k > i ? ", " : "") << data.sortedToOriginal[sorted[k].cell];
+    s << "); a face may bound at most two cells";
+    throw InvalidMesh(s.str());
   }
-  set.thinnestCell = std::numeric_limits<double>::infinity();
-  for (std::size_t c = 0; c < cells; ++c)
+  FaceSet set;
+  std::size_t faceCount = 0;
+  for (const RangeFaces& range : rangeFaces)
+    faceCount += range.faces.size();
+  set.faces.reserve(faceCount);
+  for (RangeFaces& range : rangeFaces)
   {
-    const double volume = std::abs(orientedVolume(data, c)), cube = longestEdgeCubed(data, c);
-    if (volume > kDegenerateVolume * cube)
-      set.thinnestCell = std::min(set.thinnestCell, volume / cube);
+    set.faces.insert(set.faces.end(), range.faces.begin(), range.faces.end());
+    set.boundary += range.boundary;
+    set.interior += range.interior;
+    set.nonPlanarQuads += range.nonPlanarQuads;
+    set.worstWarp = std::max(set.worstWarp, range.worstWarp);
+    range.faces = {};
   }
+  set.thinnestCell = *std::min_element(rangeThinnest.begin(), rangeThinnest.end());
   if (!std::isfinite(set.thinnestCell))
     set.thinnestCell = 0;
   stitchInterfaces(data, set);
