@@ -68,5 +68,13 @@ add_test(NAME bench.smoke_launches
   COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh,rt-bvh --repeat 1 --warmup 0 --launches 4)
 set_tests_properties(bench.smoke_launches PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,.*\"uniform_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9]), \"random_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9])[,}].*\"method\": \"rt-bvh\".*\"launches\": 4, \"uniform_ids_differ\": 0, \"uniform_ids_wrong\": 0, \"uniform_worst_margin\": 0, \"random_ids_differ\": [0-9]+, \"random_ids_wrong\": 0,.*\"uniform_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9]), \"random_scalar_error\": (0|[0-9.]+e-0[7-9]|[0-9.]+e-[1-9][0-9])[,}]")
+# The face-sharing preprocess timed, with a hash of the faces it makes (rqv-bench-faces): the smoke test
+# holds the hash of a mixed mesh of 90 k cells, above the size where it runs on every core, so that the
+# threads must make the faces in the order one thread made them when the hash was recorded (commit 3aa77d9).
+add_executable(rqv-bench-faces rqv-bench-faces.cpp)
+target_link_libraries(rqv-bench-faces PRIVATE rqv_kernels rqv_procedural)
+add_test(NAME bench.smoke_faces COMMAND rqv-bench-faces --mesh mixed --size 24 --repeat 1)
+set_tests_properties(bench.smoke_faces PROPERTIES LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "\"cells\": 90144, \"faces\": 191316, .*\"hash\": \"4444f80042c17846\"")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
