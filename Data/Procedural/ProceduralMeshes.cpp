@@ -377,6 +377,21 @@ Mesh wedgeLayers(int n, int layers, double unevenness, unsigned seed)
   return mesh;
 }
 
+Mesh namedMesh(const std::string& kind, int n)
+{
+  if (kind == "tets")
+    return tetGrid(n, 0.2, 1);
+  if (kind == "hexes")
+    return hexGrid(n, n, n, 0.0, 0.2, 1);
+  if (kind == "twisted")
+    return hexGrid(n, n, n, 0.6, 0.1, 1);
+  if (kind == "mixed")
+    return mixedMesh(n);
+  if (kind == "wedges")
+    return wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
+  throw std::invalid_argument("unknown mesh " + kind + " (tets, hexes, twisted, mixed, wedges)");
+}
+
 // ---- Fields ----
 
 void addPointField(Mesh& mesh, double (*f)(double, double, double))

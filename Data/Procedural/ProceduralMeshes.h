@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -68,6 +69,11 @@ Mesh mixedMesh(int n);
 // planar), so side quads are non-planar when unevenness > 0. unevenness in [0, 1]; with 0 the mesh
 // fills [0,1]^3 exactly. 2 n^2 layers cells, (n+1)^2 (layers+1) points.
 Mesh wedgeLayers(int n, int layers, double unevenness = 0.0, unsigned seed = 1);
+
+// The benchmarks' meshes by name at size n: "tets" tetGrid(n, 0.2), "hexes" hexGrid(n, n, n, 0, 0.2),
+// "twisted" hexGrid(n, n, n, 0.6, 0.1), "mixed" mixedMesh(n), "wedges" wedgeLayers(n, n / 2, 0.6); seed 1.
+// Unknown names throw std::invalid_argument naming the five.
+Mesh namedMesh(const std::string& kind, int n);
 
 // ---- Fields ----
 

@@ -1,7 +1,7 @@
 // rqv-bench-faces: the face-sharing preprocess (shareFaces: the face methods' and the marcher's input) on a
 // procedural mesh, timed, with a hash of every face it makes, so that a change to it can show it makes the
 // same faces in the same order, and what it saves.
-//   rqv-bench-faces --mesh tets|mixed|twisted|wedges --size N [--repeat 3]
+//   rqv-bench-faces --mesh tets|hexes|twisted|mixed|wedges --size N [--repeat 3]
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/FaceSharing.h"
 #include "Kernels/SceneData.h"
@@ -18,20 +18,6 @@ using namespace rqv;
 
 namespace
 {
-
-Mesh makeMesh(const std::string& kind, int n)
-{
-  namespace p = procedural;
-  if (kind == "tets")
-    return p::tetGrid(n, 0.2, 1);
-  if (kind == "mixed")
-    return p::mixedMesh(n);
-  if (kind == "twisted")
-    return p::hexGrid(n, n, n, 0.6, 0.1, 1);
-  if (kind == "wedges")
-    return p::wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
-  throw std::invalid_argument("unknown mesh " + kind);
-}
 
 // FNV-1a over the fields of every face, in order, then the set's thinnest cell and worst warp.
 std::uint64_t faceHash(const FaceSet& set)
@@ -85,13 +71,13 @@ int main(int argc, char** argv)
     }
     catch (const std::exception& e)
     {
-      std::cerr << "rqv-bench-faces: " << e.what() << "\nusage: rqv-bench-faces --mesh tets|mixed|twisted|wedges --size N [--repeat 3]\n";
+      std::cerr << "rqv-bench-faces: " << e.what() << "\nusage: rqv-bench-faces --mesh tets|hexes|twisted|mixed|wedges --size N [--repeat 3]\n";
       return 2;
     }
   }
   try
   {
-    const Mesh m = makeMesh(mesh, size);
+    const Mesh m = procedural::namedMesh(mesh, size);
     const SceneData data = SceneData::fromMesh(m);
     double best = 1e30;
     FaceSet set;

@@ -31,22 +31,6 @@ using namespace rqv;
 namespace
 {
 
-Mesh makeMesh(const std::string& kind, int n)
-{
-  namespace p = procedural;
-  if (kind == "tets")
-    return p::tetGrid(n, 0.2, 1);
-  if (kind == "hexes")
-    return p::hexGrid(n, n, n, 0.0, 0.2, 1);
-  if (kind == "twisted")
-    return p::hexGrid(n, n, n, 0.6, 0.1, 1);
-  if (kind == "mixed")
-    return p::mixedMesh(n);
-  if (kind == "wedges")
-    return p::wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
-  throw std::invalid_argument("unknown mesh " + kind + " (tets, hexes, twisted, mixed, wedges)");
-}
-
 // The driver's exchange format (Testing/Benchmarks/meshes.py write_rqvmesh), little-endian:
 //   char[8] "RQVMESH1"; uint64 points, cells, connectivity, association (0 none, 1 points, 2 cells);
 //   double[3 points] coordinates; int64[cells + 1] offsets; int64[connectivity] ids (VTK order);
@@ -444,7 +428,7 @@ int main(int argc, char** argv)
     Mesh m;
     if (meshFile.empty())
     {
-      m = makeMesh(mesh, size);
+      m = procedural::namedMesh(mesh, size);
       procedural::addPointField(m, procedural::smoothField);
     }
     else

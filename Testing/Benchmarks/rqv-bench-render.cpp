@@ -20,22 +20,6 @@ using namespace rqv;
 namespace
 {
 
-Mesh makeMesh(const std::string& kind, int n)
-{
-  namespace p = procedural;
-  if (kind == "tets")
-    return p::tetGrid(n, 0.2, 1);
-  if (kind == "hexes")
-    return p::hexGrid(n, n, n, 0.0, 0.2, 1);
-  if (kind == "twisted")
-    return p::hexGrid(n, n, n, 0.6, 0.1, 1);
-  if (kind == "mixed")
-    return p::mixedMesh(n);
-  if (kind == "wedges")
-    return p::wedgeLayers(n, std::max(1, n / 2), 0.6, 1);
-  throw std::invalid_argument("unknown mesh " + kind);
-}
-
 // A perspective view of the unit cube from above a corner, 30 degrees vertical.
 RenderRequest frame(std::uint32_t size, double step)
 {
@@ -132,7 +116,7 @@ int main(int argc, char** argv)
   }
   try
   {
-    Mesh m = makeMesh(mesh, size);
+    Mesh m = procedural::namedMesh(mesh, size);
     procedural::addPointField(m, procedural::smoothField);
     auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
     const double cellSize = 1.0 / size;
