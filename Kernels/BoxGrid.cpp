@@ -1,6 +1,9 @@
 #include "Kernels/BoxGrid.h"
 
+#include "Kernels/ParallelRanges.h"
+
 #include <limits>
+#include <thread>
 
 namespace rqv
 {
@@ -42,16 +45,32 @@ BoxGrid fitBoxGrid(const std::vector<Box>& boxes, double voxelsWanted, std::uint
   return grid;
 }
 
+void forEachGridSlab(const BoxGrid& grid, std::size_t items,
+  const std::function<void(std::uint32_t zFirst, std::uint32_t zLast)>& body)
+{
+  const std::uint32_t layers = std::max(grid.resolution[2], 1u);
+  const unsigned threads = items < (std::size_t(1) << 16) ? 1u : std::max(1u, std::thread::hardware_concurrency());
+  parallelRanges(layers, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+    if (begin < end)
+      body(std::uint32_t(begin), std::uint32_t(end - 1));
+  });
+}
+
 VoxelBoxRanges boxRangesPerVoxel(const BoxGrid& grid, const std::vector<Box>& boxes)
 {
   VoxelBoxRanges r;
   r.first.assign(grid.voxelCount(), std::numeric_limits<std::uint32_t>::max());
   r.last.assign(grid.voxelCount(), 0);
-  for (std::size_t c = 0; c < boxes.size(); ++c)
-    grid.forEachVoxelTouching(boxes[c], [&](std::size_t v) {
-      r.first[v] = std::min(r.first[v], std::uint32_t(c));
-      r.last[v] = std::max(r.last[v], std::uint32_t(c));
-    });
+  forEachGridSlab(grid, boxes.size(), [&](std::uint32_t zFirst, std::uint32_t zLast) {
+    for (std::size_t c = 0; c < boxes.size(); ++c)
+      grid.forEachVoxelTouching(
+        boxes[c],
+        [&](std::size_t v) {
+          r.first[v] = std::min(r.first[v], std::uint32_t(c));
+          r.last[v] = std::max(r.last[v], std::uint32_t(c));
+        },
+        zFirst, zLast);
+  });
   return r;
 }
 

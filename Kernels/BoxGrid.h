@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <type_traits>
 #include <vector>
 
@@ -26,9 +27,10 @@ struct BoxGrid
 
   // Calls visit(voxel index), or visit(voxel index, its i, j, k), for every voxel a box touches, with a
   // hundredth of a voxel of slack on each side: the kernel's float index of a point on a voxel's side may
-  // round across it. A flat axis (scale 0) has one layer of voxels.
+  // round across it. A flat axis (scale 0) has one layer of voxels. Only the layers zFirst to zLast (k):
+  // a thread's slab of the grid.
   template <typename Visit>
-  void forEachVoxelTouching(const Box& b, Visit&& visit) const
+  void forEachVoxelTouching(const Box& b, Visit&& visit, std::uint32_t zFirst = 0, std::uint32_t zLast = ~0u) const
   {
     std::uint32_t from[3], to[3];
     for (int a = 0; a < 3; ++a)
@@ -45,6 +47,8 @@ struct BoxGrid
       from[a] = index(b.lo[a] - slack);
       to[a] = index(b.hi[a] + slack);
     }
+    from[2] = std::max(from[2], zFirst);
+    to[2] = std::min(to[2], zLast);
     std::uint32_t at[3];
     for (at[2] = from[2]; at[2] <= to[2]; ++at[2])
       for (at[1] = from[1]; at[1] <= to[1]; ++at[1])
@@ -71,5 +75,11 @@ struct VoxelBoxRanges
   std::vector<std::uint32_t> first, last;
 };
 VoxelBoxRanges boxRangesPerVoxel(const BoxGrid& grid, const std::vector<Box>& boxes);
+
+// Runs body(zFirst, zLast) for slabs of the grid's layers (k), one a thread, every core for `items` of
+// 2^16 and more: each voxel belongs to one slab, so the slabs' visits of the boxes in order make what one
+// thread makes.
+void forEachGridSlab(const BoxGrid& grid, std::size_t items,
+  const std::function<void(std::uint32_t zFirst, std::uint32_t zLast)>& body);
 
 } // namespace rqv

@@ -71,32 +71,48 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
   std::vector<std::int32_t> seeds(total, -1);
   std::vector<float> seedDistance(total, std::numeric_limits<float>::infinity());
   const std::vector<Box> boxes = data.queryBoxes();
-  for (std::size_t c = 0; c < boxes.size(); ++c)
-  {
-    const Box& box = boxes[c];
-    float centre[3] = { 0, 0, 0 };
-    const std::uint32_t first = data.cellFirst(c), n = data.cellSize(c);
-    for (std::uint32_t k = 0; k < n; ++k)
-      for (int a = 0; a < 3; ++a)
-        centre[a] += data.vertex(data.cellIndices[first + k])[a] / float(n);
-    grid.forEachVoxelTouching(box, [&](std::size_t bit, const std::uint32_t* at) {
-      bits[bit >> 5] |= 1u << (bit & 31u);
-      // The seed: the touching cell whose centre is nearest the voxel's.
-      float distance = 0;
-      for (int a = 0; a < 3; ++a)
-      {
-        if (!(grid.scale[a] > 0))
-          continue;
-        const float d = grid.lo[a] + (float(at[a]) + 0.5f) / float(grid.scale[a]) - centre[a];
-        distance += d * d;
-      }
-      if (distance < seedDistance[bit])
-      {
-        seedDistance[bit] = distance;
-        seeds[bit] = static_cast<std::int32_t>(c);
-      }
-    });
-  }
+  // In slabs of layers, one a thread (each voxel in one slab, the cells in order within it: what one thread
+  // makes). A slab's layers may share a word of `bits` with the next slab's only when a layer is not a
+  // whole number of words: such slabs set their bits through an atomic or.
+  const bool layersShareWords = (std::size_t(grid.resolution[0]) * grid.resolution[1]) % 32 != 0;
+  forEachGridSlab(grid, boxes.size(), [&](std::uint32_t zFirst, std::uint32_t zLast) {
+    for (std::size_t c = 0; c < boxes.size(); ++c)
+    {
+      float centre[3] = { 0, 0, 0 };
+      bool centred = false;
+      grid.forEachVoxelTouching(
+        boxes[c],
+        [&](std::size_t bit, const std::uint32_t* at) {
+          if (layersShareWords)
+            __atomic_fetch_or(&bits[bit >> 5], 1u << (bit & 31u), __ATOMIC_RELAXED);
+          else
+            bits[bit >> 5] |= 1u << (bit & 31u);
+          if (!centred)
+          {
+            const std::uint32_t first = data.cellFirst(c), n = data.cellSize(c);
+            for (std::uint32_t k = 0; k < n; ++k)
+              for (int a = 0; a < 3; ++a)
+                centre[a] += data.vertex(data.cellIndices[first + k])[a] / float(n);
+            centred = true;
+          }
+          // The seed: the touching cell whose centre is nearest the voxel's.
+          float distance = 0;
+          for (int a = 0; a < 3; ++a)
+          {
+            if (!(grid.scale[a] > 0))
+              continue;
+            const float d = grid.lo[a] + (float(at[a]) + 0.5f) / float(grid.scale[a]) - centre[a];
+            distance += d * d;
+          }
+          if (distance < seedDistance[bit])
+          {
+            seedDistance[bit] = distance;
+            seeds[bit] = static_cast<std::int32_t>(c);
+          }
+        },
+        zFirst, zLast);
+    }
+  });
   uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
   uploadInto(device, state.occupancySeeds, &state.memory, "occupancy seeds", seeds.data(), seeds.size());
 }
