@@ -3,7 +3,6 @@
 #include "Kernels/ParallelRanges.h"
 
 #include <limits>
-#include <thread>
 
 namespace rqv
 {
@@ -49,8 +48,7 @@ void forEachGridSlab(const BoxGrid& grid, std::size_t items,
   const std::function<void(std::uint32_t zFirst, std::uint32_t zLast)>& body)
 {
   const std::uint32_t layers = std::max(grid.resolution[2], 1u);
-  const unsigned threads = items < (std::size_t(1) << 16) ? 1u : std::max(1u, std::thread::hardware_concurrency());
-  parallelRanges(layers, threads, [&](unsigned, std::size_t begin, std::size_t end) {
+  parallelRanges(layers, threadsFor(items), [&](unsigned, std::size_t begin, std::size_t end) {
     if (begin < end)
       body(std::uint32_t(begin), std::uint32_t(end - 1));
   });

@@ -76,9 +76,8 @@ struct VoxelBoxRanges
 };
 VoxelBoxRanges boxRangesPerVoxel(const BoxGrid& grid, const std::vector<Box>& boxes);
 
-// Runs body(zFirst, zLast) for slabs of the grid's layers (k), one a thread, every core for `items` of
-// 2^16 and more: each voxel belongs to one slab, so the slabs' visits of the boxes in order make what one
-// thread makes.
+// Runs body(zFirst, zLast) for slabs of the grid's layers (k), one a thread (threadsFor(items)): each
+// voxel belongs to one slab, so the slabs' visits of the boxes in order make what one thread makes.
 void forEachGridSlab(const BoxGrid& grid, std::size_t items,
   const std::function<void(std::uint32_t zFirst, std::uint32_t zLast)>& body);
 

@@ -9,7 +9,6 @@
 #include <cstring>
 #include <limits>
 #include <sstream>
-#include <thread>
 #include <unordered_map>
 
 namespace rqv
@@ -215,7 +214,7 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
   const std::vector<std::uint32_t> welded = weldedPointIds(data);
   // The cells in contiguous ranges, one a thread: each range's results go after the ranges before it, so
   // the faces come out as one thread would make them.
-  const unsigned threads = cells < 65536 ? 1u : std::max(1u, std::thread::hardware_concurrency());
+  const unsigned threads = threadsFor(cells);
   // Each cell's orientation once (orientedVolume is most of inwardFaces), and the thinnest cell.
   std::vector<std::int8_t> orientation(cells);
   std::vector<double> rangeThinnest(threads, std::numeric_limits<double>::infinity());

@@ -11,6 +11,13 @@
 namespace rqv
 {
 
+// The threads for `items` of host work: one under 2^16 (threads cost more than they save there), else
+// every core.
+inline unsigned threadsFor(std::size_t items)
+{
+  return items < (std::size_t(1) << 16) ? 1u : std::max(1u, std::thread::hardware_concurrency());
+}
+
 // Runs body(t, begin, end) for range t of `threads` (at most `count`, at least 1) over [0, count), range 0
 // on the calling thread.
 template <class Body>

@@ -20,7 +20,6 @@
 #include <map>
 #include <tuple>
 #include <memory>
-#include <thread>
 
 namespace rqv
 {
@@ -249,13 +248,6 @@ struct Scene::Impl
     });
   }
 
-  // The host's threads for a batch's conversion and renumbering: one under 2^16 points (threads cost more
-  // than they save there), else every core.
-  static unsigned hostThreads(std::size_t count)
-  {
-    return count < (std::size_t(1) << 16) ? 1u : std::max(1u, std::thread::hardware_concurrency());
-  }
-
   // Where a batch's answers are, `bytes` of them, read back from `io` (mapped, or through ioReadback).
   const void* answers(const IoBuffer& io, std::size_t bytes, bool staged)
   {
@@ -346,7 +338,7 @@ struct Scene::Impl
       const bool judge = sorter && queryOptions.spatialOrder == QueryOptions::SpatialOrder::Auto;
       float* points = static_cast<float*>(
         staged ? stagingFor(ioUpload, count * 12, MemoryUse::Upload, "query points staging") : ioQueries.buffer.mapped());
-      const unsigned threads = hostThreads(count);
+      const unsigned threads = threadsFor(count); // the conversion's and the renumbering's
       std::vector<double> rangeSteps(threads, 0.0);
       parallelRanges(count, threads, [&](unsigned t, std::size_t begin, std::size_t end) {
         double steps = 0;
