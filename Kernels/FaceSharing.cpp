@@ -284,21 +284,27 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     std::size_t overShared = std::size_t(-1); // the first record of the first face of 3 or more
   };
   std::vector<RangeFaces> rangeFaces(threads);
+  // The record after the last of the face whose records start at i.
+  auto faceEnd = [&](std::size_t i) {
+    std::size_t j = i + 1;
+    while (j < sorted.size() && sorted[j].key == sorted[i].key)
+      ++j;
+    return j;
+  };
+  // The first record of a face at or after i.
   auto faceStart = [&](std::size_t i) {
     while (i > 0 && i < sorted.size() && sorted[i].key == sorted[i - 1].key)
       ++i;
     return std::min(i, sorted.size());
   };
-  parallelRanges(threads, threads, [&](unsigned t, std::size_t, std::size_t) {
+  parallelRanges(sorted.size(), threads, [&](unsigned t, std::size_t rangeBegin, std::size_t rangeEnd) {
     RangeFaces& out = rangeFaces[t];
-    const std::size_t end = faceStart(sorted.size() * (t + 1) / threads);
-    out.faces.reserve((end - std::min(end, sorted.size() * t / threads)) / 2 + 1);
+    const std::size_t end = faceStart(rangeEnd);
+    out.faces.reserve((rangeEnd - rangeBegin) / 2 + 1);
     CellFace inward[6];
-    for (std::size_t i = faceStart(sorted.size() * t / threads); i < end;)
+    for (std::size_t i = faceStart(rangeBegin); i < end;)
     {
-      std::size_t j = i + 1;
-      while (j < sorted.size() && sorted[j].key == sorted[i].key)
-        ++j;
+      const std::size_t j = faceEnd(i);
       if (j - i > 2)
       {
         out.overShared = i;
@@ -331,10 +337,7 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
   {
     if (range.overShared == std::size_t(-1))
       continue;
-    const std::size_t i = range.overShared;
-    std::size_t j = i + 1;
-    while (j < sorted.size() && sorted[j].key == sorted[i].key)
-      ++j;
+    const std::size_t i = range.overShared, j = faceEnd(i);
     std::ostringstream s;
     s << "mesh: the face with points";
     for (std::uint32_t id : sorted[i].key)
