@@ -229,15 +229,24 @@ struct Scene::Impl
     return *order;
   }
 
-  // Host-visible staging of at least `bytes` (MemoryUse Upload or Readback), grown as needed.
-  void* stagingFor(IoBuffer& io, std::size_t bytes, MemoryUse use, const char* name)
+  // `io` with room for at least `bytes`, grown as needed (its capacity in bytes): the query buffers
+  // (MemoryUse::Device) and their staging (Upload, Readback) alike.
+  Buffer& grown(IoBuffer& io, std::size_t bytes, MemoryUse use, const char* name)
   {
     if (bytes > io.capacity)
     {
-      io.buffer = Buffer(*device, name, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, use);
+      // (Staging is only copied from and to: every buffer can be, Buffer adds the transfer usages.)
+      const VkBufferUsageFlags usage = use == MemoryUse::Device ? VK_BUFFER_USAGE_STORAGE_BUFFER_BIT : 0;
+      io.buffer = Buffer(*device, name, bytes, usage, use);
       io.capacity = bytes;
     }
-    return io.buffer.mapped();
+    return io.buffer;
+  }
+
+  // Host-visible staging of at least `bytes` (MemoryUse Upload or Readback), mapped.
+  void* stagingFor(IoBuffer& io, std::size_t bytes, MemoryUse use, const char* name)
+  {
+    return grown(io, bytes, use, name).mapped();
   }
 
   void copyBuffer(const Buffer& from, const Buffer& to, std::size_t bytes)
@@ -260,12 +269,7 @@ struct Scene::Impl
 
   std::uint64_t ioAddress(IoBuffer& io, std::size_t n, std::size_t bytesEach, const char* name)
   {
-    if (n > io.capacity)
-    {
-      io.buffer = Buffer(*device, name, n * bytesEach, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
-      io.capacity = n;
-    }
-    return io.buffer.address();
+    return grown(io, n * bytesEach, MemoryUse::Device, name).address();
   }
 
   // The shared buffers a kernel reads (`needs`), by address in its push constants, and the mesh's longest
