@@ -31,6 +31,20 @@ using namespace rqv;
 namespace
 {
 
+// A query stage's name in the rows' fields.
+const char* stageName(QueryOptions::Stage stage)
+{
+  switch (stage)
+  {
+    case QueryOptions::Stage::Full: return "full";
+    case QueryOptions::Stage::ReadPoint: return "read_point";
+    case QueryOptions::Stage::Start: return "start";
+    case QueryOptions::Stage::Boxes: return "boxes";
+    case QueryOptions::Stage::Descent: return "descent";
+  }
+  return "";
+}
+
 // The driver's exchange format (Testing/Benchmarks/meshes.py write_rqvmesh), little-endian:
 //   char[8] "RQVMESH1"; uint64 points, cells, connectivity, association (0 none, 1 points, 2 cells);
 //   double[3 points] coordinates; int64[cells + 1] offsets; int64[connectivity] ids (VTK order);
@@ -781,11 +795,10 @@ int main(int argc, char** argv)
         if (stages && runQueries)
         {
           const QueryOptions kept = scene.queryOptions();
-          std::vector<std::pair<const char*, QueryOptions::Stage>> list = { { "read_point", QueryOptions::Stage::ReadPoint } };
+          std::vector<QueryOptions::Stage> list = { QueryOptions::Stage::ReadPoint };
           if (method == Method::Bvh)
-            list.insert(list.end(), { { "start", QueryOptions::Stage::Start }, { "boxes", QueryOptions::Stage::Boxes },
-                                      { "descent", QueryOptions::Stage::Descent } });
-          for (const auto& [stageName, stage] : list)
+            list.insert(list.end(), { QueryOptions::Stage::Start, QueryOptions::Stage::Boxes, QueryOptions::Stage::Descent });
+          for (const QueryOptions::Stage stage : list)
           {
             QueryOptions staged = kept;
             staged.stage = stage;
@@ -796,7 +809,7 @@ int main(int argc, char** argv)
               const double rate = best(*points, false, &gpu);
               char text[160];
               std::snprintf(text, sizeof text, ", \"%s_%s_ids_per_s\": %.4g, \"%s_%s_gpu_ids_per_s\": %.4g", setName,
-                stageName, rate, setName, stageName, gpu);
+                stageName(stage), rate, setName, stageName(stage), gpu);
               orders += text;
             }
           }
@@ -832,12 +845,7 @@ int main(int argc, char** argv)
                   scene.locate(method, points->data(), n, cells.data());
                   fastest = std::min(fastest, scene.lastGpuSeconds() > 0 ? scene.lastGpuSeconds() : scene.lastKernelSeconds());
                 }
-                std::snprintf(text, sizeof text, ", \"%s_%s_s\": %.4g", setName,
-                  stage == QueryOptions::Stage::Full      ? "full"
-                    : stage == QueryOptions::Stage::Boxes ? "boxes"
-                    : stage == QueryOptions::Stage::Descent ? "descent"
-                                                            : "read_point",
-                  fastest);
+                std::snprintf(text, sizeof text, ", \"%s_%s_s\": %.4g", setName, stageName(stage), fastest);
                 orders += text;
               }
             orders += "}";
@@ -845,8 +853,9 @@ int main(int argc, char** argv)
           orders += "]";
           scene.setQueryOptions(kept);
         }
-        // bvh's stack entries an invocation in shared memory (0: local), as specialised.
-        std::string stackField = ", \"bvh_shared_stack\": " +
+        // The row's other fields: bvh's stack entries an invocation in shared memory (0: local), as
+        // specialised; the launches a submission; the answers' checks; the whole calls' rates.
+        std::string checkFields = ", \"bvh_shared_stack\": " +
           std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
           ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
           uniformCheck.fields("uniform") + randomCheck.fields("random");
@@ -856,7 +865,7 @@ int main(int argc, char** argv)
             ", \"uniform_call_ids_per_s\": %.4g, \"random_call_ids_per_s\": %.4g, \"uniform_host_s\": %.4g, \"random_host_s\": %.4g"
             ", \"uniform_scalar_error\": %.3g, \"random_scalar_error\": %.3g",
             callIds[0], callIds[1], hostSeconds[0], hostSeconds[1], uniformScalarError, randomScalarError);
-          stackField += text;
+          checkFields += text;
         }
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
@@ -871,7 +880,7 @@ int main(int argc, char** argv)
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],
-          queries, (orders + stackField + extra).c_str());
+          queries, (orders + checkFields + extra).c_str());
         std::fflush(stdout);
       }
       catch (const std::exception& e)
