@@ -67,6 +67,8 @@ stop_sampled() {
 }
 # The uniform queries' rates (each stage's too) in the last row of file $1, on one line.
 uniform_rates() { tail -1 "$1" | grep -o '"uniform[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"error": "[^"]*"' | tr '\n' ' '; echo; }
+# Every row's method, rates and answer checks in file $1, on one line.
+rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_\(differ\|wrong\|margin\|error\)": [-0-9.e+inf]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
 # The modes that measure .gpu/base against .gpu/bin need it staged.
 need_base() {
   [ -x .gpu/base/rqv-bench-kernels ] || { echo "run.sh $1: no .gpu/base (bundle.sh BUILD BASE_BUILD stages it)"; exit 2; }
@@ -180,7 +182,6 @@ if [ "$1" = launches ]; then
   # methods (RQV_GPU_FACE_METHODS, rep-faces,shared-faces) kept busy the same way; then bvh's 1024² frames,
   # 5 and RQV_GPU_FRAMES (200) back to back; then TestScene.
   start_clock_sampler clocks_sampled.txt 100
-  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_\(differ\|wrong\|margin\|error\)": [-0-9.e+inf]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
   for n in 1 ${RQV_GPU_LAUNCHES:-30}; do
     date -u +"launches $n %T" | tee -a "$R/rounds.txt"
     timeout 100 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods ${RQV_GPU_METHODS:-bvh,rt-bvh} --launches $n > "$R/kernels_tets12M_launches$n.jsonl" 2>&1
@@ -212,7 +213,6 @@ if [ "$1" = busy ]; then
   n=${RQV_GPU_LAUNCHES:-30} frames=${RQV_GPU_FRAMES:-200}
   # The other meshes' sizes: about 10 M cells, or the dry run's toy size.
   other() { if [ "$size" = 127 ]; then echo $1; else echo $size; fi; }
-  rates() { grep -o '"method": "[a-z-]*"\|"[a-z_]*ids_per_s": [0-9.e+]*\|"[a-z_]*_\(differ\|wrong\|margin\|error\)": [-0-9.e+inf]*\|"error": "[^"]*"' "$1" | tr '\n' ' '; echo; }
   for m in "tets $size bvh,rt-bvh,rep-faces,shared-faces" "twisted $(other 216) bvh,rt-bvh,shared-bilinear-faces" "mixed $(other 116) bvh,rt-bvh,shared-bilinear-faces" "wedges $(other 215) bvh,rt-bvh,shared-bilinear-faces"; do
     set -- $m
     date -u +"kernels $1 %T" | tee -a "$R/rounds.txt"
