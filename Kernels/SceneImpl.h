@@ -353,7 +353,8 @@ struct Scene::Impl
           {
             const float x = static_cast<float>(p[3 * i + a] - data.origin[a]);
             points[3 * i + a] = x;
-            // The previous point as it was converted (it may be another range's).
+            // The previous point converted again rather than read back: it may be another range's, and
+            // an upload buffer is slow to read.
             if (judge && i > 0)
               step = std::max(step, std::abs(x - static_cast<float>(p[3 * i + a - 3] - data.origin[a])));
           }
