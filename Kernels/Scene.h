@@ -211,13 +211,16 @@ struct RenderRequest
   const float* maxDistance = nullptr;
   double sampleDistance = 0; // world units, > 0
   // RGBA per entry over [scalarMin, scalarMax], linearly interpolated, clamped beyond; alpha is the
-  // opacity of one sample (already corrected for sampleDistance). At least two entries.
+  // attenuation per world unit (VTK's scalar opacity over its unit distance): a stretch of length L at
+  // attenuation tau has opacity 1 - exp(-tau L). At least two entries.
   std::vector<float> transfer;
   double scalarMin = 0, scalarMax = 1;
   // Walk from cell to neighbour and enter by the boundary shell (the default), or locate every sample
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;
-  std::uint32_t seed = 0; // of the per-pixel jitter
+  // 0 (the default): the samples' phase is fixed, and the image has no noise; another value jitters each
+  // pixel's samples with that seed (the image barely changes: stretches are integrated between samples).
+  std::uint32_t seed = 0;
   // Skip the point query of a sample whose voxel of the occupancy grid touches no cell (the default):
   // the same image. Off: every sample outside the mesh costs a point query (to measure what it saves).
   bool occupancy = true;

@@ -141,9 +141,10 @@ struct Projection
   }
 };
 
-// The transfer functions as one table over their joint range: colour, and the opacity of one sample of
-// length `step` (the scalar opacity is per ScalarOpacityUnitDistance).
-void buildTransferTable(vtkVolumeProperty* property, double step, rqv::RenderRequest& request)
+// The transfer functions as one table over their joint range: colour, and the attenuation per world unit.
+// As in VTK's unstructured-grid mappers (projected tetrahedra, the ray integrators), the scalar opacity is
+// an attenuation per ScalarOpacityUnitDistance, so values above 1 mean something and are not clamped.
+void buildTransferTable(vtkVolumeProperty* property, rqv::RenderRequest& request)
 {
   vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
   vtkColorTransferFunction* colour = property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
@@ -167,11 +168,11 @@ void buildTransferTable(vtkVolumeProperty* property, double step, rqv::RenderReq
       colour->GetColor(v, rgb);
     else if (gray)
       rgb[0] = rgb[1] = rgb[2] = gray->GetValue(v);
-    const double a = std::min(1.0, std::max(0.0, opacity->GetValue(v)));
+    const double a = std::max(0.0, opacity->GetValue(v));
     request.transfer[4 * i + 0] = static_cast<float>(rgb[0]);
     request.transfer[4 * i + 1] = static_cast<float>(rgb[1]);
     request.transfer[4 * i + 2] = static_cast<float>(rgb[2]);
-    request.transfer[4 * i + 3] = static_cast<float>(1.0 - std::pow(1.0 - a, step / unit));
+    request.transfer[4 * i + 3] = static_cast<float>(a / unit);
   }
   request.scalarMin = lo;
   request.scalarMax = hi > lo ? hi : lo + 1;
@@ -294,7 +295,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   request.seed = static_cast<std::uint32_t>(this->JitterSeed);
   request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
   request.adaptiveTolerance = this->AdaptiveTolerance;
-  buildTransferTable(vol->GetProperty(), request.sampleDistance, request);
+  buildTransferTable(vol->GetProperty(), request);
 
   // Opaque geometry already drawn: march each ray only up to the depth it left.
   if (this->IntermixIntersectingGeometry && ren->GetNumberOfPropsRendered() > 0)

@@ -4,10 +4,13 @@
  *
  * A drop-in for vtkUnstructuredGridVolumeRayCastMapper or vtkProjectedTetrahedraMapper that takes
  * tetrahedra, pyramids, wedges and hexahedra as they are (no tetrahedralisation). One ray per pixel from
- * the active camera (perspective or parallel), fixed steps from a per-pixel jittered start, colour and
- * opacity from the vtkVolumeProperty (colour or grey transfer function, scalar opacity corrected for
- * ScalarOpacityUnitDistance), front-to-back compositing with early termination at 99 % opacity, stopped at
- * the depth the opaque geometry left in the depth buffer. The image is composited into the render window
+ * the active camera (perspective or parallel), colour and opacity from the vtkVolumeProperty (colour or
+ * grey transfer function) in the opacity model of VTK's unstructured-grid mappers: the scalar opacity is
+ * an attenuation per ScalarOpacityUnitDistance (values above 1 count), and a stretch of length L at
+ * attenuation tau has opacity 1 - exp(-tau L). Samples at fixed steps; the stretch between two samples is
+ * integrated with the scalar linear between them, and the stretches through the mesh's boundary from the
+ * boundary itself, so the image has no sampling noise. Front-to-back compositing with early termination at
+ * 99 % opacity, stopped at the depth the opaque geometry left in the depth buffer. The image is composited into the render window
  * the way VTK's own unstructured volume mappers do it (vtkRayCastImageDisplayHelper).
  *
  * Sample points are located by one of the five methods of Morrical et al. (TVCG 2020): SetMethod("bvh" |
@@ -103,7 +106,10 @@ public:
   ///@}
 
   ///@{
-  /** Seed of the per-pixel jitter of the first sample (default 0). */
+  /**
+   * 0 (the default): every ray's samples sit at the same phase from where it enters the mesh's box, and
+   * the image is noise-free. Another value jitters each pixel's first sample with that seed.
+   */
   vtkSetMacro(JitterSeed, int);
   vtkGetMacro(JitterSeed, int);
   ///@}

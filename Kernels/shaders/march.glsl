@@ -1,7 +1,12 @@
 #version 460
-// The volume ray marcher: one invocation per pixel, fixed steps from a per-pixel jittered start, the
-// scalar through the transfer function, front-to-back compositing, early termination at 99 % opacity,
-// stopped at the opaque geometry's depth. Compiled per method (RQV_METHOD) and dispatch path, like the
+// The volume ray marcher: one invocation per pixel, fixed steps along the ray, front-to-back compositing
+// in VTK's model for unstructured grids (the scalar opacity is an attenuation per unit length: a stretch of
+// length L at attenuation tau has opacity 1 - exp(-tau L)), early termination at 99 % opacity, stopped at
+// the opaque geometry's depth. The stretch between two samples is integrated with the scalar linear
+// between them (the transfer function taken once per table entry the scalar crosses), and the stretches
+// where the ray enters and leaves the mesh run from the boundary itself (found by the shell's ray or by
+// bisection), so the image has no sampling noise and no wood grain at silhouettes: it does not depend on
+// where along the ray the samples fall. Compiled per method (RQV_METHOD) and dispatch path, like the
 // query kernel: a fresh point query is the method's locate().
 //
 // Coherence, beyond the paper (which locates every sample from scratch): the previous sample's cell is
@@ -179,11 +184,33 @@ bool transparentRange(RenderFrameBuffer frame, float lo, float hi)
   return frame.f.opaqueFrom.v[a] > b;
 }
 
+// Colour and attenuation (per unit length) at a scalar.
 vec4 transferFunction(RenderFrameBuffer frame, float scalar)
 {
   const float x = clamp((scalar - frame.f.scalarMin) * frame.f.scalarScale, 0.0, float(frame.f.entries - 1u));
   const uint i = min(uint(x), frame.f.entries - 2u);
   return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i));
+}
+
+// Composites a stretch of the ray of length `len` over which the scalar goes linearly from sa to sb: VTK's
+// homogeneous integration on pieces, one per transfer-table entry the scalar crosses (up to
+// RQV_RENDER_MAX_PIECES), so that a narrow peak of the transfer function between two samples is integrated,
+// not stepped over.
+#define RQV_RENDER_MAX_PIECES 16
+void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, float sa, float sb, float len)
+{
+  if (!(len > 0.0) || isnan(sa) || isnan(sb))
+    return;
+  const float crossed = abs(sb - sa) * frame.f.scalarScale;
+  const int pieces = int(clamp(ceil(crossed), 1.0, float(RQV_RENDER_MAX_PIECES)));
+  const float piece = len / float(pieces);
+  for (int j = 0; j < pieces; ++j)
+  {
+    const vec4 c = transferFunction(frame, mix(sa, sb, (float(j) + 0.5) / float(pieces)));
+    const float a = 1.0 - exp(-c.a * piece);
+    colour.rgb += (1.0 - colour.a) * a * c.rgb;
+    colour.a += (1.0 - colour.a) * a;
+  }
 }
 
 // Whether p may lie in a cell: false where the occupancy grid's voxel touches no cell's box. seed: the
@@ -220,6 +247,50 @@ float hashUnit(uint x)
   return float(x >> 8) * (1.0 / 16777216.0);
 }
 
+// The cell holding p (-1: none), for the bisection of a boundary crossing: a walk from a cell near p
+// (coherent frames), else a point query.
+int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, out vec3 pc)
+{
+  pc = vec3(0.0);
+  if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u)
+    return walk(frame, near, nearPc, p, pc);
+  int seed;
+  uint start;
+  if (!mayHoldCell(frame, p, seed, start))
+    return -1;
+#if RQV_METHOD == RQV_METHOD_BVH
+  return locateBelow(p, start, pc);
+#else
+  return locate(p, salt, pc);
+#endif
+}
+
+// Where the ray crosses the mesh's boundary between tIn (in `cell`, at coordinates pc) and tOut (outside),
+// to a 64th of the stretch; scalar: the value at the last point found inside.
+#define RQV_RENDER_BISECTIONS 6
+float boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, float tIn, float tOut, int cell, vec3 pc,
+                      uint salt, inout float scalar)
+{
+  for (int i = 0; i < RQV_RENDER_BISECTIONS; ++i)
+  {
+    const float tm = 0.5 * (tIn + tOut);
+    vec3 q;
+    const int c = cellNear(frame, cell, pc, origin + tm * direction, salt + uint(i), q);
+    if (c >= 0)
+    {
+      tIn = tm;
+      cell = c;
+      pc = q;
+      const float v = sampleScalar(uint(c), q);
+      if (!isnan(v))
+        scalar = v;
+    }
+    else
+      tOut = tm;
+  }
+  return 0.5 * (tIn + tOut);
+}
+
 void main()
 {
   RenderFrameBuffer frame = params.frame;
@@ -249,19 +320,30 @@ void main()
   const vec3 t0 = (frame.f.boxLo - origin) * inverse, t1 = (frame.f.boxHi - origin) * inverse;
   const vec3 tNear = min(t0, t1), tFar = max(t0, t1);
   const float enter = max(max(max(tNear.x, tNear.y), tNear.z), 0.0);
-  float leave = min(min(tFar.x, tFar.y), tFar.z);
+  const float boxLeave = min(min(tFar.x, tFar.y), tFar.z);
+  float leave = boxLeave;
   if ((frame.f.flags & RQV_RENDER_DEPTH) != 0u)
     leave = min(leave, frame.f.maxDistance.v[index]);
 
   vec4 colour = vec4(0.0);
   const float step = frame.f.sampleDistance;
-  // Sample k sits at first + k * step, the same positions whichever path is taken.
-  const float first = enter + hashUnit(index * 747796405u + frame.f.seed) * step;
+  // Sample k sits at first + k * step, the same positions whichever path is taken. The box entry moves
+  // continuously from pixel to pixel, and so do the samples; a seed other than 0 jitters them per pixel.
+  const float phase = frame.f.seed == 0u ? 0.5 : hashUnit(index * 747796405u + frame.f.seed);
+  const float first = enter + phase * step;
   int cell = -1;
   int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
   vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0), tetraScalars = vec4(0.0);
   vec3 previousPc = vec3(0.5);
   float k = 0.0;
+  // The last sample inside the mesh (its distance, scalar, cell and coordinates), while the ray is inside;
+  // the last point known to be outside (the box entry to begin with) or the shell's entry, otherwise.
+  bool inside = false;
+  float lastT = 0.0, lastScalar = 0.0;
+  int lastCell = -1;
+  vec3 lastPc = vec3(0.0);
+  float outsideT = enter;
+  bool exactEntry = false;
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
   const bool shell = walking && (frame.f.flags & RQV_RENDER_SHELL) != 0u;
 #else
@@ -281,6 +363,8 @@ void main()
       k = max(k, ceil((entry.t - first) / step));
       cell = frame.f.shellCells.v[entry.primitive];
       previousPc = parametricCentre(cellPointCount(uint(cell)));
+      outsideT = entry.t;
+      exactEntry = true;
       findEntry = false;
       continue;
     }
@@ -331,6 +415,7 @@ void main()
         found = locate(p, index * 4096u + uint(k), pc);
 #endif
     }
+    bool transparentTet = false;
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
       // A tet reached another way (or a new one of the hops above): its state and scalars.
@@ -348,42 +433,81 @@ void main()
         tetraScalars = vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
       }
       cachedScalar = true;
-      // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples
-      // are skipped up to the last one still inside it (the coordinates tell which that is).
       const float lo = min(min(tetraScalars.x, tetraScalars.y), min(tetraScalars.z, tetraScalars.w));
       const float hi = max(max(tetraScalars.x, tetraScalars.y), max(tetraScalars.z, tetraScalars.w));
-      if (transparentRange(frame, lo, hi))
-      {
-        float inside = 1e30; // samples ahead that stay in the tet
-        for (int c = 0; c < 4; ++c)
-          if (lambdaStep[c] < 0.0)
-            inside = min(inside, floor((lambda[c] + RQV_INSIDE_TOLERANCE) / -lambdaStep[c]));
-        const float skip = min(inside, max(0.0, ceil((leave - t) / step)));
-        if (skip >= 1.0)
-        {
-          k += skip;
-          lambda += skip * lambdaStep;
-        }
-      }
+      transparentTet = transparentRange(frame, lo, hi);
     }
-    if (found >= 0)
+    const float scalar = found < 0 ? 0.0
+      : cachedScalar ? (CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars)) : sampleScalar(uint(found), pc);
+    if (found >= 0 && !isnan(scalar))
     {
-      const float scalar = cachedScalar ? (CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars))
-                                        : sampleScalar(uint(found), pc);
-      if (!isnan(scalar))
+      if (inside)
+        compositeStretch(frame, colour, lastScalar, scalar, t - lastT);
+      else
       {
-        const vec4 c = transferFunction(frame, scalar);
-        colour.rgb += (1.0 - colour.a) * c.a * c.rgb;
-        colour.a += (1.0 - colour.a) * c.a;
+        // Entering: the stretch from the boundary (the shell's entry, or found by bisection back towards
+        // the last point outside) at the value found nearest it.
+        float entryScalar = scalar;
+        const float entryT = exactEntry ? outsideT
+          : boundaryBetween(frame, origin, direction, t, outsideT, found, pc, index * 4096u + uint(k), entryScalar);
+        compositeStretch(frame, colour, entryScalar, scalar, t - entryT);
+      }
+      inside = true;
+      lastT = t;
+      lastScalar = scalar;
+      lastCell = found;
+      lastPc = pc;
+    }
+    else
+    {
+      if (inside)
+      {
+        // Leaving: the stretch up to the boundary, found by bisection.
+        float exitScalar = lastScalar;
+        const float exitT = boundaryBetween(frame, origin, direction, lastT, t, lastCell, lastPc, index * 4096u + uint(k), exitScalar);
+        compositeStretch(frame, colour, lastScalar, exitScalar, exitT - lastT);
+      }
+      inside = false;
+      outsideT = t;
+      exactEntry = false;
+    }
+    if (transparentTet && found >= 0)
+    {
+      // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples
+      // are skipped up to the last one still inside it (the coordinates tell which that is), and that one
+      // becomes the last sample.
+      float ahead = 1e30; // samples ahead that stay in the tet
+      for (int c = 0; c < 4; ++c)
+        if (lambdaStep[c] < 0.0)
+          ahead = min(ahead, floor((lambda[c] + RQV_INSIDE_TOLERANCE) / -lambdaStep[c]));
+      const float skip = min(ahead, max(0.0, floor((leave - t) / step)));
+      if (skip >= 1.0)
+      {
+        k += skip;
+        lambda += skip * lambdaStep;
+        lastT = first + k * step;
+        lastScalar = CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars);
+        lastPc = lambda.yzw;
+        pc = lastPc;
       }
     }
-    else if (shell)
-      findEntry = true; // out of the mesh: one ray to where it enters again
     if (found < 0)
       tetraCell = -1;
     cell = found;
     previousPc = pc;
     k += 1.0;
+  }
+  if (inside && colour.a < 0.99)
+  {
+    // The ray stopped inside the mesh's box: the stretch from the last sample to where it stops, at the
+    // opaque geometry, or at the mesh's boundary before it.
+    vec3 q;
+    const bool stillInside = leave < boxLeave &&
+      cellNear(frame, lastCell, lastPc, origin + leave * direction, index * 4096u + 4095u, q) >= 0;
+    float endScalar = lastScalar;
+    const float endT = stillInside ? leave
+      : boundaryBetween(frame, origin, direction, lastT, leave, lastCell, lastPc, index * 4096u + 4000u, endScalar);
+    compositeStretch(frame, colour, lastScalar, endScalar, endT - lastT);
   }
   frame.f.image.v[slot] = packUnorm4x8(colour);
 }

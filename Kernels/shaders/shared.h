@@ -108,7 +108,7 @@ struct BilinearQuad
 #ifdef __cplusplus
 struct RenderFrame
 {
-  std::uint64_t transfer;    // vec4 per entry: colour, opacity corrected for the sample distance
+  std::uint64_t transfer;    // vec4 per entry: colour, attenuation per unit length
   std::uint64_t maxDistance; // float per pixel (RQV_RENDER_DEPTH)
   std::uint64_t image;       // uint per pixel: premultiplied RGBA8
   std::uint64_t neighbours;  // int per cell face (RQV_RENDER_COHERENT)

@@ -57,7 +57,7 @@ RenderRequest frame(std::uint32_t size, double step)
     const float x = i / 63.0f;
     const float opacity = x < 0.15f ? 0.0f : std::min(1.0f, (x - 0.15f) * 1.5f);
     r.transfer.insert(r.transfer.end(),
-      { x, 0.3f + 0.5f * (1 - x), 1 - x, 1 - std::pow(1 - opacity, float(step / 0.1)) });
+      { x, 0.3f + 0.5f * (1 - x), 1 - x, opacity / 0.1f });
   }
   return r;
 }

@@ -670,7 +670,7 @@ RenderRequest tiltedView(std::uint32_t size)
   for (int i = 0; i < 32; ++i)
   {
     const float x = i / 31.0f;
-    r.transfer.insert(r.transfer.end(), { x, 1 - x, 0.5f, 0.03f + 0.2f * x });
+    r.transfer.insert(r.transfer.end(), { x, 1 - x, 0.5f, -std::log(1.0f - (0.03f + 0.2f * x)) / 0.02f });
   }
   return r;
 }
@@ -1086,7 +1086,7 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
 
 // The occupancy grid changes no pixel: on a mesh of two blocks with a gap between them (where, without a
 // boundary shell, bvh's samples each cost a failing point query), with the grid and without, every
-// method's frame is the same, bit for bit.
+// method's frame is the same up to the boundary crossings' rounding.
 TEST(Render, OccupancyGridLeavesTheImageUnchanged)
 {
   const Mesh block = procedural::hexGrid(8, 8, 8, 0.3, 0.1, 1);
@@ -1110,7 +1110,17 @@ TEST(Render, OccupancyGridLeavesTheImageUnchanged)
       for (std::uint32_t p : with)
         visible += (p >> 24) > 0;
       EXPECT_GT(visible, with.size() / 5);
-      EXPECT_EQ(with, without) << (coherent ? "coherent" : "plain");
+      // The same samples in the same cells; where a ray crosses the boundary, the bisection's walks start
+      // from the cell a sample was found in, which may be either side of a face: a few pixels within 2/255.
+      unsigned worst = 0;
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < with.size(); ++i)
+      {
+        worst = std::max(worst, channelDistance(with[i], without[i]));
+        differ += with[i] != without[i];
+      }
+      EXPECT_LE(worst, 2u) << (coherent ? "coherent" : "plain");
+      EXPECT_LE(differ, with.size() / 100) << (coherent ? "coherent" : "plain");
     }
   }
 }
