@@ -222,7 +222,7 @@ if [ "$1" = busy ]; then
   for m in "tets $size bvh,rt-bvh" "twisted $(other 216) bvh,rt-bvh"; do
     set -- $m
     date -u +"render $1 %T" | tee -a "$R/rounds.txt"
-    timeout 100 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames $frames --no-plain --methods $3 > "$R/render_$1_$2_busy.jsonl" 2>&1
+    timeout 100 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames $frames --no-plain --progress --methods $3 > "$R/render_$1_$2_busy.jsonl" 2>&1
     echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"coherent_[a-z_]*": [0-9.e+]*' "$R/render_$1_$2_busy.jsonl" | tr '\n' ' '; echo; pack
   done
   stop_sampled
