@@ -377,7 +377,11 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     state.neighbourStride = n.stride;
     uploadInto(device, state.neighbours, &state.memory, "cell neighbours", n.cells.data(), n.cells.size());
   }
-  if (request.coherent && rayTraced && !state.shellBuilt)
+  // Every method enters the mesh by the boundary shell's ray where the device traces rays (bvh too), so
+  // that a stretch thinner than a step is not missed between samples.
+  const RayPath path = device.rayPath();
+  const bool shellRays = path != RayPath::None;
+  if (shellRays && !state.shellBuilt)
   {
     const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
     impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
@@ -394,12 +398,20 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   {
     KernelShaders shaders;
     const std::string stem = methodStem(method);
-    if (!rayTraced)
+    if (!shellRays)
       shaders.main = "march_bvh";
     else
     {
-      shaders = methodImpl.shaders(device.rayPath());
-      shaders.main = "march_" + stem + (device.rayPath() == RayPath::Pipeline ? "_rgen" : "_rq");
+      if (rayTraced)
+        shaders = methodImpl.shaders(path);
+      else if (path == RayPath::Pipeline)
+      {
+        // bvh traces the shell alone; the pipeline's first hit group (a method's own geometry) is never hit.
+        shaders.pipeline = true;
+        shaders.miss = "miss_rmiss";
+        shaders.hitGroups.push_back(HitGroup{ "face_rchit", "" });
+      }
+      shaders.main = "march_" + stem + (path == RayPath::Pipeline ? "_rgen" : "_rq");
       shaders.accelerationStructures = 2;
       if (shaders.pipeline)
         shaders.hitGroups.push_back(HitGroup{ "face_rchit", "" }); // the shell's triangles
@@ -407,15 +419,13 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     const SpecialisationValues values =
       Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
-    if (rayTraced)
-      kernel->bindAccelerationStructure(0, methodImpl.accelerationStructure());
+    if (shellRays)
+      kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
     found = state.kernels.emplace(method, std::move(kernel)).first;
   }
   Kernel& kernel = *found->second;
-  if (rayTraced && state.shellBuilt)
+  if (shellRays)
     kernel.bindAccelerationStructure(1, state.shell.tlas());
-  else if (rayTraced)
-    kernel.bindAccelerationStructure(1, methodImpl.accelerationStructure()); // bound, never traced
 
   // The frame.
   const std::size_t pixels = std::size_t(request.width) * request.height;

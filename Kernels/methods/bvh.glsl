@@ -11,10 +11,17 @@
 // entries in each invocation's local memory; n > 0: n entries an invocation (the tree's depth) in the
 // workgroup's shared memory, entry k of invocation i at k * workgroup size + i, so that a subgroup's
 // entries at one depth lie in distinct banks. Only compute kernels include this file.
+#if defined(RQV_RAY_PIPELINE)
+// A ray-generation shader (the marcher's, tracing the boundary shell) has no workgroup: a local stack.
+const uint BVH_SHARED_STACK = 0u;
+uint bvhSharedStack[1];
+uint sharedStackSlot(int top) { return 0u; }
+#else
 layout(constant_id = RQV_SC_BVH_SHARED_STACK) const uint BVH_SHARED_STACK = 0;
 layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
 shared uint bvhSharedStack[BVH_SHARED_STACK * gl_WorkGroupSize.x + 1u];
 uint sharedStackSlot(int top) { return uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex; }
+#endif
 
 // Without `&&`, whose short circuit glslang writes as branches: one mask of the six comparisons.
 bool boxHolds(BvhChild c, vec3 p)

@@ -108,8 +108,9 @@ float exitFace(uint n, vec3 pc, out uint face)
   return worst;
 }
 
-// From the cell that held the previous sample to the one holding p, across faces; -1 when that fails.
-// Newton starts from the previous sample's coordinates in its own cell, from the centre in a neighbour.
+// From the cell that held the previous sample to the one holding p, across faces; -1 where the walk
+// steps out of the mesh, -2 where it gives up (too many steps, Newton lost). Newton starts from the
+// previous sample's coordinates in its own cell, from the centre in a neighbour.
 int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
 {
   pc = vec3(0.0);
@@ -122,7 +123,7 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
     // towards the face the ray left through, which is all the walk needs from a cell that lost p.
     const bool solved = cellParametricFrom(uint(cell), p, guess, q);
     if (!solved && !(all(lessThan(abs(q), vec3(1e6)))))
-      return -1;
+      return -2;
     uint face;
     if (exitFace(cellPointCount(uint(cell)), q, face) >= -RQV_INSIDE_TOLERANCE && solved)
     {
@@ -131,7 +132,7 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
     }
     cell = frame.f.neighbours.v[uint(cell) * frame.f.neighbourStride + face];
   }
-  return -1;
+  return cell < 0 ? -1 : -2;
 }
 
 // Along a ray, barycentric coordinates are affine in t: in a tetrahedron they advance by a constant per
@@ -248,12 +249,17 @@ float hashUnit(uint x)
 }
 
 // The cell holding p (-1: none), for the bisection of a boundary crossing: a walk from a cell near p
-// (coherent frames), else a point query.
+// (coherent frames), and a point query where the walk gives up (on flat cells, or cells much smaller
+// than the stretch, it may need more steps than it takes).
 int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, out vec3 pc)
 {
   pc = vec3(0.0);
   if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u)
-    return walk(frame, near, nearPc, p, pc);
+  {
+    const int walked = walk(frame, near, nearPc, p, pc);
+    if (walked != -2)
+      return walked;
+  }
   int seed;
   uint start;
   if (!mayHoldCell(frame, p, seed, start))
@@ -265,30 +271,89 @@ int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, 
 #endif
 }
 
-// Where the ray crosses the mesh's boundary between tIn (in `cell`, at coordinates pc) and tOut (outside),
-// to a 64th of the stretch; scalar: the value at the last point found inside.
+// A point along the ray in a cell: where cell data is integrated between two samples.
+struct RayPoint
+{
+  float t;
+  int cell;
+  vec3 pc;
+  float scalar;
+};
+
+// Where the ray crosses the mesh's boundary between `in` (a point inside) and tOut (outside), by
+// bisection to a 64th of the stretch: t on the boundary, with the cell, coordinates and value of the
+// point found inside nearest it.
 #define RQV_RENDER_BISECTIONS 6
-float boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, float tIn, float tOut, int cell, vec3 pc,
-                      uint salt, inout float scalar)
+RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint inner, float tOut, uint salt)
 {
   for (int i = 0; i < RQV_RENDER_BISECTIONS; ++i)
   {
-    const float tm = 0.5 * (tIn + tOut);
+    const float tm = 0.5 * (inner.t + tOut);
     vec3 q;
-    const int c = cellNear(frame, cell, pc, origin + tm * direction, salt + uint(i), q);
-    if (c >= 0)
-    {
-      tIn = tm;
-      cell = c;
-      pc = q;
-      const float v = sampleScalar(uint(c), q);
-      if (!isnan(v))
-        scalar = v;
-    }
+    const int c = cellNear(frame, inner.cell, inner.pc, origin + tm * direction, salt + uint(i), q);
+    const float v = c >= 0 ? sampleScalar(uint(c), q) : 0.0;
+    if (c >= 0 && !isnan(v))
+      inner = RayPoint(tm, c, q, v);
     else
       tOut = tm;
   }
-  return 0.5 * (tIn + tOut);
+  inner.t = 0.5 * (inner.t + tOut);
+  return inner;
+}
+
+// The first face between `from` and `to` where the cell data changes from `from`'s value, by bisection to
+// a 64th of the stretch; returns the point just past it (its cell, coordinates and value: `to`'s where the
+// bisection found no cell in between) with t on the face.
+RayPoint valueChangeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint from, RayPoint to, uint salt)
+{
+  float tA = from.t;
+  int cell = from.cell;
+  vec3 pc = from.pc;
+  RayPoint beyond = to;
+  for (int i = 0; i < RQV_RENDER_BISECTIONS; ++i)
+  {
+    const float tm = 0.5 * (tA + beyond.t);
+    vec3 q;
+    const int c = cellNear(frame, cell, pc, origin + tm * direction, salt + uint(i), q);
+    const float v = c >= 0 ? sampleScalar(uint(c), q) : from.scalar;
+    if (c >= 0 && v == from.scalar)
+    {
+      tA = tm;
+      cell = c;
+      pc = q;
+    }
+    else
+    {
+      beyond.t = tm;
+      if (c >= 0)
+      {
+        beyond.cell = c;
+        beyond.pc = q;
+        beyond.scalar = v;
+      }
+    }
+  }
+  beyond.t = 0.5 * (tA + beyond.t);
+  return beyond;
+}
+
+// Composites the ray from point a to point b: the scalar linear between them (point data), or each
+// cell's value up to the face where it changes (cell data).
+void compositeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, inout vec4 colour, RayPoint a, RayPoint b,
+                      uint salt)
+{
+  if (CELL_SCALARS)
+  {
+    for (int c = 0; c < RQV_RENDER_MAX_WALK && a.scalar != b.scalar; ++c)
+    {
+      const RayPoint next = valueChangeBetween(frame, origin, direction, a, b, salt + 8u * uint(c));
+      compositeStretch(frame, colour, a.scalar, a.scalar, next.t - a.t);
+      a = next;
+    }
+    compositeStretch(frame, colour, a.scalar, a.scalar, b.t - a.t);
+  }
+  else
+    compositeStretch(frame, colour, a.scalar, b.scalar, b.t - a.t);
 }
 
 void main()
@@ -339,24 +404,24 @@ void main()
   // The last sample inside the mesh (its distance, scalar, cell and coordinates), while the ray is inside;
   // the last point known to be outside (the box entry to begin with) or the shell's entry, otherwise.
   bool inside = false;
-  float lastT = 0.0, lastScalar = 0.0;
-  int lastCell = -1;
-  vec3 lastPc = vec3(0.0);
-  float outsideT = enter;
-  bool exactEntry = false;
+  RayPoint last = RayPoint(0.0, -1, vec3(0.0), 0.0);
+  // (A step before the box: a mesh face on the box's face is entered at about `enter`, either side of it
+  // by rounding.)
+  float outsideT = max(enter - step, 0.0);
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
   const bool shell = walking && (frame.f.flags & RQV_RENDER_SHELL) != 0u;
 #else
   const bool shell = false;
 #endif
   bool findEntry = shell;
-  while (first + k * step <= leave && colour.a < 0.99)
+  // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
+  while ((findEntry || first + k * step <= leave) && colour.a < 0.99)
   {
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
     if (findEntry)
     {
-      const float from = first + k * step;
-      const FaceHit entry = traceShell(origin, direction, max(from - step, 0.0), leave);
+      // From the last point known to be outside: an entry before it was taken already.
+      const FaceHit entry = traceShell(origin, direction, outsideT, leave);
       if (entry.primitive < 0)
         break;
       // The first sample at or past the entry; the entered cell starts the walk.
@@ -364,8 +429,20 @@ void main()
       cell = frame.f.shellCells.v[entry.primitive];
       previousPc = parametricCentre(cellPointCount(uint(cell)));
       outsideT = entry.t;
-      exactEntry = true;
       findEntry = false;
+      // The entry itself is the first sample, so that a stretch thinner than a step (a silhouette, a
+      // thin shell) runs from where the ray enters to where it leaves instead of falling between samples.
+      vec3 q;
+      if (cellParametricFrom(uint(cell), origin + entry.t * direction, previousPc, q))
+      {
+        const float v = sampleScalar(uint(cell), q);
+        if (!isnan(v))
+        {
+          inside = true;
+          last = RayPoint(entry.t, cell, q, v);
+          previousPc = q;
+        }
+      }
       continue;
     }
 #endif
@@ -441,35 +518,31 @@ void main()
       : cachedScalar ? (CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars)) : sampleScalar(uint(found), pc);
     if (found >= 0 && !isnan(scalar))
     {
+      const RayPoint here = RayPoint(t, found, pc, scalar);
+      const uint salt = index * 4096u + uint(k);
       if (inside)
-        compositeStretch(frame, colour, lastScalar, scalar, t - lastT);
+        compositeBetween(frame, origin, direction, colour, last, here, salt);
       else
       {
-        // Entering: the stretch from the boundary (the shell's entry, or found by bisection back towards
-        // the last point outside) at the value found nearest it.
-        float entryScalar = scalar;
-        const float entryT = exactEntry ? outsideT
-          : boundaryBetween(frame, origin, direction, t, outsideT, found, pc, index * 4096u + uint(k), entryScalar);
-        compositeStretch(frame, colour, entryScalar, scalar, t - entryT);
+        // Entering where the shell's ray gave no entry sample: from the boundary, found by bisection
+        // back towards the last point outside.
+        const RayPoint entry = boundaryBetween(frame, origin, direction, here, outsideT, salt);
+        compositeBetween(frame, origin, direction, colour, entry, here, salt + 64u);
       }
       inside = true;
-      lastT = t;
-      lastScalar = scalar;
-      lastCell = found;
-      lastPc = pc;
+      last = here;
     }
     else
     {
       if (inside)
       {
         // Leaving: the stretch up to the boundary, found by bisection.
-        float exitScalar = lastScalar;
-        const float exitT = boundaryBetween(frame, origin, direction, lastT, t, lastCell, lastPc, index * 4096u + uint(k), exitScalar);
-        compositeStretch(frame, colour, lastScalar, exitScalar, exitT - lastT);
+        const uint salt = index * 4096u + uint(k);
+        compositeBetween(frame, origin, direction, colour, last, boundaryBetween(frame, origin, direction, last, t, salt), salt + 64u);
       }
       inside = false;
       outsideT = t;
-      exactEntry = false;
+      findEntry = shell; // out of the mesh: one ray to where it enters again
     }
     if (transparentTet && found >= 0)
     {
@@ -485,10 +558,8 @@ void main()
       {
         k += skip;
         lambda += skip * lambdaStep;
-        lastT = first + k * step;
-        lastScalar = CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars);
-        lastPc = lambda.yzw;
-        pc = lastPc;
+        pc = lambda.yzw;
+        last = RayPoint(first + k * step, found, pc, CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars));
       }
     }
     if (found < 0)
@@ -501,13 +572,12 @@ void main()
   {
     // The ray stopped inside the mesh's box: the stretch from the last sample to where it stops, at the
     // opaque geometry, or at the mesh's boundary before it.
+    const uint salt = index * 4096u + 4000u;
     vec3 q;
-    const bool stillInside = leave < boxLeave &&
-      cellNear(frame, lastCell, lastPc, origin + leave * direction, index * 4096u + 4095u, q) >= 0;
-    float endScalar = lastScalar;
-    const float endT = stillInside ? leave
-      : boundaryBetween(frame, origin, direction, lastT, leave, lastCell, lastPc, index * 4096u + 4000u, endScalar);
-    compositeStretch(frame, colour, lastScalar, endScalar, endT - lastT);
+    const int c = leave < boxLeave ? cellNear(frame, last.cell, last.pc, origin + leave * direction, salt, q) : -1;
+    const float v = c >= 0 ? sampleScalar(uint(c), q) : 0.0;
+    const RayPoint end = c >= 0 && !isnan(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
+    compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   frame.f.image.v[slot] = packUnorm4x8(colour);
 }

@@ -1,9 +1,12 @@
 """Reference volume renderer: the ground truth for image errors (benchmarks) and image-test baselines.
 
 Every camera ray is sampled at a fine, fixed step with vtkProbeFilter (vtkStaticCellLocator) in double, and
-the samples are composited front to back with the same transfer functions a vtkVolumeProperty holds:
+the samples are composited front to back with the same transfer functions a vtkVolumeProperty holds, in the
+opacity model of VTK's unstructured-grid mappers (vtkProjectedTetrahedraMapper, the ray integrators of
+vtkUnstructuredGridVolumeRayCastMapper): the scalar opacity is an attenuation per
+ScalarOpacityUnitDistance, unclamped, so a stretch of length `step` at scalar s has
 
-    alpha_i = 1 - (1 - opacity(s_i)) ** (step / ScalarOpacityUnitDistance)   (VTK's opacity correction)
+    alpha_i = 1 - exp(-step * opacity(s_i) / ScalarOpacityUnitDistance)
     C += T * alpha_i * colour(s_i);   T *= 1 - alpha_i
 
 Samples outside the mesh (vtkValidPointMask 0) add nothing. A ray stops once its transmittance is below
@@ -207,7 +210,7 @@ def render(grid, array, camera, size, step, association="points", volume_propert
     active = np.nonzero(t_in < t_out)[0]
     k = np.zeros(w * h, dtype=np.int64)  # next sample index of each ray
     prober = Prober(grid, array, association)
-    exponent = step / tf.unit_distance
+    attenuation_length = step / tf.unit_distance
     while len(active):
         # as many steps for every active ray as the batch allows
         steps = max(1, batch_points // len(active))
@@ -225,7 +228,7 @@ def render(grid, array, camera, size, step, association="points", volume_propert
         values = values.reshape(len(active), steps)
         valid = valid.reshape(len(active), steps)
         rgb, a = tf.lookup(values.ravel())
-        alpha = np.where(valid.ravel(), 1.0 - np.power(np.clip(1.0 - a, 0.0, 1.0), exponent), 0.0)
+        alpha = np.where(valid.ravel(), -np.expm1(-np.maximum(a, 0.0) * attenuation_length), 0.0)
         alpha = alpha.reshape(len(active), steps)
         rgb = rgb.reshape(len(active), steps, 3)
         # front to back within the batch: transmittance before each sample

@@ -1495,3 +1495,58 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   sampled.setQueryOptions(options);
   EXPECT_NE(errorOf([&] { sampled.sample(Method::Bvh, xyz.data(), n, values.data()); }), "");
 }
+
+// The image does not depend on where along a ray the samples fall: stretches between samples are
+// integrated, entries and exits run from the boundary. On slabs thinner than a step (so that most rays hold
+// one sample or none) of tets and of hexes, with point and cell data, renders with the samples at three
+// phases (seed 0 and two jitters) differ by at most 2/255 anywhere, for every method. (Coherent frames,
+// which enter by the boundary shell's ray; without it a stretch thinner than a step can fall between two
+// samples.)
+TEST(Render, SamplePhaseLeavesTheImageUnchanged)
+{
+  for (const char* kind : { "tets", "hexes" })
+    for (bool cellData : { false, true })
+    {
+      Mesh m = std::string(kind) == "tets" ? procedural::tetGrid(6) : procedural::hexGrid(6, 6, 6);
+      for (std::size_t i = 0; i < m.pointCount(); ++i)
+        m.points[3 * i + 2] *= 0.05; // a slab 0.05 thick; the step is 0.02 along the view
+      if (cellData)
+        procedural::addCellField(m, procedural::smoothField);
+      else
+        procedural::addPointField(m, procedural::smoothField);
+      Scene scene(testDevice(), m);
+      RenderRequest request = tiltedView(64);
+      request.sampleDistance = 0.04;
+      std::vector<std::uint32_t> images[3];
+      for (Method method : kAllMethods)
+        for (bool coherent : { true })
+        {
+          SCOPED_TRACE(std::string(kind) + (cellData ? " cell data " : " point data ") + methodName(method) +
+            (coherent ? " coherent" : " plain"));
+          request.coherent = coherent;
+          const std::uint32_t seeds[3] = { 0, 1, 2 };
+          for (int s = 0; s < 3; ++s)
+          {
+            request.seed = seeds[s];
+            images[s].assign(64 * 64, 0);
+            scene.render(method, request, images[s].data());
+          }
+          std::size_t visible = 0;
+          for (std::uint32_t p : images[0])
+            visible += (p >> 24) > 8;
+          EXPECT_GT(visible, images[0].size() / 4);
+          for (int s = 1; s < 3; ++s)
+          {
+            unsigned worst = 0;
+            std::size_t at = 0;
+            for (std::size_t i = 0; i < images[0].size(); ++i)
+              if (channelDistance(images[0][i], images[s][i]) > worst)
+              {
+                worst = channelDistance(images[0][i], images[s][i]);
+                at = i;
+              }
+            EXPECT_LE(worst, 2u) << "seed " << seeds[s] << " at pixel " << at % 64 << ", " << at / 64;
+          }
+        }
+    }
+}
