@@ -534,14 +534,17 @@ void main()
     }
     else
     {
+      outsideT = t;
       if (inside)
       {
-        // Leaving: the stretch up to the boundary, found by bisection.
+        // Leaving: the stretch up to the boundary, found by bisection; the shell's next entry is looked for
+        // from there (a ray through a folded shell may enter again before this sample).
         const uint salt = index * 4096u + uint(k);
-        compositeBetween(frame, origin, direction, colour, last, boundaryBetween(frame, origin, direction, last, t, salt), salt + 64u);
+        const RayPoint exit = boundaryBetween(frame, origin, direction, last, t, salt);
+        compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);
+        outsideT = exit.t;
       }
       inside = false;
-      outsideT = t;
       findEntry = shell; // out of the mesh: one ray to where it enters again
     }
     if (transparentTet && found >= 0)
