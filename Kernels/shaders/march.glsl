@@ -161,6 +161,17 @@ void tetraEnter(RenderFrameBuffer frame, uint cell, vec3 p, vec3 stepVector, out
   lambdaStep = vec4(-(d.x + d.y + d.z), d);
 }
 
+// A tet's four point scalars (or its one cell scalar four times), kept while the ray stays in it.
+vec4 tetScalars(RenderFrameBuffer frame, uint cell)
+{
+  if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
+    return frame.f.tetRecords.v[4u * cell + 3u];
+  if (CELL_SCALARS)
+    return vec4(params.scalars.v[cell]);
+  const uvec4 ids = tetPoints(cellFirstIndex(cell));
+  return vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
+}
+
 // The face of a tet that barycentric coordinates lambda lie beyond: the one opposite the most negative
 // coordinate (faces 1, 2, 0, 3 lie opposite vertices 0, 1, 2, 3).
 uint tetraExitFace(vec4 lambda)
@@ -464,7 +475,31 @@ void main()
           cachedScalar = hop == 0;
           break;
         }
-        const int next = frame.f.neighbours.v[uint(tetraCell) * frame.f.neighbourStride + tetraExitFace(lambda)];
+        bool atFace = false;
+        uint face = tetraExitFace(lambda);
+        if (inside && last.cell == tetraCell && last.t < t)
+        {
+          // The ray leaves this tet before p: the stretch up to its face, where the field (linear in the
+          // tet) has its kink along the ray, exactly.
+          const float u = (t - last.t) / step;
+          const vec4 atLast = lambda - u * lambdaStep;
+          // ... and on across that face (the first the ray reaches, which the most negative coordinate at
+          // p need not be).
+          const uint faceOpposite[4] = uint[4](1u, 2u, 0u, 3u);
+          float e = u;
+          for (int c = 0; c < 4; ++c)
+            if (lambdaStep[c] < 0.0 && max(atLast[c], 0.0) / -lambdaStep[c] < e)
+            {
+              e = max(atLast[c], 0.0) / -lambdaStep[c];
+              face = faceOpposite[c];
+            }
+          const vec4 atExit = atLast + e * lambdaStep;
+          const RayPoint exitPoint = RayPoint(last.t + e * step, tetraCell, atExit.yzw, dot(atExit, tetraScalars));
+          compositeBetween(frame, origin, direction, colour, last, exitPoint, index * 4096u + uint(k));
+          last = exitPoint;
+          atFace = true;
+        }
+        const int next = frame.f.neighbours.v[uint(tetraCell) * frame.f.neighbourStride + face];
         if (next < 0 || hop == RQV_RENDER_MAX_WALK || cellPointCount(uint(next)) != 4)
         {
           cell = next; // a boundary, a far jump or another cell type: the general walk takes over
@@ -473,6 +508,13 @@ void main()
         }
         tetraCell = next;
         tetraEnter(frame, uint(next), p, step * direction, lambda, lambdaStep);
+        tetraScalars = tetScalars(frame, uint(next));
+        if (atFace)
+        {
+          // On from the face, in the next tet (its own value, for cell data).
+          last.cell = next;
+          last.scalar = CELL_SCALARS ? tetraScalars.x : last.scalar;
+        }
       }
     }
     if (found < 0 && walking)
@@ -499,16 +541,7 @@ void main()
       if (found != tetraCell)
         tetraEnter(frame, uint(found), p, step * direction, lambda, lambdaStep);
       tetraCell = found;
-      // The tet's four point scalars (or its one cell scalar), kept while the ray stays in it.
-      if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
-        tetraScalars = frame.f.tetRecords.v[4u * uint(found) + 3u];
-      else if (CELL_SCALARS)
-        tetraScalars = vec4(params.scalars.v[found]);
-      else
-      {
-        const uvec4 ids = tetPoints(cellFirstIndex(uint(found)));
-        tetraScalars = vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
-      }
+      tetraScalars = tetScalars(frame, uint(found));
       cachedScalar = true;
       const float lo = min(min(tetraScalars.x, tetraScalars.y), min(tetraScalars.z, tetraScalars.w));
       const float hi = max(max(tetraScalars.x, tetraScalars.y), max(tetraScalars.z, tetraScalars.w));

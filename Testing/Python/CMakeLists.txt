@@ -16,6 +16,7 @@ endfunction ()
 rqv_add_python_test(test_real_meshes)
 rqv_add_python_test(test_bad_input)
 rqv_add_python_test(test_images LABELS rendering)
+rqv_add_python_test(test_vtk_baselines LABELS rendering)
 rqv_add_python_test(test_probe_filter)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.

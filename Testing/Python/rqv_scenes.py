@@ -21,6 +21,7 @@ class Scene:
     camera: Callable[[vtk.vtkCamera], None] = lambda cam: None
     # how the renderer frames the view after ResetCamera
     tetrahedra: bool = False  # whether the grid holds tets only (VTK's tet-only mappers can take it)
+    background: tuple = (0.0, 0.0, 0.0)
 
 
 def _property(points, colours, unit=1.0):
@@ -137,6 +138,97 @@ def mixed_mesh_parallel():
     return scene
 
 
+
+# ---- VTK's own regression scenes (Rendering/Volume/Testing), rebuilt as VTK's tests build them ----
+# Each also records VTK's baseline names and the threshold its test passes at (vtkImageDifference's
+# thresholded error, VTK 9.2).
+
+
+def projected_hexahedra():
+    """VTK's TestProjectedHexahedra: hexa.vtk as it is, scalar opacity above 1 (an attenuation), 800x800
+    in VTK's source, 500x500 in its baseline; ResetCamera alone."""
+    reader = vtk.vtkUnstructuredGridReader()
+    reader.SetFileName(t.data_file("hexa.vtk"))
+    reader.Update()
+    otf = vtk.vtkPiecewiseFunction()
+    for v, a in ((0.0, 0.0), (8.0, 2.0), (10.0, 1.5), (13.0, 1.0)):
+        otf.AddPoint(v, a)
+    ctf = vtk.vtkColorTransferFunction()
+    for v, c in ((0.0, (0, 0, 0)), (8.0, (1, 0, 0)), (10.0, (0, 0, 1)), (12.0, (0, 1, 0))):
+        ctf.AddRGBPoint(v, *c)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    grid = reader.GetOutput()
+    return Scene("TestProjectedHexahedra", grid, grid.GetPointData().GetScalars().GetName(), False, prop, [], 500)
+
+
+def mandelbrot_tets(iterations_array=True):
+    """The tetrahedralised 3x3x3 vtkImageMandelbrotSource of VTK's TestPTZSweep and ray-integrator tests."""
+    src = vtk.vtkImageMandelbrotSource()
+    src.SetWholeExtent(0, 2, 0, 2, 0, 2)
+    src.SetSizeCX(2, 2, 2, 2)
+    src.SetMaximumNumberOfIterations(10)
+    tets = vtk.vtkDataSetTriangleFilter()
+    tets.SetInputConnection(src.GetOutputPort())
+    tets.Update()
+    return tets.GetOutput()
+
+
+def pt_zsweep():
+    """VTK's TestPTZSweep: the Mandelbrot tets, unit distance 0.75, six colours."""
+    prop = _property([(0, 0.0), (10, 1.0)], [(0, (1, 0, 1)), (2, (0, 0, 1)), (4, (0, 1, 1)), (6, (0, 1, 0)),
+                                           (8, (1, 1, 0)), (10, (1, 0, 0))], 0.75)
+
+    def camera(cam):
+        cam.Azimuth(20)
+        cam.Elevation(15)
+        cam.Zoom(1.5)
+
+    return Scene("TestPTZSweep", mandelbrot_tets(), "Iterations", False, prop, [], 300, camera, True)
+
+
+def zsweep_concavities():
+    """VTK's ZsweepConcavities: vtkRTAnalyticSource below 130 (every point of a cell), tetrahedralised: a
+    mesh full of concavities; black at a constant opacity 0.25 over a white background."""
+    src = vtk.vtkRTAnalyticSource()
+    src.SetWholeExtent(-10, 10, -10, 10, -10, 10)
+    src.SetCenter(0.0, 0.0, 0.0)
+    src.SetMaximum(255.0)
+    src.SetXFreq(60.0)
+    src.SetYFreq(30.0)
+    src.SetZFreq(40.0)
+    src.SetXMag(10.0)
+    src.SetYMag(18.0)
+    src.SetZMag(5.0)
+    src.SetStandardDeviation(0.5)
+    src.SetSubsampleRate(1)
+    threshold = vtk.vtkThreshold()
+    threshold.SetInputConnection(src.GetOutputPort())
+    threshold.SetThresholdFunction(vtk.vtkThreshold.THRESHOLD_LOWER)
+    threshold.SetLowerThreshold(130.0)
+    tets = vtk.vtkDataSetTriangleFilter()
+    tets.SetInputConnection(threshold.GetOutputPort())
+    tets.Update()
+    ctf = vtk.vtkColorTransferFunction()
+    ctf.SetColorSpaceToHSV()
+    ctf.HSVWrapOn()
+    ctf.AddHSVPoint(0.0, 0.0, 0.0, 0.0)
+    otf = vtk.vtkPiecewiseFunction()
+    otf.AddPoint(0.0, 0.25)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+
+    def camera(cam):
+        cam.Azimuth(40)
+        cam.Elevation(40)
+
+    scene = Scene("ZsweepConcavities", tets.GetOutput(), "RTData", False, prop, [], 300, camera, True)
+    scene.background = (1.0, 1.0, 1.0)
+    return scene
+
+
 ALL = [iron_protein, disk_hexes, fs8_wedges, angular_sector, can_cell_data, mixed_mesh, mixed_mesh_parallel]
 
 
@@ -155,6 +247,7 @@ def render(scene, mapper, offscreen=True):
     for actor in scene.actors:
         ren.AddActor(actor)
     ren.AddVolume(volume)
+    ren.SetBackground(*scene.background)
     win = vtk.vtkRenderWindow()
     win.SetOffScreenRendering(1 if offscreen else 0)
     win.SetSize(scene.size, scene.size)
