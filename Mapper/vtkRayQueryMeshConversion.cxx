@@ -1,6 +1,11 @@
 #include "vtkRayQueryMeshConversion.h"
 
+#include <vtkAppendFilter.h>
 #include <vtkCellType.h>
+#include <vtkCompositeDataIterator.h>
+#include <vtkCompositeDataSet.h>
+#include <vtkDataSet.h>
+#include <vtkNew.h>
 #include <vtkCellTypes.h>
 #include <vtkDataArray.h>
 #include <vtkPoints.h>
@@ -177,4 +182,36 @@ bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAs
       out[std::size_t(i)] = value(i);
   }
   return true;
+}
+
+vtkUnstructuredGrid* vtkRayQueryCompositeMerge::Merge(vtkDataObject* object)
+{
+  auto* composite = vtkCompositeDataSet::SafeDownCast(object);
+  if (!composite)
+    return nullptr;
+  vtkMTimeType time = composite->GetMTime();
+  std::vector<vtkDataSet*> leaves;
+  vtkSmartPointer<vtkCompositeDataIterator> it = vtk::TakeSmartPointer(composite->NewIterator());
+  for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
+    if (auto* ds = vtkDataSet::SafeDownCast(it->GetCurrentDataObject()))
+    {
+      time = std::max(time, ds->GetMTime());
+      if (ds->GetNumberOfCells() > 0)
+        leaves.push_back(ds);
+    }
+  if (this->Merged && this->MergedFrom == object && this->MergedTime == time)
+    return this->Merged;
+  this->Merged = nullptr;
+  if (leaves.empty())
+    return nullptr;
+  vtkNew<vtkAppendFilter> append;
+  append->MergePointsOn();
+  for (vtkDataSet* ds : leaves)
+    append->AddInputData(ds);
+  append->Update();
+  this->Merged = vtkSmartPointer<vtkUnstructuredGrid>::New();
+  this->Merged->ShallowCopy(append->GetOutput());
+  this->MergedFrom = object;
+  this->MergedTime = time;
+  return this->Merged;
 }

@@ -5,12 +5,15 @@
 
 #include "Kernels/Mesh.h"
 
+#include <vtkSmartPointer.h>
 #include <vtkType.h>
+#include <vtkWeakPointer.h>
 
 #include <string>
 #include <vector>
 
 class vtkDataArray;
+class vtkDataObject;
 class vtkUnstructuredGrid;
 
 struct vtkRayQueryConvertedMesh
@@ -30,5 +33,20 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid);
 // NaN stays NaN. `association` is the mesh's: points, or cells (then mapped through VTKCellIds).
 bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
   const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error);
+
+// A composite dataset (vtkMultiBlockDataSet, vtkPartitionedDataSetCollection, ...) as one grid: its
+// leaves with cells appended, coincident points merged (vtkAppendFilter), kept until the composite or a
+// leaf changes. What the mapper renders and the probe filter probes when handed blocks.
+class vtkRayQueryCompositeMerge
+{
+public:
+  // Null where `object` is not composite or has no leaf with cells.
+  vtkUnstructuredGrid* Merge(vtkDataObject* object);
+
+private:
+  vtkSmartPointer<vtkUnstructuredGrid> Merged;
+  vtkWeakPointer<vtkDataObject> MergedFrom;
+  vtkMTimeType MergedTime = 0;
+};
 
 #endif

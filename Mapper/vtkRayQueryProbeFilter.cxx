@@ -508,10 +508,7 @@ struct vtkRayQueryProbeFilter::Internals
     std::vector<std::vector<std::uint32_t>> BucketCounts;
     std::vector<double> Pcoords, SortedXyz;
   } Scratch;
-  // A composite source merged into one grid, kept until the source changes.
-  vtkSmartPointer<vtkUnstructuredGrid> Merged;
-  vtkWeakPointer<vtkDataObject> MergedFrom;
-  vtkMTimeType MergedTime = 0;
+  vtkRayQueryCompositeMerge Merge; // a composite source as one grid
   double ProgressBase = 0, ProgressScale = 0;
 };
 
@@ -564,35 +561,7 @@ void vtkRayQueryProbeFilter::InitializeOutputArrays(vtkPointData* outPD, vtkIdTy
 
 vtkUnstructuredGrid* vtkRayQueryProbeFilter::MergedSource(vtkDataObject* object)
 {
-  auto* composite = vtkCompositeDataSet::SafeDownCast(object);
-  if (!composite)
-    return nullptr;
-  Internals& impl = *this->Impl;
-  vtkMTimeType time = composite->GetMTime();
-  std::vector<vtkDataSet*> leaves;
-  vtkSmartPointer<vtkCompositeDataIterator> it = vtk::TakeSmartPointer(composite->NewIterator());
-  for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
-    if (auto* ds = vtkDataSet::SafeDownCast(it->GetCurrentDataObject()))
-    {
-      time = std::max(time, ds->GetMTime());
-      if (ds->GetNumberOfCells() > 0)
-        leaves.push_back(ds);
-    }
-  if (impl.Merged && impl.MergedFrom == object && impl.MergedTime == time)
-    return impl.Merged;
-  impl.Merged = nullptr;
-  if (leaves.empty())
-    return nullptr;
-  vtkNew<vtkAppendFilter> append;
-  append->MergePointsOn();
-  for (vtkDataSet* ds : leaves)
-    append->AddInputData(ds);
-  append->Update();
-  impl.Merged = vtkSmartPointer<vtkUnstructuredGrid>::New();
-  impl.Merged->ShallowCopy(append->GetOutput());
-  impl.MergedFrom = object;
-  impl.MergedTime = time;
-  return impl.Merged;
+  return this->Impl->Merge.Merge(object);
 }
 
 int vtkRayQueryProbeFilter::FallBack(

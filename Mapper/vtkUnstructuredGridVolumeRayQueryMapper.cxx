@@ -3,6 +3,7 @@
 
 #include "vtkRayQueryLocator.h"
 #include "vtkRayQueryLocatorInternals.h"
+#include "vtkRayQueryMeshConversion.h"
 
 #include <vtkAutoInit.h>
 #include <vtkCallbackCommand.h>
@@ -11,7 +12,10 @@
 #include <vtkColorTransferFunction.h>
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
+#include <vtkCompositeDataSet.h>
 #include <vtkDataObject.h>
+#include <vtkInformation.h>
+#include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
@@ -49,6 +53,7 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   vtkUnstructuredGrid* CellSizeGrid = nullptr;
   double MeanCellSize = 0;
   double TracedFraction = 0;
+  vtkRayQueryCompositeMerge Merge; // a composite input as one grid
 };
 
 vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
@@ -118,6 +123,36 @@ const char* vtkUnstructuredGridVolumeRayQueryMapper::GetMemoryReport()
     impl.LastError = e.what();
   }
   return impl.MemoryText.c_str();
+}
+
+int vtkUnstructuredGridVolumeRayQueryMapper::FillInputPortInformation(int port, vtkInformation* info)
+{
+  if (!this->Superclass::FillInputPortInformation(port, info))
+    return 0;
+  info->Append(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkCompositeDataSet");
+  return 1;
+}
+
+vtkUnstructuredGrid* vtkUnstructuredGridVolumeRayQueryMapper::InputGrid()
+{
+  vtkDataObject* input = this->GetInputDataObject(0, 0);
+  if (vtkCompositeDataSet::SafeDownCast(input))
+    return this->Impl->Merge.Merge(input);
+  return vtkUnstructuredGrid::SafeDownCast(input);
+}
+
+double* vtkUnstructuredGridVolumeRayQueryMapper::GetBounds()
+{
+  if (this->GetNumberOfInputConnections(0) > 0)
+    this->Update();
+  vtkUnstructuredGrid* grid = this->InputGrid();
+  if (!grid)
+  {
+    vtkMath::UninitializeBounds(this->Bounds);
+    return this->Bounds;
+  }
+  grid->GetBounds(this->Bounds);
+  return this->Bounds;
 }
 
 void vtkUnstructuredGridVolumeRayQueryMapper::ReleaseGraphicsResources(vtkWindow* window)
@@ -210,9 +245,11 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     impl.LastError = why;
     vtkErrorMacro(<< why);
   };
-  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  vtkUnstructuredGrid* grid = this->InputGrid();
   if (!grid)
-    return fail("the input is not a vtkUnstructuredGrid");
+    return fail(vtkCompositeDataSet::SafeDownCast(this->GetInputDataObject(0, 0))
+        ? "the composite input has no block with cells"
+        : "the input is not a vtkUnstructuredGrid or a composite dataset of them");
   if (grid->GetNumberOfCells() == 0)
     return fail("the unstructured grid is empty (no cells)");
   if (!vtkOpenGLRenderWindow::SafeDownCast(ren->GetRenderWindow()))

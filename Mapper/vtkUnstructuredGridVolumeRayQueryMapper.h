@@ -19,6 +19,9 @@
  * outside the mesh finds its next entry with one ray against the boundary faces; only when that fails
  * does a sample cost a point query. The image is the same either way.
  *
+ * The input is a vtkUnstructuredGrid or a composite dataset of them (the blocks of a multiblock, merged
+ * into one grid; SetInputConnection or SetInputDataObject).
+ *
  * Preprocessing (faces, BVHs, acceleration structures) is kept between renders and redone only when the
  * grid or the chosen array changes; it fires progress events.
  */
@@ -34,6 +37,7 @@ class vtkRayCastImageDisplayHelper;
 class vtkRayQueryLocator;
 class vtkRenderer;
 class vtkTimerLog;
+class vtkUnstructuredGrid;
 class vtkVolume;
 
 class VTKRAYQUERYVOLUME_EXPORT vtkUnstructuredGridVolumeRayQueryMapper : public vtkUnstructuredGridVolumeMapper
@@ -127,11 +131,20 @@ public:
   const char* GetWarnings();
 
   void Render(vtkRenderer* ren, vtkVolume* vol) override;
+  /** The input's bounds; for a composite input (blocks), those of its merged grid. */
+  double* GetBounds() override;
+  void GetBounds(double bounds[6]) override { this->Superclass::GetBounds(bounds); }
   void ReleaseGraphicsResources(vtkWindow*) override;
 
 protected:
   vtkUnstructuredGridVolumeRayQueryMapper();
   ~vtkUnstructuredGridVolumeRayQueryMapper() override;
+
+  // A vtkUnstructuredGrid, or a composite dataset of them (vtkMultiBlockDataSet, as VTK's Exodus reader
+  // gives, or vtkPartitionedDataSetCollection): its blocks are merged into one grid and rendered as one.
+  int FillInputPortInformation(int port, vtkInformation* info) override;
+  // The grid to render: the input itself, or its blocks merged (kept until they change).
+  vtkUnstructuredGrid* InputGrid();
 
   char* Method = nullptr;
   double SampleDistance = 0.0;

@@ -66,6 +66,13 @@ if (TARGET RayQueryVolumePlugin)
       LABELS "python;paraview;rendering")
   endforeach ()
   set_tests_properties(paraview.probe PROPERTIES LABELS "python;paraview")
+  # The README's Python blocks, verbatim, from the data folder (VTK ones with python3, ParaView's with pvpython).
+  add_test(NAME readme.snippets
+    COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_readme
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(readme.snippets PROPERTIES
+    ENVIRONMENT "${_rqv_paraview_env};RQV_PVPYTHON=${RQV_PVPYTHON};RQV_PARAVIEW_PRELOAD=${_rqv_paraview_preload}"
+    LABELS "python;paraview;rendering")
   if (RQV_PVBATCH AND RQV_MPIEXEC)
     add_test(NAME paraview.mpi
       COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_paraview_mpi

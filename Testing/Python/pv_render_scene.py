@@ -19,6 +19,15 @@ from paraview import simple
 import rqv_paraview as pv
 
 
+def cell_types(grid):
+    """How many cells of each VTK type rank 0's piece holds (ParaView's ordered compositing may cut cells
+    where the pieces meet)."""
+    import collections
+    if not grid:
+        return {}
+    return dict(collections.Counter(grid.GetCellType(i) for i in range(grid.GetNumberOfCells())))
+
+
 def main():
     name, out = sys.argv[1], sys.argv[2]
     redistribute = "--redistribute" in sys.argv[3:]
@@ -31,6 +40,8 @@ def main():
         if redistribute:
             source = simple.RedistributeDataSet(Input=source)
         view, display = pv.show_scene(sc, source)
+        if "--sample-distance" in sys.argv:
+            display.SampleDistance = float(sys.argv[sys.argv.index("--sample-distance") + 1])
         pv.save(view, sc, out)
         mapper = pv.mapper_of(display)
         local = mapper.GetInput()
@@ -39,6 +50,7 @@ def main():
             "cells": source.GetDataInformation().GetNumberOfCells(),  # over all ranks
             "rank0_cells": local.GetNumberOfCells() if local else 0,  # what rank 0's mapper rendered
             "error": mapper.GetLastError(),
+            "rank0_cell_types": cell_types(local),
         }
         print("RQV-RESULT " + json.dumps(info), flush=True)
 

@@ -100,14 +100,20 @@ class OwnBaselines(unittest.TestCase):
 
 class Paths(unittest.TestCase):
     def test_coherent_path_gives_the_plain_image(self):
+        # The same samples; the coherent path also integrates what the plain one (the paper's marcher, a
+        # point query a sample) can only sample: stretches thinner than a step where a ray grazes the mesh
+        # (it enters by the boundary shell's ray, the entry a sample) and tets from face to face. So the
+        # images agree but for the silhouettes: 99 % of the pixels within 3/255, RMSE under 0.005.
         for make_scene in (s.mixed_mesh, s.disk_hexes):
             scene = make_scene()
             for method in ("bvh", "shared-bilinear-faces"):
                 with self.subTest(scene=scene.name, method=method):
                     coherent, _ = s.render(scene, mapper(method, True))
                     plain, _ = s.render(scene, mapper(method, False))
-                    d = np.abs(s.rgb_array(coherent) - s.rgb_array(plain)).max(axis=2)
-                    self.assertGreaterEqual(np.mean(d <= SAME_IMAGE_MAX), SAME_IMAGE_FRACTION)
+                    a, b = s.rgb_array(coherent), s.rgb_array(plain)
+                    d = np.abs(a - b).max(axis=2)
+                    self.assertGreaterEqual(np.mean(d <= SAME_IMAGE_MAX), 0.99)
+                    self.assertLess(float(np.sqrt(np.mean((a - b) ** 2))), 0.005)
 
     def test_preprocessing_is_kept_between_renders(self):
         scene = s.mixed_mesh()
@@ -214,6 +220,75 @@ class Display(unittest.TestCase):
         print("ImageSampleDistance 2 against 1: RMSE %.4f (shifted a pixel: %.4f)" % (rmse, shifted))
         self.assertLess(rmse, 0.03)
         self.assertLess(rmse, shifted)
+
+
+class CompositeInput(unittest.TestCase):
+    """A multiblock (VTK's Exodus reader's output for disk_out_ref.ex2) and a partitioned dataset collection
+    render as their merged grid does, through SetInputConnection and SetInputDataObject."""
+
+    def render_input(self, connect):
+        scene = s.disk_hexes()
+        m = mapper("bvh")
+        connect(m)
+        m.SetScalarModeToUsePointFieldData()
+        m.SelectScalarArray("Temp")
+        volume = vtk.vtkVolume()
+        volume.SetMapper(m)
+        volume.SetProperty(scene.prop)
+        ren = vtk.vtkRenderer()
+        ren.AddVolume(volume)
+        win = vtk.vtkRenderWindow()
+        win.SetOffScreenRendering(1)
+        win.SetSize(scene.size, scene.size)
+        win.AddRenderer(ren)
+        ren.ResetCamera()
+        scene.camera(ren.GetActiveCamera())
+        ren.ResetCameraClippingRange()
+        win.Render()
+        self.assertEqual(m.GetLastError(), "")
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.Update()
+        return s.rgb_array(grab.GetOutput())
+
+    def test_blocks_render_as_their_merged_grid(self):
+        reader = vtk.vtkExodusIIReader()
+        reader.SetFileName(t.data_file("disk_out_ref.ex2"))
+        reader.UpdateInformation()
+        reader.SetPointResultArrayStatus("Temp", 1)
+        reader.Update()
+        self.assertIsInstance(reader.GetOutput(), vtk.vtkMultiBlockDataSet)
+        merged = s.rgb_array(s.render(s.disk_hexes(), mapper("bvh"))[0])
+        self.assertGreater(merged.max(), 0.2)
+        blocks = self.render_input(lambda m: m.SetInputConnection(reader.GetOutputPort()))
+        self.assertLess(float(np.abs(blocks - merged).max()), 2.0 / 255)
+        collection = vtk.vtkPartitionedDataSetCollection()
+        collection.SetNumberOfPartitionedDataSets(1)
+        part = vtk.vtkPartitionedDataSet()
+        part.SetPartition(0, t.load("disk_out_ref.ex2"))
+        collection.SetPartitionedDataSet(0, part)
+        parts = self.render_input(lambda m: m.SetInputDataObject(collection))
+        self.assertLess(float(np.abs(parts - merged).max()), 2.0 / 255)
+
+    def test_blocks_without_cells_are_an_error(self):
+        empty = vtk.vtkMultiBlockDataSet()
+        empty.SetBlock(0, vtk.vtkUnstructuredGrid())
+        m = mapper("bvh")
+        m.GlobalWarningDisplayOff()
+        scene = s.mixed_mesh()
+        volume = vtk.vtkVolume()
+        volume.SetMapper(m)
+        volume.SetProperty(scene.prop)
+        m.SetInputDataObject(empty)
+        ren = vtk.vtkRenderer()
+        ren.AddVolume(volume)
+        win = vtk.vtkRenderWindow()
+        win.SetOffScreenRendering(1)
+        win.SetSize(64, 64)
+        win.AddRenderer(ren)
+        win.Render()  # bounds uninitialised: VTK culls the volume; nothing crashes
+        m.Render(ren, volume)
+        self.assertIn("no block with cells", m.GetLastError())
 
 
 class BadInput(unittest.TestCase):

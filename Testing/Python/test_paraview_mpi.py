@@ -1,4 +1,4 @@
-"""Parallel ParaView: `mpirun -np 2 pvbatch` on a distributed mesh gives the picture of the serial run.
+"""Parallel ParaView: `mpirun -np 2` and `-np 4 pvbatch` on a distributed mesh give the picture of the serial run.
 
     python3 -m unittest test_paraview_mpi     (ctest: paraview.mpi)
 
@@ -49,45 +49,62 @@ def run(command):
     return json.loads(lines[-1][len("RQV-RESULT "):])
 
 
+def max_difference(png, other):
+    """The largest channel difference between two screenshots, in 1/255."""
+    import numpy as np
+    import rqv_scenes as s
+    return float(np.abs(s.rgb_array(s.read_png(png)) - s.rgb_array(s.read_png(other))).max()) * 255
+
+
+# Where the ranks' pieces meet, each rank's rays enter and leave its piece at the piece's boundary (the
+# boundary shell's entry, bisection at the exit), so the blended picture keeps only a faint seam. Measured
+# on disk_out_ref: 9/255 at 2 ranks, 13/255 at 4 (RMSE 0.0014, 0.0019; 29/255 with jittered samples and no
+# exact entries). SEAM_MAX guards that; ParaView's own Volume stays within 4/255, which is not reached yet.
+SEAM_MAX = 16.0
+
+
 class ParallelMatchesSerial(unittest.TestCase):
-    def test_two_ranks_match_serial(self):
+    def test_two_and_four_ranks_match_serial(self):
         pvbatch = os.environ.get("RQV_PVBATCH", "/usr/bin/pvbatch")
         mpiexec = os.environ.get("RQV_MPIEXEC", "/usr/bin/mpirun")
         preload = os.environ.get("RQV_PARAVIEW_PRELOAD", "")
         script = [os.path.join(HERE, "pv_render_scene.py"), SCENE]
         with tempfile.TemporaryDirectory(prefix="rqv-mpi-") as tmp:
-            serial_png, parallel_png = os.path.join(tmp, "serial.png"), os.path.join(tmp, "parallel.png")
+            serial_png = os.path.join(tmp, "serial.png")
             serial_env = ["env", f"LD_PRELOAD={preload}"] if preload else []
             serial = run(serial_env + [pvbatch, "--force-offscreen-rendering"] + script + [serial_png])
+            self.assertEqual(serial["ranks"], 1)
+            self.assertEqual(serial["error"], "")
+            self.assertEqual(serial["rank0_cells"], CELLS)
+            baseline = os.path.join(pv.BASELINES, SCENE + ".png")
+            error, rmse = pv.compare(serial_png, baseline)
+            self.assertLess(error, pv.VTK_THRESHOLD, f"serial: thresholded error {error}")
+            self.assertLess(rmse, pv.RMSE_TOLERANCE, f"serial: RMSE {rmse}")
             forward = []
             for name in ("DISPLAY", "PYTHONPATH", "RQV_DATA_DIR", "RQV_PARAVIEW_PLUGIN", "XDG_RUNTIME_DIR"):
                 if name in os.environ:
                     forward += ["-x", name]
             if preload:
                 forward += ["-x", f"LD_PRELOAD={preload}"]
-            parallel = run([mpiexec, "--oversubscribe", "-np", "2"] + forward +
-                           [pvbatch, "--force-offscreen-rendering"] + script + [parallel_png, "--redistribute"])
-
-            self.assertEqual(serial["ranks"], 1)
-            self.assertEqual(serial["error"], "")
-            self.assertEqual(serial["rank0_cells"], CELLS)
-            self.assertEqual(parallel["ranks"], 2)
-            self.assertEqual(parallel["error"], "")
-            self.assertEqual(parallel["cells"], CELLS, "cells lost on the way (redistribution)")
-            self.assertGreater(parallel["rank0_cells"], 0)
-            self.assertLess(parallel["rank0_cells"], CELLS, "rank 0 rendered the whole mesh: not distributed")
-
-            error, rmse = pv.compare(parallel_png, serial_png)
-            print(f"\nserial {serial}\nparallel {parallel}\nparallel against serial: thresholded error {error:.3f}, "
-                  f"RMSE {rmse:.4f}", file=sys.stderr)
-            self.assertLess(error, pv.VTK_THRESHOLD, f"parallel against serial: thresholded error {error}")
-            baseline = os.path.join(pv.BASELINES, SCENE + ".png")
-            for png in (serial_png, parallel_png):
-                error, rmse = pv.compare(png, baseline)
-                print(f"{os.path.basename(png)} against the baseline: thresholded error {error:.3f}, RMSE {rmse:.4f}",
-                      file=sys.stderr)
-                self.assertLess(error, pv.VTK_THRESHOLD, f"{png}: thresholded error {error}")
-                self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{png}: RMSE {rmse}")
+            for ranks in (2, 4):
+                with self.subTest(ranks=ranks):
+                    parallel_png = os.path.join(tmp, f"parallel{ranks}.png")
+                    parallel = run([mpiexec, "--oversubscribe", "-np", str(ranks)] + forward +
+                                   [pvbatch, "--force-offscreen-rendering"] + script + [parallel_png, "--redistribute"])
+                    self.assertEqual(parallel["ranks"], ranks)
+                    self.assertEqual(parallel["error"], "")
+                    self.assertEqual(parallel["cells"], CELLS, "cells lost on the way (redistribution)")
+                    self.assertGreater(parallel["rank0_cells"], 0)
+                    self.assertLess(parallel["rank0_cells"], CELLS, "rank 0 rendered the whole mesh: not distributed")
+                    error, rmse = pv.compare(parallel_png, serial_png)
+                    worst = max_difference(parallel_png, serial_png)
+                    print(f"\n{ranks} ranks against serial: thresholded error {error:.3f}, RMSE {rmse:.4f}, "
+                          f"largest difference {worst:.0f}/255", file=sys.stderr)
+                    self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
+                    self.assertLessEqual(worst, SEAM_MAX, f"{ranks} ranks: a seam where the pieces meet")
+                    error, rmse = pv.compare(parallel_png, baseline)
+                    self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks: thresholded error {error}")
+                    self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{ranks} ranks: RMSE {rmse}")
 
 
 if __name__ == "__main__":
