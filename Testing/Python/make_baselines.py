@@ -1,7 +1,9 @@
 """Makes the image-test baselines in Testing/Data/Baseline/ with the reference renderer
 (Testing/Benchmarks/reference_render.py): every camera ray of the scene sampled with vtkProbeFilter
 (vtkStaticCellLocator) in double at a step of 1/8 of the mapper's default (half the mean cell size),
-composited front to back with the scene's transfer functions, over a black background. Independent of the
+composited front to back with the scene's transfer functions in the opacity model of VTK's unstructured
+mappers (the scalar opacity an attenuation per unit distance: alpha = 1 - exp(-step opacity / unit)), over
+a black background. Independent of the
 kernels: no Vulkan, no rayqueryvolume mapper code is used for the pixels.
 
     ./rqv python Testing/Python/make_baselines.py [scene ...]
