@@ -113,4 +113,52 @@ Bounds meshBounds(const Mesh& mesh)
   return b;
 }
 
+void checkRepresentable(const Mesh& mesh, int mantissaBits, double largest, const char* precision)
+{
+  const Bounds b = meshBounds(mesh);
+  double farthest = 0;
+  std::size_t farPoint = 0;
+  for (std::size_t i = 0; i < mesh.pointCount(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      const double d = std::abs(mesh.points[3 * i + a] - b.center(a));
+      if (d > farthest)
+      {
+        farthest = d;
+        farPoint = i;
+      }
+    }
+  double smallest = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < mesh.cellCount(); ++c)
+  {
+    const std::int64_t* ids = mesh.cellPoints(c);
+    double extent = 0;
+    for (int a = 0; a < 3; ++a)
+    {
+      double lo = mesh.points[3 * ids[0] + a], hi = lo;
+      for (std::int64_t k = 1; k < mesh.cellSize(c); ++k)
+      {
+        lo = std::min(lo, mesh.points[3 * ids[k] + a]);
+        hi = std::max(hi, mesh.points[3 * ids[k] + a]);
+      }
+      extent = std::max(extent, hi - lo);
+    }
+    if (extent > 0) // cells whose corners all coincide hold no point, whatever the precision
+      smallest = std::min(smallest, extent);
+  }
+  const double rounding = std::ldexp(farthest, -(mantissaBits - 1));
+  if (farthest <= largest && !(rounding > 0.25 * smallest))
+    return;
+  std::ostringstream s;
+  const double* p = mesh.points.data() + 3 * farPoint;
+  s << "mesh: point " << farPoint << " (" << p[0] << ", " << p[1] << ", " << p[2] << ") lies " << farthest
+    << " from the mesh's centre, where " << precision << " coordinates ";
+  if (farthest > largest)
+    s << "overflow (beyond " << largest << ")";
+  else
+    s << "round to " << rounding << ", more than a quarter of the smallest cell (" << smallest << " across)";
+  s << ": this method cannot hold the mesh";
+  throw InvalidMesh(s.str());
+}
+
 } // namespace rqv

@@ -290,7 +290,9 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
       return 1;
     std::vector<float> scalars;
     std::string error;
-    if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, impl.VTKCellIds, scalars, error))
+    const vtkIdType tuples = association == rqv::ScalarAssociation::Cells ? this->DataSet->GetNumberOfCells()
+                                                                          : this->DataSet->GetNumberOfPoints();
+    if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, tuples, impl.VTKCellIds, scalars, error))
     {
       impl.LastError = error;
       vtkErrorMacro(<< error);

@@ -58,6 +58,26 @@ int linearCorners(int type, bool& higherOrder)
   return 0;
 }
 
+// Whether a tet's corners lie in a plane (or closer): six times its volume against its longest edge
+// cubed. VTK's locators never return such a cell; kept, float rounding would let the kernels' test accept
+// points near it (its barycentric coordinates are then meaningless).
+bool flatTetra(const rqv::Mesh& mesh, const std::int64_t* ids)
+{
+  const double* p[4];
+  for (int k = 0; k < 4; ++k)
+    p[k] = mesh.points.data() + 3 * ids[k];
+  double e[3][3], longest = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a)
+      e[k][a] = p[k + 1][a] - p[0][a];
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      longest = std::max(longest, std::hypot(p[i][0] - p[j][0], p[i][1] - p[j][1], p[i][2] - p[j][2]));
+  const double volume6 = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
+    e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
+  return !(std::abs(volume6) > 1e-12 * longest * longest * longest);
+}
+
 std::string typeName(int type)
 {
   const char* name = vtkCellTypes::GetClassNameFromTypeId(type);
@@ -82,6 +102,7 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
     points->GetPoint(i, mesh.points.data() + 3 * i);
 
   std::map<int, vtkIdType> unsupported, linearised, ignored;
+  vtkIdType flat = 0;
   const vtkIdType nCells = grid->GetNumberOfCells();
   mesh.cellOffsets.reserve(std::size_t(nCells) + 1);
   mesh.connectivity.reserve(std::size_t(nCells) * 4);
@@ -117,6 +138,11 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
       std::swap(corner[2], corner[3]);
       std::swap(corner[6], corner[7]);
     }
+    if (corners == 4 && flatTetra(mesh, corner))
+    {
+      ++flat; // holds no point
+      continue;
+    }
     mesh.addCell(corner, std::size_t(corners));
     result.VTKCellIds.push_back(c);
   }
@@ -136,17 +162,28 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
       " cells are rendered by their linear corners");
   for (const auto& [type, count] : ignored)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) + " cells (not 3D) are ignored");
+  if (flat)
+    result.Warnings.push_back(std::to_string(flat) + " tetrahedra of zero volume are ignored (they hold no point)");
   if (mesh.cellCount() == 0)
     result.Error = "the unstructured grid has no 3D cells";
   return result;
 }
 
 bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
-  const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error)
+  vtkIdType tuples, const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error)
 {
   if (!array)
   {
     error = "no scalar array";
+    return false;
+  }
+  const char* what = association == rqv::ScalarAssociation::Cells ? "cell" : "point";
+  if (array->GetNumberOfTuples() != tuples)
+  {
+    std::ostringstream s;
+    s << what << " array " << (array->GetName() ? array->GetName() : "(unnamed)") << " has "
+      << array->GetNumberOfTuples() << " tuples for " << tuples << " " << what << "s";
+    error = s.str();
     return false;
   }
   const int components = array->GetNumberOfComponents();

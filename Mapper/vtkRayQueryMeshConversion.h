@@ -31,8 +31,9 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid);
 
 // Copies one component (or the magnitude when component < 0 and the array has several) as float.
 // NaN stays NaN. `association` is the mesh's: points, or cells (then mapped through VTKCellIds).
+// `tuples`: the grid's number of points or cells; an array of another length is an error naming it.
 bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
-  const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error);
+  vtkIdType tuples, const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error);
 
 // A composite dataset (vtkMultiBlockDataSet, vtkPartitionedDataSetCollection, ...) as one grid: its
 // leaves with cells appended, coincident points merged (vtkAppendFilter), kept until the composite or a

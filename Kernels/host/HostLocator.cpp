@@ -187,6 +187,8 @@ const std::array<int, 4> kTetFaceSlot = [] {
 Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell)
 {
   mesh.validate();
+  // Its double coordinates relative to the box centre; 1e100: a cubed distance still fits.
+  checkRepresentable(mesh, 53, 1e100, "the host's double");
   const std::size_t cellCount = mesh.cellCount();
   if (cellCount > std::numeric_limits<std::uint32_t>::max())
     throw InvalidMesh("HostLocator: too many cells");
@@ -526,6 +528,8 @@ void HostLocator::buildSeeds()
   double extent[3], largest = 0;
   for (int a = 0; a < 3; ++a)
     largest = std::max(largest, b.extent(a));
+  if (!(largest > 0))
+    largest = 1; // every point coincides: one bin, of any size
   for (int a = 0; a < 3; ++a)
     extent[a] = std::max(b.extent(a), 1e-6 * largest);
   seedEdge_ = std::cbrt(extent[0] * extent[1] * extent[2] / (kBinsPerCell * double(std::max<std::size_t>(1, mesh_.cellCount()))));

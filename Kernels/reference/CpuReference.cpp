@@ -535,6 +535,8 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
   double extent[3], largest = 0;
   for (int a = 0; a < 3; ++a)
     largest = std::max(largest, bounds_.extent(a));
+  if (!(largest > 0))
+    largest = 1; // every point coincides: one bin, of any size
   for (int a = 0; a < 3; ++a)
     extent[a] = std::max(bounds_.extent(a), 1e-6 * largest);
   const double binEdge = std::cbrt(extent[0] * extent[1] * extent[2] / targetBins);

@@ -57,7 +57,21 @@ bool pointInTetraCorners(vec3 x0, vec3 x1, vec3 x2, vec3 x3, vec3 p, out vec3 pc
   // the other cell types: consistent signs per face leave no gap on a shared face, but around a shared
   // edge, and on the mesh's boundary, a point rounded to float may fall a few ulps outside every cell.
   const float least = volume > 0.0 ? min(min(d0, d1), min(d2, d3)) : -max(max(d0, d1), max(d2, d3));
-  return least >= -RQV_INSIDE_TOLERANCE * abs(volume);
+  if (least >= 0.0)
+    return true;
+  if (least < -RQV_INSIDE_TOLERANCE * abs(volume))
+    return false;
+  // Within the tolerance in barycentric terms, outside by the exact signs: accepted only within the
+  // tolerance of the cell's size in world units too. A needle's barycentric tolerance along its length
+  // would otherwise reach far into its neighbours (a far-field cell 1e6 long took points a unit away).
+  const float sign = volume > 0.0 ? 1.0 : -1.0;
+  vec3 a = x1, b = x2, c = x3;
+  float beyond = d0 * sign;
+  if (d1 * sign < beyond) { beyond = d1 * sign; a = x0; b = x2; c = x3; }
+  if (d2 * sign < beyond) { beyond = d2 * sign; a = x0; b = x1; c = x3; }
+  if (d3 * sign < beyond) { beyond = d3 * sign; a = x0; b = x1; c = x2; }
+  // beyond = -(distance past that face) x twice the face's area.
+  return -beyond <= RQV_INSIDE_TOLERANCE * length(cross(b - a, c - a)) * pow(abs(volume), 1.0 / 3.0);
 }
 
 // The tet whose point ids start at `first`. Its four corners are read once and kept in registers: each
