@@ -165,7 +165,9 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
   if (flat)
     result.Warnings.push_back(std::to_string(flat) + " tetrahedra of zero volume are ignored (they hold no point)");
   if (mesh.cellCount() == 0)
-    result.Error = "the unstructured grid has no 3D cells";
+    result.Error = flat ? "the unstructured grid has no 3D cells of positive volume (" + std::to_string(flat) +
+        " tetrahedra of zero volume)"
+                        : "the unstructured grid has no 3D cells";
   return result;
 }
 

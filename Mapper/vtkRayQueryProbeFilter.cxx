@@ -587,6 +587,17 @@ int vtkRayQueryProbeFilter::FallBack(
 int vtkRayQueryProbeFilter::RequestData(
   vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
+  // A failed update leaves an empty output, as VTK's filters do, never points with arrays half written.
+  if (this->RequestProbe(request, inputVector, outputVector))
+    return 1;
+  if (vtkDataSet* output = vtkDataSet::GetData(outputVector))
+    output->Initialize();
+  return 0;
+}
+
+int vtkRayQueryProbeFilter::RequestProbe(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
   Internals& impl = *this->Impl;
   impl.KernelSeconds = impl.LocateSeconds = impl.InterpolationSeconds = impl.PreparationSeconds = 0;
   impl.ResolvedMethod.clear();

@@ -145,6 +145,8 @@ protected:
 
   int FillInputPortInformation(int port, vtkInformation* info) override;
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  // RequestData without the clean-up of a failure (which leaves the output empty).
+  int RequestProbe(vtkInformation*, vtkInformationVector**, vtkInformationVector*);
   void InitializeOutputArrays(vtkPointData* outPD, vtkIdType numPts) override;
 
   char* Method = nullptr;

@@ -15,6 +15,7 @@ endfunction ()
 
 rqv_add_python_test(test_real_meshes)
 rqv_add_python_test(test_bad_input)
+rqv_add_python_test(test_hostile)
 rqv_add_python_test(test_images LABELS rendering)
 rqv_add_python_test(test_vtk_baselines LABELS rendering)
 rqv_add_python_test(test_probe_filter)
