@@ -34,6 +34,7 @@
 # row counting its wrong ids, about 6 minutes.
 # `run.sh launches`: bvh's and rt-bvh's queries launched once and 30 times back to back a submission
 # (--launches), the face methods' 30 times, then bvh's frames 5 and 200 back to back.
+# `run.sh frames`: the kernel tests, then 200 busy 1024² frames of the 12.3 M tets and 10 M twisted hexes, stages timed.
 # `run.sh probe`: bvh's queries all at one point (--same-point: no divergence, every read cached) with
 # both widths, each stage timed; then bvh, rt-bvh and shared-bilinear-faces on the other cell types at
 # about 10 M cells (as `types`, without its frames), the clock sampled.
@@ -392,6 +393,18 @@ for t in TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLo
 done
 pack
 [ "$1" = tests ] && exit 0
+if [ "$1" = frames ]; then
+  # After the kernel tests above: 1024² frames kept busy (RQV_GPU_FRAMES, 200, back to back), each
+  # preparation stage timed (--progress), on the 12.3 M tets (bvh, rt-bvh) and 10 M twisted hexes (bvh).
+  start_clock_sampler
+  for m in "tets $size bvh,rt-bvh" "twisted 216 bvh"; do
+    set -- $m
+    timeout 150 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames ${RQV_GPU_FRAMES:-200} --no-plain --progress --methods $3 > "$R/render_$1_$2_frames.jsonl" 2>&1
+    echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"first_frame_s": [0-9.e+]*\|"coherent_[a-z_]*": [0-9.e+]*\|rqv-bench-render: .*' "$R/render_$1_$2_frames.jsonl" | tr '\n' ' '; echo; pack
+  done
+  stop_sampled
+  exit 0
+fi
 timeout 150 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces > "$R/kernels_tets12M.jsonl" 2>&1; echo "kernels rc=$?"; pack
 timeout 90 $B/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods bvh,rt-bvh,shared-bilinear-faces > "$R/render_tets12M.jsonl" 2>&1; echo "render rc=$?"; pack
 timeout 120 $B/rqv-bench-kernels --mesh tets --size 127 --repeat 3 --methods host > "$R/kernels_tets12M_host.jsonl" 2>&1; echo "kernels host rc=$?"; pack
