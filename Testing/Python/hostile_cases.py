@@ -11,6 +11,7 @@ import numpy as np
 import vtk
 
 import rayqueryvolume as rqv
+import rqv_scenes
 import rqv_testing as t
 
 
@@ -97,29 +98,16 @@ def probe(grid, method, xyz):
 
 
 def render(grid, method, array="f", cells=False):
-    """The mapper's (error, the image's largest channel) for a small frame."""
+    """The mapper's error for a small frame of the grid."""
     m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     m.GlobalWarningDisplayOff()
     m.SetMethod(method)
-    m.SetInputData(grid)
-    (m.SetScalarModeToUseCellFieldData if cells else m.SetScalarModeToUsePointFieldData)()
-    m.SelectScalarArray(array)
     otf = vtk.vtkPiecewiseFunction()
     otf.AddPoint(0, 0.1)
     otf.AddPoint(20, 0.5)
     prop = vtk.vtkVolumeProperty()
     prop.SetScalarOpacity(otf)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(m)
-    volume.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.AddVolume(volume)
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.SetSize(48, 48)
-    win.AddRenderer(ren)
-    ren.ResetCamera()
-    win.Render()
+    rqv_scenes.render(rqv_scenes.Scene("hostile", grid, array, cells, prop, [], 48), m)
     return {"error": m.GetLastError()}
 
 

@@ -232,9 +232,13 @@ def zsweep_concavities():
 ALL = [iron_protein, disk_hexes, fs8_wedges, angular_sector, can_cell_data, mixed_mesh, mixed_mesh_parallel]
 
 
-def render(scene, mapper, offscreen=True):
-    """Renders the scene with `mapper` (a vtkUnstructuredGridVolumeMapper); returns (vtkImageData RGB, window)."""
-    mapper.SetInputData(scene.grid)
+def render(scene, mapper, offscreen=True, connect=None):
+    """Renders the scene with `mapper` (a vtkUnstructuredGridVolumeMapper); returns (vtkImageData RGB, window).
+    connect(mapper), where given, hands the mapper its input instead of the scene's grid."""
+    if connect:
+        connect(mapper)
+    else:
+        mapper.SetInputData(scene.grid)
     if scene.cell_data:
         mapper.SetScalarModeToUseCellFieldData()
     else:
