@@ -702,7 +702,7 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "cast and projected tetrahedra get vtkDataSetTriangleFilter's tetrahedra (their cell count in the table is "
         "the input's), Z-sweep the mesh itself. Image error: RGB in [0, 1] against the reference "
         "(reference_render.py: the same camera rays sampled with vtkProbeFilter in double at a fine step, "
-        "composited front to back with the same transfer functions, opacity corrected for the step)."
+        "composited front to back with the same transfer functions in VTK's opacity model for unstructured grids)."
         % ("x".join(map(str, frames_ctx["frame_size"])), frames_ctx["frames"]), "",
         "**Goal (issue 7): a 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error.** "
         "Per dataset, our fastest frame whose RMSE is at most the fastest VTK mapper's, against that mapper:", "",
