@@ -222,6 +222,40 @@ class Display(unittest.TestCase):
         self.assertLess(rmse, shifted)
 
 
+class NoiseFree(unittest.TestCase):
+    """The default image does not depend on where the samples fall: renders with the samples jittered by two
+    seeds and at the fixed phase (seed 0, the default) differ by at most 2/255 at every pixel (the stretches
+    between samples are integrated, entries and exits run from the boundary). And the default image is
+    closer to the reference than projected tetrahedra's on the same scene."""
+
+    def test_seeds_change_no_pixel_by_more_than_two(self):
+        for make_scene in (s.mixed_mesh, s.fs8_wedges, s.angular_sector):
+            scene = make_scene()
+            images = []
+            for seed in (0, 1, 2):
+                m = mapper("bvh")
+                m.SetJitterSeed(seed)
+                images.append(s.rgb_array(s.render(scene, m)[0]))
+            for seed, image in zip((1, 2), images[1:]):
+                with self.subTest(scene=scene.name, seed=seed):
+                    self.assertLessEqual(float(np.abs(image - images[0]).max()) * 255, 2.0 + 1e-9)
+
+    def test_default_image_is_closer_to_the_reference_than_projected_tetrahedra(self):
+        for make_scene in (s.mixed_mesh, s.disk_hexes):
+            scene = make_scene()
+            reference = s.rgb_array(s.read_png(os.path.join(BASELINES, scene.name + ".png")))
+            ours = s.rgb_array(s.render(scene, mapper("bvh"))[0])
+            tets = vtk.vtkDataSetTriangleFilter()
+            tets.SetInputData(scene.grid)
+            tets.Update()
+            scene.grid = tets.GetOutput()
+            pt = s.rgb_array(s.render(scene, vtk.vtkProjectedTetrahedraMapper())[0])
+            rmse = {k: float(np.sqrt(np.mean((v - reference) ** 2))) for k, v in (("ours", ours), ("pt", pt))}
+            print("%s: RMSE to the reference, ours %.4f, projected tetrahedra %.4f" % (scene.name, rmse["ours"], rmse["pt"]))
+            with self.subTest(scene=scene.name):
+                self.assertLess(rmse["ours"], rmse["pt"])
+
+
 class CompositeInput(unittest.TestCase):
     """A multiblock (VTK's Exodus reader's output for disk_out_ref.ex2) and a partitioned dataset collection
     render as their merged grid does, through SetInputConnection and SetInputDataObject."""
