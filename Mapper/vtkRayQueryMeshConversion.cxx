@@ -5,6 +5,8 @@
 #include <vtkCompositeDataIterator.h>
 #include <vtkCompositeDataSet.h>
 #include <vtkDataSet.h>
+#include <vtkGenericCell.h>
+#include <vtkIdList.h>
 #include <vtkNew.h>
 #include <vtkCellTypes.h>
 #include <vtkDataArray.h>
@@ -78,6 +80,13 @@ bool flatTetra(const rqv::Mesh& mesh, const std::int64_t* ids)
   return !(std::abs(volume6) > 1e-12 * longest * longest * longest);
 }
 
+// 3D cells the kernels do not take as they are, decomposed into tetrahedra by VTK's own Triangulate:
+// the prisms of five and six sides and polyhedra.
+bool decomposed(int type)
+{
+  return type == VTK_PENTAGONAL_PRISM || type == VTK_HEXAGONAL_PRISM || type == VTK_POLYHEDRON;
+}
+
 std::string typeName(int type)
 {
   const char* name = vtkCellTypes::GetClassNameFromTypeId(type);
@@ -101,8 +110,11 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
   for (vtkIdType i = 0; i < nPoints; ++i)
     points->GetPoint(i, mesh.points.data() + 3 * i);
 
-  std::map<int, vtkIdType> unsupported, linearised, ignored;
+  std::map<int, vtkIdType> unsupported, linearised, ignored, split;
   vtkIdType flat = 0;
+  vtkNew<vtkGenericCell> generic;
+  vtkNew<vtkIdList> tetIds;
+  vtkNew<vtkPoints> tetPoints;
   const vtkIdType nCells = grid->GetNumberOfCells();
   mesh.cellOffsets.reserve(std::size_t(nCells) + 1);
   mesh.connectivity.reserve(std::size_t(nCells) * 4);
@@ -115,6 +127,30 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
     const int type = grid->GetCellType(c);
     bool higherOrder = false;
     const int corners = linearCorners(type, higherOrder);
+    if (corners == 0 && decomposed(type))
+    {
+      // Tets that name the original cell: its answers, and its values where the probe filter interpolates
+      // them with VTK's own functions of the cell.
+      grid->GetCell(c, generic);
+      tetIds->Reset();
+      if (!generic->Triangulate(0, tetIds, tetPoints) || tetIds->GetNumberOfIds() % 4 != 0 ||
+        tetIds->GetNumberOfIds() == 0)
+      {
+        ++unsupported[type];
+        continue;
+      }
+      for (vtkIdType k = 0; k < tetIds->GetNumberOfIds(); k += 4)
+      {
+        for (int j = 0; j < 4; ++j)
+          corner[j] = tetIds->GetId(k + j);
+        if (flatTetra(mesh, corner))
+          continue; // a sliver of the decomposition: the cell's volume is in its other tets
+        mesh.addCell(corner, 4);
+        result.VTKCellIds.push_back(c);
+      }
+      ++split[type];
+      continue;
+    }
     if (corners == 0)
     {
       if (vtkCellTypes::GetDimension(type) < 3 && type != VTK_POLYHEDRON)
@@ -157,6 +193,9 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
     result.Error = s.str();
     return result;
   }
+  for (const auto& [type, count] : split)
+    result.Warnings.push_back(std::to_string(count) + " " + typeName(type) +
+      " cells are decomposed into tetrahedra (rendered linear in each)");
   for (const auto& [type, count] : linearised)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) +
       " cells are rendered by their linear corners");

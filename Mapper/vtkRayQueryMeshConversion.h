@@ -25,8 +25,9 @@ struct vtkRayQueryConvertedMesh
 };
 
 // Converts cells and points. Voxels become hexahedra (VTK's pixel ordering reordered); quadratic and
-// higher-order cells keep their linear corners (one warning); polyhedra, pentagonal and hexagonal prisms
-// and other 3D types are an error naming the type and count; 2D, 1D and 0D cells are ignored (warning).
+// higher-order cells keep their linear corners (one warning); polyhedra and pentagonal and hexagonal prisms
+// become VTK's tetrahedra of them, each naming the original cell (one warning); other 3D types are an
+// error naming the type and count; tets of zero volume and 2D, 1D and 0D cells are ignored (warning).
 vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid);
 
 // Copies one component (or the magnitude when component < 0 and the array has several) as float.

@@ -32,15 +32,28 @@ class BadInput(unittest.TestCase):
         ok = loc.FindCells(t.to_vtk_points(np.zeros((1, 3))), ids)
         return ok, loc.GetLastError(), loc
 
-    def test_polyhedra_are_refused_by_name(self):
-        ok, error, _ = self.locate_error(t.load("polyhedron2pieces.vtu"))
-        self.assertEqual(ok, 0)
-        self.assertIn("vtkPolyhedron", error)
-
-    def test_prisms_of_five_and_six_sides_are_refused_by_name(self):
-        ok, error, _ = self.locate_error(t.load("PentaHexa.vtk"))
-        self.assertEqual(ok, 0)
-        self.assertRegex(error, "vtkPentagonalPrism|vtkHexagonalPrism")
+    def test_polyhedra_and_prisms_of_five_and_six_sides_are_decomposed(self):
+        # Into tets by VTK's own Triangulate, which answer with the original cell: the same cells as
+        # vtkStaticCellLocator's wherever the cells do not overlap (PentaHexa.vtk's do, here and there).
+        for name, warning, least in (("polyhedron2pieces.vtu", "vtkPolyhedron", 1.0),
+                                     ("PentaHexa.vtk", "vtkHexagonalPrism", 0.8)):
+            with self.subTest(name=name):
+                grid = t.load(name)
+                loc = t.locator(grid, "bvh")
+                loc.GlobalWarningDisplayOff()
+                b = np.array(grid.GetBounds()).reshape(3, 2)
+                xyz = np.random.default_rng(1).uniform(b[:, 0], b[:, 1], (500, 3))
+                ours = t.find_cells(loc, xyz)
+                self.assertIn(warning + " cells are decomposed into tetrahedra", loc.GetWarnings())
+                self.assertEqual(loc.GetLastError(), "")
+                vtk_locator = vtk.vtkStaticCellLocator()
+                vtk_locator.SetDataSet(grid)
+                vtk_locator.BuildLocator()
+                cell, pc, w = vtk.vtkGenericCell(), [0.0] * 3, [0.0] * 64
+                theirs = np.array([vtk_locator.FindCell(list(p), 0.0, cell, pc, w) for p in xyz])
+                self.assertGreater((theirs >= 0).sum(), 100, "points inside")
+                self.assertGreaterEqual(np.mean(ours == theirs), least)
+                self.assertTrue(((ours >= 0) <= (theirs >= 0)).all() or least < 1, "no point outside VTK's cells")
 
     def test_quadratic_cells_use_their_corners_with_one_warning(self):
         grid = t.load("kiefer_quadratic_tets.vtu")

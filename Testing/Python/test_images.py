@@ -332,15 +332,32 @@ class BadInput(unittest.TestCase):
             with self.subTest(method=method):
                 self.assertIn("cannot render", self.render_error(s.mixed_mesh().grid, method=method))
 
-    def test_polyhedra_name_their_type(self):
-        grid = t.load("polyhedron2pieces.vtu")
-        grid.GetPointData().SetScalars(vtk.vtkFloatArray())  # replaced below
-        values = vtk.vtkFloatArray()
-        values.SetName("field")
-        values.SetNumberOfTuples(grid.GetNumberOfPoints())
-        values.Fill(1.0)
-        grid.GetPointData().AddArray(values)
-        self.assertIn("vtkPolyhedron", self.render_error(grid))
+    def test_polyhedra_and_prisms_render_as_vtk_draws_them(self):
+        # Decomposed into tets (VTK's Triangulate); against VTK's ray caster on the tetrahedralised grid.
+        for name, array, cells, tolerance in (("polyhedron2pieces.vtu", None, False, 0.015),
+                                              ("PentaHexa.vtk", "scalar1", True, 0.03)):
+            with self.subTest(name=name):
+                grid = t.load(name)
+                if array is None:
+                    t.add_point_field(grid, "generated")
+                    array = "generated"
+                scene = s._field_scene(name, grid, array, cell_data=cells)
+                m = mapper("bvh")
+                m.GlobalWarningDisplayOff()
+                ours = s.rgb_array(s.render(scene, m)[0])
+                self.assertEqual(m.GetLastError(), "")
+                self.assertIn("decomposed into tetrahedra", m.GetWarnings())
+                tets = vtk.vtkDataSetTriangleFilter()
+                tets.SetInputData(grid)
+                tets.Update()
+                scene.grid = tets.GetOutput()
+                vtk_mapper = vtk.vtkUnstructuredGridVolumeRayCastMapper()
+                vtk_mapper.SetRayIntegrator(vtk.vtkUnstructuredGridHomogeneousRayIntegrator() if cells
+                                            else vtk.vtkUnstructuredGridLinearRayIntegrator())
+                vtk_mapper.GlobalWarningDisplayOff()
+                theirs = s.rgb_array(s.render(scene, vtk_mapper)[0])
+                self.assertGreater(ours.max(), 0.3)
+                self.assertLess(float(np.sqrt(np.mean((ours - theirs) ** 2))), tolerance)
 
     def test_missing_array(self):
         self.assertIn("no scalars", self.render_error(t.procedural("mixed", Resolution=4), array="nope"))
