@@ -93,6 +93,13 @@ int vtkRayQueryLocator::BuildLocator()
   try
   {
     std::string name = this->Method ? this->Method : "auto";
+    const std::string known = std::string(", ") + GetMethodNames() + ",";
+    if (known.find(", " + name + ",") == std::string::npos)
+    {
+      impl.LastError = "unknown method '" + name + "'; methods are " + GetMethodNames();
+      vtkErrorMacro(<< impl.LastError);
+      return 0;
+    }
     if (name == "auto" && impl.AutoRunsHost()) // no device: warned with the grid's conversion warnings below
       name = "host";
     impl.UseReference = name == "reference";

@@ -258,10 +258,17 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   vtkDataArray* scalars =
     this->GetScalars(grid, this->ScalarMode, this->ArrayAccessMode, this->ArrayId, this->ArrayName, cellFlag);
   if (!scalars)
-    return fail("no scalars to render (set them with SelectScalarArray and a ScalarMode)");
+    return fail(this->ArrayAccessMode == VTK_GET_ARRAY_BY_NAME && this->ArrayName && *this->ArrayName
+        ? std::string("no ") + (this->ScalarMode == VTK_SCALAR_MODE_USE_CELL_FIELD_DATA ? "cell" : "point") +
+          " array named " + this->ArrayName + " to render"
+        : std::string("no scalars to render (set them with SelectScalarArray and a ScalarMode)"));
   if (cellFlag == 2)
     return fail("field data cannot be volume rendered");
   const std::string method = this->Method ? this->Method : "auto";
+  if (std::string(", auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, host, reference,")
+        .find(", " + method + ",") == std::string::npos)
+    return fail("unknown method '" + method +
+      "'; the mapper's methods are auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces");
   if (method == "host" || method == "reference")
     return fail("method \"" + method + "\" locates points on the host and cannot render: the marcher runs on "
       "the Vulkan device with auto, bvh, rt-bvh, rep-faces, shared-faces or shared-bilinear-faces");

@@ -204,3 +204,43 @@ class BadInput(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class ErrorMessages(unittest.TestCase):
+    """An unknown method's error lists every method the class takes; a missing array's names the array; a
+    failed probe leaves an empty output."""
+
+    def test_unknown_methods_and_missing_arrays(self):
+        import rayqueryvolume as rqv
+        import rqv_scenes as s
+        grid = t.procedural("mixed", Resolution=4)
+        loc = rqv.vtkRayQueryLocator()
+        loc.GlobalWarningDisplayOff()
+        loc.SetDataSet(grid)
+        loc.SetMethod("bogus")
+        self.assertEqual(loc.BuildLocator(), 0)
+        self.assertIn("unknown method 'bogus'; methods are auto, bvh, rt-bvh, rep-faces, shared-faces, "
+                      "shared-bilinear-faces, host, reference", loc.GetLastError())
+        scene = s.mixed_mesh()
+        scene.grid = grid
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        m.GlobalWarningDisplayOff()
+        m.SetMethod("bogus")
+        s.render(scene, m)
+        self.assertIn("the mapper's methods are auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces",
+                      m.GetLastError())
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        m.GlobalWarningDisplayOff()
+        scene.array = "nope"
+        s.render(scene, m)
+        self.assertEqual(m.GetLastError(), "no point array named nope to render")
+        p = rqv.vtkRayQueryProbeFilter()
+        p.GlobalWarningDisplayOff()
+        p.SetMethod("bogus")
+        img = vtk.vtkImageData()
+        img.SetDimensions(4, 4, 4)
+        img.SetSpacing(1 / 3, 1 / 3, 1 / 3)
+        p.SetInputData(img)
+        p.SetSourceData(grid)
+        p.Update()
+        self.assertEqual(p.GetOutput().GetNumberOfPoints(), 0)
