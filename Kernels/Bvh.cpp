@@ -143,18 +143,6 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes)
   return pairs;
 }
 
-std::uint32_t pairBvhDepth(const std::vector<gpu::BvhPair>& pairs)
-{
-  // Depth-first order: a pair's inner children come after it, so one pass from the back suffices. An
-  // inner child has no cells and a later index (the empty tree's empty child has index 0).
-  std::vector<std::uint32_t> depth(pairs.size(), 1);
-  for (std::size_t i = pairs.size(); i-- > 0;)
-    for (const gpu::BvhChild& c : pairs[i].child)
-      if (c.count == 0 && c.index > i && c.index < pairs.size())
-        depth[i] = std::max(depth[i], depth[c.index] + 1);
-  return pairs.empty() ? 0 : depth[0];
-}
-
 namespace
 {
 

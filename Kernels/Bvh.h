@@ -34,10 +34,6 @@ std::vector<BvhNode> buildBvh(const std::vector<Box>& boxes, unsigned maxLeafSiz
 // first child follows it). A tree that is a single leaf becomes one pair with an empty second child.
 std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes);
 
-// Pairs along the longest path from the root: the most a traversal of the pairs can have waiting on its
-// stack (each pair it meets pushes at most one child, and pops leave only the path's siblings).
-std::uint32_t pairBvhDepth(const std::vector<gpu::BvhPair>& pairs);
-
 // The same tree collapsed into nodes of up to four children (shared.h's BvhQuad), in depth-first order
 // (a node's first inner child follows it): each binary node's two children, then the child of largest
 // surface area replaced by its own two while fewer than four. Child boxes are quantized conservatively: a

@@ -215,12 +215,6 @@ void Kernel::bindAccelerationStructure(std::uint32_t binding, VkAccelerationStru
   vkUpdateDescriptorSets(device_.handle(), 1, &write, 0, nullptr);
 }
 
-std::uint32_t sharedStackEntries(const Device& device, std::uint32_t entries, std::uint32_t workgroupSize)
-{
-  const std::uint64_t bytes = 4 * (std::uint64_t(entries) * workgroupSize + 1);
-  return bytes <= device.info().maxComputeSharedMemorySize ? entries : 0;
-}
-
 std::uint32_t Kernel::maxLaunch() const
 {
   if (shaders_.pipeline)

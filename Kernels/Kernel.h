@@ -18,9 +18,6 @@ const std::vector<std::uint32_t>& spirv(const std::string& name);
 
 using SpecialisationValues = std::array<std::uint32_t, RQV_SC_COUNT>;
 
-// RQV_SC_BVH_SHARED_STACK's value: `entries` a stack where a workgroup of `workgroupSize` invocations has
-// room for them in the device's shared memory, else 0 (the kernel's local array).
-std::uint32_t sharedStackEntries(const Device& device, std::uint32_t entries, std::uint32_t workgroupSize);
 
 struct HitGroup
 {

@@ -60,8 +60,6 @@ std::string Specialisation::describe() const
     s << "; bvh width: " << bvhWidth;
   if (tetCorners)
     s << "; tet corners";
-  if (bvhSharedStack)
-    s << "; bvh stack: shared, " << bvhSharedStack << " deep";
   return s.str();
 }
 

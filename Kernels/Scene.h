@@ -50,7 +50,6 @@ struct Specialisation
   bool finalTest = true;    // face methods: final point-in-cell test
   std::uint32_t bvhWidth = 2; // bvh: its tree read as pairs (2) or as quantized nodes of four (4)
   bool tetCorners = false;    // bvh, rt-bvh: the tets' corners in cell order (BuildOptions::tetCorners)
-  std::uint32_t bvhSharedStack = 0; // bvh's pairs: stack entries an invocation in shared memory; 0: a local array
   bool newton() const { return pyramid || wedge || hexahedron; }
   std::string describe() const;
 };
@@ -184,11 +183,6 @@ struct BuildOptions
   // gathered from all over the mesh. The same floats, the same test, the same answers; cell-id queries
   // then read neither the point ids nor the points. Off: the shared points (less memory).
   bool tetCorners = false;
-  // bvh's tree as pairs: its traversal's stack in the workgroup's shared memory, as deep as the tree (4 bytes
-  // an invocation a level), instead of a fixed array in each invocation's local memory. The same walk, the
-  // same answers. Where the workgroup's stack would not fit the device's shared memory, the local array
-  // (Specialisation::bvhSharedStack says which). Ignored by the wide tree.
-  bool bvhSharedStack = false;
 
   // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
   // queries against 4; BENCHMARKS.md "A fifth run"), bvh's tree as pairs. A CPU's: the members' defaults.

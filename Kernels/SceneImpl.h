@@ -177,7 +177,6 @@ struct Scene::Impl
     values[RQV_SC_STAGE] = static_cast<std::uint32_t>(stage);
     values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
     values[RQV_SC_TET_CORNERS] = s.tetCorners;
-    values[RQV_SC_BVH_SHARED_STACK] = sharedStackEntries(device, s.bvhSharedStack, localSize);
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
     static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
     return values;

@@ -45,7 +45,6 @@ public:
     else
     {
       const std::vector<gpu::BvhPair> tree = pairBvh(binary);
-      stackDepth_ = context_.build.bvhSharedStack ? pairBvhDepth(tree) : 0;
       upload(tree.data(), tree.size() * sizeof(gpu::BvhPair));
       if (context_.build.bvhStartGrid)
         grid = buildBvhStartGrid(tree, boxes, context_.build.bvhStartGridCells);
@@ -66,7 +65,6 @@ public:
   {
     s.bvhWidth = width_;
     s.tetCorners = usesTetCorners();
-    s.bvhSharedStack = stackDepth_;
   }
 
   void fill(gpu::QueryParams& params) const override
@@ -104,7 +102,6 @@ private:
   }
 
   unsigned width_ = 2;
-  std::uint32_t stackDepth_ = 0; // BuildOptions::bvhSharedStack: the pairs' depth; 0: a local stack
   Buffer nodes_;
   Buffer startGrid_;
 };

@@ -7,20 +7,8 @@
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
 #define RQV_BVH_STACK 64
 
-// Where the pairs' traversal keeps its stack (BuildOptions::bvhSharedStack). 0: an array of RQV_BVH_STACK
-// entries in each invocation's local memory; n > 0: n entries an invocation (the tree's depth) in the
-// workgroup's shared memory, entry k of invocation i at k * workgroup size + i, so that a subgroup's
-// entries at one depth lie in distinct banks. Only compute kernels include this file.
-#if defined(RQV_RAY_PIPELINE)
-// A ray-generation shader (the marcher's, tracing the boundary shell) has no workgroup: a local stack.
-const uint BVH_SHARED_STACK = 0u;
-uint bvhSharedStack[1];
-uint sharedStackSlot(int top) { return 0u; }
-#else
-layout(constant_id = RQV_SC_BVH_SHARED_STACK) const uint BVH_SHARED_STACK = 0;
+#if !defined(RQV_RAY_PIPELINE)
 layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
-shared uint bvhSharedStack[BVH_SHARED_STACK * gl_WorkGroupSize.x + 1u];
-uint sharedStackSlot(int top) { return uint(top) * gl_WorkGroupSize.x + gl_LocalInvocationIndex; }
 #endif
 
 // Without `&&`, whose short circuit glslang writes as branches: one mask of the six comparisons.
@@ -99,7 +87,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
   pc = vec3(0.0);
   if (STAGE == RQV_STAGE_DESCENT)
     return descendPairs(p, root);
-  uint stack[BVH_SHARED_STACK == 0u ? RQV_BVH_STACK : 1];
+  uint stack[RQV_BVH_STACK];
   int top = 0;
   uint pair = root;
   // A pair holding p in both of its leaves: the second waits here while the first is tested.
@@ -122,7 +110,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
         if (top == 0)
           return -1;
         --top;
-        pair = BVH_SHARED_STACK != 0u ? bvhSharedStack[sharedStackSlot(top)] : stack[top];
+        pair = stack[top];
       }
       const BvhPair n = loadPair(pair);
       const bool in0 = boxHolds(n.child[0], p), in1 = boxHolds(n.child[1], p);
@@ -141,10 +129,7 @@ int locateBelowPairs(vec3 p, uint root, out vec3 pc)
       {
         const bool firstIsNearer = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
         const uint later = firstIsNearer ? n.child[1].index : n.child[0].index;
-        if (BVH_SHARED_STACK != 0u)
-          bvhSharedStack[sharedStackSlot(top)] = later;
-        else
-          stack[top] = later;
+        stack[top] = later;
         ++top;
         pair = firstIsNearer ? n.child[0].index : n.child[1].index;
       }

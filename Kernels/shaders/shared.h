@@ -31,8 +31,7 @@ using uint = std::uint32_t;
 #define RQV_SC_STAGE 10      // RQV_STAGE_*: where a measuring run stops the query (QueryOptions::Stage)
 #define RQV_SC_BVH_WIDTH 11  // bvh: 2, the tree as pairs (BvhPair); 4, as quantized nodes of four (BvhQuad)
 #define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
-#define RQV_SC_BVH_SHARED_STACK 13 // bvh's pairs: stack entries an invocation in shared memory (the tree's depth), 0: a local array
-#define RQV_SC_COUNT 14
+#define RQV_SC_COUNT 13
 
 // Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
 #define RQV_STAGE_FULL 0u

@@ -47,12 +47,6 @@ foreach (width 2 4)
   set_tests_properties(bench.smoke_bvh_visits_width${width} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
     PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"grid_cells\": 4, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 endforeach ()
-# bvh's pairs with their traversal's stack in shared memory (--bvh-shared-stack), each stage timed: the row
-# names the stack's depth.
-add_test(NAME bench.smoke_shared_stack
-  COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh --repeat 1 --warmup 0 --bvh-width 2 --bvh-shared-stack --stages)
-set_tests_properties(bench.smoke_shared_stack PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"bvh_width\": 2,.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"bvh_shared_stack\": [1-9]")
 # The wide tree's queries with every uniform query at one point, a workgroup of 128 and the tets' own
 # corners, each stage timed, and two batch sizes timed (--batches, run.sh waves).
 add_test(NAME bench.smoke_wide_same_point

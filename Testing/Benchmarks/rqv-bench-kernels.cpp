@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -339,7 +339,6 @@ int main(int argc, char** argv)
   bool bvhStartGrid = true;
   double gridCells = 0; // --bvh-grid-cells X: the start grid's cells a voxel (0: the default)
   int tetCorners = -1; // --tet-corners 1, --no-tet-corners 0 (-1: the device's default)
-  bool sharedStack = false;
   unsigned launches = 1;
   bool queryOrder = true;
   bool bothOrders = false;
@@ -384,8 +383,6 @@ int main(int argc, char** argv)
       tetCorners = 0;
     else if (a == "--launches")
       launches = unsigned(std::stoul(next())); // each submission's queries run N times back to back (QueryOptions::launches)
-    else if (a == "--bvh-shared-stack")
-      sharedStack = true; // bvh's pairs: the traversal's stack in shared memory (BuildOptions::bvhSharedStack)
     else if (a == "--no-bvh-start-grid")
       bvhStartGrid = false; // bvh's queries from the root
     else if (a == "--generic")
@@ -430,7 +427,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--bvh-shared-stack] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -489,7 +486,6 @@ int main(int argc, char** argv)
     build.bvhStartGrid = bvhStartGrid;
     if (tetCorners >= 0)
       build.tetCorners = tetCorners == 1;
-    build.bvhSharedStack = sharedStack;
     if (gridCells > 0)
       build.bvhStartGridCells = gridCells;
     if (bvhWidth > 0)
@@ -855,9 +851,7 @@ int main(int argc, char** argv)
         }
         // The row's other fields: bvh's stack entries an invocation in shared memory (0: local), as
         // specialised; the launches a submission; the answers' checks; the whole calls' rates.
-        std::string checkFields = ", \"bvh_shared_stack\": " +
-          std::to_string(name == "bvh" ? scene.specialisation(Method::Bvh, Output::CellId).bvhSharedStack : 0u) +
-          ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
+        std::string checkFields = ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
           uniformCheck.fields("uniform") + randomCheck.fields("random");
         {
           char text[320];

@@ -905,69 +905,6 @@ TEST(Bvh, TetCornersGiveTheSameAnswersAndReadNoPointsForIds)
   EXPECT_EQ(notTets.memory(Method::Bvh, Output::CellId).buffers.count("tet corners"), 0u);
 }
 
-// bvh's stack in shared memory (BuildOptions::bvhSharedStack) walks the same pairs in the same order as the
-// local array: the same answers and images, bit for bit, on mixed cells and on tets; the wide tree and a
-// workgroup too large for the device's shared memory keep the local array.
-TEST(Bvh, SharedStackGivesTheSameAnswersAsTheLocalOne)
-{
-  for (const bool tets : { true, false })
-  {
-    SCOPED_TRACE(tets);
-    Mesh m = tets ? procedural::tetGrid(9, 0.25, 11) : procedural::mixedMesh(5);
-    procedural::addPointField(m, procedural::smoothField);
-    const std::vector<double> xyz = pointsInCellsAndOnFaces(m);
-    const std::size_t n = xyz.size() / 3;
-    BuildOptions build = BuildOptions::forDevice(*testDevice());
-    build.bvhWidth = 2;
-    build.bvhLeafSize = 2;
-    build.bvhSharedStack = false;
-    Scene local(testDevice(), m, build);
-    build.bvhSharedStack = true;
-    Scene shared(testDevice(), m, build);
-    EXPECT_EQ(local.specialisation(Method::Bvh, Output::CellId).bvhSharedStack, 0u);
-    // Leaves of 2 over some thousands of cells: about a dozen levels, under the builder's cap of 60.
-    const std::uint32_t depth = shared.specialisation(Method::Bvh, Output::CellId).bvhSharedStack;
-    EXPECT_GE(depth, 8u);
-    EXPECT_LE(depth, 60u);
-    std::vector<std::int64_t> cellsLocal(n), cellsShared(n);
-    std::vector<double> pcLocal(3 * n), pcShared(3 * n);
-    local.locateParametric(Method::Bvh, xyz.data(), n, cellsLocal.data(), pcLocal.data());
-    shared.locateParametric(Method::Bvh, xyz.data(), n, cellsShared.data(), pcShared.data());
-    EXPECT_EQ(cellsLocal, cellsShared);
-    EXPECT_EQ(pcLocal, pcShared);
-    std::size_t inside = 0;
-    for (std::int64_t c : cellsShared)
-      inside += c >= 0;
-    EXPECT_GT(inside, n / 2);
-    std::vector<float> valuesLocal(n), valuesShared(n);
-    local.sample(Method::Bvh, xyz.data(), n, valuesLocal.data());
-    shared.sample(Method::Bvh, xyz.data(), n, valuesShared.data());
-    EXPECT_EQ(0, std::memcmp(valuesLocal.data(), valuesShared.data(), n * sizeof(float)));
-    // Workgroups of 32 to 256: each its own stride through the shared stack.
-    for (const unsigned w : { 32u, 256u })
-    {
-      QueryOptions q = shared.queryOptions();
-      q.workgroupSize = w;
-      shared.setQueryOptions(q);
-      std::vector<std::int64_t> cells(n);
-      shared.locate(Method::Bvh, xyz.data(), n, cells.data());
-      EXPECT_EQ(cells, cellsLocal) << w;
-    }
-    RenderRequest request = tiltedView(48);
-    std::vector<std::uint32_t> imageLocal(48 * 48), imageShared(48 * 48);
-    local.render(Method::Bvh, request, imageLocal.data());
-    shared.render(Method::Bvh, request, imageShared.data());
-    EXPECT_EQ(imageLocal, imageShared);
-    // The wide tree has no shared stack.
-    build.bvhWidth = 4;
-    Scene wide(testDevice(), m, build);
-    EXPECT_EQ(wide.specialisation(Method::Bvh, Output::CellId).bvhSharedStack, 0u);
-  }
-  // Where a workgroup's stack would not fit, the local array: 60 levels of 1024 invocations need 240 KB.
-  EXPECT_EQ(sharedStackEntries(*testDevice(), 60, 1024), 0u);
-  EXPECT_EQ(sharedStackEntries(*testDevice(), 20, 64), 20u);
-}
-
 // bvh's point queries in the marcher start at the voxel's deepest pair (the default) or at the root: the
 // same cells are met in the same order, so the image is the same, on a mesh whose gap makes samples near
 // the blocks search the tree and find no cell.

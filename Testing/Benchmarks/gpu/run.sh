@@ -29,7 +29,6 @@
 # a batch's time grows with its size tells a warp's latency from the GPU's throughput. First the driver's
 # internal representations of bvh's kernels (RQV_PIPELINE_IR), where it offers them; TestScene last.
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
-# `run.sh stack`: bvh with its traversal's stack in local and in shared memory (--bvh-shared-stack).
 # `run.sh busy`: the GPU tables with the GPU kept busy (30 launches a submission, 200 frames), every
 # row counting its wrong ids, about 6 minutes.
 # `run.sh launches`: bvh's and rt-bvh's queries launched once and 30 times back to back a submission
@@ -227,22 +226,6 @@ if [ "$1" = busy ]; then
     echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"coherent_[a-z_]*": [0-9.e+]*' "$R/render_$1_$2_busy.jsonl" | tr '\n' ' '; echo; pack
   done
   stop_sampled
-  exit 0
-fi
-if [ "$1" = stack ]; then
-  # bvh on the 12.3 M tets with its stack in local memory and in shared memory (--bvh-shared-stack),
-  # alternating RQV_GPU_ROUNDS (1) times: every query, random and uniform, then the whole mesh's uniform
-  # queries real and all at one point, whole and to the first leaf (--batches), the SM clock sampled.
-  start_clock_sampler clocks_stack.txt
-  for r in $(seq "${RQV_GPU_ROUNDS:-1}"); do
-    for arm in local shared; do
-      flags=""; [ $arm = shared ] && flags="--bvh-shared-stack"
-      date -u +"stack round $r $arm %T" | tee -a "$R/rounds.txt"
-      timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 3 --warmup 2 --methods bvh $flags --batches 99999999 >> "$R/kernels_tets12M_stack_$arm.jsonl" 2>&1
-      echo -n "stack round $r $arm rc=$? "; tail -1 "$R/kernels_tets12M_stack_$arm.jsonl" | grep -o '"[a-z_]*gpu_ids_per_s": [0-9.e+]*\|"bvh_shared_stack": [0-9]*\|{"points[^}]*}\|"error": "[^"]*"' | tr '\n' ' '; echo; pack
-    done
-  done
-  kill $sampler; pack
   exit 0
 fi
 if [ "$1" = waves ]; then
