@@ -360,7 +360,8 @@ class BadInput(unittest.TestCase):
                 self.assertLess(float(np.sqrt(np.mean((ours - theirs) ** 2))), tolerance)
 
     def test_missing_array(self):
-        self.assertIn("no scalars", self.render_error(t.procedural("mixed", Resolution=4), array="nope"))
+        self.assertEqual("no point array named nope to render",
+                         self.render_error(t.procedural("mixed", Resolution=4), array="nope"))
 
     def test_empty_grid(self):
         self.assertIn("empty", self.render_error(vtk.vtkUnstructuredGrid()))
