@@ -87,6 +87,18 @@ bool decomposed(int type)
   return type == VTK_PENTAGONAL_PRISM || type == VTK_HEXAGONAL_PRISM || type == VTK_POLYHEDRON;
 }
 
+// Whether a tet's centroid lies in the VTK cell (by the cell's own EvaluatePosition).
+bool centroidInside(vtkGenericCell* cell, const rqv::Mesh& mesh, const std::int64_t* ids)
+{
+  double c[3] = { 0, 0, 0 }, closest[3], pcoords[3], dist2 = 0;
+  for (int k = 0; k < 4; ++k)
+    for (int a = 0; a < 3; ++a)
+      c[a] += 0.25 * mesh.points[3 * ids[k] + a];
+  std::vector<double> weights(std::size_t(cell->GetNumberOfPoints()) + 1);
+  int sub = 0;
+  return cell->EvaluatePosition(c, closest, sub, pcoords, dist2, weights.data()) == 1;
+}
+
 std::string typeName(int type)
 {
   const char* name = vtkCellTypes::GetClassNameFromTypeId(type);
@@ -145,6 +157,8 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
           corner[j] = tetIds->GetId(k + j);
         if (flatTetra(mesh, corner))
           continue; // a sliver of the decomposition: the cell's volume is in its other tets
+        if (type == VTK_POLYHEDRON && !centroidInside(generic, mesh, corner))
+          continue; // VTK triangulates a polyhedron's convex hull: a tet in a concavity is not the cell's
         mesh.addCell(corner, 4);
         result.VTKCellIds.push_back(c);
       }

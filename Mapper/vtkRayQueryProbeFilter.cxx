@@ -24,6 +24,7 @@
 #include <vtkDataSetAttributes.h>
 #include <vtkDataSetAttributesFieldList.h>
 #include <vtkDoubleArray.h>
+#include <vtkGenericCell.h>
 #include <vtkHexahedron.h>
 #include <vtkIdList.h>
 #include <vtkIdTypeArray.h>
@@ -69,7 +70,9 @@ double secondsSince(Clock::time_point start)
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-constexpr int kMaxCorners = 8;
+// Points a located cell's weights can have: 8 for the kernels' types, 12 for the hexagonal prisms and
+// polyhedra that the conversion decomposes into tets (larger polyhedra fall back to vtkProbeFilter).
+constexpr int kMaxCorners = 12;
 // Points handled together by one thread: their weights and point ids stay in cache while every array
 // is interpolated from them.
 constexpr vtkIdType kBlock = 256;
@@ -124,6 +127,13 @@ inline Linear linearType(int type)
   }
 }
 
+// The cells the conversion decomposes into tets: a point found in one of them is interpolated with VTK's
+// own functions of the whole cell (vtkPentagonalPrism, vtkHexagonalPrism, vtkPolyhedron).
+inline bool decomposedType(int type)
+{
+  return type == VTK_PENTAGONAL_PRISM || type == VTK_HEXAGONAL_PRISM || type == VTK_POLYHEDRON;
+}
+
 inline int cornerCount(Linear type)
 {
   static const int counts[] = { 0, 4, 5, 6, 8, 8 };
@@ -175,9 +185,11 @@ struct CellAccess
   const double* PointsD = nullptr;
   std::vector<double> Converted;
   bool Refine = false;
+  vtkUnstructuredGrid* Grid = nullptr; // for the decomposed cells, evaluated by VTK
 
   CellAccess(vtkUnstructuredGrid* grid, bool refine)
     : Refine(refine)
+    , Grid(grid)
   {
     vtkCellArray* cells = grid->GetCells();
     if (cells->IsStorage64Bit())
@@ -296,12 +308,17 @@ struct CellAccess
     }
   }
 
+  // A decomposed cell's point count, point ids and VTK's weights and parametric coordinates at x.
+  int Evaluated(vtkIdType cell, const double x[3], double pcoords[3], vtkIdType* ids, double* weights) const;
+
   // Corner count and weights of `cell` for the point x at `pcoords` (refined in place), its first point
   // ids into `ids`; 0 if the cell is not probed.
   int Corners(vtkIdType cell, const double x[3], double pcoords[3], vtkIdType* ids, double* weights) const
   {
     if (this->Blanked(cell))
       return 0;
+    if (decomposedType(this->Types[cell]))
+      return this->Evaluated(cell, x, pcoords, ids, weights);
     const Linear type = linearType(this->Types[cell]);
     const int n = cornerCount(type);
     if (this->Offsets64)
@@ -322,6 +339,23 @@ struct CellAccess
     return n;
   }
 };
+
+// (CellAccess::Evaluated, out of line: one vtkGenericCell a thread.)
+inline int CellAccess::Evaluated(vtkIdType cell, const double x[3], double pcoords[3], vtkIdType* ids, double* weights) const
+{
+  thread_local vtkNew<vtkGenericCell> generic;
+  this->Grid->GetCell(cell, generic);
+  const int n = static_cast<int>(generic->GetNumberOfPoints());
+  if (n > kMaxCorners)
+    return 0;
+  double closest[3], dist2 = 0;
+  int sub = 0;
+  double point[3] = { x[0], x[1], x[2] };
+  generic->EvaluatePosition(point, closest, sub, pcoords, dist2, weights);
+  for (int k = 0; k < n; ++k)
+    ids[k] = generic->GetPointId(k);
+  return n;
+}
 
 // What a block of points found: per point its cell (-1: nothing to interpolate), corner count, ids, weights.
 struct Block
@@ -640,7 +674,7 @@ int vtkRayQueryProbeFilter::RequestProbe(
     for (vtkIdType i = 0; types && i < types->GetNumberOfTuples(); ++i)
     {
       const int type = types->GetValue(i);
-      if (linearType(type) != Linear::None)
+      if (linearType(type) != Linear::None || (decomposedType(type) && grid->GetMaxCellSize() <= kMaxCorners))
         any3D = true;
       else if (vtkCellTypes::GetDimension(type) == 3 || type == VTK_POLYHEDRON)
         unsupported += std::string(unsupported.empty() ? "" : ", ") + vtkCellTypes::GetClassNameFromTypeId(type);

@@ -490,24 +490,44 @@ class ProbeFilter(unittest.TestCase):
         for name in b:
             np.testing.assert_allclose(vtk_to_numpy(a[name]), vtk_to_numpy(b[name]), rtol=1e-6, atol=1e-9)
 
-    def test_polyhedra_fall_back_to_vtkprobefilter(self):
-        grid = t.load("polyhedron2pieces.vtu")
-        b = np.array(grid.GetBounds()).reshape(3, 2)
-        xyz = np.random.default_rng(10).uniform(b[:, 0], b[:, 1], (300, 3))
-        f = rqv.vtkRayQueryProbeFilter()
-        f.SetInputData(poly_points(xyz))
-        f.SetSourceData(grid)
-        f.GlobalWarningDisplayOff()
-        f.Update()
-        self.assertEqual(f.GetLastPath(), "vtkProbeFilter (unsupported cells)")
-        peer = vtk.vtkProbeFilter()
-        peer.SetInputData(poly_points(xyz))
-        peer.SetSourceData(grid)
-        peer.Update()
-        a, b = arrays(f.GetOutput()), arrays(peer.GetOutput())
-        self.assertEqual(sorted(a), sorted(b))
-        for name in b:
-            np.testing.assert_array_equal(vtk_to_numpy(a[name]), vtk_to_numpy(b[name]))
+    def test_polyhedra_and_prisms_are_probed_as_vtk_interpolates_them(self):
+        # Located in their tets (the conversion's decomposition), interpolated with VTK's own functions of
+        # the whole cell. Which points are inside: vtkStaticCellLocator's FindCell (VTK 9.2's vtkProbeFilter
+        # misses some points of its polyhedra that the locator finds); the values: vtkProbeFilter's.
+        for name, method in (("polyhedron2pieces.vtu", "bvh"), ("polyhedron2pieces.vtu", "host"), ("PentaHexa.vtk", "bvh")):
+            with self.subTest(name=name, method=method):
+                grid = t.load(name)
+                if grid.GetPointData().GetNumberOfArrays() == 0:
+                    t.add_point_field(grid, "generated")
+                b = np.array(grid.GetBounds()).reshape(3, 2)
+                xyz = np.random.default_rng(10).uniform(b[:, 0], b[:, 1], (300, 3))
+                f = rqv.vtkRayQueryProbeFilter()
+                f.SetInputData(poly_points(xyz))
+                f.SetSourceData(grid)
+                f.SetMethod(method)
+                f.GlobalWarningDisplayOff()
+                f.Update()
+                self.assertEqual(f.GetLastPath(), "host" if method == "host" else "ray-query")
+                peer = vtk.vtkProbeFilter()
+                peer.SetInputData(poly_points(xyz))
+                peer.SetSourceData(grid)
+                locator = vtk.vtkStaticCellLocator()
+                strategy = vtk.vtkCellLocatorStrategy()
+                strategy.SetCellLocator(locator)
+                peer.SetFindCellStrategy(strategy)
+                peer.Update()
+                a, p = f.GetOutput().GetPointData(), peer.GetOutput().GetPointData()
+                ma, mp = vtk_to_numpy(a.GetArray("vtkValidPointMask")), vtk_to_numpy(p.GetArray("vtkValidPointMask"))
+                locator.BuildLocator()
+                cell, pc, w = vtk.vtkGenericCell(), [0.0] * 3, [0.0] * 64
+                inside = np.array([locator.FindCell(list(x), 0.0, cell, pc, w) >= 0 for x in xyz])
+                self.assertGreater(inside.sum(), 50)
+                # PentaHexa's prisms have non-planar faces (their tets and VTK's test differ near them): 95 %.
+                self.assertGreaterEqual(((ma == 1) == inside).mean(), 1.0 if name.startswith("polyhedron") else 0.95)
+                both = (ma == 1) & (mp == 1)
+                name0 = grid.GetPointData().GetArrayName(0)
+                np.testing.assert_allclose(vtk_to_numpy(a.GetArray(name0))[both], vtk_to_numpy(p.GetArray(name0))[both],
+                                           rtol=1e-6, atol=0.06 if name.startswith("Penta") else 1e-9)
 
     def test_image_source_falls_back_to_vtkprobefilter(self):
         source = vtk.vtkRTAnalyticSource()
