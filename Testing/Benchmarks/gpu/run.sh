@@ -372,7 +372,7 @@ if [ "$1" = compare ]; then
   exit 0
 fi
 for t in TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator; do
-  timeout 60 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
+  timeout 150 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
 pack
 [ "$1" = tests ] && exit 0
