@@ -377,10 +377,13 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     state.neighbourStride = n.stride;
     uploadInto(device, state.neighbours, &state.memory, "cell neighbours", n.cells.data(), n.cells.size());
   }
-  // Every method enters the mesh by the boundary shell's ray where the device traces rays (bvh too), so
-  // that a stretch thinner than a step is not missed between samples.
+  // Every method enters the mesh by the boundary shell's ray where the device traces rays, so that a
+  // stretch thinner than a step is not missed between samples: the ray-traced methods on either path, bvh
+  // where its compute kernel can trace (ray queries). Where only ray-tracing pipelines trace (NVIDIA's
+  // driver), bvh stays a compute kernel without the shell: as a ray-generation shader its frames ran at a
+  // third of the speed.
   const RayPath path = device.rayPath();
-  const bool shellRays = path != RayPath::None;
+  const bool shellRays = path == RayPath::RayQuery || (path == RayPath::Pipeline && rayTraced);
   if (shellRays && !state.shellBuilt)
   {
     const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
@@ -404,13 +407,6 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     {
       if (rayTraced)
         shaders = methodImpl.shaders(path);
-      else if (path == RayPath::Pipeline)
-      {
-        // bvh traces the shell alone; the pipeline's first hit group (a method's own geometry) is never hit.
-        shaders.pipeline = true;
-        shaders.miss = "miss_rmiss";
-        shaders.hitGroups.push_back(HitGroup{ "face_rchit", "" });
-      }
       shaders.main = "march_" + stem + (path == RayPath::Pipeline ? "_rgen" : "_rq");
       shaders.accelerationStructures = 2;
       if (shaders.pipeline)

@@ -35,9 +35,8 @@ foreach (entry IN LISTS _rqv_ray_methods)
   rqv_spirv(march_${stem}_rgen rgen shaders/march.glsl -DRQV_METHOD=${number} -DRQV_RAY_PIPELINE)
 endforeach ()
 rqv_spirv(march_bvh comp shaders/march.glsl -DRQV_METHOD=1)
-# bvh's marcher where the device traces rays: its entries into the mesh by the boundary shell's ray.
+# bvh's marcher where its compute kernel can trace rays (ray queries): its entries by the boundary shell's ray.
 rqv_spirv(march_bvh_rq comp shaders/march.glsl -DRQV_METHOD=1 -DRQV_RAY_QUERY)
-rqv_spirv(march_bvh_rgen rgen shaders/march.glsl -DRQV_METHOD=1 -DRQV_RAY_PIPELINE)
 # The query order's five passes (QueryOrder.cpp), one module each.
 foreach (pass RANGE 1 5)
   rqv_spirv(query_order_${pass} comp shaders/query_order.comp -DRQV_ORDER_PASS=${pass})

@@ -7,9 +7,7 @@
 // Deep enough for the builder's depth limit (BvhBuilder caps depth at 60).
 #define RQV_BVH_STACK 64
 
-#if !defined(RQV_RAY_PIPELINE)
 layout(local_size_x_id = RQV_SC_LOCAL_SIZE) in;
-#endif
 
 // Without `&&`, whose short circuit glslang writes as branches: one mask of the six comparisons.
 bool boxHolds(BvhChild c, vec3 p)

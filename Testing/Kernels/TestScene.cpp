@@ -1436,9 +1436,9 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
 // The image does not depend on where along a ray the samples fall: stretches between samples are
 // integrated, entries and exits run from the boundary. On slabs thinner than a step (so that most rays hold
 // one sample or none) of tets and of hexes, with point and cell data, renders with the samples at three
-// phases (seed 0 and two jitters) differ by at most 2/255 anywhere, for every method. (Coherent frames,
-// which enter by the boundary shell's ray; without it a stretch thinner than a step can fall between two
-// samples.)
+// phases (seed 0 and two jitters) differ by at most 2/255 anywhere, for every method that enters by the
+// boundary shell's ray (coherent frames; every method on lavapipe, the ray-traced ones on a device with
+// ray-tracing pipelines only): without it a stretch thinner than a step can fall between two samples.
 TEST(Render, SamplePhaseLeavesTheImageUnchanged)
 {
   for (const char* kind : { "tets", "hexes" })
@@ -1458,6 +1458,8 @@ TEST(Render, SamplePhaseLeavesTheImageUnchanged)
       for (Method method : kAllMethods)
         for (bool coherent : { true })
         {
+          if (method == Method::Bvh && testDevice()->rayPath() != RayPath::RayQuery)
+            continue; // bvh's compute kernel cannot trace the shell there
           SCOPED_TRACE(std::string(kind) + (cellData ? " cell data " : " point data ") + methodName(method) +
             (coherent ? " coherent" : " plain"));
           request.coherent = coherent;

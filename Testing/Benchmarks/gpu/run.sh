@@ -371,7 +371,8 @@ if [ "$1" = compare ]; then
   date -u
   exit 0
 fi
-for t in TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator; do
+# RQV_GPU_TESTS=0: no kernel tests first (a nearly spent device budget).
+for t in $([ "${RQV_GPU_TESTS:-1}" = 0 ] || echo TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator); do
   timeout 150 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
 pack
