@@ -1,5 +1,6 @@
 // rqv-query: point queries against a mesh file from the command line.
 //   rqv-query MESH [--method M] [--array NAME] [--cell-data] (--point X,Y,Z ... | --points FILE | --random N)
+// (--points: one point a line, X Y Z or X,Y,Z; # comments and blank lines skipped)
 // Prints one line per point: x y z cell value (value only when the mesh has the array); the device,
 // the method, memory and timings go to standard error.
 #include "ReadGrid.h"
@@ -39,6 +40,35 @@ int usage(const char* why)
   return 2;
 }
 
+// A whole number of `what`, all of the text (std::stol takes "1e3" as 1 and says "stol" for "abc").
+long wholeNumber(const std::string& text, const char* what)
+{
+  std::size_t used = 0;
+  long value = -1;
+  try
+  {
+    value = std::stol(text, &used);
+  }
+  catch (const std::exception&)
+  {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || value < 0)
+    throw std::invalid_argument(std::string(what) + " wants a whole number, not '" + text + "'");
+  return value;
+}
+
+// X Y Z (or X,Y,Z) on one line: false for anything else.
+bool parsePoint(std::string line, double p[3])
+{
+  for (char& c : line)
+    if (c == ',' || c == '\t')
+      c = ' ';
+  std::istringstream in(line);
+  std::string rest;
+  return static_cast<bool>(in >> p[0] >> p[1] >> p[2]) && !(in >> rest);
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -70,20 +100,15 @@ int main(int argc, char** argv)
       else if (a == "--points")
         pointsFile = next();
       else if (a == "--random")
-        randomCount = std::stol(next());
+        randomCount = wholeNumber(next(), "--random");
       else if (a == "--seed")
-        seed = static_cast<unsigned>(std::stoul(next()));
+        seed = static_cast<unsigned>(wholeNumber(next(), "--seed"));
       else if (a == "--point")
       {
-        std::string v = next();
-        for (char& c : v)
-          if (c == ',')
-            c = ' ';
-        std::istringstream in(v);
-        double x, y, z;
-        if (!(in >> x >> y >> z))
+        double p[3];
+        if (!parsePoint(next(), p))
           return usage("--point wants X,Y,Z");
-        points->InsertNextPoint(x, y, z);
+        points->InsertNextPoint(p);
       }
       else if (a == "-h" || a == "--help")
         return usage(nullptr);
@@ -115,9 +140,21 @@ int main(int argc, char** argv)
       std::cerr << "rqv-query: cannot read " << pointsFile << "\n";
       return 1;
     }
-    double x, y, z;
-    while (in >> x >> y >> z)
-      points->InsertNextPoint(x, y, z);
+    // One point a line (X Y Z or X,Y,Z); blank lines and lines starting with # are skipped.
+    std::string line;
+    for (long number = 1; std::getline(in, line); ++number)
+    {
+      const std::size_t start = line.find_first_not_of(" \t\r");
+      if (start == std::string::npos || line[start] == '#')
+        continue;
+      double p[3];
+      if (!parsePoint(line.substr(start), p))
+      {
+        std::cerr << "rqv-query: " << pointsFile << ":" << number << ": not a point (X Y Z or X,Y,Z): " << line << "\n";
+        return 1;
+      }
+      points->InsertNextPoint(p);
+    }
   }
   if (randomCount > 0)
   {
@@ -150,6 +187,11 @@ int main(int argc, char** argv)
     ? (cellData ? grid->GetCellData()->GetArray(arrayName.c_str()) : grid->GetPointData()->GetArray(arrayName.c_str())) !=
       nullptr
     : (grid->GetPointData()->GetScalars() || grid->GetCellData()->GetScalars());
+  if (!arrayName.empty() && !haveArray)
+  {
+    std::cerr << "rqv-query: the mesh has no " << (cellData ? "cell" : "point") << " array named " << arrayName << "\n";
+    return 1;
+  }
 
   const std::string device = locator->GetDeviceDescription();
   if (device.empty())

@@ -33,6 +33,21 @@ add_test(NAME cli.query_disk_out_ref
 set_tests_properties(cli.query_disk_out_ref PROPERTIES
   ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
   PASS_REGULAR_EXPRESSION "0 0 0 [0-9]+ [0-9.]+\n100 0 0 -1 -inf")
+# rqv-query's input: one point a line (a short line is an error naming it, not merged with the next),
+# whole-number counts, an array that is not there.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/short-line-points.txt" "1.5 1.5\n2 2 2\n")
+add_test(NAME cli.query_short_point_line
+  COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --points "${CMAKE_CURRENT_BINARY_DIR}/short-line-points.txt")
+add_test(NAME cli.query_random_not_whole
+  COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --random 1e3)
+add_test(NAME cli.query_missing_array
+  COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --array nope --point 0,0,0)
+set_tests_properties(cli.query_short_point_line PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "short-line-points.txt:1: not a point")
+set_tests_properties(cli.query_random_not_whole PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "--random wants a whole number, not '1e3'")
+set_tests_properties(cli.query_missing_array PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "the mesh has no point array named nope")
 add_test(NAME demo.runs COMMAND $<TARGET_FILE:rqv-demo> --output ${CMAKE_CURRENT_BINARY_DIR}/demo-smoke.png
   --size 256 --resolution 8 --points 20000)
 set_tests_properties(demo.runs PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
