@@ -382,9 +382,11 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   // where its compute kernel can trace (ray queries). Where only ray-tracing pipelines trace (NVIDIA's
   // driver), bvh stays a compute kernel without the shell: as a ray-generation shader its frames ran at a
   // third of the speed.
+  // The plain path (not coherent) needs no shell, nor the face sharing the shell is made from.
   const RayPath path = device.rayPath();
   const bool shellRays = path == RayPath::RayQuery || (path == RayPath::Pipeline && rayTraced);
-  if (shellRays && !state.shellBuilt)
+  const bool useShell = shellRays && request.coherent;
+  if (useShell && !state.shellBuilt)
   {
     const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
     impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
@@ -396,12 +398,16 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     state.shellBuilt = true;
   }
 
-  auto found = state.kernels.find(method);
+  // bvh has a kernel with the shell and one without; the ray-traced methods bind their own structure in
+  // the shell's place when it is not built (bound, never traced).
+  const bool bvhShell = !rayTraced && useShell;
+  const auto key = std::make_pair(method, bvhShell);
+  auto found = state.kernels.find(key);
   if (found == state.kernels.end())
   {
     KernelShaders shaders;
     const std::string stem = methodStem(method);
-    if (!shellRays)
+    if (!rayTraced && !bvhShell)
       shaders.main = "march_bvh";
     else
     {
@@ -415,13 +421,13 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     const SpecialisationValues values =
       Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
-    if (shellRays)
+    if (rayTraced || bvhShell)
       kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
-    found = state.kernels.emplace(method, std::move(kernel)).first;
+    found = state.kernels.emplace(key, std::move(kernel)).first;
   }
   Kernel& kernel = *found->second;
-  if (shellRays)
-    kernel.bindAccelerationStructure(1, state.shell.tlas());
+  if (rayTraced || bvhShell)
+    kernel.bindAccelerationStructure(1, state.shellBuilt ? state.shell.tlas() : methodImpl.accelerationStructure());
 
   // The frame.
   const std::size_t pixels = std::size_t(request.width) * request.height;

@@ -60,7 +60,7 @@ struct Scene::Impl
     float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };
     bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced
-    std::map<Method, std::unique_ptr<Kernel>> kernels;
+    std::map<std::pair<Method, bool>, std::unique_ptr<Kernel>> kernels; // (method, bvh with the shell)
   } render;
 
   Impl(std::shared_ptr<Device> d, const Mesh& mesh, const BuildOptions& build)

@@ -54,6 +54,7 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   double MeanCellSize = 0;
   double TracedFraction = 0;
   vtkRayQueryCompositeMerge Merge; // a composite input as one grid
+  bool WarnedPlain = false;          // said once that a face of more than two cells left the plain marcher
 };
 
 vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
@@ -386,7 +387,25 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   impl.Image.resize(std::size_t(width) * height);
   try
   {
-    internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
+    try
+    {
+      internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
+    }
+    catch (const rqv::InvalidMesh& e)
+    {
+      // A face of more than two cells (duplicate or overlapping cells): the coherent walk across faces
+      // cannot be built, the plain marcher (a point query a sample) needs none; the face methods need the
+      // faces themselves and keep the error.
+      const bool sharedFaces = internals.ResolvedMethod == rqv::Method::SharedFaces ||
+        internals.ResolvedMethod == rqv::Method::SharedBilinearFaces;
+      if (!request.coherent || sharedFaces || std::string(e.what()).find("at most two cells") == std::string::npos)
+        throw;
+      if (!impl.WarnedPlain)
+        vtkWarningMacro(<< e.what() << ": rendered by the plain marcher, without the walk across faces");
+      impl.WarnedPlain = true;
+      request.coherent = false;
+      internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
+    }
     impl.TracedFraction = double(internals.Scene->lastRenderRays()) / double(impl.Image.size());
   }
   catch (const std::exception& e)

@@ -98,17 +98,21 @@ def probe(grid, method, xyz):
 
 
 def render(grid, method, array="f", cells=False):
-    """The mapper's error for a small frame of the grid."""
+    """The mapper's error and the frame's largest channel, for a small frame of the grid."""
     m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     m.GlobalWarningDisplayOff()
     m.SetMethod(method)
     otf = vtk.vtkPiecewiseFunction()
     otf.AddPoint(0, 0.1)
     otf.AddPoint(20, 0.5)
+    ctf = vtk.vtkColorTransferFunction()
+    ctf.AddRGBPoint(0, 0.2, 0.4, 1.0)
+    ctf.AddRGBPoint(20, 1.0, 0.5, 0.1)
     prop = vtk.vtkVolumeProperty()
     prop.SetScalarOpacity(otf)
-    rqv_scenes.render(rqv_scenes.Scene("hostile", grid, array, cells, prop, [], 48), m)
-    return {"error": m.GetLastError()}
+    prop.SetColor(ctf)
+    image, _ = rqv_scenes.render(rqv_scenes.Scene("hostile", grid, array, cells, prop, [], 48), m)
+    return {"error": m.GetLastError(), "max": float(rqv_scenes.rgb_array(image).max())}
 
 
 def coincident_tet(method):
@@ -229,6 +233,16 @@ def render_short_cell_array(method):
     a.Fill(1.0)
     grid.GetCellData().AddArray(a)
     return render(grid, method, "short", cells=True)
+
+
+def render_duplicate_cells(method):
+    """Every cell twice: faces of four cells."""
+    grid = tet_grid()
+    for c in range(grid.GetNumberOfCells()):
+        ids = vtk.vtkIdList()
+        grid.GetCellPoints(c, ids)
+        grid.InsertNextCell(grid.GetCellType(c), ids)
+    return render(grid, method)
 
 
 CASES = {name: f for name, f in globals().items() if callable(f) and f.__module__ == __name__ and name not in (

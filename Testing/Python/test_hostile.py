@@ -86,6 +86,18 @@ class Hostile(unittest.TestCase):
         r = run("render_short_cell_array", "bvh")
         self.assertIn("array short has 1 tuples", r["error"])
 
+    def test_duplicate_cells_render_by_the_plain_marcher(self):
+        # A face of four cells: no walk across faces, so bvh and rt-bvh render by point queries alone (with
+        # a warning); the shared-face methods need the faces and say which one.
+        for method in ("bvh", "rt-bvh", "rep-faces"):
+            with self.subTest(method=method):
+                r = run("render_duplicate_cells", method)
+                self.assertEqual(r["error"], "")
+                self.assertGreater(r["max"], 0.3)
+        for method in ("shared-faces", "shared-bilinear-faces"):
+            with self.subTest(method=method):
+                self.assertIn("a face may bound at most two cells", run("render_duplicate_cells", method)["error"])
+
     def test_a_failed_probe_leaves_an_empty_output(self):
         # The source has a NaN coordinate: the locator refuses it; no point keeps uninitialised arrays.
         for method in ("auto", "bvh", "host"):
