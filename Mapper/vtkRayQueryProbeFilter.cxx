@@ -559,6 +559,9 @@ vtkRayQueryProbeFilter::vtkRayQueryProbeFilter()
     self->UpdateProgress(self->Impl->ProgressBase + self->Impl->ProgressScale * f);
   });
   this->Impl->Locator->AddObserver(vtkCommand::ProgressEvent, this->Impl->LocatorProgress);
+  // The filter reports its locator's errors itself, once (vtkErrorMacro prints only where nothing observes).
+  vtkNew<vtkCallbackCommand> quiet;
+  this->Impl->Locator->AddObserver(vtkCommand::ErrorEvent, quiet);
 }
 
 vtkRayQueryProbeFilter::~vtkRayQueryProbeFilter()

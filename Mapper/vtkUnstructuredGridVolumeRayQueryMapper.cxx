@@ -69,6 +69,9 @@ vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper
     self->UpdateProgress(data ? *static_cast<double*>(data) : 0.0);
   });
   this->Impl->Locator->AddObserver(vtkCommand::ProgressEvent, forward);
+  // The mapper reports its locator's errors itself, once (vtkErrorMacro prints only where nothing observes).
+  vtkNew<vtkCallbackCommand> quiet;
+  this->Impl->Locator->AddObserver(vtkCommand::ErrorEvent, quiet);
   this->Impl->Locator->GetInternals().Rendering = true; // "auto" picks a kernel: the marcher needs one
 }
 
