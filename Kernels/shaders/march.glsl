@@ -172,6 +172,13 @@ vec4 tetScalars(RenderFrameBuffer frame, uint cell)
   return vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
 }
 
+// The value in a tet at barycentric coordinates lambda: its cell value exactly (cell data, where faces are
+// found by comparing values), else the point values interpolated.
+float tetValue(vec4 lambda, vec4 scalars)
+{
+  return CELL_SCALARS ? scalars.x : dot(lambda, scalars);
+}
+
 // The face of a tet that barycentric coordinates lambda lie beyond: the one opposite the most negative
 // coordinate (faces 1, 2, 0, 3 lie opposite vertices 0, 1, 2, 3).
 uint tetraExitFace(vec4 lambda)
@@ -494,7 +501,7 @@ void main()
               face = faceOpposite[c];
             }
           const vec4 atExit = atLast + e * lambdaStep;
-          const RayPoint exitPoint = RayPoint(last.t + e * step, tetraCell, atExit.yzw, dot(atExit, tetraScalars));
+          const RayPoint exitPoint = RayPoint(last.t + e * step, tetraCell, atExit.yzw, tetValue(atExit, tetraScalars));
           compositeBetween(frame, origin, direction, colour, last, exitPoint, index * 4096u + uint(k));
           last = exitPoint;
           atFace = true;
@@ -548,7 +555,7 @@ void main()
       transparentTet = transparentRange(frame, lo, hi);
     }
     const float scalar = found < 0 ? 0.0
-      : cachedScalar ? (CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars)) : sampleScalar(uint(found), pc);
+      : cachedScalar ? tetValue(lambda, tetraScalars) : sampleScalar(uint(found), pc);
     if (found >= 0 && !isnan(scalar))
     {
       const RayPoint here = RayPoint(t, found, pc, scalar);
@@ -595,7 +602,7 @@ void main()
         k += skip;
         lambda += skip * lambdaStep;
         pc = lambda.yzw;
-        last = RayPoint(first + k * step, found, pc, CELL_SCALARS ? tetraScalars.x : dot(lambda, tetraScalars));
+        last = RayPoint(first + k * step, found, pc, tetValue(lambda, tetraScalars));
       }
     }
     if (found < 0)
