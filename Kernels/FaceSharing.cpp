@@ -347,7 +347,7 @@ FaceSet shareFaces(const SceneData& data, double planarTolerance)
     for (std::size_t k = i; k < j; ++k)
       s << (k > i ? ", " : "") << data.sortedToOriginal[sorted[k].cell];
     s << "); a face may bound at most two cells";
-    throw InvalidMesh(s.str());
+    throw OverSharedFace(s.str());
   }
   FaceSet set;
   std::size_t faceCount = 0;

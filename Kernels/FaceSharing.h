@@ -62,7 +62,7 @@ std::vector<std::uint32_t> weldedPointIds(const SceneData& data);
 // the triangle a neighbouring wedge or pyramid shares, one collapsed to an edge or a point is no face.
 // Matches faces by their full sorted (welded) point ids (no bit packing: the authors' public code packs three
 // 20-bit ids and collides above a million points). A bucket sort on the smallest id, then a sort within
-// each bucket: linear in the face count. Throws InvalidMesh naming the face and its cells when more than
+// each bucket: linear in the face count. Throws OverSharedFace naming the face and its cells when more than
 // two cells claim one face.
 FaceSet shareFaces(const SceneData& data, double planarTolerance = kPlanarTolerance);
 

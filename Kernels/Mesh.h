@@ -36,6 +36,14 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// A face that bounds more than two cells (duplicate or overlapping cells): no face sharing, so neither the
+// shared-face methods nor the marcher's walk across faces; the other methods still locate.
+class OverSharedFace : public InvalidMesh
+{
+public:
+  using InvalidMesh::InvalidMesh;
+};
+
 struct Mesh
 {
   std::vector<double> points;              // x, y, z per point, world coordinates

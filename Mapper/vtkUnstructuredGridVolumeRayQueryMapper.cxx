@@ -54,7 +54,10 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   double MeanCellSize = 0;
   double TracedFraction = 0;
   vtkRayQueryCompositeMerge Merge; // a composite input as one grid
-  bool WarnedPlain = false;          // said once that a face of more than two cells left the plain marcher
+  // The grid (and its build time) whose faces could not be shared: rendered by the plain marcher from
+  // then on, without sharing them again every frame.
+  vtkUnstructuredGrid* PlainGrid = nullptr;
+  vtkMTimeType PlainGridTime = 0;
 };
 
 vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
@@ -388,24 +391,24 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
 
   impl.Image.resize(std::size_t(width) * height);
+  if (impl.PlainGrid == grid && impl.PlainGridTime == internals.GridTime)
+    request.coherent = false;
   try
   {
     try
     {
       internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
     }
-    catch (const rqv::InvalidMesh& e)
+    catch (const rqv::OverSharedFace& e)
     {
-      // A face of more than two cells (duplicate or overlapping cells): the coherent walk across faces
-      // cannot be built, the plain marcher (a point query a sample) needs none; the face methods need the
-      // faces themselves and keep the error.
-      const bool sharedFaces = internals.ResolvedMethod == rqv::Method::SharedFaces ||
-        internals.ResolvedMethod == rqv::Method::SharedBilinearFaces;
-      if (!request.coherent || sharedFaces || std::string(e.what()).find("at most two cells") == std::string::npos)
+      // Duplicate or overlapping cells: the coherent walk across faces cannot be built, the plain marcher
+      // (a point query a sample) needs none; the shared-face methods need the faces themselves.
+      if (!request.coherent || internals.ResolvedMethod == rqv::Method::SharedFaces ||
+        internals.ResolvedMethod == rqv::Method::SharedBilinearFaces)
         throw;
-      if (!impl.WarnedPlain)
-        vtkWarningMacro(<< e.what() << ": rendered by the plain marcher, without the walk across faces");
-      impl.WarnedPlain = true;
+      vtkWarningMacro(<< e.what() << ": rendered by the plain marcher, without the walk across faces");
+      impl.PlainGrid = grid;
+      impl.PlainGridTime = internals.GridTime;
       request.coherent = false;
       internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
     }
