@@ -50,6 +50,12 @@ const char* vtkRayQueryLocator::GetMethodNames()
   return "auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, host, reference";
 }
 
+bool vtkRayQueryIsMethodName(const std::string& name)
+{
+  const std::string names = std::string(", ") + vtkRayQueryLocator::GetMethodNames() + ",";
+  return names.find(", " + name + ",") != std::string::npos;
+}
+
 namespace
 {
 
@@ -93,8 +99,7 @@ int vtkRayQueryLocator::BuildLocator()
   try
   {
     std::string name = this->Method ? this->Method : "auto";
-    const std::string known = std::string(", ") + GetMethodNames() + ",";
-    if (known.find(", " + name + ",") == std::string::npos)
+    if (!vtkRayQueryIsMethodName(name))
     {
       impl.LastError = "unknown method '" + name + "'; methods are " + GetMethodNames();
       vtkErrorMacro(<< impl.LastError);

@@ -13,6 +13,9 @@
 #include <memory>
 #include <string>
 
+// Whether `name` is one of vtkRayQueryLocator::GetMethodNames() (the locator's and the mapper's check).
+bool vtkRayQueryIsMethodName(const std::string& name);
+
 struct vtkRayQueryLocator::Internals
 {
   std::shared_ptr<rqv::Device> Device;

@@ -7,6 +7,7 @@
 #include <vtkDataSet.h>
 #include <vtkGenericCell.h>
 #include <vtkIdList.h>
+#include <vtkMath.h>
 #include <vtkNew.h>
 #include <vtkCellTypes.h>
 #include <vtkDataArray.h>
@@ -68,16 +69,14 @@ bool flatTetra(const rqv::Mesh& mesh, const std::int64_t* ids)
   const double* p[4];
   for (int k = 0; k < 4; ++k)
     p[k] = mesh.points.data() + 3 * ids[k];
-  double e[3][3], longest = 0;
+  double e[3][3], longest2 = 0;
   for (int k = 0; k < 3; ++k)
-    for (int a = 0; a < 3; ++a)
-      e[k][a] = p[k + 1][a] - p[0][a];
+    vtkMath::Subtract(p[k + 1], p[0], e[k]);
   for (int i = 0; i < 4; ++i)
     for (int j = i + 1; j < 4; ++j)
-      longest = std::max(longest, std::hypot(p[i][0] - p[j][0], p[i][1] - p[j][1], p[i][2] - p[j][2]));
-  const double volume6 = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
-    e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
-  return !(std::abs(volume6) > 1e-12 * longest * longest * longest);
+      longest2 = std::max(longest2, vtkMath::Distance2BetweenPoints(p[i], p[j]));
+  const double volume6 = vtkMath::Determinant3x3(e[0], e[1], e[2]);
+  return !(std::abs(volume6) > 1e-12 * longest2 * std::sqrt(longest2));
 }
 
 // 3D cells the kernels do not take as they are, decomposed into tetrahedra by VTK's own Triangulate:

@@ -272,8 +272,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   if (cellFlag == 2)
     return fail("field data cannot be volume rendered");
   const std::string method = this->Method ? this->Method : "auto";
-  if (std::string(", auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces, host, reference,")
-        .find(", " + method + ",") == std::string::npos)
+  if (!vtkRayQueryIsMethodName(method))
     return fail("unknown method '" + method +
       "'; the mapper's methods are auto, bvh, rt-bvh, rep-faces, shared-faces, shared-bilinear-faces");
   if (method == "host" || method == "reference")
