@@ -113,9 +113,8 @@ Bounds meshBounds(const Mesh& mesh)
   return b;
 }
 
-void checkRepresentable(const Mesh& mesh, int mantissaBits, double largest, const char* precision)
+void checkRepresentable(const Mesh& mesh, const Bounds& b, int mantissaBits, double largest, const char* precision)
 {
-  const Bounds b = meshBounds(mesh);
   double farthest = 0;
   std::size_t farPoint = 0;
   for (std::size_t i = 0; i < mesh.pointCount(); ++i)

@@ -69,11 +69,6 @@ struct Mesh
   void validate() const;
 };
 
-// Throws InvalidMesh where coordinates taken relative to the mesh's box centre, in a type of
-// `mantissaBits` bits (24: the device's float, 53: the host's double), cannot hold the mesh: a coordinate
-// beyond `largest` (where the type's products overflow), or so far out that its rounding there exceeds a
-// quarter of the smallest cell's extent (the cells would collapse or swap). Names the farthest point.
-void checkRepresentable(const Mesh& mesh, int mantissaBits, double largest, const char* precision);
 
 struct Bounds
 {
@@ -84,5 +79,12 @@ struct Bounds
 };
 
 Bounds meshBounds(const Mesh& mesh);
+
+// Throws InvalidMesh where coordinates taken relative to the mesh's box centre, in a type of
+// `mantissaBits` bits (24: the device's float, 53: the host's double), cannot hold the mesh: a coordinate
+// beyond `largest` (where the type's products overflow), or so far out that its rounding there exceeds a
+// quarter of the smallest cell's extent (the cells would collapse or swap). Names the farthest point.
+// `bounds`: meshBounds(mesh), which the callers need anyway.
+void checkRepresentable(const Mesh& mesh, const Bounds& bounds, int mantissaBits, double largest, const char* precision);
 
 } // namespace rqv

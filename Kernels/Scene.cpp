@@ -108,10 +108,10 @@ int typeSlot(std::int64_t pointCount)
 SceneData SceneData::fromMesh(const Mesh& mesh)
 {
   mesh.validate();
-  // The device's float vertices, relative to the box centre; 1e18: a squared distance still fits.
-  checkRepresentable(mesh, 24, 1e18, "the device's float");
-  SceneData d;
   const Bounds bounds = meshBounds(mesh);
+  // The device's float vertices, relative to the box centre; 1e18: a squared distance still fits.
+  checkRepresentable(mesh, bounds, 24, 1e18, "the device's float");
+  SceneData d;
   for (int a = 0; a < 3; ++a)
     d.origin[a] = d.statistics.origin[a] = bounds.center(a);
   const std::size_t nPoints = mesh.pointCount(), nCells = mesh.cellCount();

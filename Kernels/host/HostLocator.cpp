@@ -187,12 +187,12 @@ const std::array<int, 4> kTetFaceSlot = [] {
 Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell)
 {
   mesh.validate();
+  const Bounds b = meshBounds(mesh);
   // Its double coordinates relative to the box centre; 1e100: a cubed distance still fits.
-  checkRepresentable(mesh, 53, 1e100, "the host's double");
+  checkRepresentable(mesh, b, 53, 1e100, "the host's double");
   const std::size_t cellCount = mesh.cellCount();
   if (cellCount > std::numeric_limits<std::uint32_t>::max())
     throw InvalidMesh("HostLocator: too many cells");
-  const Bounds b = meshBounds(mesh);
   double scale[3];
   for (int a = 0; a < 3; ++a)
   {
