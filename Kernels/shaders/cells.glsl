@@ -62,8 +62,8 @@ bool pointInTetraCorners(vec3 x0, vec3 x1, vec3 x2, vec3 x3, vec3 p, out vec3 pc
   if (least < -RQV_INSIDE_TOLERANCE * abs(volume))
     return false;
   // Within the tolerance in barycentric terms, outside by the exact signs: accepted only within the
-  // tolerance of the cell's size in world units too. A needle's barycentric tolerance along its length
-  // would otherwise reach far into its neighbours (a far-field cell 1e6 long took points a unit away).
+  // tolerance of the cell's size in world units too: a needle's barycentric tolerance along its length
+  // would otherwise reach far into its neighbours.
   const float sign = volume > 0.0 ? 1.0 : -1.0;
   vec3 a = x1, b = x2, c = x3;
   float beyond = d0 * sign;

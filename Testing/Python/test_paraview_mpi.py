@@ -57,9 +57,8 @@ def max_difference(png, other):
 
 
 # Where the ranks' pieces meet, each rank's rays enter and leave its piece at the piece's boundary (the
-# boundary shell's entry, bisection at the exit), so the blended picture keeps only a faint seam. Measured
-# on disk_out_ref: 9/255 at 2 ranks, 13/255 at 4 (RMSE 0.0014, 0.0019; 29/255 with jittered samples and no
-# exact entries). SEAM_MAX guards that; ParaView's own Volume stays within 4/255, which is not reached yet.
+# boundary shell's entry, bisection at the exit), so the blended picture keeps only a faint seam, whose
+# cause is not found yet: SEAM_MAX guards what is reached (the issue's goal is ParaView's own 4/255).
 SEAM_MAX = 16.0
 
 
