@@ -361,8 +361,14 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     return;
   if (!(request.sampleDistance > 0))
     throw std::invalid_argument("render: the sample distance must be positive");
-  if (request.transfer.size() < 8 || request.transfer.size() % 4 != 0)
-    throw std::invalid_argument("render: the transfer function needs at least two RGBA entries");
+  const std::uint32_t components = impl.data.components;
+  if (request.dependent && components != 2 && components != 4)
+    throw std::invalid_argument("render: dependent components are gray and alpha or RGBA: 2 or 4 components, not " +
+      std::to_string(components));
+  if (!request.dependent &&
+    (request.transfer.size() < 8 * components || request.transfer.size() % (4 * components) != 0))
+    throw std::invalid_argument("render: the transfer function needs at least two RGBA entries per component (" +
+      std::to_string(components) + ")");
   impl.prepare(method, Output::Scalar);
   MethodImpl& methodImpl = impl.methodImpl(method);
   const bool rayTraced = methodImpl.usesRayTracing();
@@ -431,16 +437,23 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
 
   // The frame.
   const std::size_t pixels = std::size_t(request.width) * request.height;
-  const std::size_t entries = request.transfer.size() / 4;
-  uploadInto(device, state.transfer, &state.memory, "transfer function", request.transfer.data(), request.transfer.size());
-  // For empty-space skipping: from each entry, the first one ahead that is not fully transparent.
-  std::vector<std::uint32_t> opaqueFrom(entries);
-  std::uint32_t next = static_cast<std::uint32_t>(entries);
-  for (std::size_t i = entries; i-- > 0;)
+  // Dependent components read no table (one placeholder entry pair is bound).
+  const std::vector<float> placeholder(8, 0.0f);
+  const std::vector<float>& transfer = request.dependent ? placeholder : request.transfer;
+  const std::size_t entries = transfer.size() / (4 * (request.dependent ? 1 : components));
+  uploadInto(device, state.transfer, &state.memory, "transfer function", transfer.data(), transfer.size());
+  // For empty-space skipping: from each entry, the first one ahead in its component's table that is not
+  // fully transparent (entries: none).
+  std::vector<std::uint32_t> opaqueFrom(transfer.size() / 4);
+  for (std::size_t table = 0; table < opaqueFrom.size() / entries; ++table)
   {
-    if (request.transfer[4 * i + 3] > 0.0f)
-      next = static_cast<std::uint32_t>(i);
-    opaqueFrom[i] = next;
+    std::uint32_t next = static_cast<std::uint32_t>(entries);
+    for (std::size_t i = entries; i-- > 0;)
+    {
+      if (transfer[4 * (table * entries + i) + 3] > 0.0f)
+        next = static_cast<std::uint32_t>(i);
+      opaqueFrom[table * entries + i] = next;
+    }
   }
   uploadInto(device, state.opaqueFrom, &state.memory, "transfer opacity runs", opaqueFrom.data(), opaqueFrom.size());
   if (request.maxDistance)
@@ -495,20 +508,30 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.occupancyStarts = bvhStarts ? state.occupancyStarts.address() : 0;
   // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
   // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
-  const bool tetRecords = request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu;
+  const bool tetRecords =
+    request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
   if (tetRecords && !state.tetRecordsValid)
     buildTetRecords(device, data, state);
   frame.tetRecords = tetRecords ? state.tetRecords.address() : 0;
   frame.width = request.width;
   frame.height = request.height;
   frame.sampleDistance = static_cast<float>(request.sampleDistance);
-  frame.scalarMin = static_cast<float>(request.scalarMin);
-  const double range = request.scalarMax - request.scalarMin;
-  frame.scalarScale = static_cast<float>(range > 0 ? double(entries - 1) / range : 0.0);
+  for (std::uint32_t c = 0; c < 4; ++c)
+  {
+    // Dependent colours go over [0, 1]: a stretch is split in pieces of at most a sixteenth of that.
+    const double lo = request.dependent ? 0.0 : request.scalarMin[c];
+    const double range = request.dependent ? 1.0 : request.scalarMax[c] - request.scalarMin[c];
+    frame.componentMin[c] = static_cast<float>(lo);
+    frame.componentScale[c] =
+      static_cast<float>(range > 0 ? double(request.dependent ? 16 : entries - 1) / range : 0.0);
+  }
+  frame.dependentScale =
+    static_cast<float>(request.dependentUnitDistance > 0 ? 1.0 / request.dependentUnitDistance : 1.0);
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
-    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u);
+    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u) |
+    (request.dependent ? RQV_RENDER_DEPENDENT : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;
   frame.opaqueFrom = state.opaqueFrom.address();

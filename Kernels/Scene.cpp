@@ -378,30 +378,34 @@ const QueryOptions& Scene::queryOptions() const
 
 Scene::~Scene() = default;
 
-void Scene::setScalars(std::vector<float> scalars, ScalarAssociation association)
+void Scene::setScalars(std::vector<float> scalars, ScalarAssociation association, std::uint32_t components)
 {
   SceneData& d = impl_->data;
-  const std::size_t expected = association == ScalarAssociation::Points ? d.pointCount()
-    : association == ScalarAssociation::Cells                            ? d.cellCount()
-                                                                         : 0;
+  if (components < 1 || components > 4)
+    throw std::invalid_argument("scene: " + std::to_string(components) + " components a tuple (1 to 4 render)");
+  const std::size_t expected = components * (association == ScalarAssociation::Points ? d.pointCount()
+    : association == ScalarAssociation::Cells                                         ? d.cellCount()
+                                                                                      : 0);
   if (scalars.size() != expected)
     throw InvalidMesh("scene: " + std::to_string(scalars.size()) + " scalars for " + std::to_string(expected) +
-      (association == ScalarAssociation::Points ? " points" : " cells"));
+      (association == ScalarAssociation::Points ? " point" : " cell") + " values");
   if (association == ScalarAssociation::Cells)
   {
     d.scalars.resize(scalars.size());
-    for (std::size_t s = 0; s < scalars.size(); ++s)
-      d.scalars[s] = scalars[std::size_t(d.sortedToOriginal[s])];
+    for (std::size_t s = 0; s < d.cellCount(); ++s)
+      for (std::uint32_t c = 0; c < components; ++c)
+        d.scalars[s * components + c] = scalars[std::size_t(d.sortedToOriginal[s]) * components + c];
   }
   else
     d.scalars = std::move(scalars);
-  // Kernels specialised on the old association are stale; structures are not.
-  if (association != d.association)
+  // Kernels specialised on the old association or tuple size are stale; structures are not.
+  if (association != d.association || components != d.components)
   {
     impl_->kernels.clear();
     impl_->render.kernels.clear();
   }
   d.association = association;
+  d.components = components;
   impl_->render.tetRecordsValid = false; // they hold the scalars
   impl_->buffers.dropScalars();
 }
@@ -419,6 +423,9 @@ void Scene::locate(Method method, const double* xyz, std::size_t n, std::int64_t
 
 void Scene::sample(Method method, const double* xyz, std::size_t n, float* values)
 {
+  if (impl_->data.components != 1)
+    throw std::invalid_argument("sample: the scene's scalars have " + std::to_string(impl_->data.components) +
+      " components; queries sample one");
   impl_->run(method, Output::Scalar, xyz, n, nullptr, values, nullptr);
 }
 

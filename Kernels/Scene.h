@@ -50,6 +50,7 @@ struct Specialisation
   bool finalTest = true;    // face methods: final point-in-cell test
   std::uint32_t bvhWidth = 2; // bvh: its tree read as pairs (2) or as quantized nodes of four (4)
   bool tetCorners = false;    // bvh, rt-bvh: the tets' corners in cell order (BuildOptions::tetCorners)
+  std::uint32_t components = 1; // the marcher: components per scalar tuple
   bool newton() const { return pyramid || wedge || hexahedron; }
   std::string describe() const;
 };
@@ -206,9 +207,16 @@ struct RenderRequest
   double sampleDistance = 0; // world units, > 0
   // RGBA per entry over [scalarMin, scalarMax], linearly interpolated, clamped beyond; alpha is the
   // attenuation per world unit (VTK's scalar opacity over its unit distance): a stretch of length L at
-  // attenuation tau has opacity 1 - exp(-tau L). At least two entries.
+  // attenuation tau has opacity 1 - exp(-tau L). At least two entries. Scalars of several components
+  // (Scene::setScalars) take one table per component, one after the other, each as long and over its own
+  // range: VTK's independent components, whose colours and attenuations are mixed at each point as VTK's
+  // unstructured ray integrators mix them (the attenuations add, the colours are weighted by them).
   std::vector<float> transfer;
-  double scalarMin = 0, scalarMax = 1;
+  double scalarMin[4] = { 0, 0, 0, 0 }, scalarMax[4] = { 1, 1, 1, 1 };
+  // VTK's dependent components (IndependentComponentsOff): the scalars' two or four components are gray
+  // and alpha, or RGBA, themselves, alpha over dependentUnitDistance the attenuation; `transfer` unused.
+  bool dependent = false;
+  double dependentUnitDistance = 1;
   // Walk from cell to neighbour and enter by the boundary shell (the default), or locate every sample
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;
@@ -249,8 +257,10 @@ public:
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
 
-  // Replaces the scalars (same association rules as Mesh::scalars); structures are kept.
-  void setScalars(std::vector<float> scalars, ScalarAssociation association);
+  // Replaces the scalars (same association rules as Mesh::scalars); structures are kept. `components`
+  // (1 to 4) values a point or cell, interleaved: the marcher renders them (RenderRequest::components);
+  // the queries' sample() takes one.
+  void setScalars(std::vector<float> scalars, ScalarAssociation association, std::uint32_t components = 1);
 
   // Builds what `method` needs for `output`; queries call it implicitly. Unsupported if the device lacks
   // what the method needs.

@@ -21,7 +21,8 @@ struct SceneData
   std::vector<std::uint32_t> cellOffsets;      // cells + 1 entries; only for mixed meshes
   std::uint32_t cellStride = 0;                // points per cell when uniform, else 0
   std::vector<std::int64_t> sortedToOriginal;  // the mesh's own id of each sorted cell
-  std::vector<float> scalars;                  // per point, or per sorted cell
+  std::vector<float> scalars;                  // per point, or per sorted cell: `components` each
+  std::uint32_t components = 1;
   ScalarAssociation association = ScalarAssociation::None;
   bool hasType[4] = { false, false, false, false }; // tetra, pyramid, wedge, hexahedron
   float longestEdge = 0;

@@ -116,6 +116,7 @@ struct Scene::Impl
     s.cellStride = data.cellStride;
     s.output = output;
     s.cellScalars = output == Output::Scalar && data.association == ScalarAssociation::Cells;
+    s.components = data.components;
     s.bilinear = false;
     s.finalTest = true;
     methodImpl(m).specialise(s);
@@ -177,6 +178,7 @@ struct Scene::Impl
     values[RQV_SC_STAGE] = static_cast<std::uint32_t>(stage);
     values[RQV_SC_BVH_WIDTH] = s.bvhWidth;
     values[RQV_SC_TET_CORNERS] = s.tetCorners;
+    values[RQV_SC_COMPONENTS] = s.components;
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
     static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
     return values;

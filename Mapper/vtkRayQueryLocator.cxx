@@ -310,7 +310,15 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
       vtkErrorMacro(<< error);
       return 0;
     }
-    if (impl.OnHost())
+    const bool all = this->ScalarComponent == vtkRayQueryAllComponents;
+    if (all && impl.OnHost())
+    {
+      impl.LastError = "every component of an array: for the Vulkan marcher only";
+      return 0;
+    }
+    if (all)
+      impl.Scene->setScalars(std::move(scalars), association, static_cast<std::uint32_t>(array->GetNumberOfComponents()));
+    else if (impl.OnHost())
     {
       impl.Mesh.scalars = std::move(scalars);
       impl.Mesh.association = association;

@@ -260,17 +260,26 @@ bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAs
     }
     return static_cast<float>(std::sqrt(sum));
   };
+  const bool all = component == vtkRayQueryAllComponents;
+  const std::size_t stride = all ? std::size_t(components) : 1;
+  auto copy = [&](std::size_t to, vtkIdType tuple) {
+    if (!all)
+      out[to] = value(tuple);
+    else
+      for (int k = 0; k < components; ++k)
+        out[to * stride + std::size_t(k)] = static_cast<float>(array->GetComponent(tuple, k));
+  };
   if (association == rqv::ScalarAssociation::Cells)
   {
-    out.resize(vtkCellIds.size());
+    out.resize(vtkCellIds.size() * stride);
     for (std::size_t c = 0; c < vtkCellIds.size(); ++c)
-      out[c] = value(vtkCellIds[c]);
+      copy(c, vtkCellIds[c]);
   }
   else
   {
-    out.resize(std::size_t(array->GetNumberOfTuples()));
+    out.resize(std::size_t(array->GetNumberOfTuples()) * stride);
     for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i)
-      out[std::size_t(i)] = value(i);
+      copy(std::size_t(i), i);
   }
   return true;
 }

@@ -30,9 +30,10 @@ struct vtkRayQueryConvertedMesh
 // error naming the type and count; tets of zero volume and 2D, 1D and 0D cells are ignored (warning).
 vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid);
 
-// Copies one component (or the magnitude when component < 0 and the array has several) as float.
-// NaN stays NaN. `association` is the mesh's: points, or cells (then mapped through VTKCellIds).
+// Copies one component (or the magnitude when component is -1 and the array has several; every
+// component, interleaved, when it is vtkRayQueryAllComponents) as float. NaN stays NaN. `association` is the mesh's: points, or cells (then mapped through VTKCellIds).
 // `tuples`: the grid's number of points or cells; an array of another length is an error naming it.
+constexpr int vtkRayQueryAllComponents = -2;
 bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAssociation association,
   vtkIdType tuples, const std::vector<vtkIdType>& vtkCellIds, std::vector<float>& out, std::string& error);
 

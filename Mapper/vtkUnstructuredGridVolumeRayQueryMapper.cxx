@@ -183,14 +183,15 @@ struct Projection
   }
 };
 
-// The transfer functions as one table over their joint range: colour, and the attenuation per world unit.
-// As in VTK's unstructured-grid mappers (projected tetrahedra, the ray integrators), the scalar opacity is
-// an attenuation per ScalarOpacityUnitDistance, so values above 1 mean something and are not clamped.
-void buildTransferTable(vtkVolumeProperty* property, rqv::RenderRequest& request)
+// Component c's transfer functions as one table over their joint range: colour, and the attenuation per
+// world unit, appended to the request's. As in VTK's unstructured-grid mappers (projected tetrahedra, the
+// ray integrators), the scalar opacity is an attenuation per ScalarOpacityUnitDistance, so values above 1
+// mean something and are not clamped.
+void appendTransferTable(vtkVolumeProperty* property, int c, rqv::RenderRequest& request)
 {
-  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
-  vtkColorTransferFunction* colour = property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
-  vtkPiecewiseFunction* gray = property->GetColorChannels(0) == 1 ? property->GetGrayTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(c);
+  vtkColorTransferFunction* colour = property->GetColorChannels(c) == 3 ? property->GetRGBTransferFunction(c) : nullptr;
+  vtkPiecewiseFunction* gray = property->GetColorChannels(c) == 1 ? property->GetGrayTransferFunction(c) : nullptr;
   double range[2] = { 0, 1 };
   opacity->GetRange(range);
   double colourRange[2] = { range[0], range[1] };
@@ -199,9 +200,8 @@ void buildTransferTable(vtkVolumeProperty* property, rqv::RenderRequest& request
   else if (gray)
     gray->GetRange(colourRange);
   const double lo = std::min(range[0], colourRange[0]), hi = std::max(range[1], colourRange[1]);
-  const double unit = property->GetScalarOpacityUnitDistance(0) > 0 ? property->GetScalarOpacityUnitDistance(0) : 1.0;
+  const double unit = property->GetScalarOpacityUnitDistance(c) > 0 ? property->GetScalarOpacityUnitDistance(c) : 1.0;
   const int entries = 1024;
-  request.transfer.resize(4 * entries);
   for (int i = 0; i < entries; ++i)
   {
     const double v = hi > lo ? lo + (hi - lo) * i / (entries - 1) : lo;
@@ -211,13 +211,11 @@ void buildTransferTable(vtkVolumeProperty* property, rqv::RenderRequest& request
     else if (gray)
       rgb[0] = rgb[1] = rgb[2] = gray->GetValue(v);
     const double a = std::max(0.0, opacity->GetValue(v));
-    request.transfer[4 * i + 0] = static_cast<float>(rgb[0]);
-    request.transfer[4 * i + 1] = static_cast<float>(rgb[1]);
-    request.transfer[4 * i + 2] = static_cast<float>(rgb[2]);
-    request.transfer[4 * i + 3] = static_cast<float>(a / unit);
+    request.transfer.insert(request.transfer.end(), { static_cast<float>(rgb[0]), static_cast<float>(rgb[1]),
+                                                      static_cast<float>(rgb[2]), static_cast<float>(a / unit) });
   }
-  request.scalarMin = lo;
-  request.scalarMax = hi > lo ? hi : lo + 1;
+  request.scalarMin[c] = lo;
+  request.scalarMax[c] = hi > lo ? hi : lo + 1;
 }
 
 // The nearest depth (0 to 1) of the volume's bounds, where the image quad is drawn.
@@ -282,7 +280,26 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   vtkRayQueryLocator* locator = impl.Locator;
   locator->SetDataSet(grid);
   locator->SetMethod(this->Method);
-  locator->SetScalarComponent(this->VectorComponent);
+  // The components rendered: all of a multi-component array as VTK's mappers take them (VectorMode
+  // DISABLED), or one value (the magnitude or a component).
+  const int arrayComponents = scalars->GetNumberOfComponents();
+  const bool dependent = !vol->GetProperty()->GetIndependentComponents();
+  int renderedComponents = 1;
+  if (arrayComponents > 1 && this->VectorMode == DISABLED)
+  {
+    if (dependent && arrayComponents != 2 && arrayComponents != 4)
+      return fail("dependent components (IndependentComponents off) are gray and alpha or RGBA: array " +
+        std::string(scalars->GetName() ? scalars->GetName() : "(unnamed)") + " has " +
+        std::to_string(arrayComponents) + " components (VectorMode MAGNITUDE or COMPONENT renders one)");
+    if (arrayComponents > 4)
+      return fail("at most four independent components: array " +
+        std::string(scalars->GetName() ? scalars->GetName() : "(unnamed)") + " has " +
+        std::to_string(arrayComponents) + " (VectorMode MAGNITUDE or COMPONENT renders one)");
+    renderedComponents = arrayComponents;
+  }
+  locator->SetScalarComponent(renderedComponents > 1 ? vtkRayQueryAllComponents
+      : arrayComponents > 1 && this->VectorMode == COMPONENT ? this->VectorComponent
+                                                             : -1);
   if (!locator->BuildLocator() ||
     !locator->UpdateScalars(
       scalars, cellFlag ? vtkDataObject::FIELD_ASSOCIATION_CELLS : vtkDataObject::FIELD_ASSOCIATION_POINTS))
@@ -345,7 +362,15 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   request.seed = static_cast<std::uint32_t>(this->JitterSeed);
   request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
   request.adaptiveTolerance = this->AdaptiveTolerance;
-  buildTransferTable(vol->GetProperty(), request);
+  vtkVolumeProperty* property = vol->GetProperty();
+  if (renderedComponents > 1 && !property->GetIndependentComponents())
+  {
+    request.dependent = true;
+    request.dependentUnitDistance = property->GetScalarOpacityUnitDistance();
+  }
+  else
+    for (int c = 0; c < renderedComponents; ++c)
+      appendTransferTable(property, c, request);
 
   // Opaque geometry already drawn: march each ray only up to the depth it left.
   if (this->IntermixIntersectingGeometry && ren->GetNumberOfPropsRendered() > 0)
@@ -445,6 +470,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent i
   os << indent << "AdaptiveTolerance: " << this->AdaptiveTolerance << "\n";
   os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";
   os << indent << "IntermixIntersectingGeometry: " << (this->IntermixIntersectingGeometry ? "On" : "Off") << "\n";
+  os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "JitterSeed: " << this->JitterSeed << "\n";
   os << indent << "LastRenderTime: " << this->TimeToDraw << "\n";

@@ -103,8 +103,24 @@ public:
   vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
   ///@}
 
+  /** How a multi-component array is rendered (vtkSmartVolumeMapper's values). */
+  enum VectorModeType
+  {
+    DISABLED = -1, // as VTK's unstructured mappers: the components themselves (see SetVectorMode)
+    MAGNITUDE = 0,
+    COMPONENT = 1 // the VectorComponent'th component
+  };
   ///@{
-  /** Multi-component arrays: the magnitude (VectorComponent -1, the default) or one component. */
+  /**
+   * DISABLED (the default) renders a multi-component array as VTK's unstructured mappers do: with the
+   * volume property's IndependentComponents on, each of up to four components through its own transfer
+   * functions (GetRGBTransferFunction(c), GetScalarOpacity(c)), mixed as clouds of particles (the
+   * attenuations add, the colours weighted by them); with it off, two components are gray and alpha and
+   * four are RGBA themselves (alpha per ScalarOpacityUnitDistance). MAGNITUDE renders the magnitude,
+   * COMPONENT one component, through transfer function 0. One-component arrays ignore it.
+   */
+  vtkSetClampMacro(VectorMode, int, DISABLED, COMPONENT);
+  vtkGetMacro(VectorMode, int);
   vtkSetMacro(VectorComponent, int);
   vtkGetMacro(VectorComponent, int);
   ///@}
@@ -154,7 +170,8 @@ protected:
   double AdaptiveTolerance = 0.02;
   vtkTypeBool Coherent = 1;
   vtkTypeBool IntermixIntersectingGeometry = 1;
-  int VectorComponent = -1;
+  int VectorMode = DISABLED;
+  int VectorComponent = 0;
   int JitterSeed = 0;
   double TimeToDraw = 0.0;
 

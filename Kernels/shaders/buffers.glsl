@@ -18,6 +18,7 @@ layout(constant_id = RQV_SC_FINAL_TEST) const bool FINAL_TEST = true;
 layout(constant_id = RQV_SC_STAGE) const uint STAGE = RQV_STAGE_FULL;
 layout(constant_id = RQV_SC_BVH_WIDTH) const uint BVH_WIDTH = 2;
 layout(constant_id = RQV_SC_TET_CORNERS) const bool TET_CORNERS = false;
+layout(constant_id = RQV_SC_COMPONENTS) const uint COMPONENTS = 1;
 
 layout(push_constant, scalar) uniform QueryParamsBlock
 {

@@ -161,22 +161,80 @@ void tetraEnter(RenderFrameBuffer frame, uint cell, vec3 p, vec3 stepVector, out
   lambdaStep = vec4(-(d.x + d.y + d.z), d);
 }
 
-// A tet's four point scalars (or its one cell scalar four times), kept while the ray stays in it.
-vec4 tetScalars(RenderFrameBuffer frame, uint cell)
+// The marcher's values are vec4s: a point's or cell's COMPONENTS values (1 to 4), the rest zero.
+vec4 tupleValue(uint tuple)
 {
-  if ((frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
-    return frame.f.tetRecords.v[4u * cell + 3u];
+  if (COMPONENTS == 1u)
+    return vec4(params.scalars.v[tuple], 0.0, 0.0, 0.0);
+  vec4 v = vec4(0.0);
+  for (uint c = 0u; c < COMPONENTS; ++c)
+    v[c] = params.scalars.v[tuple * COMPONENTS + c];
+  return v;
+}
+
+// Whether a value marks no value (NaN): a point outside, or a NaN in the data. (Only the components the
+// scene has are read, so that a one-component kernel computes one lane.)
+bool noValue(vec4 v)
+{
+  bool none = false;
+  for (uint c = 0u; c < COMPONENTS; ++c)
+    none = none || isnan(v[c]);
+  return none;
+}
+
+bool sameValue(vec4 a, vec4 b)
+{
+  bool same = true;
+  for (uint c = 0u; c < COMPONENTS; ++c)
+    same = same && a[c] == b[c];
+  return same;
+}
+
+// The value in a cell at parametric coordinates pc: sampleScalar's rules, every component.
+vec4 sampleValue(uint cell, vec3 pc)
+{
+  if (COMPONENTS == 1u)
+    return vec4(sampleScalar(cell, pc), 0.0, 0.0, 0.0);
   if (CELL_SCALARS)
-    return vec4(params.scalars.v[cell]);
+    return tupleValue(cell);
+  const uint first = cellFirstIndex(cell);
+  const uint n = cellPointCount(cell);
+  float w[8];
+  shapeWeights(n, pc, w);
+  vec4 value = vec4(0.0);
+  for (uint k = 0; k < 8; ++k)
+    if (k < n)
+    {
+      const vec4 s = tupleValue(cellPoint(first, k));
+      for (uint c = 0u; c < COMPONENTS; ++c)
+        if (w[k] > 0.0 || !(isnan(s[c]) || isinf(s[c])))
+          value[c] += w[k] * s[c];
+    }
+  return value;
+}
+
+// A tet's four point values (columns; or its one cell value four times), kept while the ray stays in it.
+mat4 tetScalars(RenderFrameBuffer frame, uint cell)
+{
+  if (COMPONENTS == 1u && (frame.f.flags & RQV_RENDER_TET_RECORDS) != 0u)
+  {
+    const vec4 s = frame.f.tetRecords.v[4u * cell + 3u];
+    return mat4(vec4(s.x, 0.0, 0.0, 0.0), vec4(s.y, 0.0, 0.0, 0.0), vec4(s.z, 0.0, 0.0, 0.0), vec4(s.w, 0.0, 0.0, 0.0));
+  }
+  if (CELL_SCALARS)
+  {
+    const vec4 v = tupleValue(cell);
+    return mat4(v, v, v, v);
+  }
   const uvec4 ids = tetPoints(cellFirstIndex(cell));
-  return vec4(params.scalars.v[ids.x], params.scalars.v[ids.y], params.scalars.v[ids.z], params.scalars.v[ids.w]);
+  return mat4(tupleValue(ids.x), tupleValue(ids.y), tupleValue(ids.z), tupleValue(ids.w));
 }
 
 // The value in a tet at barycentric coordinates lambda: its cell value exactly (cell data, where faces are
 // found by comparing values), else the point values interpolated.
-float tetValue(vec4 lambda, vec4 scalars)
+vec4 tetValue(vec4 lambda, mat4 scalars)
 {
-  return CELL_SCALARS ? scalars.x : dot(lambda, scalars);
+  return CELL_SCALARS ? scalars[0] : scalars * lambda;
 }
 
 // The face of a tet that barycentric coordinates lambda lie beyond: the one opposite the most negative
@@ -191,24 +249,52 @@ uint tetraExitFace(vec4 lambda)
   return face;
 }
 
-// Whether every scalar in [lo, hi] maps to zero opacity (the table is linear between entries, so the
-// entries around both ends count too).
-bool transparentRange(RenderFrameBuffer frame, float lo, float hi)
+bool dependentComponents(RenderFrameBuffer frame) { return (frame.f.flags & RQV_RENDER_DEPENDENT) != 0u; }
+
+// Whether every value with components in [lo, hi] maps to zero opacity: each component's table (linear
+// between entries, so the entries around both ends count too), or the dependent alpha.
+bool transparentRange(RenderFrameBuffer frame, vec4 lo, vec4 hi)
 {
-  if (!(lo <= hi))
-    return false; // NaN among the values: no skipping
+  for (uint c = 0u; c < COMPONENTS; ++c)
+    if (!(lo[c] <= hi[c]))
+      return false; // NaN among the values: no skipping
+  if (dependentComponents(frame))
+    return (COMPONENTS == 4u ? hi.w : hi.y) <= 0.0;
   const float last = float(frame.f.entries - 1u);
-  const uint a = uint(clamp((lo - frame.f.scalarMin) * frame.f.scalarScale, 0.0, last));
-  const uint b = uint(ceil(clamp((hi - frame.f.scalarMin) * frame.f.scalarScale, 0.0, last)));
-  return frame.f.opaqueFrom.v[a] > b;
+  for (uint c = 0u; c < COMPONENTS; ++c)
+  {
+    const uint a = uint(clamp((lo[c] - frame.f.componentMin[c]) * frame.f.componentScale[c], 0.0, last));
+    const uint b = uint(ceil(clamp((hi[c] - frame.f.componentMin[c]) * frame.f.componentScale[c], 0.0, last)));
+    if (frame.f.opaqueFrom.v[c * frame.f.entries + a] <= b)
+      return false;
+  }
+  return true;
 }
 
-// Colour and attenuation (per unit length) at a scalar.
-vec4 transferFunction(RenderFrameBuffer frame, float scalar)
+// One component's colour and attenuation (per unit length) at its scalar.
+vec4 componentTransfer(RenderFrameBuffer frame, uint c, float scalar)
 {
-  const float x = clamp((scalar - frame.f.scalarMin) * frame.f.scalarScale, 0.0, float(frame.f.entries - 1u));
-  const uint i = min(uint(x), frame.f.entries - 2u);
-  return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i));
+  const float x = clamp((scalar - frame.f.componentMin[c]) * frame.f.componentScale[c], 0.0, float(frame.f.entries - 1u));
+  const uint i = min(uint(x), frame.f.entries - 2u) + c * frame.f.entries;
+  return mix(frame.f.transfer.v[i], frame.f.transfer.v[i + 1u], x - float(i - c * frame.f.entries));
+}
+
+// Colour and attenuation (per unit length) at a value. Independent components mix as VTK's unstructured
+// ray integrators mix them, as clouds of particles: the attenuations add, the colours weighted by them.
+vec4 transferFunction(RenderFrameBuffer frame, vec4 value)
+{
+  if (dependentComponents(frame))
+    return COMPONENTS == 4u ? vec4(value.rgb, max(value.a, 0.0) * frame.f.dependentScale)
+                            : vec4(value.xxx, max(value.y, 0.0) * frame.f.dependentScale);
+  vec4 mixed = componentTransfer(frame, 0u, value.x);
+  for (uint c = 1u; c < COMPONENTS; ++c)
+  {
+    const vec4 d = componentTransfer(frame, c, value[c]);
+    const float sum = mixed.a + d.a;
+    if (sum > 1e-8)
+      mixed = vec4((mixed.rgb * mixed.a + d.rgb * d.a) / sum, sum);
+  }
+  return mixed;
 }
 
 // Composites a stretch of the ray of length `len` over which the scalar goes linearly from sa to sb: VTK's
@@ -216,11 +302,13 @@ vec4 transferFunction(RenderFrameBuffer frame, float scalar)
 // RQV_RENDER_MAX_PIECES), so that a narrow peak of the transfer function between two samples is integrated,
 // not stepped over.
 #define RQV_RENDER_MAX_PIECES 16
-void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, float sa, float sb, float len)
+void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, vec4 sa, vec4 sb, float len)
 {
-  if (!(len > 0.0) || isnan(sa) || isnan(sb))
+  if (!(len > 0.0) || noValue(sa) || noValue(sb))
     return;
-  const float crossed = abs(sb - sa) * frame.f.scalarScale;
+  float crossed = 0.0;
+  for (uint c = 0u; c < COMPONENTS; ++c)
+    crossed = max(crossed, abs(sb[c] - sa[c]) * frame.f.componentScale[c]);
   const int pieces = int(clamp(ceil(crossed), 1.0, float(RQV_RENDER_MAX_PIECES)));
   const float piece = len / float(pieces);
   for (int j = 0; j < pieces; ++j)
@@ -295,7 +383,7 @@ struct RayPoint
   float t;
   int cell;
   vec3 pc;
-  float scalar;
+  vec4 value;
 };
 
 // Where the ray crosses the mesh's boundary between `in` (a point inside) and tOut (outside), by
@@ -309,8 +397,8 @@ RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, R
     const float tm = 0.5 * (inner.t + tOut);
     vec3 q;
     const int c = cellNear(frame, inner.cell, inner.pc, origin + tm * direction, salt + uint(i), q);
-    const float v = c >= 0 ? sampleScalar(uint(c), q) : 0.0;
-    if (c >= 0 && !isnan(v))
+    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
+    if (c >= 0 && !noValue(v))
       inner = RayPoint(tm, c, q, v);
     else
       tOut = tm;
@@ -333,8 +421,8 @@ RayPoint valueChangeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction
     const float tm = 0.5 * (tA + beyond.t);
     vec3 q;
     const int c = cellNear(frame, cell, pc, origin + tm * direction, salt + uint(i), q);
-    const float v = c >= 0 ? sampleScalar(uint(c), q) : from.scalar;
-    if (c >= 0 && v == from.scalar)
+    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : from.value;
+    if (c >= 0 && sameValue(v, from.value))
     {
       tA = tm;
       cell = c;
@@ -347,7 +435,7 @@ RayPoint valueChangeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction
       {
         beyond.cell = c;
         beyond.pc = q;
-        beyond.scalar = v;
+        beyond.value = v;
       }
     }
   }
@@ -362,16 +450,16 @@ void compositeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, inou
 {
   if (CELL_SCALARS)
   {
-    for (int c = 0; c < RQV_RENDER_MAX_WALK && a.scalar != b.scalar; ++c)
+    for (int c = 0; c < RQV_RENDER_MAX_WALK && !sameValue(a.value, b.value); ++c)
     {
       const RayPoint next = valueChangeBetween(frame, origin, direction, a, b, salt + 8u * uint(c));
-      compositeStretch(frame, colour, a.scalar, a.scalar, next.t - a.t);
+      compositeStretch(frame, colour, a.value, a.value, next.t - a.t);
       a = next;
     }
-    compositeStretch(frame, colour, a.scalar, a.scalar, b.t - a.t);
+    compositeStretch(frame, colour, a.value, a.value, b.t - a.t);
   }
   else
-    compositeStretch(frame, colour, a.scalar, b.scalar, b.t - a.t);
+    compositeStretch(frame, colour, a.value, b.value, b.t - a.t);
 }
 
 void main()
@@ -416,13 +504,14 @@ void main()
   const float first = enter + phase * step;
   int cell = -1;
   int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
-  vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0), tetraScalars = vec4(0.0);
+  vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0);
+  mat4 tetraScalars = mat4(0.0);
   vec3 previousPc = vec3(0.5);
   float k = 0.0;
   // The last sample inside the mesh (its distance, scalar, cell and coordinates), while the ray is inside;
   // the last point known to be outside (the box entry to begin with) or the shell's entry, otherwise.
   bool inside = false;
-  RayPoint last = RayPoint(0.0, -1, vec3(0.0), 0.0);
+  RayPoint last = RayPoint(0.0, -1, vec3(0.0), vec4(0.0));
   // (A step before the box: a mesh face on the box's face is entered at about `enter`, either side of it
   // by rounding.)
   float outsideT = max(enter - step, 0.0);
@@ -453,8 +542,8 @@ void main()
       vec3 q;
       if (cellParametricFrom(uint(cell), origin + entry.t * direction, previousPc, q))
       {
-        const float v = sampleScalar(uint(cell), q);
-        if (!isnan(v))
+        const vec4 v = sampleValue(uint(cell), q);
+        if (!noValue(v))
         {
           inside = true;
           last = RayPoint(entry.t, cell, q, v);
@@ -520,7 +609,7 @@ void main()
         {
           // On from the face, in the next tet (its own value, for cell data).
           last.cell = next;
-          last.scalar = CELL_SCALARS ? tetraScalars.x : last.scalar;
+          last.value = CELL_SCALARS ? tetraScalars[0] : last.value;
         }
       }
     }
@@ -550,15 +639,15 @@ void main()
       tetraCell = found;
       tetraScalars = tetScalars(frame, uint(found));
       cachedScalar = true;
-      const float lo = min(min(tetraScalars.x, tetraScalars.y), min(tetraScalars.z, tetraScalars.w));
-      const float hi = max(max(tetraScalars.x, tetraScalars.y), max(tetraScalars.z, tetraScalars.w));
+      const vec4 lo = min(min(tetraScalars[0], tetraScalars[1]), min(tetraScalars[2], tetraScalars[3]));
+      const vec4 hi = max(max(tetraScalars[0], tetraScalars[1]), max(tetraScalars[2], tetraScalars[3]));
       transparentTet = transparentRange(frame, lo, hi);
     }
-    const float scalar = found < 0 ? 0.0
-      : cachedScalar ? tetValue(lambda, tetraScalars) : sampleScalar(uint(found), pc);
-    if (found >= 0 && !isnan(scalar))
+    const vec4 value = found < 0 ? vec4(0.0)
+      : cachedScalar ? tetValue(lambda, tetraScalars) : sampleValue(uint(found), pc);
+    if (found >= 0 && !noValue(value))
     {
-      const RayPoint here = RayPoint(t, found, pc, scalar);
+      const RayPoint here = RayPoint(t, found, pc, value);
       const uint salt = index * 4096u + uint(k);
       if (inside)
         compositeBetween(frame, origin, direction, colour, last, here, salt);
@@ -618,8 +707,8 @@ void main()
     const uint salt = index * 4096u + 4000u;
     vec3 q;
     const int c = leave < boxLeave ? cellNear(frame, last.cell, last.pc, origin + leave * direction, salt, q) : -1;
-    const float v = c >= 0 ? sampleScalar(uint(c), q) : 0.0;
-    const RayPoint end = c >= 0 && !isnan(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
+    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
+    const RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   frame.f.image.v[slot] = packUnorm4x8(colour);

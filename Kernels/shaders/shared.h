@@ -31,7 +31,8 @@ using uint = std::uint32_t;
 #define RQV_SC_STAGE 10      // RQV_STAGE_*: where a measuring run stops the query (QueryOptions::Stage)
 #define RQV_SC_BVH_WIDTH 11  // bvh: 2, the tree as pairs (BvhPair); 4, as quantized nodes of four (BvhQuad)
 #define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
-#define RQV_SC_COUNT 13
+#define RQV_SC_COMPONENTS 13 // the marcher: components per scalar tuple (1 to 4), interleaved
+#define RQV_SC_COUNT 14
 
 // Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
 #define RQV_STAGE_FULL 0u
@@ -102,6 +103,7 @@ struct BilinearQuad
 #define RQV_RENDER_OCCUPANCY 32u  // the occupancy grid is bound
 #define RQV_RENDER_TET_RECORDS 64u // the tets' records are bound
 #define RQV_RENDER_BVH_STARTS 128u // bvh: a sample's point query starts at its voxel's pair (occupancyStarts)
+#define RQV_RENDER_DEPENDENT 256u // the components are the colour itself: RGBA, or gray and alpha (no tables)
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -119,9 +121,9 @@ struct RenderFrame
   float pixelDx[3];
   float sampleDistance;
   float pixelDy[3];
-  float scalarMin;
+  float dependentScale;      // RQV_RENDER_DEPENDENT: attenuation per unit length per unit of alpha
   float viewDirection[3];
-  float scalarScale;         // (entries - 1) / (max - min)
+  uint unused2;
   float boxLo[3];
   uint entries;
   float boxHi[3];
@@ -153,8 +155,13 @@ struct RenderFrame
   // subtree, so its query starts there instead of at the root: fewer steps, above all for the points near
   // the mesh that lie in no cell, which otherwise search the tree from the top.
   std::uint64_t occupancyStarts;
+  // Per component: the table's scalar at entry 0, and entries per unit scalar ((entries - 1) / range);
+  // component c's table is entries c * entries to (c + 1) * entries - 1 of transfer and opaqueFrom.
+  // RQV_RENDER_DEPENDENT: no tables; the scale sets how finely a stretch is split (pieces per unit).
+  float componentMin[4];
+  float componentScale[4];
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -170,9 +177,9 @@ struct RenderFrame
   vec3 pixelDx;
   float sampleDistance;
   vec3 pixelDy;
-  float scalarMin;
+  float dependentScale;
   vec3 viewDirection;
-  float scalarScale;
+  uint unused2;
   vec3 boxLo;
   uint entries;
   vec3 boxHi;
@@ -189,6 +196,8 @@ struct RenderFrame
   Vec4Buffer tetRecords;
   IntBuffer occupancySeeds;
   UintBuffer occupancyStarts;
+  vec4 componentMin;
+  vec4 componentScale;
 };
 #endif
 

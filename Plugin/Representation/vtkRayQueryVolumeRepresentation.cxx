@@ -203,14 +203,21 @@ void vtkRayQueryVolumeRepresentation::UpdateMapperParameters()
     return;
   }
   // The superclass passes the colour map's vector mode only to ParaView's own mappers: a map by one
-  // component of a vector array renders that component, a map by magnitude the magnitude.
-  int component = -1;
+  // component of a vector array renders that component, a map by magnitude the magnitude; with Map
+  // Scalars off (IndependentComponents off) the components are the colours themselves.
+  using Mapper = vtkUnstructuredGridVolumeRayQueryMapper;
+  int mode = Mapper::MAGNITUDE;
   vtkColorTransferFunction* lut = this->Property->GetRGBTransferFunction(0);
-  if (lut && this->Property->GetIndependentComponents() && lut->GetVectorMode() == vtkScalarsToColors::COMPONENT)
+  if (!this->Property->GetIndependentComponents())
   {
-    component = lut->GetVectorComponent();
+    mode = Mapper::DISABLED;
   }
-  this->RayQueryMapper->SetVectorComponent(component);
+  else if (lut && lut->GetVectorMode() == vtkScalarsToColors::COMPONENT)
+  {
+    mode = Mapper::COMPONENT;
+    this->RayQueryMapper->SetVectorComponent(lut->GetVectorComponent());
+  }
+  this->RayQueryMapper->SetVectorMode(mode);
 }
 
 void vtkRayQueryVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)

@@ -50,8 +50,8 @@ RenderRequest frame(std::uint32_t size, double step)
     r.pixel00[a] = eye[a] + f[a] - h * right[a] - h * u[a] + 0.5 * (r.pixelDx[a] + r.pixelDy[a]);
   }
   r.sampleDistance = step;
-  r.scalarMin = 0;
-  r.scalarMax = 1;
+  r.scalarMin[0] = 0;
+  r.scalarMax[0] = 1;
   for (int i = 0; i < 64; ++i)
   {
     const float x = i / 63.0f;

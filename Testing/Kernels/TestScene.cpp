@@ -665,8 +665,8 @@ RenderRequest tiltedView(std::uint32_t size)
     r.pixel00[a] = lo[a] + 0.5 * (r.pixelDx[a] + r.pixelDy[a]);
   }
   r.sampleDistance = 0.02;
-  r.scalarMin = 0;
-  r.scalarMax = 1;
+  r.scalarMin[0] = 0;
+  r.scalarMax[0] = 1;
   for (int i = 0; i < 32; ++i)
   {
     const float x = i / 31.0f;

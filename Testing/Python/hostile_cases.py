@@ -245,6 +245,25 @@ def render_duplicate_cells(method):
     return render(grid, method)
 
 
+def render_components(method, components=3.0, dependent=1.0):
+    """An array of `components` components, rendered as VTK's mappers take it: dependent (the colours
+    themselves; IndependentComponentsOff) or each component through its own transfer functions."""
+    grid = tet_grid()
+    a = vtk.vtkDoubleArray()
+    a.SetName("c")
+    a.SetNumberOfComponents(int(components))
+    for i in range(grid.GetNumberOfPoints()):
+        a.InsertNextTuple([0.5] * int(components))
+    grid.GetPointData().AddArray(a)
+    m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+    m.GlobalWarningDisplayOff()
+    m.SetMethod(method)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetIndependentComponents(0 if dependent else 1)
+    image, _ = rqv_scenes.render(rqv_scenes.Scene("hostile", grid, "c", False, prop, [], 48), m)
+    return {"error": m.GetLastError(), "max": float(rqv_scenes.rgb_array(image).max())}
+
+
 CASES = {name: f for name, f in globals().items() if callable(f) and f.__module__ == __name__ and name not in (
     "tet_grid", "add_field", "add_tet", "inside_points", "locate", "reference_cells", "probe", "render",
     "run_locate", "holds_point", "double_points")}

@@ -304,3 +304,153 @@ def read_png(path):
     image = vtk.vtkImageData()
     image.DeepCopy(reader.GetOutput())
     return image
+
+
+# VTK's ray-integrator tests (HomogeneousRayIntegration, LinearRayIntegration, PartialPreIntegration,
+# PreIntegrationIncremental, PreIntegrationNonIncremental) share one scene, VTK's
+# ExerciseUnstructuredGridRayCastMapper: four viewports of a tetrahedralised 3x3x3 Mandelbrot image,
+# an RGB and a gray transfer function, dependent RGBA (or a placeholder cube) and two independent
+# components with their own transfer functions.
+def _integration_rgb():
+    otf = vtk.vtkPiecewiseFunction()
+    otf.AddPoint(0.0, 0.0)
+    otf.AddPoint(10.0, 1.0)
+    ctf = vtk.vtkColorTransferFunction()
+    ctf.SetColorSpaceToHSV()
+    ctf.HSVWrapOn()
+    for v, h in ((0.0, 4.0 / 6.0), (4.0, 2.0 / 6.0), (6.0, 1.0 / 6.0), (10.0, 5.0 / 6.0)):
+        ctf.AddHSVPoint(v, h, 1.0, 1.0)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.ShadeOff()
+    prop.SetInterpolationTypeToLinear()
+    prop.SetScalarOpacityUnitDistance(0.75)
+    return prop
+
+
+def _integration_gray():
+    otf = vtk.vtkPiecewiseFunction()
+    otf.AddPoint(0.0, 0.0)
+    otf.AddPoint(10.0, 1.0)
+    gray = vtk.vtkPiecewiseFunction()
+    gray.AddPoint(0.0, 0.0)
+    gray.AddPoint(10.0, 1.0)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(gray)
+    prop.SetScalarOpacity(otf)
+    prop.ShadeOff()
+    prop.SetInterpolationTypeToLinear()
+    prop.SetScalarOpacityUnitDistance(0.75)
+    return prop
+
+
+def _integration_multi():
+    prop = vtk.vtkVolumeProperty()
+    prop.ShadeOff()
+    prop.SetInterpolationTypeToLinear()
+    prop.SetScalarOpacityUnitDistance(0.75)
+    for c, (rgb, opacity) in enumerate((((1, 0, 0), ((2.9, 0.0), (3.0, 1.0))),
+                                        ((0, 1, 1), ((4.9, 0.0), (5.0, 0.5))),
+                                        ((0, 0, 0), ((0.0, 0.0),)))):
+        ctf = vtk.vtkColorTransferFunction()
+        ctf.AddRGBPoint(0.0, *rgb)
+        prop.SetColor(c, ctf)
+        otf = vtk.vtkPiecewiseFunction()
+        for v, a in opacity:
+            otf.AddPoint(v, a)
+        prop.SetScalarOpacity(c, otf)
+    return prop
+
+
+def _integration_grid(cell_data, multiple, classify=None):
+    """The tetrahedralised Mandelbrot grid of VTK's test; `multiple`: the three-component array
+    (Iterations, 10 - Iterations, 0); `classify`: a volume property whose transfer functions turn the
+    field into dependent RGBA (VTK's test's vtkClassifyVolume)."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    src = vtk.vtkImageMandelbrotSource()
+    src.SetWholeExtent(0, 2, 0, 2, 0, 2)
+    src.SetSizeCX(2, 2, 2, 2)
+    src.SetMaximumNumberOfIterations(10)
+    tets = vtk.vtkDataSetTriangleFilter()
+    tets.SetInputConnection(src.GetOutputPort())
+    tets.Update()
+    grid = vtk.vtkUnstructuredGrid()
+    grid.DeepCopy(tets.GetOutput())
+    if multiple:
+        it = vtk_to_numpy(grid.GetPointData().GetArray("Iterations")).astype(np.float64)
+        values = numpy_to_vtk(np.stack([it, 10.0 - it, np.zeros_like(it)], axis=1), deep=1)
+        values.SetName("Result")
+        grid.GetPointData().AddArray(values)
+        grid.GetPointData().SetActiveScalars("Result")
+    if cell_data:
+        to_cells = vtk.vtkPointDataToCellData()
+        to_cells.SetInputData(grid)
+        to_cells.PassPointDataOff()
+        to_cells.Update()
+        grid = vtk.vtkUnstructuredGrid()
+        grid.DeepCopy(to_cells.GetOutput())
+    if classify is not None:
+        data = grid.GetCellData() if cell_data else grid.GetPointData()
+        scalars = data.GetScalars()
+        rgb, alpha = classify.GetRGBTransferFunction(), classify.GetScalarOpacity()
+        colours = vtk.vtkDoubleArray()
+        colours.SetName(scalars.GetName())
+        colours.SetNumberOfComponents(4)
+        for i in range(scalars.GetNumberOfTuples()):
+            x = scalars.GetComponent(i, 0)
+            colours.InsertNextTuple(rgb.GetColor(x) + (alpha.GetValue(x),))
+        data.SetScalars(colours)
+    return grid
+
+
+def render_integration(make_mapper, cell_data, dependent, offscreen=True):
+    """VTK's ExerciseUnstructuredGridRayCastMapper scene, each viewport's volume drawn by make_mapper();
+    returns (vtkImageData RGB, window)."""
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1 if offscreen else 0)
+    win.SetSize(300, 300)
+    views = [((0.0, 0.0, 0.5, 0.5), _integration_rgb(), False, None),
+             ((0.5, 0.0, 1.0, 0.5), _integration_gray(), False, None),
+             ((0.0, 0.5, 0.5, 1.0), None, False, _integration_rgb() if dependent else None),
+             ((0.5, 0.5, 1.0, 1.0), _integration_multi(), True, None)]
+    for viewport, prop, multiple, classify in views:
+        ren = vtk.vtkRenderer()
+        ren.SetViewport(*viewport)
+        if prop is None and classify is None:  # VTK's placeholder viewport
+            actor = vtk.vtkActor()
+            cube = vtk.vtkPolyDataMapper()
+            source = vtk.vtkCubeSource()
+            cube.SetInputConnection(source.GetOutputPort())
+            actor.SetMapper(cube)
+            ren.AddActor(actor)
+            ren.ResetCamera()
+        else:
+            grid = _integration_grid(cell_data, multiple, classify)
+            mapper = make_mapper()
+            mapper.SetInputData(grid)
+            volume = vtk.vtkVolume()
+            volume.SetMapper(mapper)
+            if classify is not None:
+                prop = vtk.vtkVolumeProperty()
+                prop.ShadeOff()
+                prop.SetInterpolationTypeToLinear()
+                prop.SetScalarOpacityUnitDistance(classify.GetScalarOpacityUnitDistance())
+                prop.IndependentComponentsOff()
+            volume.SetProperty(prop)
+            ren.AddVolume(volume)
+            ren.ResetCamera()
+            cam = ren.GetActiveCamera()
+            cam.Azimuth(20.0)
+            cam.Elevation(15.0)
+            cam.Zoom(1.5)
+        win.AddRenderer(ren)
+    win.Render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    image = vtk.vtkImageData()
+    image.DeepCopy(grab.GetOutput())
+    return image, win

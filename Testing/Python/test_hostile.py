@@ -86,6 +86,16 @@ class Hostile(unittest.TestCase):
         r = run("render_short_cell_array", "bvh")
         self.assertIn("array short has 1 tuples", r["error"])
 
+    def test_components_the_mapper_cannot_take_are_named(self):
+        # Dependent components are gray and alpha or RGBA (VTK's rule); at most four independent ones.
+        self.assertIn("dependent components", run("render_components", "bvh", "3", "1")["error"])
+        self.assertIn("at most four independent components", run("render_components", "bvh", "5", "0")["error"])
+        for components in ("2", "4"):
+            with self.subTest(components=components):
+                r = run("render_components", "bvh", components, "1")
+                self.assertEqual(r["error"], "")
+                self.assertGreater(r["max"], 0.2)
+
     def test_duplicate_cells_render_by_the_plain_marcher(self):
         # A face of four cells: no walk across faces, so bvh and rt-bvh render by point queries alone (with
         # a warning); the shared-face methods need the faces and say which one.

@@ -88,6 +88,138 @@ class VtkBaselines(unittest.TestCase):
         self.check(s.zsweep_concavities, ["ZsweepConcavities"], 10, ("zsweep", "ray-cast"))
 
 
+def _pre_integration(incremental):
+    def make():
+        i = vtk.vtkUnstructuredGridPreIntegration()
+        i.SetIncrementalPreIntegration(incremental)
+        return i
+    return make
+
+
+# VTK's ray-integrator tests: (integrator, cell data, dependent components in the upper-left viewport).
+RAY_INTEGRATION = {
+    "HomogeneousRayIntegration": (vtk.vtkUnstructuredGridHomogeneousRayIntegrator, True, True),
+    "LinearRayIntegration": (vtk.vtkUnstructuredGridLinearRayIntegrator, False, True),
+    "PartialPreIntegration": (vtk.vtkUnstructuredGridPartialPreIntegration, False, True),
+    "PreIntegrationIncremental": (_pre_integration(1), False, False),
+    "PreIntegrationNonIncremental": (_pre_integration(0), False, False),
+}
+
+
+QUADRANTS = {"lower left": (slice(0, 150), slice(0, 150)), "lower right": (slice(0, 150), slice(150, 300)),
+             "upper left": (slice(150, 300), slice(0, 150)), "upper right": (slice(150, 300), slice(150, 300))}
+
+
+class RayIntegration(unittest.TestCase):
+    """VTK's ExerciseUnstructuredGridRayCastMapper scene (rqv_scenes.render_integration): an RGB and a gray
+    transfer function (lower viewports), dependent RGBA (IndependentComponentsOff; upper left, or a
+    placeholder cube) and three independent components each with its own transfer functions (upper
+    right), on point or cell data; VTK's threshold 70. VTK's ray caster with each test's integrator must
+    pass on the same scene too.
+
+    Beyond the thresholded error, each viewport must stay within RMSE_VIEWPORT of VTK's ray caster with
+    the exact integrator for the field (linear for point data, homogeneous for cell data), except where
+    that integrator departs from the model it documents: the linear integrator keeps only the first point
+    of an opacity function as a control point (its loop stops at the function's lower end), so the upper
+    right's steps at 3.0 and 5.0 become ramps; the homogeneous integrator does not divide a dependent
+    alpha by the unit distance, where the linear one does (and we do)."""
+
+    RMSE_VIEWPORT = 0.02
+    EXCLUDED = {False: ("upper right",), True: ("upper left",)}  # by cell data
+    ours = {}  # (method, cell data, dependent) -> image: the same whichever VTK integrator is tested
+
+    def render_ours(self, method, cell_data, dependent):
+        key = (method, cell_data, dependent)
+        if key not in self.ours:
+            mappers = []
+
+            def ours():
+                m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+                m.SetMethod(method)
+                mappers.append(m)
+                return m
+
+            image, _ = s.render_integration(ours, cell_data, dependent)
+            for m in mappers:
+                self.assertEqual(m.GetLastError(), "")
+            self.ours[key] = image
+        return self.ours[key]
+
+    def check(self, name):
+        integrator, cell_data, dependent = RAY_INTEGRATION[name]
+
+        def vtk_ray_cast(make):
+            def mapper():
+                m = vtk.vtkUnstructuredGridVolumeRayCastMapper()
+                m.SetRayIntegrator(make())
+                return m
+            return s.render_integration(mapper, cell_data, dependent)[0]
+
+        self.assertLess(error(vtk_ray_cast(integrator), [name]), 70, "VTK's own ray caster on its own scene")
+        exact = vtk.vtkUnstructuredGridHomogeneousRayIntegrator if cell_data else vtk.vtkUnstructuredGridLinearRayIntegrator
+        reference = s.rgb_array(vtk_ray_cast(exact))
+        for method in METHODS:
+            with self.subTest(method=method):
+                image = self.render_ours(method, cell_data, dependent)
+                e = error(image, [name])
+                ours = s.rgb_array(image)
+                rmse = {q: float(np.sqrt(np.mean((ours[r] - reference[r]) ** 2))) for q, r in QUADRANTS.items()}
+                print("%s %s: thresholded error %.2f (VTK's threshold 70), RMSE to VTK's ray caster by viewport %s"
+                      % (name, method, e, ", ".join("%s %.4f" % kv for kv in rmse.items())), flush=True)
+                self.assertLess(e, 70)
+                for q, value in rmse.items():
+                    if q not in self.EXCLUDED[cell_data]:
+                        self.assertLess(value, self.RMSE_VIEWPORT, q)
+                self.assertGreater(ours[QUADRANTS["upper right"]].max(), 0.2, "the components show")
+
+    def test_independent_components_on_point_data(self):
+        """The upper right viewport on point data, with colour points added where the opacity functions
+        bend, which VTK's linear integrator then keeps as control points: there it follows its model,
+        and ours must follow it (the mixing of independent components, on point data)."""
+        def scene():
+            prop = s._integration_multi()
+            for c in range(2):
+                otf, ctf = prop.GetScalarOpacity(c), prop.GetRGBTransferFunction(c)
+                for i in range(otf.GetSize()):
+                    node = [0.0] * 4
+                    otf.GetNodeValue(i, node)
+                    ctf.AddRGBPoint(node[0], *ctf.GetColor(node[0]))
+
+            def camera(cam):
+                cam.Azimuth(20.0)
+                cam.Elevation(15.0)
+                cam.Zoom(1.5)
+            return s.Scene("independent_components", s._integration_grid(False, True), "Result", False, prop, [], 150,
+                           camera)
+
+        ray_cast = vtk.vtkUnstructuredGridVolumeRayCastMapper()
+        ray_cast.SetRayIntegrator(vtk.vtkUnstructuredGridLinearRayIntegrator())
+        reference = s.rgb_array(s.render(scene(), ray_cast)[0])
+        for method in METHODS:
+            with self.subTest(method=method):
+                m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+                m.SetMethod(method)
+                ours = s.rgb_array(s.render(scene(), m)[0])
+                self.assertEqual(m.GetLastError(), "")
+                self.assertLess(float(np.sqrt(np.mean((ours - reference) ** 2))), self.RMSE_VIEWPORT)
+                self.assertGreater(ours.max(), 0.2)
+
+    def test_HomogeneousRayIntegration(self):
+        self.check("HomogeneousRayIntegration")
+
+    def test_LinearRayIntegration(self):
+        self.check("LinearRayIntegration")
+
+    def test_PartialPreIntegration(self):
+        self.check("PartialPreIntegration")
+
+    def test_PreIntegrationIncremental(self):
+        self.check("PreIntegrationIncremental")
+
+    def test_PreIntegrationNonIncremental(self):
+        self.check("PreIntegrationNonIncremental")
+
+
 class OpacityModel(unittest.TestCase):
     """VTK's unstructured mappers read the scalar opacity as an attenuation per unit distance: a value of 2
     is twice as dense as 1, not clamped to opaque, and the image-data correction 1 - (1 - a)^(d/u) is not

@@ -31,6 +31,8 @@
 # `run.sh corners`: bvh without and with the tets' corners in cell order (--tet-corners), alternating.
 # `run.sh busy`: the GPU tables with the GPU kept busy (30 launches a submission, 200 frames), every
 # row counting its wrong ids, about 6 minutes.
+# `run.sh scale`: about 100 M cells on one GPU (99.5 M tets; RQV_GPU_SCALE_MESHES=mixed: 100 M of the mixed
+# mesh): 200 busy 1024² frames with each preparation stage, then queries with memory per cell, in 550 s.
 # `run.sh launches`: bvh's and rt-bvh's queries launched once and 30 times back to back a submission
 # (--launches), the face methods' 30 times, then bvh's frames 5 and 200 back to back.
 # `run.sh frames`: the kernel tests, then 200 busy 1024² frames of the 12.3 M tets and 10 M twisted hexes, stages timed.
@@ -225,6 +227,36 @@ if [ "$1" = busy ]; then
     timeout 100 $B/rqv-bench-render --mesh $1 --size $2 --image 1024 --frames $frames --no-plain --progress --methods $3 > "$R/render_$1_$2_busy.jsonl" 2>&1
     echo "render $1 rc=$?"; grep -o '"method": "[a-z-]*"\|"coherent_[a-z_]*": [0-9.e+]*' "$R/render_$1_$2_busy.jsonl" | tr '\n' ' '; echo; pack
   done
+  stop_sampled
+  exit 0
+fi
+if [ "$1" = scale ]; then
+  # Tets of size 255 (6 x 255^3 = 99.5 M cells) or the mixed mesh of 246 (100.2 M), RQV_GPU_SCALE_MESHES
+  # (tets): the frames of RQV_GPU_SCALE_RENDER (bvh,rt-bvh; stages by --progress), then the queries of
+  # RQV_GPU_SCALE_KERNELS (bvh,rt-bvh,shared-faces; mixed: bvh,rt-bvh), RQV_GPU_COUNT random points (one a
+  # cell). Each step's timeout comes out of one budget (RQV_GPU_BUDGET, 550 s), a step starting only with
+  # LEAST seconds left; the host's and the GPU's memory in use are sampled every second.
+  end=$((SECONDS + ${RQV_GPU_BUDGET:-550}))
+  start_clock_sampler
+  while sleep 1; do echo "$(date +%T) host_mb $(awk '/^MemTotal/ {t = $2} /^MemAvailable/ {a = $2} END {print int((t - a) / 1024)}' /proc/meminfo) gpu_mb $(nvidia-smi --query-gpu=memory.used --format=csv,noheader,nounits 2>/dev/null)"; done > "$R/memory_sampled.txt" &
+  memory=$!
+  # step NAME CAP LEAST COMMAND...: COMMAND under a timeout of CAP s or what is left, its output in NAME.jsonl.
+  step() {
+    local name=$1 cap=$2 least=$3 left=$((end - SECONDS)) t0=$SECONDS; shift 3
+    [ $left -lt $least ] && { echo "$name skipped: $left s left"; return; }
+    date -u +"$name %T" | tee -a "$R/rounds.txt"
+    timeout $((cap < left ? cap : left)) "$@" > "$R/$name.jsonl" 2>&1
+    echo "$name rc=$? in $((SECONDS - t0)) s:"; pack
+    grep -o '"method": "[a-z-]*"\|"cells": [0-9]*\|"[a-z_]*_s": [0-9.e+-]*\|"[a-z_]*_per_s": [0-9.e+]*\|"[a-z_]*_bytes": [0-9]*\|"bytes_per_cell": [0-9.]*\|"[a-z_]*_wrong": [-0-9]*\|"error": "[^"]*"\|rqv-bench-[a-z]*: .*' "$R/$name.jsonl" | tr '\n' ' ' | sed 's/"cells"/\n  "cells"/g'; echo
+  }
+  for m in ${RQV_GPU_SCALE_MESHES:-tets}; do
+    n=${RQV_GPU_SIZE:-255} least=60 methods=${RQV_GPU_SCALE_KERNELS:-bvh,rt-bvh,shared-faces}
+    [ $m = mixed ] && n=${RQV_GPU_SIZE:-246} least=150 methods=${RQV_GPU_SCALE_KERNELS:-bvh,rt-bvh}
+    step render_${m}_$n 280 $least $B/rqv-bench-render --mesh $m --size $n --image 1024 --frames ${RQV_GPU_FRAMES:-200} --no-plain --progress --methods ${RQV_GPU_SCALE_RENDER:-bvh,rt-bvh}
+    step kernels_${m}_$n 400 $least $B/rqv-bench-kernels --mesh $m --size $n --repeat 2 --warmup 1 --launches 5 ${RQV_GPU_COUNT:+--count $RQV_GPU_COUNT} --methods $methods
+  done
+  kill $memory
+  echo "peak host_mb $(awk '{print $3}' "$R/memory_sampled.txt" | sort -n | tail -1) gpu_mb $(awk '{print $5}' "$R/memory_sampled.txt" | sort -n | tail -1)"
   stop_sampled
   exit 0
 fi
