@@ -297,6 +297,95 @@ class CompositeInput(unittest.TestCase):
         self.assertIn("no block with cells", m.GetLastError())
 
 
+class Pieces(unittest.TestCase):
+    """What parallel rendering relies on: a mesh cut in two along a plane of faces, each piece rendered
+    alone (RGBA, premultiplied) and the two blended in visibility order, gives the whole mesh's image.
+    Rays leave the front piece at its boundary and enter the back one at its own, so nothing is lost or
+    counted twice where the pieces meet; what is left is each image's 8-bit rounding."""
+
+    SIZE = 200
+
+    def render(self, grid, method):
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        m.SetMethod(method)
+        m.SetInputData(grid)
+        m.SetScalarModeToUsePointFieldData()
+        m.SelectScalarArray("f")
+        m.SetSampleDistance(0.025)
+        otf = vtk.vtkPiecewiseFunction()
+        otf.AddPoint(-1, 0.0)
+        otf.AddPoint(2, 3.0)
+        ctf = vtk.vtkColorTransferFunction()
+        for v, c in ((-1, (0, 0, 1)), (0.5, (0, 1, 0)), (2, (1, 0, 0))):
+            ctf.AddRGBPoint(v, *c)
+        prop = vtk.vtkVolumeProperty()
+        prop.SetScalarOpacity(otf)
+        prop.SetColor(ctf)
+        volume = vtk.vtkVolume()
+        volume.SetMapper(m)
+        volume.SetProperty(prop)
+        ren = vtk.vtkRenderer()
+        ren.AddVolume(volume)
+        ren.SetBackgroundAlpha(0)
+        win = vtk.vtkRenderWindow()
+        win.SetOffScreenRendering(1)
+        win.SetAlphaBitPlanes(1)
+        win.SetSize(self.SIZE, self.SIZE)
+        win.AddRenderer(ren)
+        cam = ren.GetActiveCamera()
+        cam.SetPosition(-2.0, 0.7, 1.5)  # the piece at x < 0.5 is in front
+        cam.SetFocalPoint(0.5, 0.5, 0.5)
+        cam.SetViewUp(0, 0, 1)
+        ren.ResetCameraClippingRange()
+        win.Render()
+        self.assertEqual(m.GetLastError(), "")
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.SetInputBufferTypeToRGBA()
+        grab.ReadFrontBufferOff()
+        grab.Update()
+        rgba = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
+        return rgba.reshape(self.SIZE, self.SIZE, 4).astype(np.float64) / 255.0
+
+    def test_pieces_blended_in_order_give_the_whole(self):
+        image = vtk.vtkImageData()
+        image.SetDimensions(21, 21, 21)
+        image.SetSpacing(0.05, 0.05, 0.05)
+        hexes = vtk.vtkAppendFilter()
+        hexes.SetInputData(image)
+        hexes.Update()
+        grid = hexes.GetOutput()
+        f = vtk.vtkDoubleArray()
+        f.SetName("f")
+        for i in range(grid.GetNumberOfPoints()):
+            x, y, z = grid.GetPoint(i)
+            f.InsertNextValue(np.sin(6 * x) * np.cos(5 * y) + z)
+        grid.GetPointData().AddArray(f)
+        pieces = []
+        for front in (True, False):
+            ids = vtk.vtkIdList()
+            for c in range(grid.GetNumberOfCells()):
+                b = grid.GetCell(c).GetBounds()
+                if (b[0] + b[1] < 1.0) == front:
+                    ids.InsertNextId(c)
+            extract = vtk.vtkExtractCells()
+            extract.SetInputData(grid)
+            extract.SetCellList(ids)
+            extract.Update()
+            pieces.append(extract.GetOutput())
+        for method in ("bvh", "rt-bvh", "shared-faces"):
+            with self.subTest(method=method):
+                whole = self.render(grid, method)
+                a, b = (self.render(p, method) for p in pieces)
+                blended = a + (1 - a[..., 3:4]) * b
+                worst = float(np.abs(blended - whole)[..., :3].max()) * 255
+                self.assertGreater(whole[..., 3].max(), 0.5, "the volume shows")
+                self.assertGreater(a[..., 3].max(), 0.3)
+                self.assertGreater(b[..., 3].max(), 0.3)
+                self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
+
+
 class BadInput(unittest.TestCase):
     def render_error(self, grid, array="field", cell=False, method="bvh"):
         scene = s.mixed_mesh()

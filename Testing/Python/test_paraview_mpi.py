@@ -57,8 +57,12 @@ def max_difference(png, other):
 
 
 # Where the ranks' pieces meet, each rank's rays enter and leave its piece at the piece's boundary (the
-# boundary shell's entry, bisection at the exit), so the blended picture keeps only a faint seam, whose
-# cause is not found yet: SEAM_MAX guards what is reached (the issue's goal is ParaView's own 4/255).
+# boundary shell's entry, bisection at the exit): a mesh cut along a plane of faces, its pieces rendered
+# alone and blended in order, gives the whole mesh's image within 3/255 (test_images.Pieces). What is left
+# here (8/255 at most on 2 ranks, 17 pixels above 4, on 2026-12-24) lies along the view's cut: its
+# redistribution keeps cells whole (none are split), so a piece's boundary steps across the cut plane,
+# and a ray through a step meets the two ranks' cells in an order that the per-rank blend cannot follow.
+# SEAM_MAX guards what is reached (the issue's goal is ParaView's own 4/255).
 SEAM_MAX = 16.0
 
 
