@@ -2,7 +2,9 @@
 
 #include "vtkRayQueryLocatorInternals.h"
 
+#include <vtkBoundingBox.h>
 #include <vtkCellData.h>
+#include <vtkSMPTools.h>
 #include <vtkCommand.h>
 #include <vtkDataObject.h>
 #include <vtkDoubleArray.h>
@@ -225,6 +227,113 @@ std::vector<double> pointsToDoubles(vtkPoints* points)
 
 } // namespace
 
+void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, const double* xyz, std::size_t n,
+  std::int64_t* cells, double* pcoords, float* values)
+{
+  this->LastCorrected = 0;
+  this->LastChecked = 0;
+  this->LastCheckSeconds = 0;
+  if (!this->Correct || this->OnHost() || n == 0)
+    return;
+  const auto start = std::chrono::steady_clock::now();
+  if (this->CheckMesh.cellCount() == 0 || this->CheckMeshTime != this->GridTime)
+  {
+    vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(grid);
+    if (!converted.Error.empty())
+      throw std::runtime_error(converted.Error);
+    this->CheckMesh = std::move(converted.Mesh);
+    this->CheckMeshTime = this->GridTime;
+    this->CheckMeshHasScalars = false;
+    this->CheckHost.reset();
+    vtkBoundingBox box;
+    for (std::size_t i = 0; i < this->CheckMesh.pointCount(); ++i)
+      box.AddPoint(this->CheckMesh.points.data() + 3 * i);
+    box.GetBounds(this->CheckBox);
+  }
+  const rqv::Mesh& mesh = this->CheckMesh;
+  const double* box = this->CheckBox;
+  auto inBox = [box](const double* p) {
+    return p[0] >= box[0] && p[0] <= box[1] && p[1] >= box[2] && p[1] <= box[3] && p[2] >= box[4] && p[2] <= box[5];
+  };
+  // Suspects: an answer the double test rejects, or no answer inside the box.
+  std::vector<unsigned char> suspect(n, 0);
+  vtkSMPTools::For(0, vtkIdType(n), [&](vtkIdType b, vtkIdType e) {
+    for (vtkIdType i = b; i < e; ++i)
+    {
+      const double* p = xyz + 3 * i;
+      if (cells[i] < 0)
+      {
+        suspect[i] = inBox(p) ? 1 : 0;
+        continue;
+      }
+      rqv::reference::CellLocation where;
+      if (rqv::reference::evaluatePosition(mesh, std::size_t(cells[i]), p, where))
+      {
+        if (pcoords)
+          std::copy_n(where.pcoords, 3, pcoords + 3 * i);
+      }
+      else
+        suspect[i] = 1;
+    }
+  });
+  std::vector<std::size_t> again;
+  for (std::size_t i = 0; i < n; ++i)
+    if (suspect[i])
+      again.push_back(i);
+  if (!again.empty())
+  {
+    if (!this->CheckHost)
+      this->CheckHost = std::make_unique<rqv::HostLocator>(mesh);
+    std::vector<double> points(3 * again.size()), found(pcoords ? 3 * again.size() : 0);
+    std::vector<std::int64_t> ids(again.size());
+    for (std::size_t j = 0; j < again.size(); ++j)
+      std::copy_n(xyz + 3 * again[j], 3, points.data() + 3 * j);
+    this->CheckHost->locate(points.data(), again.size(), ids.data(), pcoords ? found.data() : nullptr);
+    for (std::size_t j = 0; j < again.size(); ++j)
+    {
+      const std::size_t i = again[j];
+      this->LastCorrected += ids[j] != cells[i] ? 1 : 0;
+      cells[i] = ids[j];
+      if (pcoords)
+        std::copy_n(found.data() + 3 * j, 3, pcoords + 3 * i);
+    }
+  }
+  if (values)
+  {
+    if (!this->CheckMeshHasScalars)
+    {
+      this->CheckMesh.scalars = this->CheckScalars;
+      this->CheckMesh.association = this->CheckAssociation;
+      this->CheckMeshHasScalars = true;
+    }
+    // The values in double from the (checked) cells: the kernels' own are float.
+    vtkSMPTools::For(0, vtkIdType(n), [&](vtkIdType b, vtkIdType e) {
+      for (vtkIdType i = b; i < e; ++i)
+      {
+        rqv::reference::CellLocation where;
+        where.cell = cells[i];
+        if (where.cell >= 0)
+        {
+          double pc[3];
+          if (pcoords)
+            std::copy_n(pcoords + 3 * i, 3, pc);
+          else
+          {
+            rqv::reference::CellLocation located;
+            rqv::reference::evaluatePosition(mesh, std::size_t(where.cell), xyz + 3 * i, located);
+            std::copy_n(located.pcoords, 3, pc);
+          }
+          rqv::reference::shapeFunctions(mesh.cellType(std::size_t(where.cell)), pc, where.weights);
+          std::copy_n(pc, 3, where.pcoords);
+        }
+        values[i] = static_cast<float>(rqv::reference::interpolateScalars(mesh, where));
+      }
+    });
+  }
+  this->LastChecked = static_cast<std::int64_t>(n);
+  this->LastCheckSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 #define RQV_TRY(body)                                                                                        \
   try                                                                                                        \
   {                                                                                                          \
@@ -248,7 +357,10 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
     if (this->Impl->OnHost())
       this->Impl->HostQuery(xyz.data(), n, cells.data(), nullptr, nullptr);
     else
+    {
       this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
+      this->Impl->CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), nullptr);
+    }
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
@@ -271,7 +383,10 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
     if (this->Impl->OnHost())
       this->Impl->HostQuery(xyz.data(), n, cells.data(), pcoords->GetPointer(0), nullptr);
     else
+    {
       this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+      this->Impl->CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+    }
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
@@ -316,6 +431,12 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
       impl.LastError = "every component of an array: for the Vulkan marcher only";
       return 0;
     }
+    if (!all && !impl.OnHost())
+    {
+      impl.CheckScalars = scalars; // the corrected samples' values (CorrectAnswers)
+      impl.CheckAssociation = association;
+      impl.CheckMeshHasScalars = false;
+    }
     if (all)
       impl.Scene->setScalars(std::move(scalars), association, static_cast<std::uint32_t>(array->GetNumberOfComponents()));
     else if (impl.OnHost())
@@ -355,10 +476,28 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
     values->SetNumberOfTuples(vtkIdType(n));
     if (impl.OnHost())
       impl.HostQuery(xyz.data(), n, nullptr, nullptr, values->GetPointer(0));
-    else
+    else if (!impl.Correct)
       impl.Scene->sample(impl.ResolvedMethod, xyz.data(), n, values->GetPointer(0));
+    else
+    {
+      // The cells and coordinates by the kernels, checked; the values in double from them.
+      std::vector<std::int64_t> cells(n);
+      std::vector<double> pcoords(3 * n);
+      impl.Scene->locateParametric(impl.ResolvedMethod, xyz.data(), n, cells.data(), pcoords.data());
+      impl.CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), pcoords.data(), values->GetPointer(0));
+    }
   })
   return 1;
+}
+
+vtkIdType vtkRayQueryLocator::GetLastCorrectedCount()
+{
+  return static_cast<vtkIdType>(this->Impl->LastCorrected);
+}
+
+double vtkRayQueryLocator::GetLastCorrectionSeconds()
+{
+  return this->Impl->LastCheckSeconds;
 }
 
 const char* vtkRayQueryLocator::GetLastError()

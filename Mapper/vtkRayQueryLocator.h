@@ -18,7 +18,8 @@
  * where there is none; on a GPU it is "bvh" (the fastest measured there on queries, on every cell type).
  * The volume mapper's "auto" is always a ray-query method: "bvh", the fastest measured on frames on a CPU
  * and on a GPU.
- * GetWarnings() also says when a shared-face method asked for by name cannot be exact on the mesh.
+ * GetWarnings() also says when a shared-face method asked for by name cannot be exact on the mesh (its
+ * answers are still corrected: GetLastCorrectedCount()).
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.
  */
@@ -97,6 +98,15 @@ public:
   const char* GetDeviceDescription();
   /** Seconds spent in query kernels by the last query call. */
   double GetLastKernelSeconds();
+  /**
+   * The kernels answer in float, and the face methods approximate: each answer of FindCells,
+   * FindCellsAndParametricCoordinates and SampleScalars is checked in double by the cell's own test, and
+   * every point whose answer fails it (or that no cell took though it lies in the grid's box) is located
+   * again by "host", so the answers are exact. How many answers the last call's check changed, and the
+   * seconds the check took.
+   */
+  vtkIdType GetLastCorrectedCount();
+  double GetLastCorrectionSeconds();
 
   /** Output kinds for GetSpecialisation. */
   enum

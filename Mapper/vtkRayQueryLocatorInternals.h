@@ -63,6 +63,28 @@ struct vtkRayQueryLocator::Internals
   std::string MethodWarning, AllWarnings; // the method's own warning (whyInexact); Warnings and it together
   rqv::MemoryReport Memory;
 
+  // The kernels' answers are float (and the face methods' approximate): each one is checked in double by
+  // the cell's own test (rqv::reference::evaluatePosition), and each point whose answer fails it, or that
+  // no cell took though it lies in the mesh's box, is located again by the host method, so that the
+  // locator's answers are the host's (exact). Correct is on for users; measurements of the kernels alone
+  // turn it off (this header is internal).
+  bool Correct = true;
+  std::int64_t LastCorrected = 0;   // answers the last call's check changed
+  std::int64_t LastChecked = 0;     // points it checked
+  double LastCheckSeconds = 0;
+  rqv::Mesh CheckMesh;              // the converted grid (and scalars) for the checks, made on first use
+  vtkMTimeType CheckMeshTime = 0;
+  double CheckBox[6] = { 0, 0, 0, 0, 0, 0 };
+  std::unique_ptr<rqv::HostLocator> CheckHost; // made when a first answer fails
+  std::vector<float> CheckScalars;  // the kernels' scalars (one component), for corrected samples
+  rqv::ScalarAssociation CheckAssociation = rqv::ScalarAssociation::None;
+  bool CheckMeshHasScalars = false; // CheckScalars copied into CheckMesh
+  // Checks and corrects the kernels' answers for the n points xyz in place (mesh cell ids; pcoords may be
+  // null, else refined to the double solve); values (may be null): interpolated again in double from the
+  // check's scalars for every point.
+  void CorrectAnswers(vtkUnstructuredGrid* grid, const double* xyz, std::size_t n, std::int64_t* cells,
+    double* pcoords, float* values = nullptr);
+
   // The VTK cell of a mesh cell (-1 stays -1).
   vtkIdType VTKCell(std::int64_t meshCell) const
   {

@@ -532,6 +532,8 @@ struct vtkRayQueryProbeFilter::Internals
   vtkNew<vtkCallbackCommand> LocatorProgress;
   bool FastInitialize = false; // InitializeOutputArrays: sizes only (every tuple is written later)
   double KernelSeconds = 0, LocateSeconds = 0, InterpolationSeconds = 0, PreparationSeconds = 0;
+  vtkIdType Corrected = 0;
+  double CorrectionSeconds = 0;
   std::string LastPath, ResolvedMethod;
   std::string LocatorMethod; // the method the locator runs: Method, with "auto" resolved (RequestData)
   // Per-point scratch of the last run, kept for the next: fresh pages of this size cost more than the sort.
@@ -637,6 +639,8 @@ int vtkRayQueryProbeFilter::RequestProbe(
 {
   Internals& impl = *this->Impl;
   impl.KernelSeconds = impl.LocateSeconds = impl.InterpolationSeconds = impl.PreparationSeconds = 0;
+  impl.Corrected = 0;
+  impl.CorrectionSeconds = 0;
   impl.ResolvedMethod.clear();
   vtkDataSet* input = vtkDataSet::GetData(inputVector[0]);
   vtkDataSet* output = vtkDataSet::GetData(outputVector);
@@ -880,6 +884,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         return false;
       }
       impl.KernelSeconds += locator->GetLastKernelSeconds();
+      impl.Corrected += locator->GetLastCorrectedCount();
+      impl.CorrectionSeconds += locator->GetLastCorrectionSeconds();
       std::copy_n(batchCells->GetPointer(0), count, cells.data() + first);
       std::copy_n(batchPcoords->GetPointer(0), 3 * count, pcoords.data() + 3 * first);
     }
@@ -937,8 +943,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     if (auto* da = vtkDataArray::SafeDownCast(pair.second))
       da->Fill(0);
 
-  // The host methods' parametric coordinates are the double-precision solve itself: nothing to refine.
-  const CellAccess access(source, this->RefineParametricCoordinates != 0 && impl.LastPath != "host");
+  // The host methods' parametric coordinates are the double-precision solve itself, and so are the
+  // kernels' once the locator has checked them: nothing to refine then.
+  const CellAccess access(source, this->RefineParametricCoordinates != 0 && impl.LastPath != "host" &&
+      !locator->GetInternals().Correct);
   vtkIdType* cellIdOut = cellIdArray ? cellIdArray->GetPointer(0) : nullptr;
   const vtkIdType nCells = source->GetNumberOfCells();
   // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
@@ -1020,6 +1028,16 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
 const char* vtkRayQueryProbeFilter::GetResolvedMethod()
 {
   return this->Impl->ResolvedMethod.c_str();
+}
+
+vtkIdType vtkRayQueryProbeFilter::GetLastCorrectedCount()
+{
+  return this->Impl->Corrected;
+}
+
+double vtkRayQueryProbeFilter::GetLastCorrectionSeconds()
+{
+  return this->Impl->CorrectionSeconds;
 }
 
 double vtkRayQueryProbeFilter::GetLastKernelSeconds()

@@ -131,6 +131,13 @@ public:
   ///@}
 
   /**
+   * Points of the last run whose ray-query answer the locator's double-precision check changed (located
+   * again by "host": see vtkRayQueryLocator::GetLastCorrectedCount), and the seconds the check took.
+   */
+  vtkIdType GetLastCorrectedCount();
+  double GetLastCorrectionSeconds();
+
+  /**
    * How the last run probed: "ray-query" (a Vulkan kernel), "host" (methods "host" and "reference") or
    * "vtkProbeFilter (<why>)" for a fallback; empty before a run.
    */

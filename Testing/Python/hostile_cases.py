@@ -50,8 +50,11 @@ def inside_points(count, lo=0.05, hi=2.95, seed=3):
     return np.random.default_rng(seed).uniform(lo, hi, (count, 3))
 
 
+LAST_CORRECTED = [0]
+
+
 def locate(grid, method, xyz):
-    """(ok, cell ids, error) of vtkRayQueryLocator."""
+    """(ok, cell ids, error) of vtkRayQueryLocator; its GetLastCorrectedCount() into LAST_CORRECTED."""
     loc = rqv.vtkRayQueryLocator()
     loc.GlobalWarningDisplayOff()
     loc.SetDataSet(grid)
@@ -59,6 +62,7 @@ def locate(grid, method, xyz):
     ids = vtk.vtkIdTypeArray()
     ok = loc.FindCells(t.to_vtk_points(xyz), ids)
     out = [ids.GetValue(i) for i in range(ids.GetNumberOfTuples())] if ok else []
+    LAST_CORRECTED[0] = loc.GetLastCorrectedCount()
     return bool(ok), out, loc.GetLastError()
 
 
@@ -147,7 +151,8 @@ def run_locate(grid, method, xyz):
     n = grid.GetNumberOfCells()
     # A point where VTK finds cell c may legitimately get another cell that holds it (on a shared face).
     holds = [c >= 0 and holds_point(grid, c, p) for c, p in zip(ids, xyz)] if ok else []
-    return {"ok": ok, "error": error, "ids": ids, "reference": ref, "holds": holds, "cells": n}
+    return {"ok": ok, "error": error, "ids": ids, "reference": ref, "holds": holds, "cells": n,
+            "corrected": LAST_CORRECTED[0]}
 
 
 def holds_point(grid, c, p, tolerance=1e-6):

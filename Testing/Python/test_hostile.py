@@ -65,16 +65,21 @@ class Hostile(unittest.TestCase):
 
     def test_a_far_field_needle_takes_no_point_from_its_neighbours(self):
         # A 3x3x3 grid of unit tets and one needle tet reaching to x = X: its tolerance along its length must
-        # not reach into the grid. (Float's rounding 1e6 from the cells still costs bvh and rt-bvh a few
-        # answers at X = 1e6: the exact methods answer all.)
-        for method in ("bvh", "rt-bvh", "host", "auto"):
-            for x in (3e4, 1e6):
+        # not reach into the grid. The kernels' float answers near the grid go wrong from about X = 1e6; the
+        # locator's double-precision check of every answer corrects them, and says how many it corrected.
+        for method in ("bvh", "rt-bvh", "rep-faces", "shared-faces", "host", "auto"):
+            for x in (3e4, 1e6, 1e8):
                 with self.subTest(method=method, x=x):
                     r = run("needle", method, x)
+                    if x == 1e8 and method not in ("host", "auto"):
+                        # 5e7 from the mesh's centre a float cannot tell the unit cells' points apart.
+                        self.assertIn("cannot hold the mesh", r["error"])
+                        continue
                     self.assertTrue(r["ok"], r["error"])
                     self.assertNotIn(r["cells"] - 1, r["ids"], "a point inside the grid answered the needle")
-                    if x == 3e4 or method in ("host", "auto"):
-                        self.assert_vtk_answers(r, "the needle at %g" % x)
+                    self.assert_vtk_answers(r, "the needle at %g" % x)
+                    if method in ("host", "auto"):
+                        self.assertEqual(r["corrected"], 0, "the host's answers need no correction")
 
     def test_arrays_of_the_wrong_length_are_an_error(self):
         for method in ("bvh", "host"):

@@ -1,5 +1,8 @@
-"""Every method on VTK's real meshes: the same cells as the double-precision CPU reference well inside
-cells, -1 outside, and the values of vtkProbeFilter (with vtkStaticCellLocator) within 1e-5 relative."""
+"""Every method on VTK's real meshes through vtkRayQueryLocator: the same cells as the double-precision CPU
+reference (or another cell that holds the point, on shared faces and in overlapping cells), -1 outside,
+and the values of vtkProbeFilter (with vtkStaticCellLocator) within 1e-5 relative. The face methods
+approximate non-planar quads and float rounds: the locator's check in double corrects them, so every
+method must be exact here, with no point excused."""
 import unittest
 
 import numpy as np
@@ -15,6 +18,11 @@ DATASETS = [
     ("mesh_fs8.exo", None, -1),
     ("notch_stress_fixed.vtk", "Nodal Stress", 0),
     ("can.vtk", "DISPL", -1),
+    ("hexa.vtk", "scalars", -1),
+    ("a_grid.vtk", None, -1),
+    ("CylinderLinear.vtk", "vel_norm", -1),
+    ("post.vtk", "Pressure", -1),
+    ("biplane_rms_pressure_bs.exo", None, -1),
 ]
 METHODS = t.implemented_methods() + ["host"]
 
@@ -34,7 +42,9 @@ class RealMeshes(unittest.TestCase):
             array = t.add_point_field(grid)
         elif not grid.GetPointData().GetArray(array):
             self.fail(f"{name} has no point array {array}")
-        inside, expected = t.points_in_cells(grid, 2000, 1e-3, seed=3)
+        # 1e-2 inside their cells: VTK's cells accept points up to 1e-3 outside them (parametric), and
+        # vtkProbeFilter would then answer a neighbour, extrapolated.
+        inside, expected = t.points_in_cells(grid, 2000, 1e-2, seed=3)
         bounds = np.array(grid.GetBounds()).reshape(3, 2)
         rng = np.random.default_rng(4)
         extent = bounds[:, 1] - bounds[:, 0]
@@ -47,24 +57,14 @@ class RealMeshes(unittest.TestCase):
         self.assertTrue(np.all((ref_inside == expected) | t.cell_contains(grid, ref_inside, inside)), name)
 
         probe_values, probe_mask = t.probe(grid, inside, array, component)
-        # rep-faces and shared-faces may err inside the bounding tetrahedra of non-planar quads, by design.
-        hull_inside = t.in_bounding_tetrahedra(grid, inside)
-        hull_box = t.in_bounding_tetrahedra(grid, box)
-        # Near tangled cells (negative Jacobians: the crushed can has 51) faces fold through each other.
+        # Near tangled cells (negative Jacobians: the crushed can has 51) several cells may hold a point,
+        # and vtkProbeFilter's value may be another one's: values are compared away from them.
         tangled, tangled_boxes = t.tangled_neighbourhood(grid)
-        tangled_inside = tangled[expected] | t.in_boxes(inside, tangled_boxes)
-        tangled_box = t.in_boxes(box, tangled_boxes)
-        # Points away from tangled cells are held by one cell only: vtkProbeFilter cannot pick another.
-        unambiguous = ~tangled_inside
+        unambiguous = ~(tangled[expected] | t.in_boxes(inside, tangled_boxes))
         for method in METHODS:
             with self.subTest(dataset=name, method=method):
-                exact = method not in t.APPROXIMATE_METHODS
-                face_method = method not in ("bvh", "rt-bvh", "host")
-                held_inside = np.ones(len(inside), bool) if exact else ~hull_inside
-                held_box = np.ones(len(box), bool) if exact else ~hull_box
-                if face_method:
-                    held_inside &= ~tangled_inside
-                    held_box &= ~tangled_box
+                held_inside = np.ones(len(inside), bool)
+                held_box = np.ones(len(box), bool)
                 loc = t.locator(grid, method, array, component=component)
                 cells = t.find_cells(loc, inside)
                 agree = cells == ref_inside
@@ -79,8 +79,7 @@ class RealMeshes(unittest.TestCase):
                 within = (ref_box >= 0) & held_box
                 same_box = box_cells == ref_box
                 same_box[~same_box] = t.cell_contains(grid, box_cells[~same_box], box[~same_box])
-                same = np.mean(same_box[within])
-                self.assertGreater(same, 0.995)
+                self.assertTrue(same_box[within].all(), f"{(~same_box[within]).sum()} box points in another cell")
 
                 values = t.sample(loc, inside)
                 # vtkProbeFilter is the reference where it picked the reference's cell: its value there is
@@ -117,6 +116,21 @@ class RealMeshes(unittest.TestCase):
 
     def test_notch_hexes_and_wedges(self):
         self.check(*DATASETS[4])
+
+    def test_hexa(self):
+        self.check("hexa.vtk", "scalars", -1)
+
+    def test_a_grid_tets(self):
+        self.check("a_grid.vtk", None, -1)
+
+    def test_cylinder_tets(self):
+        self.check("CylinderLinear.vtk", "vel_norm", -1)
+
+    def test_post_tets(self):
+        self.check("post.vtk", "Pressure", -1)
+
+    def test_biplane_mixed(self):
+        self.check("biplane_rms_pressure_bs.exo", None, -1)
 
     def test_can_crushed_non_planar_hexes(self):
         self.check(*DATASETS[5])
