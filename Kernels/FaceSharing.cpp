@@ -67,8 +67,32 @@ double orientedVolume(const SceneData& data, std::size_t cell)
   return volume;
 }
 
-// As the CPU reference's degenerate volume: below this times the longest edge cubed a cell holds nothing.
+// As the CPU reference's degenerate volume: below this times the smallest product of a corner's three edge
+// lengths (the measure that follows the cell's shape: a thin slab of a graded mesh is not flat) a cell
+// holds nothing.
 constexpr double kDegenerateVolume = 1e-12;
+
+double cornerEdgeProduct(const SceneData& data, std::size_t cell)
+{
+  const std::uint32_t first = data.cellFirst(cell), n = data.cellSize(cell);
+  const EdgeTable& edges = edgeTable(static_cast<CellType>(n));
+  double smallest = std::numeric_limits<double>::infinity();
+  for (std::uint32_t v = 0; v < n; ++v)
+  {
+    double product = 1;
+    int found = 0;
+    for (int e = 0; e < edges.edgeCount && found < 3; ++e)
+      if (edges.vertex[e][0] == int(v) || edges.vertex[e][1] == int(v))
+      {
+        product *= length(load(data.vertex(data.cellIndices[first + edges.vertex[e][0]])) -
+          load(data.vertex(data.cellIndices[first + edges.vertex[e][1]])));
+        ++found;
+      }
+    if (found == 3)
+      smallest = std::min(smallest, product);
+  }
+  return smallest;
+}
 
 struct FaceRecord
 {
@@ -104,7 +128,7 @@ int cellOrientation(const SceneData& data, std::size_t cell, double* thinness = 
   const double volume = orientedVolume(data, cell), cube = longestEdgeCubed(data, cell);
   if (thinness)
     *thinness = std::abs(volume) / cube;
-  if (!(std::abs(volume) > kDegenerateVolume * cube))
+  if (!(std::abs(volume) > kDegenerateVolume * cornerEdgeProduct(data, cell))) // (six times the volume, as the reference)
     return 0;
   return volume >= 0 ? 1 : -1;
 }

@@ -115,8 +115,10 @@ Bounds meshBounds(const Mesh& mesh)
 
 void checkRepresentable(const Mesh& mesh, const Bounds& b, int mantissaBits, double largest, const char* precision)
 {
-  double farthest = 0;
-  std::size_t farPoint = 0;
+  // Each cell against the rounding where it lies: a far-field mesh (small cells near the centre, cells a
+  // million times larger far out) is fine in float; small cells far from the centre are not.
+  double farthest = 0, worstRatio = 0, worstRounding = 0, worstExtent = 0;
+  std::size_t farPoint = 0, worstCell = 0;
   for (std::size_t i = 0; i < mesh.pointCount(); ++i)
     for (int a = 0; a < 3; ++a)
     {
@@ -127,11 +129,10 @@ void checkRepresentable(const Mesh& mesh, const Bounds& b, int mantissaBits, dou
         farPoint = i;
       }
     }
-  double smallest = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < mesh.cellCount(); ++c)
   {
     const std::int64_t* ids = mesh.cellPoints(c);
-    double extent = 0;
+    double extent = 0, far = 0;
     for (int a = 0; a < 3; ++a)
     {
       double lo = mesh.points[3 * ids[0] + a], hi = lo;
@@ -141,21 +142,35 @@ void checkRepresentable(const Mesh& mesh, const Bounds& b, int mantissaBits, dou
         hi = std::max(hi, mesh.points[3 * ids[k] + a]);
       }
       extent = std::max(extent, hi - lo);
+      far = std::max({ far, std::abs(lo - b.center(a)), std::abs(hi - b.center(a)) });
     }
-    if (extent > 0) // cells whose corners all coincide hold no point, whatever the precision
-      smallest = std::min(smallest, extent);
+    if (!(extent > 0)) // cells whose corners all coincide hold no point, whatever the precision
+      continue;
+    const double rounding = std::ldexp(far, -(mantissaBits - 1));
+    if (rounding / extent > worstRatio)
+    {
+      worstRatio = rounding / extent;
+      worstRounding = rounding;
+      worstExtent = extent;
+      worstCell = c;
+    }
   }
-  const double rounding = std::ldexp(farthest, -(mantissaBits - 1));
-  if (farthest <= largest && !(rounding > 0.25 * smallest))
+  if (farthest <= largest && !(worstRatio > 0.25))
     return;
   std::ostringstream s;
-  const double* p = mesh.points.data() + 3 * farPoint;
-  s << "mesh: point " << farPoint << " (" << p[0] << ", " << p[1] << ", " << p[2] << ") lies " << farthest
-    << " from the mesh's centre, where " << precision << " coordinates ";
   if (farthest > largest)
-    s << "overflow (beyond " << largest << ")";
+  {
+    const double* p = mesh.points.data() + 3 * farPoint;
+    s << "mesh: point " << farPoint << " (" << p[0] << ", " << p[1] << ", " << p[2] << ") lies " << farthest
+      << " from the mesh's centre, where " << precision << " coordinates overflow (beyond " << largest << ")";
+  }
   else
-    s << "round to " << rounding << ", more than a quarter of the smallest cell (" << smallest << " across)";
+  {
+    const double* p = mesh.points.data() + 3 * mesh.cellPoints(worstCell)[0];
+    s << "mesh: cell " << worstCell << " (" << worstExtent << " across, at (" << p[0] << ", " << p[1] << ", " << p[2]
+      << ")) lies where " << precision << " coordinates round to " << worstRounding
+      << ", more than a quarter of its size";
+  }
   s << ": this method cannot hold the mesh";
   throw InvalidMesh(s.str());
 }

@@ -61,22 +61,35 @@ int linearCorners(int type, bool& higherOrder)
   return 0;
 }
 
-// Whether a tet's corners lie in a plane (or closer): six times its volume against its longest edge
-// cubed. VTK's locators never return such a cell; kept, float rounding would let the kernels' test accept
+// Whether a tet's corners lie in a plane (or closer): six times its volume against the product of the
+// three edges it is computed from. VTK's locators never return such a cell; kept, float rounding would let the kernels' test accept
 // points near it (its barycentric coordinates are then meaningless).
 bool flatTetra(const rqv::Mesh& mesh, const std::int64_t* ids)
 {
   const double* p[4];
   for (int k = 0; k < 4; ++k)
     p[k] = mesh.points.data() + 3 * ids[k];
-  double e[3][3], longest2 = 0;
-  for (int k = 0; k < 3; ++k)
-    vtkMath::Subtract(p[k + 1], p[0], e[k]);
+  // From the corner whose three edges have the smallest product: the determinant's tightest bound, and the
+  // scale of its rounding there (from a corner of long edges a thin but sound tet of a graded mesh would
+  // drown in it).
+  double e[3][3], bound = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j)
-      longest2 = std::max(longest2, vtkMath::Distance2BetweenPoints(p[i], p[j]));
+  {
+    double edges[3][3], product = 1;
+    for (int j = 0, k = 0; j < 4; ++j)
+      if (j != i)
+      {
+        vtkMath::Subtract(p[j], p[i], edges[k]);
+        product *= vtkMath::Norm(edges[k++]);
+      }
+    if (product < bound)
+    {
+      bound = product;
+      std::copy_n(&edges[0][0], 9, &e[0][0]);
+    }
+  }
   const double volume6 = vtkMath::Determinant3x3(e[0], e[1], e[2]);
-  return !(std::abs(volume6) > 1e-12 * longest2 * std::sqrt(longest2));
+  return !(std::abs(volume6) > 1e-12 * bound);
 }
 
 // 3D cells the kernels do not take as they are, decomposed into tetrahedra by VTK's own Triangulate:
@@ -175,10 +188,14 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
     if (higherOrder)
       ++linearised[type];
     grid->GetCellPoints(c, npts, ids);
-    if (npts < corners)
+    if (npts < corners || (!higherOrder && npts != corners))
     {
-      ++unsupported[type];
-      continue;
+      // A cell of the wrong size for its type: what a file with corrupt cell offsets reads as.
+      std::ostringstream s;
+      s << "cell " << c << " is a " << typeName(type) << " of " << npts << " points (it has " << corners
+        << (higherOrder ? " corners or more" : "") << "): the grid's cell offsets or connectivity are corrupt";
+      result.Error = s.str();
+      return result;
     }
     for (int k = 0; k < corners; ++k)
       corner[k] = ids[k];

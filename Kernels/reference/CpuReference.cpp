@@ -61,6 +61,36 @@ double longestEdgeOf(CellType type, const double pts[8][3])
   return std::sqrt(longest);
 }
 
+// For each corner, its three neighbours in the order that makes the determinant positive for a cell whose
+// faces are outward (see the header): derived from the face tables, e.g. the hex's corner 0 has edges to 1,
+// 3, 4 like the parametric axes. The pyramid's apex (four edges) is left out.
+const int (*cornerEdges(CellType type, int& count))[3]
+{
+  static const int tet[4][3] = { { 1, 2, 3 }, { 2, 0, 3 }, { 0, 1, 3 }, { 0, 2, 1 } };
+  static const int pyramid[4][3] = { { 1, 3, 4 }, { 2, 0, 4 }, { 3, 1, 4 }, { 0, 2, 4 } };
+  // VTK's valid wedge has triangle 0,1,2 wound clockwise seen from 3,4,5: corner 0 pairs 2, 1, 3.
+  static const int wedge[6][3] = { { 2, 1, 3 }, { 0, 2, 4 }, { 1, 0, 5 }, { 4, 5, 0 }, { 5, 3, 1 }, { 3, 4, 2 } };
+  static const int hex[8][3] = { { 1, 3, 4 }, { 2, 0, 5 }, { 3, 1, 6 }, { 0, 2, 7 }, { 7, 5, 0 }, { 4, 6, 1 },
+    { 5, 7, 2 }, { 6, 4, 3 } };
+  count = type == CellType::Pyramid ? 4 : vertexCount(type);
+  return type == CellType::Tetra ? tet : type == CellType::Pyramid ? pyramid : type == CellType::Wedge ? wedge : hex;
+}
+
+// The smallest product of a corner's three edge lengths (each bounds the volume at its corner): what a
+// cell's volume is measured against for the degenerate-cell rule. Unlike the longest edge cubed it follows
+// the cell's shape, so that a slab a millionth as thick as it is wide (a far-field mesh's graded cells) is
+// not taken for a flat cell, while a flat one is flat against every corner.
+double cornerEdgeProduct(CellType type, const double pts[8][3])
+{
+  int count = 0;
+  const int(*corners)[3] = cornerEdges(type, count);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < count; ++c)
+    smallest = std::min(smallest, distance(pts[c], pts[corners[c][0]]) * distance(pts[c], pts[corners[c][1]]) *
+        distance(pts[c], pts[corners[c][2]]));
+  return smallest;
+}
+
 double volumeOf(CellType type, const double pts[8][3])
 {
   const int n = vertexCount(type);
@@ -103,7 +133,9 @@ NewtonResult newton(CellType type, const double pts[8][3], const double p[3], co
   const double pMax = std::max({ std::abs(p[0]), std::abs(p[1]), std::abs(p[2]) });
   // Below this the residual is rounding noise: further steps cannot improve pcoords.
   const double residualFloor = 16 * kEpsilon * (pMax + cellScale);
-  const double singular = kSingularJacobian * cellScale * cellScale * cellScale;
+  // Against the corners' edge products, not the longest edge cubed: a needle of a graded mesh (two sides a
+  // millionth of the third) has a sound Jacobian far below that cube.
+  const double singular = kSingularJacobian * cornerEdgeProduct(type, pts);
   for (int iteration = 0; iteration < kMaxNewtonIterations; ++iteration)
   {
     double w[8], d[3][8];
@@ -324,11 +356,10 @@ namespace
 {
 bool isDegenerate(CellType type, const double pts[8][3], double* volume)
 {
-  const double scale = longestEdgeOf(type, pts);
   const double v = volumeOf(type, pts);
   if (volume)
     *volume = v;
-  return !(std::abs(v) > kDegenerateVolume * scale * scale * scale);
+  return !(6 * std::abs(v) > kDegenerateVolume * cornerEdgeProduct(type, pts)); // 6 V: a tet's determinant
 }
 } // namespace
 
@@ -440,20 +471,8 @@ double minCornerJacobian(const Mesh& mesh, std::size_t cell)
   const double scale = longestEdgeOf(type, pts);
   if (!(scale > 0))
     return 0;
-  // For each corner, its three neighbours in the order that makes the determinant positive for a
-  // cell whose faces are outward (see the header): derived from the face tables, e.g. the hex's
-  // corner 0 has edges to 1, 3, 4 like the parametric axes.
-  static const int tet[4][3] = { { 1, 2, 3 }, { 2, 0, 3 }, { 0, 1, 3 }, { 0, 2, 1 } };
-  static const int pyramid[4][3] = { { 1, 3, 4 }, { 2, 0, 4 }, { 3, 1, 4 }, { 0, 2, 4 } };
-  // VTK's valid wedge has triangle 0,1,2 wound clockwise seen from 3,4,5: corner 0 pairs 2, 1, 3.
-  static const int wedge[6][3] = { { 2, 1, 3 }, { 0, 2, 4 }, { 1, 0, 5 }, { 4, 5, 0 }, { 5, 3, 1 }, { 3, 4, 2 } };
-  static const int hex[8][3] = { { 1, 3, 4 }, { 2, 0, 5 }, { 3, 1, 6 }, { 0, 2, 7 }, { 7, 5, 0 }, { 4, 6, 1 },
-    { 5, 7, 2 }, { 6, 4, 3 } };
-  const int(*corners)[3] = type == CellType::Tetra ? tet
-    : type == CellType::Pyramid                    ? pyramid
-    : type == CellType::Wedge                      ? wedge
-                                                   : hex;
-  const int cornerCount = type == CellType::Pyramid ? 4 : vertexCount(type);
+  int cornerCount = 0;
+  const int(*corners)[3] = cornerEdges(type, cornerCount);
   double smallest = std::numeric_limits<double>::infinity();
   for (int c = 0; c < cornerCount; ++c)
     smallest = std::min(smallest, tetDet(pts[c], pts[corners[c][0]], pts[corners[c][1]], pts[corners[c][2]]));

@@ -75,7 +75,8 @@ void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3
 // Tets: exact barycentric solve. Pyramid, wedge, hex: Newton–Raphson from the parametric centre,
 // restarted from points near each corner if it does not converge.
 bool evaluatePosition(const Mesh& mesh, std::size_t cell, const double p[3], CellLocation& out);
-// The degenerate-cell rule evaluatePosition applies: |volume| below kDegenerateVolume * longestEdge^3.
+// The degenerate-cell rule evaluatePosition applies: six times |volume| (a tet's determinant) below
+// kDegenerateVolume times the smallest product of a corner's three edge lengths (its Hadamard bound).
 // volume (may be null): the cell's signed volume (cellVolume()), computed on the way.
 bool isDegenerate(const Mesh& mesh, std::size_t cell, double* volume = nullptr);
 // evaluatePosition for a cell known not to be degenerate (callers that checked once per cell); `guess`

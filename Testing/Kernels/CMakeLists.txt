@@ -27,6 +27,8 @@ if (RQV_WITH_VULKAN)
   add_library(rqv_stiff_meshes STATIC StiffMeshes.cpp)
   target_link_libraries(rqv_stiff_meshes PUBLIC rqv_kernel_test_support)
   rqv_add_gtest(TestStability TestStability.cpp LIBS rqv_stiff_meshes)
+  # Hostile meshes at the library's level (STABILITY.md, "Hostile input").
+  rqv_add_gtest(TestHostile TestHostile.cpp LIBS rqv_kernel_test_support rqv_host)
   add_executable(rqv-stiff-cases StiffCasesTool.cpp)
   target_link_libraries(rqv-stiff-cases PRIVATE rqv_stiff_meshes)
 endif ()

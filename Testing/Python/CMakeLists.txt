@@ -40,6 +40,15 @@ add_test(NAME cli.query_short_point_line
   COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --points "${CMAKE_CURRENT_BINARY_DIR}/short-line-points.txt")
 add_test(NAME cli.query_random_not_whole
   COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --random 1e3)
+# A legacy file whose cell offsets are corrupt: its hexahedron reads as 7 points.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/corrupt-offsets.vtk" "# vtk DataFile Version 5.1\ncorrupt offsets\nASCII\n"
+  "DATASET UNSTRUCTURED_GRID\nPOINTS 9 float\n0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1 2 0 0\n"
+  "CELLS 3 12\nOFFSETS vtktypeint64\n0 7 12\nCONNECTIVITY vtktypeint64\n0 1 2 3 4 5 6 7 1 8 2 5\n"
+  "CELL_TYPES 2\n12\n10\n")
+add_test(NAME cli.query_corrupt_offsets
+  COMMAND $<TARGET_FILE:rqv-query> "${CMAKE_CURRENT_BINARY_DIR}/corrupt-offsets.vtk" --point 0.5,0.5,0.5)
+set_tests_properties(cli.query_corrupt_offsets PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"
+  PASS_REGULAR_EXPRESSION "cell 0 is a vtkHexahedron of 7 points \\(it has 8\\): the grid's cell offsets or connectivity are corrupt")
 add_test(NAME cli.query_missing_array
   COMMAND $<TARGET_FILE:rqv-query> "${RQV_DATA_DIR}/hexa.vtk" --array nope --point 0,0,0)
 set_tests_properties(cli.query_short_point_line PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp"

@@ -184,6 +184,27 @@ def needle(method, x=1e6):
     return run_locate(grid, method, inside_points(1000))
 
 
+def graded(method, tets=0.0):
+    """A far-field mesh: nodes at 0, +-1e-6, +-1e-5, ..., +-1e6 on each axis (hexes, or their tets), cells
+    from 1e-6 to 9e5 across in one mesh; 1000 points, each in a random cell."""
+    nodes = [0.0] + [s * 10.0 ** k for k in range(-6, 7) for s in (1, -1)]
+    coords = vtk.vtkDoubleArray()
+    for v in sorted(nodes):
+        coords.InsertNextValue(v)
+    rect = vtk.vtkRectilinearGrid()
+    rect.SetDimensions(len(nodes), len(nodes), len(nodes))
+    rect.SetXCoordinates(coords)
+    rect.SetYCoordinates(coords)
+    rect.SetZCoordinates(coords)
+    convert = vtk.vtkDataSetTriangleFilter() if tets else vtk.vtkAppendFilter()
+    convert.SetInputData(rect)
+    convert.Update()
+    grid = vtk.vtkUnstructuredGrid()
+    grid.DeepCopy(convert.GetOutput())
+    xyz, _ = t.points_in_cells(grid, 1000, 1e-2, seed=7)
+    return run_locate(grid, method, xyz)
+
+
 def short_array(method, cells=1, tuples=1):
     cells = bool(cells)
     grid = tet_grid()

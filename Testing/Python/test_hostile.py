@@ -55,7 +55,8 @@ class Hostile(unittest.TestCase):
                 with self.subTest(method=method, x=x):
                     r = run("far_coordinate", method, x)
                     self.assertFalse(r["ok"])
-                    self.assertIn("point 0", r["error"])
+                    # Where: the point beyond the range, or the cell its rounding swamps.
+                    self.assertRegex(r["error"], r"point 0 \(1e\+30|cell [0-9]+ \(1 across")
                     self.assertIn("cannot hold the mesh", r["error"])
 
     def test_the_mapper_refuses_far_coordinates_without_hanging(self):
@@ -80,6 +81,14 @@ class Hostile(unittest.TestCase):
                     self.assert_vtk_answers(r, "the needle at %g" % x)
                     if method in ("host", "auto"):
                         self.assertEqual(r["corrected"], 0, "the host's answers need no correction")
+
+    def test_cells_from_1e_6_to_1e6_in_one_mesh(self):
+        # A far-field mesh, small cells at its centre: float holds every cell where it lies, and every
+        # method answers as VTK does (the kernels' misses corrected in double).
+        for method in ("bvh", "rt-bvh", "rep-faces", "shared-faces", "shared-bilinear-faces", "host", "auto"):
+            for tets in (0, 1):
+                with self.subTest(method=method, tets=tets):
+                    self.assert_vtk_answers(run("graded", method, tets), "the graded mesh")
 
     def test_arrays_of_the_wrong_length_are_an_error(self):
         for method in ("bvh", "host"):
