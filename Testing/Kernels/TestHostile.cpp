@@ -195,6 +195,30 @@ TEST(Hostile, CoincidentAndFlatCellsHoldNoPointAndCrashNothing)
   EXPECT_EQ(pointRef.locate(at).cell, -1);
 }
 
+TEST(Hostile, DuplicateCellsNameTheFaceForTheFaceMethodsAndLocateForBvh)
+{
+  Mesh mesh = blockMesh({ 0.0, 1.0, 2.0 }, true);
+  const std::size_t n = mesh.cellCount();
+  for (std::size_t c = 0; c < n; ++c)
+    mesh.addCell(mesh.cellPoints(c), 4);
+  Scene scene(rqv::testing::rayTracingDevice(), mesh);
+  std::vector<std::int64_t> made;
+  const std::vector<double> xyz = pointsInCells(blockMesh({ 0.0, 1.0, 2.0 }, true), 200, made);
+  std::vector<std::int64_t> found(made.size());
+  scene.locate(Method::Bvh, xyz.data(), made.size(), found.data());
+  for (std::size_t i = 0; i < made.size(); ++i)
+    EXPECT_EQ(found[i] % std::int64_t(n), made[i]); // the cell or its copy
+  try
+  {
+    scene.locate(Method::SharedFaces, xyz.data(), made.size(), found.data());
+    FAIL() << "shared-faces took faces of four cells";
+  }
+  catch (const OverSharedFace& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("at most two cells"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Hostile, ScalarsOfTheWrongLengthAreAnError)
 {
   Mesh mesh = blockMesh({ 0.0, 1.0, 2.0 }, true);

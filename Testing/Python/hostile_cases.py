@@ -184,9 +184,7 @@ def needle(method, x=1e6):
     return run_locate(grid, method, inside_points(1000))
 
 
-def graded(method, tets=0.0):
-    """A far-field mesh: nodes at 0, +-1e-6, +-1e-5, ..., +-1e6 on each axis (hexes, or their tets), cells
-    from 1e-6 to 9e5 across in one mesh; 1000 points, each in a random cell."""
+def graded_grid(tets):
     nodes = [0.0] + [s * 10.0 ** k for k in range(-6, 7) for s in (1, -1)]
     coords = vtk.vtkDoubleArray()
     for v in sorted(nodes):
@@ -201,6 +199,25 @@ def graded(method, tets=0.0):
     convert.Update()
     grid = vtk.vtkUnstructuredGrid()
     grid.DeepCopy(convert.GetOutput())
+    return grid
+
+
+def render_graded(method, tets=0.0):
+    """The far-field mesh of graded() through the mapper, a field growing outwards (log of the radius)."""
+    grid = graded_grid(tets)
+    f = vtk.vtkDoubleArray()
+    f.SetName("f")
+    for i in range(grid.GetNumberOfPoints()):
+        x, y, z = grid.GetPoint(i)
+        f.InsertNextValue(float(np.log10(1e-7 + (x * x + y * y + z * z) ** 0.5)) + 7.0)
+    grid.GetPointData().AddArray(f)
+    return render(grid, method)
+
+
+def graded(method, tets=0.0):
+    """A far-field mesh: nodes at 0, +-1e-6, +-1e-5, ..., +-1e6 on each axis (hexes, or their tets), cells
+    from 1e-6 to 9e5 across in one mesh; 1000 points, each in a random cell."""
+    grid = graded_grid(tets)
     xyz, _ = t.points_in_cells(grid, 1000, 1e-2, seed=7)
     return run_locate(grid, method, xyz)
 
@@ -291,7 +308,7 @@ def render_components(method, components=3.0, dependent=1.0):
 
 
 CASES = {name: f for name, f in globals().items() if callable(f) and f.__module__ == __name__ and name not in (
-    "tet_grid", "add_field", "add_tet", "inside_points", "locate", "reference_cells", "probe", "render",
+    "graded_grid", "tet_grid", "add_field", "add_tet", "inside_points", "locate", "reference_cells", "probe", "render",
     "run_locate", "holds_point", "double_points")}
 
 if __name__ == "__main__":

@@ -90,6 +90,13 @@ class Hostile(unittest.TestCase):
                 with self.subTest(method=method, tets=tets):
                     self.assert_vtk_answers(run("graded", method, tets), "the graded mesh")
 
+    def test_the_mapper_renders_the_far_field_mesh(self):
+        for method in ("bvh", "rt-bvh", "shared-faces"):
+            with self.subTest(method=method):
+                r = run("render_graded", method)
+                self.assertEqual(r["error"], "")
+                self.assertGreater(r["max"], 0.2)
+
     def test_arrays_of_the_wrong_length_are_an_error(self):
         for method in ("bvh", "host"):
             for cells in (True, False):
