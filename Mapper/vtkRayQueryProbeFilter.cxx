@@ -627,11 +627,14 @@ int vtkRayQueryProbeFilter::RequestData(
   vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
   // A failed update leaves an empty output, as VTK's filters do, never points with arrays half written.
+  // The failure was reported once (vtkErrorMacro, with why); returning 1 keeps the executive from
+  // reporting it a second time, without the why.
   if (this->RequestProbe(request, inputVector, outputVector))
     return 1;
   if (vtkDataSet* output = vtkDataSet::GetData(outputVector))
     output->Initialize();
-  return 0;
+  this->Impl->LastPath.clear();
+  return 1;
 }
 
 int vtkRayQueryProbeFilter::RequestProbe(

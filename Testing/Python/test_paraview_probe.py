@@ -90,6 +90,21 @@ class RayQueryProbe(unittest.TestCase):
         self.assertEqual(probe.GetClientSideObject().GetLastPath(), "ray-query")
         self.assertEqual(probe.GetClientSideObject().GetResolvedMethod(), "rt-bvh")
 
+    def test_a_bogus_method_leaves_an_empty_output_and_one_error(self):
+        probe = self.probe("bogus")
+        errors = []
+        probe.GetClientSideObject().AddObserver(
+            "ErrorEvent", lambda obj, event, text=None: errors.append(text), 1.0)
+        probe.UpdatePipeline()
+        self.assertEqual(len(errors), 1, "one error for one update")
+        data = sm.Fetch(probe)
+        self.assertEqual(data.GetNumberOfPoints(), 0, "a failed probe keeps no points")
+        self.assertEqual(data.GetPointData().GetNumberOfArrays(), 0, "nor arrays")
+        self.assertEqual(probe.GetClientSideObject().GetLastPath(), "")
+        message = probe.GetClientSideObject().GetLocator().GetLastError()
+        for name in ("auto", "host", "reference", "bvh", "shared-bilinear-faces"):
+            self.assertIn(name, message)
+
 
 if __name__ == "__main__":
     pv.run_tests()
