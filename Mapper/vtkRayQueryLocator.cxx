@@ -2,7 +2,11 @@
 
 #include "vtkRayQueryLocatorInternals.h"
 
+#include <vtkAppendFilter.h>
 #include <vtkBoundingBox.h>
+#include <vtkGenericCell.h>
+#include <vtkOutlineSource.h>
+#include <vtkPolyData.h>
 #include <vtkCellData.h>
 #include <vtkSMPTools.h>
 #include <vtkCommand.h>
@@ -17,6 +21,7 @@
 
 #include "Kernels/MethodChoice.h"
 
+#include <mutex>
 #include <sstream>
 
 vtkStandardNewMacro(vtkRayQueryLocator);
@@ -35,16 +40,90 @@ vtkRayQueryLocator::~vtkRayQueryLocator()
   this->SetScalarArrayName(nullptr);
 }
 
-void vtkRayQueryLocator::SetDataSet(vtkUnstructuredGrid* grid)
+vtkUnstructuredGrid* vtkRayQueryLocator::Grid()
 {
-  if (grid == this->DataSet)
+  if (auto* grid = vtkUnstructuredGrid::SafeDownCast(this->DataSet))
+    return grid;
+  Internals& impl = *this->Impl;
+  if (!this->DataSet)
+    return nullptr;
+  if (impl.ConvertedFrom != this->DataSet || impl.ConvertedTime < this->DataSet->GetMTime())
+  {
+    vtkNew<vtkAppendFilter> append; // the same cells in the same order: ids are the data set's
+    append->AddInputData(this->DataSet);
+    append->Update();
+    impl.Converted = append->GetOutput();
+    impl.ConvertedFrom = this->DataSet;
+    impl.ConvertedTime = this->DataSet->GetMTime();
+  }
+  return impl.Converted;
+}
+
+void vtkRayQueryLocator::BuildLocator()
+{
+  if (!this->TryBuildLocator())
+    vtkErrorMacro(<< this->Impl->LastError);
+  else
+    this->BuildTime.Modified();
+}
+
+void vtkRayQueryLocator::ForceBuildLocator()
+{
+  this->FreeSearchStructure();
+  this->BuildLocator();
+}
+
+void vtkRayQueryLocator::FreeSearchStructure()
+{
+  Internals& impl = *this->Impl;
+  impl.Scene.reset();
+  impl.Reference.reset();
+  impl.Host.reset();
+  impl.CheckReference.reset();
+  impl.CheckHost.reset();
+  impl.CheckMesh = rqv::Mesh();
+  impl.Mesh = rqv::Mesh();
+  impl.ScalarKey.clear();
+  impl.HasResolvedMethod = false;
+  impl.GridBuiltFrom = nullptr;
+}
+
+void vtkRayQueryLocator::GenerateRepresentation(int, vtkPolyData* pd)
+{
+  if (!pd || !this->DataSet)
     return;
-  if (this->DataSet)
-    this->DataSet->UnRegister(this);
-  this->DataSet = grid;
-  if (grid)
-    grid->Register(this);
-  this->Modified();
+  vtkNew<vtkOutlineSource> outline;
+  outline->SetBounds(this->DataSet->GetBounds());
+  outline->Update();
+  pd->ShallowCopy(outline->GetOutput());
+}
+
+vtkIdType vtkRayQueryLocator::FindCell(
+  double x[3], double vtkNotUsed(tol2), vtkGenericCell* cell, int& subId, double pcoords[3], double* weights)
+{
+  Internals& impl = *this->Impl;
+  {
+    // Built once, before any query of many threads (VTK's filters call BuildLocator first; this covers
+    // a caller that did not).
+    std::lock_guard<std::mutex> lock(impl.PointMutex);
+    if (!impl.CheckReference || impl.CheckMeshTime != impl.GridTime || impl.GridBuiltFrom != this->Grid())
+    {
+      if (!this->TryBuildLocator())
+        return -1;
+      impl.EnsureCheckMesh(this->Grid());
+      impl.CheckReference = std::make_unique<rqv::reference::ReferenceLocator>(impl.CheckMesh);
+    }
+  }
+  const rqv::reference::CellLocation where = impl.CheckReference->locate(x);
+  if (where.cell < 0)
+    return -1;
+  const vtkIdType id = impl.VTKCell(where.cell);
+  thread_local vtkNew<vtkGenericCell> own;
+  vtkGenericCell* generic = cell ? cell : own.GetPointer();
+  this->DataSet->GetCell(id, generic);
+  double closest[3], dist2 = 0, w[VTK_CELL_SIZE];
+  generic->EvaluatePosition(x, closest, subId, pcoords, dist2, weights ? weights : w);
+  return id;
 }
 
 const char* vtkRayQueryLocator::GetMethodNames()
@@ -89,11 +168,12 @@ vtkDataArray* selectArray(vtkUnstructuredGrid* grid, const char* name, int reque
 
 } // namespace
 
-int vtkRayQueryLocator::BuildLocator()
+int vtkRayQueryLocator::TryBuildLocator()
 {
   Internals& impl = *this->Impl;
   impl.LastError.clear();
-  if (!this->DataSet)
+  vtkUnstructuredGrid* grid = this->Grid();
+  if (!grid)
   {
     impl.LastError = "no data set";
     return 0;
@@ -104,14 +184,13 @@ int vtkRayQueryLocator::BuildLocator()
     if (!vtkRayQueryIsMethodName(name))
     {
       impl.LastError = "unknown method '" + name + "'; methods are " + GetMethodNames();
-      vtkErrorMacro(<< impl.LastError);
       return 0;
     }
     if (name == "auto" && impl.AutoRunsHost()) // no device: warned with the grid's conversion warnings below
       name = "host";
     impl.UseReference = name == "reference";
     impl.UseHost = name == "host";
-    const bool gridChanged = impl.GridBuiltFrom != this->DataSet || impl.GridTime < this->DataSet->GetMTime();
+    const bool gridChanged = impl.GridBuiltFrom != grid || impl.GridTime < grid->GetMTime();
     if (gridChanged)
     {
       impl.Scene.reset();
@@ -127,7 +206,7 @@ int vtkRayQueryLocator::BuildLocator()
     if (needMesh && impl.Mesh.cellCount() == 0)
     {
       this->InvokeEvent(vtkCommand::StartEvent);
-      vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(this->DataSet);
+      vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(grid);
       if (!converted.Error.empty())
       {
         impl.LastError = converted.Error;
@@ -146,8 +225,8 @@ int vtkRayQueryLocator::BuildLocator()
       for (std::size_t c = 0; impl.IdentityCells && c < impl.VTKCellIds.size(); ++c)
         impl.IdentityCells = impl.VTKCellIds[c] == vtkIdType(c);
       impl.Mesh = std::move(converted.Mesh);
-      impl.GridBuiltFrom = this->DataSet;
-      impl.GridTime = this->DataSet->GetMTime();
+      impl.GridBuiltFrom = grid;
+      impl.GridTime = grid->GetMTime();
       this->InvokeEvent(vtkCommand::EndEvent);
     }
     if (impl.UseReference)
@@ -227,6 +306,24 @@ std::vector<double> pointsToDoubles(vtkPoints* points)
 
 } // namespace
 
+void vtkRayQueryLocator::Internals::EnsureCheckMesh(vtkUnstructuredGrid* grid)
+{
+  if (this->CheckMesh.cellCount() > 0 && this->CheckMeshTime == this->GridTime)
+    return;
+  vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(grid);
+  if (!converted.Error.empty())
+    throw std::runtime_error(converted.Error);
+  this->CheckReference.reset(); // it refers to the mesh replaced here
+  this->CheckHost.reset();
+  this->CheckMesh = std::move(converted.Mesh);
+  this->CheckMeshTime = this->GridTime;
+  this->CheckMeshHasScalars = false;
+  vtkBoundingBox box;
+  for (std::size_t i = 0; i < this->CheckMesh.pointCount(); ++i)
+    box.AddPoint(this->CheckMesh.points.data() + 3 * i);
+  box.GetBounds(this->CheckBox);
+}
+
 void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, const double* xyz, std::size_t n,
   std::int64_t* cells, double* pcoords, float* values)
 {
@@ -236,20 +333,7 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
   if (!this->Correct || this->OnHost() || n == 0)
     return;
   const auto start = std::chrono::steady_clock::now();
-  if (this->CheckMesh.cellCount() == 0 || this->CheckMeshTime != this->GridTime)
-  {
-    vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(grid);
-    if (!converted.Error.empty())
-      throw std::runtime_error(converted.Error);
-    this->CheckMesh = std::move(converted.Mesh);
-    this->CheckMeshTime = this->GridTime;
-    this->CheckMeshHasScalars = false;
-    this->CheckHost.reset();
-    vtkBoundingBox box;
-    for (std::size_t i = 0; i < this->CheckMesh.pointCount(); ++i)
-      box.AddPoint(this->CheckMesh.points.data() + 3 * i);
-    box.GetBounds(this->CheckBox);
-  }
+  this->EnsureCheckMesh(grid);
   const rqv::Mesh& mesh = this->CheckMesh;
   const double* box = this->CheckBox;
   auto inBox = [box](const double* p) {
@@ -348,8 +432,13 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
 
 int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
 {
-  if (!points || !cellIds || !this->BuildLocator())
+  if (!(points && cellIds))
     return 0;
+  if (!this->TryBuildLocator())
+  {
+    vtkErrorMacro(<< this->Impl->LastError);
+    return 0;
+  }
   RQV_TRY({
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
@@ -359,7 +448,7 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
     else
     {
       this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
-      this->Impl->CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), nullptr);
+      this->Impl->CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), nullptr);
     }
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
@@ -372,8 +461,13 @@ int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
 int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
   vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
 {
-  if (!points || !cellIds || !pcoords || !this->BuildLocator())
+  if (!(points && cellIds && pcoords))
     return 0;
+  if (!this->TryBuildLocator())
+  {
+    vtkErrorMacro(<< this->Impl->LastError);
+    return 0;
+  }
   RQV_TRY({
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
@@ -385,7 +479,7 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
     else
     {
       this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
-      this->Impl->CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+      this->Impl->CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), pcoords->GetPointer(0));
     }
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
@@ -397,7 +491,7 @@ int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
 
 int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociation)
 {
-  if (!this->BuildLocator())
+  if (!this->TryBuildLocator())
     return 0;
   Internals& impl = *this->Impl;
   if (!array)
@@ -417,8 +511,8 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
       return 1;
     std::vector<float> scalars;
     std::string error;
-    const vtkIdType tuples = association == rqv::ScalarAssociation::Cells ? this->DataSet->GetNumberOfCells()
-                                                                          : this->DataSet->GetNumberOfPoints();
+    const vtkIdType tuples = association == rqv::ScalarAssociation::Cells ? this->Grid()->GetNumberOfCells()
+                                                                          : this->Grid()->GetNumberOfPoints();
     if (!vtkRayQueryConvertScalars(array, this->ScalarComponent, association, tuples, impl.VTKCellIds, scalars, error))
     {
       impl.LastError = error;
@@ -453,11 +547,16 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
 
 int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
 {
-  if (!points || !values || !this->BuildLocator())
+  if (!(points && values))
     return 0;
+  if (!this->TryBuildLocator())
+  {
+    vtkErrorMacro(<< this->Impl->LastError);
+    return 0;
+  }
   Internals& impl = *this->Impl;
   rqv::ScalarAssociation association = rqv::ScalarAssociation::Points;
-  vtkDataArray* array = selectArray(this->DataSet, this->ScalarArrayName, this->ScalarAssociation, association);
+  vtkDataArray* array = selectArray(this->Grid(), this->ScalarArrayName, this->ScalarAssociation, association);
   if (!array)
   {
     impl.LastError = std::string("no scalar array") +
@@ -484,7 +583,7 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
       std::vector<std::int64_t> cells(n);
       std::vector<double> pcoords(3 * n);
       impl.Scene->locateParametric(impl.ResolvedMethod, xyz.data(), n, cells.data(), pcoords.data());
-      impl.CorrectAnswers(this->DataSet, xyz.data(), n, cells.data(), pcoords.data(), values->GetPointer(0));
+      impl.CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), pcoords.data(), values->GetPointer(0));
     }
   })
   return 1;
@@ -516,7 +615,7 @@ const char* vtkRayQueryLocator::GetMemoryReport()
 {
   Internals& impl = *this->Impl;
   impl.MemoryText.clear();
-  if (!this->BuildLocator())
+  if (!this->TryBuildLocator())
     return impl.MemoryText.c_str();
   if (impl.OnHost())
   {
@@ -558,7 +657,7 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 {
   Internals& impl = *this->Impl;
   impl.SpecialisationText.clear();
-  if (!this->BuildLocator())
+  if (!this->TryBuildLocator())
     return impl.SpecialisationText.c_str();
   if (impl.OnHost())
   {

@@ -22,11 +22,19 @@
  * answers are still corrected: GetLastCorrectedCount()).
  * The device is lavapipe (CPU) unless RQV_DEVICE=gpu or auto is set; RQV_DISPATCH=query|pipeline forces
  * the dispatch path.
+ *
+ * It is a vtkAbstractCellLocator, so any VTK filter that takes a cell locator takes it (vtkProbeFilter's
+ * SetCellLocatorPrototype, vtkResampleWithDataSet, vtkStreamTracer through vtkCellLocatorStrategy):
+ * BuildLocator() prepares it (TryBuildLocator() says whether that worked), and FindCell answers one point
+ * exactly in double on the host, whatever the method (a kernel launch for one point would cost more than
+ * it saves); the batch calls below run the method. A data set that is not an unstructured grid is taken
+ * as one (vtkAppendFilter: the same cells, in the same order). Ray and closest-point queries are not
+ * offered: vtkAbstractCellLocator's defaults report that.
  */
 #ifndef vtkRayQueryLocator_h
 #define vtkRayQueryLocator_h
 
-#include "vtkObject.h"
+#include "vtkAbstractCellLocator.h"
 #include "vtkRayQueryVolumeModule.h" // for export macro
 
 #include <memory> // for std::unique_ptr
@@ -34,22 +42,18 @@
 class vtkDataArray;
 class vtkDoubleArray;
 class vtkFloatArray;
+class vtkGenericCell;
 class vtkIdTypeArray;
+class vtkPolyData;
 class vtkPoints;
 class vtkUnstructuredGrid;
 
-class VTKRAYQUERYVOLUME_EXPORT vtkRayQueryLocator : public vtkObject
+class VTKRAYQUERYVOLUME_EXPORT vtkRayQueryLocator : public vtkAbstractCellLocator
 {
 public:
   static vtkRayQueryLocator* New();
-  vtkTypeMacro(vtkRayQueryLocator, vtkObject);
+  vtkTypeMacro(vtkRayQueryLocator, vtkAbstractCellLocator);
   void PrintSelf(ostream& os, vtkIndent indent) override;
-
-  ///@{
-  /** The grid to query. */
-  virtual void SetDataSet(vtkUnstructuredGrid* grid);
-  vtkGetObjectMacro(DataSet, vtkUnstructuredGrid);
-  ///@}
 
   ///@{
   /** Method name, default "auto". */
@@ -74,8 +78,29 @@ public:
   vtkGetMacro(ScalarComponent, int);
   ///@}
 
-  /** Prepares the method; 1 on success, 0 with GetLastError() set. Queries call it as needed. */
-  int BuildLocator();
+  ///@{
+  /**
+   * Prepares the method (conversion, structures, kernels; kept until the data set, its MTime or the method
+   * changes). TryBuildLocator() returns 1 on success, 0 with GetLastError() set; BuildLocator() (VTK's)
+   * reports a failure by vtkErrorMacro. Queries build as needed.
+   */
+  int TryBuildLocator();
+  void BuildLocator() override;
+  void ForceBuildLocator() override;
+  void FreeSearchStructure() override;
+  /** The data set's bounding box (the locator has no hierarchy of its own to show). */
+  void GenerateRepresentation(int level, vtkPolyData* pd) override;
+  ///@}
+
+  /**
+   * The cell holding x (-1: none), exactly, in double on the host (see the class comment), with VTK's
+   * parametric coordinates and interpolation weights from the cell's own EvaluatePosition. tol2 is not
+   * used: a point on a face, edge or vertex belongs to a cell; one outside every cell to none. Thread safe
+   * once built.
+   */
+  vtkIdType FindCell(double x[3], double tol2, vtkGenericCell* cell, int& subId, double pcoords[3],
+    double* weights) override;
+  using vtkAbstractCellLocator::FindCell;
 
   /** Cell id (VTK's ids, -1 outside) of every point. Returns 1 on success. */
   int FindCells(vtkPoints* points, vtkIdTypeArray* cellIds);
@@ -136,7 +161,9 @@ protected:
   vtkRayQueryLocator();
   ~vtkRayQueryLocator() override;
 
-  vtkUnstructuredGrid* DataSet = nullptr;
+  // The data set as an unstructured grid: itself, or converted (kept until it changes); null for none.
+  vtkUnstructuredGrid* Grid();
+
   char* Method = nullptr;
   char* ScalarArrayName = nullptr;
   int ScalarAssociation;

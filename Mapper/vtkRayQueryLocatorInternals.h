@@ -7,10 +7,13 @@
 #include "Kernels/reference/CpuReference.h"
 #include "vtkRayQueryMeshConversion.h"
 
+#include <vtkSmartPointer.h>
 #include <vtkType.h>
+#include <vtkUnstructuredGrid.h>
 
 #include <chrono>
 #include <memory>
+#include <mutex>
 #include <string>
 
 // Whether `name` is one of vtkRayQueryLocator::GetMethodNames() (the locator's and the mapper's check).
@@ -76,6 +79,13 @@ struct vtkRayQueryLocator::Internals
   vtkMTimeType CheckMeshTime = 0;
   double CheckBox[6] = { 0, 0, 0, 0, 0, 0 };
   std::unique_ptr<rqv::HostLocator> CheckHost; // made when a first answer fails
+  std::unique_ptr<rqv::reference::ReferenceLocator> CheckReference; // FindCell's, on CheckMesh
+  std::mutex PointMutex;            // FindCell's first call builds CheckReference
+  vtkSmartPointer<vtkUnstructuredGrid> Converted; // a data set of another type, as a grid
+  vtkDataSet* ConvertedFrom = nullptr;
+  vtkMTimeType ConvertedTime = 0;
+  // CheckMesh made (or remade, where the grid changed) from `grid`.
+  void EnsureCheckMesh(vtkUnstructuredGrid* grid);
   std::vector<float> CheckScalars;  // the kernels' scalars (one component), for corrected samples
   rqv::ScalarAssociation CheckAssociation = rqv::ScalarAssociation::None;
   bool CheckMeshHasScalars = false; // CheckScalars copied into CheckMesh

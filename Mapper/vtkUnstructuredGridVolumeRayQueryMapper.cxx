@@ -300,7 +300,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   locator->SetScalarComponent(renderedComponents > 1 ? vtkRayQueryAllComponents
       : arrayComponents > 1 && this->VectorMode == COMPONENT ? this->VectorComponent
                                                              : -1);
-  if (!locator->BuildLocator() ||
+  if (!locator->TryBuildLocator() ||
     !locator->UpdateScalars(
       scalars, cellFlag ? vtkDataObject::FIELD_ASSOCIATION_CELLS : vtkDataObject::FIELD_ASSOCIATION_POINTS))
     return fail(locator->GetLastError());

@@ -19,6 +19,7 @@ rqv_add_python_test(test_hostile)
 rqv_add_python_test(test_images LABELS rendering)
 rqv_add_python_test(test_vtk_baselines LABELS rendering)
 rqv_add_python_test(test_probe_filter)
+rqv_add_python_test(test_cell_locator)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
 add_test(NAME cli.no_vulkan_device

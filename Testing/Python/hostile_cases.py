@@ -237,7 +237,7 @@ def short_array(method, cells=1, tuples=1):
     assoc = vtk.vtkDataObject.FIELD_ASSOCIATION_CELLS if cells else vtk.vtkDataObject.FIELD_ASSOCIATION_POINTS
     loc.SetScalarArrayName("short")
     loc.SetScalarAssociation(assoc)
-    ok = loc.BuildLocator() and loc.UpdateScalars(a, assoc)
+    ok = loc.TryBuildLocator() and loc.UpdateScalars(a, assoc)
     values = []
     if ok:
         out = vtk.vtkFloatArray()

@@ -218,7 +218,7 @@ class ErrorMessages(unittest.TestCase):
         loc.GlobalWarningDisplayOff()
         loc.SetDataSet(grid)
         loc.SetMethod("bogus")
-        self.assertEqual(loc.BuildLocator(), 0)
+        self.assertEqual(loc.TryBuildLocator(), 0)
         self.assertIn("unknown method 'bogus'; methods are auto, bvh, rt-bvh, rep-faces, shared-faces, "
                       "shared-bilinear-faces, host, reference", loc.GetLastError())
         scene = s.mixed_mesh()
