@@ -32,7 +32,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
+#include <utility>
 #include <vector>
 
 // The OpenGL implementation of the image display helper (and of the render window) register by factory.
@@ -58,6 +60,9 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   // then on, without sharing them again every frame.
   vtkUnstructuredGrid* PlainGrid = nullptr;
   vtkMTimeType PlainGridTime = 0;
+  // The last render's time for each (renderer, volume), as VTK's ray caster keeps it for
+  // AutoAdjustSampleDistances: the marching and drawing only (the preparation is paid once).
+  std::map<std::pair<vtkRenderer*, vtkVolume*>, double> RenderTimes;
 };
 
 vtkUnstructuredGridVolumeRayQueryMapper::vtkUnstructuredGridVolumeRayQueryMapper()
@@ -328,6 +333,23 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * impl.MeanCellSize;
 
+  // VTK's budget rule (vtkUnstructuredGridVolumeRayCastMapper): the image sample distance from the last
+  // render's time against the time the volume is allocated now.
+  const double oldImageSampleDistance = this->ImageSampleDistance;
+  const auto timeKey = std::make_pair(ren, vol);
+  if (this->AutoAdjustSampleDistances)
+  {
+    const auto last = impl.RenderTimes.find(timeKey);
+    const double oldTime = last == impl.RenderTimes.end() ? 0.0 : last->second;
+    const double newTime = vol->GetAllocatedRenderTime();
+    if (newTime > 0)
+      this->ImageSampleDistance *= std::sqrt(oldTime / newTime);
+    this->ImageSampleDistance =
+      std::clamp(this->ImageSampleDistance, this->MinimumImageSampleDistance, std::max(this->MinimumImageSampleDistance, this->MaximumImageSampleDistance));
+  }
+  vtkNew<vtkTimerLog> marchTimer;
+  marchTimer->StartTimer();
+
   // One ray per (image sample distance) pixel of the viewport, from the camera's inverse projection.
   int viewportWidth = 0, viewportHeight = 0;
   ren->GetTiledSize(&viewportWidth, &viewportHeight);
@@ -443,7 +465,10 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     return fail(e.what());
   }
   if (ren->GetRenderWindow()->GetAbortRender())
+  {
+    this->ImageSampleDistance = oldImageSampleDistance;
     return;
+  }
   // The quad's depth: the nearest of the volume's bounds when geometry is intermixed (the rays already
   // stopped at it), else the volume's centre, as VTK's ray casters place their image.
   double depth = this->IntermixIntersectingGeometry ? minimumBoundsDepth(ren, vol) : -1.0;
@@ -456,7 +481,9 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   impl.Display.Draw(ren, impl.Image.data(), width, height, static_cast<float>(2.0 * depth - 1.0));
   impl.Timer->StopTimer();
+  marchTimer->StopTimer();
   this->TimeToDraw = impl.Timer->GetElapsedTime();
+  impl.RenderTimes[timeKey] = marchTimer->GetElapsedTime();
 }
 
 void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent indent)
@@ -465,7 +492,9 @@ void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent i
   os << indent << "Method: " << (this->Method ? this->Method : "(none)") << "\n";
   os << indent << "ResolvedMethod: " << this->GetResolvedMethod() << "\n";
   os << indent << "SampleDistance: " << this->SampleDistance << " (effective " << this->EffectiveSampleDistance << ")\n";
-  os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << "\n";
+  os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << " (" << this->MinimumImageSampleDistance
+     << " to " << this->MaximumImageSampleDistance << ", auto adjust " << (this->AutoAdjustSampleDistances ? "on" : "off")
+     << ")\n";
   os << indent << "AdaptiveBlockSize: " << this->AdaptiveBlockSize << "\n";
   os << indent << "AdaptiveTolerance: " << this->AdaptiveTolerance << "\n";
   os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";

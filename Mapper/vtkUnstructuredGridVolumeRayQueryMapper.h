@@ -67,9 +67,24 @@ public:
   vtkGetMacro(EffectiveSampleDistance, double);
 
   ///@{
-  /** Render one ray per ImageSampleDistance x ImageSampleDistance pixels (default 1). */
-  vtkSetClampMacro(ImageSampleDistance, double, 1.0, 32.0);
+  /**
+   * VTK's render-time budget, as vtkUnstructuredGridVolumeRayCastMapper defines it: one ray per
+   * ImageSampleDistance x ImageSampleDistance pixels (default 1); with AutoAdjustSampleDistances on (the
+   * default) each render sets ImageSampleDistance from the last render's time and the volume's allocated
+   * render time (vtkVolume::GetAllocatedRenderTime, which the render window's DesiredUpdateRate sets:
+   * ParaView raises it while the mouse moves), times sqrt(last / allocated), kept within
+   * [MinimumImageSampleDistance, MaximumImageSampleDistance] (defaults 1 and 10). A still render (the
+   * window's default rate) so gets the full-quality image, an interactive one a coarser one in its budget.
+   */
+  vtkSetClampMacro(ImageSampleDistance, double, 0.1, 100.0);
   vtkGetMacro(ImageSampleDistance, double);
+  vtkSetClampMacro(MinimumImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(MinimumImageSampleDistance, double);
+  vtkSetClampMacro(MaximumImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(MaximumImageSampleDistance, double);
+  vtkSetClampMacro(AutoAdjustSampleDistances, vtkTypeBool, 0, 1);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
   ///@}
 
   ///@{
@@ -166,6 +181,9 @@ protected:
   double SampleDistance = 0.0;
   double EffectiveSampleDistance = 0.0;
   double ImageSampleDistance = 1.0;
+  double MinimumImageSampleDistance = 1.0;
+  double MaximumImageSampleDistance = 10.0;
+  vtkTypeBool AutoAdjustSampleDistances = 1;
   int AdaptiveBlockSize = 1;
   double AdaptiveTolerance = 0.02;
   vtkTypeBool Coherent = 1;

@@ -130,9 +130,10 @@ def ours(grid, poly, method, repeat):
         cpu = min(cpu, used)
         if seconds < warm:
             warm = seconds
-            best = (f.GetLastKernelSeconds(), f.GetLastLocateSeconds(), f.GetLastInterpolationSeconds())
+            best = (f.GetLastKernelSeconds(), f.GetLastLocateSeconds(), f.GetLastInterpolationSeconds(),
+                    f.GetLastCorrectionSeconds(), f.GetLastCorrectedCount())
     return {"cold": cold, "warm": warm, "cpu": cpu, "preparation": preparation, "kernel": best[0],
-            "locate": best[1], "interpolation": best[2],
+            "locate": best[1], "interpolation": best[2], "check": best[3], "corrected": best[4],
             "resolved": f.GetResolvedMethod(), "valid": valid_count(f.GetOutput()),
             "device": f.GetLocator().GetDeviceDescription()}
 
@@ -181,21 +182,24 @@ def main():
                          fmt_rate(rate(args.points, p["warm"])),
                          "1" if p is sequential else "%.2f" % (sequential["warm"] / p["warm"]),
                          "1" if p is sequential else "%.2f" % (sequential["cpu"] / p["cpu"]),
-                         "–", "–", "–", "locator %.2f" % p["locator_build"], str(p["valid"])])
+                         "–", "–", "–", "–", "–", "–", "locator %.2f" % p["locator_build"], str(p["valid"])])
         poly = make_points(grid, args.points)
         for method in methods:
             r = ours(grid, poly, method, args.repeat)
             device = r["device"]
             print(f"  {method}: {r}", file=sys.stderr, flush=True)
             ratios = "%.1f / %.1f" % (sequential["warm"] / r["warm"], threaded["warm"] / r["warm"])
+            # The kernels' own answers, unchecked: the same run less the check's time.
+            unchecked = "%.1f" % (sequential["warm"] / max(1e-9, r["warm"] - r["check"]))
             cpu_ratios = "%.1f / %.1f" % (sequential["cpu"] / r["cpu"], threaded["cpu"] / r["cpu"])
             rows.append([spec, cells, "vtkRayQueryProbeFilter %s" % method, "%.2f" % r["cold"], "%.2f" % r["warm"],
                          "%.2f" % r["cpu"], fmt_rate(rate(args.points, r["warm"])), ratios, cpu_ratios,
-                         "%.2f" % r["kernel"], "%.2f" % r["locate"],
-                         "%.2f" % r["interpolation"], "%.2f" % r["preparation"], str(r["valid"])])
+                         "%.2f" % r["kernel"], "%.2f" % r["locate"], "%.2f" % r["check"], str(r["corrected"]),
+                         unchecked, "%.2f" % r["interpolation"], "%.2f" % r["preparation"], str(r["valid"])])
     head = ["mesh", "cells", "filter", "cold s", "warm s", "warm CPU s", "probes/s (warm)",
             "× peer Sequential / STDThread (warm)", "× (CPU time)",
-            "kernel s", "locate s", "interpolation s", "preparation s", "valid points"]
+            "kernel s", "locate s", "check s", "corrected", "× Sequential without the check",
+            "interpolation s", "preparation s", "valid points"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     info = [

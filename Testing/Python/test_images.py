@@ -179,6 +179,40 @@ class AdaptiveSampling(unittest.TestCase):
         self.assertLess(error, VTK_THRESHOLD)
 
 
+class RenderBudget(unittest.TestCase):
+    """VTK's render-time budget (AutoAdjustSampleDistances, as vtkUnstructuredGridVolumeRayCastMapper):
+    with the window asking for many frames a second, the renders that follow trace a coarser image (fewer
+    rays, not a timed bound); back at the window's still rate, the next render is the full-quality image."""
+
+    def test_interactive_renders_are_coarser_and_a_still_render_is_full(self):
+        scene = s.disk_hexes()
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        full, win = s.render(scene, m)
+        self.assertEqual(m.GetImageSampleDistance(), 1.0, "a still render (the window's default rate)")
+        win.SetDesiredUpdateRate(5000.0)  # 0.2 ms: far less than a frame takes here
+        for _ in range(3):
+            win.Render()
+        coarse = m.GetImageSampleDistance()
+        self.assertGreater(coarse, 2.0, "interactive renders trace fewer rays")
+        self.assertLessEqual(coarse, m.GetMaximumImageSampleDistance())
+        win.SetDesiredUpdateRate(0.0001)
+        win.Render()
+        self.assertEqual(m.GetImageSampleDistance(), 1.0)
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.ReadFrontBufferOff()
+        grab.Update()
+        still = s.rgb_array(grab.GetOutput())
+        self.assertEqual(float(np.abs(still - s.rgb_array(full)).max()), 0.0, "the still render is the first one")
+        # Off, the distance the user set stays.
+        m.AutoAdjustSampleDistancesOff()
+        m.SetImageSampleDistance(1.0)
+        win.SetDesiredUpdateRate(5000.0)
+        win.Render()
+        win.Render()
+        self.assertEqual(m.GetImageSampleDistance(), 1.0)
+
+
 class Display(unittest.TestCase):
     """The image on screen: only the rectangle around the volume's pixels is drawn (vtkRayQueryImageDisplay),
     over whatever the renderer holds, and a smaller image (ImageSampleDistance) is magnified in place."""

@@ -120,6 +120,25 @@ class Images(unittest.TestCase):
         self.assertAlmostEqual(mapper.GetAdaptiveTolerance(), 1.0)
         self.assertLess(mapper.GetLastTracedFraction(), 0.05, "a ray every 8 pixels, every block interpolated")
 
+    def test_interactive_renders_meet_the_views_budget_and_the_still_render_is_full(self):
+        # ParaView asks for 5 frames a second while the mouse moves (InteractiveRender) and for a still
+        # render when it stops: VTK's AutoAdjustSampleDistances turns that into a coarser image for the
+        # first and the full one for the second.
+        sc = pv.scene("disk_hexes")
+        view, display = pv.show_scene(sc, pv.open_scene_data(sc, TMP))
+        view.StillRender()
+        mapper = pv.mapper_of(display)
+        self.assertEqual(mapper.GetImageSampleDistance(), 1.0)
+        still_time = mapper.GetLastRenderTime()
+        for _ in range(3):
+            view.InteractiveRender()
+        self.assertGreater(view.GetRenderWindow().GetDesiredUpdateRate(), 1.0, "ParaView's interactive rate")
+        self.assertGreater(mapper.GetImageSampleDistance(), 1.0, "interactive renders trace fewer rays")
+        self.assertLess(mapper.GetLastRenderTime(), still_time)
+        view.StillRender()
+        self.assertEqual(mapper.GetImageSampleDistance(), 1.0, "the still render that follows is the full image")
+        self.assertEqual(mapper.GetLastError(), "")
+
 
 class BadInput(unittest.TestCase):
     def check_not_offered(self, source):
