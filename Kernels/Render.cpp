@@ -114,6 +114,7 @@ void buildOccupancy(Device& device, const SceneData& data, Scene::Impl::RenderSt
     }
   });
   uploadInto(device, state.occupancy, &state.memory, "occupancy grid", bits.data(), bits.size());
+  state.occupancyBits = bits;
   uploadInto(device, state.occupancySeeds, &state.memory, "occupancy seeds", seeds.data(), seeds.size());
 }
 
@@ -199,6 +200,102 @@ inline float channel(std::uint32_t colour, int c)
   return float((colour >> (8 * c)) & 255u);
 }
 
+// Where on the image the mesh may show: the summed-area table ((width + 1) x (height + 1)) of the pixels
+// that the projection of an occupied voxel of the occupancy grid (one on the occupied region's surface:
+// the rest project inside them) covers, a pixel of margin around each. Conservative: a ray through an
+// uncovered pixel meets no cell. Empty where there is no grid.
+std::vector<std::uint32_t> footprint(const RenderRequest& request, const SceneData& data, const Scene::Impl::RenderState& state)
+{
+  const BoxGrid& grid = state.occupancyGrid;
+  const std::uint32_t width = request.width, height = request.height;
+  if (state.occupancyBits.empty() || grid.voxelCount() == 0)
+    return {};
+  // Pixel coordinates of a point (recentred as the scene's): solve point - eye = s (pixel00 - eye) + s x dx
+  // + s y dy (perspective), or point = pixel00 + x dx + y dy + t view (parallel).
+  double m[3][3], origin[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double p00 = request.pixel00[a] - data.origin[a], eye = request.eye[a] - data.origin[a];
+    m[a][0] = request.parallel ? request.pixelDx[a] : p00 - eye;
+    m[a][1] = request.parallel ? request.pixelDy[a] : request.pixelDx[a];
+    m[a][2] = request.parallel ? request.viewDirection[a] : request.pixelDy[a];
+    origin[a] = request.parallel ? p00 : eye;
+  }
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+    m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (!(std::abs(det) > 0))
+    return {};
+  double inv[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+    {
+      const int i1 = (j + 1) % 3, i2 = (j + 2) % 3, j1 = (i + 1) % 3, j2 = (i + 2) % 3;
+      inv[i][j] = (m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]) / det;
+    }
+  std::vector<std::uint8_t> covered(std::size_t(width) * height, 0);
+  auto bit = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    if (i < 0 || j < 0 || k < 0 || i >= grid.resolution[0] || j >= grid.resolution[1] || k >= grid.resolution[2])
+      return false;
+    const std::size_t b = (std::size_t(k) * grid.resolution[1] + std::size_t(j)) * grid.resolution[0] + std::size_t(i);
+    return (state.occupancyBits[b >> 5] >> (b & 31u) & 1u) != 0;
+  };
+  bool everywhere = false;
+  for (std::uint32_t k = 0; k < grid.resolution[2] && !everywhere; ++k)
+    for (std::uint32_t j = 0; j < grid.resolution[1] && !everywhere; ++j)
+      for (std::uint32_t i = 0; i < grid.resolution[0]; ++i)
+      {
+        if (!bit(i, j, k) || (bit(i - 1, j, k) && bit(i + 1, j, k) && bit(i, j - 1, k) && bit(i, j + 1, k) &&
+                               bit(i, j, k - 1) && bit(i, j, k + 1)))
+          continue;
+        double lo[2] = { 1e300, 1e300 }, hi[2] = { -1e300, -1e300 };
+        bool behind = false;
+        for (int corner = 0; corner < 8; ++corner)
+        {
+          const std::uint32_t at[3] = { i + (corner & 1), j + ((corner >> 1) & 1), k + ((corner >> 2) & 1) };
+          double q[3];
+          for (int a = 0; a < 3; ++a)
+            q[a] = (grid.scale[a] > 0 ? grid.lo[a] + at[a] / grid.scale[a] : grid.lo[a]) - origin[a];
+          double u[3];
+          for (int r = 0; r < 3; ++r)
+            u[r] = inv[r][0] * q[0] + inv[r][1] * q[1] + inv[r][2] * q[2];
+          if (!request.parallel && !(u[0] > 0))
+          {
+            behind = true; // the voxel reaches behind the eye: it may show anywhere
+            break;
+          }
+          const double x = request.parallel ? u[0] : u[1] / u[0], y = request.parallel ? u[1] : u[2] / u[0];
+          lo[0] = std::min(lo[0], x);
+          lo[1] = std::min(lo[1], y);
+          hi[0] = std::max(hi[0], x);
+          hi[1] = std::max(hi[1], y);
+        }
+        if (behind)
+        {
+          everywhere = true;
+          break;
+        }
+        const std::int64_t x0 = std::max<std::int64_t>(0, std::int64_t(std::floor(lo[0])) - 1);
+        const std::int64_t y0 = std::max<std::int64_t>(0, std::int64_t(std::floor(lo[1])) - 1);
+        const std::int64_t x1 = std::min<std::int64_t>(width - 1, std::int64_t(std::ceil(hi[0])) + 1);
+        const std::int64_t y1 = std::min<std::int64_t>(height - 1, std::int64_t(std::ceil(hi[1])) + 1);
+        for (std::int64_t y = y0; y <= y1; ++y)
+          std::fill(covered.begin() + y * width + x0, covered.begin() + y * width + std::max(x0, x1 + 1), std::uint8_t(1));
+      }
+  if (everywhere)
+    std::fill(covered.begin(), covered.end(), std::uint8_t(1));
+  std::vector<std::uint32_t> table(std::size_t(width + 1) * (height + 1), 0u);
+  for (std::uint32_t y = 0; y < height; ++y)
+  {
+    std::uint32_t row = 0;
+    for (std::uint32_t x = 0; x < width; ++x)
+    {
+      row += covered[std::size_t(y) * width + x];
+      table[std::size_t(y + 1) * (width + 1) + x + 1] = table[std::size_t(y) * (width + 1) + x + 1] + row;
+    }
+  }
+  return table;
+}
+
 // Adaptive sampling (beyond the paper; VTK's ray casters only subsample uniformly, ImageSampleDistance),
 // coarse to fine: the first launch traces the corners of blocks of adaptiveBlock pixels (rounded down to
 // a power of two, at most an eighth of the image's shorter side). A block whose four corners agree to adaptiveTolerance (and, with opaque geometry, whose
@@ -245,7 +342,31 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
   }
 
   std::uint32_t level = step; // the side of this level's blocks (less at the image's top and right)
-  std::vector<std::uint32_t> colours;
+  std::vector<std::uint32_t> colours, traced;
+  // Each traced pixel's first cell + 1 (0: none) and entry distance; and where the mesh may show at all.
+  std::vector<std::uint32_t> hitCell(std::size_t(width) * height, 0u);
+  std::vector<float> hitT(std::size_t(width) * height, 0.0f);
+  const std::vector<std::uint32_t> shows = footprint(request, impl.data, state);
+  auto mayShow = [&](const Block& b) {
+    if (shows.empty())
+      return true;
+    const std::size_t w = width + 1;
+    return shows[std::size_t(b.y1 + 1) * w + b.x1 + 1] - shows[std::size_t(b.y0) * w + b.x1 + 1] -
+        shows[std::size_t(b.y1 + 1) * w + b.x0] + shows[std::size_t(b.y0) * w + b.x0] > 0;
+  };
+  // A pixel's size in world units at unit distance along its ray (perspective), or in all (parallel).
+  double pixelSize = 0, planeDistance = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    pixelSize += request.pixelDx[a] * request.pixelDx[a];
+    planeDistance += (request.pixel00[a] - request.eye[a]) * (request.pixel00[a] - request.eye[a]);
+  }
+  pixelSize = std::sqrt(pixelSize) / (request.parallel ? 1.0 : std::max(1e-30, std::sqrt(planeDistance)));
+  if (!state.hits || state.hits.size() < std::size_t(width) * height * 8)
+    state.hits = Buffer(device, "adaptive hits", std::size_t(width) * height * 8, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+      MemoryUse::Device, &state.memory);
+  frame.hits = state.hits.address();
+  frame.flags |= RQV_RENDER_HITS;
   const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
   std::size_t rays = 0;
   frame.flags |= RQV_RENDER_PIXEL_LIST;
@@ -258,10 +379,14 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
     launch(frame.launchCount);
     colours.resize(queue.size());
     state.image.download(colours.data(), colours.size() * 4);
+    traced.resize(2 * queue.size());
+    state.hits.download(traced.data(), traced.size() * 4);
     for (std::size_t i = 0; i < queue.size(); ++i)
     {
       rgba[queue[i]] = colours[i];
       known[queue[i]] = 2;
+      hitCell[queue[i]] = traced[2 * i];
+      std::memcpy(&hitT[queue[i]], &traced[2 * i + 1], 4);
     }
     rays += queue.size();
     queue.clear();
@@ -274,6 +399,24 @@ void renderAdaptive(Scene::Impl& impl, const RenderRequest& request, gpu::Render
       const std::uint32_t c00 = rgba[std::size_t(b.y0) * width + b.x0], c10 = rgba[std::size_t(b.y0) * width + b.x1];
       const std::uint32_t c01 = rgba[std::size_t(b.y1) * width + b.x0], c11 = rgba[std::size_t(b.y1) * width + b.x1];
       bool flat = colourSpread(c00, c10, c01, c11) <= toleranceUnits;
+      const std::size_t p00 = std::size_t(b.y0) * width + b.x0, p10 = std::size_t(b.y0) * width + b.x1;
+      const std::size_t p01 = std::size_t(b.y1) * width + b.x0, p11 = std::size_t(b.y1) * width + b.x1;
+      const bool hit = hitCell[p00] != 0;
+      // A silhouette crosses the block (some corners meet the mesh, some do not).
+      if (flat && (hit != (hitCell[p10] != 0) || hit != (hitCell[p01] != 0) || hit != (hitCell[p11] != 0)))
+        flat = false;
+      // No corner meets the mesh, but it may show between them (a blob, a thin shell smaller than the block).
+      if (flat && !hit && mayShow(b))
+        flat = false;
+      if (flat && hit)
+      {
+        // The entry surface folds or steps inside the block: its depth spreads more than the block is wide.
+        const float lo = std::min(std::min(hitT[p00], hitT[p10]), std::min(hitT[p01], hitT[p11]));
+        const float hi = std::max(std::max(hitT[p00], hitT[p10]), std::max(hitT[p01], hitT[p11]));
+        const double side = double(std::max(b.x1 - b.x0, b.y1 - b.y0)) * pixelSize * (request.parallel ? 1.0 : double(hi));
+        if (double(hi - lo) > 4.0 * side)
+          flat = false;
+      }
       if (flat && depth)
       {
         const float d = depth[std::size_t(b.y0) * width + b.x0];

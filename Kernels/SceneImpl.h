@@ -51,6 +51,8 @@ struct Scene::Impl
     bool shellBuilt = false;
     Buffer frame, transfer, opaqueFrom, depth, image;
     Buffer pixelList; // adaptive sampling: the pixels its second launch traces
+    Buffer hits;      // adaptive sampling: each traced ray's first cell and entry distance (RenderFrame::hits)
+    std::vector<std::uint32_t> occupancyBits; // the occupancy grid on the host (adaptive sampling's footprint)
     Buffer occupancy; // one bit a voxel: some cell's box touches it
     Buffer occupancySeeds; // int a voxel: the touching cell with the nearest centre, or -1
     Buffer occupancyStarts; // bvh, uint a voxel: the deepest pair holding every touching cell

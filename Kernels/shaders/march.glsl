@@ -521,6 +521,8 @@ void main()
   const bool shell = false;
 #endif
   bool findEntry = shell;
+  int firstCell = -1; // where the ray first entered the mesh (RQV_RENDER_HITS)
+  float firstT = 0.0;
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
   while ((findEntry || first + k * step <= leave) && colour.a < 0.99)
   {
@@ -548,6 +550,11 @@ void main()
           inside = true;
           last = RayPoint(entry.t, cell, q, v);
           previousPc = q;
+          if (firstCell < 0)
+          {
+            firstCell = cell;
+            firstT = entry.t;
+          }
         }
       }
       continue;
@@ -657,6 +664,11 @@ void main()
         // back towards the last point outside.
         const RayPoint entry = boundaryBetween(frame, origin, direction, here, outsideT, salt);
         compositeBetween(frame, origin, direction, colour, entry, here, salt + 64u);
+        if (firstCell < 0)
+        {
+          firstCell = entry.cell;
+          firstT = entry.t;
+        }
       }
       inside = true;
       last = here;
@@ -712,4 +724,9 @@ void main()
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   frame.f.image.v[slot] = packUnorm4x8(colour);
+  if ((frame.f.flags & RQV_RENDER_HITS) != 0u)
+  {
+    frame.f.hits.v[2u * slot] = uint(firstCell + 1);
+    frame.f.hits.v[2u * slot + 1u] = floatBitsToUint(firstT);
+  }
 }

@@ -104,6 +104,7 @@ struct BilinearQuad
 #define RQV_RENDER_TET_RECORDS 64u // the tets' records are bound
 #define RQV_RENDER_BVH_STARTS 128u // bvh: a sample's point query starts at its voxel's pair (occupancyStarts)
 #define RQV_RENDER_DEPENDENT 256u // the components are the colour itself: RGBA, or gray and alpha (no tables)
+#define RQV_RENDER_HITS 512u     // adaptive sampling: write each ray's first cell and entry distance (hits)
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
 #ifdef __cplusplus
@@ -160,8 +161,11 @@ struct RenderFrame
   // RQV_RENDER_DEPENDENT: no tables; the scale sets how finely a stretch is split (pieces per unit).
   float componentMin[4];
   float componentScale[4];
+  // RQV_RENDER_HITS: two uints a slot, the first cell the ray entered plus one (0: it met no cell) and the
+  // bits of the distance where it entered; adaptive sampling splits blocks whose corners differ there.
+  std::uint64_t hits;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -198,6 +202,7 @@ struct RenderFrame
   UintBuffer occupancyStarts;
   vec4 componentMin;
   vec4 componentScale;
+  UintBuffer hits;
 };
 #endif
 

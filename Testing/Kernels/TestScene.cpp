@@ -947,8 +947,8 @@ TEST(Render, BvhStartsLeaveTheImageUnchanged)
 
 // Adaptive sampling: the coarsest lattice's rays are the full frame's, bit for bit; every other pixel is
 // the full frame's too (traced) or lies within the corners of its block at some level, corners that agree
-// to the tolerance; the tolerance decides how many are traced, from the lattice alone (tolerance 1) to
-// nearly all.
+// to the tolerance; the tolerance decides how many are traced, from the lattice and the mesh's silhouette
+// alone (tolerance 1) to nearly all.
 TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners)
 {
   Mesh m = procedural::mixedMesh(6);
@@ -975,8 +975,13 @@ TEST(Render, AdaptiveSamplingTracesTheLatticeExactlyAndInterpolatesWithinCorners
     request.adaptiveTolerance = tolerance;
     scene.render(Method::Bvh, request, sparse.data());
     const std::size_t rays = scene.lastRenderRays();
+    // At tolerance 1 colours split nothing: only where the cube's silhouette or its footprint (where it
+    // may show between corners that miss it) crosses a block.
     if (tolerance == 1.0)
-      EXPECT_EQ(rays, std::size_t(nodes) * nodes);
+    {
+      EXPECT_GT(rays, std::size_t(nodes) * nodes);
+      EXPECT_LT(rays, full.size() / 2);
+    }
     EXPECT_GE(rays, previousRays);
     previousRays = rays;
     std::size_t traced = 0;

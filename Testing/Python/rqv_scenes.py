@@ -229,6 +229,42 @@ def zsweep_concavities():
     return scene
 
 
+def thin_features():
+    """Features a pixel or two wide at 256x256 that adaptive sampling's block corners can miss: 40 small
+    cubes of six tets (a 300th of the view across) scattered in the unit box, and three rods a 250th thick,
+    as opaque as their length needs to show; field 1 everywhere (the transfer function shows any cell)."""
+    import random
+    rng = random.Random(9)
+    append = vtk.vtkAppendFilter()
+    boxes = [((rng.uniform(0.05, 0.95), rng.uniform(0.05, 0.95), rng.uniform(0.05, 0.95)), (1 / 300.0,) * 3)
+             for _ in range(40)]
+    boxes += [((0.1, 0.3 + 0.2 * k, 0.5), (0.8, 1 / 250.0, 1 / 250.0)) for k in range(3)]
+    for origin, size in boxes:
+        image = vtk.vtkImageData()
+        image.SetDimensions(2, 2, 2)
+        image.SetOrigin(*origin)
+        image.SetSpacing(*size)
+        tets = vtk.vtkDataSetTriangleFilter()
+        tets.SetInputData(image)
+        tets.Update()
+        append.AddInputData(tets.GetOutput())
+    append.MergePointsOn()
+    append.Update()
+    grid = vtk.vtkUnstructuredGrid()
+    grid.DeepCopy(append.GetOutput())
+    f = vtk.vtkDoubleArray()
+    f.SetName("f")
+    for _ in range(grid.GetNumberOfPoints()):
+        f.InsertNextValue(1.0)
+    grid.GetPointData().AddArray(f)
+    prop = _property([(0.0, 0.0), (1.0, 400.0)], [(0.0, (1, 1, 1)), (1.0, (1, 1, 1))])
+
+    def camera(cam):
+        cam.Elevation(5)
+
+    return Scene("thin_features", grid, "f", False, prop, [], 256, camera, True)
+
+
 ALL = [iron_protein, disk_hexes, fs8_wedges, angular_sector, can_cell_data, mixed_mesh, mixed_mesh_parallel]
 
 

@@ -159,11 +159,16 @@ class AdaptiveSampling(unittest.TestCase):
         self.assertLess(float(np.sqrt(np.mean((image - full) ** 2))), 0.01)
         self.assertGreater(full.max(), 0.2, "the scene shows something")
 
-    def test_tolerance_one_traces_the_lattice_alone_and_none_the_full_frame(self):
+    def test_tolerance_one_refines_only_at_the_mesh_and_none_the_full_frame(self):
+        # Colours never split a block at tolerance 1: what is traced beyond the lattice is where the mesh's
+        # silhouette or its footprint (where it may show between corners) crosses a block.
         scene = s.mixed_mesh()
         image, traced = self.adaptive(scene, 1.0)
         h, w, _ = image.shape
-        self.assertAlmostEqual(traced, len(self.lattice(w)) * len(self.lattice(h)) / (w * h), places=9)
+        lattice = len(self.lattice(w)) * len(self.lattice(h)) / (w * h)
+        self.assertGreater(traced, lattice)
+        _, colours = self.adaptive(scene, 0.05)
+        self.assertLess(traced, colours, "a lower tolerance refines more")
         _, off = self.adaptive(scene, 0.05, block=1)
         self.assertEqual(off, 1.0)
 
@@ -177,6 +182,26 @@ class AdaptiveSampling(unittest.TestCase):
         # and the picture still passes VTK's own baseline
         error = s.image_error(self.last, os.path.join(VTK_BASELINES, "VolumeRendering__TestProjectedTetrahedra.png"))
         self.assertLess(error, VTK_THRESHOLD)
+
+
+class ThinFeatures(unittest.TestCase):
+    """Adaptive sampling loses nothing a pixel wide: on a scene of small cubes and thin rods (smaller than
+    a block, most between four corners that miss them), every pixel the full frame shows is shown."""
+
+    def test_nothing_a_pixel_wide_disappears(self):
+        scene = s.thin_features()
+        full = s.rgb_array(s.render(scene, mapper("bvh"))[0]).max(axis=-1)
+        self.assertGreater(int((full > 0.3).sum()), 150, "the features show in the full frame")
+        for block, tolerance in ((16, 0.3), (8, 0.5)):
+            with self.subTest(block=block, tolerance=tolerance):
+                scene = s.thin_features()
+                m = mapper("bvh")
+                m.SetAdaptiveBlockSize(block)
+                m.SetAdaptiveTolerance(tolerance)
+                image = s.rgb_array(s.render(scene, m)[0]).max(axis=-1)
+                self.assertLess(m.GetLastTracedFraction(), 0.5, "most blocks interpolated")
+                lost = (full > 0.3) & (image < 0.5 * full)
+                self.assertEqual(int(lost.sum()), 0, "pixels of the features lost")
 
 
 class RenderBudget(unittest.TestCase):
