@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <thread>
+#include <tuple>
 
 namespace rqv
 {
@@ -550,7 +551,13 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   // bvh has a kernel with the shell and one without; the ray-traced methods bind their own structure in
   // the shell's place when it is not built (bound, never traced).
   const bool bvhShell = !rayTraced && useShell;
-  const auto key = std::make_pair(method, bvhShell);
+  if (request.blendMode > RQV_BLEND_ADDITIVE)
+    throw std::invalid_argument("render: blend mode " + std::to_string(request.blendMode) +
+      " (composite, maximum, minimum, average and additive are drawn)");
+  if (request.clipPlanes.size() > 6)
+    throw std::invalid_argument("render: at most 6 clipping planes, not " + std::to_string(request.clipPlanes.size()));
+  // The blend mode and the planes' count specialise the kernel: a plain frame carries none of their code.
+  const auto key = std::make_tuple(method, bvhShell, request.blendMode, std::uint32_t(request.clipPlanes.size()));
   auto found = state.kernels.find(key);
   if (found == state.kernels.end())
   {
@@ -567,8 +574,10 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
       if (shaders.pipeline)
         shaders.hitGroups.push_back(HitGroup{ "face_rchit", "" }); // the shell's triangles
     }
-    const SpecialisationValues values =
+    SpecialisationValues values =
       Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
+    values[RQV_SC_BLEND] = request.blendMode;
+    values[RQV_SC_CLIP_PLANES] = static_cast<std::uint32_t>(request.clipPlanes.size());
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced || bvhShell)
       kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
@@ -670,6 +679,24 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   }
   frame.dependentScale =
     static_cast<float>(request.dependentUnitDistance > 0 ? 1.0 / request.dependentUnitDistance : 1.0);
+  frame.opacityUnit = static_cast<float>(request.opacityUnitDistance > 0 ? request.opacityUnitDistance : 1.0);
+  const double normalSpan = request.normalRange[1] - request.normalRange[0];
+  frame.normalMin = static_cast<float>(request.normalRange[0]);
+  frame.normalScale = static_cast<float>(normalSpan > 0 ? 1.0 / normalSpan : 0.0);
+  frame.averageMin = static_cast<float>(std::max(request.averageRange[0], -1e38));
+  frame.averageMax = static_cast<float>(std::min(request.averageRange[1], 1e38));
+  for (std::size_t c = 0; c < request.clipPlanes.size(); ++c)
+  {
+    // Recentred as the scene's points: dot(n, p + origin) + d = dot(n, p) + (d + dot(n, origin)).
+    const std::array<double, 4>& plane = request.clipPlanes[c];
+    double offset = plane[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      frame.clipPlanes[c][a] = static_cast<float>(plane[a]);
+      offset += plane[a] * data.origin[a];
+    }
+    frame.clipPlanes[c][3] = static_cast<float>(offset);
+  }
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |

@@ -217,6 +217,17 @@ struct RenderRequest
   // and alpha, or RGBA, themselves, alpha over dependentUnitDistance the attenuation; `transfer` unused.
   bool dependent = false;
   double dependentUnitDistance = 1;
+  // vtkVolumeMapper's blend modes (RQV_BLEND_*, shared.h): compositing (the default); the field's maximum
+  // or minimum along the ray, in its colour and opacity (opacityUnitDistance turns the table's attenuation
+  // back into the opacity); the average of the opacity-weighted field normalised over normalRange, where
+  // it lies in averageRange; their sum per sample distance. The last two are gray and opaque, as VTK's.
+  std::uint32_t blendMode = 0;
+  double opacityUnitDistance = 1;
+  double normalRange[2] = { 0, 1 };
+  double averageRange[2] = { -1e300, 1e300 };
+  // Clipping planes (at most 6, as VTK's mappers take them): a point p is kept where
+  // dot(plane[0..2], p) + plane[3] >= 0, in world coordinates.
+  std::vector<std::array<double, 4>> clipPlanes;
   // Walk from cell to neighbour and enter by the boundary shell (the default), or locate every sample
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;

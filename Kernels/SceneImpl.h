@@ -62,7 +62,8 @@ struct Scene::Impl
     float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };
     bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced
-    std::map<std::pair<Method, bool>, std::unique_ptr<Kernel>> kernels; // (method, bvh with the shell)
+    // (method, bvh with the shell, blend mode, clipping planes)
+    std::map<std::tuple<Method, bool, std::uint32_t, std::uint32_t>, std::unique_ptr<Kernel>> kernels;
   } render;
 
   Impl(std::shared_ptr<Device> d, const Mesh& mesh, const BuildOptions& build)

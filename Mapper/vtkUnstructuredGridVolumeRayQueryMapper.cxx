@@ -21,6 +21,8 @@
 #include <vtkObjectFactory.h>
 #include <vtkOpenGLRenderWindow.h>
 #include <vtkPiecewiseFunction.h>
+#include <vtkPlane.h>
+#include <vtkPlaneCollection.h>
 #include <vtkPointData.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
@@ -385,6 +387,35 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
   request.adaptiveTolerance = this->AdaptiveTolerance;
   vtkVolumeProperty* property = vol->GetProperty();
+  if (this->BlendMode < COMPOSITE_BLEND || this->BlendMode > ADDITIVE_BLEND)
+    return fail("blend mode " + std::to_string(this->BlendMode) +
+      ": the mapper draws composite, maximum, minimum and average intensity, and additive");
+  request.blendMode = static_cast<std::uint32_t>(this->BlendMode);
+  request.opacityUnitDistance = property->GetScalarOpacityUnitDistance(0);
+  {
+    // What average and additive normalise by: the range of the value rendered (component 0 of several).
+    const int rangeComponent = renderedComponents > 1 ? 0
+      : arrayComponents > 1 && this->VectorMode == COMPONENT ? this->VectorComponent
+      : arrayComponents > 1 ? -1 : 0;
+    scalars->GetRange(request.normalRange, rangeComponent);
+  }
+  request.averageRange[0] = this->AverageIPScalarRange[0];
+  request.averageRange[1] = this->AverageIPScalarRange[1];
+  if (vtkPlaneCollection* planes = this->GetClippingPlanes())
+  {
+    if (planes->GetNumberOfItems() > 6)
+      return fail("at most 6 clipping planes, not " + std::to_string(planes->GetNumberOfItems()));
+    for (int i = 0; i < planes->GetNumberOfItems(); ++i)
+    {
+      vtkPlane* plane = planes->GetItem(i);
+      double n[3], o[3];
+      plane->GetNormal(n);
+      plane->GetOrigin(o);
+      if (!(vtkMath::Normalize(n) > 0))
+        return fail("clipping plane " + std::to_string(i) + " has no normal");
+      request.clipPlanes.push_back({ n[0], n[1], n[2], -vtkMath::Dot(n, o) });
+    }
+  }
   if (renderedComponents > 1 && !property->GetIndependentComponents())
   {
     request.dependent = true;
@@ -499,6 +530,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent i
   os << indent << "AdaptiveTolerance: " << this->AdaptiveTolerance << "\n";
   os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";
   os << indent << "IntermixIntersectingGeometry: " << (this->IntermixIntersectingGeometry ? "On" : "Off") << "\n";
+  os << indent << "AverageIPScalarRange: " << this->AverageIPScalarRange[0] << ", " << this->AverageIPScalarRange[1] << "\n";
   os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "JitterSeed: " << this->JitterSeed << "\n";

@@ -10,7 +10,8 @@
  * attenuation tau has opacity 1 - exp(-tau L). Samples at fixed steps; the stretch between two samples is
  * integrated with the scalar linear between them, and the stretches through the mesh's boundary from the
  * boundary itself, so the image has no sampling noise. Front-to-back compositing with early termination at
- * 99 % opacity, stopped at the depth the opaque geometry left in the depth buffer. The image is composited into the render window
+ * 99 % opacity, stopped at the depth the opaque geometry left in the depth buffer and cut by the mapper's
+ * clipping planes (AddClippingPlane: the side each normal points to is kept, as VTK's mappers keep it). The image is composited into the render window
  * the way VTK's own unstructured volume mappers do it (vtkRayCastImageDisplayHelper).
  *
  * Sample points are located by one of the five methods of Morrical et al. (TVCG 2020): SetMethod("bvh" |
@@ -118,6 +119,28 @@ public:
   vtkBooleanMacro(IntermixIntersectingGeometry, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Blend modes, with vtkVolumeMapper's values: beyond vtkUnstructuredGridVolumeMapper's composite and
+   * maximum intensity, minimum and average intensity and additive. Maximum and minimum: the field's
+   * extreme along the ray (exact where it is linear between samples and faces), in its colour and its
+   * opacity; average: the opacity-weighted field, normalised over the array's range, averaged over the
+   * length of the ray where it lies in AverageIPScalarRange; additive: its sum per SampleDistance, as
+   * VTK's image mappers sum their samples. Average and additive are gray and opaque, as VTK's.
+   */
+  enum
+  {
+    MINIMUM_INTENSITY_BLEND = 2,
+    AVERAGE_INTENSITY_BLEND = 3,
+    ADDITIVE_BLEND = 4
+  };
+  void SetBlendModeToMinimumIntensity() { this->SetBlendMode(MINIMUM_INTENSITY_BLEND); }
+  void SetBlendModeToAverageIntensity() { this->SetBlendMode(AVERAGE_INTENSITY_BLEND); }
+  void SetBlendModeToAdditive() { this->SetBlendMode(ADDITIVE_BLEND); }
+  vtkSetVector2Macro(AverageIPScalarRange, double);
+  vtkGetVectorMacro(AverageIPScalarRange, double, 2);
+  ///@}
+
   /** How a multi-component array is rendered (vtkSmartVolumeMapper's values). */
   enum VectorModeType
   {
@@ -189,6 +212,7 @@ protected:
   vtkTypeBool Coherent = 1;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   int VectorMode = DISABLED;
+  double AverageIPScalarRange[2] = { VTK_DOUBLE_MIN, VTK_DOUBLE_MAX };
   int VectorComponent = 0;
   int JitterSeed = 0;
   double TimeToDraw = 0.0;

@@ -302,15 +302,54 @@ vec4 transferFunction(RenderFrameBuffer frame, vec4 value)
 // RQV_RENDER_MAX_PIECES), so that a narrow peak of the transfer function between two samples is integrated,
 // not stepped over.
 #define RQV_RENDER_MAX_PIECES 16
+// The other blend modes' accumulators over the ray (vtkVolumeMapper's modes, in the unstructured
+// setting: the field's extreme along the ray, exact for a field linear between the stretches' ends; the
+// average and the sum as integrals over the ray's length).
+float blendExtreme = 0.0;
+bool blendAny = false;
+float blendSum = 0.0, blendLength = 0.0;
+
+// Component 0 normalised over the data's range, as VTK's image mappers read their texture.
+float normalised(RenderFrameBuffer frame, float s) { return (s - frame.f.normalMin) * frame.f.normalScale; }
+
 void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, vec4 sa, vec4 sb, float len)
 {
   if (!(len > 0.0) || noValue(sa) || noValue(sb))
     return;
+  if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)
+  {
+    const float e = BLEND == RQV_BLEND_MAXIMUM ? max(sa.x, sb.x) : min(sa.x, sb.x);
+    blendExtreme = !blendAny ? e : BLEND == RQV_BLEND_MAXIMUM ? max(blendExtreme, e) : min(blendExtreme, e);
+    blendAny = true;
+    return;
+  }
   float crossed = 0.0;
   for (uint c = 0u; c < COMPONENTS; ++c)
     crossed = max(crossed, abs(sb[c] - sa[c]) * frame.f.componentScale[c]);
   const int pieces = int(clamp(ceil(crossed), 1.0, float(RQV_RENDER_MAX_PIECES)));
   const float piece = len / float(pieces);
+  if (BLEND == RQV_BLEND_AVERAGE || BLEND == RQV_BLEND_ADDITIVE)
+  {
+    // VTK's image mappers weigh each sample's normalised scalar by its opacity: here each piece's, by its
+    // length (per unit distance for the average, per sample distance for the sum, as theirs count samples).
+    for (int j = 0; j < pieces; ++j)
+    {
+      const float sc = mix(sa.x, sb.x, (float(j) + 0.5) / float(pieces));
+      const float opacity = clamp(componentTransfer(frame, 0u, sc).a * frame.f.opacityUnit, 0.0, 1.0);
+      blendAny = true;
+      if (BLEND == RQV_BLEND_ADDITIVE)
+      {
+        const float corrected = 1.0 - pow(1.0 - min(opacity, 0.999999), frame.f.sampleDistance / frame.f.opacityUnit);
+        blendSum += corrected * normalised(frame, sc) * piece / frame.f.sampleDistance;
+      }
+      else if (sc >= frame.f.averageMin && sc <= frame.f.averageMax)
+      {
+        blendSum += opacity * normalised(frame, sc) * piece;
+        blendLength += piece;
+      }
+    }
+    return;
+  }
   for (int j = 0; j < pieces; ++j)
   {
     const vec4 c = transferFunction(frame, mix(sa, sb, (float(j) + 0.5) / float(pieces)));
@@ -495,13 +534,28 @@ void main()
   float leave = boxLeave;
   if ((frame.f.flags & RQV_RENDER_DEPTH) != 0u)
     leave = min(leave, frame.f.maxDistance.v[index]);
+  // The clipping planes cut the ray to one stretch (their half-spaces are convex); where that stretch
+  // starts inside the mesh the first sample is located, not entered by the shell.
+  float enterAt = enter;
+  for (uint c = 0u; c < CLIP_PLANES; ++c)
+  {
+    const vec4 plane = frame.f.clipPlanes[c];
+    const float at = dot(plane.xyz, origin) + plane.w, rate = dot(plane.xyz, direction);
+    if (rate > 0.0)
+      enterAt = max(enterAt, -at / rate);
+    else if (rate < 0.0)
+      leave = min(leave, -at / rate);
+    else if (at < 0.0)
+      leave = -1.0; // parallel to the plane, on its clipped side
+  }
+  const bool clippedEntry = enterAt > enter;
 
   vec4 colour = vec4(0.0);
   const float step = frame.f.sampleDistance;
   // Sample k sits at first + k * step, the same positions whichever path is taken. The box entry moves
   // continuously from pixel to pixel, and so do the samples; a seed other than 0 jitters them per pixel.
   const float phase = frame.f.seed == 0u ? 0.5 : hashUnit(index * 747796405u + frame.f.seed);
-  const float first = enter + phase * step;
+  const float first = enterAt + phase * step;
   int cell = -1;
   int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
   vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0);
@@ -514,13 +568,13 @@ void main()
   RayPoint last = RayPoint(0.0, -1, vec3(0.0), vec4(0.0));
   // (A step before the box: a mesh face on the box's face is entered at about `enter`, either side of it
   // by rounding.)
-  float outsideT = max(enter - step, 0.0);
+  float outsideT = clippedEntry ? enterAt : max(enter - step, 0.0);
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
   const bool shell = walking && (frame.f.flags & RQV_RENDER_SHELL) != 0u;
 #else
   const bool shell = false;
 #endif
-  bool findEntry = shell;
+  bool findEntry = shell && !clippedEntry;
   int firstCell = -1; // where the ray first entered the mesh (RQV_RENDER_HITS)
   float firstT = 0.0;
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
@@ -648,7 +702,7 @@ void main()
       cachedScalar = true;
       const vec4 lo = min(min(tetraScalars[0], tetraScalars[1]), min(tetraScalars[2], tetraScalars[3]));
       const vec4 hi = max(max(tetraScalars[0], tetraScalars[1]), max(tetraScalars[2], tetraScalars[3]));
-      transparentTet = transparentRange(frame, lo, hi);
+      transparentTet = BLEND == RQV_BLEND_COMPOSITE && transparentRange(frame, lo, hi);
     }
     const vec4 value = found < 0 ? vec4(0.0)
       : cachedScalar ? tetValue(lambda, tetraScalars) : sampleValue(uint(found), pc);
@@ -722,6 +776,23 @@ void main()
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
     const RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
+  }
+  if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)
+  {
+    // VTK's image mappers: the extreme's colour and its opacity (not per unit length), premultiplied.
+    const vec4 c = componentTransfer(frame, 0u, blendExtreme);
+    const float a = blendAny ? clamp(c.a * frame.f.opacityUnit, 0.0, 1.0) : 0.0;
+    colour = vec4(c.rgb * a, a);
+  }
+  else if (BLEND == RQV_BLEND_AVERAGE)
+  {
+    const float g = blendLength > 0.0 ? clamp(blendSum / blendLength, 0.0, 1.0) : 0.0;
+    colour = blendLength > 0.0 ? vec4(g, g, g, 1.0) : vec4(0.0);
+  }
+  else if (BLEND == RQV_BLEND_ADDITIVE)
+  {
+    const float g = clamp(blendSum, 0.0, 1.0);
+    colour = blendAny ? vec4(g, g, g, 1.0) : vec4(0.0);
   }
   frame.f.image.v[slot] = packUnorm4x8(colour);
   if ((frame.f.flags & RQV_RENDER_HITS) != 0u)

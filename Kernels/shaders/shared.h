@@ -32,7 +32,16 @@ using uint = std::uint32_t;
 #define RQV_SC_BVH_WIDTH 11  // bvh: 2, the tree as pairs (BvhPair); 4, as quantized nodes of four (BvhQuad)
 #define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
 #define RQV_SC_COMPONENTS 13 // the marcher: components per scalar tuple (1 to 4), interleaved
-#define RQV_SC_COUNT 14
+#define RQV_SC_BLEND 14      // the marcher: RQV_BLEND_* (vtkVolumeMapper's blend modes)
+#define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to 6) in RenderFrame::clipPlanes
+#define RQV_SC_COUNT 16
+
+// The marcher's blend modes: vtkVolumeMapper's values.
+#define RQV_BLEND_COMPOSITE 0u
+#define RQV_BLEND_MAXIMUM 1u
+#define RQV_BLEND_MINIMUM 2u
+#define RQV_BLEND_AVERAGE 3u
+#define RQV_BLEND_ADDITIVE 4u
 
 // Query stages (QueryOptions::Stage): the whole query, or where a measurement of its parts stops it.
 #define RQV_STAGE_FULL 0u
@@ -164,8 +173,17 @@ struct RenderFrame
   // RQV_RENDER_HITS: two uints a slot, the first cell the ray entered plus one (0: it met no cell) and the
   // bits of the distance where it entered; adaptive sampling splits blocks whose corners differ there.
   std::uint64_t hits;
+  // The blend modes other than compositing: component 0's scalar opacity unit distance (maximum and
+  // minimum intensity take the raw opacity), the scalar range they normalise by (average, additive) and
+  // the range average intensity counts (vtkVolumeMapper::AverageIPScalarRange).
+  float opacityUnit;
+  float normalMin, normalScale;
+  float averageMin, averageMax;
+  uint unused3;
+  // Clipping planes (RQV_SC_CLIP_PLANES of them): a point p is kept where dot(xyz, p) + w >= 0.
+  float clipPlanes[6][4];
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -203,6 +221,13 @@ struct RenderFrame
   vec4 componentMin;
   vec4 componentScale;
   UintBuffer hits;
+  float opacityUnit;
+  float normalMin;
+  float normalScale;
+  float averageMin;
+  float averageMax;
+  uint unused3;
+  vec4 clipPlanes[6];
 };
 #endif
 

@@ -2,7 +2,7 @@
   <ProxyGroup name="representations">
     <!-- Everything of ParaView's unstructured-grid volume representation (colour and opacity maps,
          scalar choice, unit distance, block selection, ordered compositing in parallel), with our
-         subclass as the VTK object and two properties of the ray-query mapper. -->
+         subclass as the VTK object and the ray-query mapper's own properties. -->
     <RepresentationProxy name="RayQueryVolumeRepresentation"
       class="vtkRayQueryVolumeRepresentation"
       processes="client|renderserver|dataserver"
@@ -47,6 +47,23 @@
           rays); auto picks one from the mesh and the Vulkan device.
         </Documentation>
       </StringVectorProperty>
+
+      <IntVectorProperty name="BlendMode"
+        command="SetBlendMode"
+        number_of_elements="1"
+        default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Composite" />
+          <Entry value="1" text="Maximum Intensity" />
+          <Entry value="2" text="Minimum Intensity" />
+          <Entry value="3" text="Average Intensity" />
+          <Entry value="4" text="Additive" />
+        </EnumerationDomain>
+        <Documentation>
+          How samples along a ray combine, as in ParaView's image volume representation: compositing,
+          the field's maximum or minimum, its opacity-weighted average, or its sum.
+        </Documentation>
+      </IntVectorProperty>
 
       <DoubleVectorProperty name="SampleDistance"
         command="SetSampleDistance"
@@ -104,6 +121,7 @@
         <ExposedProperties>
           <PropertyGroup label="Ray Query Volume">
             <Property name="Method" />
+            <Property name="BlendMode" />
             <Property name="SampleDistance" />
             <Property name="AdaptiveBlockSize" />
             <Property name="AdaptiveTolerance" />

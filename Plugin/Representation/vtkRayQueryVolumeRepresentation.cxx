@@ -56,6 +56,16 @@ double vtkRayQueryVolumeRepresentation::GetSampleDistance()
   return this->RayQueryMapper->GetSampleDistance();
 }
 
+void vtkRayQueryVolumeRepresentation::SetBlendMode(int mode)
+{
+  this->RayQueryMapper->SetBlendMode(mode);
+}
+
+int vtkRayQueryVolumeRepresentation::GetBlendMode()
+{
+  return this->RayQueryMapper->GetBlendMode();
+}
+
 void vtkRayQueryVolumeRepresentation::SetAdaptiveBlockSize(int block)
 {
   this->RayQueryMapper->SetAdaptiveBlockSize(block);

@@ -62,6 +62,12 @@ public:
   ///@}
 
   ///@{
+  /** Forwarded to the mapper: the blend mode (vtkVolumeMapper's values, composite to additive). */
+  void SetBlendMode(int mode);
+  int GetBlendMode();
+  ///@}
+
+  ///@{
   /** Forwarded to the mapper: adaptive sampling's block size (1: off) and colour tolerance. */
   void SetAdaptiveBlockSize(int block);
   int GetAdaptiveBlockSize();

@@ -20,6 +20,7 @@ rqv_add_python_test(test_images LABELS rendering)
 rqv_add_python_test(test_vtk_baselines LABELS rendering)
 rqv_add_python_test(test_probe_filter)
 rqv_add_python_test(test_cell_locator)
+rqv_add_python_test(test_blend_clip)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
 add_test(NAME cli.no_vulkan_device

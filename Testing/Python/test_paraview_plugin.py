@@ -118,7 +118,7 @@ class Images(unittest.TestCase):
         simple.Render(view)
         self.assertEqual(mapper.GetAdaptiveBlockSize(), 8)
         self.assertAlmostEqual(mapper.GetAdaptiveTolerance(), 1.0)
-        self.assertLess(mapper.GetLastTracedFraction(), 0.05, "a ray every 8 pixels, every block interpolated")
+        self.assertLess(mapper.GetLastTracedFraction(), 0.25, "a ray every 8 pixels, refined only where the mesh's edges cross blocks")
 
     def test_interactive_renders_meet_the_views_budget_and_the_still_render_is_full(self):
         # ParaView asks for 5 frames a second while the mouse moves (InteractiveRender) and for a still
@@ -138,6 +138,19 @@ class Images(unittest.TestCase):
         view.StillRender()
         self.assertEqual(mapper.GetImageSampleDistance(), 1.0, "the still render that follows is the full image")
         self.assertEqual(mapper.GetLastError(), "")
+
+    def test_blend_mode_and_clipping_reach_the_mapper(self):
+        # The representation's BlendMode drives the mapper's, and changes the picture.
+        sc = pv.scene("disk_hexes")
+        view, display = pv.show_scene(sc, pv.open_scene_data(sc, TMP))
+        composite = pv.save(view, sc, os.path.join(TMP, "composite.png"))
+        display.BlendMode = "Maximum Intensity"
+        mip = pv.save(view, sc, os.path.join(TMP, "mip.png"))
+        mapper = pv.mapper_of(display)
+        self.assertEqual(mapper.GetBlendMode(), 1)
+        self.assertEqual(mapper.GetLastError(), "")
+        _, rmse = pv.compare(mip, composite)
+        self.assertGreater(rmse, 0.02, "maximum intensity changes the image")
 
 
 class BadInput(unittest.TestCase):

@@ -1,0 +1,191 @@
+"""Beyond VTK's unstructured mappers: the blend modes of vtkVolumeMapper (maximum, minimum and average
+intensity, additive) and clipping planes, against VTK's image ray caster (vtkGPUVolumeRayCastMapper) on
+the same field resampled to a fine image (vtkResampleToImage), in the same run, on a tet mesh and on a
+mixed mesh. Each mode's RMSE must stay within BOUND times the plain composite comparison's (what the two
+representations differ by anyway: the resampling, VTK's opacity correction against ours), and each setting
+must visibly change the image.
+
+The resampled image holds a value outside the mesh too; each mode gets one there that VTK's mapper must
+not take for the mesh: the bottom of the scalar range, transparent (and outside AverageIPScalarRange) for
+composite, maximum, average and additive; the top, transparent in minimum intensity's transfer function."""
+import unittest
+
+import numpy as np
+import vtk
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+import rayqueryvolume as rqv
+import rqv_scenes as s
+
+SIZE = 160
+RESOLUTION = 128
+BOUND = 2.0   # times the composite RMSE
+FLOOR = 0.01  # an RMSE bound never below this
+VISIBLE = 0.02  # a setting changes the image by at least this RMSE
+
+
+_SCENES, _IMAGES = {}, {}
+
+
+def scenes():
+    if not _SCENES:
+        _SCENES.update({"tets": s.iron_protein(), "mixed": s.mixed_mesh()})
+    return _SCENES
+
+
+def property_for(scene, mode):
+    """The scene's colours; an opacity that leaves the bottom of the range transparent (the top for
+    minimum intensity), scaled down for additive, whose sum would saturate otherwise."""
+    values = scene.grid.GetPointData().GetArray(scene.array)
+    lo, hi = values.GetRange()
+    prop = vtk.vtkVolumeProperty()
+    prop.DeepCopy(scene.prop)
+    otf = vtk.vtkPiecewiseFunction()
+    scale = 0.08 if mode == 4 else 1.0
+    if mode == 2:
+        otf.AddPoint(lo, 0.8)
+        otf.AddPoint(lo + 0.5 * (hi - lo), 0.3)
+        otf.AddPoint(hi, 0.0)
+    else:
+        otf.AddPoint(lo, 0.0)
+        otf.AddPoint(lo + 0.3 * (hi - lo), 0.15 * scale)
+        otf.AddPoint(hi, 0.6 * scale)
+    prop.SetScalarOpacity(otf)
+    prop.SetScalarOpacityUnitDistance(diagonal(scene.grid) / 40)
+    return prop, lo, hi
+
+
+def diagonal(grid):
+    b = np.array(grid.GetBounds()).reshape(3, 2)
+    return float(np.linalg.norm(b[:, 1] - b[:, 0]))
+
+
+def resampled(scene, fill):
+    key = (scene.name, fill)
+    if key not in _IMAGES:
+        _IMAGES[key] = _resampled(scene, fill)
+    return _IMAGES[key]
+
+
+def _resampled(scene, fill):
+    resample = vtk.vtkResampleToImage()
+    resample.SetInputDataObject(scene.grid)
+    resample.SetSamplingDimensions(RESOLUTION, RESOLUTION, RESOLUTION)
+    resample.Update()
+    image = vtk.vtkImageData()
+    image.DeepCopy(resample.GetOutput())
+    pd = image.GetPointData()
+    values = vtk_to_numpy(pd.GetArray(scene.array))
+    mask = vtk_to_numpy(pd.GetArray("vtkValidPointMask"))
+    values[mask == 0] = fill
+    pd.GetArray(scene.array).Modified()
+    pd.SetActiveScalars(scene.array)
+    return image
+
+
+def render(scene, mapper, data, prop, mode, clip):
+    mapper.SetInputData(data)
+    if isinstance(mapper, rqv.vtkUnstructuredGridVolumeRayQueryMapper):
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectScalarArray(scene.array)
+    mapper.SetBlendMode(mode)
+    if clip:
+        plane = vtk.vtkPlane()
+        plane.SetOrigin(*scene.grid.GetCenter())
+        plane.SetNormal(1.0, 0.3, 0.2)
+        mapper.AddClippingPlane(plane)
+    volume = vtk.vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(prop)
+    ren = vtk.vtkRenderer()
+    ren.AddVolume(volume)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetSize(SIZE, SIZE)
+    win.AddRenderer(ren)
+    ren.ResetCamera()
+    scene.camera(ren.GetActiveCamera())
+    ren.ResetCameraClippingRange()
+    win.Render()
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    return s.rgb_array(grab.GetOutput())
+
+
+def pair(name, mode, clip=False):
+    """(VTK's image, ours, the error ours reported) for one scene, mode and clipping."""
+    scene = scenes()[name]
+    prop, lo, hi = property_for(scene, mode)
+    step = diagonal(scene.grid) / 300
+    gpu = vtk.vtkGPUVolumeRayCastMapper()
+    gpu.AutoAdjustSampleDistancesOff()
+    gpu.SetSampleDistance(step)
+    gpu.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
+    theirs = render(scene, gpu, resampled(scene, hi if mode == 2 else lo), prop, mode, clip)
+    mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+    mapper.SetSampleDistance(step)
+    mapper.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
+    ours = render(scenes()[name], mapper, scene.grid, prop, mode, clip)
+    return theirs, ours, mapper.GetLastError()
+
+
+def rmse(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)))
+
+
+class BlendModesAndClipping(unittest.TestCase):
+    composite = {}
+
+    def bound(self, name):
+        if name not in self.composite:
+            theirs, ours, error = pair(name, 0)
+            self.assertEqual(error, "")
+            self.composite[name] = (rmse(theirs, ours), ours)
+        return max(FLOOR, BOUND * self.composite[name][0])
+
+    def check(self, mode, clip=False):
+        for name in ("tets", "mixed"):
+            with self.subTest(scene=name):
+                bound = self.bound(name)
+                theirs, ours, error = pair(name, mode, clip)
+                self.assertEqual(error, "")
+                e = rmse(theirs, ours)
+                change = rmse(ours, self.composite[name][1])
+                print("%s mode %d clip %s: RMSE to VTK's image mapper %.4f (bound %.4f), against composite %.4f"
+                      % (name, mode, clip, e, bound, change), flush=True)
+                self.assertLess(e, bound)
+                self.assertGreater(change, VISIBLE, "the setting changes the image")
+                if mode != vtk.vtkVolumeMapper.MINIMUM_INTENSITY_BLEND:  # (the minimum's colour is black on ironProt)
+                    self.assertGreater(ours.max(), 0.1, "something shows")
+
+    def test_maximum_intensity(self):
+        self.check(vtk.vtkVolumeMapper.MAXIMUM_INTENSITY_BLEND)
+
+    def test_minimum_intensity(self):
+        self.check(vtk.vtkVolumeMapper.MINIMUM_INTENSITY_BLEND)
+
+    def test_average_intensity(self):
+        self.check(vtk.vtkVolumeMapper.AVERAGE_INTENSITY_BLEND)
+
+    def test_additive(self):
+        self.check(vtk.vtkVolumeMapper.ADDITIVE_BLEND)
+
+    def test_clipping_plane(self):
+        self.check(vtk.vtkVolumeMapper.COMPOSITE_BLEND, clip=True)
+
+    def test_clipping_with_maximum_intensity(self):
+        self.check(vtk.vtkVolumeMapper.MAXIMUM_INTENSITY_BLEND, clip=True)
+
+    def test_unknown_blend_mode_is_an_error(self):
+        scene = scenes()["mixed"]
+        mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        mapper.GlobalWarningDisplayOff()
+        prop, _, _ = property_for(scene, 0)
+        render(scene, mapper, scene.grid, prop, 6, False)  # vtkVolumeMapper's SLICE_BLEND
+        self.assertIn("blend mode 6", mapper.GetLastError())
+
+
+if __name__ == "__main__":
+    unittest.main()
