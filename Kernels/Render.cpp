@@ -557,7 +557,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   if (request.clipPlanes.size() > 6)
     throw std::invalid_argument("render: at most 6 clipping planes, not " + std::to_string(request.clipPlanes.size()));
   // The blend mode and the planes' count specialise the kernel: a plain frame carries none of their code.
-  const auto key = std::make_tuple(method, bvhShell, request.blendMode, std::uint32_t(request.clipPlanes.size()));
+  const bool shade = request.shade && request.blendMode == RQV_BLEND_COMPOSITE;
+  const auto key = std::make_tuple(method, bvhShell, request.blendMode | (shade ? 0x100u : 0u),
+    std::uint32_t(request.clipPlanes.size()));
   auto found = state.kernels.find(key);
   if (found == state.kernels.end())
   {
@@ -578,6 +580,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
       Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
     values[RQV_SC_BLEND] = request.blendMode;
     values[RQV_SC_CLIP_PLANES] = static_cast<std::uint32_t>(request.clipPlanes.size());
+    values[RQV_SC_SHADE] = shade ? 1u : 0u;
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced || bvhShell)
       kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
@@ -685,6 +688,20 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.normalScale = static_cast<float>(normalSpan > 0 ? 1.0 / normalSpan : 0.0);
   frame.averageMin = static_cast<float>(std::max(request.averageRange[0], -1e38));
   frame.averageMax = static_cast<float>(std::min(request.averageRange[1], 1e38));
+  double lightLength = 0;
+  for (int a = 0; a < 3; ++a)
+    lightLength += request.lightDirection[a] * request.lightDirection[a];
+  lightLength = std::sqrt(lightLength);
+  for (int a = 0; a < 3; ++a)
+  {
+    frame.lightDirection[a] = static_cast<float>(lightLength > 0 ? request.lightDirection[a] / lightLength : 0.0);
+    frame.lightDiffuse[a] = static_cast<float>(request.lightDiffuse[a]);
+    frame.lightSpecular[a] = static_cast<float>(request.lightSpecular[a]);
+  }
+  frame.shadeAmbient = static_cast<float>(request.ambient);
+  frame.shadeDiffuse = static_cast<float>(request.diffuse);
+  frame.shadeSpecular = static_cast<float>(request.specular);
+  frame.shadePower = static_cast<float>(request.specularPower);
   for (std::size_t c = 0; c < request.clipPlanes.size(); ++c)
   {
     // Recentred as the scene's points: dot(n, p + origin) + d = dot(n, p) + (d + dot(n, origin)).

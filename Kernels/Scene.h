@@ -228,6 +228,12 @@ struct RenderRequest
   // Clipping planes (at most 6, as VTK's mappers take them): a point p is kept where
   // dot(plane[0..2], p) + plane[3] >= 0, in world coordinates.
   std::vector<std::array<double, 4>> clipPlanes;
+  // Shading by the field's gradient (compositing only), VTK's headlight model: the direction towards the
+  // light and its colours; the material's ambient, diffuse and specular coefficients and specular power.
+  bool shade = false;
+  double lightDirection[3] = { 0, 0, 1 };
+  double lightDiffuse[3] = { 1, 1, 1 }, lightSpecular[3] = { 1, 1, 1 };
+  double ambient = 0.1, diffuse = 0.7, specular = 0.2, specularPower = 10;
   // Walk from cell to neighbour and enter by the boundary shell (the default), or locate every sample
   // from scratch (the paper's marcher): the same image either way.
   bool coherent = true;

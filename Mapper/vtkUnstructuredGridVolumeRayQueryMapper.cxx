@@ -15,6 +15,8 @@
 #include <vtkCompositeDataSet.h>
 #include <vtkDataObject.h>
 #include <vtkInformation.h>
+#include <vtkLight.h>
+#include <vtkLightCollection.h>
 #include <vtkMath.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
@@ -414,6 +416,41 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       if (!(vtkMath::Normalize(n) > 0))
         return fail("clipping plane " + std::to_string(i) + " has no normal");
       request.clipPlanes.push_back({ n[0], n[1], n[2], -vtkMath::Dot(n, o) });
+    }
+  }
+  if (property->GetShade() && this->BlendMode == COMPOSITE_BLEND)
+  {
+    // VTK's image mappers' headlight model, from the renderer's first light that is on (a headlight
+    // where there is none): the direction towards it, its colours times its intensity.
+    request.shade = true;
+    request.ambient = property->GetAmbient(0);
+    request.diffuse = property->GetDiffuse(0);
+    request.specular = property->GetSpecular(0);
+    request.specularPower = property->GetSpecularPower(0);
+    for (int a = 0; a < 3; ++a)
+      request.lightDirection[a] = -request.viewDirection[a];
+    vtkLightCollection* lights = ren->GetLights();
+    vtkCollectionSimpleIterator it;
+    lights->InitTraversal(it);
+    while (vtkLight* light = lights->GetNextLight(it))
+    {
+      if (!light->GetSwitch())
+        continue;
+      double position[3], focal[3];
+      light->GetTransformedPosition(position);
+      light->GetTransformedFocalPoint(focal);
+      double direction[3];
+      vtkMath::Subtract(position, focal, direction);
+      if (vtkMath::Normalize(direction) > 0)
+        std::copy_n(direction, 3, request.lightDirection);
+      const double* d = light->GetDiffuseColor();
+      const double* sp = light->GetSpecularColor();
+      for (int a = 0; a < 3; ++a)
+      {
+        request.lightDiffuse[a] = d[a] * light->GetIntensity();
+        request.lightSpecular[a] = sp[a] * light->GetIntensity();
+      }
+      break;
     }
   }
   if (renderedComponents > 1 && !property->GetIndependentComponents())

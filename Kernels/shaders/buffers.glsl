@@ -21,6 +21,7 @@ layout(constant_id = RQV_SC_TET_CORNERS) const bool TET_CORNERS = false;
 layout(constant_id = RQV_SC_COMPONENTS) const uint COMPONENTS = 1;
 layout(constant_id = RQV_SC_BLEND) const uint BLEND = RQV_BLEND_COMPOSITE;
 layout(constant_id = RQV_SC_CLIP_PLANES) const uint CLIP_PLANES = 0;
+layout(constant_id = RQV_SC_SHADE) const bool SHADE = false;
 
 layout(push_constant, scalar) uniform QueryParamsBlock
 {

@@ -312,6 +312,53 @@ float blendSum = 0.0, blendLength = 0.0;
 // Component 0 normalised over the data's range, as VTK's image mappers read their texture.
 float normalised(RenderFrameBuffer frame, float s) { return (s - frame.f.normalMin) * frame.f.normalScale; }
 
+// Shading (SHADE): the normalised gradient of the field and the direction to the eye where the stretch
+// being composited starts (shadeAt), as VTK's image mappers shade each sample.
+vec3 shadeNormal = vec3(0.0), shadeView = vec3(0.0);
+
+// The gradient of component 0 in world units at parametric coordinates pc of a cell: the shape
+// functions' derivatives through the inverse of the cell's Jacobian (constant in a tet); zero for cell data.
+vec3 fieldGradient(uint cell, vec3 pc)
+{
+  if (CELL_SCALARS)
+    return vec3(0.0);
+  const uint n = cellPointCount(cell), first = cellFirstIndex(cell);
+  vec3 d[8];
+  if (n == 4u)
+  {
+    for (int k = 4; k < 8; ++k)
+      d[k] = vec3(0.0);
+    d[0] = vec3(-1.0);
+    d[1] = vec3(1.0, 0.0, 0.0);
+    d[2] = vec3(0.0, 1.0, 0.0);
+    d[3] = vec3(0.0, 0.0, 1.0);
+  }
+  else
+    shapeDerivatives(n, pc, d);
+  mat3 jacobian = mat3(0.0); // columns: dx/dr, dx/ds, dx/dt
+  vec3 parametric = vec3(0.0); // (df/dr, df/ds, df/dt)
+  for (uint k = 0u; k < 8u; ++k)
+    if (k < n)
+    {
+      const uint point = cellPoint(first, k);
+      jacobian += outerProduct(meshVertex(point), d[k]);
+      parametric += tupleValue(point).x * d[k];
+    }
+  const float det = determinant(jacobian);
+  return abs(det) > 0.0 ? transpose(inverse(jacobian)) * parametric : vec3(0.0);
+}
+
+// VTK's headlight model (vtkVolumeShaderComposer, two-sided): ambient plus diffuse times the colour, plus
+// specular; a sample without a gradient gets the ambient term alone, as there.
+vec3 shaded(RenderFrameBuffer frame, vec3 c)
+{
+  const vec3 l = frame.f.lightDirection;
+  const vec3 h = normalize(l + shadeView);
+  const float nDotL = abs(dot(shadeNormal, l)), nDotH = abs(dot(shadeNormal, h));
+  return frame.f.shadeAmbient * c + frame.f.shadeDiffuse * nDotL * frame.f.lightDiffuse * c +
+    frame.f.shadeSpecular * pow(nDotH, frame.f.shadePower) * frame.f.lightSpecular;
+}
+
 void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, vec4 sa, vec4 sb, float len)
 {
   if (!(len > 0.0) || noValue(sa) || noValue(sb))
@@ -354,7 +401,7 @@ void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, vec4 sa, vec4 
   {
     const vec4 c = transferFunction(frame, mix(sa, sb, (float(j) + 0.5) / float(pieces)));
     const float a = 1.0 - exp(-c.a * piece);
-    colour.rgb += (1.0 - colour.a) * a * c.rgb;
+    colour.rgb += (1.0 - colour.a) * a * (SHADE ? shaded(frame, c.rgb) : c.rgb);
     colour.a += (1.0 - colour.a) * a;
   }
 }
@@ -482,11 +529,22 @@ RayPoint valueChangeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction
   return beyond;
 }
 
+void shadeAt(RayPoint a, vec3 direction)
+{
+  if (!SHADE || a.cell < 0)
+    return;
+  const vec3 g = fieldGradient(uint(a.cell), a.pc);
+  const float len = length(g);
+  shadeNormal = len > 0.0 ? g / len : vec3(0.0);
+  shadeView = -direction;
+}
+
 // Composites the ray from point a to point b: the scalar linear between them (point data), or each
 // cell's value up to the face where it changes (cell data).
 void compositeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, inout vec4 colour, RayPoint a, RayPoint b,
                       uint salt)
 {
+  shadeAt(a, direction);
   if (CELL_SCALARS)
   {
     for (int c = 0; c < RQV_RENDER_MAX_WALK && !sameValue(a.value, b.value); ++c)

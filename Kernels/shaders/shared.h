@@ -34,7 +34,8 @@ using uint = std::uint32_t;
 #define RQV_SC_COMPONENTS 13 // the marcher: components per scalar tuple (1 to 4), interleaved
 #define RQV_SC_BLEND 14      // the marcher: RQV_BLEND_* (vtkVolumeMapper's blend modes)
 #define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to 6) in RenderFrame::clipPlanes
-#define RQV_SC_COUNT 16
+#define RQV_SC_SHADE 16      // the marcher: shading by the field's gradient (RenderFrame::shade*)
+#define RQV_SC_COUNT 17
 
 // The marcher's blend modes: vtkVolumeMapper's values.
 #define RQV_BLEND_COMPOSITE 0u
@@ -182,8 +183,18 @@ struct RenderFrame
   uint unused3;
   // Clipping planes (RQV_SC_CLIP_PLANES of them): a point p is kept where dot(xyz, p) + w >= 0.
   float clipPlanes[6][4];
+  // Shading (RQV_SC_SHADE), VTK's headlight model: the light's direction (towards it) and colours, and
+  // the volume property's ambient, diffuse and specular coefficients and specular power.
+  float lightDirection[3];
+  float shadeAmbient;
+  float lightDiffuse[3];
+  float shadeDiffuse;
+  float lightSpecular[3];
+  float shadeSpecular;
+  float shadePower;
+  uint unused4[3];
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96 + 64, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -228,6 +239,16 @@ struct RenderFrame
   float averageMax;
   uint unused3;
   vec4 clipPlanes[6];
+  vec3 lightDirection;
+  float shadeAmbient;
+  vec3 lightDiffuse;
+  float shadeDiffuse;
+  vec3 lightSpecular;
+  float shadeSpecular;
+  float shadePower;
+  uint unused4a;
+  uint unused4b;
+  uint unused4c;
 };
 #endif
 

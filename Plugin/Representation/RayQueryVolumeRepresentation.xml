@@ -65,6 +65,18 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="Shade"
+        command="SetShade"
+        number_of_elements="1"
+        default_values="0">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Shade the composite image by the gradient of the interpolated field in each cell, as
+          ParaView's image volume representation shades (headlight; the volume property's ambient,
+          diffuse and specular coefficients).
+        </Documentation>
+      </IntVectorProperty>
+
       <DoubleVectorProperty name="SampleDistance"
         command="SetSampleDistance"
         number_of_elements="1"
@@ -122,6 +134,7 @@
           <PropertyGroup label="Ray Query Volume">
             <Property name="Method" />
             <Property name="BlendMode" />
+            <Property name="Shade" />
             <Property name="SampleDistance" />
             <Property name="AdaptiveBlockSize" />
             <Property name="AdaptiveTolerance" />

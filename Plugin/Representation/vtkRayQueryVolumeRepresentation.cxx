@@ -56,6 +56,11 @@ double vtkRayQueryVolumeRepresentation::GetSampleDistance()
   return this->RayQueryMapper->GetSampleDistance();
 }
 
+void vtkRayQueryVolumeRepresentation::SetShade(bool shade)
+{
+  this->Property->SetShade(shade ? 1 : 0);
+}
+
 void vtkRayQueryVolumeRepresentation::SetBlendMode(int mode)
 {
   this->RayQueryMapper->SetBlendMode(mode);

@@ -61,6 +61,9 @@ public:
   double GetSampleDistance();
   ///@}
 
+  /** Shading, forwarded to the volume property (which the mapper reads). */
+  void SetShade(bool shade);
+
   ///@{
   /** Forwarded to the mapper: the blend mode (vtkVolumeMapper's values, composite to additive). */
   void SetBlendMode(int mode);

@@ -139,7 +139,7 @@ class Images(unittest.TestCase):
         self.assertEqual(mapper.GetImageSampleDistance(), 1.0, "the still render that follows is the full image")
         self.assertEqual(mapper.GetLastError(), "")
 
-    def test_blend_mode_and_clipping_reach_the_mapper(self):
+    def test_blend_mode_and_shading_reach_the_mapper(self):
         # The representation's BlendMode drives the mapper's, and changes the picture.
         sc = pv.scene("disk_hexes")
         view, display = pv.show_scene(sc, pv.open_scene_data(sc, TMP))
@@ -151,6 +151,13 @@ class Images(unittest.TestCase):
         self.assertEqual(mapper.GetLastError(), "")
         _, rmse = pv.compare(mip, composite)
         self.assertGreater(rmse, 0.02, "maximum intensity changes the image")
+        # The Volume representation's Shade (the volume property's) shades the composite image.
+        display.BlendMode = "Composite"
+        display.Shade = 1
+        shaded = pv.save(view, sc, os.path.join(TMP, "shaded.png"))
+        self.assertEqual(mapper.GetLastError(), "")
+        _, rmse = pv.compare(shaded, composite)
+        self.assertGreater(rmse, 0.01, "shading changes the image")
 
 
 class BadInput(unittest.TestCase):
