@@ -84,34 +84,16 @@ def _resampled(scene, fill):
 
 
 def render(scene, mapper, data, prop, mode, clip):
-    mapper.SetInputData(data)
-    if isinstance(mapper, rqv.vtkUnstructuredGridVolumeRayQueryMapper):
-        mapper.SetScalarModeToUsePointFieldData()
-        mapper.SelectScalarArray(scene.array)
+    """rqv_scenes.render of the scene with `prop`, `mapper` given `data`, in blend mode `mode`, clipped or not."""
+    import dataclasses
     mapper.SetBlendMode(mode)
     if clip:
         plane = vtk.vtkPlane()
         plane.SetOrigin(*scene.grid.GetCenter())
         plane.SetNormal(1.0, 0.3, 0.2)
         mapper.AddClippingPlane(plane)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(mapper)
-    volume.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.AddVolume(volume)
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.SetSize(SIZE, SIZE)
-    win.AddRenderer(ren)
-    ren.ResetCamera()
-    scene.camera(ren.GetActiveCamera())
-    ren.ResetCameraClippingRange()
-    win.Render()
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    return s.rgb_array(grab.GetOutput())
+    view = dataclasses.replace(scene, prop=prop, actors=[], size=SIZE)
+    return s.rgb_array(s.render(view, mapper, connect=lambda m: m.SetInputData(data))[0])
 
 
 def pair(name, mode, clip=False, shade=False):

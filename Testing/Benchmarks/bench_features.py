@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""What each rendering feature beyond VTK's unstructured mappers costs a frame (not a test): the plain
+composite frame against the same frame with each blend mode, a clipping plane, shading, and three
+independent components, on a tet mesh and a mixed mesh, 512x512 on this machine's Vulkan device.
+
+  ./rqv python Testing/Benchmarks/bench_features.py [--size 512] [--frames 3] [--markdown FILE]
+
+Each row: the median of --frames renders after one warm-up (the kernel for that feature compiled there),
+the mapper's own render time (GetLastRenderTime), and that over the plain frame's."""
+import argparse
+import datetime
+import os
+import platform
+import statistics
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "Python"))
+
+import numpy as np  # noqa: E402
+import vtk  # noqa: E402
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: E402
+
+import rayqueryvolume as rqv  # noqa: E402
+import rqv_scenes as s  # noqa: E402
+
+
+def with_components(scene):
+    """The scene's array as three components (it, its reverse, zero): three independent components."""
+    values = vtk_to_numpy(scene.grid.GetPointData().GetArray(scene.array)).astype(np.float64)
+    lo, hi = values.min(), values.max()
+    three = numpy_to_vtk(np.stack([values, lo + hi - values, np.zeros_like(values)], axis=1), deep=1)
+    three.SetName("three")
+    scene.grid.GetPointData().AddArray(three)
+    for c in (1, 2):
+        scene.prop.SetScalarOpacity(c, scene.prop.GetScalarOpacity(0))
+        scene.prop.SetColor(c, scene.prop.GetRGBTransferFunction(0))
+    scene.array = "three"
+    return scene
+
+
+FEATURES = [
+    ("composite (plain)", lambda m, sc: None),
+    ("maximum intensity", lambda m, sc: m.SetBlendModeToMaximumIntensity()),
+    ("minimum intensity", lambda m, sc: m.SetBlendModeToMinimumIntensity()),
+    ("average intensity", lambda m, sc: m.SetBlendModeToAverageIntensity()),
+    ("additive", lambda m, sc: m.SetBlendModeToAdditive()),
+    ("a clipping plane", lambda m, sc: m.AddClippingPlane(plane(sc))),
+    ("shading", lambda m, sc: sc.prop.ShadeOn()),
+    ("three independent components", lambda m, sc: with_components(sc)),
+]
+
+
+def plane(scene):
+    p = vtk.vtkPlane()
+    p.SetOrigin(*scene.grid.GetCenter())
+    p.SetNormal(1.0, 0.3, 0.2)
+    return p
+
+
+def measure(make_scene, feature, size, frames):
+    scene = make_scene()
+    scene.size = size
+    m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+    feature(m, scene)
+    _, win = s.render(scene, m)  # warm-up: preparation and the feature's kernel
+    times = []
+    for _ in range(frames):
+        win.Render()
+        times.append(m.GetLastRenderTime())
+    return statistics.median(times), m.GetLastError(), m.GetDeviceDescription()
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--markdown")
+    args = ap.parse_args()
+    rows, device = [], ""
+    for name, make in (("tets (ironProt, 66,960)", s.iron_protein), ("mixed (mixed_mesh)", s.mixed_mesh)):
+        plain = None
+        for label, feature in FEATURES:
+            seconds, error, device = measure(make, feature, args.size, args.frames)
+            plain = plain or seconds
+            rows.append("| %s | %s | %.3f | %.2fx | %s |" % (name, label, seconds, seconds / plain, error or ""))
+            print(rows[-1], file=sys.stderr, flush=True)
+    text = ["Command: `./rqv python Testing/Benchmarks/bench_features.py --size %d --frames %d`" % (args.size, args.frames),
+            "Date: %s; machine: %s, %d cores; Vulkan device: %s" % (datetime.date.today(), platform.machine(),
+                                                                 os.cpu_count(), device),
+            "", "| mesh | feature | frame s | x plain | error |", "|---|---|---|---|---|"] + rows
+    print("\n".join(text))
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write("\n".join(text) + "\n")
+
+
+if __name__ == "__main__":
+    main()
