@@ -558,8 +558,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     throw std::invalid_argument("render: at most 6 clipping planes, not " + std::to_string(request.clipPlanes.size()));
   // The blend mode and the planes' count specialise the kernel: a plain frame carries none of their code.
   const bool shade = request.shade && request.blendMode == RQV_BLEND_COMPOSITE;
-  const auto key = std::make_tuple(method, bvhShell, request.blendMode | (shade ? 0x100u : 0u),
-    std::uint32_t(request.clipPlanes.size()));
+  const bool gradientOpacity = request.gradientOpacity.size() >= 2 && request.blendMode == RQV_BLEND_COMPOSITE;
+  const auto key = std::make_tuple(method, bvhShell,
+    request.blendMode | (shade ? 0x100u : 0u) | (gradientOpacity ? 0x200u : 0u), std::uint32_t(request.clipPlanes.size()));
   auto found = state.kernels.find(key);
   if (found == state.kernels.end())
   {
@@ -581,6 +582,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_BLEND] = request.blendMode;
     values[RQV_SC_CLIP_PLANES] = static_cast<std::uint32_t>(request.clipPlanes.size());
     values[RQV_SC_SHADE] = shade ? 1u : 0u;
+    values[RQV_SC_GRADIENT_OPACITY] = gradientOpacity ? 1u : 0u;
     auto kernel = std::make_unique<Kernel>(device, shaders, values);
     if (rayTraced || bvhShell)
       kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
@@ -702,6 +704,17 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.shadeDiffuse = static_cast<float>(request.diffuse);
   frame.shadeSpecular = static_cast<float>(request.specular);
   frame.shadePower = static_cast<float>(request.specularPower);
+  if (gradientOpacity)
+  {
+    uploadInto(device, state.gradientOpacity, &state.memory, "gradient opacity", request.gradientOpacity.data(),
+      request.gradientOpacity.size());
+    frame.gradientOpacity = state.gradientOpacity.address();
+    const double span = request.gradientRange[1] - request.gradientRange[0];
+    frame.gradientMin = static_cast<float>(request.gradientRange[0]);
+    frame.gradientScale = static_cast<float>(span > 0 ? double(request.gradientOpacity.size() - 1) / span : 0.0);
+    frame.gradientLength = static_cast<float>(request.gradientLength);
+    frame.gradientEntries = static_cast<std::uint32_t>(request.gradientOpacity.size());
+  }
   for (std::size_t c = 0; c < request.clipPlanes.size(); ++c)
   {
     // Recentred as the scene's points: dot(n, p + origin) + d = dot(n, p) + (d + dot(n, origin)).

@@ -51,6 +51,7 @@ struct Scene::Impl
     bool shellBuilt = false;
     Buffer frame, transfer, opaqueFrom, depth, image;
     Buffer pixelList; // adaptive sampling: the pixels its second launch traces
+    Buffer gradientOpacity; // RenderRequest::gradientOpacity's table
     Buffer hits;      // adaptive sampling: each traced ray's first cell and entry distance (RenderFrame::hits)
     std::vector<std::uint32_t> occupancyBits; // the occupancy grid on the host (adaptive sampling's footprint)
     Buffer occupancy; // one bit a voxel: some cell's box touches it

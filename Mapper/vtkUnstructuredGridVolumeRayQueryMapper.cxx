@@ -453,6 +453,24 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       break;
     }
   }
+  if (property->HasGradientOpacity(0) && !property->GetDisableGradientOpacity(0) && this->BlendMode == COMPOSITE_BLEND)
+  {
+    // VTK's image mappers take the gradient's magnitude per voxel over a quarter of the scalar range;
+    // here per mean cell size, the unstructured grid's voxel.
+    vtkPiecewiseFunction* go = property->GetGradientOpacity(0);
+    double range[2];
+    go->GetRange(range);
+    if (!(range[1] > range[0]))
+      range[1] = range[0] + 1;
+    const int entries = 256;
+    request.gradientOpacity.resize(entries);
+    for (int i = 0; i < entries; ++i)
+      request.gradientOpacity[std::size_t(i)] =
+        static_cast<float>(go->GetValue(range[0] + (range[1] - range[0]) * i / (entries - 1)));
+    request.gradientRange[0] = range[0];
+    request.gradientRange[1] = range[1];
+    request.gradientLength = impl.MeanCellSize;
+  }
   if (renderedComponents > 1 && !property->GetIndependentComponents())
   {
     request.dependent = true;

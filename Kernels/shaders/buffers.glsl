@@ -22,6 +22,7 @@ layout(constant_id = RQV_SC_COMPONENTS) const uint COMPONENTS = 1;
 layout(constant_id = RQV_SC_BLEND) const uint BLEND = RQV_BLEND_COMPOSITE;
 layout(constant_id = RQV_SC_CLIP_PLANES) const uint CLIP_PLANES = 0;
 layout(constant_id = RQV_SC_SHADE) const bool SHADE = false;
+layout(constant_id = RQV_SC_GRADIENT_OPACITY) const bool GRADIENT_OPACITY = false;
 
 layout(push_constant, scalar) uniform QueryParamsBlock
 {

@@ -315,6 +315,7 @@ float normalised(RenderFrameBuffer frame, float s) { return (s - frame.f.normalM
 // Shading (SHADE): the normalised gradient of the field and the direction to the eye where the stretch
 // being composited starts (shadeAt), as VTK's image mappers shade each sample.
 vec3 shadeNormal = vec3(0.0), shadeView = vec3(0.0);
+float gradientFactor = 1.0; // GRADIENT_OPACITY: the stretch's opacity scale
 
 // The gradient of component 0 in world units at parametric coordinates pc of a cell: the shape
 // functions' derivatives through the inverse of the cell's Jacobian (constant in a tet); zero for cell data.
@@ -400,7 +401,7 @@ void compositeStretch(RenderFrameBuffer frame, inout vec4 colour, vec4 sa, vec4 
   for (int j = 0; j < pieces; ++j)
   {
     const vec4 c = transferFunction(frame, mix(sa, sb, (float(j) + 0.5) / float(pieces)));
-    const float a = 1.0 - exp(-c.a * piece);
+    const float a = 1.0 - exp(-c.a * (GRADIENT_OPACITY ? gradientFactor : 1.0) * piece);
     colour.rgb += (1.0 - colour.a) * a * (SHADE ? shaded(frame, c.rgb) : c.rgb);
     colour.a += (1.0 - colour.a) * a;
   }
@@ -529,14 +530,21 @@ RayPoint valueChangeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction
   return beyond;
 }
 
-void shadeAt(RayPoint a, vec3 direction)
+void shadeAt(RenderFrameBuffer frame, RayPoint a, vec3 direction)
 {
-  if (!SHADE || a.cell < 0)
+  if (!(SHADE || GRADIENT_OPACITY) || a.cell < 0)
     return;
   const vec3 g = fieldGradient(uint(a.cell), a.pc);
   const float len = length(g);
   shadeNormal = len > 0.0 ? g / len : vec3(0.0);
   shadeView = -direction;
+  if (GRADIENT_OPACITY)
+  {
+    const float arg = len * frame.f.gradientLength * 4.0 * frame.f.normalScale;
+    const float x = clamp((arg - frame.f.gradientMin) * frame.f.gradientScale, 0.0, float(frame.f.gradientEntries - 1u));
+    const uint i = min(uint(x), frame.f.gradientEntries - 2u);
+    gradientFactor = max(mix(frame.f.gradientOpacity.v[i], frame.f.gradientOpacity.v[i + 1u], x - float(i)), 0.0);
+  }
 }
 
 // Composites the ray from point a to point b: the scalar linear between them (point data), or each
@@ -544,7 +552,7 @@ void shadeAt(RayPoint a, vec3 direction)
 void compositeBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, inout vec4 colour, RayPoint a, RayPoint b,
                       uint salt)
 {
-  shadeAt(a, direction);
+  shadeAt(frame, a, direction);
   if (CELL_SCALARS)
   {
     for (int c = 0; c < RQV_RENDER_MAX_WALK && !sameValue(a.value, b.value); ++c)

@@ -35,7 +35,8 @@ using uint = std::uint32_t;
 #define RQV_SC_BLEND 14      // the marcher: RQV_BLEND_* (vtkVolumeMapper's blend modes)
 #define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to 6) in RenderFrame::clipPlanes
 #define RQV_SC_SHADE 16      // the marcher: shading by the field's gradient (RenderFrame::shade*)
-#define RQV_SC_COUNT 17
+#define RQV_SC_GRADIENT_OPACITY 17 // the marcher: opacity scaled by a function of the gradient's magnitude
+#define RQV_SC_COUNT 18
 
 // The marcher's blend modes: vtkVolumeMapper's values.
 #define RQV_BLEND_COMPOSITE 0u
@@ -192,9 +193,16 @@ struct RenderFrame
   float lightSpecular[3];
   float shadeSpecular;
   float shadePower;
-  uint unused4[3];
+  uint unused4;
+  // RQV_SC_GRADIENT_OPACITY: a table of the gradient opacity function (gradientEntries floats) over its
+  // argument from gradientMin up, gradientScale entries per unit; the argument is the gradient's
+  // magnitude times gradientLength (the mesh's mean cell size) over a quarter of the scalar range, as
+  // VTK's image mappers take it per voxel.
+  std::uint64_t gradientOpacity;
+  float gradientMin, gradientScale, gradientLength;
+  uint gradientEntries;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96 + 64, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96 + 64 + 16, "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -246,9 +254,12 @@ struct RenderFrame
   vec3 lightSpecular;
   float shadeSpecular;
   float shadePower;
-  uint unused4a;
-  uint unused4b;
-  uint unused4c;
+  uint unused4;
+  FloatBuffer gradientOpacity;
+  float gradientMin;
+  float gradientScale;
+  float gradientLength;
+  uint gradientEntries;
 };
 #endif
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What each rendering feature beyond VTK's unstructured mappers costs a frame (not a test): the plain
-composite frame against the same frame with each blend mode, a clipping plane, shading, and three
-independent components, on a tet mesh and a mixed mesh, 512x512 on this machine's Vulkan device.
+composite frame against the same frame with each blend mode, a clipping plane, shading, gradient opacity
+and three independent components, on a tet mesh and a mixed mesh, 512x512 on this machine's Vulkan device.
 
   ./rqv python Testing/Benchmarks/bench_features.py [--size 512] [--frames 3] [--markdown FILE]
 
@@ -47,8 +47,16 @@ FEATURES = [
     ("additive", lambda m, sc: m.SetBlendModeToAdditive()),
     ("a clipping plane", lambda m, sc: m.AddClippingPlane(plane(sc))),
     ("shading", lambda m, sc: sc.prop.ShadeOn()),
+    ("gradient opacity", lambda m, sc: sc.prop.SetGradientOpacity(ramp())),
     ("three independent components", lambda m, sc: with_components(sc)),
 ]
+
+
+def ramp():
+    go = vtk.vtkPiecewiseFunction()
+    go.AddPoint(0.0, 0.2)
+    go.AddPoint(1.0, 1.0)
+    return go
 
 
 def plane(scene):

@@ -171,6 +171,45 @@ class BlendModesAndClipping(unittest.TestCase):
         # derivatives elsewhere) against VTK's central differences on the image.
         self.check(vtk.vtkVolumeMapper.COMPOSITE_BLEND, shade=True)
 
+    def test_gradient_opacity(self):
+        # The attenuation times a function of the gradient's magnitude (per mean cell size, over a quarter
+        # of the scalar range: VTK's image mappers' argument, per voxel). A constant function of 0.5 is
+        # the scalar opacity's unit distance doubled, exactly; a step that drops small gradients changes
+        # the image. (VTK's image mapper takes its argument per voxel of the resampled image, which has no
+        # counterpart here: no comparison with it.)
+        for name in ("tets", "mixed"):
+            with self.subTest(scene=name):
+                scene = scenes()[name]
+
+                def image(configure):
+                    prop, _, _ = property_for(scene, 0)
+                    configure(prop)
+                    mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+                    picture = render(scene, mapper, scene.grid, prop, 0, False)
+                    self.assertEqual(mapper.GetLastError(), "")
+                    return picture
+
+                def constant(prop, value=0.5):
+                    go = vtk.vtkPiecewiseFunction()
+                    go.AddPoint(0.0, value)
+                    go.AddPoint(1.0, value)
+                    prop.SetGradientOpacity(go)
+
+                def step(prop):
+                    go = vtk.vtkPiecewiseFunction()
+                    go.AddPoint(0.0, 0.0)
+                    go.AddPoint(0.2, 0.0)
+                    go.AddPoint(0.4, 1.0)
+                    go.AddPoint(1.0, 1.0)
+                    prop.SetGradientOpacity(go)
+
+                plain = image(lambda prop: None)
+                halved = image(constant)
+                doubled = image(lambda prop: prop.SetScalarOpacityUnitDistance(2 * prop.GetScalarOpacityUnitDistance()))
+                self.assertLess(float(np.abs(halved - doubled).max()), 2.5 / 255, "0.5 everywhere is twice the unit distance")
+                self.assertGreater(rmse(halved, plain), VISIBLE)
+                self.assertGreater(rmse(image(step), plain), VISIBLE, "dropping small gradients shows")
+
     def test_unknown_blend_mode_is_an_error(self):
         scene = scenes()["mixed"]
         mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
