@@ -554,8 +554,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   if (request.blendMode > RQV_BLEND_ADDITIVE)
     throw std::invalid_argument("render: blend mode " + std::to_string(request.blendMode) +
       " (composite, maximum, minimum, average and additive are drawn)");
-  if (request.clipPlanes.size() > 6)
-    throw std::invalid_argument("render: at most 6 clipping planes, not " + std::to_string(request.clipPlanes.size()));
+  if (request.clipPlanes.size() > RQV_MAX_CLIP_PLANES)
+    throw std::invalid_argument("render: at most " + std::to_string(RQV_MAX_CLIP_PLANES) + " clipping planes, not " +
+      std::to_string(request.clipPlanes.size()));
   // The blend mode and the planes' count specialise the kernel: a plain frame carries none of their code.
   const bool shade = request.shade && request.blendMode == RQV_BLEND_COMPOSITE;
   const bool gradientOpacity = request.gradientOpacity.size() >= 2 && request.blendMode == RQV_BLEND_COMPOSITE;

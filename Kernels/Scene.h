@@ -225,7 +225,7 @@ struct RenderRequest
   double opacityUnitDistance = 1;
   double normalRange[2] = { 0, 1 };
   double averageRange[2] = { -1e300, 1e300 };
-  // Clipping planes (at most 6, as VTK's mappers take them): a point p is kept where
+  // Clipping planes (at most 12: VTK's mappers take 6, and a cropping box is 6 more): a point p is kept where
   // dot(plane[0..2], p) + plane[3] >= 0, in world coordinates.
   std::vector<std::array<double, 4>> clipPlanes;
   // Shading by the field's gradient (compositing only), VTK's headlight model: the direction towards the

@@ -34,6 +34,7 @@
 #include <vtkVolumeProperty.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -470,6 +471,22 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     request.gradientRange[0] = range[0];
     request.gradientRange[1] = range[1];
     request.gradientLength = impl.MeanCellSize;
+  }
+  if (this->Cropping)
+  {
+    if (this->CroppingRegionFlags != 0x0002000)
+      return fail("cropping region flags " + std::to_string(this->CroppingRegionFlags) +
+        ": the mapper crops to the subvolume (VTK_CROP_SUBVOLUME) only");
+    // The subvolume: six half-spaces, after the clipping planes.
+    for (int a = 0; a < 3; ++a)
+    {
+      std::array<double, 4> lo{ 0, 0, 0, -this->CroppingRegionPlanes[2 * a] };
+      std::array<double, 4> hi{ 0, 0, 0, this->CroppingRegionPlanes[2 * a + 1] };
+      lo[a] = 1;
+      hi[a] = -1;
+      request.clipPlanes.push_back(lo);
+      request.clipPlanes.push_back(hi);
+    }
   }
   if (renderedComponents > 1 && !property->GetIndependentComponents())
   {

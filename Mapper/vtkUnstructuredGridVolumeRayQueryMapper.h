@@ -141,6 +141,21 @@ public:
   vtkGetVectorMacro(AverageIPScalarRange, double, 2);
   ///@}
 
+  ///@{
+  /**
+   * Cropping, as vtkVolumeMapper's: with Cropping on, only the subvolume between CroppingRegionPlanes
+   * (xmin, xmax, ymin, ymax, zmin, zmax, world coordinates) is drawn. Of CroppingRegionFlags, the
+   * subvolume (VTK_CROP_SUBVOLUME, the default) is taken; other region sets are an error.
+   */
+  vtkSetClampMacro(Cropping, vtkTypeBool, 0, 1);
+  vtkGetMacro(Cropping, vtkTypeBool);
+  vtkBooleanMacro(Cropping, vtkTypeBool);
+  vtkSetVector6Macro(CroppingRegionPlanes, double);
+  vtkGetVectorMacro(CroppingRegionPlanes, double, 6);
+  vtkSetMacro(CroppingRegionFlags, int);
+  vtkGetMacro(CroppingRegionFlags, int);
+  ///@}
+
   /** How a multi-component array is rendered (vtkSmartVolumeMapper's values). */
   enum VectorModeType
   {
@@ -213,6 +228,9 @@ protected:
   vtkTypeBool IntermixIntersectingGeometry = 1;
   int VectorMode = DISABLED;
   double AverageIPScalarRange[2] = { VTK_DOUBLE_MIN, VTK_DOUBLE_MAX };
+  vtkTypeBool Cropping = 0;
+  double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
+  int CroppingRegionFlags = 0x0002000; // VTK_CROP_SUBVOLUME
   int VectorComponent = 0;
   int JitterSeed = 0;
   double TimeToDraw = 0.0;

@@ -33,7 +33,8 @@ using uint = std::uint32_t;
 #define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
 #define RQV_SC_COMPONENTS 13 // the marcher: components per scalar tuple (1 to 4), interleaved
 #define RQV_SC_BLEND 14      // the marcher: RQV_BLEND_* (vtkVolumeMapper's blend modes)
-#define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to 6) in RenderFrame::clipPlanes
+#define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to RQV_MAX_CLIP_PLANES) in RenderFrame::clipPlanes
+#define RQV_MAX_CLIP_PLANES 12 // the mapper's six and the cropping box's six
 #define RQV_SC_SHADE 16      // the marcher: shading by the field's gradient (RenderFrame::shade*)
 #define RQV_SC_GRADIENT_OPACITY 17 // the marcher: opacity scaled by a function of the gradient's magnitude
 #define RQV_SC_COUNT 18
@@ -183,7 +184,7 @@ struct RenderFrame
   float averageMin, averageMax;
   uint unused3;
   // Clipping planes (RQV_SC_CLIP_PLANES of them): a point p is kept where dot(xyz, p) + w >= 0.
-  float clipPlanes[6][4];
+  float clipPlanes[RQV_MAX_CLIP_PLANES][4];
   // Shading (RQV_SC_SHADE), VTK's headlight model: the light's direction (towards it) and colours, and
   // the volume property's ambient, diffuse and specular coefficients and specular power.
   float lightDirection[3];
@@ -202,7 +203,8 @@ struct RenderFrame
   float gradientMin, gradientScale, gradientLength;
   uint gradientEntries;
 };
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 96 + 64 + 16, "must match the GLSL layout");
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 16 * RQV_MAX_CLIP_PLANES + 64 + 16,
+  "must match the GLSL layout");
 #else
 struct RenderFrame
 {
@@ -246,7 +248,7 @@ struct RenderFrame
   float averageMin;
   float averageMax;
   uint unused3;
-  vec4 clipPlanes[6];
+  vec4 clipPlanes[RQV_MAX_CLIP_PLANES];
   vec3 lightDirection;
   float shadeAmbient;
   vec3 lightDiffuse;

@@ -83,10 +83,20 @@ def _resampled(scene, fill):
     return image
 
 
-def render(scene, mapper, data, prop, mode, clip):
-    """rqv_scenes.render of the scene with `prop`, `mapper` given `data`, in blend mode `mode`, clipped or not."""
+def crop_box(scene):
+    """The middle of the mesh's box: a third of it cut off along x, a fifth along z."""
+    b = scene.grid.GetBounds()
+    return (b[0] + (b[1] - b[0]) / 3, b[1], b[2], b[3], b[4], b[5] - (b[5] - b[4]) / 5)
+
+
+def render(scene, mapper, data, prop, mode, clip, crop=False):
+    """rqv_scenes.render of the scene with `prop`, `mapper` given `data`, in blend mode `mode`, clipped or
+    not, cropped to crop_box or not."""
     import dataclasses
     mapper.SetBlendMode(mode)
+    if crop:
+        mapper.CroppingOn()
+        mapper.SetCroppingRegionPlanes(*crop_box(scene))
     if clip:
         plane = vtk.vtkPlane()
         plane.SetOrigin(*scene.grid.GetCenter())
@@ -96,7 +106,7 @@ def render(scene, mapper, data, prop, mode, clip):
     return s.rgb_array(s.render(view, mapper, connect=lambda m: m.SetInputData(data))[0])
 
 
-def pair(name, mode, clip=False, shade=False):
+def pair(name, mode, clip=False, shade=False, crop=False):
     """(VTK's image, ours, the error ours reported) for one scene, mode, clipping and shading."""
     scene = scenes()[name]
     prop, lo, hi = property_for(scene, mode)
@@ -111,11 +121,11 @@ def pair(name, mode, clip=False, shade=False):
     gpu.AutoAdjustSampleDistancesOff()
     gpu.SetSampleDistance(step)
     gpu.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
-    theirs = render(scene, gpu, resampled(scene, hi if mode == 2 else lo), prop, mode, clip)
+    theirs = render(scene, gpu, resampled(scene, hi if mode == 2 else lo), prop, mode, clip, crop)
     mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     mapper.SetSampleDistance(step)
     mapper.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
-    ours = render(scenes()[name], mapper, scene.grid, prop, mode, clip)
+    ours = render(scenes()[name], mapper, scene.grid, prop, mode, clip, crop)
     return theirs, ours, mapper.GetLastError()
 
 
@@ -133,11 +143,11 @@ class BlendModesAndClipping(unittest.TestCase):
             self.composite[name] = (rmse(theirs, ours), ours)
         return max(FLOOR, BOUND * self.composite[name][0])
 
-    def check(self, mode, clip=False, shade=False):
+    def check(self, mode, clip=False, shade=False, crop=False):
         for name in ("tets", "mixed"):
             with self.subTest(scene=name):
                 bound = self.bound(name)
-                theirs, ours, error = pair(name, mode, clip, shade)
+                theirs, ours, error = pair(name, mode, clip, shade, crop)
                 self.assertEqual(error, "")
                 e = rmse(theirs, ours)
                 change = rmse(ours, self.composite[name][1])
@@ -165,6 +175,30 @@ class BlendModesAndClipping(unittest.TestCase):
 
     def test_clipping_with_maximum_intensity(self):
         self.check(vtk.vtkVolumeMapper.MAXIMUM_INTENSITY_BLEND, clip=True)
+
+    def test_cropping(self):
+        self.check(vtk.vtkVolumeMapper.COMPOSITE_BLEND, crop=True)
+        # The subvolume is six half-spaces: the same image as the equivalent clipping planes.
+        scene = scenes()["mixed"]
+        prop, _, _ = property_for(scene, 0)
+        cropped = render(scene, rqv.vtkUnstructuredGridVolumeRayQueryMapper(), scene.grid, prop, 0, False, True)
+        planes = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        box = crop_box(scene)
+        for axis in range(3):
+            for side, sign in ((0, 1.0), (1, -1.0)):
+                plane = vtk.vtkPlane()
+                origin, normal = [0.0] * 3, [0.0] * 3
+                origin[axis], normal[axis] = box[2 * axis + side], sign
+                plane.SetOrigin(*origin)
+                plane.SetNormal(*normal)
+                planes.AddClippingPlane(plane)
+        clipped = render(scene, planes, scene.grid, prop, 0, False)
+        self.assertEqual(float(np.abs(cropped - clipped).max()), 0.0)
+        other = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        other.GlobalWarningDisplayOff()
+        other.SetCroppingRegionFlags(0x0000002)
+        render(scene, other, scene.grid, prop, 0, False, True)
+        self.assertIn("cropping region flags", other.GetLastError())
 
     def test_shading(self):
         # The gradient of the interpolated field in the cell (constant in a tet, from the shape functions'
