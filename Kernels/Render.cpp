@@ -521,8 +521,16 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   // The walk reads cell tests, so the points and cells, whatever the method itself reads (their addresses:
   // fillSharedAddresses below).
   const Buffer& vertices = impl.buffers.vertices();
+  // Each preparation stage reports its start (the progress callback), so that a first frame's time can be
+  // told apart by stage (rqv-bench-render --progress).
+  auto stage = [&](const char* what) {
+    if (impl.progress)
+      impl.progress(0.0, what);
+  };
   if (request.coherent && !state.neighbours)
   {
+    impl.faceSet(); // (shared by the walk's neighbours and the shell: its own stage)
+    stage("marcher: cell neighbours");
     const CellNeighbours n = cellNeighbours(impl.data, impl.faceSet());
     state.neighbourStride = n.stride;
     uploadInto(device, state.neighbours, &state.memory, "cell neighbours", n.cells.data(), n.cells.size());
@@ -538,9 +546,11 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const bool useShell = shellRays && request.coherent;
   if (useShell && !state.shellBuilt)
   {
+    stage("marcher: boundary shell");
     const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
     impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
     impl.data.statistics.boundaryShellNonManifoldFaces = shell.nonManifoldFaces;
+    stage("marcher: boundary shell's acceleration structure");
     state.shell = AccelerationStructure::fromTriangles(
       device, &state.memory, vertices, static_cast<std::uint32_t>(impl.data.pointCount()), shell.triangles, true,
       SharedBuffers::kVertexStride);
@@ -565,6 +575,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   auto found = state.kernels.find(key);
   if (found == state.kernels.end())
   {
+    stage("marcher: kernel");
     KernelShaders shaders;
     const std::string stem = methodStem(method);
     if (!rayTraced && !bvhShell)
@@ -648,6 +659,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
       state.boxLo[a] = box.lo[a] - grow;
       state.boxHi[a] = box.hi[a] + grow;
     }
+    stage("marcher: occupancy grid");
     buildOccupancy(device, data, state);
     state.boxKnown = true;
   }
@@ -662,14 +674,20 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.occupancySeeds = state.occupancySeeds.address();
   const bool bvhStarts = method == Method::Bvh && request.coherent && request.occupancy && request.bvhStarts;
   if (bvhStarts && !state.occupancyStarts)
+  {
+    stage("marcher: bvh starts");
     buildBvhStarts(device, data, methodImpl, state);
+  }
   frame.occupancyStarts = bvhStarts ? state.occupancyStarts.address() : 0;
   // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
   // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
   const bool tetRecords =
     request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
   if (tetRecords && !state.tetRecordsValid)
+  {
+    stage("marcher: tet records");
     buildTetRecords(device, data, state);
+  }
   frame.tetRecords = tetRecords ? state.tetRecords.address() : 0;
   frame.width = request.width;
   frame.height = request.height;
@@ -747,6 +765,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   methodImpl.fill(params);
   params.frame = state.frame.address();
 
+  stage("marcher: frame");
   if (pixels > kernel.maxLaunch())
     throw std::invalid_argument("render: images above " + std::to_string(kernel.maxLaunch()) + " pixels are not supported");
   // One launch of `count` rays as `frame` says; its time adds to the frame's.
