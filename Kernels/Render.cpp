@@ -765,7 +765,6 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   methodImpl.fill(params);
   params.frame = state.frame.address();
 
-  stage("marcher: frame");
   if (pixels > kernel.maxLaunch())
     throw std::invalid_argument("render: images above " + std::to_string(kernel.maxLaunch()) + " pixels are not supported");
   // One launch of `count` rays as `frame` says; its time adds to the frame's.

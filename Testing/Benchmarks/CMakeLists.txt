@@ -48,13 +48,13 @@ foreach (width 2 4)
     PASS_REGULAR_EXPRESSION "\"bvh_visits\": \"uniform\", \"order\": \"given\", \"bvh_leaf\": 2, \"bvh_width\": ${width}, \"bvh_start_grid\": true, \"grid_cells\": 4, \"pairs_per_query\": [0-9.]+, \"cells_per_query\": [0-9.]+, \"pushes_per_query\": [0-9.]+, \"found\": 1.0000")
 endforeach ()
 # The wide tree's queries with every uniform query at one point, a workgroup of 128 and the tets' own
-# corners, each stage timed, and two batch sizes timed (--batches, run.sh waves).
+# corners, each stage timed, and two batch sizes timed (--batches).
 add_test(NAME bench.smoke_wide_same_point
   COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh --repeat 1 --warmup 0 --bvh-width 4 --same-point
           --workgroup 128 --tet-corners --stages --batches 100,1000)
 set_tests_properties(bench.smoke_wide_same_point PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"tet_corners\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"batches\": \\[{\"points\": 100, \"uniform_full_s\": [0-9.e-]+, \"uniform_boxes_s\": [0-9.e-]+, \"uniform_descent_s\": [0-9.e-]+, \"same_full_s\": [0-9.e-]+, \"same_boxes_s\": [0-9.e-]+, \"same_descent_s\": [0-9.e-]+}, {\"points\": 1000")
-# The queries launched four times a submission (--launches, run.sh launches): the row checks its own
+# The queries launched four times a submission (--launches): the row checks its own
 # answers. Every uniform id must be its cell, and no random id wrong (one may differ: a point within a
 # float's rounding of a face, in the neighbour as the device sees it); the scalars within 1e-6 of the
 # field's range of the mesh's own interpolation in double.

@@ -347,38 +347,36 @@ def read_png(path):
 # ExerciseUnstructuredGridRayCastMapper: four viewports of a tetrahedralised 3x3x3 Mandelbrot image,
 # an RGB and a gray transfer function, dependent RGBA (or a placeholder cube) and two independent
 # components with their own transfer functions.
-def _integration_rgb():
+def _integration_property(colour=None):
+    """VTK's test's property: opacity 0 to 1 over the iterations 0 to 10, unit distance 0.75, no shading;
+    `colour`, a vtkColorTransferFunction, else the gray ramp 0 to 1."""
     otf = vtk.vtkPiecewiseFunction()
     otf.AddPoint(0.0, 0.0)
     otf.AddPoint(10.0, 1.0)
+    if colour is None:
+        colour = vtk.vtkPiecewiseFunction()
+        colour.AddPoint(0.0, 0.0)
+        colour.AddPoint(10.0, 1.0)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(colour)
+    prop.SetScalarOpacity(otf)
+    prop.ShadeOff()
+    prop.SetInterpolationTypeToLinear()
+    prop.SetScalarOpacityUnitDistance(0.75)
+    return prop
+
+
+def _integration_rgb():
     ctf = vtk.vtkColorTransferFunction()
     ctf.SetColorSpaceToHSV()
     ctf.HSVWrapOn()
     for v, h in ((0.0, 4.0 / 6.0), (4.0, 2.0 / 6.0), (6.0, 1.0 / 6.0), (10.0, 5.0 / 6.0)):
         ctf.AddHSVPoint(v, h, 1.0, 1.0)
-    prop = vtk.vtkVolumeProperty()
-    prop.SetColor(ctf)
-    prop.SetScalarOpacity(otf)
-    prop.ShadeOff()
-    prop.SetInterpolationTypeToLinear()
-    prop.SetScalarOpacityUnitDistance(0.75)
-    return prop
+    return _integration_property(ctf)
 
 
 def _integration_gray():
-    otf = vtk.vtkPiecewiseFunction()
-    otf.AddPoint(0.0, 0.0)
-    otf.AddPoint(10.0, 1.0)
-    gray = vtk.vtkPiecewiseFunction()
-    gray.AddPoint(0.0, 0.0)
-    gray.AddPoint(10.0, 1.0)
-    prop = vtk.vtkVolumeProperty()
-    prop.SetColor(gray)
-    prop.SetScalarOpacity(otf)
-    prop.ShadeOff()
-    prop.SetInterpolationTypeToLinear()
-    prop.SetScalarOpacityUnitDistance(0.75)
-    return prop
+    return _integration_property()
 
 
 def _integration_multi():

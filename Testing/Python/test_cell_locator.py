@@ -30,6 +30,17 @@ def inner_points(grid, count, seed=5):
     return poly
 
 
+def probed(poly, grid, prototype):
+    """vtkProbeFilter's output for the points, with `prototype` as its cell locator (None: its default)."""
+    probe = vtk.vtkProbeFilter()
+    probe.SetInputData(poly)
+    probe.SetSourceData(grid)
+    if prototype is not None:
+        probe.SetCellLocatorPrototype(prototype)
+    probe.Update()
+    return probe.GetOutput()
+
+
 def arrays(data, *names):
     pd = data.GetPointData()
     return [vtk_to_numpy(pd.GetArray(n)).astype(np.float64) for n in names]
@@ -74,15 +85,7 @@ class InVtkFilters(unittest.TestCase):
     def test_vtkProbeFilter(self):
         grid = disk()
         poly = inner_points(grid, 2000)
-        outputs = []
-        for prototype in (None, rqv.vtkRayQueryLocator()):
-            probe = vtk.vtkProbeFilter()
-            probe.SetInputData(poly)
-            probe.SetSourceData(grid)
-            if prototype is not None:
-                probe.SetCellLocatorPrototype(prototype)
-            probe.Update()
-            outputs.append(probe.GetOutput())
+        outputs = [probed(poly, grid, prototype) for prototype in (None, rqv.vtkRayQueryLocator())]
         self.assert_same_probe(outputs[1], outputs[0], ["vtkValidPointMask", "Temp", "V", "Pres"])
         self.assertGreater(arrays(outputs[1], "vtkValidPointMask")[0].sum(), 1500)
 
@@ -97,15 +100,8 @@ class InVtkFilters(unittest.TestCase):
         grid = hexes.GetOutput()
         poly = vtk.vtkPolyData()
         poly.SetPoints(t.to_vtk_points(np.array([[2.0 + 1e-10, 1.0, 1.0], [1.5, 1.5, 1.5]])))
-        masks = []
-        for prototype in (None, rqv.vtkRayQueryLocator()):
-            probe = vtk.vtkProbeFilter()
-            probe.SetInputData(poly)
-            probe.SetSourceData(grid)
-            if prototype is not None:
-                probe.SetCellLocatorPrototype(prototype)
-            probe.Update()
-            masks.append(list(arrays(probe.GetOutput(), "vtkValidPointMask")[0]))
+        masks = [list(arrays(probed(poly, grid, prototype), "vtkValidPointMask")[0])
+                 for prototype in (None, rqv.vtkRayQueryLocator())]
         self.assertEqual(masks, [[0, 1], [1, 1]])
 
     def test_vtkResampleWithDataSet(self):
