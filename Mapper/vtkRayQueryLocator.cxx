@@ -318,6 +318,12 @@ void vtkRayQueryLocator::Internals::EnsureCheckMesh(vtkUnstructuredGrid* grid)
   this->CheckMesh = std::move(converted.Mesh);
   this->CheckMeshTime = this->GridTime;
   this->CheckMeshHasScalars = false;
+  // The degenerate-cell rule once per cell, not once per answer (the checks then solve directly).
+  this->CheckDegenerate.assign(this->CheckMesh.cellCount(), 0);
+  vtkSMPTools::For(0, vtkIdType(this->CheckMesh.cellCount()), [&](vtkIdType b, vtkIdType e) {
+    for (vtkIdType c = b; c < e; ++c)
+      this->CheckDegenerate[std::size_t(c)] = rqv::reference::isDegenerate(this->CheckMesh, std::size_t(c)) ? 1 : 0;
+  });
   vtkBoundingBox box;
   for (std::size_t i = 0; i < this->CheckMesh.pointCount(); ++i)
     box.AddPoint(this->CheckMesh.points.data() + 3 * i);
@@ -351,7 +357,10 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
         continue;
       }
       rqv::reference::CellLocation where;
-      if (rqv::reference::evaluatePosition(mesh, std::size_t(cells[i]), p, where))
+      const std::size_t c = std::size_t(cells[i]);
+      // The kernel's coordinates start Newton where it has one (hexes, wedges, pyramids).
+      if (!this->CheckDegenerate[c] &&
+        rqv::reference::evaluateSoundPosition(mesh, c, p, where, pcoords ? pcoords + 3 * i : nullptr))
       {
         if (pcoords)
           std::copy_n(where.pcoords, 3, pcoords + 3 * i);

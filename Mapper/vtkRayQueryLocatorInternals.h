@@ -76,6 +76,7 @@ struct vtkRayQueryLocator::Internals
   std::int64_t LastChecked = 0;     // points it checked
   double LastCheckSeconds = 0;
   rqv::Mesh CheckMesh;              // the converted grid (and scalars) for the checks, made on first use
+  std::vector<unsigned char> CheckDegenerate; // per cell of CheckMesh: of no volume (holds no point)
   vtkMTimeType CheckMeshTime = 0;
   double CheckBox[6] = { 0, 0, 0, 0, 0, 0 };
   std::unique_ptr<rqv::HostLocator> CheckHost; // made when a first answer fails
