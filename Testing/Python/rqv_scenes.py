@@ -295,6 +295,11 @@ def render(scene, mapper, offscreen=True, connect=None):
     ren.ResetCamera()
     scene.camera(ren.GetActiveCamera())
     ren.ResetCameraClippingRange()
+    return grab_window(win), win
+
+
+def grab_window(win):
+    """Renders the window and returns a copy of its image (vtkImageData RGB)."""
     win.Render()
     grab = vtk.vtkWindowToImageFilter()
     grab.SetInput(win)
@@ -302,7 +307,7 @@ def render(scene, mapper, offscreen=True, connect=None):
     grab.Update()
     image = vtk.vtkImageData()
     image.DeepCopy(grab.GetOutput())
-    return image, win
+    return image
 
 
 def image_error(image, baseline_png):
@@ -480,11 +485,4 @@ def render_integration(make_mapper, cell_data, dependent, offscreen=True):
             cam.Elevation(15.0)
             cam.Zoom(1.5)
         win.AddRenderer(ren)
-    win.Render()
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    image = vtk.vtkImageData()
-    image.DeepCopy(grab.GetOutput())
-    return image, win
+    return grab_window(win), win
