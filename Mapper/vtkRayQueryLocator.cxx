@@ -391,7 +391,7 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
         std::copy_n(found.data() + 3 * j, 3, pcoords + 3 * i);
     }
   }
-  if (values)
+  if (values && pcoords) // (values are asked for with the coordinates they are interpolated at)
   {
     if (!this->CheckMeshHasScalars)
     {
@@ -407,17 +407,8 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
         where.cell = cells[i];
         if (where.cell >= 0)
         {
-          double pc[3];
-          if (pcoords)
-            std::copy_n(pcoords + 3 * i, 3, pc);
-          else
-          {
-            rqv::reference::CellLocation located;
-            rqv::reference::evaluatePosition(mesh, std::size_t(where.cell), xyz + 3 * i, located);
-            std::copy_n(located.pcoords, 3, pc);
-          }
-          rqv::reference::shapeFunctions(mesh.cellType(std::size_t(where.cell)), pc, where.weights);
-          std::copy_n(pc, 3, where.pcoords);
+          std::copy_n(pcoords + 3 * i, 3, where.pcoords);
+          rqv::reference::shapeFunctions(mesh.cellType(std::size_t(where.cell)), where.pcoords, where.weights);
         }
         values[i] = static_cast<float>(rqv::reference::interpolateScalars(mesh, where));
       }

@@ -91,8 +91,8 @@ struct vtkRayQueryLocator::Internals
   rqv::ScalarAssociation CheckAssociation = rqv::ScalarAssociation::None;
   bool CheckMeshHasScalars = false; // CheckScalars copied into CheckMesh
   // Checks and corrects the kernels' answers for the n points xyz in place (mesh cell ids; pcoords may be
-  // null, else refined to the double solve); values (may be null): interpolated again in double from the
-  // check's scalars for every point.
+  // null, else refined to the double solve); values (may be null; needs pcoords): interpolated again in
+  // double from the check's scalars for every point.
   void CorrectAnswers(vtkUnstructuredGrid* grid, const double* xyz, std::size_t n, std::int64_t* cells,
     double* pcoords, float* values = nullptr);
 

@@ -408,15 +408,8 @@ def _integration_grid(cell_data, multiple, classify=None):
     field into dependent RGBA (VTK's test's vtkClassifyVolume)."""
     import numpy as np
     from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-    src = vtk.vtkImageMandelbrotSource()
-    src.SetWholeExtent(0, 2, 0, 2, 0, 2)
-    src.SetSizeCX(2, 2, 2, 2)
-    src.SetMaximumNumberOfIterations(10)
-    tets = vtk.vtkDataSetTriangleFilter()
-    tets.SetInputConnection(src.GetOutputPort())
-    tets.Update()
     grid = vtk.vtkUnstructuredGrid()
-    grid.DeepCopy(tets.GetOutput())
+    grid.DeepCopy(mandelbrot_tets())
     if multiple:
         it = vtk_to_numpy(grid.GetPointData().GetArray("Iterations")).astype(np.float64)
         values = numpy_to_vtk(np.stack([it, 10.0 - it, np.zeros_like(it)], axis=1), deep=1)

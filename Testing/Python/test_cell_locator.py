@@ -30,9 +30,10 @@ def inner_points(grid, count, seed=5):
     return poly
 
 
-def probed(poly, grid, prototype):
-    """vtkProbeFilter's output for the points, with `prototype` as its cell locator (None: its default)."""
-    probe = vtk.vtkProbeFilter()
+def probed(poly, grid, prototype, kind=vtk.vtkProbeFilter):
+    """The output of a `kind` filter (vtkProbeFilter, vtkResampleWithDataSet) for the points, with
+    `prototype` as its cell locator (None: its default)."""
+    probe = kind()
     probe.SetInputData(poly)
     probe.SetSourceData(grid)
     if prototype is not None:
@@ -111,15 +112,8 @@ class InVtkFilters(unittest.TestCase):
         image.SetOrigin(b[0] + 0.013, b[2] + 0.017, b[4] + 0.011)  # off the grid's own planes
         image.SetDimensions(24, 24, 24)
         image.SetSpacing((b[1] - b[0]) / 24, (b[3] - b[2]) / 24, (b[5] - b[4]) / 24)
-        outputs = []
-        for prototype in (None, rqv.vtkRayQueryLocator()):
-            resample = vtk.vtkResampleWithDataSet()
-            resample.SetInputData(image)
-            resample.SetSourceData(grid)
-            if prototype is not None:
-                resample.SetCellLocatorPrototype(prototype)
-            resample.Update()
-            outputs.append(resample.GetOutput())
+        outputs = [probed(image, grid, prototype, vtk.vtkResampleWithDataSet)
+                   for prototype in (None, rqv.vtkRayQueryLocator())]
         mask_ours, mask_vtk = arrays(outputs[1], "vtkValidPointMask")[0], arrays(outputs[0], "vtkValidPointMask")[0]
         # Image points within VTK's tolerance outside the mesh are VTK's alone: every point ours takes is
         # VTK's, and at most a handful of VTK's are not ours.
