@@ -102,7 +102,8 @@ class ParallelMatchesSerial(unittest.TestCase):
                     error, rmse = pv.compare(parallel_png, serial_png)
                     worst = max_difference(parallel_png, serial_png)
                     print(f"\n{ranks} ranks against serial: thresholded error {error:.3f}, RMSE {rmse:.4f}, "
-                          f"largest difference {worst:.0f}/255", file=sys.stderr)
+                          f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
+                          f"{parallel['rank0_cell_types']}", file=sys.stderr)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
                     self.assertLessEqual(worst, SEAM_MAX, f"{ranks} ranks: a seam where the pieces meet")
                     error, rmse = pv.compare(parallel_png, baseline)
