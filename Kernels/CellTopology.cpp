@@ -1,5 +1,8 @@
 #include "Kernels/CellTopology.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace rqv
@@ -42,6 +45,36 @@ const EdgeTable& edgeTable(CellType type)
     case CellType::Hexahedron: return hex;
   }
   throw std::invalid_argument("edgeTable: unsupported cell type");
+}
+
+const int (*cornerEdges(CellType type, int& count))[3]
+{
+  static const int tet[4][3] = { { 1, 2, 3 }, { 2, 0, 3 }, { 0, 1, 3 }, { 0, 2, 1 } };
+  static const int pyramid[4][3] = { { 1, 3, 4 }, { 2, 0, 4 }, { 3, 1, 4 }, { 0, 2, 4 } };
+  // VTK's valid wedge has triangle 0,1,2 wound clockwise seen from 3,4,5: corner 0 pairs 2, 1, 3.
+  static const int wedge[6][3] = { { 2, 1, 3 }, { 0, 2, 4 }, { 1, 0, 5 }, { 4, 5, 0 }, { 5, 3, 1 }, { 3, 4, 2 } };
+  static const int hex[8][3] = { { 1, 3, 4 }, { 2, 0, 5 }, { 3, 1, 6 }, { 0, 2, 7 }, { 7, 5, 0 }, { 4, 6, 1 },
+    { 5, 7, 2 }, { 6, 4, 3 } };
+  count = type == CellType::Pyramid ? 4 : static_cast<int>(type); // a type's value is its corner count
+  return type == CellType::Tetra ? tet : type == CellType::Pyramid ? pyramid : type == CellType::Wedge ? wedge : hex;
+}
+
+double cornerEdgeProduct(CellType type, const double pts[8][3])
+{
+  auto distance = [](const double* a, const double* b) {
+    return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  };
+  int count = 0;
+  const int(*corners)[3] = cornerEdges(type, count);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < count; ++c)
+  {
+    const double product = distance(pts[c], pts[corners[c][0]]) * distance(pts[c], pts[corners[c][1]]) *
+      distance(pts[c], pts[corners[c][2]]);
+    if (product > 0)
+      smallest = std::min(smallest, product);
+  }
+  return smallest;
 }
 
 } // namespace rqv

@@ -75,23 +75,11 @@ constexpr double kDegenerateVolume = 1e-12;
 double cornerEdgeProduct(const SceneData& data, std::size_t cell)
 {
   const std::uint32_t first = data.cellFirst(cell), n = data.cellSize(cell);
-  const EdgeTable& edges = edgeTable(static_cast<CellType>(n));
-  double smallest = std::numeric_limits<double>::infinity();
+  double pts[8][3] = {};
   for (std::uint32_t v = 0; v < n; ++v)
-  {
-    double product = 1;
-    int found = 0;
-    for (int e = 0; e < edges.edgeCount && found < 3; ++e)
-      if (edges.vertex[e][0] == int(v) || edges.vertex[e][1] == int(v))
-      {
-        product *= length(load(data.vertex(data.cellIndices[first + edges.vertex[e][0]])) -
-          load(data.vertex(data.cellIndices[first + edges.vertex[e][1]])));
-        ++found;
-      }
-    if (found == 3)
-      smallest = std::min(smallest, product);
-  }
-  return smallest;
+    for (int a = 0; a < 3; ++a)
+      pts[v][a] = data.vertex(data.cellIndices[first + v])[a];
+  return rqv::cornerEdgeProduct(static_cast<CellType>(n), pts);
 }
 
 struct FaceRecord

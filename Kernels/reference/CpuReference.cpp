@@ -61,36 +61,6 @@ double longestEdgeOf(CellType type, const double pts[8][3])
   return std::sqrt(longest);
 }
 
-// For each corner, its three neighbours in the order that makes the determinant positive for a cell whose
-// faces are outward (see the header): derived from the face tables, e.g. the hex's corner 0 has edges to 1,
-// 3, 4 like the parametric axes. The pyramid's apex (four edges) is left out.
-const int (*cornerEdges(CellType type, int& count))[3]
-{
-  static const int tet[4][3] = { { 1, 2, 3 }, { 2, 0, 3 }, { 0, 1, 3 }, { 0, 2, 1 } };
-  static const int pyramid[4][3] = { { 1, 3, 4 }, { 2, 0, 4 }, { 3, 1, 4 }, { 0, 2, 4 } };
-  // VTK's valid wedge has triangle 0,1,2 wound clockwise seen from 3,4,5: corner 0 pairs 2, 1, 3.
-  static const int wedge[6][3] = { { 2, 1, 3 }, { 0, 2, 4 }, { 1, 0, 5 }, { 4, 5, 0 }, { 5, 3, 1 }, { 3, 4, 2 } };
-  static const int hex[8][3] = { { 1, 3, 4 }, { 2, 0, 5 }, { 3, 1, 6 }, { 0, 2, 7 }, { 7, 5, 0 }, { 4, 6, 1 },
-    { 5, 7, 2 }, { 6, 4, 3 } };
-  count = type == CellType::Pyramid ? 4 : vertexCount(type);
-  return type == CellType::Tetra ? tet : type == CellType::Pyramid ? pyramid : type == CellType::Wedge ? wedge : hex;
-}
-
-// The smallest product of a corner's three edge lengths (each bounds the volume at its corner): what a
-// cell's volume is measured against for the degenerate-cell rule. Unlike the longest edge cubed it follows
-// the cell's shape, so that a slab a millionth as thick as it is wide (a far-field mesh's graded cells) is
-// not taken for a flat cell, while a flat one is flat against every corner.
-double cornerEdgeProduct(CellType type, const double pts[8][3])
-{
-  int count = 0;
-  const int(*corners)[3] = cornerEdges(type, count);
-  double smallest = std::numeric_limits<double>::infinity();
-  for (int c = 0; c < count; ++c)
-    smallest = std::min(smallest, distance(pts[c], pts[corners[c][0]]) * distance(pts[c], pts[corners[c][1]]) *
-        distance(pts[c], pts[corners[c][2]]));
-  return smallest;
-}
-
 double volumeOf(CellType type, const double pts[8][3])
 {
   const int n = vertexCount(type);

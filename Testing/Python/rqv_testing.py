@@ -2,7 +2,6 @@
 vtkProbeFilter as the numerical reference."""
 import math
 import os
-import unittest
 
 import numpy as np
 import vtk
@@ -36,7 +35,7 @@ def implemented_methods():
 def data_file(name):
     path = os.path.join(DATA, name)
     if not os.path.exists(path):
-        raise unittest.SkipTest if False else FileNotFoundError(path)
+        raise FileNotFoundError(path)
     return path
 
 
@@ -77,6 +76,15 @@ def load(name):
         tets.SetInputConnection(threshold.GetOutputPort())
         tets.Update()
         return tets.GetOutput()
+    if name.endswith(".zip"):  # UNISIM-II-D.zip: one .vtu, read from a scratch copy
+        import tempfile
+        import zipfile
+        with zipfile.ZipFile(path) as archive, tempfile.TemporaryDirectory(prefix="rqv-zip-") as tmp:
+            member = next(m for m in archive.namelist() if m.endswith(".vtu"))
+            r = vtk.vtkXMLUnstructuredGridReader()
+            r.SetFileName(archive.extract(member, tmp))
+            r.Update()
+            return r.GetOutput()
     if name.endswith(".vtu"):
         r = vtk.vtkXMLUnstructuredGridReader()
     else:
@@ -309,10 +317,27 @@ def cell_contains(grid, cells, xyz, tolerance=1e-4):
     return result
 
 
+_HEX_CORNER_EDGES = [(1, 3, 4), (2, 0, 5), (3, 1, 6), (0, 2, 7), (7, 5, 0), (4, 6, 1), (5, 7, 2), (6, 4, 3)]
+
+
+def _hex_folds(grid, cells):
+    """Whether each hex's corner Jacobians change sign or vanish: a hex ordered inside out (all negative, as
+    every cell of a corner-point grid written left-handed) is a valid cell, only inverted."""
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)
+    folds = np.zeros(len(cells), dtype=bool)
+    for i, c in enumerate(cells):
+        ids = grid.GetCell(int(c)).GetPointIds()
+        p = pts[[ids.GetId(k) for k in range(8)]]
+        dets = [np.dot(p[a] - p[k], np.cross(p[b] - p[k], p[d] - p[k])) for k, (a, b, d) in enumerate(_HEX_CORNER_EDGES)]
+        folds[i] = not (min(dets) > 0 or max(dets) < 0)
+    return folds
+
+
 def tangled_neighbourhood(grid, threshold=0.0):
-    """Cells whose Jacobian (vtkMeshQuality) is at most `threshold` somewhere (tangled or inverted corners),
-    and every cell sharing a point with one, as a boolean per cell; plus the bounding boxes of them. Faces of
-    tangled cells fold through each other: the face methods cannot be exact there (STABILITY.md)."""
+    """Cells whose Jacobian (vtkMeshQuality) is at most `threshold` somewhere (tangled or inverted corners;
+    for hexes, corners whose Jacobians differ in sign or vanish), and every cell sharing a point with one, as a
+    boolean per cell; plus the bounding boxes of them. Faces of tangled cells fold through each other: the
+    face methods cannot be exact there (STABILITY.md)."""
     q = vtk.vtkMeshQuality()
     q.SetInputData(grid)
     q.SetHexQualityMeasureToJacobian()
@@ -321,8 +346,14 @@ def tangled_neighbourhood(grid, threshold=0.0):
     q.SetWedgeQualityMeasureToJacobian()
     q.Update()
     jac = vtk_to_numpy(q.GetOutput().GetCellData().GetArray("Quality"))
+    suspects = np.nonzero(jac <= threshold)[0]
+    hexes = np.array([grid.GetCellType(int(c)) == vtk.VTK_HEXAHEDRON for c in suspects], dtype=bool)
+    if threshold <= 0.0 and hexes.any():
+        keep = np.ones(len(suspects), dtype=bool)
+        keep[hexes] = _hex_folds(grid, suspects[hexes])
+        suspects = suspects[keep]
     bad_points = set()
-    for c in np.nonzero(jac <= threshold)[0]:
+    for c in suspects:
         ids = grid.GetCell(int(c)).GetPointIds()
         bad_points.update(ids.GetId(k) for k in range(ids.GetNumberOfIds()))
     near = np.zeros(grid.GetNumberOfCells(), dtype=bool)

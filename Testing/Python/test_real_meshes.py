@@ -23,6 +23,7 @@ DATASETS = [
     ("CylinderLinear.vtk", "vel_norm", -1),
     ("post.vtk", "Pressure", -1),
     ("biplane_rms_pressure_bs.exo", None, -1),
+    ("UNISIM-II-D.zip", None, -1),
 ]
 METHODS = t.implemented_methods() + ["host"]
 
@@ -131,6 +132,10 @@ class RealMeshes(unittest.TestCase):
 
     def test_biplane_mixed(self):
         self.check("biplane_rms_pressure_bs.exo", None, -1)
+
+    def test_unisim_corner_point_hexes(self):
+        # Every hex inside out (corner-point ordering), 85 % with non-planar faces, faults, pinched cells.
+        self.check("UNISIM-II-D.zip", None, -1)
 
     def test_can_crushed_non_planar_hexes(self):
         self.check(*DATASETS[5])
