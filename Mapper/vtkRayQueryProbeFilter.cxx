@@ -39,6 +39,7 @@
 #include <vtkPyramid.h>
 #include <vtkSMPTools.h>
 #include <vtkSmartPointer.h>
+#include <vtkStaticCellLocator.h>
 #include <vtkTetra.h>
 #include <vtkTypeInt32Array.h>
 #include <vtkTypeInt64Array.h>
@@ -138,6 +139,64 @@ inline int cornerCount(Linear type)
 {
   static const int counts[] = { 0, 4, 5, 6, 8, 8 };
   return counts[static_cast<int>(type)];
+}
+
+// Points answered by a blanked cell (hidden or duplicate, which are not probed) that a visible cell holds
+// too (on a common face, edge or vertex, or across a fault of a non-conforming grid): that cell answers,
+// with VTK's parametric coordinates, as a search that skips blanked cells would. Rare, so serial, with a
+// vtkStaticCellLocator built only when needed.
+void preferVisibleCells(vtkUnstructuredGrid* grid, const double* xyz, std::int64_t* cells, double* pcoords, vtkIdType n)
+{
+  auto* ghostArray =
+    vtkUnsignedCharArray::SafeDownCast(grid->GetCellData()->GetArray(vtkDataSetAttributes::GhostArrayName()));
+  if (!ghostArray || ghostArray->GetNumberOfTuples() != grid->GetNumberOfCells())
+    return;
+  const unsigned char* ghosts = ghostArray->GetPointer(0);
+  const unsigned char blanked = vtkDataSetAttributes::HIDDENCELL | vtkDataSetAttributes::DUPLICATECELL;
+  const vtkIdType nCells = grid->GetNumberOfCells();
+  vtkSmartPointer<vtkStaticCellLocator> search;
+  vtkNew<vtkGenericCell> cell;
+  vtkNew<vtkIdList> candidates;
+  std::vector<double> weights(static_cast<std::size_t>(std::max(8, grid->GetMaxCellSize())));
+  const double pad = 1e-9 * std::sqrt(grid->GetLength2());
+  for (vtkIdType k = 0; k < n; ++k)
+  {
+    const std::int64_t answer = cells[k];
+    if (answer < 0 || answer >= nCells || !(ghosts[answer] & blanked))
+      continue;
+    if (!search)
+    {
+      search = vtkSmartPointer<vtkStaticCellLocator>::New();
+      search->SetDataSet(grid);
+      search->BuildLocator();
+    }
+    const double* x = xyz + 3 * k;
+    double box[6] = { x[0] - pad, x[0] + pad, x[1] - pad, x[1] + pad, x[2] - pad, x[2] + pad };
+    search->FindCellsWithinBounds(box, candidates);
+    for (vtkIdType c = 0; c < candidates->GetNumberOfIds(); ++c)
+    {
+      const vtkIdType candidate = candidates->GetId(c);
+      if (ghosts[candidate] & blanked || vtkCellTypes::GetDimension(grid->GetCellType(candidate)) != 3)
+        continue;
+      grid->GetCell(candidate, cell);
+      double closest[3], pc[3], distance2 = 0;
+      int sub = 0;
+      if (cell->EvaluatePosition(x, closest, sub, pc, distance2, weights.data()) == 1)
+      {
+        cells[k] = candidate;
+        std::copy_n(pc, 3, pcoords + 3 * k);
+        break;
+      }
+    }
+  }
+}
+
+// Higher-order cells: the kernels take them by their corners, where vtkProbeFilter interpolates with the
+// whole cell's functions (mid-edge values, curved edges).
+inline bool higherOrder(int type)
+{
+  return linearType(type) != Linear::None && type != VTK_TETRA && type != VTK_PYRAMID && type != VTK_WEDGE &&
+    type != VTK_HEXAHEDRON && type != VTK_VOXEL;
 }
 
 // VTK's own shape functions of the linear type (weights in the cell's point order): the kernels' reference
@@ -680,10 +739,12 @@ int vtkRayQueryProbeFilter::RequestProbe(
   {
     vtkUnsignedCharArray* types = grid->GetDistinctCellTypesArray();
     bool any3D = false;
-    std::string unsupported;
+    std::string unsupported, higher;
     for (vtkIdType i = 0; types && i < types->GetNumberOfTuples(); ++i)
     {
       const int type = types->GetValue(i);
+      if (higherOrder(type))
+        higher += std::string(higher.empty() ? "" : ", ") + vtkCellTypes::GetClassNameFromTypeId(type);
       if (linearType(type) != Linear::None || (decomposedType(type) && grid->GetMaxCellSize() <= kMaxCorners))
         any3D = true;
       else if (vtkCellTypes::GetDimension(type) == 3 || type == VTK_POLYHEDRON)
@@ -697,6 +758,12 @@ int vtkRayQueryProbeFilter::RequestProbe(
     }
     if (!any3D)
       return this->FallBack("no 3D cells", request, inputVector, outputVector);
+    if (!higher.empty())
+    {
+      vtkWarningMacro(<< "the source has higher-order cells (" << higher
+                      << "), which the ray-query kernels take by their corners: probing with vtkProbeFilter's CPU path");
+      return this->FallBack("higher-order cells", request, inputVector, outputVector);
+    }
   }
   std::string method = this->Method ? this->Method : "auto";
   const bool onHost = method == "host" || method == "reference";
@@ -896,6 +963,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   }
   else
     std::fill(cells.begin(), cells.end(), -1); // nothing to locate: every point outside
+  if (queries)
+    preferVisibleCells(source, queries, cells.data(), pcoords.data(), n);
   this->UpdateProgress(0.9);
 
   // Interpolate: the (source, output) array pairs vtkProbeFilter would fill, as typed jobs.

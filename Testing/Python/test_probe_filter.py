@@ -19,27 +19,33 @@ import rqv_testing as t
 METHODS = ["reference", "host"] + t.implemented_methods()
 HOST_METHODS = ("reference", "host")  # exact, on the host, no Vulkan (GetLastPath() "host")
 DATASETS = ["disk_out_ref.ex2", "ironProt.vtk", "AngularSector.vtk", "mesh_fs8.exo", "notch_stress_fixed.vtk",
-            "can.vtk", "mixed"]
+            "can.vtk", "hexa.vtk", "a_grid.vtk", "CylinderLinear.vtk", "post.vtk", "biplane_rms_pressure_bs.exo",
+            "UNISIM-II-D.zip", "mixed"]
 INTEGER_TYPES = (vtk.VTK_CHAR, vtk.VTK_SIGNED_CHAR, vtk.VTK_UNSIGNED_CHAR, vtk.VTK_SHORT, vtk.VTK_UNSIGNED_SHORT,
                  vtk.VTK_INT, vtk.VTK_UNSIGNED_INT, vtk.VTK_LONG, vtk.VTK_UNSIGNED_LONG, vtk.VTK_LONG_LONG,
                  vtk.VTK_UNSIGNED_LONG_LONG, vtk.VTK_ID_TYPE)
 PEER_TOLERANCE = 2e-3  # vtkProbeFilter's cells take points up to 1e-3 (parametric) outside them
-# Known misses of the kernels (not of the filter), as fractions of the points a method may return -1 for
-# though a cell holds them: on the crushed can, shared-bilinear-faces and shared-faces miss about 0.05 % of
-# the points well inside cells away from tangled cells (and, for shared-faces, away from bounding
-# tetrahedra), for some random ray directions (10 of 18,375 points measured for each; e.g. the point
-# (-6.1684171, 3.45798608, -16.74584333) in cell 4219 is missed by shared-bilinear-faces for 39 of 4,096
-# directions). The directions depend on the query's index, so on the filter's query order.
-KNOWN_KERNEL_MISSES = {("can.vtk", "shared-bilinear-faces"): 0.005, ("can.vtk", "shared-faces"): 0.005}
 
 
 def load(name):
     if name == "mixed":
         return t.procedural("mixed", Resolution=8)
     grid = t.load(name)
-    if name == "mesh_fs8.exo":
-        t.add_point_field(grid)
+    if name == "biplane_rms_pressure_bs.exo":
+        grid = linear_cells(grid)  # its quadratic cells: test_higher_order_cells_fall_back
+    if grid.GetPointData().GetNumberOfArrays() == 0 or name == "UNISIM-II-D.zip":
+        t.add_point_field(grid)  # meshes without point arrays, and UNISIM-II-D (cell arrays only)
     return grid
+
+
+def linear_cells(grid):
+    """The grid's linear 3D cells alone."""
+    extract = vtk.vtkExtractCellsByType()
+    extract.SetInputData(grid)
+    for cell_type in (vtk.VTK_TETRA, vtk.VTK_PYRAMID, vtk.VTK_WEDGE, vtk.VTK_HEXAHEDRON, vtk.VTK_VOXEL):
+        extract.AddCellType(cell_type)
+    extract.Update()
+    return extract.GetOutput()
 
 
 def with_peer_cells(grid):
@@ -118,11 +124,11 @@ _FACES_OF = {vtk.VTK_TETRA: 4, vtk.VTK_PYRAMID: 5, vtk.VTK_WEDGE: 5, vtk.VTK_HEX
 
 
 def interior_face_points(grid, count, seed):
-    """Points on faces shared by two 3D cells: (points, the two cells, whether the face is a non-planar quad).
-    Quads get points of their bilinear surface (the face both VTK cells share)."""
+    """Points on faces shared by two 3D cells: (points, the two cells). Quads get points of their bilinear
+    surface (the face both VTK cells share)."""
     rng = np.random.default_rng(seed)
     pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)
-    points, pairs, warped = [], [], []
+    points, pairs = [], []
     neighbours = vtk.vtkIdList()
     tries = 0
     while len(points) < count and tries < 50 * count:
@@ -142,18 +148,44 @@ def interior_face_points(grid, count, seed):
             if a + b > 0.95:
                 continue
             x = corners[0] + a * (corners[1] - corners[0]) + b * (corners[2] - corners[0])
-            bent = False
         else:  # the quad of a pixel-ordered voxel face has its points in lattice order
             q = corners if face.GetCellType() == vtk.VTK_QUAD else corners[[0, 1, 3, 2]]
             u, v = rng.uniform(0.05, 0.95, 2)
             x = (1 - u) * (1 - v) * q[0] + u * (1 - v) * q[1] + u * v * q[2] + (1 - u) * v * q[3]
-            n = np.cross(q[2] - q[0], q[3] - q[1])
-            size = 0.5 * (np.linalg.norm(q[2] - q[0]) + np.linalg.norm(q[3] - q[1]))
-            bent = abs(np.dot(q[1] - q[0], n)) / max(np.linalg.norm(n), 1e-300) / size > t.PLANAR_TOLERANCE
         points.append(x)
         pairs.append((c, neighbours.GetId(0)))
-        warped.append(bent)
-    return np.array(points), np.array(pairs), np.array(warped)
+    return np.array(points), np.array(pairs)
+
+
+def interior_vertex_and_edge_points(grid, count, seed):
+    """`count` mesh vertices of 3D cells off the mesh's boundary, and `count` points on edges between two
+    such vertices (a random cell's edge, 10 % to 90 % along it): (points, how many are vertices)."""
+    rng = np.random.default_rng(seed)
+    surface = vtk.vtkDataSetSurfaceFilter()
+    surface.SetInputData(grid)
+    surface.PassThroughPointIdsOn()
+    surface.Update()
+    interior = np.zeros(grid.GetNumberOfPoints(), bool)
+    for c in range(grid.GetNumberOfCells()):
+        if grid.GetCell(c).GetCellDimension() == 3:
+            ids = grid.GetCell(c).GetPointIds()
+            interior[[ids.GetId(k) for k in range(ids.GetNumberOfIds())]] = True
+    interior[vtk_to_numpy(surface.GetOutput().GetPointData().GetArray("vtkOriginalPointIds"))] = False
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)
+    candidates = np.nonzero(interior)[0]
+    vertices = pts[rng.choice(candidates, min(count, len(candidates)), replace=False)]
+    edges = []
+    tries = 0
+    while len(edges) < count and tries < 50 * count:
+        tries += 1
+        cell = grid.GetCell(int(rng.integers(grid.GetNumberOfCells())))
+        if cell.GetCellDimension() != 3 or cell.GetNumberOfEdges() == 0:
+            continue
+        ids = cell.GetEdge(int(rng.integers(cell.GetNumberOfEdges()))).GetPointIds()
+        a, b = ids.GetId(0), ids.GetId(1)
+        if interior[a] and interior[b] and np.any(pts[a] != pts[b]):
+            edges.append(pts[a] + rng.uniform(0.1, 0.9) * (pts[b] - pts[a]))
+    return np.concatenate([vertices, np.array(edges).reshape(-1, 3)]), len(vertices)
 
 
 class ProbeFilter(unittest.TestCase):
@@ -168,25 +200,27 @@ class ProbeFilter(unittest.TestCase):
             b = np.array(grid.GetBounds()).reshape(3, 2)
             extent = b[:, 1] - b[:, 0]
             box = np.random.default_rng(12).uniform(b[:, 0] - 0.1 * extent, b[:, 1] + 0.1 * extent, (1500, 3))
-            faces, pairs, warped = interior_face_points(grid, 300, seed=13)
+            faces, pairs = interior_face_points(grid, 300, seed=13)
+            shared, vertex_count = interior_vertex_and_edge_points(grid, 150, seed=14)
             tangled, tangled_boxes = t.tangled_neighbourhood(grid)
+            ghosts = grid.GetCellData().GetArray("vtkGhostType")
+            hidden = np.zeros(grid.GetNumberOfCells(), bool) if ghosts is None else \
+                (vtk_to_numpy(ghosts) & (vtk.vtkDataSetAttributes.HIDDENCELL | vtk.vtkDataSetAttributes.DUPLICATECELL)) != 0
             cls.cache[name] = dict(grid=grid, source=source, inside=inside, expected=expected, box=box,
-                                   faces=faces, pairs=pairs, warped=warped, tangled=tangled,
+                                   faces=faces, pairs=pairs, shared=shared, vertex_count=vertex_count, tangled=tangled, hidden=hidden,
                                    tangled_boxes=tangled_boxes)
         return cls.cache[name]
 
     @staticmethod
-    def held(d, xyz, method, cells_hint=None):
-        """Points where the method must be exact: the approximate face methods may err inside bounding
-        tetrahedra of non-planar quads, and face methods near tangled cells (as in test_real_meshes)."""
-        ok = np.ones(len(xyz), bool)
-        if method in t.APPROXIMATE_METHODS:
-            ok &= ~t.in_bounding_tetrahedra(d["grid"], xyz)
-        if method not in ("reference", "host", "bvh", "rt-bvh"):
-            ok &= ~t.in_boxes(xyz, d["tangled_boxes"])
-        return ok
+    def common_points(grid, a, b):
+        """How many points cells a and b share (all of a's when they are one cell; 0 without both)."""
+        if a < 0 or b < 0:
+            return 0
+        ids = [set(grid.GetCell(int(c)).GetPointIds().GetId(k) for k in range(grid.GetCell(int(c)).GetNumberOfPoints()))
+               for c in (a, b)]
+        return len(ids[0] & ids[1])
 
-    def compare(self, d, ours, peer, xyz, method, label, random_points=True, allowed_misses=0.0):
+    def compare(self, d, ours, peer, xyz, method, label, random_points=True):
         """Every array of the peer's output against ours; masks; returns how many points were compared."""
         grid = d["grid"]
         mine, theirs = arrays(ours), arrays(peer)
@@ -203,25 +237,24 @@ class ProbeFilter(unittest.TestCase):
         # Cell arrays come from the cell that was found: ours carry our cell id.
         self.assertTrue(np.array_equal(vtk_to_numpy(mine["peerCell"])[our_mask], our_cell[our_mask]), label)
         self.assertTrue(np.all(vtk_to_numpy(mine["peerCell"])[~our_mask] == 0), "zeros outside")
-        held = self.held(d, xyz, method)
         # Masks: equal, but within vtkProbeFilter's tolerance of the boundary.
-        differ = (our_mask != peer_mask) & held
+        differ = our_mask != peer_mask
         if differ.any():
             near = np.maximum(margins(grid, our_cell[differ], xyz[differ]),
                               margins(grid, peer_cell[differ], xyz[differ]))
             far = near >= 1e-4
             missed = far & ~our_mask[differ]
-            self.assertLessEqual(missed.sum(), allowed_misses * len(xyz), f"{label}: points missed")
+            self.assertFalse(missed.any(), f"{label}: {missed.sum()} points missed")
             self.assertFalse((far & ~missed).any(), f"{label}: masks differ away from the boundary: "
                                                     f"{np.sum(far & ~missed)} points")
         if random_points:
             self.assertLess(differ.mean(), 0.01, label)
         # Where the peer picked another cell, its cell holds the point only loosely (or the cells overlap).
-        other = our_mask & peer_mask & (our_cell != peer_cell) & held
+        other = our_mask & peer_mask & (our_cell != peer_cell)
         if other.any():
             self.assertTrue(np.all(margins(grid, peer_cell[other], xyz[other]) > -PEER_TOLERANCE), label)
             self.assertTrue(np.all(margins(grid, our_cell[other], xyz[other]) > -1e-4), label)
-        same = our_mask & peer_mask & (our_cell == peer_cell) & held
+        same = our_mask & peer_mask & (our_cell == peer_cell)
         same &= ~t.in_boxes(xyz, d["tangled_boxes"])  # tangled cells: Newton's answer is not unique
         for name, a in theirs.items():
             if name.endswith("@double") or name == "vtkValidPointMask":
@@ -262,6 +295,15 @@ class ProbeFilter(unittest.TestCase):
         faces.SetInputData(poly_points(d["faces"]))
         faces.SetSourceData(d["source"])
         faces.ComputeCellIdsOn()
+        shared_data = poly_points(d["shared"])
+        peer_shared = peer_probe(d["source"], shared_data)
+        shared_entities = rqv.vtkRayQueryProbeFilter()
+        shared_entities.SetInputData(shared_data)
+        shared_entities.SetSourceData(d["source"])
+        shared_entities.ComputeCellIdsOn()
+        pd = d["grid"].GetPointData()
+        point_arrays = [pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())
+                        if pd.GetArray(i) is not None and pd.GetArray(i).GetDataType() in (vtk.VTK_FLOAT, vtk.VTK_DOUBLE)]
         for method in METHODS:
             with self.subTest(dataset=name, method=method):
                 ours.SetMethod(method)
@@ -272,13 +314,12 @@ class ProbeFilter(unittest.TestCase):
                 # Inside points: valid, in the cell they were made in (or one that holds them too).
                 cells = vtk_to_numpy(out.GetPointData().GetArray("vtkCellId"))[:n_inside]
                 # (A point made in a tangled cell may lie outside it: its parametric map is not invertible.)
-                held = self.held(d, d["inside"], method) & ~d["tangled"][d["expected"]]
                 right = (cells == d["expected"]) | (margins(d["grid"], cells, d["inside"]) > -1e-4)
-                allowed = KNOWN_KERNEL_MISSES.get((name, method), 0.0)
-                wrong = ~right & held
+                # (vtkProbeFilter does not probe hidden cells: compare() holds those points to its mask.)
+                wrong = ~right & ~d["tangled"][d["expected"]] & ~d["hidden"][d["expected"]]
                 self.assertFalse((wrong & (cells >= 0)).any(), f"{np.sum(wrong & (cells >= 0))} inside points in a wrong cell")
-                self.assertLessEqual(np.sum(wrong), allowed * n_inside, f"{np.sum(wrong)} inside points missed")
-                compared = self.compare(d, out, peer, xyz, method, f"{name} {method}", allowed_misses=allowed)
+                self.assertFalse(wrong.any(), f"{np.sum(wrong)} inside points missed")
+                compared = self.compare(d, out, peer, xyz, method, f"{name} {method}")
                 self.assertGreater(compared, 0.5 * n_inside, "too few points compared")
 
                 # The image-data input: an image out, vtkProbeFilter's arrays and values.
@@ -287,25 +328,52 @@ class ProbeFilter(unittest.TestCase):
                 out_image = ours_image.GetOutput()
                 self.assertTrue(out_image.IsA("vtkImageData"))
                 self.assertEqual(out_image.GetDimensions(), image.GetDimensions())
-                self.compare(d, out_image, peer_image, image_xyz, method, f"{name} {method} image", random_points=False,
-                             allowed_misses=allowed)
+                self.compare(d, out_image, peer_image, image_xyz, method, f"{name} {method} image", random_points=False)
 
                 # Points on interior faces: valid, in one of the face's two cells (or a cell holding them).
                 faces.SetMethod(method)
                 faces.Update()
                 face_cells = vtk_to_numpy(faces.GetOutput().GetPointData().GetArray("vtkCellId"))
                 mask = vtk_to_numpy(faces.GetOutput().GetPointData().GetArray("vtkValidPointMask"))
-                held_faces = self.held(d, d["faces"], method)
-                if method in t.APPROXIMATE_METHODS:
-                    held_faces &= ~d["warped"]
-                if method not in ("reference", "host", "bvh", "rt-bvh"):
-                    held_faces &= ~(d["tangled"][d["pairs"][:, 0]] | d["tangled"][d["pairs"][:, 1]])
                 one_of = (face_cells == d["pairs"][:, 0]) | (face_cells == d["pairs"][:, 1])
                 one_of |= margins(d["grid"], face_cells, d["faces"]) > -1e-4
-                bad = held_faces & (mask == 1) & ~one_of
-                self.assertFalse(bad.any(), f"{bad.sum()} of {held_faces.sum()} face points in a wrong cell")
-                missed = held_faces & (mask != 1)
-                self.assertLessEqual(missed.sum(), allowed * len(mask), f"{missed.sum()} face points without a cell")
+                bad = (mask == 1) & ~one_of
+                self.assertFalse(bad.any(), f"{bad.sum()} of {len(mask)} face points in a wrong cell")
+                missed = (mask != 1) & ~(d["hidden"][d["pairs"][:, 0]] & d["hidden"][d["pairs"][:, 1]])
+                self.assertFalse(missed.any(), f"{missed.sum()} face points without a cell")
+
+                # Mesh vertices and points on edges, off the boundary: any cell holding the point may answer
+                # (its cell arrays are then that cell's: compare() checks), the point arrays are continuous
+                # there and so vtkProbeFilter's whichever cell either picked, and the masks are its masks.
+                shared_entities.SetMethod(method)
+                shared_entities.Update()
+                out_shared = shared_entities.GetOutput()
+                self.compare(d, out_shared, peer_shared, d["shared"], method, f"{name} {method} shared", random_points=False)
+                mine, theirs = arrays(out_shared), arrays(peer_shared)
+                our_mask = vtk_to_numpy(mine["vtkValidPointMask"]).astype(bool)
+                peer_mask = vtk_to_numpy(theirs["vtkValidPointMask"]).astype(bool)
+                shared_cells = vtk_to_numpy(mine["vtkCellId"])
+                if d["hidden"].any():
+                    # On the boundary of a hidden cell, vtkProbeFilter's search may meet the hidden cell first
+                    # and give up; ours answers the visible cell that holds the point too.
+                    ours_only = our_mask & ~peer_mask
+                    self.assertTrue(np.all(margins(d["grid"], shared_cells[ours_only], d["shared"][ours_only]) > -1e-4))
+                    peer_mask = peer_mask | ours_only
+                self.assertTrue(np.array_equal(our_mask, peer_mask),
+                                f"{name} {method}: masks at vertices and edges differ at {np.nonzero(our_mask != peer_mask)[0][:5]} "
+                                f"({d['shared'][our_mask != peer_mask][:2]}; ours {our_mask[our_mask != peer_mask][:5]})")
+                self.assertGreater(our_mask.mean(), 0.5)
+                self.assertTrue(np.all(margins(d["grid"], shared_cells[our_mask], d["shared"][our_mask]) > -1e-4))
+                # Continuous where the two cells share the point's vertex or edge (not across a fault).
+                peer_cells = vtk_to_numpy(theirs["peerCell"])
+                common = np.array([self.common_points(d["grid"], a, b) for a, b in zip(shared_cells, peer_cells)])
+                entity = np.where(np.arange(len(common)) < d["vertex_count"], 1, 2)
+                smooth = our_mask & peer_mask & (common >= entity) & ~t.in_boxes(d["shared"], d["tangled_boxes"])
+                self.assertGreater(smooth.mean(), 0.3)
+                for array_name in point_arrays:
+                    err = t.relative_error(vtk_to_numpy(mine[array_name]).astype(float)[smooth],
+                                           vtk_to_numpy(theirs[array_name]).astype(float)[smooth])
+                    self.assertLess(err.max() if err.size else 0.0, 1e-5, f"{name} {method}: {array_name} at vertices and edges")
 
     def test_disk_out_ref(self):
         self.check("disk_out_ref.ex2")
@@ -324,6 +392,67 @@ class ProbeFilter(unittest.TestCase):
 
     def test_can(self):
         self.check("can.vtk")
+
+    def test_hexa(self):
+        self.check("hexa.vtk")
+
+    def test_a_grid_tets(self):
+        self.check("a_grid.vtk")
+
+    def test_cylinder_tets(self):
+        self.check("CylinderLinear.vtk")
+
+    def test_post_tets(self):
+        self.check("post.vtk")
+
+    def test_biplane_mixed(self):
+        self.check("biplane_rms_pressure_bs.exo")
+
+    def test_higher_order_cells_fall_back(self):
+        """Quadratic cells (biplane's are curved; kiefer's tets): the kernels would take them by their corners,
+        where vtkProbeFilter interpolates with the whole cell, so the filter warns and gives vtkProbeFilter's
+        output."""
+        for name in ("biplane_rms_pressure_bs.exo", "kiefer_quadratic_tets.vtu"):
+            with self.subTest(dataset=name):
+                self.higher_order_falls_back(t.load(name))
+
+    def higher_order_falls_back(self, grid):
+        array = t.add_point_field(grid)
+        b = np.array(grid.GetBounds()).reshape(3, 2)
+        xyz = np.random.default_rng(21).uniform(b[:, 0], b[:, 1], (1000, 3))
+        peer = vtk.vtkProbeFilter()  # with the same (default) settings as the filter's fallback
+        peer.SetInputData(poly_points(xyz))
+        peer.SetSourceData(grid)
+        peer.Update()
+        peer = peer.GetOutput()
+        for method in METHODS:
+            with self.subTest(method=method):
+                f = rqv.vtkRayQueryProbeFilter()
+                f.SetInputData(poly_points(xyz))
+                f.SetSourceData(grid)
+                f.SetMethod(method)
+                warnings = []
+
+                @vtk.calldata_type(vtk.VTK_STRING)
+                def on_warning(_caller, _event, text):
+                    warnings.append(text)
+                f.AddObserver(vtk.vtkCommand.WarningEvent, on_warning)
+                display = vtk.vtkObject.GetGlobalWarningDisplay()
+                vtk.vtkObject.GlobalWarningDisplayOn()  # (the macro invokes no event while it is off)
+                try:
+                    f.Update()
+                finally:
+                    vtk.vtkObject.SetGlobalWarningDisplay(display)
+                self.assertEqual(f.GetLastPath(), "vtkProbeFilter (higher-order cells)")
+                self.assertEqual(len(warnings), 1)
+                self.assertIn("higher-order cells", warnings[0])
+                for name in ("vtkValidPointMask", array):
+                    np.testing.assert_array_equal(vtk_to_numpy(f.GetOutput().GetPointData().GetArray(name)),
+                                                  vtk_to_numpy(peer.GetPointData().GetArray(name)))
+
+    def test_unisim_corner_point_hexes(self):
+        # Inside-out hexes with faults and pinch-outs; its hidden cells (vtkGhostType) are not probed.
+        self.check("UNISIM-II-D.zip")
 
     def test_generated_mixed(self):
         self.check("mixed")
@@ -352,8 +481,7 @@ class ProbeFilter(unittest.TestCase):
                     self.assertGreater(compared, 0.5 * len(d["inside"]))
 
     def test_voxels_and_quadratic_cells(self):
-        """Voxels (reordered into hexahedra by the kernels) are interpolated with their own point order;
-        quadratic cells by their linear corners (what vtkProbeFilter gives on the linearised grid)."""
+        """Voxels (reordered into hexahedra by the kernels) are interpolated with their own point order."""
         wavelet = vtk.vtkRTAnalyticSource()
         wavelet.SetWholeExtent(0, 9, 0, 7, 0, 5)
         spacing = vtk.vtkImageChangeInformation()  # voxels that are not cubes
@@ -379,27 +507,7 @@ class ProbeFilter(unittest.TestCase):
                 self.assertTrue(vtk_to_numpy(f.GetOutput().GetPointData().GetArray("vtkValidPointMask")).all())
                 self.assertLess(t.relative_error(got, want).max(), 1e-5)
 
-        quadratic = t.load("kiefer_quadratic_tets.vtu")
-        t.add_point_field(quadratic)
-        linear = vtk.vtkUnstructuredGrid()
-        linear.SetPoints(quadratic.GetPoints())
-        linear.GetPointData().ShallowCopy(quadratic.GetPointData())
-        for c in range(quadratic.GetNumberOfCells()):
-            ids = quadratic.GetCell(c).GetPointIds()
-            linear.InsertNextCell(vtk.VTK_TETRA, 4, [ids.GetId(k) for k in range(4)])
-        xyz, _ = t.points_in_cells(linear, 500, 1e-2, seed=9)
-        peer = peer_probe(linear, poly_points(xyz))
-        f = rqv.vtkRayQueryProbeFilter()
-        f.SetInputData(poly_points(xyz))
-        f.SetSourceData(quadratic)
-        f.SetMethod("bvh")
-        f.GetLocator().GlobalWarningDisplayOff()
-        f.Update()
-        self.assertEqual(f.GetLastPath(), "ray-query")
-        self.assertIn("linear corners", f.GetLocator().GetWarnings())
-        got = vtk_to_numpy(f.GetOutput().GetPointData().GetArray("generated"))
-        want = vtk_to_numpy(peer.GetPointData().GetArray("generated"))
-        self.assertLess(t.relative_error(got, want).max(), 1e-5)
+        # Quadratic cells are vtkProbeFilter's (test_higher_order_cells_fall_back).
 
     def test_settings_are_vtkprobefilter_settings(self):
         """PassPointArrays, PassCellArrays, PassFieldArrays, ValidPointMaskArrayName, CategoricalData and
