@@ -63,8 +63,7 @@ double QueryOrder::spacingsPerUnit(std::uint32_t count) const
   return std::cbrt(double(count) / volume);
 }
 
-void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count,
-  bool indicesOnly)
+void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count)
 {
   const std::uint32_t bits = binBits(count);
   const std::uint32_t bins = 1u << (3 * bits);
@@ -89,7 +88,6 @@ void QueryOrder::record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAdd
   params.pointCount = count;
   params.bits = bits;
   params.blockCount = (bins + RQV_ORDER_BLOCK - 1) / RQV_ORDER_BLOCK;
-  params.indicesOnly = indicesOnly ? 1u : 0u;
   binsPerUnit(count, params.scale);
   for (int a = 0; a < 3; ++a)
     params.lo[a] = lo_[a];

@@ -32,11 +32,9 @@ public:
   // 1 / the point spacing of `count` points in the box.
   double spacingsPerUnit(std::uint32_t count) const;
 
-  // Records the passes: `count` points (vec3, float) at `points` into OrderedQuery records (16 bytes
-  // each) at `ordered`, or with indicesOnly their indices alone (4 bytes each), then a barrier before the
-  // query kernel's stages (compute or ray tracing).
-  void record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count,
-    bool indicesOnly = false);
+  // Records the passes: the indices of `count` points (vec3, float) at `points` in spatial order (4 bytes
+  // each) at `ordered`, then a barrier before the query kernel's stages (compute or ray tracing).
+  void record(VkCommandBuffer cmd, VkDeviceAddress points, VkDeviceAddress ordered, std::uint32_t count);
 
   // Device memory of its working buffers (ranks, bin counts, block sums).
   std::uint64_t memoryBytes() const;

@@ -110,33 +110,17 @@ struct QueryOptions
     Always
   };
   SpatialOrder spatialOrder = SpatialOrder::Auto;
-  // What the order's last pass writes for each point: Indices, the index alone (4 bytes, into the batch's
-  // own buffer, after its points; the kernel then reads each point from the batch as uploaded); Records,
-  // the point with its query's index (16 bytes, then read in order). Indices' scatter writes a quarter of
-  // the bytes: on an H200 it took 2.2 ms against 5.5 for 12.3 M random points, and bvh's random queries
-  // ran 1.09x faster, rt-bvh's 1.04x (BENCHMARKS.md, "A seventh run"); on lavapipe the two are within
-  // noise. The same answers either way.
-  enum class OrderPayload
-  {
-    Records,
-    Indices
-  };
-  OrderPayload orderPayload = OrderPayload::Indices;
   // A measuring option, not for answers: the query kernel stops after one stage of its work, to tell
   // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
   // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);
   // Boxes also traverses the tree without cell tests, to the first leaf whose box holds the point (that
-  // leaf's first cell). Descent, instead of the traversal, goes from the start into the first child whose
-  // box holds the point, level after level, with no stack (the leaf reached, its first cell; -1 where no
-  // child holds the point): a bare step's cost (the wide tree: as Boxes). Cell-id queries only; anything
-  // else is refused (std::invalid_argument).
+  // leaf's first cell). Cell-id queries only; anything else is refused (std::invalid_argument).
   enum class Stage
   {
     Full,
     ReadPoint,
     Start,
-    Boxes,
-    Descent
+    Boxes
   };
   Stage stage = Stage::Full;
   // Invocations per workgroup of the compute query kernels (a measuring option: rqv-bench-kernels

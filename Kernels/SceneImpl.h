@@ -184,7 +184,6 @@ struct Scene::Impl
     values[RQV_SC_TET_CORNERS] = s.tetCorners;
     values[RQV_SC_COMPONENTS] = s.components;
     static_assert(std::uint32_t(QueryOptions::Stage::Boxes) == RQV_STAGE_BOXES, "Stage follows RQV_STAGE_*");
-    static_assert(std::uint32_t(QueryOptions::Stage::Descent) == RQV_STAGE_DESCENT, "Stage follows RQV_STAGE_*");
     return values;
   }
 
@@ -210,7 +209,6 @@ struct Scene::Impl
     std::size_t capacity = 0;
   };
   IoBuffer ioQueries, ioCells, ioValues, ioParametric;
-  IoBuffer ioOrdered;                // the points in spatial order (QueryOrder), 16 bytes each
   // Where the query buffers are not mapped (a discrete GPU's device memory): the points are written into
   // ioUpload and the answers read from ioReadback, both kept from call to call (a fresh staging buffer
   // each call costs its allocation and pinning).
@@ -314,7 +312,7 @@ struct Scene::Impl
     // (1 to 1.4 % of the 12.3 M tets' random queries on an H100 in chunks of 2^22).
     const std::size_t chunk = std::min<std::size_t>(n, k.maxLaunch());
     gpu::QueryParams params{};
-    // 16 bytes a point: the points, then room for their indices in the query order (OrderPayload::Indices).
+    // 16 bytes a point: the points, then room for their indices in the query order.
     params.queries = ioAddress(ioQueries, chunk, 16, "query points");
     if (output == Output::Scalar)
       params.outValues = ioAddress(ioValues, chunk, 4, "query values");
@@ -379,14 +377,11 @@ struct Scene::Impl
       // The order's passes run in the same submission: their time is the queries' time.
       gpu::QueryParams launch = params;
       lastOrdered = lastOrdered || sorter;
-      const bool indicesOnly = queryOptions.orderPayload == QueryOptions::OrderPayload::Indices;
       std::uint64_t ordered = 0;
       if (sorter)
       {
-        ordered = indicesOnly ? params.queries + 12 * std::uint64_t(count) : ioAddress(ioOrdered, chunk, 16, "query points in order");
-        if (!indicesOnly)
-          launch.queries = ordered;
-        launch.flags |= RQV_FLAG_ORDERED_QUERIES | (indicesOnly ? RQV_FLAG_ORDERED_INDICES : 0u);
+        ordered = params.queries + 12 * std::uint64_t(count); // the indices follow the batch's points
+        launch.flags |= RQV_FLAG_ORDERED_QUERIES;
       }
       const auto start = std::chrono::steady_clock::now();
       double gpu = -1;
@@ -405,7 +400,7 @@ struct Scene::Impl
                 &barrier, 0, nullptr, 0, nullptr);
             }
             if (sorter)
-              sorter->record(cmd, params.queries, ordered, params.queryCount, indicesOnly);
+              sorter->record(cmd, params.queries, ordered, params.queryCount);
             k.record(cmd, launch, params.queryCount);
           }
           device->mark(cmd, "query kernel");

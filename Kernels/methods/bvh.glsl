@@ -49,30 +49,12 @@ float outsideBy(vec3 lo, vec3 hi, vec3 p)
 // The first of a leaf's `count` cells from `first` that holds p, -1 if none (either tree's leaves).
 int leafCell(uint first, uint count, vec3 p, inout vec3 pc)
 {
-  if (STAGE == RQV_STAGE_BOXES || STAGE == RQV_STAGE_DESCENT)
-    return int(first); // a measuring stage: the traversal without its cell tests (the wide tree's descent)
+  if (STAGE == RQV_STAGE_BOXES)
+    return int(first); // a measuring stage: the traversal without its cell tests
   for (uint cell = first; cell < first + count; ++cell)
     if (pointInCell(cell, p, pc))
       return int(cell);
   return -1;
-}
-
-// A measuring stage (RQV_STAGE_DESCENT): from `root` into the first child whose box holds p, level after
-// level, with no stack and no going back; the leaf reached (its first cell), or -1 where no child holds p.
-// Its time over the pairs it reads is what a bare step costs, a dependent load and two box tests.
-int descendPairs(vec3 p, uint root)
-{
-  uint pair = root;
-  for (;;)
-  {
-    const BvhPair n = loadPair(pair);
-    const int k = boxHolds(n.child[0], p) ? 0 : boxHolds(n.child[1], p) ? 1 : -1;
-    if (k < 0)
-      return -1;
-    if (n.child[k].count != 0u)
-      return int(n.child[k].index);
-    pair = n.child[k].index;
-  }
 }
 
 // The traversal from pair `root` down: every cell that may hold p must lie in its subtree (0: the whole
@@ -83,8 +65,6 @@ int descendPairs(vec3 p, uint root)
 int locateBelowPairs(vec3 p, uint root, out vec3 pc)
 {
   pc = vec3(0.0);
-  if (STAGE == RQV_STAGE_DESCENT)
-    return descendPairs(p, root);
   uint stack[RQV_BVH_STACK];
   int top = 0;
   uint pair = root;
@@ -235,7 +215,6 @@ int locateBelowQuads(vec3 p, uint root, out vec3 pc)
 
 int locateBelow(vec3 p, uint root, out vec3 pc)
 {
-  // The descent stage (descendPairs) is the pairs' alone: the wide tree walks on as in its boxes stage.
   return BVH_WIDTH == 4u ? locateBelowQuads(p, root, pc) : locateBelowPairs(p, root, pc);
 }
 

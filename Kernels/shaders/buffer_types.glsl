@@ -19,7 +19,6 @@ layout(buffer_reference) buffer FaceGroupBuffer;
 layout(buffer_reference) buffer BilinearQuadBuffer;
 layout(buffer_reference) buffer RenderFrameBuffer;
 layout(buffer_reference) buffer BvhStartGridBuffer;
-layout(buffer_reference) buffer OrderedQueryBuffer;
 layout(buffer_reference) buffer TetCornerBuffer;
 
 #include "shared.h"
@@ -44,7 +43,6 @@ layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict b
 layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict buffer BilinearQuadBuffer { BilinearQuad v[]; };
 
 layout(buffer_reference, scalar, buffer_reference_align = 8) buffer RenderFrameBuffer { RenderFrame f; };
-layout(buffer_reference, scalar, buffer_reference_align = 16) buffer OrderedQueryBuffer { OrderedQuery v[]; };
 layout(buffer_reference, scalar, buffer_reference_align = 4) readonly restrict buffer BvhStartGridBuffer
 {
   BvhStartGridHeader header;

@@ -48,18 +48,12 @@ void main()
   if (i >= params.queryCount)
     return;
   vec3 p;
-  if ((params.flags & RQV_FLAG_ORDERED_INDICES) != 0u)
+  if ((params.flags & RQV_FLAG_ORDERED_QUERIES) != 0u)
   {
-    // Invocation i takes the i-th query in spatial order, whose index follows the batch's points.
+    // Invocation i takes the i-th query in spatial order, whose index follows the batch's points; its
+    // results go to that index.
     i = UintBuffer(params.queries).v[3u * params.queryCount + i];
     p = params.queries.v[i];
-  }
-  else if ((params.flags & RQV_FLAG_ORDERED_QUERIES) != 0u)
-  {
-    // Invocation i takes the i-th point in spatial order; its results go to its query's own index.
-    const OrderedQuery q = OrderedQueryBuffer(params.queries).v[i];
-    p = q.point;
-    i = q.index;
   }
   else
     p = params.queries.v[i];

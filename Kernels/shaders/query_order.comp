@@ -118,10 +118,7 @@ void main()
     return;
   const vec3 p = params.points.v[i];
   const uint slot = params.counts.v[binOf(p)] + params.slots.v[i];
-  if (params.indicesOnly != 0u)
-    UintBuffer(params.ordered).v[slot] = i;
-  else
-    params.ordered.v[slot] = OrderedQuery(p, i);
+  params.ordered.v[slot] = i;
 #else
 #error "RQV_ORDER_PASS names no pass"
 #endif

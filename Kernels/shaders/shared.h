@@ -51,7 +51,6 @@ using uint = std::uint32_t;
 #define RQV_STAGE_READ_POINT 1u // read the point, write -1
 #define RQV_STAGE_START 2u      // bvh: and look up its start pair (0 where there is one, -1 where none)
 #define RQV_STAGE_BOXES 3u      // bvh: and traverse to the first leaf whose box holds it: that leaf's first cell
-#define RQV_STAGE_DESCENT 4u    // bvh: instead of traversing, descend into the first child holding it, no stack
 
 #define RQV_OUTPUT_CELL_ID 0    // cell id, -1 outside
 #define RQV_OUTPUT_SCALAR 1     // interpolated or per-cell scalar, -inf outside
@@ -72,10 +71,8 @@ using uint = std::uint32_t;
 #define RQV_FLAG_RETRY 1u           // face methods: more rays (opposite, to the centre) when one finds nothing
 #define RQV_FLAG_FIXED_DIRECTION 2u // first ray along a fixed direction (measurements of grazing rays)
 #define RQV_FIXED_DIRECTION_SHIFT 2 // two bits: 0 (1,1,1)/sqrt(3), 1 +x, 2 +y, 3 +z
-#define RQV_FLAG_ORDERED_QUERIES 16u // `queries` holds OrderedQuery records (a point and its query's index) in
-                                     // spatial order (shaders/query_order.comp); results go to that index
-#define RQV_FLAG_ORDERED_INDICES 32u // with ORDERED_QUERIES: `queries` holds the points as given, then (from
-                                     // word 3 * queryCount) the queries' indices in spatial order
+#define RQV_FLAG_ORDERED_QUERIES 16u // `queries` holds the points as given, then (from word 3 * queryCount)
+                                     // the queries' indices in spatial order (shaders/query_order.comp)
 
 #ifdef __cplusplus
 struct FaceGroup
@@ -349,8 +346,7 @@ struct BvhStartGridHeader
 
 #define RQV_ORDER_PARAMS                                                                            \
   RQV_REF(Vec3Buffer) points;  /* the queries as uploaded, recentred, float */                    \
-  RQV_REF(OrderedQueryBuffer) ordered; /* out: each point and its index, or the index alone */  \
-                               /* (indicesOnly: a UintBuffer), in bin order */                   \
+  RQV_REF(UintBuffer) ordered; /* out: each query's index, in bin order */                       \
   RQV_REF(UintBuffer) slots;   /* each query's rank within its bin */                             \
   RQV_REF(UintBuffer) counts;  /* per bin: queries in it, then (scanned) its first slot */        \
   RQV_REF(UintBuffer) blockSums; /* per block of RQV_ORDER_BLOCK bins */                          \
@@ -358,8 +354,7 @@ struct BvhStartGridHeader
   uint pointCount;                                                                                 \
   float scale[3];              /* bins per unit length, per axis */                               \
   uint bits;                   /* bits per axis: 2^bits bins a side, 8^bits in all */              \
-  uint blockCount;                                                                                 \
-  uint indicesOnly             /* 1: the scatter writes each query's index alone */
+  uint blockCount
 
 #ifdef __cplusplus
 struct QueryOrderParams
@@ -367,12 +362,6 @@ struct QueryOrderParams
   RQV_ORDER_PARAMS;
 };
 static_assert(sizeof(QueryOrderParams) <= 128, "push constants must fit the guaranteed 128 bytes");
-#else
-struct OrderedQuery
-{
-  vec3 point;
-  uint index; // the query's own index: its results go there
-};
 #endif
 
 // ---- push constants of the query kernels: every buffer by device address ----

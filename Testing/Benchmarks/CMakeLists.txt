@@ -33,12 +33,12 @@ add_test(NAME bench.smoke_gpu_options
           --no-bvh-start-grid --stages)
 set_tests_properties(bench.smoke_gpu_options PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"method\": \"bvh\".*\"random_boxes_gpu_ids_per_s\": [1-9].*\"method\": \"rt-bvh\".*\"random_ordered\": true.*\"uniform_ordered_ids_per_s\": [1-9].*\"random_given_ids_per_s\": [1-9]")
-# The query order writing indices alone, both payloads by turns, and the pass timestamps (RQV_GPU_MARKS):
-# each submission's passes are printed (stderr, before the row) and both payloads' rates are measured.
-add_test(NAME bench.smoke_order_payloads
-  COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 --warmup 0 --order-indices --both-payloads)
-set_tests_properties(bench.smoke_order_payloads PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp;RQV_GPU_MARKS=1" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "rqv gpu marks \\(ms\\): order fill [0-9.]+; order count [0-9.]+;.*order scatter [0-9.]+; query kernel [0-9.]+; rest [0-9.]+; total [0-9.]+.*\"random_records_gpu_ids_per_s\": [1-9].*\"random_indices_gpu_ids_per_s\": [1-9]")
+# The query order's pass timestamps (RQV_GPU_MARKS): each submission's passes are printed (stderr, before
+# the row), the order's among them.
+add_test(NAME bench.smoke_gpu_marks
+  COMMAND rqv-bench-kernels --mesh tets --size 12 --methods bvh --repeat 1 --warmup 0)
+set_tests_properties(bench.smoke_gpu_marks PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp;RQV_GPU_MARKS=1" LABELS "bench" TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "rqv gpu marks \\(ms\\): order fill [0-9.]+; order count [0-9.]+;.*order scatter [0-9.]+; query kernel [0-9.]+; rest [0-9.]+; total [0-9.]+")
 # bvh's traversal replayed on the host (--bvh-visits), over pairs and over the wide tree: from the start
 # grid every cell centre is still found.
 foreach (width 2 4)
@@ -53,7 +53,7 @@ add_test(NAME bench.smoke_wide_same_point
   COMMAND rqv-bench-kernels --mesh tets --size 8 --methods bvh --repeat 1 --warmup 0 --bvh-width 4 --same-point
           --workgroup 128 --tet-corners --stages --batches 100,1000)
 set_tests_properties(bench.smoke_wide_same_point PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=/tmp" LABELS "bench" TIMEOUT 120
-  PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"tet_corners\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"batches\": \\[{\"points\": 100, \"uniform_full_s\": [0-9.e-]+, \"uniform_boxes_s\": [0-9.e-]+, \"uniform_descent_s\": [0-9.e-]+, \"same_full_s\": [0-9.e-]+, \"same_boxes_s\": [0-9.e-]+, \"same_descent_s\": [0-9.e-]+}, {\"points\": 1000")
+  PASS_REGULAR_EXPRESSION "\"bvh_width\": 4, \"bvh_start_grid\": true, \"tet_corners\": true, \"workgroup\": 128, \"same_point\": true.*\"uniform_boxes_gpu_ids_per_s\": [1-9].*\"batches\": \\[{\"points\": 100, \"uniform_full_s\": [0-9.e-]+, \"uniform_boxes_s\": [0-9.e-]+, \"same_full_s\": [0-9.e-]+, \"same_boxes_s\": [0-9.e-]+}, {\"points\": 1000")
 # The queries launched four times a submission (--launches): the row checks its own
 # answers. Every uniform id must be its cell, and no random id wrong (one may differ: a point within a
 # float's rounding of a face, in the neighbour as the device sees it); the scalars within 1e-6 of the

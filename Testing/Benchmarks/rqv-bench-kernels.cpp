@@ -1,7 +1,7 @@
 // rqv-bench-kernels: the paper's synthetic query benchmarks (Tables 1-3) on the project's procedural
 // meshes, one JSON object a line: preparation time, device memory (final and peak), and query rates.
 //   rqv-bench-kernels --mesh tets|hexes|twisted|mixed|wedges --size N [--methods a,b] [--count N]
-//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
+//                     [--repeat R] [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S]
 //                     [--face-stats] [--no-queries] [--dump-points FILE] [--warmup SECONDS]
 //   rqv-bench-kernels --mesh-file FILE.rqvmesh ...   (a mesh the Python driver converted from VTK: real
 //                     datasets and gmsh meshes; the format is below, next to readMeshFile)
@@ -40,7 +40,6 @@ const char* stageName(QueryOptions::Stage stage)
     case QueryOptions::Stage::ReadPoint: return "read_point";
     case QueryOptions::Stage::Start: return "start";
     case QueryOptions::Stage::Boxes: return "boxes";
-    case QueryOptions::Stage::Descent: return "descent";
   }
   return "";
 }
@@ -108,9 +107,8 @@ std::vector<double> allAtMiddlePoint(const std::vector<double>& points)
 struct BvhVisits
 {
   double pairs = 0, cells = 0, pushes = 0, found = 0, queries = 0, warpPairs = 0, warps = 0;
-  // The pairs only: pairs read up to the first leaf whose box holds the point (the kernel's boxes stage),
-  // and those its descent stage reads (into the first child holding the point, no stack).
-  double firstLeafPairs = 0, descentPairs = 0;
+  // The pairs only: pairs read up to the first leaf whose box holds the point (the kernel's boxes stage).
+  double firstLeafPairs = 0;
 };
 
 // The queries of a replay in warps of 32 (in `order`, or as given), every `stride`-th warp: each query's
@@ -187,16 +185,6 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
 {
   return replayQueries(data, grid, points, stride, order,
     [&](const float* p, const double* x, std::uint32_t pair, BvhVisits& v, std::vector<std::uint32_t>& read) {
-      // The descent stage's walk: into the first child holding p, to a leaf or to none.
-      for (std::uint32_t d = pair;;)
-      {
-        v.descentPairs++;
-        const gpu::BvhPair& n = tree[d];
-        const int k = boxHolds(n.child[0].lo, n.child[0].hi, p) ? 0 : boxHolds(n.child[1].lo, n.child[1].hi, p) ? 1 : -1;
-        if (k < 0 || n.child[k].count)
-          break;
-        d = n.child[k].index;
-      }
       std::uint32_t stack[64];
       int top = 0;
       bool leafMet = false;
@@ -342,7 +330,6 @@ int main(int argc, char** argv)
   unsigned launches = 1;
   bool queryOrder = true;
   bool bothOrders = false;
-  bool orderIndices = false, orderRecords = false, bothPayloads = false;
   bool stages = false;
   bool samePoint = false; // --same-point: the uniform set as one point, repeated
   std::vector<std::size_t> batches; // --batches N,N,...: uniform batches of these sizes timed by stage
@@ -399,12 +386,6 @@ int main(int argc, char** argv)
       bvhVisits = true; // bvh's traversal replayed on the host: pairs and cells a query visits
     else if (a == "--both-orders")
       bothOrders = true; // both point sets in the order given and in the query order by turns, one scene
-    else if (a == "--order-indices")
-      orderIndices = true; // the query order writes indices alone (QueryOptions::OrderPayload::Indices, the default)
-    else if (a == "--order-records")
-      orderRecords = true; // the query order writes each point with its index (OrderPayload::Records)
-    else if (a == "--both-payloads")
-      bothPayloads = true; // the random ids with the order writing records and indices alone by turns
     else if (a == "--workgroup" && i + 1 < argc)
       workgroup = unsigned(std::stoul(argv[++i])); // invocations per workgroup of the compute query kernels
     else if (a == "--same-point")
@@ -427,7 +408,7 @@ int main(int argc, char** argv)
     else
     {
       std::cerr << "usage: rqv-bench-kernels --mesh KIND --size N [--methods a,b] [--count N] [--repeat R] [--warmup SECONDS]"
-                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--order-indices|--order-records] [--both-payloads] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
+                   " [--presplit|--no-presplit] [--bvh-leaf N] [--bvh-width 2|4] [--no-bvh-start-grid] [--bvh-grid-cells X] [--tet-corners|--no-tet-corners] [--launches N] [--no-query-order] [--both-orders] [--workgroup N] [--same-point] [--batches N,N] [--stages] [--bvh-visits] [--generic] [--seed S] [--face-stats] [--no-queries] [--dump-points FILE]\n"
                    "       rqv-bench-kernels --mesh-file FILE.rqvmesh [same options]\n";
       return 2;
     }
@@ -519,8 +500,7 @@ int main(int argc, char** argv)
               start ? "true" : "false", build.bvhStartGridCells, v.pairs / v.queries, v.cells / v.queries, v.pushes / v.queries,
               v.found / v.queries, v.warpPairs / v.warps, v.queries, build.bvhWidth == 4 ? quads.size() : tree.size(),
               build.bvhWidth == 4 ? ""
-                                  : (", \"first_leaf_pairs_per_query\": " + std::to_string(v.firstLeafPairs / v.queries) +
-                                      ", \"descent_pairs_per_query\": " + std::to_string(v.descentPairs / v.queries)).c_str());
+                                  : (", \"first_leaf_pairs_per_query\": " + std::to_string(v.firstLeafPairs / v.queries)).c_str());
           }
       }
       std::fflush(stdout);
@@ -586,10 +566,6 @@ int main(int argc, char** argv)
         scene.setGenericKernels(generic);
         QueryOptions queryOptions = scene.queryOptions();
         queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
-        if (orderIndices)
-          queryOptions.orderPayload = QueryOptions::OrderPayload::Indices;
-        if (orderRecords)
-          queryOptions.orderPayload = QueryOptions::OrderPayload::Records;
         if (workgroup)
           queryOptions.workgroupSize = workgroup;
         queryOptions.launches = launches;
@@ -769,22 +745,6 @@ int main(int argc, char** argv)
           queryOptions.spatialOrder = QueryOptions::SpatialOrder::Auto; // the default again, for --stages
           scene.setQueryOptions(queryOptions);
         }
-        // --both-payloads: the random ids in the query order, its last pass writing records (point and
-        // index) and indices alone by turns, twice, the best of each; the row's rates stay the default's.
-        if (bothPayloads && runQueries)
-        {
-          QueryOptions arms[2] = { scene.queryOptions(), scene.queryOptions() }; // records, indices
-          for (QueryOptions& arm : arms)
-            arm.spatialOrder = QueryOptions::SpatialOrder::Always;
-          arms[0].orderPayload = QueryOptions::OrderPayload::Records;
-          arms[1].orderPayload = QueryOptions::OrderPayload::Indices;
-          const TurnRates r = byTurns(random, arms);
-          char text[256];
-          std::snprintf(text, sizeof text,
-            ", \"random_records_ids_per_s\": %.4g, \"random_records_gpu_ids_per_s\": %.4g, \"random_indices_ids_per_s\": %.4g, \"random_indices_gpu_ids_per_s\": %.4g",
-            r.rate[0], r.gpu[0], r.rate[1], r.gpu[1]);
-          orders += text;
-        }
         // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
         // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;
         // the differences between stages say where a query's time goes.
@@ -793,7 +753,7 @@ int main(int argc, char** argv)
           const QueryOptions kept = scene.queryOptions();
           std::vector<QueryOptions::Stage> list = { QueryOptions::Stage::ReadPoint };
           if (method == Method::Bvh)
-            list.insert(list.end(), { QueryOptions::Stage::Start, QueryOptions::Stage::Boxes, QueryOptions::Stage::Descent });
+            list.insert(list.end(), { QueryOptions::Stage::Start, QueryOptions::Stage::Boxes });
           for (const QueryOptions::Stage stage : list)
           {
             QueryOptions staged = kept;
@@ -812,15 +772,13 @@ int main(int argc, char** argv)
           scene.setQueryOptions(kept);
         }
         // --batches: per batch size, the device's seconds (best of --repeat) for the uniform ids, real and at
-        // one point, by stage (bvh: whole, to the first leaf, the bare descent; the others: whole, the point read).
-        // one point, with the kernel whole and stopped after its traversal (bvh) or after reading the point.
+        // one point, by stage (bvh: whole and to the first leaf; the others: whole and the point read).
         if (!batches.empty() && runQueries)
         {
           const QueryOptions kept = scene.queryOptions();
           const std::vector<double> onePoint = allAtMiddlePoint(uniform);
-          // bvh: whole, to the first leaf, and the bare descent; the others: whole and the point read.
           const std::vector<QueryOptions::Stage> timedStages = method == Method::Bvh
-            ? std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::Boxes, QueryOptions::Stage::Descent }
+            ? std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::Boxes }
             : std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::ReadPoint };
           orders += ", \"batches\": [";
           for (std::size_t b = 0; b < batches.size(); ++b)

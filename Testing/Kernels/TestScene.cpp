@@ -1117,9 +1117,8 @@ TEST(BuildOptions, ForDeviceFollowsTheDeviceType)
   EXPECT_TRUE(options.localRayLength);
 }
 
-// The query order's passes on their own: every query comes back exactly once, with its own point, and
-// the records run along the Morton curve of their bins (points outside the box and NaN included); the
-// indices alone likewise.
+// The query order's passes on their own: every query's index comes back exactly once, and the indices run
+// along the Morton curve of their points' bins (points outside the box and NaN included).
 TEST(QueryOrder, EveryQueryOnceInBinOrder)
 {
   auto device = testDevice();
@@ -1134,16 +1133,11 @@ TEST(QueryOrder, EveryQueryOnceInBinOrder)
       points[3 * i + a] = unit(random) * hi[a];
   points[3 * 17 + 1] = std::nanf("");
   Buffer in(*device, "points", points.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
-  Buffer out(*device, "ordered", std::size_t(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
+  Buffer out(*device, "ordered indices", std::size_t(n) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
   in.upload(points.data(), points.size() * 4);
   device->submit([&](VkCommandBuffer cmd) { order.record(cmd, in.address(), out.address(), n); });
-  struct Record
-  {
-    float p[3];
-    std::uint32_t index;
-  };
-  std::vector<Record> records(n);
-  out.download(records.data(), records.size() * sizeof(Record));
+  std::vector<std::uint32_t> indices(n);
+  out.download(indices.data(), indices.size() * 4);
 
   const std::uint32_t bits = QueryOrder::binBits(n);
   EXPECT_GE(bits, 2u);
@@ -1164,39 +1158,19 @@ TEST(QueryOrder, EveryQueryOnceInBinOrder)
   std::uint32_t previous = 0;
   for (std::uint32_t k = 0; k < n; ++k)
   {
-    const Record& r = records[k];
-    ASSERT_LT(r.index, n);
-    ++seen[r.index];
-    for (int a = 0; a < 3; ++a)
-      if (!std::isnan(points[3 * r.index + a]))
-        EXPECT_EQ(r.p[a], points[3 * r.index + a]);
-    const std::uint32_t key = bin(points.data() + 3 * r.index);
-    EXPECT_GE(key, previous) << "record " << k << " is out of bin order";
+    ASSERT_LT(indices[k], n);
+    ++seen[indices[k]];
+    const std::uint32_t key = bin(points.data() + 3 * indices[k]);
+    EXPECT_GE(key, previous) << "index " << k << " is out of bin order";
     previous = key;
   }
   EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(n));
   EXPECT_GT(order.memoryBytes(), 0u);
-
-  // With indices alone: each the index of the record at the same place (the order within a bin is the
-  // atomics', so compared by bins and as a set).
-  Buffer indicesOut(*device, "ordered indices", std::size_t(n) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Device);
-  device->submit([&](VkCommandBuffer cmd) { order.record(cmd, in.address(), indicesOut.address(), n, true); });
-  std::vector<std::uint32_t> indices(n);
-  indicesOut.download(indices.data(), indices.size() * 4);
-  std::fill(seen.begin(), seen.end(), 0);
-  for (std::uint32_t k = 0; k < n; ++k)
-  {
-    ASSERT_LT(indices[k], n);
-    ++seen[indices[k]];
-    EXPECT_EQ(bin(points.data() + 3 * indices[k]), bin(points.data() + 3 * records[k].index)) << "index " << k;
-  }
-  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(n));
 }
 
 // Every method answers an ordered batch exactly as the same points in the order given: cell ids, values
 // and parametric coordinates, bit for bit (each query is computed alike; the face methods' random ray
-// directions follow the query's own index), on a mixed mesh with points outside it and a NaN; with the
-// order writing records (point and index) and indices alone.
+// directions follow the query's own index), on a mixed mesh with points outside it and a NaN.
 TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
 {
   Mesh m = procedural::mixedMesh(6);
@@ -1219,23 +1193,18 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     if (!device)
       continue;
     ++pathsRun;
-    // Three scenes (as given, ordered with indices, ordered with records): one's output buffers never
-    // hold another's answers.
-    Scene scenes[3] = { Scene(device, m), Scene(device, m), Scene(device, m) };
+    // Two scenes (as given, ordered): one's output buffers never hold the other's answers.
+    Scene scenes[2] = { Scene(device, m), Scene(device, m) };
     QueryOptions given = scenes[0].queryOptions();
     given.spatialOrder = QueryOptions::SpatialOrder::Off;
     scenes[0].setQueryOptions(given);
     ASSERT_EQ(scenes[1].queryOptions().spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
-    ASSERT_EQ(scenes[1].queryOptions().orderPayload, QueryOptions::OrderPayload::Indices) << "the default";
-    QueryOptions records = scenes[2].queryOptions();
-    records.orderPayload = QueryOptions::OrderPayload::Records;
-    scenes[2].setQueryOptions(records);
     for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
-      std::vector<std::int64_t> cells[3];
-      std::vector<float> values[3];
-      std::vector<double> pcoords[3];
-      for (int k = 0; k < 3; ++k)
+      std::vector<std::int64_t> cells[2];
+      std::vector<float> values[2];
+      std::vector<double> pcoords[2];
+      for (int k = 0; k < 2; ++k)
       {
         Scene& scene = scenes[k];
         cells[k].resize(n);
@@ -1253,13 +1222,10 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
         inside += c >= 0;
       EXPECT_GT(inside, n / 2) << methodName(method) << ", " << rayPathName(path);
       EXPECT_LT(inside, n) << methodName(method) << ", " << rayPathName(path);
-      for (int k = 1; k < 3; ++k)
-      {
-        const std::string what = std::string(methodName(method)) + ", " + rayPathName(path) + (k == 1 ? ", records" : ", indices");
-        EXPECT_EQ(cells[0], cells[k]) << what;
-        EXPECT_EQ(0, std::memcmp(values[0].data(), values[k].data(), n * sizeof(float))) << what;
-        EXPECT_EQ(pcoords[0], pcoords[k]) << what;
-      }
+      const std::string what = std::string(methodName(method)) + ", " + rayPathName(path);
+      EXPECT_EQ(cells[0], cells[1]) << what;
+      EXPECT_EQ(0, std::memcmp(values[0].data(), values[1].data(), n * sizeof(float))) << what;
+      EXPECT_EQ(pcoords[0], pcoords[1]) << what;
     }
   }
   EXPECT_GE(pathsRun, 1) << "no dispatch path on this device";
@@ -1395,32 +1361,6 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   }
   EXPECT_GT(notItsOwn, 0u) << "the cell tests were skipped, so some leaves answer with a neighbour";
   EXPECT_EQ(cells[inside], -1);
-  {
-    // The bare descent over pairs: a leaf near the point where the first child holding it led to one,
-    // else -1 (at cell centres, rarely); never further than a leaf's cells from the point.
-    BuildOptions pairs = BuildOptions::forDevice(*testDevice());
-    pairs.bvhWidth = 2;
-    Scene paired(testDevice(), m, pairs);
-    QueryOptions descent = paired.queryOptions();
-    descent.stage = QueryOptions::Stage::Descent;
-    paired.setQueryOptions(descent);
-    std::fill(cells.begin(), cells.end(), std::int64_t(-7));
-    paired.locate(Method::Bvh, xyz.data(), n, cells.data());
-    std::size_t reached = 0, missed = 0;
-    for (std::size_t k = 0; k < inside; ++k)
-    {
-      ASSERT_GE(cells[k], -1) << k;
-      if (cells[k] < 0)
-      {
-        ++missed;
-        continue;
-      }
-      ++reached;
-      expectNear(k, cells[k]);
-    }
-    EXPECT_GT(reached, inside / 2) << missed << " missed";
-    EXPECT_EQ(cells[inside], -1);
-  }
   // Back to the whole query: the answers are the first run's.
   staged(QueryOptions::Stage::Full, Method::Bvh);
   EXPECT_EQ(cells, full);
