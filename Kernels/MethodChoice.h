@@ -12,16 +12,10 @@ namespace rqv
 // cannot tell its faces apart (STABILITY.md: slivers of 1e-9, pyramids 1e-7 high).
 constexpr double kFaceMethodsThinnestCell = 1e-7;
 
-// What "auto" chooses for: point queries (the locator, the probe filter) or frames (the volume mapper).
-enum class MethodUse
-{
-  Queries,
-  Frames
-};
-
-// Picks a method for the scene and what it is for; documented in README.md (bvh, as measured on every
-// device and mesh so far).
-Method chooseMethod(const Scene& scene, MethodUse use = MethodUse::Queries);
+// What "auto" runs, for point queries and frames alike, on every device and mesh (README, "The five
+// methods"): bvh needs no acceleration structures or face sharing, is exact on every mesh, and measured
+// fastest everywhere (BENCHMARKS.md); the face methods cannot be exact on some scenes (whyInexact).
+constexpr Method kAutoMethod = Method::Bvh;
 
 // Why `method` cannot be exact on this scene (STABILITY.md), or "" where it can: the face methods on a face
 // of more than two cells, an unresolved non-conforming interface or a cell thinner than float resolves

@@ -30,7 +30,6 @@ constexpr std::array<Method, 5> kAllMethods = { Method::Bvh, Method::RtBvh, Meth
 const char* methodName(Method method);
 // Accepts the names above ("bvh", "rt-bvh", ...); throws std::invalid_argument listing them otherwise.
 Method parseMethod(const std::string& name);
-bool methodIsImplemented(Method method);
 
 enum class Output
 {

@@ -264,9 +264,7 @@ int vtkRayQueryLocator::TryBuildLocator()
       if (!impl.Reference && !impl.Host)
         impl.Mesh = rqv::Mesh(); // the scene holds its own copy
     }
-    impl.ResolvedMethod = name == "auto"
-      ? rqv::chooseMethod(*impl.Scene, impl.Rendering ? rqv::MethodUse::Frames : rqv::MethodUse::Queries)
-      : rqv::parseMethod(name);
+    impl.ResolvedMethod = name == "auto" ? rqv::kAutoMethod : rqv::parseMethod(name);
     impl.ResolvedName = rqv::methodName(impl.ResolvedMethod);
     // A shared-face method asked for by name on a scene where it cannot be exact: say so once (those two
     // share the faces anyway; rep-faces would have to share them only to find out).

@@ -16,11 +16,6 @@
 namespace rqv
 {
 
-bool methodIsImplemented(Method)
-{
-  return true;
-}
-
 namespace
 {
 

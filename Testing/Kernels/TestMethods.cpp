@@ -38,8 +38,6 @@ std::vector<MethodCase> allCases()
   std::vector<MethodCase> cases;
   for (Method m : kAllMethods)
   {
-    if (!methodIsImplemented(m))
-      continue;
     // The software BVH never touches a ray path: it runs once per tree layout, on the device as the
     // library picks it (RayPath::None here), so that it runs on a GPU without ray queries too.
     if (m == Method::Bvh)
@@ -156,8 +154,6 @@ TEST(Methods, CellScalarsAreTheCellsValue)
   const Queries q = makeQueries(mesh, 2000, 10, 3);
   for (Method method : kAllMethods)
   {
-    if (!methodIsImplemented(method))
-      continue;
     Scene scene(rayTracingDevice(), mesh);
     const std::size_t n = q.inside.size() / 3;
     std::vector<float> values(n);

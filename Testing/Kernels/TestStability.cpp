@@ -188,10 +188,9 @@ TEST_P(Stability, EveryMethod)
       const bool gpu = !scene->device().info().isCpu;
       const double bound = gpu && limit->gpuBound > 0 ? limit->gpuBound : limit->bound;
       EXPECT_LE(o.judged.misclassified(), bound) << methodName(m) << " (" << limit->why << ")";
-      // Auto avoids it on this scene, for either use. (Fixed ray directions are a measuring option.)
+      // Auto avoids it. (Fixed ray directions are a measuring option.)
       if (c.rays == Rays::Default)
-        for (MethodUse use : { MethodUse::Queries, MethodUse::Frames })
-          EXPECT_NE(chooseMethod(*scene, use), m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
+        EXPECT_NE(kAutoMethod, m) << "auto picks " << methodName(m) << " (" << limit->why << ")";
       continue;
     }
     EXPECT_EQ(o.judged.wrong, 0u) << methodName(m) << ": " << o.judged.wrongInside << " -1 inside, "
@@ -278,19 +277,11 @@ TEST(StabilityCost, EdgeRatioRayLength)
   }
 }
 
-// Auto: bvh on every device, mesh and use (the fastest measured on lavapipe and on an H100, exact
-// everywhere). whyInexact names what keeps the face methods from
-// being exact, and nothing where they are: exact on stitched hanging nodes, a crack, a pinch-out and slivers
+// whyInexact names what keeps the face methods from being exact, and nothing where they are: exact on stitched hanging nodes, a crack, a pinch-out and slivers
 // of 1e-6; not where a face bounds three cells, where an interface overlaps without tiling, where a cell
 // is thinner than float resolves along a ray, nor (shared-faces only) at non-planar quads.
-TEST(StabilityAuto, MeasuredRuleAndWhyFaceMethodsAreInexact)
+TEST(StabilityAuto, WhyFaceMethodsAreInexact)
 {
-  for (const char* name : { "mixed_features", "sliver_1e-6" })
-  {
-    Scene scene(rayTracingDevice(), makeStiffCase(name).mesh);
-    EXPECT_EQ(chooseMethod(scene), Method::Bvh) << name;
-    EXPECT_EQ(chooseMethod(scene, MethodUse::Frames), Method::Bvh) << name;
-  }
   auto why = [](const Mesh& mesh, Method m) {
     Scene scene(rayTracingDevice(), mesh);
     return whyInexact(scene, m);
