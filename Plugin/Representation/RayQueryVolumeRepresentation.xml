@@ -77,6 +77,47 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="Cropping"
+        command="SetCropping"
+        number_of_elements="1"
+        default_values="0">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Render only the part of the mesh inside the box of Cropping Region Planes, as the cropping of
+          ParaView's image volume representation.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="CroppingRegionPlanes"
+        command="SetCroppingRegionPlanes"
+        number_of_elements="6"
+        default_values="0 1 0 1 0 1">
+        <Documentation>
+          The cropping box: x min, x max, y min, y max, z min, z max, in world coordinates.
+        </Documentation>
+      </DoubleVectorProperty>
+
+      <IntVectorProperty name="UseGradientOpacity"
+        command="SetUseGradientOpacity"
+        number_of_elements="1"
+        default_values="0">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Multiply each sample's attenuation by Gradient Opacity Function of the field's gradient
+          magnitude in its cell (per mean cell size, over a quarter of the scalar range).
+        </Documentation>
+      </IntVectorProperty>
+
+      <ProxyProperty name="GradientOpacityFunction"
+        command="SetGradientOpacityFunction">
+        <ProxyGroupDomain name="groups">
+          <Group name="piecewise_functions" />
+        </ProxyGroupDomain>
+        <Documentation>
+          The gradient opacity function (a piecewise function over the gradient argument, 0 to 1).
+        </Documentation>
+      </ProxyProperty>
+
       <DoubleVectorProperty name="SampleDistance"
         command="SetSampleDistance"
         number_of_elements="1"
@@ -135,6 +176,10 @@
             <Property name="Method" />
             <Property name="BlendMode" />
             <Property name="Shade" />
+            <Property name="Cropping" />
+            <Property name="CroppingRegionPlanes" />
+            <Property name="UseGradientOpacity" />
+            <Property name="GradientOpacityFunction" />
             <Property name="SampleDistance" />
             <Property name="AdaptiveBlockSize" />
             <Property name="AdaptiveTolerance" />

@@ -10,6 +10,7 @@
 #include "vtkMath.h"
 #include "vtkMergeBlocks.h"
 #include "vtkObjectFactory.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPVRenderView.h"
 #include "vtkScalarsToColors.h"
@@ -26,6 +27,7 @@ vtkRayQueryVolumeRepresentation::vtkRayQueryVolumeRepresentation()
   this->SetActiveVolumeMapper(GetRayQueryMapperName());
   // The whole hierarchy until the BlockSelectors property says otherwise (its default is "/" too).
   this->BlockExtractor->AddSelector("/");
+  this->Property->SetDisableGradientOpacity(1); // UseGradientOpacity's default
 }
 
 vtkRayQueryVolumeRepresentation::~vtkRayQueryVolumeRepresentation() = default;
@@ -59,6 +61,30 @@ double vtkRayQueryVolumeRepresentation::GetSampleDistance()
 void vtkRayQueryVolumeRepresentation::SetShade(bool shade)
 {
   this->Property->SetShade(shade ? 1 : 0);
+}
+
+void vtkRayQueryVolumeRepresentation::SetCropping(bool cropping)
+{
+  this->RayQueryMapper->SetCropping(cropping ? 1 : 0);
+}
+
+void vtkRayQueryVolumeRepresentation::SetCroppingRegionPlanes(
+  double xmin, double xmax, double ymin, double ymax, double zmin, double zmax)
+{
+  this->RayQueryMapper->SetCroppingRegionPlanes(xmin, xmax, ymin, ymax, zmin, zmax);
+}
+
+void vtkRayQueryVolumeRepresentation::SetUseGradientOpacity(bool use)
+{
+  this->Property->SetDisableGradientOpacity(use ? 0 : 1);
+}
+
+void vtkRayQueryVolumeRepresentation::SetGradientOpacityFunction(vtkPiecewiseFunction* function)
+{
+  if (function)
+    this->Property->SetGradientOpacity(function);
+  else
+    this->Property->SetDisableGradientOpacity(1); // no function: none, as if off
 }
 
 void vtkRayQueryVolumeRepresentation::SetBlendMode(int mode)

@@ -35,6 +35,7 @@
 #include "vtkUnstructuredGridVolumeRepresentation.h"
 
 class vtkExtractBlockUsingDataAssembly;
+class vtkPiecewiseFunction;
 class vtkUnstructuredGrid;
 class vtkUnstructuredGridVolumeRayQueryMapper;
 
@@ -68,6 +69,25 @@ public:
   /** Forwarded to the mapper: the blend mode (vtkVolumeMapper's values, composite to additive). */
   void SetBlendMode(int mode);
   int GetBlendMode();
+  ///@}
+
+  ///@{
+  /**
+   * Forwarded to the mapper: cropping to the box of CroppingRegionPlanes (xmin, xmax, ymin, ymax, zmin,
+   * zmax in world coordinates), vtkVolumeMapper's subvolume.
+   */
+  void SetCropping(bool cropping);
+  void SetCroppingRegionPlanes(double xmin, double xmax, double ymin, double ymax, double zmin, double zmax);
+  ///@}
+
+  ///@{
+  /**
+   * Gradient opacity, on the volume property (which the mapper reads): the attenuation times this
+   * function of the gradient's magnitude (the mapper's argument: per mean cell size, over a quarter of
+   * the scalar range). Off (the default): no gradient opacity, whatever the function.
+   */
+  void SetUseGradientOpacity(bool use);
+  void SetGradientOpacityFunction(vtkPiecewiseFunction* function);
   ///@}
 
   ///@{

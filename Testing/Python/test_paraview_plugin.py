@@ -159,6 +159,37 @@ class Images(unittest.TestCase):
         _, rmse = pv.compare(shaded, composite)
         self.assertGreater(rmse, 0.01, "shading changes the image")
 
+    def test_cropping_and_gradient_opacity_reach_the_mapper(self):
+        # Cropping to the lower half of the mesh's box, and gradient opacity from a piecewise function that
+        # drops small gradients: each reaches the mapper and changes the picture; off again, the first.
+        sc = pv.scene("disk_hexes")
+        source = pv.open_scene_data(sc, TMP)
+        view, display = pv.show_scene(sc, source)
+        plain = pv.save(view, sc, os.path.join(TMP, "plain.png"))
+        mapper = pv.mapper_of(display)
+        b = source.GetDataInformation().GetBounds()
+        display.CroppingRegionPlanes = [b[0], b[1], b[2], b[3], b[4], 0.5 * (b[4] + b[5])]
+        display.Cropping = 1
+        cropped = pv.save(view, sc, os.path.join(TMP, "cropped.png"))
+        self.assertEqual(mapper.GetCropping(), 1)
+        self.assertEqual(mapper.GetLastError(), "")
+        _, rmse = pv.compare(cropped, plain)
+        self.assertGreater(rmse, 0.01, "cropping changes the image")
+        display.Cropping = 0
+        function = simple.CreatePiecewiseFunction(Points=[0.0, 0.0, 0.5, 0.0, 0.2, 0.0, 0.5, 0.0, 0.4, 1.0, 0.5, 0.0,
+                                                          1.0, 1.0, 0.5, 0.0])
+        display.GradientOpacityFunction = function
+        unused = pv.save(view, sc, os.path.join(TMP, "function_unused.png"))
+        self.assertEqual(pv.compare(unused, plain)[0], 0.0, "a function alone, not used, changes nothing")
+        display.UseGradientOpacity = 1
+        gradient = pv.save(view, sc, os.path.join(TMP, "gradient.png"))
+        self.assertEqual(mapper.GetLastError(), "")
+        _, rmse = pv.compare(gradient, plain)
+        self.assertGreater(rmse, 0.01, "gradient opacity changes the image")
+        display.UseGradientOpacity = 0
+        again = pv.save(view, sc, os.path.join(TMP, "again.png"))
+        self.assertEqual(pv.compare(again, plain)[0], 0.0)
+
 
 class BadInput(unittest.TestCase):
     def check_not_offered(self, source):
