@@ -218,8 +218,9 @@ struct RenderRequest
   double lightDiffuse[3] = { 1, 1, 1 }, lightSpecular[3] = { 1, 1, 1 };
   double ambient = 0.1, diffuse = 0.7, specular = 0.2, specularPower = 10;
   // Gradient opacity (compositing only): the attenuation times this function of the gradient's magnitude
-  // times gradientLength over a quarter of normalRange's span (VTK's image mappers' argument, per voxel;
-  // here per gradientLength, the mesh's mean cell size), a table over [gradientRange[0], [1]]. Empty: none.
+  // times gradientLength, at most a quarter of normalRange's span (VTK's image mappers' argument, in
+  // scalar units, with a voxel's spacing for the length; here the mesh's mean cell size), a table over
+  // [gradientRange[0], [1]]. Empty: none.
   std::vector<float> gradientOpacity;
   double gradientRange[2] = { 0, 1 };
   double gradientLength = 1;

@@ -456,8 +456,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   if (property->HasGradientOpacity(0) && !property->GetDisableGradientOpacity(0) && this->BlendMode == COMPOSITE_BLEND)
   {
-    // VTK's image mappers take the gradient's magnitude per voxel over a quarter of the scalar range;
-    // here per mean cell size, the unstructured grid's voxel.
+    // VTK's image mappers take the gradient's magnitude times a voxel's spacing, in scalar units, at most a
+    // quarter of the scalar range; here times the mean cell size, the unstructured grid's voxel.
     vtkPiecewiseFunction* go = property->GetGradientOpacity(0);
     double range[2];
     go->GetRange(range);

@@ -540,7 +540,7 @@ void shadeAt(RenderFrameBuffer frame, RayPoint a, vec3 direction)
   shadeView = -direction;
   if (GRADIENT_OPACITY)
   {
-    const float arg = len * frame.f.gradientLength * 4.0 * frame.f.normalScale;
+    const float arg = min(len * frame.f.gradientLength, 0.25 / frame.f.normalScale);
     const float x = clamp((arg - frame.f.gradientMin) * frame.f.gradientScale, 0.0, float(frame.f.gradientEntries - 1u));
     const uint i = min(uint(x), frame.f.gradientEntries - 2u);
     gradientFactor = max(mix(frame.f.gradientOpacity.v[i], frame.f.gradientOpacity.v[i + 1u], x - float(i)), 0.0);

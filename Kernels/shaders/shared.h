@@ -194,8 +194,8 @@ struct RenderFrame
   uint unused4;
   // RQV_SC_GRADIENT_OPACITY: a table of the gradient opacity function (gradientEntries floats) over its
   // argument from gradientMin up, gradientScale entries per unit; the argument is the gradient's
-  // magnitude times gradientLength (the mesh's mean cell size) over a quarter of the scalar range, as
-  // VTK's image mappers take it per voxel.
+  // magnitude times gradientLength (the mesh's mean cell size), in scalar units, at most a quarter of the
+  // scalar range: VTK's image mappers' argument, with the voxel's spacing for the length.
   std::uint64_t gradientOpacity;
   float gradientMin, gradientScale, gradientLength;
   uint gradientEntries;

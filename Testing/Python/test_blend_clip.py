@@ -106,8 +106,30 @@ def render(scene, mapper, data, prop, mode, clip, crop=False):
     return s.rgb_array(s.render(view, mapper, connect=lambda m: m.SetInputData(data))[0])
 
 
-def pair(name, mode, clip=False, shade=False, crop=False):
-    """(VTK's image, ours, the error ours reported) for one scene, mode, clipping and shading."""
+def mean_cell_size(grid):
+    """The mapper's mean cell size (its gradient opacity's length): the mean of the cells' longest box sides."""
+    n = grid.GetNumberOfCells()
+    sides = [max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
+             for b in (grid.GetCell(c).GetBounds() for c in range(0, n, max(1, n // 100000)))]
+    return float(np.mean(sides))
+
+
+def step_gradient_opacity(prop, span, scale):
+    """A gradient opacity that drops small gradients: 0 up to 0.02 of the scalar range `span`, 1 from 0.05.
+    The argument is |grad f| times a length in scalar units, at most a quarter of the range (VTK's image
+    mapper: the voxels' mean spacing; ours: the mean cell size): `scale` is the ratio of the two lengths, so
+    that both drop the same gradients."""
+    go = vtk.vtkPiecewiseFunction()
+    go.AddPoint(0.0, 0.0)
+    go.AddPoint(0.02 * span * scale, 0.0)
+    go.AddPoint(0.05 * span * scale, 1.0)
+    go.AddPoint(0.25 * span, 1.0)
+    prop.SetGradientOpacity(go)
+
+
+def pair(name, mode, clip=False, shade=False, crop=False, gradient=False):
+    """(VTK's image, ours, the error ours reported) for one scene, mode, clipping, shading and gradient
+    opacity."""
     scene = scenes()[name]
     prop, lo, hi = property_for(scene, mode)
     if shade:
@@ -121,11 +143,18 @@ def pair(name, mode, clip=False, shade=False, crop=False):
     gpu.AutoAdjustSampleDistancesOff()
     gpu.SetSampleDistance(step)
     gpu.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
-    theirs = render(scene, gpu, resampled(scene, hi if mode == 2 else lo), prop, mode, clip, crop)
+    image = resampled(scene, hi if mode == 2 else lo)
+    ours_prop = prop
+    if gradient:
+        ours_prop = vtk.vtkVolumeProperty()
+        ours_prop.DeepCopy(prop)
+        step_gradient_opacity(ours_prop, hi - lo, 1.0)
+        step_gradient_opacity(prop, hi - lo, float(np.mean(image.GetSpacing())) / mean_cell_size(scene.grid))
+    theirs = render(scene, gpu, image, prop, mode, clip, crop)
     mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     mapper.SetSampleDistance(step)
     mapper.SetAverageIPScalarRange(lo + 1e-6 * (hi - lo), hi)
-    ours = render(scenes()[name], mapper, scene.grid, prop, mode, clip, crop)
+    ours = render(scenes()[name], mapper, scene.grid, ours_prop, mode, clip, crop)
     return theirs, ours, mapper.GetLastError()
 
 
@@ -143,11 +172,11 @@ class BlendModesAndClipping(unittest.TestCase):
             self.composite[name] = (rmse(theirs, ours), ours)
         return max(FLOOR, BOUND * self.composite[name][0])
 
-    def check(self, mode, clip=False, shade=False, crop=False):
+    def check(self, mode, clip=False, shade=False, crop=False, gradient=False):
         for name in ("tets", "mixed"):
             with self.subTest(scene=name):
                 bound = self.bound(name)
-                theirs, ours, error = pair(name, mode, clip, shade, crop)
+                theirs, ours, error = pair(name, mode, clip, shade, crop, gradient)
                 self.assertEqual(error, "")
                 e = rmse(theirs, ours)
                 change = rmse(ours, self.composite[name][1])
@@ -205,15 +234,20 @@ class BlendModesAndClipping(unittest.TestCase):
         # derivatives elsewhere) against VTK's central differences on the image.
         self.check(vtk.vtkVolumeMapper.COMPOSITE_BLEND, shade=True)
 
+    def test_gradient_opacity_against_vtk(self):
+        # A step that drops small gradients, given to each mapper in its own argument.
+        self.check(vtk.vtkVolumeMapper.COMPOSITE_BLEND, gradient=True)
+
     def test_gradient_opacity(self):
-        # The attenuation times a function of the gradient's magnitude (per mean cell size, over a quarter
-        # of the scalar range: VTK's image mappers' argument, per voxel). A constant function of 0.5 is
-        # the scalar opacity's unit distance doubled, exactly; a step that drops small gradients changes
-        # the image. (VTK's image mapper takes its argument per voxel of the resampled image, which has no
-        # counterpart here: no comparison with it.)
+        # The attenuation times a function of the gradient's magnitude times the mean cell size (VTK's
+        # image mappers' argument, with a voxel's spacing; test_gradient_opacity_against_vtk compares the
+        # two). A constant function of 0.5 is the scalar opacity's unit distance doubled, exactly; a step
+        # that drops small gradients changes the image.
         for name in ("tets", "mixed"):
             with self.subTest(scene=name):
                 scene = scenes()[name]
+
+                _, lo, hi = property_for(scene, 0)
 
                 def image(configure):
                     prop, _, _ = property_for(scene, 0)
@@ -230,12 +264,7 @@ class BlendModesAndClipping(unittest.TestCase):
                     prop.SetGradientOpacity(go)
 
                 def step(prop):
-                    go = vtk.vtkPiecewiseFunction()
-                    go.AddPoint(0.0, 0.0)
-                    go.AddPoint(0.2, 0.0)
-                    go.AddPoint(0.4, 1.0)
-                    go.AddPoint(1.0, 1.0)
-                    prop.SetGradientOpacity(go)
+                    step_gradient_opacity(prop, hi - lo, 1.0)
 
                 plain = image(lambda prop: None)
                 halved = image(constant)

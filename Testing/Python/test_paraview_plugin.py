@@ -176,8 +176,10 @@ class Images(unittest.TestCase):
         _, rmse = pv.compare(cropped, plain)
         self.assertGreater(rmse, 0.01, "cropping changes the image")
         display.Cropping = 0
-        function = simple.CreatePiecewiseFunction(Points=[0.0, 0.0, 0.5, 0.0, 0.2, 0.0, 0.5, 0.0, 0.4, 1.0, 0.5, 0.0,
-                                                          1.0, 1.0, 0.5, 0.0])
+        # Its argument is the gradient's magnitude times the mean cell size, in Temp's units.
+        lo, hi = source.PointData[sc.array].GetRange()
+        function = simple.CreatePiecewiseFunction(Points=[0.0, 0.0, 0.5, 0.0, 0.05 * (hi - lo), 0.0, 0.5, 0.0,
+                                                          0.15 * (hi - lo), 1.0, 0.5, 0.0, 0.25 * (hi - lo), 1.0, 0.5, 0.0])
         display.GradientOpacityFunction = function
         unused = pv.save(view, sc, os.path.join(TMP, "function_unused.png"))
         self.assertEqual(pv.compare(unused, plain)[0], 0.0, "a function alone, not used, changes nothing")
