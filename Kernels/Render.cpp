@@ -672,7 +672,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   }
   frame.occupancy = state.occupancy.address();
   frame.occupancySeeds = state.occupancySeeds.address();
-  const bool bvhStarts = method == Method::Bvh && request.coherent && request.occupancy && request.bvhStarts;
+  const bool bvhStarts = method == Method::Bvh && request.coherent && impl.renderTuning.occupancy && impl.renderTuning.bvhStarts;
   if (bvhStarts && !state.occupancyStarts)
   {
     stage("marcher: bvh starts");
@@ -682,7 +682,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
   // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
   const bool tetRecords =
-    request.coherent && request.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
+    request.coherent && impl.renderTuning.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
   if (tetRecords && !state.tetRecordsValid)
   {
     stage("marcher: tet records");
@@ -749,7 +749,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   frame.entries = static_cast<std::uint32_t>(entries);
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
-    (request.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u) |
+    (impl.renderTuning.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u) |
     (request.dependent ? RQV_RENDER_DEPENDENT : 0u);
   frame.neighbourStride = state.neighbourStride;
   frame.seed = request.seed;

@@ -351,29 +351,35 @@ BuildOptions BuildOptions::forDevice(const Device& device)
   return options;
 }
 
-void Scene::setQueryOptions(const QueryOptions& options)
+void SceneTuning::setQueryOptions(Scene& scene, const QueryOptions& options)
 {
   const unsigned w = options.workgroupSize;
   if (w < 32 || w > 1024 || (w & (w - 1)) != 0)
     throw std::invalid_argument("QueryOptions::workgroupSize must be a power of two from 32 to 1024, not " + std::to_string(w));
   if (options.launches < 1 || options.launches > 1000)
     throw std::invalid_argument("QueryOptions::launches must be from 1 to 1000, not " + std::to_string(options.launches));
-  impl_->queryOptions = options;
+  scene.impl_->queryOptions = options;
 }
 
-void Scene::setGenericKernels(bool generic)
+void SceneTuning::setGenericKernels(Scene& scene, bool generic)
 {
-  if (generic != impl_->genericKernels)
+  Scene::Impl& impl = *scene.impl_;
+  if (generic != impl.genericKernels)
   {
-    impl_->kernels.clear();
-    impl_->render.kernels.clear();
+    impl.kernels.clear();
+    impl.render.kernels.clear();
   }
-  impl_->genericKernels = generic;
+  impl.genericKernels = generic;
 }
 
-const QueryOptions& Scene::queryOptions() const
+const QueryOptions& SceneTuning::queryOptions(const Scene& scene)
 {
-  return impl_->queryOptions;
+  return scene.impl_->queryOptions;
+}
+
+void SceneTuning::setRenderTuning(Scene& scene, const RenderTuning& tuning)
+{
+  scene.impl_->renderTuning = tuning;
 }
 
 Scene::~Scene() = default;
@@ -483,9 +489,9 @@ double Scene::lastGpuSeconds() const
   return impl_->lastGpuSeconds;
 }
 
-bool Scene::lastQueriesOrdered() const
+bool SceneTuning::lastQueriesOrdered(const Scene& scene)
 {
-  return impl_->lastOrdered;
+  return scene.impl_->lastOrdered;
 }
 
 void Scene::setProgress(Progress progress)

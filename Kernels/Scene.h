@@ -82,96 +82,11 @@ struct SceneStatistics
   std::size_t boundaryShellOpenEdges = 0, boundaryShellNonManifoldFaces = 0;
 };
 
-// How face methods cast their rays; the defaults are what users get. The others exist to measure what
-// the defaults buy (STABILITY.md: false answers of grazing rays with and without the second ray).
-struct QueryOptions
-{
-  enum class Direction
-  {
-    Random,   // a random direction per query (the paper's choice for its ray marcher)
-    Diagonal, // (1, 1, 1) for every query (the paper's point queries)
-    AxisX,
-    AxisY,
-    AxisZ
-  };
-  Direction direction = Direction::Random;
-  // When a ray finds no face (or rep-faces' test fails): a second ray the opposite way, a third towards
-  // the mesh's centre.
-  bool secondRay = true;
-  // Batches of at least QueryOrder::minimumBatch points are binned along a Morton curve on the device
-  // first (Kernels/QueryOrder.h), so that neighbouring invocations locate neighbouring points; the
-  // results are the same either way. Auto: unless the points already run through space; Always: every
-  // such batch (to measure what the order does to those); Off: the points run in the order given.
-  enum class SpatialOrder
-  {
-    Off,
-    Auto,
-    Always
-  };
-  SpatialOrder spatialOrder = SpatialOrder::Auto;
-  // A measuring option, not for answers: the query kernel stops after one stage of its work, to tell
-  // where a query's time goes (rqv-bench-kernels --stages). ReadPoint: every method reads its point and
-  // returns -1. bvh only: Start also looks up its start pair (cell 0 where there is one, -1 where none);
-  // Boxes also traverses the tree without cell tests, to the first leaf whose box holds the point (that
-  // leaf's first cell). Cell-id queries only; anything else is refused (std::invalid_argument).
-  enum class Stage
-  {
-    Full,
-    ReadPoint,
-    Start,
-    Boxes
-  };
-  Stage stage = Stage::Full;
-  // Invocations per workgroup of the compute query kernels (a measuring option: rqv-bench-kernels
-  // --workgroup); a power of two from 32 to 1024. The ray-tracing pipeline path has no workgroups.
-  unsigned workgroupSize = 64;
-  // A measuring option (rqv-bench-kernels --launches): each submission runs a batch's queries (the query
-  // order's passes too) this many times back to back, and its time divided by it is the batch's. A GPU's
-  // power management keeps a low clock while the device idles between submissions, as it does while the
-  // host converts each batch; back-to-back launches show the rate of a device kept busy. 1 to 1000; the
-  // answers are the same.
-  unsigned launches = 1;
-};
-
-// How preparation builds acceleration structures. The members' defaults are a CPU device's (lavapipe);
-// forDevice() gives a device's own, which Scene(device, mesh) uses.
-struct BuildOptions
-{
-  // The paper's pre-splitting: one BLAS per 2^20 primitives under one TLAS, which bounds the build's
-  // scratch memory (lavapipe's builder needs it). Off: one BLAS for everything (the peak it saves; on an
-  // H100 rt-bvh's random queries 1.16x faster without it, BENCHMARKS.md "A fifth run").
-  bool presplit = true;
-  // Face methods: bound each ray by the cells near its origin (a grid of largest diameters), not by the
-  // largest cell of its BLAS group: one long cell would otherwise lengthen every ray (STABILITY.md).
-  // Off: the per-group bound alone (to measure what the grid saves).
-  bool localRayLength = true;
-  // bvh: cells a leaf holds at most (fewer: more traversal steps; more: more point-in-cell tests).
-  unsigned bvhLeafSize = 4;
-  // bvh: a grid over the mesh (about 4 cells a voxel, 1 byte a cell) names for each voxel the deepest pair
-  // of the tree holding every cell that touches it, where point queries start (Bvh.h buildBvhStartGrid).
-  // Off: every query starts at the root (to measure what the grid saves).
-  bool bvhStartGrid = true;
-  // bvh: the start grid's fineness, cells a voxel (4 bytes a voxel): finer voxels touch fewer cells, whose
-  // deepest common pair lies deeper.
-  double bvhStartGridCells = 4;
-  // bvh: the tree as the kernel reads it. 2: pairs of children with float boxes (64 bytes a binary node);
-  // 4: the same tree collapsed into nodes of four children with boxes quantized to a byte per bound (64
-  // bytes for two binary levels; the paper's cuda-bvh reads a four-wide quantized tree). Same answers.
-  // On lavapipe 4 is faster (1.05 to 1.24x uniform, up to 1.13x random on 1 M tets and the mixed mesh)
-  // and 28 % smaller; on an H100 2 is 1.35x faster (BENCHMARKS.md, "An eighth run", "The wide tree on
-  // lavapipe"). Where the wide tree cannot name its leaves (2^28 cells or more, leaves of more than 8),
-  // bvh builds pairs.
-  unsigned bvhWidth = 4;
-  // bvh and rt-bvh on a mesh of tets only: each tet's four corners copied in cell order (48 bytes a tet),
-  // so that a candidate's test reads them in three 16-byte loads, instead of its point ids and then four points
-  // gathered from all over the mesh. The same floats, the same test, the same answers; cell-id queries
-  // then read neither the point ids nor the points. Off: the shared points (less memory).
-  bool tetCorners = false;
-
-  // A GPU's: no pre-splitting, leaves of 2 cells (on an H100 1.27x bvh's uniform and 1.18x its random
-  // queries against 4; BENCHMARKS.md "A fifth run"), bvh's tree as pairs. A CPU's: the members' defaults.
-  static BuildOptions forDevice(const Device& device);
-};
+// The measuring options (query directions and orders, kernel stages, tree layouts, acceleration-structure
+// builds): Kernels/SceneTuning.h, for the benchmarks and tests. A scene built without them takes its
+// device's defaults.
+struct QueryOptions;
+struct BuildOptions;
 
 // One frame of the volume ray marcher. Rays leave `eye` through the pixel centres (perspective), or go
 // along viewDirection from them (parallel); pixel (x, y) is pixel00 + x pixelDx + y pixelDy, rows bottom-up.
@@ -230,16 +145,6 @@ struct RenderRequest
   // 0 (the default): the samples' phase is fixed, and the image has no noise; another value jitters each
   // pixel's samples with that seed (the image barely changes: stretches are integrated between samples).
   std::uint32_t seed = 0;
-  // Skip the point query of a sample whose voxel of the occupancy grid touches no cell (the default):
-  // the same image. Off: every sample outside the mesh costs a point query (to measure what it saves).
-  bool occupancy = true;
-  // On a CPU device, tets read one 64-byte record each (inverse edge matrix and scalars, built once per
-  // scene and scalars) where a ray enters them, not their vertices and scalars (the default; a GPU always
-  // reads the vertices). Off: to measure it.
-  bool tetRecords = true;
-  // bvh: a sample's point query starts at the deepest node of the tree that holds every cell touching
-  // its voxel of the occupancy grid, not at the root (the default; the same image). Off: to measure it.
-  bool bvhStarts = true;
   // Adaptive sampling, coarse to fine: rays through the corners of blocks of adaptiveBlock pixels (rounded
   // down to a power of two, at most an eighth of the image's shorter side) first; a block whose four corner colours differ by at most adaptiveTolerance
   // (any premultiplied channel, in [0, 1]) is interpolated, any other split in four, down to single
@@ -257,9 +162,9 @@ class Scene
 public:
   // Validates the mesh (InvalidMesh on bad input) and keeps a device-ready copy, sorted along a Morton
   // curve and recentred on the bounding-box centre in double before the conversion to float.
-  Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build);
-  // With BuildOptions::forDevice(*device).
   Scene(std::shared_ptr<Device> device, const Mesh& mesh);
+  // With measuring options (SceneTuning.h) in place of the device's defaults.
+  Scene(std::shared_ptr<Device> device, const Mesh& mesh, const BuildOptions& build);
   ~Scene();
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
@@ -277,12 +182,6 @@ public:
   void locate(Method method, const double* xyz, std::size_t n, std::int64_t* cells);
   void sample(Method method, const double* xyz, std::size_t n, float* values);
   void locateParametric(Method method, const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords);
-
-  void setQueryOptions(const QueryOptions& options);
-  // Kernels specialised to nothing (every cell type, offsets, interpolation): to measure what the
-  // specialisation buys. Off by default.
-  void setGenericKernels(bool generic);
-  const QueryOptions& queryOptions() const;
 
   // Renders one frame into `rgba` (width * height premultiplied RGBA8, rows bottom-up). The scene needs
   // scalars. lastKernelSeconds() then holds the marcher's time.
@@ -306,10 +205,6 @@ public:
   // The same kernels' time on the device itself (its timestamps: without recording, submission and the
   // host's wake-up), or -1 where the device has no timestamps.
   double lastGpuSeconds() const;
-  // Whether the last locate/sample call put (some of) its points in the query order first
-  // (QueryOptions::spatialOrder): not for small batches, nor for points already in a spatial order.
-  bool lastQueriesOrdered() const;
-
   // Called with a fraction in [0, 1] and a stage name during long preparation steps.
   using Progress = std::function<void(double fraction, const char* stage)>;
   void setProgress(Progress progress);
@@ -317,6 +212,7 @@ public:
   struct Impl;
 
 private:
+  friend struct SceneTuning; // the measuring options (SceneTuning.h)
   std::unique_ptr<Impl> impl_;
 };
 

@@ -8,7 +8,7 @@
 #include "Kernels/Kernel.h"
 #include "Kernels/ParallelRanges.h"
 #include "Kernels/QueryOrder.h"
-#include "Kernels/Scene.h"
+#include "Kernels/SceneTuning.h"
 #include "Kernels/SceneData.h"
 #include "Kernels/methods/Method.h"
 
@@ -28,6 +28,7 @@ struct Scene::Impl
 {
   BuildOptions buildOptions;
   QueryOptions queryOptions;
+  RenderTuning renderTuning;
   bool genericKernels = false;
   std::shared_ptr<Device> device;
   SceneData data;

@@ -6,6 +6,7 @@
 #include "Kernels/FaceSharing.h"
 #include "Kernels/Kernel.h"
 #include "Kernels/SceneData.h"
+#include "Kernels/SceneTuning.h"
 
 #include <functional>
 #include <memory>

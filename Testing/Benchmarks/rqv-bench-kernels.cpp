@@ -11,6 +11,7 @@
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Morton.h"
 #include "Kernels/Scene.h"
+#include "Kernels/SceneTuning.h"
 #include "Kernels/SceneData.h"
 #include "Kernels/reference/CpuReference.h"
 
@@ -563,13 +564,13 @@ int main(int argc, char** argv)
       {
         t0 = std::chrono::steady_clock::now();
         Scene scene(device, m, build);
-        scene.setGenericKernels(generic);
-        QueryOptions queryOptions = scene.queryOptions();
+        SceneTuning::setGenericKernels(scene, generic);
+        QueryOptions queryOptions = SceneTuning::queryOptions(scene);
         queryOptions.spatialOrder = queryOrder ? QueryOptions::SpatialOrder::Auto : QueryOptions::SpatialOrder::Off;
         if (workgroup)
           queryOptions.workgroupSize = workgroup;
         queryOptions.launches = launches;
-        scene.setQueryOptions(queryOptions);
+        SceneTuning::setQueryOptions(scene, queryOptions);
         const double sceneSeconds = seconds(t0);
         t0 = std::chrono::steady_clock::now();
         scene.prepare(method, Output::Scalar);
@@ -597,7 +598,7 @@ int main(int argc, char** argv)
             else
               scene.locate(method, points.data(), n, cells.data());
             const double call = seconds(callStart);
-            const unsigned launches = scene.queryOptions().launches;
+            const unsigned launches = SceneTuning::queryOptions(scene).launches;
             const double host = call - launches * scene.lastKernelSeconds();
             fastestCall = std::min(fastestCall, host + scene.lastKernelSeconds());
             leastHost = std::min(leastHost, host);
@@ -665,7 +666,7 @@ int main(int argc, char** argv)
         };
         const double uniformIds = best(uniform, false, &gpuIds[0], &callIds[0], &hostSeconds[0]);
         const IdCheck uniformCheck = samePoint ? IdCheck() : checkIds(uniform, nullptr, "uniform");
-        const bool uniformOrdered = scene.lastQueriesOrdered(); // the library's choice for these points
+        const bool uniformOrdered = SceneTuning::lastQueriesOrdered(scene); // the library's choice for these points
         // The timed scalars against the mesh's own interpolation in double at the point's cell and
         // parametric coordinates (uniform: cell i's centre): the largest difference, relative to the
         // scalars' range; -1 where not checked (--same-point, --no-queries).
@@ -696,7 +697,7 @@ int main(int argc, char** argv)
         const double uniformScalarError = samePoint ? -1.0 : scalarError(uniform, nullptr, nullptr);
         const double randomIds = best(random, false, &gpuIds[1], &callIds[1], &hostSeconds[1]);
         const IdCheck randomCheck = checkIds(random, &randomCells, "random");
-        const bool randomOrdered = scene.lastQueriesOrdered();
+        const bool randomOrdered = SceneTuning::lastQueriesOrdered(scene);
         const double randomScalars = best(random, true);
         const double randomScalarError = scalarError(random, &randomCells, &randomPcoords);
         // --both-orders: the ids of both point sets again, in the order given and in the query order
@@ -709,17 +710,17 @@ int main(int argc, char** argv)
           double rate[2] = { 0, 0 }, gpu[2] = { 0, 0 };
         };
         auto byTurns = [&](const std::vector<double>& points, const QueryOptions (&arms)[2]) {
-          const QueryOptions kept = scene.queryOptions();
+          const QueryOptions kept = SceneTuning::queryOptions(scene);
           TurnRates r;
           for (int round = 0; round < 2; ++round)
             for (int arm = 0; arm < 2; ++arm)
             {
-              scene.setQueryOptions(arms[arm]);
+              SceneTuning::setQueryOptions(scene, arms[arm]);
               double gpu = 0;
               r.rate[arm] = std::max(r.rate[arm], best(points, false, &gpu));
               r.gpu[arm] = std::max(r.gpu[arm], gpu);
             }
-          scene.setQueryOptions(kept);
+          SceneTuning::setQueryOptions(scene, kept);
           return r;
         };
         std::string orders;
@@ -743,14 +744,14 @@ int main(int argc, char** argv)
             orders += text;
           }
           queryOptions.spatialOrder = QueryOptions::SpatialOrder::Auto; // the default again, for --stages
-          scene.setQueryOptions(queryOptions);
+          SceneTuning::setQueryOptions(scene, queryOptions);
         }
         // --stages: the ids of both point sets with the kernel stopped after each stage (reading the point;
         // bvh: its start pair, the traversal without cell tests), the best of each, in the default order;
         // the differences between stages say where a query's time goes.
         if (stages && runQueries)
         {
-          const QueryOptions kept = scene.queryOptions();
+          const QueryOptions kept = SceneTuning::queryOptions(scene);
           std::vector<QueryOptions::Stage> list = { QueryOptions::Stage::ReadPoint };
           if (method == Method::Bvh)
             list.insert(list.end(), { QueryOptions::Stage::Start, QueryOptions::Stage::Boxes });
@@ -758,7 +759,7 @@ int main(int argc, char** argv)
           {
             QueryOptions staged = kept;
             staged.stage = stage;
-            scene.setQueryOptions(staged);
+            SceneTuning::setQueryOptions(scene, staged);
             for (const auto& [setName, points] : { std::make_pair("uniform", &uniform), std::make_pair("random", &random) })
             {
               double gpu = 0;
@@ -769,13 +770,13 @@ int main(int argc, char** argv)
               orders += text;
             }
           }
-          scene.setQueryOptions(kept);
+          SceneTuning::setQueryOptions(scene, kept);
         }
         // --batches: per batch size, the device's seconds (best of --repeat) for the uniform ids, real and at
         // one point, by stage (bvh: whole and to the first leaf; the others: whole and the point read).
         if (!batches.empty() && runQueries)
         {
-          const QueryOptions kept = scene.queryOptions();
+          const QueryOptions kept = SceneTuning::queryOptions(scene);
           const std::vector<double> onePoint = allAtMiddlePoint(uniform);
           const std::vector<QueryOptions::Stage> timedStages = method == Method::Bvh
             ? std::vector<QueryOptions::Stage>{ QueryOptions::Stage::Full, QueryOptions::Stage::Boxes }
@@ -792,7 +793,7 @@ int main(int argc, char** argv)
               {
                 QueryOptions staged = kept;
                 staged.stage = stage;
-                scene.setQueryOptions(staged);
+                SceneTuning::setQueryOptions(scene, staged);
                 double fastest = 1e30;
                 for (int r = 0; r < repeat; ++r)
                 {
@@ -805,11 +806,11 @@ int main(int argc, char** argv)
             orders += "}";
           }
           orders += "]";
-          scene.setQueryOptions(kept);
+          SceneTuning::setQueryOptions(scene, kept);
         }
         // The row's other fields: bvh's stack entries an invocation in shared memory (0: local), as
         // specialised; the launches a submission; the answers' checks; the whole calls' rates.
-        std::string checkFields = ", \"launches\": " + std::to_string(scene.queryOptions().launches) +
+        std::string checkFields = ", \"launches\": " + std::to_string(SceneTuning::queryOptions(scene).launches) +
           uniformCheck.fields("uniform") + randomCheck.fields("random");
         {
           char text[320];
@@ -828,7 +829,7 @@ int main(int argc, char** argv)
                     " \"uniform_gpu_ids_per_s\": %.4g, \"random_gpu_ids_per_s\": %.4g, \"queries\": %zu%s}\n",
           jsonString(mesh).c_str(), m.cellCount(), m.pointCount(), jsonString(name).c_str(),
           jsonString(device->info().describe()).c_str(), jsonString(rayPathName(device->rayPath())).c_str(),
-          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", build.tetCorners ? "true" : "false", scene.queryOptions().workgroupSize, samePoint ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
+          build.presplit ? "true" : "false", build.bvhLeafSize, build.bvhWidth, build.bvhStartGrid ? "true" : "false", build.tetCorners ? "true" : "false", SceneTuning::queryOptions(scene).workgroupSize, samePoint ? "true" : "false", queryOrder ? "true" : "false", uniformOrdered ? "true" : "false", randomOrdered ? "true" : "false", generic ? "true" : "false", generate, sceneSeconds, prepareSeconds,
           static_cast<unsigned long long>(memory.finalBytes), static_cast<unsigned long long>(memory.peakBytes),
           memory.bytesPerCell(), scene.statistics().boundaryFaces + scene.statistics().interiorFaces,
           scene.statistics().nonPlanarQuads, uniformIds, uniformScalars, randomIds, randomScalars, gpuIds[0], gpuIds[1],

@@ -5,6 +5,7 @@
 //                    [--frames 3] [--step-cells 0.5] [--no-plain] [--progress]
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Scene.h"
+#include "Kernels/SceneTuning.h"
 
 #include <algorithm>
 #include <chrono>
@@ -121,9 +122,10 @@ int main(int argc, char** argv)
     auto device = std::make_shared<Device>(DeviceOptions::fromEnvironment());
     const double cellSize = 1.0 / size;
     RenderRequest request = frame(image, stepCells * cellSize);
-    request.occupancy = occupancy;
-    request.tetRecords = tetRecords;
-    request.bvhStarts = bvhStarts;
+    RenderTuning tuning;
+    tuning.occupancy = occupancy;
+    tuning.tetRecords = tetRecords;
+    tuning.bvhStarts = bvhStarts;
     std::vector<std::uint32_t> pixels(std::size_t(image) * image);
     std::stringstream list(methods);
     std::string name;
@@ -134,6 +136,7 @@ int main(int argc, char** argv)
       if (bvhWidth)
         build.bvhWidth = bvhWidth;
       Scene scene(device, m, build);
+      SceneTuning::setRenderTuning(scene, tuning);
       const auto built = std::chrono::steady_clock::now();
       std::string lastStage;
       if (progress)

@@ -4,6 +4,7 @@
 // the point. The defaults (random direction, second ray) must give none; the table of all variants is
 // printed (recorded in STABILITY.md).
 #include "KernelTestSupport.h"
+#include "Kernels/SceneTuning.h"
 
 #include <gtest/gtest.h>
 
@@ -91,7 +92,7 @@ TEST(Grazing, LatticePointsOnAxisAlignedMeshes)
       for (Method m : { Method::RepFaces, Method::SharedFaces, Method::SharedBilinearFaces })
       {
         Scene scene(rayTracingDevice(), c.mesh);
-        scene.setQueryOptions(v.options);
+        SceneTuning::setQueryOptions(scene, v.options);
         const double rate = falseRate(scene, m, c.mesh, points, reference);
         std::printf(" %22.5f", rate);
         if (v.options.direction == D::Random && v.options.secondRay)
@@ -144,7 +145,7 @@ TEST(Grazing, RaysThroughAnEdgeOfTheCellHoldingThePoint)
         Scene scene(device, mesh);
         QueryOptions options;
         options.direction = direction;
-        scene.setQueryOptions(options);
+        SceneTuning::setQueryOptions(scene, options);
         std::vector<std::int64_t> cells(holders.size());
         scene.locate(method, points.data(), holders.size(), cells.data());
         std::size_t wrong = 0;

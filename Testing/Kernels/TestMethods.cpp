@@ -1,6 +1,7 @@
 // Every method, on every dispatch path, against the double-precision CPU reference on the procedural
 // meshes: the same cell and scalar well inside cells, -1 / -inf outside, one of the two cells on faces.
 #include "KernelTestSupport.h"
+#include "Kernels/SceneTuning.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,7 @@
 // The scene's promises: bad input gets its error; the kernels are specialised to what the scene holds;
 // the memory report names exactly the buffers a method reads.
 #include "KernelTestSupport.h"
+#include "Kernels/SceneTuning.h"
 
 #include <gtest/gtest.h>
 
@@ -26,6 +27,14 @@ namespace
 std::shared_ptr<Device> testDevice()
 {
   return rayTracingDevice();
+}
+
+// One of the marcher's optional structures on or off, the others on (their defaults).
+void tune(Scene& scene, bool RenderTuning::*structure, bool on)
+{
+  RenderTuning tuning;
+  tuning.*structure = on;
+  SceneTuning::setRenderTuning(scene, tuning);
 }
 
 template <typename F>
@@ -917,9 +926,9 @@ TEST(Render, BvhStartsLeaveTheImageUnchanged)
   Scene scene(testDevice(), m);
   RenderRequest request = tiltedView(48);
   std::vector<std::uint32_t> with(48 * 48), without(48 * 48);
-  request.bvhStarts = true;
+  tune(scene, &RenderTuning::bvhStarts, true);
   scene.render(Method::Bvh, request, with.data());
-  request.bvhStarts = false;
+  tune(scene, &RenderTuning::bvhStarts, false);
   scene.render(Method::Bvh, request, without.data());
   std::size_t visible = 0;
   for (std::uint32_t p : with)
@@ -935,7 +944,7 @@ TEST(Render, BvhStartsLeaveTheImageUnchanged)
   Scene otherScene(testDevice(), m, other);
   for (bool starts : { true, false })
   {
-    request.bvhStarts = starts;
+    tune(otherScene, &RenderTuning::bvhStarts, starts);
     std::vector<std::uint32_t> image(48 * 48);
     otherScene.render(Method::Bvh, request, image.data());
     unsigned worst = 0;
@@ -1044,9 +1053,9 @@ TEST(Render, OccupancyGridLeavesTheImageUnchanged)
     for (bool coherent : { true, false })
     {
       request.coherent = coherent;
-      request.occupancy = true;
+      tune(scene, &RenderTuning::occupancy, true);
       scene.render(method, request, with.data());
-      request.occupancy = false;
+      tune(scene, &RenderTuning::occupancy, false);
       scene.render(method, request, without.data());
       std::size_t visible = 0;
       for (std::uint32_t p : with)
@@ -1078,9 +1087,9 @@ TEST(Render, TetRecordsGiveTheVertexPathsImageAndFollowTheScalars)
   std::vector<std::uint32_t> records(64 * 64), vertices(64 * 64);
   auto compare = [&](const char* what) {
     SCOPED_TRACE(what);
-    request.tetRecords = true;
+    tune(scene, &RenderTuning::tetRecords, true);
     scene.render(Method::Bvh, request, records.data());
-    request.tetRecords = false;
+    tune(scene, &RenderTuning::tetRecords, false);
     scene.render(Method::Bvh, request, vertices.data());
     std::size_t close = 0, visible = 0;
     for (std::size_t i = 0; i < records.size(); ++i)
@@ -1195,10 +1204,10 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
     ++pathsRun;
     // Two scenes (as given, ordered): one's output buffers never hold the other's answers.
     Scene scenes[2] = { Scene(device, m), Scene(device, m) };
-    QueryOptions given = scenes[0].queryOptions();
+    QueryOptions given = SceneTuning::queryOptions(scenes[0]);
     given.spatialOrder = QueryOptions::SpatialOrder::Off;
-    scenes[0].setQueryOptions(given);
-    ASSERT_EQ(scenes[1].queryOptions().spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
+    SceneTuning::setQueryOptions(scenes[0], given);
+    ASSERT_EQ(SceneTuning::queryOptions(scenes[1]).spatialOrder, QueryOptions::SpatialOrder::Auto) << "the default";
     for (Method method : { Method::Bvh, Method::RtBvh, Method::SharedFaces, Method::SharedBilinearFaces })
     {
       std::vector<std::int64_t> cells[2];
@@ -1211,7 +1220,7 @@ TEST(QueryOrder, OrderedBatchesGiveTheGivenOrdersAnswers)
         values[k].resize(n);
         pcoords[k].resize(3 * n);
         scene.locate(method, xyz.data(), n, cells[k].data());
-        EXPECT_EQ(scene.lastQueriesOrdered(), k >= 1) << methodName(method) << ", " << rayPathName(path);
+        EXPECT_EQ(SceneTuning::lastQueriesOrdered(scene), k >= 1) << methodName(method) << ", " << rayPathName(path);
         scene.sample(method, xyz.data(), n, values[k].data());
         std::vector<std::int64_t> withParametric(n);
         scene.locateParametric(method, xyz.data(), n, withParametric.data(), pcoords[k].data());
@@ -1246,7 +1255,7 @@ TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
   Scene scene(testDevice(), m);
   std::vector<std::int64_t> cells(n);
   scene.locate(Method::Bvh, sorted.data(), n, cells.data());
-  EXPECT_FALSE(scene.lastQueriesOrdered());
+  EXPECT_FALSE(SceneTuning::lastQueriesOrdered(scene));
   for (std::size_t k = 0; k < n; ++k)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
   // The same points shuffled are ordered, and give the same cells.
@@ -1258,17 +1267,17 @@ TEST(QueryOrder, CoherentAndSmallBatchesRunAsGiven)
   for (std::size_t k : shuffle)
     shuffled.insert(shuffled.end(), sorted.begin() + 3 * k, sorted.begin() + 3 * k + 3);
   scene.locate(Method::Bvh, shuffled.data(), n, cells.data());
-  EXPECT_TRUE(scene.lastQueriesOrdered());
+  EXPECT_TRUE(SceneTuning::lastQueriesOrdered(scene));
   for (std::size_t k = 0; k < n; ++k)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[shuffle[k]]));
   scene.locate(Method::Bvh, shuffled.data(), QueryOrder::minimumBatch - 1, cells.data());
-  EXPECT_FALSE(scene.lastQueriesOrdered());
+  EXPECT_FALSE(SceneTuning::lastQueriesOrdered(scene));
   // Always: the coherent batch too, with the same cells.
-  QueryOptions always = scene.queryOptions();
+  QueryOptions always = SceneTuning::queryOptions(scene);
   always.spatialOrder = QueryOptions::SpatialOrder::Always;
-  scene.setQueryOptions(always);
+  SceneTuning::setQueryOptions(scene, always);
   scene.locate(Method::Bvh, sorted.data(), n, cells.data());
-  EXPECT_TRUE(scene.lastQueriesOrdered());
+  EXPECT_TRUE(SceneTuning::lastQueriesOrdered(scene));
   for (std::size_t k = 0; k < n; ++k)
     ASSERT_EQ(cells[k], std::int64_t(byMorton[k]));
 }
@@ -1281,26 +1290,26 @@ TEST(QueryLaunches, RepeatedLaunchesGiveTheSameAnswers)
   const std::vector<double> xyz = procedural::pointsInCells(m, std::max<std::size_t>(QueryOrder::minimumBatch, 5000), 0.0, 9);
   const std::size_t n = xyz.size() / 3;
   Scene scene(testDevice(), m);
-  QueryOptions options = scene.queryOptions();
+  QueryOptions options = SceneTuning::queryOptions(scene);
   options.spatialOrder = QueryOptions::SpatialOrder::Always;
-  scene.setQueryOptions(options);
+  SceneTuning::setQueryOptions(scene, options);
   std::vector<std::int64_t> once(n), repeated(n);
   for (Method method : { Method::Bvh, Method::RtBvh })
   {
     options.launches = 1;
-    scene.setQueryOptions(options);
+    SceneTuning::setQueryOptions(scene, options);
     scene.locate(method, xyz.data(), n, once.data());
     options.launches = 4;
-    scene.setQueryOptions(options);
+    SceneTuning::setQueryOptions(scene, options);
     scene.locate(method, xyz.data(), n, repeated.data());
-    EXPECT_TRUE(scene.lastQueriesOrdered());
+    EXPECT_TRUE(SceneTuning::lastQueriesOrdered(scene));
     EXPECT_EQ(once, repeated) << methodName(method);
     EXPECT_EQ(std::count(once.begin(), once.end(), std::int64_t(-1)), 0) << methodName(method);
   }
   for (unsigned bad : { 0u, 1001u })
   {
     options.launches = bad;
-    EXPECT_NE(errorOf([&] { scene.setQueryOptions(options); }), "") << bad;
+    EXPECT_NE(errorOf([&] { SceneTuning::setQueryOptions(scene, options); }), "") << bad;
   }
 }
 
@@ -1320,9 +1329,9 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   for (std::size_t k = 0; k < inside; ++k)
     ASSERT_EQ(full[k], std::int64_t(k));
   auto staged = [&](QueryOptions::Stage stage, Method method) {
-    QueryOptions options = scene.queryOptions();
+    QueryOptions options = SceneTuning::queryOptions(scene);
     options.stage = stage;
-    scene.setQueryOptions(options);
+    SceneTuning::setQueryOptions(scene, options);
     std::fill(cells.begin(), cells.end(), std::int64_t(-7));
     scene.locate(method, xyz.data(), n, cells.data());
   };
@@ -1365,16 +1374,16 @@ TEST(QueryStage, EachStageReturnsWhatItPromises)
   staged(QueryOptions::Stage::Full, Method::Bvh);
   EXPECT_EQ(cells, full);
   // Stages are for cell ids; Start and Boxes for bvh alone.
-  QueryOptions options = scene.queryOptions();
+  QueryOptions options = SceneTuning::queryOptions(scene);
   options.stage = QueryOptions::Stage::Start;
-  scene.setQueryOptions(options);
+  SceneTuning::setQueryOptions(scene, options);
   EXPECT_NE(errorOf([&] { scene.locate(Method::RtBvh, xyz.data(), n, cells.data()); }), "");
   std::vector<float> values(n);
   options.stage = QueryOptions::Stage::ReadPoint;
   Mesh withField = m;
   procedural::addPointField(withField, procedural::smoothField);
   Scene sampled(testDevice(), withField);
-  sampled.setQueryOptions(options);
+  SceneTuning::setQueryOptions(sampled, options);
   EXPECT_NE(errorOf([&] { sampled.sample(Method::Bvh, xyz.data(), n, values.data()); }), "");
 }
 

@@ -3,6 +3,7 @@
 // prints its row of the table (misclassified fraction / worst scalar error per method); with
 // RQV_STABILITY_TABLE=<file> the rows are appended to that file as Markdown.
 #include "KernelTestSupport.h"
+#include "Kernels/SceneTuning.h"
 #include "StiffMeshes.h"
 
 #include "Kernels/MethodChoice.h"
@@ -161,7 +162,7 @@ TEST_P(Stability, EveryMethod)
   }
   ASSERT_TRUE(scene) << sceneError;
   EXPECT_TRUE(c.meshError.empty());
-  scene->setQueryOptions(optionsFor(c.rays));
+  SceneTuning::setQueryOptions(*scene, optionsFor(c.rays));
   std::size_t inside = 0, band = 0, outside = 0;
   for (const ExpectedQuery& e : c.expected)
     (e.kind == Kind::Inside ? inside : e.kind == Kind::Band ? band : outside) += 1;
