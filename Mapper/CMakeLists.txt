@@ -6,11 +6,14 @@ set(classes
   vtkUnstructuredGridVolumeRayQueryMapper)
 set(private_sources
   vtkRayQueryImageDisplay.cxx
-  vtkRayQueryMeshConversion.cxx)
+  vtkRayQueryMeshConversion.cxx
+  vtkRayQueryProbeCells.cxx)
 set(private_headers
   vtkRayQueryImageDisplay.h
   vtkRayQueryLocatorInternals.h
-  vtkRayQueryMeshConversion.h)
+  vtkRayQueryMeshConversion.h
+  vtkRayQueryProbeCells.h
+  vtkRayQueryProbeJobs.h)
 
 vtk_module_add_module(RayQueryVolume::RayQueryVolume
   CLASSES ${classes}
