@@ -73,6 +73,15 @@ def poly_points(xyz):
     return poly
 
 
+def our_probe(source, xyz, method):
+    """A vtkRayQueryProbeFilter of the points xyz in `source` by `method`, not yet updated."""
+    f = rqv.vtkRayQueryProbeFilter()
+    f.SetInputData(poly_points(xyz))
+    f.SetSourceData(source)
+    f.SetMethod(method)
+    return f
+
+
 def peer_probe(source, data):
     f = vtk.vtkProbeFilter()
     f.SetInputData(data)
@@ -427,10 +436,7 @@ class ProbeFilter(unittest.TestCase):
         peer = peer.GetOutput()
         for method in METHODS:
             with self.subTest(method=method):
-                f = rqv.vtkRayQueryProbeFilter()
-                f.SetInputData(poly_points(xyz))
-                f.SetSourceData(grid)
-                f.SetMethod(method)
+                f = our_probe(grid, xyz, method)
                 warnings = []
 
                 @vtk.calldata_type(vtk.VTK_STRING)
@@ -497,10 +503,7 @@ class ProbeFilter(unittest.TestCase):
         peer = peer_probe(voxels, poly_points(xyz))
         for method in METHODS:
             with self.subTest(method=method):
-                f = rqv.vtkRayQueryProbeFilter()
-                f.SetInputData(poly_points(xyz))
-                f.SetSourceData(voxels)
-                f.SetMethod(method)
+                f = our_probe(voxels, xyz, method)
                 f.Update()
                 got = vtk_to_numpy(f.GetOutput().GetPointData().GetArray("RTData"))
                 want = vtk_to_numpy(peer.GetPointData().GetArray("RTData"))
