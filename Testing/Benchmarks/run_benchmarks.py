@@ -305,7 +305,7 @@ def frame_scene(grid, array, association):
 
 
 def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps, frames=3, method="auto",
-                      adaptive=()):
+                      adaptive=(), defaults=True):
     """Our mapper's frames, for the frames table and the error-vs-time curves: a list of
     {"label", "sample_distance", "frame_s", "first_frame_s", "image"} (image as vtk_peers.grab returns it: float
     RGB, row 0 at the bottom), one per sample distance diag / n for n in `steps`, rendered exactly as the VTK
@@ -315,6 +315,29 @@ def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps,
     import rayqueryvolume as rqv
     import vtk_peers
     results = []
+    # The mapper as a user gets it: every setting its default, a still render and an interactive one at
+    # ParaView's 15 frames/s (VTK's render budget: the image sample distance follows the allocated time).
+    for rate in ((None, 15.0) if defaults else ()):
+        made = []
+
+        def make_default():
+            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+            m.SetMethod(method)
+            made.append(m)
+            return m
+        vtk_peers.MAPPERS["rqv"] = (make_default, False)
+        try:
+            r, image = vtk_peers.render_frames("rqv", grid, array, association, camera, size, prop,
+                                               frames=frames if rate is None else max(frames, 8), desired_update_rate=rate)
+        finally:
+            del vtk_peers.MAPPERS["rqv"]
+        m = made[-1]
+        label = "rqv %s defaults, %s" % (m.GetResolvedMethod(), "still" if rate is None else
+                                        "interactive at %g frames/s (image sample distance %.2g)" % (rate, m.GetImageSampleDistance()))
+        results.append({"label": label, "sample_distance": 0.0, "frame_s": r["frame_s"], "first_frame_s": r["first_frame_s"],
+                        "image": image, "adaptive_block": m.GetAdaptiveBlockSize(), "adaptive_tolerance": m.GetAdaptiveTolerance(),
+                        "traced": m.GetLastTracedFraction(), "interactive": rate})
+        log("  frames: %s: %.3f s a frame (first %.3f s)" % (label, r["frame_s"], r["first_frame_s"]))
     for n, (block, tolerance) in [(n, v) for n in steps for v in [(1, 0.0)] + list(adaptive)]:
         made = []
 
@@ -388,7 +411,7 @@ def frames_for(ds, size, workdir, plots, frames, skip_peers, reference_steps=100
             e = rr.image_error(o["image"], ref_rgb)
             res["rqv_mapper"].append({k: o[k] for k in ("label", "sample_distance", "frame_s", "first_frame_s",
                                                          "adaptive_block", "adaptive_tolerance", "traced")} |
-                                     {"rmse": e[0], "max": e[1]})
+                                     {"rmse": e[0], "max": e[1], "interactive": o.get("interactive")})
             images[o["label"]] = o["image"]
     if plots:
         montage(images, os.path.join(plots, "frames-%s.png" % ds.name), ds.name)
@@ -471,12 +494,18 @@ def plot_error_vs_time(frames, path):
                 ax.scatter([r["frame_s"]], [r["rmse"]], marker=markers.get(name, "x"), label=name.replace("vtk-", ""))
         if f.get("rqv_mapper"):
             # One curve per adaptive setting (block 1: every pixel traced), each over the sample distances.
-            settings = sorted({(p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0)) for p in f["rqv_mapper"]})
+            # The defaults' rows are points of their own.
+            stepped = [p for p in f["rqv_mapper"] if p["sample_distance"] > 0]
+            settings = sorted({(p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0)) for p in stepped})
             for block, tolerance in settings:
-                pts = sorted((p for p in f["rqv_mapper"] if (p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0))
+                pts = sorted((p for p in stepped if (p.get("adaptive_block", 1), p.get("adaptive_tolerance", 0.0))
                               == (block, tolerance)), key=lambda p: p["sample_distance"], reverse=True)
                 ax.plot([p["frame_s"] for p in pts], [p["rmse"] for p in pts], "-x",
                         label="rqv" + (" adaptive %d/%g" % (block, tolerance) if block > 1 else ""))
+            for p in f["rqv_mapper"]:
+                if p["sample_distance"] == 0:
+                    ax.scatter([p["frame_s"]], [p["rmse"]], marker="*" if not p.get("interactive") else "P",
+                               label="rqv defaults, " + ("interactive" if p.get("interactive") else "still"))
         else:
             ax.text(0.02, 0.02, "rqv mapper: not measured yet", transform=ax.transAxes, fontsize=6)
         ax.set_xscale("log")
@@ -539,7 +568,12 @@ def frame_goal_lines(frames):
             lines.append("- %s: not measured" % f["dataset"])
             continue
         t, name, rmse = min(peers)
-        ok = [o for o in f["rqv_mapper"] if o["rmse"] <= rmse]
+        for o in f["rqv_mapper"]:
+            if o.get("interactive"):
+                budget = 1.0 / o["interactive"]
+                lines.append("- %s: %s %.3g s at RMSE %.4f (goal %.3g s: %s)" % (
+                    f["dataset"], o["label"], o["frame_s"], o["rmse"], budget, "met" if o["frame_s"] <= budget else "not met"))
+        ok = [o for o in f["rqv_mapper"] if o["rmse"] <= rmse and not o.get("interactive")]
         if not ok:
             best = min(f["rqv_mapper"], key=lambda o: o["rmse"])
             lines.append("- %s: no sample distance reaches %s's RMSE %.4f (ours at best %.4f in %.3g s): goal not met"

@@ -99,12 +99,16 @@ def grab(win):
 
 
 def render_frames(mapper_name, grid, array, association, camera, size, prop, frames=3, warmup=1,
-                  time_limit=None):
+                  time_limit=None, desired_update_rate=None):
     """Steady-state seconds a frame (the median of `frames` after `warmup`), the first frame's seconds (it
-    includes the mapper's preprocessing), and the image (float RGB, row 0 at the bottom)."""
+    includes the mapper's preprocessing), and the image (float RGB, row 0 at the bottom). With
+    `desired_update_rate`, the window's (frames/s, as ParaView sets it while the mouse moves): the volume's
+    allocated render time follows it, and the image is the last such frame."""
     cls, tets_only = MAPPERS[mapper_name]
     data = meshes.tetrahedralise(grid) if tets_only else grid
     win, ren = make_window(size)
+    if desired_update_rate:
+        win.SetDesiredUpdateRate(desired_update_rate)
     mapper = cls()
     mapper.SetInputData(data)
     if association == "points":
