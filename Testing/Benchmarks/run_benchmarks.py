@@ -738,7 +738,8 @@ def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, 
         "(reference_render.py: the same camera rays sampled with vtkProbeFilter in double at a fine step, "
         "composited front to back with the same transfer functions in VTK's opacity model for unstructured grids)."
         % ("x".join(map(str, frames_ctx["frame_size"])), frames_ctx["frames"]), "",
-        "**Goal (issue 7): a 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error.** "
+        "**Goal (issue 31): a still 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error; "
+        "an interactive one within 1/15 s.** "
         "Per dataset, our fastest frame whose RMSE is at most the fastest VTK mapper's, against that mapper:", "",
         "\n".join(frame_goal_lines(frames)), "",
         "Our rows: `vtkUnstructuredGridVolumeRayQueryMapper`, the method `auto` resolves to, one row per sample "
