@@ -315,51 +315,46 @@ def rqv_mapper_frames(grid, array, association, camera, size, prop, diag, steps,
     import rayqueryvolume as rqv
     import vtk_peers
     results = []
-    # The mapper as a user gets it: every setting its default, a still render and an interactive one at
-    # ParaView's 15 frames/s (VTK's render budget: the image sample distance follows the allocated time).
-    for rate in ((None, 15.0) if defaults else ()):
+
+    def render(configure, frame_count=frames, rate=None):
+        """Frames of a mapper that `configure` sets up: (timings, image, the last mapper made)."""
         made = []
 
-        def make_default():
+        def make_mapper():
             m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
             m.SetMethod(method)
-            made.append(m)
-            return m
-        vtk_peers.MAPPERS["rqv"] = (make_default, False)
-        try:
-            r, image = vtk_peers.render_frames("rqv", grid, array, association, camera, size, prop,
-                                               frames=frames if rate is None else max(frames, 8), desired_update_rate=rate)
-        finally:
-            del vtk_peers.MAPPERS["rqv"]
-        m = made[-1]
-        label = "rqv %s defaults, %s" % (m.GetResolvedMethod(), "still" if rate is None else
-                                        "interactive at %g frames/s (image sample distance %.2g)" % (rate, m.GetImageSampleDistance()))
-        results.append({"label": label, "sample_distance": 0.0, "frame_s": r["frame_s"], "first_frame_s": r["first_frame_s"],
-                        "image": image, "adaptive_block": m.GetAdaptiveBlockSize(), "adaptive_tolerance": m.GetAdaptiveTolerance(),
-                        "traced": m.GetLastTracedFraction(), "interactive": rate})
-        log("  frames: %s: %.3f s a frame (first %.3f s)" % (label, r["frame_s"], r["first_frame_s"]))
-    for n, (block, tolerance) in [(n, v) for n in steps for v in [(1, 0.0)] + list(adaptive)]:
-        made = []
-
-        def make_mapper(distance=diag / n):
-            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
-            m.SetMethod(method)
-            m.SetSampleDistance(distance)
-            m.SetAdaptiveBlockSize(block)
-            m.SetAdaptiveTolerance(tolerance)
+            configure(m)
             made.append(m)
             return m
         vtk_peers.MAPPERS["rqv"] = (make_mapper, False)
         try:
-            r, image = vtk_peers.render_frames("rqv", grid, array, association, camera, size, prop, frames=frames)
+            r, image = vtk_peers.render_frames("rqv", grid, array, association, camera, size, prop,
+                                               frames=frame_count, desired_update_rate=rate)
         finally:
             del vtk_peers.MAPPERS["rqv"]
-        resolved = made[0].GetResolvedMethod() if made else method
-        label = "rqv %s d=1/%d" % (resolved, n) + (" adaptive %d/%g" % (block, tolerance) if block > 1 else "")
-        results.append({"label": label, "sample_distance": diag / n, "frame_s": r["frame_s"],
-                        "first_frame_s": r["first_frame_s"], "image": image, "adaptive_block": block,
-                        "adaptive_tolerance": tolerance, "traced": made[-1].GetLastTracedFraction() if made else 1.0})
+        return r, image, made[-1]
+
+    def add(label, r, image, m, **extra):
+        results.append({"label": label, "frame_s": r["frame_s"], "first_frame_s": r["first_frame_s"], "image": image,
+                        "adaptive_block": m.GetAdaptiveBlockSize(), "adaptive_tolerance": m.GetAdaptiveTolerance(),
+                        "traced": m.GetLastTracedFraction()} | extra)
         log("  frames: %s: %.3f s a frame (first %.3f s)" % (label, r["frame_s"], r["first_frame_s"]))
+
+    # The mapper as a user gets it: every setting its default, a still render and an interactive one at
+    # ParaView's 15 frames/s (VTK's render budget: the image sample distance follows the allocated time).
+    for rate in ((None, 15.0) if defaults else ()):
+        r, image, m = render(lambda m: None, frames if rate is None else max(frames, 8), rate)
+        add("rqv %s defaults, %s" % (m.GetResolvedMethod(), "still" if rate is None else
+            "interactive at %g frames/s (image sample distance %.2g)" % (rate, m.GetImageSampleDistance())),
+            r, image, m, sample_distance=0.0, interactive=rate)
+    for n, (block, tolerance) in [(n, v) for n in steps for v in [(1, 0.0)] + list(adaptive)]:
+        def configure(m, distance=diag / n, block=block, tolerance=tolerance):
+            m.SetSampleDistance(distance)
+            m.SetAdaptiveBlockSize(block)
+            m.SetAdaptiveTolerance(tolerance)
+        r, image, m = render(configure)
+        add("rqv %s d=1/%d" % (m.GetResolvedMethod(), n) + (" adaptive %d/%g" % (block, tolerance) if block > 1 else ""),
+            r, image, m, sample_distance=diag / n)
     return results
 
 
