@@ -127,7 +127,14 @@ void shapeDerivatives(uint n, vec3 pc, out vec3 d[8])
   const float rm = 1.0 - r, sm = 1.0 - s, tm = 1.0 - t;
   for (int k = 0; k < 8; ++k)
     d[k] = vec3(0.0);
-  if (HAS_PYRAMID && n == 5)
+  if (HAS_TETRA && n == 4)
+  {
+    d[0] = vec3(-1.0);
+    d[1] = vec3(1.0, 0.0, 0.0);
+    d[2] = vec3(0.0, 1.0, 0.0);
+    d[3] = vec3(0.0, 0.0, 1.0);
+  }
+  else if (HAS_PYRAMID && n == 5)
   {
     d[0] = vec3(-sm * tm, -rm * tm, -rm * sm);
     d[1] = vec3(sm * tm, -r * tm, -r * sm);

@@ -325,17 +325,7 @@ vec3 fieldGradient(uint cell, vec3 pc)
     return vec3(0.0);
   const uint n = cellPointCount(cell), first = cellFirstIndex(cell);
   vec3 d[8];
-  if (n == 4u)
-  {
-    for (int k = 4; k < 8; ++k)
-      d[k] = vec3(0.0);
-    d[0] = vec3(-1.0);
-    d[1] = vec3(1.0, 0.0, 0.0);
-    d[2] = vec3(0.0, 1.0, 0.0);
-    d[3] = vec3(0.0, 0.0, 1.0);
-  }
-  else
-    shapeDerivatives(n, pc, d);
+  shapeDerivatives(n, pc, d);
   mat3 jacobian = mat3(0.0); // columns: dx/dr, dx/ds, dx/dt
   vec3 parametric = vec3(0.0); // (df/dr, df/ds, df/dt)
   for (uint k = 0u; k < 8u; ++k)
