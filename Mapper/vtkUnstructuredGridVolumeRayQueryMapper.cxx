@@ -465,9 +465,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       range[1] = range[0] + 1;
     const int entries = 256;
     request.gradientOpacity.resize(entries);
-    for (int i = 0; i < entries; ++i)
-      request.gradientOpacity[std::size_t(i)] =
-        static_cast<float>(go->GetValue(range[0] + (range[1] - range[0]) * i / (entries - 1)));
+    go->GetTable(range[0], range[1], entries, request.gradientOpacity.data());
     request.gradientRange[0] = range[0];
     request.gradientRange[1] = range[1];
     request.gradientLength = impl.MeanCellSize;
