@@ -52,94 +52,91 @@ struct Job
   virtual void Run(const Block& block) = 0;
 };
 
-// One point array of the source interpolated into its output array (same value type, AOS output: the
-// field list creates it with vtkAbstractArray::CreateArray). Integers rounded as vtkGenericDataArray's
-// InterpolateTuple rounds them; zeros where no cell was found (vtkProbeFilter's Fill(0)).
-template <typename SrcArrayT>
-struct PointJob : Job
+// One array of the source filled into its output array for a block (same value type, AOS output: the
+// field list creates it with vtkAbstractArray::CreateArray): zeros where no cell was found (vtkProbeFilter's
+// Fill(0)), else Derived::Fill writes the point's tuple.
+template <typename SrcArrayT, typename Derived>
+struct ArrayJob : Job
 {
   using T = vtk::GetAPIType<SrcArrayT>;
   SrcArrayT* Src;
   vtkAOSDataArrayTemplate<T>* Dst;
   int Components;
-  bool Nearest;
 
-  PointJob(SrcArrayT* src, vtkAOSDataArrayTemplate<T>* dst, bool nearest)
+  ArrayJob(SrcArrayT* src, vtkAOSDataArrayTemplate<T>* dst)
     : Src(src)
     , Dst(dst)
     , Components(dst->GetNumberOfComponents())
-    , Nearest(nearest)
   {
   }
 
   void Run(const Block& b) override
   {
     const auto src = vtk::DataArrayValueRange(this->Src);
-    const int nc = this->Components;
     T* const base = this->Dst->GetPointer(0);
     for (vtkIdType i = 0; i < b.Count; ++i)
     {
-      T* out = base + b.To[i] * nc;
-      const int n = b.Corners[i];
-      const vtkIdType* ids = b.Ids + i * kMaxCorners;
-      const double* w = b.Weights + i * kMaxCorners;
-      if (n == 0)
-      {
-        std::fill(out, out + nc, static_cast<T>(0));
-      }
-      else if (this->Nearest)
-      {
-        const vtkIdType from = nearestCorner(ids, w, n) * nc;
-        for (int c = 0; c < nc; ++c)
-          out[c] = src[from + c];
-      }
+      T* out = base + b.To[i] * this->Components;
+      if (b.Corners[i] == 0)
+        std::fill(out, out + this->Components, static_cast<T>(0));
       else
-      {
-        for (int c = 0; c < nc; ++c)
-        {
-          double value = 0.0;
-          for (int j = 0; j < n; ++j)
-            value += w[j] * static_cast<double>(src[ids[j] * nc + c]);
-          vtkMath::RoundDoubleToIntegralIfNecessary(value, out + c);
-        }
-      }
+        static_cast<Derived*>(this)->Fill(src, b, i, out);
     }
   }
 };
 
-// One cell array of the source copied from the cell that holds each point (vtkProbeFilter's CopyTuple).
+// A point array interpolated from the corners' weights; integers rounded as vtkGenericDataArray's
+// InterpolateTuple rounds them, or (Nearest) the nearest corner's tuple.
 template <typename SrcArrayT>
-struct CellJob : Job
+struct PointJob : ArrayJob<SrcArrayT, PointJob<SrcArrayT>>
 {
-  using T = vtk::GetAPIType<SrcArrayT>;
-  SrcArrayT* Src;
-  vtkAOSDataArrayTemplate<T>* Dst;
-  int Components;
+  using Base = ArrayJob<SrcArrayT, PointJob<SrcArrayT>>;
+  using T = typename Base::T;
+  bool Nearest;
 
-  CellJob(SrcArrayT* src, vtkAOSDataArrayTemplate<T>* dst)
-    : Src(src)
-    , Dst(dst)
-    , Components(dst->GetNumberOfComponents())
+  PointJob(SrcArrayT* src, vtkAOSDataArrayTemplate<T>* dst, bool nearest)
+    : Base(src, dst)
+    , Nearest(nearest)
   {
   }
 
-  void Run(const Block& b) override
+  template <typename Range>
+  void Fill(const Range& src, const Block& b, vtkIdType i, T* out) const
   {
-    const auto src = vtk::DataArrayValueRange(this->Src);
-    const int nc = this->Components;
-    T* const base = this->Dst->GetPointer(0);
-    for (vtkIdType i = 0; i < b.Count; ++i)
+    const int nc = this->Components, n = b.Corners[i];
+    const vtkIdType* ids = b.Ids + i * kMaxCorners;
+    const double* w = b.Weights + i * kMaxCorners;
+    if (this->Nearest)
     {
-      T* out = base + b.To[i] * nc;
-      if (b.Corners[i] == 0)
-      {
-        std::fill(out, out + nc, static_cast<T>(0));
-        continue;
-      }
-      const vtkIdType from = b.Cell[i] * nc;
+      const vtkIdType from = nearestCorner(ids, w, n) * nc;
       for (int c = 0; c < nc; ++c)
         out[c] = src[from + c];
+      return;
     }
+    for (int c = 0; c < nc; ++c)
+    {
+      double value = 0.0;
+      for (int j = 0; j < n; ++j)
+        value += w[j] * static_cast<double>(src[ids[j] * nc + c]);
+      vtkMath::RoundDoubleToIntegralIfNecessary(value, out + c);
+    }
+  }
+};
+
+// A cell array copied from the cell that holds each point (vtkProbeFilter's CopyTuple).
+template <typename SrcArrayT>
+struct CellJob : ArrayJob<SrcArrayT, CellJob<SrcArrayT>>
+{
+  using Base = ArrayJob<SrcArrayT, CellJob<SrcArrayT>>;
+  using T = typename Base::T;
+  using Base::Base;
+
+  template <typename Range>
+  void Fill(const Range& src, const Block& b, vtkIdType i, T* out) const
+  {
+    const vtkIdType from = b.Cell[i] * this->Components;
+    for (int c = 0; c < this->Components; ++c)
+      out[c] = src[from + c];
   }
 };
 
