@@ -679,8 +679,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     buildBvhStarts(device, data, methodImpl, state);
   }
   frame.occupancyStarts = bvhStarts ? state.occupancyStarts.address() : 0;
-  // On a CPU device only: on an H100, whose L2 holds the vertices of millions of tets, the records were
-  // 7 % slower (BENCHMARKS.md, "A fifth run"); on lavapipe 1.15x faster on procedural tets.
+  // On a CPU device only: faster there, slower on a GPU whose cache holds the vertices (BENCHMARKS.md).
   const bool tetRecords =
     request.coherent && impl.renderTuning.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
   if (tetRecords && !state.tetRecordsValid)
