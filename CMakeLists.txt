@@ -23,6 +23,9 @@ if (DEFINED ENV{RQV_DATA_DIR})
 endif ()
 set(RQV_DATA_DIR "${_rqv_default_data}" CACHE PATH "VTK's example datasets and baselines")
 
+# GLM: the host side of the structures the kernels share (Kernels/shaders/shared.h) and the host's vector math.
+find_package(glm REQUIRED)
+
 enable_testing()
 
 add_subdirectory(Kernels)

@@ -110,8 +110,8 @@ std::vector<gpu::BvhPair> pairBvh(const std::vector<BvhNode>& nodes)
     gpu::BvhChild c{ { inf, inf, inf }, 0, { -inf, -inf, -inf }, 0 }; // holds no point
     if (!isInner(n) && n.count == 0)
       return c;
-    std::copy(n.lo, n.lo + 3, c.lo);
-    std::copy(n.hi, n.hi + 3, c.hi);
+    c.lo = glm::make_vec3(n.lo);
+    c.hi = glm::make_vec3(n.hi);
     c.index = isInner(n) ? 0 : n.leftOrFirst; // an inner child's pair index is patched in when written
     c.count = n.count;
     return c;

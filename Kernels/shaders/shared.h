@@ -6,11 +6,20 @@
 #ifdef __cplusplus
 #include <cstddef>
 #include <cstdint>
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
 namespace rqv
 {
 namespace gpu
 {
+// GLSL's types on the host side are GLM's, 4-byte aligned as the scalar block layout has them (vec3 is
+// 12 bytes), so that each structure below is written once for both sides.
 using uint = std::uint32_t;
+using glm::ivec2;
+using glm::uvec3;
+using glm::uvec4;
+using glm::vec3;
+using glm::vec4;
 // A buffer reference is a 64-bit device address on the host side.
 #define RQV_REF(type) std::uint64_t
 #else
@@ -74,33 +83,20 @@ using uint = std::uint32_t;
 #define RQV_FLAG_ORDERED_QUERIES 16u // `queries` holds the points as given, then (from word 3 * queryCount)
                                      // the queries' indices in spatial order (shaders/query_order.comp)
 
-#ifdef __cplusplus
-struct FaceGroup
-{
-  float lo[3];
-  float rayLength; // the largest diameter of the cells whose faces are in this group
-  float hi[3];      // lo, hi: the box of those cells
-  uint unused;
-};
-struct BilinearQuad
-{
-  uint ids[4];      // the non-planar quad, counter-clockwise seen from inside cells[0]
-  int cells[2];     // the cell on each side (-1: none)
-};
-static_assert(sizeof(FaceGroup) == 32 && sizeof(BilinearQuad) == 24, "must match the GLSL layouts");
-#else
 struct FaceGroup
 {
   vec3 lo;
-  float rayLength;
-  vec3 hi;
+  float rayLength; // the largest diameter of the cells whose faces are in this group
+  vec3 hi;         // lo, hi: the box of those cells
   uint unused;
 };
 struct BilinearQuad
 {
-  uvec4 ids;
-  ivec2 cells;
+  uvec4 ids;   // the non-planar quad, counter-clockwise seen from inside cells[0]
+  ivec2 cells; // the cell on each side (-1: none)
 };
+#ifdef __cplusplus
+static_assert(sizeof(FaceGroup) == 32 && sizeof(BilinearQuad) == 24, "the scalar block layout");
 #endif
 
 // ---- the ray marcher's frame: camera, transfer function, buffers it alone reads ----
@@ -116,63 +112,62 @@ struct BilinearQuad
 #define RQV_RENDER_HITS 512u     // adaptive sampling: write each ray's first cell and entry distance (hits)
 #define RQV_RENDER_MAX_WALK 8    // neighbour steps before a sample falls back to a fresh point query
 
-#ifdef __cplusplus
 struct RenderFrame
 {
-  std::uint64_t transfer;    // vec4 per entry: colour, attenuation per unit length
-  std::uint64_t maxDistance; // float per pixel (RQV_RENDER_DEPTH)
-  std::uint64_t image;       // uint per pixel: premultiplied RGBA8
-  std::uint64_t neighbours;  // int per cell face (RQV_RENDER_COHERENT)
-  std::uint64_t shellCells;  // int per shell triangle: the cell behind it
-  float eye[3];
+  RQV_REF(Vec4Buffer) transfer; // vec4 per entry: colour, attenuation per unit length
+  RQV_REF(FloatBuffer) maxDistance; // float per pixel (RQV_RENDER_DEPTH)
+  RQV_REF(UintBuffer) image; // uint per pixel: premultiplied RGBA8
+  RQV_REF(IntBuffer) neighbours; // int per cell face (RQV_RENDER_COHERENT)
+  RQV_REF(IntBuffer) shellCells; // int per shell triangle: the cell behind it
+  vec3 eye;
   uint width;
-  float pixel00[3];          // the centre of pixel (0, 0), bottom left
+  vec3 pixel00; // the centre of pixel (0, 0), bottom left
   uint height;
-  float pixelDx[3];
+  vec3 pixelDx;
   float sampleDistance;
-  float pixelDy[3];
-  float dependentScale;      // RQV_RENDER_DEPENDENT: attenuation per unit length per unit of alpha
-  float viewDirection[3];
+  vec3 pixelDy;
+  float dependentScale; // RQV_RENDER_DEPENDENT: attenuation per unit length per unit of alpha
+  vec3 viewDirection;
   uint unused2;
-  float boxLo[3];
+  vec3 boxLo;
   uint entries;
-  float boxHi[3];
-  uint flags;                // RQV_RENDER_*
+  vec3 boxHi;
+  uint flags; // RQV_RENDER_*
   uint neighbourStride;
   uint seed;
-  std::uint64_t opaqueFrom;  // uint per transfer entry: the first entry at or after it with opacity > 0
+  RQV_REF(UintBuffer) opaqueFrom; // uint per transfer entry: the first entry at or after it with opacity > 0
   // Adaptive sampling's launches (Render.cpp): invocation i traces pixel pixelList[i] and writes its
   // colour to image[i] (RQV_RENDER_PIXEL_LIST). Otherwise invocation i traces pixel i into image[i].
-  std::uint64_t pixelList;   // uint per invocation: the pixel it traces
-  uint launchCount;          // invocations with a pixel
+  RQV_REF(UintBuffer) pixelList; // uint per invocation: the pixel it traces
+  uint launchCount; // invocations with a pixel
   uint unused;
   // Which voxels of a grid over the box (boxLo up) some cell's box touches, one bit each, x fastest
   // (RQV_RENDER_OCCUPANCY): a sample in an empty voxel is outside the mesh without a point query.
-  std::uint64_t occupancy;
-  uint occupancyDims[3];
-  float occupancyScale[3];   // voxels per unit length, per axis
+  RQV_REF(UintBuffer) occupancy;
+  uvec3 occupancyDims;
+  vec3 occupancyScale; // voxels per unit length, per axis
   // Four vec4 per cell, read for tets (RQV_RENDER_TET_RECORDS): the rows of the inverse of
   // (v1 - v0, v2 - v0, v3 - v0) with v0 in their w, so that barycentric coordinates 1 to 3 are
   // row . (p - v0); then the four point scalars (or the cell scalar four times). A tet a ray enters costs
   // one 64-byte read instead of four vertices, a 3x3 inverse and four scalars.
-  std::uint64_t tetRecords;
+  RQV_REF(Vec4Buffer) tetRecords;
   // int per voxel of the occupancy grid: the cell whose centre is nearest the voxel's among those
   // touching it (-1: none). A walk from it, not a point query, finds the cell of a sample entering the
   // mesh (RQV_RENDER_COHERENT).
-  std::uint64_t occupancySeeds;
+  RQV_REF(IntBuffer) occupancySeeds;
   // bvh, uint per voxel of the occupancy grid: the deepest pair of the tree holding every cell that
   // touches the voxel (RQV_RENDER_BVH_STARTS). A point in the voxel lies in none of the cells outside that
   // subtree, so its query starts there instead of at the root: fewer steps, above all for the points near
   // the mesh that lie in no cell, which otherwise search the tree from the top.
-  std::uint64_t occupancyStarts;
+  RQV_REF(UintBuffer) occupancyStarts;
   // Per component: the table's scalar at entry 0, and entries per unit scalar ((entries - 1) / range);
   // component c's table is entries c * entries to (c + 1) * entries - 1 of transfer and opaqueFrom.
   // RQV_RENDER_DEPENDENT: no tables; the scale sets how finely a stretch is split (pieces per unit).
-  float componentMin[4];
-  float componentScale[4];
+  vec4 componentMin;
+  vec4 componentScale;
   // RQV_RENDER_HITS: two uints a slot, the first cell the ray entered plus one (0: it met no cell) and the
   // bits of the distance where it entered; adaptive sampling splits blocks whose corners differ there.
-  std::uint64_t hits;
+  RQV_REF(UintBuffer) hits;
   // The blend modes other than compositing: component 0's scalar opacity unit distance (maximum and
   // minimum intensity take the raw opacity), the scalar range they normalise by (average, additive) and
   // the range average intensity counts (vtkVolumeMapper::AverageIPScalarRange).
@@ -181,71 +176,9 @@ struct RenderFrame
   float averageMin, averageMax;
   uint unused3;
   // Clipping planes (RQV_SC_CLIP_PLANES of them): a point p is kept where dot(xyz, p) + w >= 0.
-  float clipPlanes[RQV_MAX_CLIP_PLANES][4];
+  vec4 clipPlanes[RQV_MAX_CLIP_PLANES];
   // Shading (RQV_SC_SHADE), VTK's headlight model: the light's direction (towards it) and colours, and
   // the volume property's ambient, diffuse and specular coefficients and specular power.
-  float lightDirection[3];
-  float shadeAmbient;
-  float lightDiffuse[3];
-  float shadeDiffuse;
-  float lightSpecular[3];
-  float shadeSpecular;
-  float shadePower;
-  uint unused4;
-  // RQV_SC_GRADIENT_OPACITY: a table of the gradient opacity function (gradientEntries floats) over its
-  // argument from gradientMin up, gradientScale entries per unit; the argument is the gradient's
-  // magnitude times gradientLength (the mesh's mean cell size), in scalar units, at most a quarter of the
-  // scalar range: VTK's image mappers' argument, with the voxel's spacing for the length.
-  std::uint64_t gradientOpacity;
-  float gradientMin, gradientScale, gradientLength;
-  uint gradientEntries;
-};
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 16 * RQV_MAX_CLIP_PLANES + 64 + 16,
-  "must match the GLSL layout");
-#else
-struct RenderFrame
-{
-  Vec4Buffer transfer;
-  FloatBuffer maxDistance;
-  UintBuffer image;
-  IntBuffer neighbours;
-  IntBuffer shellCells;
-  vec3 eye;
-  uint width;
-  vec3 pixel00;
-  uint height;
-  vec3 pixelDx;
-  float sampleDistance;
-  vec3 pixelDy;
-  float dependentScale;
-  vec3 viewDirection;
-  uint unused2;
-  vec3 boxLo;
-  uint entries;
-  vec3 boxHi;
-  uint flags;
-  uint neighbourStride;
-  uint seed;
-  UintBuffer opaqueFrom;
-  UintBuffer pixelList;
-  uint launchCount;
-  uint unused;
-  UintBuffer occupancy;
-  uvec3 occupancyDims;
-  vec3 occupancyScale;
-  Vec4Buffer tetRecords;
-  IntBuffer occupancySeeds;
-  UintBuffer occupancyStarts;
-  vec4 componentMin;
-  vec4 componentScale;
-  UintBuffer hits;
-  float opacityUnit;
-  float normalMin;
-  float normalScale;
-  float averageMin;
-  float averageMax;
-  uint unused3;
-  vec4 clipPlanes[RQV_MAX_CLIP_PLANES];
   vec3 lightDirection;
   float shadeAmbient;
   vec3 lightDiffuse;
@@ -254,42 +187,35 @@ struct RenderFrame
   float shadeSpecular;
   float shadePower;
   uint unused4;
-  FloatBuffer gradientOpacity;
-  float gradientMin;
-  float gradientScale;
-  float gradientLength;
+  // RQV_SC_GRADIENT_OPACITY: a table of the gradient opacity function (gradientEntries floats) over its
+  // argument from gradientMin up, gradientScale entries per unit; the argument is the gradient's
+  // magnitude times gradientLength (the mesh's mean cell size), in scalar units, at most a quarter of the
+  // scalar range: VTK's image mappers' argument, with the voxel's spacing for the length.
+  RQV_REF(FloatBuffer) gradientOpacity;
+  float gradientMin, gradientScale, gradientLength;
   uint gradientEntries;
 };
+#ifdef __cplusplus
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 16 * RQV_MAX_CLIP_PLANES + 64 + 16,
+  "must match the GLSL layout");
 #endif
 
 // The bvh method's nodes as the kernel reads them: one record per inner node of the binary tree, holding
 // both children's boxes, so that a step of the traversal is one 64-byte read (a binary node per child
 // would be two dependent reads) and the nearer child can be taken first.
-#ifdef __cplusplus
 struct BvhChild
 {
-  float lo[3];
+  vec3 lo;
   uint index; // inner child: its own pair's index; leaf: its first cell
-  float hi[3];
+  vec3 hi;
   uint count; // 0 for an inner child, else cells in the leaf
 };
 struct BvhPair
 {
   BvhChild child[2];
 };
+#ifdef __cplusplus
 static_assert(sizeof(BvhPair) == 64, "BvhPair must match its GLSL layout");
-#else
-struct BvhChild
-{
-  vec3 lo;
-  uint index;
-  vec3 hi;
-  uint count;
-};
-struct BvhPair
-{
-  BvhChild child[2];
-};
 #endif
 
 // bvh's wide tree (BuildOptions::bvhWidth 4): the binary tree collapsed into nodes of up to four children,
@@ -316,23 +242,15 @@ static_assert(sizeof(BvhQuad) == 64, "BvhQuad is four uvec4");
 // every cell whose query box touches the voxel (Bvh.h's buildBvhStartGrid), RQV_BVH_NO_CELL where none does.
 #define RQV_BVH_NO_CELL 0xffffffffu
 #define RQV_BVH_START_GRID_HEADER_WORDS 8u
-#ifdef __cplusplus
 struct BvhStartGridHeader
 {
-  float lo[3];     // the grid's low corner
+  vec3 lo;         // the grid's low corner
   uint resolution; // voxels along x, y, z, 10 bits each
-  float scale[3];  // voxels per unit length
+  vec3 scale;      // voxels per unit length
   uint unused;
 };
+#ifdef __cplusplus
 static_assert(sizeof(BvhStartGridHeader) == 4 * RQV_BVH_START_GRID_HEADER_WORDS, "the header's words");
-#else
-struct BvhStartGridHeader
-{
-  vec3 lo;
-  uint resolution;
-  vec3 scale;
-  uint unused;
-};
 #endif
 
 // ---- the query order's passes (shaders/query_order.comp, Kernels/QueryOrder.cpp) ----

@@ -180,6 +180,16 @@ bool boxHolds(const float* lo, const float* hi, const float* p)
   return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] && p[2] <= hi[2];
 }
 
+float outsideBy(const gpu::BvhChild& c, const float* p)
+{
+  return outsideBy(glm::value_ptr(c.lo), glm::value_ptr(c.hi), p);
+}
+
+bool boxHolds(const gpu::BvhChild& c, const float* p)
+{
+  return boxHolds(glm::value_ptr(c.lo), glm::value_ptr(c.hi), p);
+}
+
 BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<gpu::BvhPair>& tree,
   const BvhStartGrid* grid, const std::vector<double>& points, std::size_t stride,
   const std::vector<std::uint32_t>* order = nullptr)
@@ -195,7 +205,7 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
         v.firstLeafPairs += !leafMet;
         read.push_back(pair);
         const gpu::BvhPair& n = tree[pair];
-        const bool in[2] = { boxHolds(n.child[0].lo, n.child[0].hi, p), boxHolds(n.child[1].lo, n.child[1].hi, p) };
+        const bool in[2] = { boxHolds(n.child[0], p), boxHolds(n.child[1], p) };
         leafMet = leafMet || (in[0] && n.child[0].count) || (in[1] && n.child[1].count);
         for (int k = 0; k < 2 && !done; ++k)
           for (std::uint32_t c = n.child[k].index; in[k] && n.child[k].count && c < n.child[k].index + n.child[k].count && !done; ++c)
@@ -205,7 +215,7 @@ BvhVisits replayBvh(const Mesh& mesh, const SceneData& data, const std::vector<g
         const bool down0 = in[0] && !n.child[0].count, down1 = in[1] && !n.child[1].count;
         if (down0 && down1)
         {
-          const bool first = outsideBy(n.child[0].lo, n.child[0].hi, p) <= outsideBy(n.child[1].lo, n.child[1].hi, p);
+          const bool first = outsideBy(n.child[0], p) <= outsideBy(n.child[1], p);
           stack[top++] = n.child[first ? 1 : 0].index;
           pair = n.child[first ? 0 : 1].index;
           v.pushes++;

@@ -78,6 +78,12 @@ bool boxHolds(const float lo[3], const float hi[3], const float p[3])
   return p[0] >= lo[0] && p[1] >= lo[1] && p[2] >= lo[2] && p[0] <= hi[0] && p[1] <= hi[1] && p[2] <= hi[2];
 }
 
+// The same for a tree child's box.
+bool boxHolds(const gpu::BvhChild& c, const float p[3])
+{
+  return boxHolds(glm::value_ptr(c.lo), glm::value_ptr(c.hi), p);
+}
+
 // The same below node `root` of the wide tree.
 std::pair<std::uint32_t, std::uint32_t> cellRangeBelow(const std::vector<gpu::BvhQuad>& quads, std::uint32_t root)
 {
@@ -393,7 +399,7 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
       const gpu::BvhPair& pair = pairs[stack.back()];
       stack.pop_back();
       for (const gpu::BvhChild& c : pair.child)
-        if (boxHolds(c.lo, c.hi, p))
+        if (boxHolds(c, p))
         {
           if (c.count > 0)
             found.push_back(c.index);
@@ -412,12 +418,12 @@ TEST(Bvh, PairsReachExactlyTheLeavesThatHoldAPoint)
   const std::vector<gpu::BvhPair> one = pairBvh(buildBvh({ Box{ { 0, 0, 0 }, { 1, 1, 1 } } }));
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(one[0].child[0].count, 1u);
-  EXPECT_TRUE(boxHolds(one[0].child[0].lo, one[0].child[0].hi, inside));
-  EXPECT_FALSE(boxHolds(one[0].child[1].lo, one[0].child[1].hi, inside));
+  EXPECT_TRUE(boxHolds(one[0].child[0], inside));
+  EXPECT_FALSE(boxHolds(one[0].child[1], inside));
   const std::vector<gpu::BvhPair> none = pairBvh(buildBvh({}));
   ASSERT_EQ(none.size(), 1u);
   for (const gpu::BvhChild& c : none[0].child)
-    EXPECT_FALSE(boxHolds(c.lo, c.hi, inside));
+    EXPECT_FALSE(boxHolds(c, inside));
 }
 
 
