@@ -197,20 +197,16 @@ public:
 
   std::uint32_t memoryType(std::uint32_t typeBits, MemoryUse use, bool* hostVisible) const;
 
-  // A diagnostic: with RQV_PIPELINE_STATISTICS set in the environment and VK_KHR_pipeline_executable_properties
-  // on the device, pipelines are created to capture the compiler's statistics (registers, spills: whatever
-  // the driver reports), and printStatistics writes them to stderr, a line per executable.
-  // With RQV_PIPELINE_IR naming a folder as well, the pipelines also capture the driver's internal
-  // representations (its intermediate and machine code, where it offers them), which printStatistics
-  // writes there, a file per representation: what a kernel's loop compiled to.
+  // Diagnostics::pipelineStatistics (and pipelineIrFolder): pipelines are created to capture them, and
+  // printStatistics writes them out (DeviceDiagnostics.cpp).
   bool capturesPipelineStatistics() const { return pipelineStatistics_; }
   bool capturesPipelineIr() const { return !pipelineIrFolder_.empty(); }
   void printStatistics(VkPipeline pipeline, const std::string& name) const;
 
-  // A diagnostic: with RQV_GPU_MARKS set in the environment, mark() inside a timed submission's recording
-  // writes a timestamp once the commands before it have finished, and the submission then prints to
-  // stderr a line of each mark's milliseconds since the one before (the first since the start), to tell
-  // the passes of one submission apart. Without it, or untimed, or past kMaxMarks, mark() does nothing.
+  // Diagnostics::gpuMarks: mark() inside a timed submission's recording writes a timestamp once the
+  // commands before it have finished, and the submission then prints to stderr a line of each mark's
+  // milliseconds since the one before (the first since the start). Without it, or untimed, or past
+  // kMaxMarks, mark() does nothing.
   void mark(VkCommandBuffer cmd, const char* label);
   static constexpr std::uint32_t kMaxMarks = 14;
 
@@ -229,7 +225,7 @@ private:
   VkCommandPool commandPool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkQueryPool timestamps_ = VK_NULL_HANDLE; // two: before and after a timed submission's commands; then the marks
-  bool marksWanted_ = false;                // RQV_GPU_MARKS
+  bool marksWanted_ = false;                // Diagnostics::gpuMarks
   bool marking_ = false;                    // a timed submission is recording
   std::vector<const char*> markLabels_;     // this submission's marks (string literals)
   double timestampPeriod_ = 0;              // nanoseconds a tick
@@ -238,7 +234,7 @@ private:
   DeviceInfo info_;
   RayPath rayPath_ = RayPath::None;
   bool pipelineStatistics_ = false;
-  std::string pipelineIrFolder_; // RQV_PIPELINE_IR, where the device offers internal representations
+  std::string pipelineIrFolder_; // Diagnostics::pipelineIrFolder, where the device offers internal representations
   PFN_vkGetPipelineExecutableInternalRepresentationsKHR getExecutableIr_ = nullptr;
   PFN_vkGetPipelineExecutablePropertiesKHR getExecutableProperties_ = nullptr;
   PFN_vkGetPipelineExecutableStatisticsKHR getExecutableStatistics_ = nullptr;

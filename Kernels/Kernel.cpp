@@ -65,7 +65,7 @@ Kernel::Kernel(Device& device, const KernelShaders& shaders, const Specialisatio
   layoutInfo.pPushConstantRanges = &push;
   checkVk(vkCreatePipelineLayout(device.handle(), &layoutInfo, nullptr, &layout_), "create pipeline layout");
 
-  // The kernel's name in its compiler statistics (RQV_PIPELINE_STATISTICS): the shader and its
+  // The kernel's name in its compiler statistics (Diagnostics::pipelineStatistics): the shader and its
   // specialisation constants in RQV_SC_* order, as one kernel is built for several.
   std::string label;
   if (device.capturesPipelineStatistics())

@@ -214,12 +214,8 @@ struct Scene::Impl
   // ioUpload and the answers read from ioReadback, both kept from call to call (a fresh staging buffer
   // each call costs its allocation and pinning).
   IoBuffer ioUpload, ioReadback;
-  // RQV_STAGED_IO=1 stages the query buffers even where they are mapped (lavapipe): the tests' way to run
-  // the discrete GPU's path on the CPU.
-  const bool forceStagedIo = [] {
-    const char* v = std::getenv("RQV_STAGED_IO");
-    return v && std::strcmp(v, "1") == 0;
-  }();
+  // A diagnostic's (Diagnostics::stagedIo): the discrete GPU's staged path on a device whose buffers map.
+  const bool forceStagedIo = Diagnostics::current().stagedIo;
   std::unique_ptr<QueryOrder> order; // made on the first ordered batch
 
   QueryOrder& queryOrder()

@@ -5,6 +5,10 @@
 
 #include "Kernels/Scene.h"
 
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
 namespace rqv
 {
 
@@ -110,6 +114,37 @@ struct RenderTuning
   // bvh: a sample's point query starts at the deepest node of the tree that holds every cell touching
   // its voxel of the occupancy grid, not at the root.
   bool bvhStarts = true;
+};
+
+// Diagnostics a measuring run asks for: they apply to the devices and scenes made after they are set.
+struct Diagnostics
+{
+  // Each kernel's compiler statistics (registers, spills: what the driver reports) on stderr, a line per
+  // executable, where the device offers VK_KHR_pipeline_executable_properties.
+  bool pipelineStatistics = false;
+  // With them, the driver's internal representations of each kernel (its intermediate and machine code,
+  // where it offers them), a file each in this folder: what a kernel's loop compiled to.
+  std::string pipelineIrFolder;
+  // Timed submissions print the milliseconds between their passes (Device::mark), to tell them apart.
+  bool gpuMarks = false;
+  // The query buffers staged even where they are mapped (lavapipe): a discrete GPU's path on the CPU.
+  bool stagedIo = false;
+
+  static Diagnostics& current();
+  // As the test and benchmark tools take them from the environment: RQV_PIPELINE_STATISTICS,
+  // RQV_PIPELINE_IR (a folder), RQV_GPU_MARKS, RQV_STAGED_IO=1.
+  static void takeFromEnvironment()
+  {
+    auto set = [](const char* name) {
+      const char* v = std::getenv(name);
+      return v && *v;
+    };
+    Diagnostics& d = current();
+    d.pipelineStatistics = set("RQV_PIPELINE_STATISTICS");
+    d.pipelineIrFolder = set("RQV_PIPELINE_IR") ? std::getenv("RQV_PIPELINE_IR") : "";
+    d.gpuMarks = std::getenv("RQV_GPU_MARKS") != nullptr;
+    d.stagedIo = set("RQV_STAGED_IO") && std::strcmp(std::getenv("RQV_STAGED_IO"), "1") == 0;
+  }
 };
 
 // A scene's measuring options, set and read.

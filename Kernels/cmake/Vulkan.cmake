@@ -61,6 +61,7 @@ file(GENERATE OUTPUT "${_rqv_registry}" CONTENT "${_rqv_registry_text}")
 
 add_library(rqv_kernels SHARED
   Device.cpp
+  DeviceDiagnostics.cpp
   Bvh.cpp
   BoxGrid.cpp
   AccelerationStructure.cpp

@@ -327,6 +327,7 @@ std::string jsonString(const std::string& s)
 
 int main(int argc, char** argv)
 {
+  Diagnostics::takeFromEnvironment(); // RQV_GPU_MARKS, RQV_PIPELINE_STATISTICS, RQV_PIPELINE_IR
   std::string mesh = "tets", meshFile, methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
   int size = 20, repeat = 3;
   double warmupSeconds = 0; // queries run untimed first, so that a GPU's clock has risen from idle

@@ -67,6 +67,7 @@ RenderRequest frame(std::uint32_t size, double step)
 
 int main(int argc, char** argv)
 {
+  Diagnostics::takeFromEnvironment(); // RQV_GPU_MARKS, RQV_PIPELINE_STATISTICS, RQV_PIPELINE_IR
   std::string mesh = "mixed", methods = "bvh,rt-bvh,rep-faces,shared-faces,shared-bilinear-faces";
   int size = 24, frames = 3;
   std::uint32_t image = 1024;

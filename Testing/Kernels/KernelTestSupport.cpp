@@ -1,6 +1,7 @@
 #include "KernelTestSupport.h"
 
 #include "Kernels/FaceSharing.h"
+#include "Kernels/SceneTuning.h"
 
 #include <gtest/gtest.h>
 
@@ -29,6 +30,10 @@ class ReleaseTestDevices : public ::testing::Environment
 public:
   void TearDown() override { testDevices().clear(); }
 };
+// The diagnostics a test run asks for in the environment (RQV_STAGED_IO: TestScene.staged_io), before any
+// device or scene is made.
+const bool diagnosticsTaken = (Diagnostics::takeFromEnvironment(), true);
+
 const ::testing::Environment* const releaseTestDevices = ::testing::AddGlobalTestEnvironment(new ReleaseTestDevices);
 
 } // namespace
