@@ -13,9 +13,9 @@ What it measures, per dataset (VTK's real meshes, gmsh meshes generated now, the
   specialised  specialised vs generic kernels on the same scene
   frames       VTK's three unstructured volume mappers: steady frame time and image error (RMSE, max) against
                the reference renderer (reference_render.py: vtkProbeFilter in double at a fine step)
-  error/time   image error against frame time; the mappers' points now; our mapper's curves (one point per
-               sample distance) plug in through rqv_mapper_frames() once vtkUnstructuredGridVolumeRayQueryMapper
-               exists.
+  error/time   image error against frame time: a point per VTK mapper, a curve per adaptive setting of ours
+               (one point per sample distance, rqv_mapper_frames())
+The report is compact: one table per question with the peers beside, one line of provenance and one of legend.
 
   run_benchmarks.py [--quick] [--out DIR] [--sizes 1000000,...] [--real NAMES|all|none] [--generated NAMES|all|none]
                     [--procedural NAMES|none] [--methods a,b] [--frame-size N] [--frame-cells N] [--skip-frames]
@@ -533,10 +533,9 @@ def replace_sections(path, sections, order):
     os.replace(path + ".tmp", path)
 
 
-def fmt_rate(v):
-    if v is None or v != v or v == 0:
-        return "–"
-    return "%.3g M" % (v / 1e6) if v >= 1e5 else "%.3g k" % (v / 1e3)
+def mrate(v):
+    """Millions a second, three digits; '–' for nothing measured."""
+    return "–" if not v or v != v else "%.3g" % (v / 1e6)
 
 
 def mb(b):
@@ -549,209 +548,240 @@ def table(header, rows):
     return "\n".join(out)
 
 
-def stamp(ctx):
-    return ("*Machine:* %s. *Vulkan device:* %s. *Date:* %s. *Command:* `%s`." %
-            (ctx["machine"], ctx["device"], ctx["date"], ctx["command"]))
+def stamp(ctx, device=None):
+    """A section's one line of provenance: date, command (the machine is the first section's, unless the
+    section's run had another device)."""
+    other = " on %s" % ctx["device"] if device and ctx.get("device") != device else ""
+    return "*Measured* %s%s: `%s`." % (ctx["date"], other, ctx["command"])
 
 
-def frame_goal_lines(frames):
-    """One line per dataset: our fastest frame at an RMSE no worse than the fastest VTK mapper's, and the ratio."""
-    lines = []
-    for f in frames:
-        peers = [(m["frame_s"], name, m["rmse"]) for name, m in f["mappers"].items() if "frame_s" in m]
-        if not peers or not f.get("rqv_mapper"):
-            lines.append("- %s: not measured" % f["dataset"])
-            continue
-        t, name, rmse = min(peers)
-        for o in f["rqv_mapper"]:
-            if o.get("interactive"):
-                budget = 1.0 / o["interactive"]
-                lines.append("- %s: %s %.3g s at RMSE %.4f (goal %.3g s: %s)" % (
-                    f["dataset"], o["label"], o["frame_s"], o["rmse"], budget, "met" if o["frame_s"] <= budget else "not met"))
-        ok = [o for o in f["rqv_mapper"] if o["rmse"] <= rmse and not o.get("interactive")]
-        if not ok:
-            best = min(f["rqv_mapper"], key=lambda o: o["rmse"])
-            lines.append("- %s: no sample distance reaches %s's RMSE %.4f (ours at best %.4f in %.3g s): goal not met"
-                         % (f["dataset"], name.replace("vtk-", ""), rmse, best["rmse"], best["frame_s"]))
-            continue
-        o = min(ok, key=lambda o: o["frame_s"])
-        ratio = t / o["frame_s"]
-        peer_max = next(m["max"] for n, m in f["mappers"].items() if n == name)
-        lines.append("- %s: %s %.3g s at RMSE %.4f (max %.3f) against %s %.3g s at %.4f (max %.3f): **%.2fx %s** "
-                     "(goal 5x: %s)"
-                     % (f["dataset"], o["label"], o["frame_s"], o["rmse"], o["max"], name.replace("vtk-", ""), t, rmse,
-                        peer_max, ratio if ratio >= 1 else 1 / ratio, "faster" if ratio >= 1 else "slower",
-                        "met" if ratio >= 5 else "not met"))
-    return lines
+def methods_of(rows):
+    """The methods in the rows, in METHODS' order, then any others."""
+    seen = list(dict.fromkeys(r["method"] for r in rows))
+    return [m for m in METHODS if m in seen] + [m for m in seen if m not in METHODS]
+
+
+def worst(values):
+    """(value, method) pairs -> the largest, named only where the methods disagree."""
+    values = [(v, m) for v, m in values if v is not None]
+    if not values:
+        return None, ""
+    hi, lo = max(values), min(values)
+    return hi[0], ("" if hi[0] <= 1.1 * lo[0] else hi[1])
+
+
+def frame_goal(f):
+    """Our fastest still frame at no more RMSE than the fastest VTK mapper, against it:
+    (peer name, peer row, our row or None)."""
+    peers = [(m["frame_s"], name) for name, m in f["mappers"].items() if "frame_s" in m]
+    if not peers or not f.get("rqv_mapper"):
+        return None, None, None
+    name = min(peers)[1]
+    peer = f["mappers"][name]
+    ok = [o for o in f["rqv_mapper"] if o["rmse"] <= peer["rmse"] and not o.get("interactive")]
+    return name, peer, min(ok, key=lambda o: o["frame_s"]) if ok else None
+
+
+def frame_cell(r):
+    """A frame as the frames table shows it: seconds, RMSE / max."""
+    return "%.3g s, %.4f / %.2f" % (r["frame_s"], r["rmse"], r["max"]) if r and "frame_s" in r else "–"
 
 
 def write_report(ctx, kernel_rows, presplit_rows, generic_rows, probes, errors, frames, md_path, plots_rel,
                  refused=()):
+    """The generated sections of BENCHMARKS.md: one compact table per question, the peers beside, a line of
+    provenance and a line of legend each; the plots linked."""
     s = {}
-    refused_lines = ["", "Refused (the method declined the mesh; no numbers): " + "; ".join(
-        "%s on %s: %s" % (m, d, e) for d, m, e in refused) + "."] if refused else []
+    device = ctx.get("device")
+    query_rows = [r for r in kernel_rows if not r.get("memory_only")]
+    methods = methods_of(kernel_rows)
     s["machine"] = "\n".join([
         "## How these were measured", "",
-        stamp(ctx), "",
-        "Query rates are kernel time only (the host's wall time around each submission of the kernel: recording, "
-        "submission, device work and the wait, no transfers: `Scene::lastKernelSeconds`; the device's own "
-        "timestamps are `Scene::lastGpuSeconds`), the best of %d runs. vtkProbeFilter's are the wall time of `Update()` with its vtkStaticCellLocator built beforehand "
-        "(the build is in the preprocessing table), probing one array, on the very same points (the kernel tool "
-        "dumps them), best of 1 run, under VTK's Sequential and STDThread SMP backends. Generated meshes come from "
-        "gmsh %s at benchmark time (cached in the build folder, never committed); the generation seconds are in "
-        "the datasets table. Plots: [`%s`](%s)." % (ctx["repeat"], ctx.get("gmsh", "?"), plots_rel, plots_rel),
-    ] + [""] + ["**Note:** " + n for n in ctx.get("notes", [])])
+        "Lavapipe runs: %s; Vulkan device %s. Query rates are kernel time only (`Scene::lastKernelSeconds`: "
+        "recording, submission, device work and the wait, no transfers), the best of %d runs; vtkProbeFilter's "
+        "are the wall time of `Update()` with its vtkStaticCellLocator built beforehand, on the very same points, "
+        "under VTK's Sequential and STDThread SMP backends. The gmsh meshes are generated by gmsh %s at benchmark "
+        "time (cached in the build folder). Each section names its date and command; the plots are in [`%s`](%s)."
+        % (ctx["machine"], device, ctx["repeat"], ctx.get("gmsh", "?"), plots_rel, plots_rel),
+    ] + ([""] + ["- " + n for n in ctx.get("notes", [])] if ctx.get("notes") else []))
     # datasets
-    drows = []
-    for d in ctx["datasets"]:
-        drows.append([d["name"], d["kind"], "{:,}".format(d["cells"]), d.get("types", ""), d.get("nonplanar", "–"),
-                      "%.1f" % d["generate_s"] if d.get("generate_s") else "–",
-                      "%.1f" % d["load1"] if d.get("load1") is not None else "–", d["note"]])
+    timed = any(d.get("generate_s") for d in ctx["datasets"])
+    drows = [[d["name"], d["kind"], "{:,}".format(d["cells"]), d.get("types", ""), d.get("nonplanar", "–")] +
+             (["%.1f" % d["generate_s"] if d.get("generate_s") else "–"] if timed else []) + [d["note"]]
+             for d in ctx["datasets"]]
     s["datasets"] = "\n".join(["## Datasets", "", stamp(ctx), "",
-                               table(["dataset", "source", "cells", "types", "non-planar quads", "generated (s)",
-                                      "load after (1 min avg, 2 cores)", "note"], drows)])
-    # queries (Tables 2 and 3)
-    qrows = []
-    for r in kernel_rows:
-        if r.get("memory_only"):
-            continue
-        p = probes.get(r["dataset"], {})
-        seq, thr = p.get("Sequential", {}), p.get("STDThread", {})
-        best_peer = max(thr.get("random_per_s", 0), seq.get("random_per_s", 0)) or None
-        ratio = "%.1fx" % (r["random_ids_per_s"] / best_peer) if best_peer and r["random_ids_per_s"] else "–"
-        e = errors.get(r["dataset"], {}).get(r["method"], {})
-        qrows.append([r["dataset"], "{:,}".format(r["cells"]), r["method"], fmt_rate(r["uniform_ids_per_s"]),
-                      fmt_rate(r["uniform_scalars_per_s"]), fmt_rate(r["random_ids_per_s"]),
-                      fmt_rate(r["random_scalars_per_s"]), ratio,
-                      ("%.1e / %.1e" % (e["max"], e["rms"])) if "max" in e else "–",
-                      ("%.2g %%" % (100 * e["missed"])) if "missed" in e else "–"])
-    prow = []
-    for d, p in probes.items():
-        for backend in ("Sequential", "STDThread"):
-            if backend in p:
-                prow.append([d, backend, fmt_rate(p[backend]["uniform_per_s"]), fmt_rate(p[backend]["random_per_s"]),
-                             "%.2f" % p[backend]["locator_build_s"]])
-    goal = [r for r in kernel_rows if r["cells"] >= 9e5]
+                               table(["dataset", "source", "cells", "types", "non-planar quads"] +
+                                     (["generated (s)"] if timed else []) + ["note"], drows)])
+    # queries (Tables 2 and 3): one row per dataset, the methods beside, vtkProbeFilter last
+    refused_by = {(d, m) for d, m, _ in refused}
+    names = list(dict.fromkeys(r["dataset"] for r in query_rows))
+    qrows, scalar_ratio = [], []
+    for d in names:
+        here = {r["method"]: r for r in query_rows if r["dataset"] == d}
+        cells = [("%s / %s" % (mrate(here[m]["uniform_ids_per_s"]), mrate(here[m]["random_ids_per_s"])) if m in here
+                  else "refused" if (d, m) in refused_by else "–") for m in methods]
+        scalar_ratio += [r["random_scalars_per_s"] / r["random_ids_per_s"] for r in here.values() if r["random_ids_per_s"]]
+        p = probes.get(d, {})
+        seq, thr = p.get("Sequential", {}).get("random_per_s"), p.get("STDThread", {}).get("random_per_s")
+        best = max(r["random_ids_per_s"] for r in here.values())
+        peer = max(seq or 0, thr or 0)
+        e = errors.get(d, {})
+        err, err_m = worst([(v.get("max"), m) for m, v in e.items()])
+        miss, miss_m = worst([(v.get("missed"), m) for m, v in e.items()])
+        qrows.append([d, "{:,}".format(next(iter(here.values()))["cells"])] + cells +
+                     ["%s / %s" % (mrate(seq), mrate(thr)), "%.1fx" % (best / peer) if peer else "–",
+                      "–" if err is None else "%.1e" % err + (" (%s)" % err_m if err_m else ""),
+                      "–" if miss is None else ("0" if not miss else "%.2g %%" % (100 * miss)) +
+                      (" (%s)" % miss_m if miss_m and miss else "")])
+    goal = [r for r in query_rows if r["cells"] >= 9e5]
     goal_line = ""
     if goal:
         best = max(goal, key=lambda r: r["random_ids_per_s"])
-        goal_line = ("**Goal (issue 7): random queries >= 10 M/s on 1 M cells on the 2-core CPU.** Best measured: "
-                     "%s on %s (%s cells): %s cell ids/s, %s scalars/s — %s." %
-                     (best["method"], best["dataset"], "{:,}".format(best["cells"]), fmt_rate(best["random_ids_per_s"]),
-                      fmt_rate(best["random_scalars_per_s"]),
-                      "met" if best["random_ids_per_s"] >= 1e7 else "**not met** (%.0fx short)" % (1e7 / best["random_ids_per_s"])))
+        goal_line = ("**Goal (issue 7): random queries >= 10 M/s on 1 M cells on the 2-core CPU.** The kernels' best: "
+                     "%s on %s, %s M/s: %s (the host locator's are below)." %
+                     (best["method"], best["dataset"], mrate(best["random_ids_per_s"]),
+                      "met" if best["random_ids_per_s"] >= 1e7 else "not met, %.0fx short" % (1e7 / best["random_ids_per_s"])))
+    refusals = {}
+    for d, m, e in refused:
+        refusals.setdefault((d, e), []).append(m)
     s["queries"] = "\n".join([
-        "## Point queries (the paper's Tables 2 and 3: synthetic uniform and synthetic random)", "", stamp(ctx), "",
-        "Rates in queries per second. *vs probe*: random cell-id rate over vtkProbeFilter's best random rate on the same "
-        "points. *sample error*: max / RMS of |SampleScalars − vtkProbeFilter| over the array's range on %d of the "
-        "random points (the VTK layer), *missed*: points inside a cell that came back outside." % ctx["error_points"], "",
-        goal_line, "",
-        table(["dataset", "cells", "method", "uniform ids", "uniform scalars", "random ids", "random scalars",
-               "vs probe", "sample error", "missed"], qrows)] + refused_lines + ["",
-        "vtkProbeFilter + vtkStaticCellLocator (probe wall time, locator prebuilt):", "",
-        table(["dataset", "SMP backend", "uniform", "random", "locator build (s)"], prow), "",
+        "## Point queries (the paper's Tables 2 and 3)", "", stamp(ctx), "",
+        "M cell ids/s, *uniform / random* (uniform: each cell's parametric centre, in cell order; random: a random point "
+        "in a random cell). vtkProbeFilter: random, Sequential / STDThread. *best / VTK*: the fastest method's random "
+        "rate over vtkProbeFilter's best. *max error*: the largest |SampleScalars − vtkProbeFilter| over the array's "
+        "range on %d random points, *missed*: points inside a cell answered outside; both the worst method's, named "
+        "where the methods differ. Scalar rates are %.2g to %.2gx the id rates." %
+        (ctx["error_points"], min(scalar_ratio or [0]), max(scalar_ratio or [0])), ""] +
+        ([goal_line, ""] if goal_line else []) +
+        [table(["dataset", "cells"] + methods + ["vtkProbeFilter", "best / VTK", "max error", "missed"], qrows)] +
+        (["", "Refused: " + "; ".join("%s on %s (%s)" % (" and ".join(ms), d, e) for (d, e), ms in refusals.items()) +
+          "."] if refusals else []) + ["",
         "![random queries](%s/queries.png)" % plots_rel,
     ])
-    # memory (Table 1)
+    # memory (Table 1): one row per dataset, final / peak MiB per method
     split = {(r["dataset"], r["method"]): r for r in presplit_rows}
-    mrows = []
-    for r in kernel_rows:
-        n = split.get((r["dataset"], r["method"]))
-        faces = r["replicated_faces"] if r["method"] == "rep-faces" else r["faces"] if r["faces"] else "–"
-        mrows.append([r["dataset"], r["method"], "{:,}".format(faces) if faces != "–" else faces,
-                      r.get("nonplanar_quads") or "–", mb(r["final_bytes"]), mb(r["peak_bytes"]),
-                      "%.0f" % r["bytes_per_cell"], mb(n["final_bytes"]) if n else "–", mb(n["peak_bytes"]) if n else "–"])
+    mrows, per_cell, worst_split = [], {}, None
+    for d in dict.fromkeys(r["dataset"] for r in kernel_rows):
+        here = {r["method"]: r for r in kernel_rows if r["dataset"] == d}
+        unique = next((r["faces"] for r in here.values() if r["method"] != "rep-faces" and r.get("faces")), None)
+        rep = here.get("rep-faces", {}).get("replicated_faces")
+        for m, r in here.items():
+            per_cell.setdefault(m, []).append(r["bytes_per_cell"])
+            n = split.get((d, m))
+            if n and r["peak_bytes"] and (worst_split is None or n["peak_bytes"] / r["peak_bytes"] > worst_split[0]):
+                worst_split = (n["peak_bytes"] / r["peak_bytes"], d, m, n["peak_bytes"], r["peak_bytes"])
+        mrows.append([d, "{:,}".format(next(iter(here.values()))["cells"]),
+                      "%s / %s" % ("{:,}".format(unique) if unique else "–", "{:,}".format(rep) if rep else "–")] +
+                     [("%s / %s" % (mb(here[m]["final_bytes"]), mb(here[m]["peak_bytes"])) if m in here
+                       else "refused" if (d, m) in refused_by else "–") for m in methods])
+    final_diff = max((abs(split[k]["final_bytes"] / r["final_bytes"] - 1) for r in kernel_rows
+                      for k in [(r["dataset"], r["method"])] if k in split and r["final_bytes"]), default=0)
     s["memory"] = "\n".join([
         "## Device memory (the paper's Table 1)", "", stamp(ctx), "",
-        "MiB of device memory the method's queries read (final) and the high-water mark while preparing it (peak), "
-        "with the default pre-splitting (one BLAS per 2^20 primitives under one TLAS) and without it (one BLAS). "
-        "Faces: replicated faces for rep-faces, unique faces for the shared-face methods.", "",
-        table(["dataset", "method", "faces", "non-planar quads", "final MiB", "peak MiB", "B/cell",
-               "final MiB, no pre-split", "peak MiB, no pre-split"], mrows)] + refused_lines + ["",
+        "MiB of device memory, *final / peak*: what the method's queries read, and the high-water mark while preparing "
+        "it (acceleration structures pre-split: one BLAS per 2^20 primitives under one TLAS). Faces: unique / "
+        "replicated. Bytes a cell: " + ", ".join("%s %.0f to %.0f" % (m, min(per_cell[m]), max(per_cell[m]))
+                                                  for m in methods if m in per_cell) + "." +
+        ((" Without the pre-split (one BLAS) the final sizes are within %.2g %% and the peaks up to %.2fx higher "
+          "(%s on %s: %s against %s MiB)." % (100 * final_diff, worst_split[0], worst_split[2], worst_split[1],
+                                              mb(worst_split[3]), mb(worst_split[4])))
+         if worst_split else ""), "",
+        table(["dataset", "cells", "faces"] + methods, mrows), "",
         "![memory](%s/memory.png)" % plots_rel,
     ])
+    # preprocessing: one row per dataset, each method's preparation beside the scene and the peer's locator
     prows = []
-    for r in kernel_rows:
-        p = probes.get(r["dataset"], {})
+    for d in dict.fromkeys(r["dataset"] for r in kernel_rows):
+        here = {r["method"]: r for r in kernel_rows if r["dataset"] == d}
+        p = probes.get(d, {})
         build = p.get("STDThread", p.get("Sequential", {})).get("locator_build_s")
-        prows.append([r["dataset"], "{:,}".format(r["cells"]), r["method"], "%.3f" % r["scene_s"], "%.3f" % r["prepare_s"],
-                      "%.3f" % build if build is not None else "–"])
+        prows.append([d, "{:,}".format(next(iter(here.values()))["cells"]),
+                      "%.3f" % min(r["scene_s"] for r in here.values())] +
+                     [("%.3f" % here[m]["prepare_s"] if m in here else "refused" if (d, m) in refused_by else "–")
+                      for m in methods] + ["%.3f" % build if build is not None else "–"])
     s["prepare"] = "\n".join([
         "## Preprocessing", "", stamp(ctx), "",
-        "Seconds: *scene* validates, Morton-sorts and uploads the mesh; *prepare* builds what the method reads "
-        "(faces and their sharing, BVH, acceleration structures). The peer's is vtkStaticCellLocator::BuildLocator.", "",
-        table(["dataset", "cells", "method", "scene (s)", "prepare (s)", "vtkStaticCellLocator (s)"], prows),
+        "Seconds. *scene*: validating, Morton-sorting and uploading the mesh (the same for every method; the fastest "
+        "of their runs); per method, building what it reads (faces and their sharing, BVH, acceleration structures); "
+        "the peer's is vtkStaticCellLocator::BuildLocator.", "",
+        table(["dataset", "cells", "scene"] + methods + ["vtkStaticCellLocator"], prows),
     ])
+    # specialised against generic kernels: one row per dataset, the ratio per method
     spec = {(r["dataset"], r["method"]): r for r in kernel_rows}
+    gmethods = methods_of(generic_rows)
     grows = []
-    for g in generic_rows:
-        r = spec.get((g["dataset"], g["method"]))
-        if not r:
-            continue
-        grows.append([g["dataset"], g["method"], fmt_rate(r["random_ids_per_s"]), fmt_rate(g["random_ids_per_s"]),
-                      "%.2fx" % (r["random_ids_per_s"] / g["random_ids_per_s"]) if g["random_ids_per_s"] else "–",
-                      fmt_rate(r["random_scalars_per_s"]), fmt_rate(g["random_scalars_per_s"]),
-                      "%.2fx" % (r["random_scalars_per_s"] / g["random_scalars_per_s"]) if g["random_scalars_per_s"] else "–"])
+    for d in dict.fromkeys(g["dataset"] for g in generic_rows):
+        cells = []
+        for m in gmethods:
+            g, r = next((g for g in generic_rows if g["dataset"] == d and g["method"] == m), None), spec.get((d, m))
+            cells.append("%.2f / %.2f" % (r["random_ids_per_s"] / g["random_ids_per_s"],
+                                          r["random_scalars_per_s"] / g["random_scalars_per_s"])
+                         if g and r and g["random_ids_per_s"] and g["random_scalars_per_s"] else "–")
+        grows.append([d] + cells)
     s["specialised"] = "\n".join([
         "## Specialised vs generic kernels (same scene)", "", stamp(ctx), "",
-        "Generic: every cell type's test compiled in (Newton–Raphson for a tets-only scene), bilinear test on; the "
-        "layout and association as the scene has them. Random queries; the ratio is specialised over generic.", "",
-        table(["dataset", "method", "random ids, specialised", "generic", "ratio", "random scalars, specialised",
-               "generic", "ratio"], grows),
+        "Random-query rate of the kernel specialised to the scene over the generic one (every cell type's test "
+        "compiled in, Newton–Raphson even for tets, the bilinear test on), *cell ids / scalars*; above 1, "
+        "specialising pays.", "",
+        table(["dataset"] + gmethods, grows),
     ])
-    frows = []
+    # frames: one row per dataset, VTK's mappers beside ours
+    peers = list(dict.fromkeys(n for f in frames for n in f["mappers"]))
+    frows, met, interactive = [], [], []
     for f in frames:
-        fastest = min((m["frame_s"] for m in f["mappers"].values() if "frame_s" in m), default=None)
-        for name, r in f["mappers"].items():
-            if "error" in r:
-                frows.append([f["dataset"], "{:,}".format(f["cells"]), name, "failed: " + r["error"][:80], "", "", "", ""])
-                continue
-            frows.append([f["dataset"], "{:,}".format(f["cells"]), name, "%.3g" % r["frame_s"], "%.3g" % r["first_frame_s"],
-                          "%.2fx" % (r["frame_s"] / fastest), "%.4f" % r["rmse"], "%.3f" % r["max"]])
-        if f.get("rqv_mapper"):
-            for o in f["rqv_mapper"]:
-                label = o["label"] + (", %.1f %% of rays" % (100 * o["traced"]) if o.get("adaptive_block", 1) > 1 else "")
-                frows.append([f["dataset"], "{:,}".format(f["cells"]), label, "%.3g" % o["frame_s"],
-                              "%.3g" % o["first_frame_s"] if o.get("first_frame_s") else "",
-                              "%.2fx" % (o["frame_s"] / fastest) if fastest else "", "%.4f" % o["rmse"], "%.3f" % o["max"]])
+        ours = f.get("rqv_mapper") or []
+        still = next((o for o in ours if "defaults, still" in o["label"]), None)
+        inter = next((o for o in ours if o.get("interactive")), None)
+        name, peer, best = frame_goal(f)
+        if inter:
+            interactive.append(inter["frame_s"] <= 1.0 / inter["interactive"])
+        if name is None:
+            cell, ratio = "not measured", "–"
+        elif best is None:
+            low = min(ours, key=lambda o: o["rmse"])
+            cell, ratio = "none: at best %.4f in %.3g s" % (low["rmse"], low["frame_s"]), "–"
+            met.append(False)
         else:
-            frows.append([f["dataset"], "{:,}".format(f["cells"]), "rqv mapper", "not measured", "", "", "", ""])
-    refs = ["%s: step 1/%.0f of the diagonal, %s; same scene at twice the step differs by RMSE %.1e (a quarter-size image)"
-            % (f["dataset"], 1 / f["reference_step_rel"], "%.0f s" % f["reference_s"] if f.get("reference_s") else "cached",
-               f["reference_self_rmse_2x_step"]) for f in frames]
-    # Frames merged from another run than the queries' carry that run's date, command and device.
+            r = peer["frame_s"] / best["frame_s"]
+            cell = frame_cell(best) + " (%s%s)" % (best["label"].split(" ", 2)[-1], ", %.1f %% of rays" %
+                                                  (100 * best["traced"]) if best.get("adaptive_block", 1) > 1 else "")
+            ratio = "%.2fx %s" % (r if r >= 1 else 1 / r, "faster" if r >= 1 else "slower")
+            met.append(r >= 5)
+        frows.append([f["dataset"], "{:,}".format(f["cells"])] +
+                     [frame_cell(f["mappers"].get(n)) if "error" not in f["mappers"].get(n, {}) else "failed"
+                      for n in peers] +
+                     [frame_cell(still), frame_cell(inter) + (" (image sample distance %s)" % inter["label"].split(
+                         "image sample distance ")[-1].rstrip(")") if inter and "image sample distance" in inter["label"]
+                         else ""), cell, ratio,
+                      "%.3g / %.3g" % (still["first_frame_s"], peer["first_frame_s"]) if still and peer else "–"])
     measured = [f.get("measured") for f in frames]
     frames_ctx = ctx
     if measured and measured[0] and all(m == measured[0] for m in measured):
         frames_ctx = dict(ctx, **measured[0])
+    size = "x".join(map(str, frames_ctx["frame_size"])) if frames else "?"
+    selfs = [f["reference_self_rmse_2x_step"] for f in frames]
+    steps = sorted({round(1 / f["reference_step_rel"]) for f in frames})
     s["frames"] = "\n".join([
-        "## Frames: VTK's unstructured volume mappers against the reference", "", stamp(frames_ctx), "",
-        "Offscreen %s frames (Xvfb, llvmpipe OpenGL), steady frame time = median of %d frames after one warm-up; "
-        "*first* includes the mapper's own preprocessing; *vs fastest*: over the fastest VTK mapper here. Bunyk ray "
-        "cast and projected tetrahedra get vtkDataSetTriangleFilter's tetrahedra (their cell count in the table is "
-        "the input's), Z-sweep the mesh itself. Image error: RGB in [0, 1] against the reference "
-        "(reference_render.py: the same camera rays sampled with vtkProbeFilter in double at a fine step, "
-        "composited front to back with the same transfer functions in VTK's opacity model for unstructured grids)."
-        % ("x".join(map(str, frames_ctx["frame_size"])), frames_ctx["frames"]), "",
-        "**Goal (issue 31): a still 1024² frame at least 5x faster than the fastest VTK mapper at equal or lower error; "
-        "an interactive one within 1/15 s.** "
-        "Per dataset, our fastest frame whose RMSE is at most the fastest VTK mapper's, against that mapper:", "",
-        "\n".join(frame_goal_lines(frames)), "",
-        "Our rows: `vtkUnstructuredGridVolumeRayQueryMapper`, the method `auto` resolves to, one row per sample "
-        "distance (*d* as a fraction of the bounding-box diagonal; the mapper's default is half the mean cell size), "
-        "coherent marcher; *adaptive B/T*: adaptive sampling (AdaptiveBlockSize B, AdaptiveTolerance T: rays "
-        "through the corners of B-pixel blocks, blocks whose corners agree to T interpolated, the others split "
-        "in four and refined down to pixels), with the share of the image's rays it traced; *vs fastest* below "
-        "1 means faster than the fastest VTK mapper.", "",
-        table(["dataset", "cells", "mapper", "frame (s)", "first (s)", "vs fastest", "RMSE", "max"], frows), "",
-        "References: " + "; ".join(refs) + ".", "",
+        "## Frames: VTK's unstructured volume mappers against ours", "", stamp(frames_ctx, device), "",
+        "Offscreen %s frames (Xvfb, llvmpipe OpenGL), the median of %d after a warm-up; each cell *seconds, RMSE / max* "
+        "of the RGB image against the reference (the same rays sampled with vtkProbeFilter in double at 1/%s of the "
+        "diagonal, composited in VTK's opacity model; at twice the step it moves by RMSE %.1e to %.1e). Bunyk and "
+        "projected tetrahedra get vtkDataSetTriangleFilter's tets. Ours: `auto`'s method, *d* the sample distance "
+        "over the diagonal, *adaptive B/T* AdaptiveBlockSize/AdaptiveTolerance; every row is in the plot below."
+        % (size, frames_ctx["frames"], "/".join(map(str, steps)), min(selfs or [0]), max(selfs or [0])), "",
+        "**Goal (issue 31): a still 1024² frame 5x faster than the fastest VTK mapper at no more RMSE: met on %d of %d; "
+        "an interactive one within 1/15 s: met on %d of %d.**" % (sum(met), len(met), sum(interactive), len(interactive)),
+        "",
+        table(["dataset", "cells"] + [n.replace("vtk-", "") for n in peers] +
+              ["ours, defaults, still", "ours, defaults, interactive at 15 frames/s",
+               "ours, fastest at no more RMSE than the fastest VTK mapper", "against it", "first frame s, ours still / it"],
+              frows), "",
         " ".join("![%s](%s/frames-%s.png)" % (f["dataset"], plots_rel, f["dataset"]) for f in frames),
     ])
     s["error-vs-time"] = "\n".join([
-        "## Image error against frame time", "", stamp(frames_ctx), "",
-        "One point per VTK mapper (none of them has a sample distance: Bunyk and projected tetrahedra integrate "
-        "cell by cell, Z-sweep too); our mapper has one curve per adaptive-sampling setting (plain: every pixel "
-        "traced), one point per sample distance, coarse to fine (the frames table's rows).", "",
+        "## Image error against frame time", "",
+        "The frames above: one point per VTK mapper (they have no sample distance), one curve per adaptive setting "
+        "of ours over the sample distances, the defaults as points of their own.", "",
         "![error vs time](%s/error_vs_time.png)" % plots_rel,
     ])
     order = ["machine", "datasets", "queries", "memory", "prepare", "specialised", "frames", "error-vs-time"]
@@ -780,7 +810,8 @@ def merge_results(parts):
         out["frames"] = [f for f in out["frames"] if f["dataset"] not in frame_names] + part["frames"]
         ctx = out["context"]
         ctx["datasets"] = [d for d in ctx["datasets"] if d["name"] not in names] + part["context"]["datasets"]
-        ctx["command"] += "`, then `" + part["context"]["command"]
+        if part["context"]["datasets"]:  # a frames-only part's command goes with its frames ("measured")
+            ctx["command"] += "`, then `" + part["context"]["command"]
         ctx["notes"] = ctx.get("notes", []) + part["context"].get("notes", [])
     return out
 
