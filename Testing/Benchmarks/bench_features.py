@@ -87,20 +87,33 @@ def main():
     args = ap.parse_args()
     rows, device = [], ""
     for name, make in (("tets (ironProt, 66,960)", s.iron_protein), ("mixed (mixed_mesh)", s.mixed_mesh)):
-        plain = None
         for label, feature in FEATURES:
             seconds, error, device = measure(make, feature, args.size, args.frames)
-            plain = plain or seconds
-            rows.append("| %s | %s | %.3f | %.2fx | %s |" % (name, label, seconds, seconds / plain, error or ""))
+            rows.append((name, label, seconds, error))
             print(rows[-1], file=sys.stderr, flush=True)
-    text = ["Command: `./rqv python Testing/Benchmarks/bench_features.py --size %d --frames %d`" % (args.size, args.frames),
-            "Date: %s; machine: %s, %d cores; Vulkan device: %s" % (datetime.date.today(), platform.machine(),
-                                                                 os.cpu_count(), device),
-            "", "| mesh | feature | frame s | x plain | error |", "|---|---|---|---|---|"] + rows
-    print("\n".join(text))
+    text = markdown(rows, "./rqv python Testing/Benchmarks/bench_features.py --size %d --frames %d" % (args.size, args.frames),
+                    args.size, args.frames, device)
+    print(text)
     if args.markdown:
         with open(args.markdown, "w") as f:
-            f.write("\n".join(text) + "\n")
+            f.write(text + "\n")
+
+
+def markdown(rows, command, size, frames, device, date=None):
+    """BENCHMARKS.md's features section body: provenance, a line of legend, one row per feature with each mesh
+    beside: its frame seconds and that over the plain frame's. rows: (mesh, feature, seconds, error)."""
+    meshes = list(dict.fromkeys(r[0] for r in rows))
+    plain = {m: next(r[2] for r in rows if r[0] == m) for m in meshes}
+    cell = {(r[0], r[1]): "%.3f (%.2fx)%s" % (r[2], r[2] / plain[r[0]], " " + r[3] if r[3] else "") for r in rows}
+    lines = ["*Measured* %s on %s, %d cores, %s: `%s`." % (date or datetime.date.today(), platform.machine(),
+                                                       os.cpu_count(), device, command), "",
+             "Seconds a %dx%d frame (the median of %d after a warm-up) and that over the plain composite frame's. "
+             "Each feature is a specialisation of the marcher: a plain frame carries none of its code." %
+             (size, size, frames), "",
+             "| feature | " + " | ".join(meshes) + " |", "|---|" + "---|" * len(meshes)]
+    for label in dict.fromkeys(r[1] for r in rows):
+        lines.append("| %s | " % label + " | ".join(cell.get((m, label), "–") for m in meshes) + " |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

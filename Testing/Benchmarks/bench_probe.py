@@ -10,12 +10,11 @@ backend (Sequential in ParaView's VTK here) and VTK_SMP_BACKEND_IN_USE=STDThread
 with every method, in this process. Each filter runs twice on the same points: "cold" (the first Update:
 the peer builds its cell locator, ours converts the grid and prepares the method) and "warm" (Modified() and
 Update() again: what a pipeline pays for new points on the same source; the fastest of --repeat runs, which
-keeps other load on the machine out of the numbers as far as it can). Probes/s are of the warm runs. The CPU
-seconds (user + system, all threads of the process, lavapipe's included) are the work done, which other load on
-the machine changes far less than the wall time.
+keeps other load on the machine out of the numbers as far as it can). Probes/s are of the warm runs.
 Every point array and cell array of the source (here "field" and "cellField") is probed by both.
 
-Prints a Markdown table, with the Vulkan device and the machine; --markdown writes it to a file as well.
+Prints BENCHMARKS.md's "Probe filter" section body (provenance, the goal, one row per filter), --markdown into a
+file as well; every timing of each filter (CPU seconds, the kernel's, the interpolation's) goes to stderr.
 """
 import argparse
 import datetime
@@ -166,7 +165,7 @@ def main():
 
     load = os.getloadavg()[0]
     methods = [m for m in args.methods.split(",") if m]
-    rows, device = [], ""
+    results, device = [], ""
     for spec in args.meshes.split(","):
         grid = make_mesh(spec)
         cells = grid.GetNumberOfCells()
@@ -175,44 +174,59 @@ def main():
         threaded = peer(spec, args.points, "STDThread", args.repeat)
         print(f"  peer {sequential['backend']}: {sequential}\n  peer {threaded['backend']}: {threaded}",
               file=sys.stderr, flush=True)
-        for p in (sequential, threaded):
-            rows.append([spec, cells, "vtkProbeFilter (%s, %d thread%s)" % (p["backend"], p["threads"],
-                                                                        "s" if p["threads"] > 1 else ""),
-                         "%.2f" % p["cold"], "%.2f" % p["warm"], "%.2f" % p["cpu"],
-                         fmt_rate(rate(args.points, p["warm"])),
-                         "1" if p is sequential else "%.2f" % (sequential["warm"] / p["warm"]),
-                         "1" if p is sequential else "%.2f" % (sequential["cpu"] / p["cpu"]),
-                         "–", "–", "–", "–", "–", "–", "locator %.2f" % p["locator_build"], str(p["valid"])])
         poly = make_points(grid, args.points)
+        ours_here = []
         for method in methods:
             r = ours(grid, poly, method, args.repeat)
             device = r["device"]
-            print(f"  {method}: {r}", file=sys.stderr, flush=True)
-            ratios = "%.1f / %.1f" % (sequential["warm"] / r["warm"], threaded["warm"] / r["warm"])
-            # The kernels' own answers, unchecked: the same run less the check's time.
-            unchecked = "%.1f" % (sequential["warm"] / max(1e-9, r["warm"] - r["check"]))
-            cpu_ratios = "%.1f / %.1f" % (sequential["cpu"] / r["cpu"], threaded["cpu"] / r["cpu"])
-            rows.append([spec, cells, "vtkRayQueryProbeFilter %s" % method, "%.2f" % r["cold"], "%.2f" % r["warm"],
-                         "%.2f" % r["cpu"], fmt_rate(rate(args.points, r["warm"])), ratios, cpu_ratios,
-                         "%.2f" % r["kernel"], "%.2f" % r["locate"], "%.2f" % r["check"], str(r["corrected"]),
-                         unchecked, "%.2f" % r["interpolation"], "%.2f" % r["preparation"], str(r["valid"])])
-    head = ["mesh", "cells", "filter", "cold s", "warm s", "warm CPU s", "probes/s (warm)",
-            "× peer Sequential / STDThread (warm)", "× (CPU time)",
-            "kernel s", "locate s", "check s", "corrected", "× Sequential without the check",
-            "interpolation s", "preparation s", "valid points"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    info = [
-        f"Command: `./rqv python Testing/Benchmarks/bench_probe.py --points {args.points} --meshes {args.meshes} "
-        f"--repeat {args.repeat}`",
-        f"Date: {datetime.date.today().isoformat()}; machine: {platform.machine()}, {os.cpu_count()} cores, "
-        f"load average before the run {load:.2f}; Vulkan device: {device}",
-    ]
-    text = "\n".join(info + [""] + lines) + "\n"
+            print(f"  {method}: {r}", file=sys.stderr, flush=True)  # every timing, for the log
+            ours_here.append((method, r))
+        results.append((spec, cells, sequential, threaded, ours_here))
+    command = (f"./rqv python Testing/Benchmarks/bench_probe.py --points {args.points} --meshes {args.meshes} "
+               f"--repeat {args.repeat}" + (f" --methods {args.methods}" if args.methods != ",".join(METHODS) else ""))
+    text = markdown(results, args.points, command, load, device)
     print(text)
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as out:
             out.write(text)
+
+
+def markdown(results, points, command, load, device, date=None):
+    """BENCHMARKS.md's probe-filter section body: provenance, the goal, one row per filter (the peers first).
+    results: (mesh spec, cells, Sequential peer, STDThread peer, [(method, ours())]) per mesh."""
+    head = ["mesh", "cells", "filter", "warm s", "probes/s", "× vtkProbeFilter Sequential / STDThread", "cold s",
+            "preparation s", "check s (corrected)"]
+    rows, goal, valid = [], [], set()
+    for spec, cells, sequential, threaded, ours_here in results:
+        for p in (sequential, threaded):
+            rows.append([spec, f"{cells:,}", "vtkProbeFilter (%s, %d thread%s)" % (
+                p["backend"], p["threads"], "s" if p["threads"] > 1 else ""), "%.2f" % p["warm"],
+                fmt_rate(rate(points, p["warm"])), "1" if p is sequential else "%.2f" % (sequential["warm"] / p["warm"]),
+                "%.2f" % p["cold"], "locator %.2f" % p["locator_build"], "–"])
+            valid.add(p["valid"])
+        for method, r in ours_here:
+            rows.append([spec, f"{cells:,}", "vtkRayQueryProbeFilter %s" % method, "%.2f" % r["warm"],
+                         fmt_rate(rate(points, r["warm"])),
+                         "%.1f / %.1f" % (sequential["warm"] / r["warm"], threaded["warm"] / r["warm"]),
+                         "%.2f" % r["cold"], "%.2f" % r["preparation"], "%.2f (%d)" % (r["check"], r["corrected"])])
+            valid.add(r["valid"])
+        if ours_here:
+            method, r = min(ours_here, key=lambda mr: mr[1]["warm"])
+            goal.append((sequential["warm"] / r["warm"], method, spec))
+    lines = [
+        f"*Measured* {date or datetime.date.today().isoformat()} on {platform.machine()}, {os.cpu_count()} cores "
+        f"(load average {load:.2f} before the run), {device}: `{command}`.", "",
+        f"{points:,} random points in the mesh's box; every point and cell array probed; *warm*: Update again on the "
+        "same source (what a pipeline pays for new points), the fastest of the repeats; *cold*: the first Update (the "
+        "peer builds its locator, ours converts and prepares). Every kernel answer is checked in double by the cell's own test and the "
+        "points that fail it located again by `host` (*check*). " +
+        (f"Every filter found the same {valid.pop():,} points." if len(valid) == 1 else
+         "The filters found different numbers of points: " + ", ".join(map(str, sorted(valid))) + "."), "",
+        "**Goal (issue 30): 100x vtkProbeFilter (Sequential) on each mesh: met on %d of %d** (the fastest filter: %s)."
+        % (sum(g[0] >= 100 for g in goal), len(goal), ", ".join("%s %.0fx on %s" % (m, x, s) for x, m, s in goal)), "",
+        "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
