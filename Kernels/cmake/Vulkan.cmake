@@ -69,6 +69,7 @@ add_library(rqv_kernels SHARED
   QueryOrder.cpp
   Scene.cpp
   Render.cpp
+  RenderStructures.cpp
   FaceSharing.cpp
   BoundaryShell.cpp
   MethodChoice.cpp
