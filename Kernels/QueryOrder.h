@@ -26,8 +26,8 @@ public:
   // longest axis) already runs through space and is left as given. The spacing of `count` points is the
   // side of the box's share of each, cbrt(volume / count): one cell's size for cell centres.
   static constexpr double coherentSpacings = 3.0;
-  // Bits per axis of the bins for a batch of `count` points: 2 to 16 points a bin, at most 8 bits (on
-  // lavapipe, 1 M random queries on 1 M tets: 4 a bin 1.06 to 1.29x faster than 32, and than 0.5).
+  // Bits per axis of the bins for a batch of `count` points: 2 to 16 points a bin, at most 8 bits (a few
+  // points a bin measured fastest: fewer leave the bins' order coarse, more sort nothing).
   static std::uint32_t binBits(std::uint32_t count);
   // 1 / the point spacing of `count` points in the box.
   double spacingsPerUnit(std::uint32_t count) const;

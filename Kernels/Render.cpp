@@ -387,8 +387,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   // Every method enters the mesh by the boundary shell's ray where the device traces rays, so that a
   // stretch thinner than a step is not missed between samples: the ray-traced methods on either path, bvh
   // where its compute kernel can trace (ray queries). Where only ray-tracing pipelines trace (NVIDIA's
-  // driver), bvh stays a compute kernel without the shell: as a ray-generation shader it is much slower
-  // (BENCHMARKS.md, "GPU").
+  // driver), bvh stays a compute kernel without the shell: as a ray-generation shader it is much slower.
   // The plain path (not coherent) needs no shell, nor the face sharing the shell is made from.
   const RayPath path = device.rayPath();
   const bool shellRays = path == RayPath::RayQuery || (path == RayPath::Pipeline && rayTraced);
@@ -528,7 +527,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     buildBvhStarts(device, data, methodImpl, state);
   }
   frame.occupancyStarts = bvhStarts ? state.occupancyStarts.address() : 0;
-  // On a CPU device only: faster there, slower on a GPU whose cache holds the vertices (BENCHMARKS.md).
+  // On a CPU device only: faster there, slower on a GPU whose cache holds the vertices.
   const bool tetRecords =
     request.coherent && impl.renderTuning.tetRecords && data.hasType[0] && device.info().isCpu && components == 1;
   if (tetRecords && !state.tetRecordsValid)

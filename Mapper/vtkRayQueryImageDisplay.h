@@ -2,8 +2,8 @@
 // over what is already drawn, without writing depth, at a given depth so that opaque geometry in front
 // still hides it. The image on screen is the one VTK's vtkRayCastImageDisplayHelper draws (the same
 // texture coordinates, linear filtering), but only the rectangle around the pixels that are not fully
-// transparent is uploaded and drawn: on llvmpipe the helper's whole-window textured quad cost about a
-// third of an adaptive frame (BENCHMARKS.md).
+// transparent is uploaded and drawn: on llvmpipe the helper's whole-window textured quad costs a large
+// share of an adaptive frame.
 #pragma once
 
 #include <cstdint>

@@ -226,7 +226,7 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
     // record's limit the point is outside (FacePlanes); where the limit is large (strongly warped faces)
     // a guess decides instead, which the walk's last test checks: kClearExit beyond the face's own plane,
     // which lies up to half the limit above the stored one (a face's corners span at most the limit).
-    // (Guessing from the stored plane alone left cells that held the point: 1.4x the steps on jittered hexes.)
+    // (Guessing from the stored plane alone leaves cells that hold the point: more steps on warped hexes.)
     const FacePlanes& planes = planesRecord(std::size_t(current));
     const float q[3] = { float(p[0]), float(p[1]), float(p[2]) };
     const float limit = std::abs(planes.limit);

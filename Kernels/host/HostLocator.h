@@ -106,9 +106,8 @@ private:
   // same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
     HostLocatorStatistics& statistics, WalkStart& start) const;
-  // Walks interleaved a step at a time, so that their records' cache misses overlap (on 1 M wedges, 8
-  // walked random points 1.2x as fast as 4, and 12 and 16 no faster; on tets 16 was at most 1.15x, within
-  // the machine's noise).
+  // Walks interleaved a step at a time, so that their records' cache misses overlap (eight measured faster
+  // than four; more gained nothing beyond the noise).
   static constexpr int kLanes = 8;
   // One step of a walk in cell `current`: found there (where has its parametric coordinates when
   // parametric is set), moved on to the neighbour now in `current`, lost (the grid decides), or, where the
@@ -146,8 +145,7 @@ private:
   // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
   // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
   // decide inside and give the parametric coordinates. (A 64-byte float record, with the exact test reading
-  // the tet's point ids and then its points, walked 1.4 to 1.6x slower on 1 M tets: its last step waited on
-  // three dependent reads.) Another cell's record (kTetStep unset in its flags) is its face planes
+  // the tet's point ids and then its points, walked slower: its last step waited on three dependent reads.) Another cell's record (kTetStep unset in its flags) is its face planes
   // (FacePlanes, below, in the same 128 bytes: CellStep), and it takes the exact test where they cannot
   // tell.
   struct alignas(128) TetStep

@@ -237,9 +237,8 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     }
   });
   // The step a mesh walks by: all or mostly tets, the tet records, with the other cells' face planes in
-  // the same 128 bytes (on a mixed mesh of mostly tets 1.5 to 1.9x faster queries than the exact test in
-  // every cell, and the planes of its other cells 1.15 to 1.8x more); mostly other cells, the float face
-  // planes alone (hexes 1.45x, wedges 1.3x faster random queries than the exact test).
+  // the same 128 bytes; mostly other cells, the float face planes alone. Either beats the exact test in
+  // every cell, which a step then takes only where the planes cannot tell.
   std::size_t tets = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
     tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
@@ -419,9 +418,8 @@ std::size_t HostLocator::steppedTetCount() const
 void HostLocator::buildSeeds()
 {
   // Four bins a cell over the mesh's box; each bin keeps the cell that holds its centre (kNone: none). With
-  // the walks interleaved, each step saved pays for its 8 bytes a cell: on 1 M tets four bins walk 1.71
-  // cells a random point against two's 1.87, 1.07 to 1.09x the pre-sorted rate; wedges 1.10x. Eight were
-  // faster still on tets but not on wedges, for 16 bytes a cell more and a quarter more preparation.
+  // the walks interleaved, each step saved pays for the bins' 8 bytes a cell; finer bins gained on tets
+  // but not on wedges, for twice the memory and more preparation.
   constexpr double kBinsPerCell = 4;
   const Bounds b = meshBounds(mesh_);
   double extent[3], largest = 0;

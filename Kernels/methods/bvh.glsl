@@ -38,8 +38,8 @@ BvhPair loadPair(uint pair)
 // How far p lies outside the box along its worst axis, doubled: below 0 inside, the more so the deeper.
 // Where both children's boxes hold p, the one that holds it deeper more likely holds its cell, and taking
 // it first ends more traversals early. Without the division by the extent of the measure before (how
-// centrally the box holds p), which met 2 to 3 % fewer pairs and cells on the host: on an H100 the two ran
-// within 1 % (BENCHMARKS.md, "A tenth run"), and this one is simpler.
+// centrally the box holds p), which met a few more pairs: on a GPU the two ran as fast, and this one is
+// simpler.
 float outsideBy(vec3 lo, vec3 hi, vec3 p)
 {
   const vec3 d = abs(2.0 * p - (lo + hi)) - (hi - lo);
