@@ -11,6 +11,7 @@ set(private_sources
 set(private_headers
   vtkRayQueryImageDisplay.h
   vtkRayQueryLocatorInternals.h
+  vtkRayQueryCellTypes.h
   vtkRayQueryMeshConversion.h
   vtkRayQueryProbeCells.h
   vtkRayQueryProbeJobs.h)

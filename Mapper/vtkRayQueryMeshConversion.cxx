@@ -1,4 +1,5 @@
 #include "vtkRayQueryMeshConversion.h"
+#include "vtkRayQueryCellTypes.h"
 
 #include <vtkAppendFilter.h>
 #include <vtkCellType.h>
@@ -21,44 +22,12 @@
 namespace
 {
 
-// How many leading points of a VTK cell type are its linear corners, and into which linear type.
+// How many leading points of a VTK cell type are its linear corners (0: not a type the kernels take).
 // Higher-order VTK cells list their corners first.
 int linearCorners(int type, bool& higherOrder)
 {
-  higherOrder = false;
-  switch (type)
-  {
-    case VTK_TETRA: return 4;
-    case VTK_PYRAMID: return 5;
-    case VTK_WEDGE: return 6;
-    case VTK_HEXAHEDRON:
-    case VTK_VOXEL: return 8;
-    default: break;
-  }
-  higherOrder = true;
-  switch (type)
-  {
-    case VTK_QUADRATIC_TETRA:
-    case VTK_LAGRANGE_TETRAHEDRON:
-    case VTK_BEZIER_TETRAHEDRON: return 4;
-    case VTK_QUADRATIC_PYRAMID:
-    case VTK_TRIQUADRATIC_PYRAMID:
-    case VTK_LAGRANGE_PYRAMID:
-    case VTK_BEZIER_PYRAMID: return 5;
-    case VTK_QUADRATIC_WEDGE:
-    case VTK_QUADRATIC_LINEAR_WEDGE:
-    case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
-    case VTK_LAGRANGE_WEDGE:
-    case VTK_BEZIER_WEDGE: return 6;
-    case VTK_QUADRATIC_HEXAHEDRON:
-    case VTK_TRIQUADRATIC_HEXAHEDRON:
-    case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
-    case VTK_LAGRANGE_HEXAHEDRON:
-    case VTK_BEZIER_HEXAHEDRON: return 8;
-    default: break;
-  }
-  higherOrder = false;
-  return 0;
+  higherOrder = rqv_cells::higherOrder(type);
+  return rqv_cells::cornerCount(rqv_cells::linearType(type));
 }
 
 // Whether a tet's corners lie in a plane (or closer): six times its volume against the product of the

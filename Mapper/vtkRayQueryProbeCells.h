@@ -21,6 +21,7 @@
 #include <vtkWedge.h>
 #include <vtkAOSDataArrayTemplate.h>
 #include "Kernels/Prefetch.h"
+#include "vtkRayQueryCellTypes.h"
 #include "Kernels/reference/CpuReference.h"
 #include <cstdint>
 #include <vector>
@@ -28,59 +29,14 @@
 namespace rqv_probe
 {
 
+using rqv_cells::cornerCount;
+using rqv_cells::higherOrder;
+using rqv_cells::Linear;
+using rqv_cells::linearType;
+
 // Points a located cell's weights can have: 8 for the kernels' types, 12 for the hexagonal prisms and
 // polyhedra that the conversion decomposes into tets (larger polyhedra fall back to vtkProbeFilter).
 constexpr int kMaxCorners = 12;
-
-// The linear cell the kernels located a VTK cell as (VTK's order, its first points: quadratic and
-// higher-order cells list their corners first), mirroring vtkRayQueryMeshConversion. Voxels keep their own
-// point order: their parametric cube is the hexahedron's (the conversion reorders the points, not the
-// coordinates), so vtkVoxel's functions give each voxel point its weight.
-enum class Linear : unsigned char
-{
-  None,
-  Tetra,
-  Pyramid,
-  Wedge,
-  Hexahedron,
-  Voxel
-};
-
-inline Linear linearType(int type)
-{
-  switch (type)
-  {
-    case VTK_TETRA:
-    case VTK_QUADRATIC_TETRA:
-    case VTK_LAGRANGE_TETRAHEDRON:
-    case VTK_BEZIER_TETRAHEDRON:
-      return Linear::Tetra;
-    case VTK_PYRAMID:
-    case VTK_QUADRATIC_PYRAMID:
-    case VTK_TRIQUADRATIC_PYRAMID:
-    case VTK_LAGRANGE_PYRAMID:
-    case VTK_BEZIER_PYRAMID:
-      return Linear::Pyramid;
-    case VTK_WEDGE:
-    case VTK_QUADRATIC_WEDGE:
-    case VTK_QUADRATIC_LINEAR_WEDGE:
-    case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
-    case VTK_LAGRANGE_WEDGE:
-    case VTK_BEZIER_WEDGE:
-      return Linear::Wedge;
-    case VTK_HEXAHEDRON:
-    case VTK_QUADRATIC_HEXAHEDRON:
-    case VTK_TRIQUADRATIC_HEXAHEDRON:
-    case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
-    case VTK_LAGRANGE_HEXAHEDRON:
-    case VTK_BEZIER_HEXAHEDRON:
-      return Linear::Hexahedron;
-    case VTK_VOXEL:
-      return Linear::Voxel;
-    default:
-      return Linear::None;
-  }
-}
 
 // The cells the conversion decomposes into tets: a point found in one of them is interpolated with VTK's
 // own functions of the whole cell (vtkPentagonalPrism, vtkHexagonalPrism, vtkPolyhedron).
@@ -89,25 +45,11 @@ inline bool decomposedType(int type)
   return type == VTK_PENTAGONAL_PRISM || type == VTK_HEXAGONAL_PRISM || type == VTK_POLYHEDRON;
 }
 
-inline int cornerCount(Linear type)
-{
-  static const int counts[] = { 0, 4, 5, 6, 8, 8 };
-  return counts[static_cast<int>(type)];
-}
-
 // Points answered by a blanked cell (hidden or duplicate, which are not probed) that a visible cell holds
 // too (on a common face, edge or vertex, or across a fault of a non-conforming grid): that cell answers,
 // with VTK's parametric coordinates, as a search that skips blanked cells would. Rare, so serial, with a
 // vtkStaticCellLocator built only when needed.
 void preferVisibleCells(vtkUnstructuredGrid* grid, const double* xyz, std::int64_t* cells, double* pcoords, vtkIdType n);
-
-// Higher-order cells: the kernels take them by their corners, where vtkProbeFilter interpolates with the
-// whole cell's functions (mid-edge values, curved edges).
-inline bool higherOrder(int type)
-{
-  return linearType(type) != Linear::None && type != VTK_TETRA && type != VTK_PYRAMID && type != VTK_WEDGE &&
-    type != VTK_HEXAHEDRON && type != VTK_VOXEL;
-}
 
 // VTK's own shape functions of the linear type (weights in the cell's point order): the kernels' reference
 // copy of them (Kernels/reference, tested against VTK's) where it has the type, a call into this library
