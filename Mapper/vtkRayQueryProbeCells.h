@@ -8,17 +8,13 @@
 #include <vtkCellType.h>
 #include <vtkDataSetAttributes.h>
 #include <vtkGenericCell.h>
-#include <vtkHexahedron.h>
 #include <vtkNew.h>
 #include <vtkPoints.h>
-#include <vtkPyramid.h>
-#include <vtkTetra.h>
 #include <vtkTypeInt32Array.h>
 #include <vtkTypeInt64Array.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkVoxel.h>
-#include <vtkWedge.h>
 #include <vtkAOSDataArrayTemplate.h>
 #include "Kernels/Prefetch.h"
 #include "vtkRayQueryCellTypes.h"
@@ -63,20 +59,6 @@ inline void shapeFunctions(Linear type, const double pcoords[3], double* weights
     case Linear::Wedge: rqv::reference::shapeFunctions(rqv::CellType::Wedge, pcoords, weights); break;
     case Linear::Hexahedron: rqv::reference::shapeFunctions(rqv::CellType::Hexahedron, pcoords, weights); break;
     case Linear::Voxel: vtkVoxel::InterpolationFunctions(pcoords, weights); break;
-    default: break;
-  }
-}
-
-// Their derivatives: derivs[k * n + j] is the derivative of weight j along parametric axis k.
-inline void shapeDerivatives(Linear type, const double pcoords[3], double* derivs)
-{
-  switch (type)
-  {
-    case Linear::Tetra: vtkTetra::InterpolationDerivs(pcoords, derivs); break;
-    case Linear::Pyramid: vtkPyramid::InterpolationDerivs(pcoords, derivs); break;
-    case Linear::Wedge: vtkWedge::InterpolationDerivs(pcoords, derivs); break;
-    case Linear::Hexahedron: vtkHexahedron::InterpolationDerivs(pcoords, derivs); break;
-    case Linear::Voxel: vtkVoxel::InterpolationDerivs(pcoords, derivs); break;
     default: break;
   }
 }
@@ -169,48 +151,30 @@ struct CellAccess
         x[a] = this->PointsD[3 * id + a];
   }
 
-  // Newton's method in double from the kernel's parametric coordinates (found in float, recentred), to
-  // the parametric coordinates of the double point: one step from float accuracy reaches about 1e-10 (two
-  // at most). A singular or diverging step keeps what the kernel found.
+  // Newton's method in double (the reference's step) from the kernel's parametric coordinates (found in
+  // float, recentred), to the parametric coordinates of the double point: one step from float accuracy
+  // reaches about 1e-10 (two at most). A singular or diverging step keeps what the kernel found.
   void Refine3(Linear type, int n, const vtkIdType* ids, const double x[3], double pcoords[3]) const
   {
-    double corner[kMaxCorners][3];
-    for (int j = 0; j < n; ++j)
-      this->Point(ids[j], corner[j]);
+    // A voxel's corners in the hexahedron's order: its parametric cube is the hexahedron's.
+    static const int voxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
+    double corner[8][3];
+    for (int j = 0; j < n && j < 8; ++j)
+      this->Point(ids[type == Linear::Voxel ? voxelToHex[j] : j], corner[j]);
+    const rqv::CellType cellType = type == Linear::Tetra ? rqv::CellType::Tetra
+      : type == Linear::Pyramid                         ? rqv::CellType::Pyramid
+      : type == Linear::Wedge                           ? rqv::CellType::Wedge
+                                                        : rqv::CellType::Hexahedron;
     for (int iteration = 0; iteration < 2; ++iteration)
     {
-      double w[kMaxCorners], d[3 * kMaxCorners];
-      shapeFunctions(type, pcoords, w);
-      shapeDerivatives(type, pcoords, d);
-      double f[3] = { -x[0], -x[1], -x[2] }, jac[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } };
-      for (int j = 0; j < n; ++j)
-        for (int a = 0; a < 3; ++a)
-        {
-          f[a] += w[j] * corner[j][a];
-          for (int k = 0; k < 3; ++k)
-            jac[a][k] += corner[j][a] * d[k * n + j];
-        }
-      // Solve jac * dp = -f by Cramer's rule.
-      const double c0 = jac[1][1] * jac[2][2] - jac[1][2] * jac[2][1];
-      const double c1 = jac[1][2] * jac[2][0] - jac[1][0] * jac[2][2];
-      const double c2 = jac[1][0] * jac[2][1] - jac[1][1] * jac[2][0];
-      const double det = jac[0][0] * c0 + jac[0][1] * c1 + jac[0][2] * c2;
-      if (!(std::abs(det) > 0.0))
+      double dp[3];
+      if (!rqv::reference::newtonStep(cellType, corner, x, pcoords, 0.0, dp))
         return;
-      const double inv = -1.0 / det;
-      const double dp[3] = {
-        inv * (f[0] * c0 + f[1] * (jac[0][2] * jac[2][1] - jac[0][1] * jac[2][2]) +
-                f[2] * (jac[0][1] * jac[1][2] - jac[0][2] * jac[1][1])),
-        inv * (f[0] * c1 + f[1] * (jac[0][0] * jac[2][2] - jac[0][2] * jac[2][0]) +
-                f[2] * (jac[0][2] * jac[1][0] - jac[0][0] * jac[1][2])),
-        inv * (f[0] * c2 + f[1] * (jac[0][1] * jac[2][0] - jac[0][0] * jac[2][1]) +
-                f[2] * (jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0])),
-      };
       const double step = std::max({ std::abs(dp[0]), std::abs(dp[1]), std::abs(dp[2]) });
       if (!(step < 1e-2)) // not a refinement (or NaN): keep the kernel's answer
         return;
       for (int k = 0; k < 3; ++k)
-        pcoords[k] += dp[k];
+        pcoords[k] -= dp[k];
       // Newton converges quadratically: after a step of at most 1e-5 (the kernel's float coordinates are
       // off by about 1e-7), the error is of the order of 1e-10 and a second step buys nothing visible.
       // Linear maps (tetrahedra, voxels) are exact after one step.

@@ -97,7 +97,6 @@ struct NewtonResult
 NewtonResult newton(CellType type, const double pts[8][3], const double p[3], const double start[3],
   double cellScale)
 {
-  const int n = vertexCount(type);
   NewtonResult result;
   double pc[3] = { start[0], start[1], start[2] };
   const double pMax = std::max({ std::abs(p[0]), std::abs(p[1]), std::abs(p[2]) });
@@ -108,24 +107,9 @@ NewtonResult newton(CellType type, const double pts[8][3], const double p[3], co
   const double singular = kSingularJacobian * cornerEdgeProduct(type, pts);
   for (int iteration = 0; iteration < kMaxNewtonIterations; ++iteration)
   {
-    double w[8], d[3][8];
-    shapeFunctions(type, pc, w);
-    shapeDerivatives(type, pc, d);
-    double f[3] = { -p[0], -p[1], -p[2] };
-    double col[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } }; // col[a] = dx/dpcoord_a
-    for (int i = 0; i < n; ++i)
-      for (int k = 0; k < 3; ++k)
-      {
-        f[k] += w[i] * pts[i][k];
-        for (int a = 0; a < 3; ++a)
-          col[a][k] += d[a][i] * pts[i][k];
-      }
-    const double det = det3(col[0], col[1], col[2]);
-    if (!(std::abs(det) > singular)) // also catches NaN
+    double step[3], residual = 0;
+    if (!newtonStep(type, pts, p, pc, singular, step, &residual))
       return result;
-    // Cramer's rule for J * step = f.
-    const double step[3] = { det3(f, col[1], col[2]) / det, det3(col[0], f, col[2]) / det,
-      det3(col[0], col[1], f) / det };
     for (int a = 0; a < 3; ++a)
     {
       pc[a] -= step[a];
@@ -133,7 +117,6 @@ NewtonResult newton(CellType type, const double pts[8][3], const double p[3], co
         return result;
     }
     const double stepSize = std::max({ std::abs(step[0]), std::abs(step[1]), std::abs(step[2]) });
-    const double residual = std::max({ std::abs(f[0]), std::abs(f[1]), std::abs(f[2]) });
     if (stepSize < kNewtonTolerance || residual <= residualFloor)
     {
       result.converged = true;
@@ -152,6 +135,34 @@ void finish(CellType type, std::size_t cell, CellLocation& out)
 }
 
 } // namespace
+
+bool newtonStep(CellType type, const double pts[8][3], const double p[3], const double pcoords[3], double singular,
+  double step[3], double* residual)
+{
+  const int n = vertexCount(type);
+  double w[8], d[3][8];
+  shapeFunctions(type, pcoords, w);
+  shapeDerivatives(type, pcoords, d);
+  double f[3] = { -p[0], -p[1], -p[2] };
+  double col[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } }; // col[a] = dx/dpcoord_a
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k)
+    {
+      f[k] += w[i] * pts[i][k];
+      for (int a = 0; a < 3; ++a)
+        col[a][k] += d[a][i] * pts[i][k];
+    }
+  if (residual)
+    *residual = std::max({ std::abs(f[0]), std::abs(f[1]), std::abs(f[2]) });
+  const double det = det3(col[0], col[1], col[2]);
+  if (!(std::abs(det) > singular)) // also catches NaN
+    return false;
+  // Cramer's rule for J * step = f.
+  step[0] = det3(f, col[1], col[2]) / det;
+  step[1] = det3(col[0], f, col[2]) / det;
+  step[2] = det3(col[0], col[1], f) / det;
+  return true;
+}
 
 void gatherPoints(const Mesh& mesh, std::size_t cell, double pts[8][3])
 {

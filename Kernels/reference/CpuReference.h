@@ -64,6 +64,12 @@ struct CellLocation
   double margin = -std::numeric_limits<double>::infinity();
 };
 
+// One Newton–Raphson step for x(pcoords) = p in the cell of corners pts (VTK's order): the step to
+// subtract from pcoords, false where the Jacobian's determinant is at most `singular` in magnitude (or
+// NaN). residual (may be null): max |x(pcoords) - p| at pcoords.
+bool newtonStep(CellType type, const double pts[8][3], const double p[3], const double pcoords[3], double singular,
+  double step[3], double* residual = nullptr);
+
 // World position of pcoords in `cell` (the forward map); weights optional (may be null).
 void evaluateLocation(const Mesh& mesh, std::size_t cell, const double pcoords[3], double x[3],
   double weights[8] = nullptr);
