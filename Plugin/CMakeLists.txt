@@ -47,6 +47,7 @@ if (RQV_EXPAT_HAS_REPARSE_DEFERRAL)
     LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
   file(GENERATE OUTPUT "${CMAKE_BINARY_DIR}/paraview-preload.txt"
     CONTENT "$<TARGET_FILE:rqv_expat_reparse_fix>\n")
+  install(TARGETS rqv_expat_reparse_fix LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 else ()
   file(WRITE "${CMAKE_BINARY_DIR}/paraview-preload.txt" "")
 endif ()

@@ -18,11 +18,11 @@ vtk_module_scan(
 vtk_module_build(
   MODULES ${rqv_vtk_modules}
   INSTALL_HEADERS OFF
-  LIBRARY_DESTINATION lib
-  ARCHIVE_DESTINATION lib
-  RUNTIME_DESTINATION bin
-  LICENSE_DESTINATION share/licenses/RayQueryVolume
-  CMAKE_DESTINATION lib/cmake/RayQueryVolume)
+  LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  ARCHIVE_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  RUNTIME_DESTINATION "${CMAKE_INSTALL_BINDIR}"
+  LICENSE_DESTINATION "${CMAKE_INSTALL_DATADIR}/licenses/RayQueryVolume"
+  CMAKE_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/RayQueryVolume")
 
 # `import rayqueryvolume` with build/python on sys.path (./rqv python sets that up).
 set(RQV_PYTHON_DIR "${CMAKE_BINARY_DIR}/python")
@@ -38,10 +38,13 @@ file(WRITE "${RQV_PYTHON_DIR}/rayqueryvolume/__init__.py"
   "\"\"\"RayQueryVolume: point location and volume rendering of unstructured grids by ray queries.\"\"\"\n"
   "import vtkmodules.all  # noqa: F401  (ParaView's VTK: registers the types our classes derive from)\n"
   "from .vtkRayQueryVolume import *  # noqa: F401,F403\n")
+install(FILES "${RQV_PYTHON_DIR}/rayqueryvolume/__init__.py" DESTINATION python/rayqueryvolume)
 
 add_subdirectory(Mapper/Tools)
 # The ParaView plugin: Plugin/paraview.plugin, built in Plugin/ (paraview_add_plugin), as in ParaView's
-# Examples/Plugins/Representation. The library lands in lib/paraview-5.11/plugins/RayQueryVolumePlugin/.
+# Examples/Plugins (paraview_plugin_build adds the folder holding paraview.plugin as a subdirectory, so the
+# file cannot sit beside this project's top-level CMakeLists.txt). The library lands in
+# lib/${PARAVIEW_PLUGIN_SUBDIR}/RayQueryVolumePlugin/, in the build and in an install.
 paraview_plugin_scan(
   PLUGIN_FILES "${PROJECT_SOURCE_DIR}/Plugin/paraview.plugin"
   PROVIDES_PLUGINS rqv_paraview_plugins
@@ -49,9 +52,10 @@ paraview_plugin_scan(
   HIDE_PLUGINS_FROM_CACHE ON)
 paraview_plugin_build(
   PLUGINS ${rqv_paraview_plugins}
-  HEADERS_DESTINATION include
-  RUNTIME_DESTINATION bin
-  LIBRARY_DESTINATION lib
-  LIBRARY_SUBDIRECTORY "paraview-5.11/plugins"
+  HEADERS_DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}"
+  RUNTIME_DESTINATION "${CMAKE_INSTALL_BINDIR}"
+  LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  LIBRARY_SUBDIRECTORY "${PARAVIEW_PLUGIN_SUBDIR}"
+  ADD_INSTALL_RPATHS ON
   INSTALL_HEADERS OFF
   DISABLE_XML_DOCUMENTATION ON)

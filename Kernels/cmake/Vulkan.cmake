@@ -81,3 +81,6 @@ add_library(rqv_kernels SHARED
 target_include_directories(rqv_kernels PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/.." PRIVATE "${_rqv_spirv_dir}")
 target_link_libraries(rqv_kernels PUBLIC rqv_mesh Vulkan::Vulkan PRIVATE OpenMeshCore)
 target_compile_features(rqv_kernels PUBLIC cxx_std_17)
+
+# The VTK module and the plugin load it from the install's library folder.
+install(TARGETS rqv_kernels LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}")

@@ -93,6 +93,13 @@ if (TARGET RayQueryVolumePlugin)
       LABELS "python;paraview;rendering")
   endforeach ()
   set_tests_properties(paraview.probe PROPERTIES LABELS "python;paraview")
+  # An install (cmake --install into <build>/install-test): stock pvpython loads the plugin from the prefix.
+  add_test(NAME install.plugin
+    COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_install
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(install.plugin PROPERTIES
+    ENVIRONMENT "RQV_BUILD_DIR=${CMAKE_BINARY_DIR};RQV_PVPYTHON=${RQV_PVPYTHON};RQV_CMAKE=${CMAKE_COMMAND};XDG_RUNTIME_DIR=/tmp"
+    LABELS "paraview;rendering")
   # The README's Python blocks, verbatim, from the data folder (VTK ones with python3, ParaView's with pvpython).
   add_test(NAME readme.snippets
     COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_readme
