@@ -40,6 +40,13 @@ vtkRayQueryLocator::~vtkRayQueryLocator()
   this->SetScalarArrayName(nullptr);
 }
 
+void vtkRayQueryLocator::SetDataSet(vtkDataSet* dataSet)
+{
+  if (dataSet != this->DataSet)
+    this->Impl->DataSetTime.Modified();
+  this->Superclass::SetDataSet(dataSet);
+}
+
 vtkUnstructuredGrid* vtkRayQueryLocator::Grid()
 {
   if (auto* grid = vtkUnstructuredGrid::SafeDownCast(this->DataSet))
@@ -47,14 +54,14 @@ vtkUnstructuredGrid* vtkRayQueryLocator::Grid()
   Internals& impl = *this->Impl;
   if (!this->DataSet)
     return nullptr;
-  if (impl.ConvertedFrom != this->DataSet || impl.ConvertedTime < this->DataSet->GetMTime())
+  if (!impl.Converted || impl.ConvertedTime.GetMTime() < impl.DataSetTime.GetMTime() ||
+    impl.ConvertedTime.GetMTime() < this->DataSet->GetMTime())
   {
     vtkNew<vtkAppendFilter> append; // the same cells in the same order: ids are the data set's
     append->AddInputData(this->DataSet);
     append->Update();
     impl.Converted = append->GetOutput();
-    impl.ConvertedFrom = this->DataSet;
-    impl.ConvertedTime = this->DataSet->GetMTime();
+    impl.ConvertedTime.Modified();
   }
   return impl.Converted;
 }
@@ -83,9 +90,8 @@ void vtkRayQueryLocator::FreeSearchStructure()
   impl.CheckHost.reset();
   impl.CheckMesh = rqv::Mesh();
   impl.Mesh = rqv::Mesh();
-  impl.ScalarKey.clear();
+  impl.Scalars.Valid = false;
   impl.HasResolvedMethod = false;
-  impl.GridBuiltFrom = nullptr;
 }
 
 void vtkRayQueryLocator::GenerateRepresentation(int, vtkPolyData* pd)
@@ -106,7 +112,8 @@ vtkIdType vtkRayQueryLocator::FindCell(
     // Built once, before any query of many threads (VTK's filters call BuildLocator first; this covers
     // a caller that did not).
     std::lock_guard<std::mutex> lock(impl.PointMutex);
-    if (!impl.CheckReference || impl.CheckMeshTime != impl.GridTime || impl.GridBuiltFrom != this->Grid())
+    vtkUnstructuredGrid* grid = this->Grid();
+    if (!impl.CheckReference || !grid || impl.MeshStale(grid) || impl.CheckMeshTime.GetMTime() < impl.MeshTime.GetMTime())
     {
       if (!this->TryBuildLocator())
         return -1;
@@ -190,16 +197,14 @@ int vtkRayQueryLocator::TryBuildLocator()
       name = "host";
     impl.UseReference = name == "reference";
     impl.UseHost = name == "host";
-    const bool gridChanged = impl.GridBuiltFrom != grid || impl.GridTime < grid->GetMTime();
-    if (gridChanged)
+    if (impl.MeshStale(grid))
     {
       impl.Scene.reset();
       impl.Reference.reset();
       impl.Host.reset();
       impl.Mesh = rqv::Mesh();
-      impl.ScalarKey.clear();
+      impl.Scalars.Valid = false;
       impl.HasResolvedMethod = false;
-      impl.GridBuiltFrom = nullptr;
     }
     const bool needMesh = (impl.UseReference && !impl.Reference) || (impl.UseHost && !impl.Host) ||
       (!impl.OnHost() && !impl.Scene);
@@ -225,8 +230,7 @@ int vtkRayQueryLocator::TryBuildLocator()
       for (std::size_t c = 0; impl.IdentityCells && c < impl.VTKCellIds.size(); ++c)
         impl.IdentityCells = impl.VTKCellIds[c] == vtkIdType(c);
       impl.Mesh = std::move(converted.Mesh);
-      impl.GridBuiltFrom = grid;
-      impl.GridTime = grid->GetMTime();
+      impl.MeshTime.Modified();
       this->InvokeEvent(vtkCommand::EndEvent);
     }
     if (impl.UseReference)
@@ -260,7 +264,7 @@ int vtkRayQueryLocator::TryBuildLocator()
         double f = fraction;
         this->InvokeEvent(vtkCommand::ProgressEvent, &f);
       });
-      impl.ScalarKey.clear();
+      impl.Scalars.Valid = false;
       if (!impl.Reference && !impl.Host)
         impl.Mesh = rqv::Mesh(); // the scene holds its own copy
     }
@@ -306,7 +310,7 @@ std::vector<double> pointsToDoubles(vtkPoints* points)
 
 void vtkRayQueryLocator::Internals::EnsureCheckMesh(vtkUnstructuredGrid* grid)
 {
-  if (this->CheckMesh.cellCount() > 0 && this->CheckMeshTime == this->GridTime)
+  if (this->CheckMesh.cellCount() > 0 && this->CheckMeshTime.GetMTime() > this->MeshTime.GetMTime())
     return;
   vtkRayQueryConvertedMesh converted = vtkRayQueryConvertGrid(grid);
   if (!converted.Error.empty())
@@ -314,7 +318,7 @@ void vtkRayQueryLocator::Internals::EnsureCheckMesh(vtkUnstructuredGrid* grid)
   this->CheckReference.reset(); // it refers to the mesh replaced here
   this->CheckHost.reset();
   this->CheckMesh = std::move(converted.Mesh);
-  this->CheckMeshTime = this->GridTime;
+  this->CheckMeshTime.Modified();
   this->CheckMeshHasScalars = false;
   // The degenerate-cell rule once per cell, not once per answer (the checks then solve directly).
   this->CheckDegenerate.assign(this->CheckMesh.cellCount(), 0);
@@ -501,11 +505,12 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
     ? rqv::ScalarAssociation::Cells
     : rqv::ScalarAssociation::Points;
   RQV_TRY({
-    std::ostringstream key;
-    // The scalars live in the scene for the kernels and in the mesh for the host methods: one key each.
-    key << (impl.OnHost() ? "mesh:" : "scene:") << array << ':' << int(association) << ':' << this->ScalarComponent
-        << ':' << array->GetMTime();
-    if (key.str() == impl.ScalarKey)
+    // The scalars live in the scene for the kernels and in the mesh for the host methods: kept while the
+    // same array (unchanged since), association, component and holder.
+    auto& kept = impl.Scalars;
+    if (kept.Valid && kept.Array == array && kept.Association == int(association) &&
+      kept.Component == this->ScalarComponent && kept.OnHost == impl.OnHost() &&
+      array->GetMTime() < kept.Time.GetMTime())
       return 1;
     std::vector<float> scalars;
     std::string error;
@@ -538,7 +543,12 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
     }
     else
       impl.Scene->setScalars(std::move(scalars), association);
-    impl.ScalarKey = key.str();
+    kept.Array = array;
+    kept.Association = int(association);
+    kept.Component = this->ScalarComponent;
+    kept.OnHost = impl.OnHost();
+    kept.Valid = true;
+    kept.Time.Modified();
   })
   return 1;
 }
@@ -628,7 +638,7 @@ const char* vtkRayQueryLocator::GetMemoryReport()
   }
   try
   {
-    const rqv::Output output = impl.ScalarKey.empty() ? rqv::Output::CellId : rqv::Output::Scalar;
+    const rqv::Output output = !impl.Scalars.Valid ? rqv::Output::CellId : rqv::Output::Scalar;
     impl.Memory = impl.Scene->memory(impl.ResolvedMethod, output);
     impl.MemoryText = impl.Memory.describe();
   }

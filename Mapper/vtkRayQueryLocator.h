@@ -55,6 +55,9 @@ public:
   vtkTypeMacro(vtkRayQueryLocator, vtkAbstractCellLocator);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
+  /** The data set to locate in; another one makes the locator rebuild before its next query. */
+  void SetDataSet(vtkDataSet* dataSet) override;
+
   ///@{
   /** Method name, default "auto". */
   vtkSetStringMacro(Method);
@@ -151,12 +154,6 @@ public:
    */
   int UpdateScalars(vtkDataArray* array, int association);
 
-#ifndef __VTK_WRAP__
-  /** The module's own classes (mapper, probe filter) reach the kernel scene through this. */
-  struct Internals;
-  Internals& GetInternals() { return *this->Impl; }
-#endif
-
 protected:
   vtkRayQueryLocator();
   ~vtkRayQueryLocator() override;
@@ -172,6 +169,13 @@ protected:
 private:
   vtkRayQueryLocator(const vtkRayQueryLocator&) = delete;
   void operator=(const vtkRayQueryLocator&) = delete;
+
+  // The module's mapper and probe filter share the locator's C++ core (the device, the kernel scene, the
+  // host methods, the exact check: vtkRayQueryLocatorInternals.h); no one else reaches it.
+  friend class vtkUnstructuredGridVolumeRayQueryMapper;
+  friend class vtkRayQueryProbeFilter;
+  struct Internals;
+  Internals& GetInternals() { return *this->Impl; }
 
   std::unique_ptr<Internals> Impl;
 };

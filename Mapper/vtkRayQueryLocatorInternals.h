@@ -7,9 +7,12 @@
 #include "Kernels/reference/CpuReference.h"
 #include "vtkRayQueryMeshConversion.h"
 
+#include <vtkDataArray.h>
 #include <vtkSmartPointer.h>
+#include <vtkTimeStamp.h>
 #include <vtkType.h>
 #include <vtkUnstructuredGrid.h>
+#include <vtkWeakPointer.h>
 
 #include <chrono>
 #include <memory>
@@ -57,9 +60,23 @@ struct vtkRayQueryLocator::Internals
   double HostSeconds = 0; // wall time of the last host method's location (its "kernel")
   std::vector<vtkIdType> VTKCellIds; // mesh cell -> VTK cell
   bool IdentityCells = false;         // VTKCellIds[c] == c for every c (no cells skipped): no read needed
-  vtkMTimeType GridTime = 0;          // grid MTime the scene was built from
-  vtkUnstructuredGrid* GridBuiltFrom = nullptr;
-  std::string ScalarKey;              // array + association + component + array MTime of the scalars
+  // Cached state by build time, as VTK's locators keep it: the mesh is stale once the locator names another
+  // data set (SetDataSet) or the grid changes after the mesh was converted from it.
+  vtkTimeStamp DataSetTime; // SetDataSet named another data set
+  vtkTimeStamp MeshTime;    // Mesh, VTKCellIds (and the scene or host structures) converted from the grid
+  bool MeshStale(vtkUnstructuredGrid* grid) const
+  {
+    return this->MeshTime.GetMTime() < this->DataSetTime.GetMTime() || this->MeshTime.GetMTime() < grid->GetMTime();
+  }
+  // The scalars the scene (kernels) or the mesh (host methods) holds: from which array, association and
+  // component, and when they were converted; Valid false while none are.
+  struct ScalarSource
+  {
+    vtkWeakPointer<vtkDataArray> Array;
+    int Association = -1, Component = 0;
+    bool OnHost = false, Valid = false;
+    vtkTimeStamp Time;
+  } Scalars;
   rqv::Method ResolvedMethod = rqv::Method::Bvh;
   bool HasResolvedMethod = false;
   std::string LastError, Warnings, MemoryText, SpecialisationText, DeviceText, ResolvedName;
@@ -77,14 +94,13 @@ struct vtkRayQueryLocator::Internals
   double LastCheckSeconds = 0;
   rqv::Mesh CheckMesh;              // the converted grid (and scalars) for the checks, made on first use
   std::vector<unsigned char> CheckDegenerate; // per cell of CheckMesh: of no volume (holds no point)
-  vtkMTimeType CheckMeshTime = 0;
+  vtkTimeStamp CheckMeshTime;       // CheckMesh converted
   double CheckBox[6] = { 0, 0, 0, 0, 0, 0 };
   std::unique_ptr<rqv::HostLocator> CheckHost; // made when a first answer fails
   std::unique_ptr<rqv::reference::ReferenceLocator> CheckReference; // FindCell's, on CheckMesh
   std::mutex PointMutex;            // FindCell's first call builds CheckReference
   vtkSmartPointer<vtkUnstructuredGrid> Converted; // a data set of another type, as a grid
-  vtkDataSet* ConvertedFrom = nullptr;
-  vtkMTimeType ConvertedTime = 0;
+  vtkTimeStamp ConvertedTime;       // Converted made from the data set
   // CheckMesh made (or remade, where the grid changed) from `grid`.
   void EnsureCheckMesh(vtkUnstructuredGrid* grid);
   std::vector<float> CheckScalars;  // the kernels' scalars (one component), for corrected samples

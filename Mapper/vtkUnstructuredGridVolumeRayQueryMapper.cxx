@@ -28,6 +28,7 @@
 #include <vtkPointData.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
+#include <vtkTimeStamp.h>
 #include <vtkTimerLog.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkVolume.h>
@@ -56,15 +57,13 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   std::vector<std::uint32_t> Image;
   std::vector<float> Depth;
   std::string LastError, MemoryText;
-  vtkMTimeType CellSizeTime = 0;
-  vtkUnstructuredGrid* CellSizeGrid = nullptr;
+  vtkTimeStamp CellSizeTime; // MeanCellSize measured, after the locator's mesh was built
   double MeanCellSize = 0;
   double TracedFraction = 0;
   vtkRayQueryCompositeMerge Merge; // a composite input as one grid
-  // The grid (and its build time) whose faces could not be shared: rendered by the plain marcher from
-  // then on, without sharing them again every frame.
-  vtkUnstructuredGrid* PlainGrid = nullptr;
-  vtkMTimeType PlainGridTime = 0;
+  // When the locator's mesh was found to have faces that cannot be shared: until the mesh is rebuilt it is
+  // rendered by the plain marcher, without sharing them again every frame.
+  vtkTimeStamp PlainTime;
   // The last render's time for each (renderer, volume), as VTK's ray caster keeps it for
   // AutoAdjustSampleDistances: the marching and drawing only (the preparation is paid once).
   std::map<std::pair<vtkRenderer*, vtkVolume*>, double> RenderTimes;
@@ -319,7 +318,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     return fail("no usable Vulkan device (" + internals.DeviceError + "): the mapper renders with Vulkan only");
 
   // Half the mean cell size by default: about two samples a cell.
-  if (impl.CellSizeGrid != grid || impl.CellSizeTime < grid->GetMTime())
+  if (impl.CellSizeTime.GetMTime() < internals.MeshTime.GetMTime())
   {
     const vtkIdType n = grid->GetNumberOfCells();
     const vtkIdType stride = std::max<vtkIdType>(1, n / 100000);
@@ -333,8 +332,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       ++counted;
     }
     impl.MeanCellSize = counted ? sum / counted : 1.0;
-    impl.CellSizeGrid = grid;
-    impl.CellSizeTime = grid->GetMTime();
+    impl.CellSizeTime.Modified();
   }
   this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * impl.MeanCellSize;
 
@@ -538,7 +536,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
 
   impl.Image.resize(std::size_t(width) * height);
-  if (impl.PlainGrid == grid && impl.PlainGridTime == internals.GridTime)
+  if (impl.PlainTime.GetMTime() > internals.MeshTime.GetMTime())
     request.coherent = false;
   try
   {
@@ -554,8 +552,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
         internals.ResolvedMethod == rqv::Method::SharedBilinearFaces)
         throw;
       vtkWarningMacro(<< e.what() << ": rendered by the plain marcher, without the walk across faces");
-      impl.PlainGrid = grid;
-      impl.PlainGridTime = internals.GridTime;
+      impl.PlainTime.Modified();
       request.coherent = false;
       internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
     }

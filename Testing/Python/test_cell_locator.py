@@ -83,6 +83,62 @@ class InVtkFilters(unittest.TestCase):
         loc.GenerateRepresentation(0, outline)
         self.assertGreater(outline.GetNumberOfPoints(), 0)
 
+    def test_rebuilt_when_its_data_set_or_scalars_change(self):
+        """Cached state by build time, as VTK's locators keep it: a moved grid, another data set (made
+        before the build, so of an older MTime) and changed scalars are all seen by the next query."""
+        def tets(shift):
+            image = vtk.vtkImageData()
+            image.SetDimensions(4, 4, 4)
+            image.SetOrigin(shift, 0, 0)
+            triangulate = vtk.vtkDataSetTriangleFilter()
+            triangulate.SetInputData(image)
+            triangulate.Update()
+            grid = triangulate.GetOutput()
+            values = vtk.vtkFloatArray()
+            values.SetName("s")
+            for i in range(grid.GetNumberOfPoints()):
+                values.InsertNextValue(grid.GetPoint(i)[0])
+            grid.GetPointData().SetScalars(values)
+            return grid
+
+        def sample(loc, x):
+            points = vtk.vtkPoints()
+            points.InsertNextPoint(x)
+            values = vtk.vtkFloatArray()
+            self.assertEqual(loc.SampleScalars(points, values), 1, loc.GetLastError())
+            return values.GetValue(0)
+
+        inside = [1.3, 1.4, 1.6]
+        for method in ("host", "bvh"):
+            with self.subTest(method=method):
+                older = tets(0.0)  # made first: its MTime is older than the locator's build
+                grid = tets(0.0)
+                loc = rqv.vtkRayQueryLocator()
+                loc.SetMethod(method)
+                loc.SetDataSet(grid)
+                self.assertGreaterEqual(loc.FindCell(inside), 0)
+                self.assertAlmostEqual(sample(loc, inside), 1.3, places=5)
+                # The grid moved 10 along x (its points' array modified in place).
+                points = grid.GetPoints()
+                for i in range(points.GetNumberOfPoints()):
+                    x, y, z = points.GetPoint(i)
+                    points.SetPoint(i, x + 10.0, y, z)
+                points.Modified()
+                self.assertEqual(loc.FindCell(inside), -1)
+                self.assertGreaterEqual(loc.FindCell([11.3, 1.4, 1.6]), 0)
+                self.assertAlmostEqual(sample(loc, [11.3, 1.4, 1.6]), 1.3, places=5)  # the scalars did not move
+                # The scalars changed in place.
+                values = grid.GetPointData().GetScalars()
+                for i in range(values.GetNumberOfTuples()):
+                    values.SetValue(i, 2.0 * values.GetValue(i))
+                values.Modified()
+                self.assertAlmostEqual(sample(loc, [11.3, 1.4, 1.6]), 2.6, places=5)
+                # Another data set, older than the build.
+                loc.SetDataSet(older)
+                self.assertGreaterEqual(loc.FindCell(inside), 0)
+                self.assertEqual(loc.FindCell([11.3, 1.4, 1.6]), -1)
+                self.assertAlmostEqual(sample(loc, inside), 1.3, places=5)
+
     def test_vtkProbeFilter(self):
         grid = disk()
         poly = inner_points(grid, 2000)
