@@ -5,7 +5,6 @@
 #include "vtkRayQueryLocatorInternals.h"
 #include "vtkRayQueryMeshConversion.h"
 
-#include <vtkAutoInit.h>
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellData.h>
@@ -43,9 +42,6 @@
 #include <utility>
 #include <vector>
 
-// The OpenGL implementation of the image display helper (and of the render window) register by factory.
-VTK_MODULE_INIT(vtkRenderingOpenGL2);
-VTK_MODULE_INIT(vtkRenderingVolumeOpenGL2);
 
 vtkStandardNewMacro(vtkUnstructuredGridVolumeRayQueryMapper);
 
