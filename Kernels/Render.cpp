@@ -4,6 +4,7 @@
 // by level.
 #include "Kernels/RenderStructures.h"
 #include "Kernels/SceneImpl.h"
+#include "Kernels/Stopwatch.h"
 
 #include "Kernels/ParallelRanges.h"
 
@@ -619,9 +620,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     state.frame.upload(&frame, sizeof(frame));
     params.queryCount = count;
     double gpuSeconds = -1;
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     device.submit([&](VkCommandBuffer cmd) { kernel.record(cmd, params, count); }, &gpuSeconds);
-    impl.lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    impl.lastKernelSeconds += watch.seconds();
     if (gpuSeconds >= 0)
       impl.lastGpuSeconds = std::max(impl.lastGpuSeconds, 0.0) + gpuSeconds;
   };

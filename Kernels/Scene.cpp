@@ -8,7 +8,6 @@
 #include "Kernels/methods/Method.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>

@@ -10,10 +10,10 @@
 #include "Kernels/QueryOrder.h"
 #include "Kernels/SceneTuning.h"
 #include "Kernels/SceneData.h"
+#include "Kernels/Stopwatch.h"
 #include "Kernels/methods/Method.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -380,7 +380,7 @@ struct Scene::Impl
         ordered = params.queries + 12 * std::uint64_t(count); // the indices follow the batch's points
         launch.flags |= RQV_FLAG_ORDERED_QUERIES;
       }
-      const auto start = std::chrono::steady_clock::now();
+      const Stopwatch watch;
       double gpu = -1;
       const unsigned launches = queryOptions.launches;
       device->submit(
@@ -403,7 +403,7 @@ struct Scene::Impl
           device->mark(cmd, "query kernel");
         },
         &gpu);
-      lastKernelSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / launches;
+      lastKernelSeconds += watch.seconds() / launches;
       gpuTimed = gpuTimed && gpu >= 0;
       gpuSeconds += gpu / launches;
       lastGpuSeconds = gpuTimed ? gpuSeconds : -1;

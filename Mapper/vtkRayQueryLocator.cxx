@@ -340,7 +340,7 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
   this->LastCheckSeconds = 0;
   if (!this->Correct || this->OnHost() || n == 0)
     return;
-  const auto start = std::chrono::steady_clock::now();
+  const rqv::Stopwatch watch;
   this->EnsureCheckMesh(grid);
   const rqv::Mesh& mesh = this->CheckMesh;
   const double* box = this->CheckBox;
@@ -417,7 +417,7 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
     });
   }
   this->LastChecked = static_cast<std::int64_t>(n);
-  this->LastCheckSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  this->LastCheckSeconds = watch.seconds();
 }
 
 #define RQV_TRY(body)                                                                                        \

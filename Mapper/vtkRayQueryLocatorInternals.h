@@ -3,6 +3,7 @@
 #define vtkRayQueryLocatorInternals_h
 
 #include "Kernels/Scene.h"
+#include "Kernels/Stopwatch.h"
 #include "Kernels/host/HostLocator.h"
 #include "Kernels/reference/CpuReference.h"
 #include "vtkRayQueryMeshConversion.h"
@@ -14,7 +15,6 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkWeakPointer.h>
 
-#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -123,7 +123,7 @@ struct vtkRayQueryLocator::Internals
   void HostQuery(const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords, float* values,
     bool spatialOrder = false)
   {
-    const auto start = std::chrono::steady_clock::now();
+    const rqv::Stopwatch watch;
     if (this->UseHost)
     {
       // Cell data needs only the cell: no parametric coordinates (so no Newton where the walk is sure).
@@ -154,7 +154,7 @@ struct vtkRayQueryLocator::Internals
         if (values)
           values[i] = static_cast<float>(this->Reference->interpolate(where));
       }
-    this->HostSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    this->HostSeconds = watch.seconds();
   }
 };
 

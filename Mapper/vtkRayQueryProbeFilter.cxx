@@ -6,6 +6,7 @@
 
 #include "Kernels/Morton.h"
 #include "Kernels/Prefetch.h"
+#include "Kernels/Stopwatch.h"
 
 #include <vtkAOSDataArrayTemplate.h>
 #include <vtkAppendFilter.h>
@@ -51,7 +52,6 @@
 #include <vtkWedge.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -68,11 +68,6 @@ using namespace rqv_probe;
 namespace
 {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start)
-{
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 // Runs `body` with vtkSMPTools threaded even where VTK's default backend is Sequential (as ParaView's VTK
 // on Debian is), unless the user chose a backend with VTK_SMP_BACKEND_IN_USE.
@@ -363,7 +358,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const double* queries = nullptr;
   if (n > 0 && sourceBox.Intersects(inputBox))
   {
-    const Clock::time_point start = Clock::now();
+    const rqv::Stopwatch preparation;
     locator->SetDataSet(source);
     locator->SetMethod(impl.LocatorMethod.c_str());
     auto* pointSet = vtkPointSet::SafeDownCast(input);
@@ -400,10 +395,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       vtkErrorMacro(<< "point location failed: " << locator->GetLastError());
       return false;
     }
-    impl.PreparationSeconds = secondsSince(start);
+    impl.PreparationSeconds = preparation.seconds();
     impl.ResolvedMethod = locator->GetResolvedMethod();
 
-    const Clock::time_point locateStart = Clock::now();
+    const rqv::Stopwatch locating;
     queries = xyz;
     if (this->SortPoints && n >= 2 * kBlock && n <= vtkIdType(std::numeric_limits<std::uint32_t>::max()))
     {
@@ -471,7 +466,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       std::copy_n(batchCells->GetPointer(0), count, cells.data() + first);
       std::copy_n(batchPcoords->GetPointer(0), 3 * count, pcoords.data() + 3 * first);
     }
-    impl.LocateSeconds = secondsSince(locateStart);
+    impl.LocateSeconds = locating.seconds();
   }
   else
     std::fill(cells.begin(), cells.end(), -1); // nothing to locate: every point outside
@@ -480,7 +475,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   this->UpdateProgress(0.9);
 
   // Interpolate: the (source, output) array pairs vtkProbeFilter would fill, as typed jobs.
-  const Clock::time_point interpolationStart = Clock::now();
+  const rqv::Stopwatch interpolation;
   vtkPointData* sourcePD = source->GetPointData();
   vtkCellData* sourceCD = source->GetCellData();
   std::vector<std::unique_ptr<Job>> jobs;
@@ -604,7 +599,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     }
   }
   this->MaskPoints->Modified();
-  impl.InterpolationSeconds = secondsSince(interpolationStart);
+  impl.InterpolationSeconds = interpolation.seconds();
   this->UpdateProgress(1.0);
   return true;
 }

@@ -4,6 +4,7 @@
 #include "vtkRayQueryLocator.h"
 #include "vtkRayQueryLocatorInternals.h"
 #include "vtkRayQueryMeshConversion.h"
+#include "Kernels/Stopwatch.h"
 
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
@@ -28,7 +29,6 @@
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkTimeStamp.h>
-#include <vtkTimerLog.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
@@ -49,7 +49,7 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
 {
   vtkNew<vtkRayQueryLocator> Locator;
   vtkRayQueryImageDisplay Display;
-  vtkNew<vtkTimerLog> Timer;
+  rqv::Stopwatch Timer; // the whole render, for TimeToDraw
   std::vector<std::uint32_t> Image;
   std::vector<float> Depth;
   std::string LastError, MemoryText;
@@ -249,7 +249,7 @@ double minimumBoundsDepth(vtkRenderer* ren, vtkVolume* vol)
 void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 {
   Internals& impl = *this->Impl;
-  impl.Timer->StartTimer();
+  impl.Timer.restart();
   impl.LastError.clear();
   auto fail = [&](const std::string& why) {
     impl.LastError = why;
@@ -346,8 +346,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     this->ImageSampleDistance =
       std::clamp(this->ImageSampleDistance, this->MinimumImageSampleDistance, std::max(this->MinimumImageSampleDistance, this->MaximumImageSampleDistance));
   }
-  vtkNew<vtkTimerLog> marchTimer;
-  marchTimer->StartTimer();
+  const rqv::Stopwatch marchTimer;
 
   // One ray per (image sample distance) pixel of the viewport, from the camera's inverse projection.
   int viewportWidth = 0, viewportHeight = 0;
@@ -574,10 +573,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     depth = std::clamp(ren->GetDisplayPoint()[2], 0.0, 1.0);
   }
   impl.Display.Draw(ren, impl.Image.data(), width, height, static_cast<float>(2.0 * depth - 1.0));
-  impl.Timer->StopTimer();
-  marchTimer->StopTimer();
-  this->TimeToDraw = impl.Timer->GetElapsedTime();
-  impl.RenderTimes[timeKey] = marchTimer->GetElapsedTime();
+  this->TimeToDraw = impl.Timer.seconds();
+  impl.RenderTimes[timeKey] = marchTimer.seconds();
 }
 
 void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent indent)

@@ -37,7 +37,6 @@
 class vtkRayCastImageDisplayHelper;
 class vtkRayQueryLocator;
 class vtkRenderer;
-class vtkTimerLog;
 class vtkUnstructuredGrid;
 class vtkVolume;
 
