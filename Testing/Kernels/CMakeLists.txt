@@ -9,7 +9,8 @@ rqv_add_gtest(TestCpuReference TestCpuReference.cpp LIBS rqv_reference rqv_proce
 rqv_add_gtest(TestProcedural TestProcedural.cpp LIBS rqv_procedural rqv_reference)
 rqv_add_gtest(TestHostLocator TestHostLocator.cpp LIBS rqv_host rqv_procedural)
 if (RQV_WITH_VULKAN)
-  rqv_add_gtest(TestScene TestScene.cpp LIBS rqv_kernel_test_support)
+  rqv_add_gtest(TestScene TestScene.cpp TestSceneBvh.cpp TestSceneRender.cpp TestSceneQueryOrder.cpp
+    LIBS rqv_kernel_test_support)
   # The same tests with the query buffers staged as on a discrete GPU (RQV_STAGED_IO: the points through
   # a kept upload buffer, the answers through a kept readback buffer), on lavapipe.
   add_test(NAME TestScene.staged_io COMMAND TestScene)
