@@ -3,6 +3,9 @@
 #include "Kernels/CellTopology.h"
 #include "Kernels/ParallelRanges.h"
 
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,29 +19,13 @@ namespace rqv
 namespace
 {
 
-struct Vec
-{
-  double x, y, z;
-};
+using Vec = glm::dvec3;
+using glm::cross;
+using glm::dot;
+using glm::length;
 Vec load(const float* p)
 {
-  return { p[0], p[1], p[2] };
-}
-Vec operator-(Vec a, Vec b)
-{
-  return { a.x - b.x, a.y - b.y, a.z - b.z };
-}
-Vec cross(Vec a, Vec b)
-{
-  return { a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x };
-}
-double dot(Vec a, Vec b)
-{
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-double length(Vec a)
-{
-  return std::sqrt(dot(a, a));
+  return Vec(glm::make_vec3(p));
 }
 
 // Six times the signed volume, summed over the outward face fans around the centroid: positive for

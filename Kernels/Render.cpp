@@ -72,17 +72,18 @@ std::vector<std::uint32_t> footprint(const RenderRequest& request, const SceneDa
     m[a][2] = request.parallel ? request.viewDirection[a] : request.pixelDy[a];
     origin[a] = request.parallel ? p00 : eye;
   }
-  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-    m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  const glm::dvec3 row[3] = { glm::make_vec3(m[0]), glm::make_vec3(m[1]), glm::make_vec3(m[2]) };
+  const double det = glm::dot(row[0], glm::cross(row[1], row[2]));
   if (!(std::abs(det) > 0))
     return {};
-  double inv[3][3];
+  const glm::dmat3 columns = glm::transpose(glm::dmat3(row[0], row[1], row[2]));
+  double inv[3][3]; // row i: the cross product of the other two columns over the determinant
   for (int i = 0; i < 3; ++i)
+  {
+    const glm::dvec3 r = glm::cross(columns[(i + 1) % 3], columns[(i + 2) % 3]) / det;
     for (int j = 0; j < 3; ++j)
-    {
-      const int i1 = (j + 1) % 3, i2 = (j + 2) % 3, j1 = (i + 1) % 3, j2 = (i + 2) % 3;
-      inv[i][j] = (m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]) / det;
-    }
+      inv[i][j] = r[j];
+  }
   std::vector<std::uint8_t> covered(std::size_t(width) * height, 0);
   auto bit = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
     if (i < 0 || j < 0 || k < 0 || i >= grid.resolution[0] || j >= grid.resolution[1] || k >= grid.resolution[2])
@@ -494,8 +495,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.pixelDy[a] = static_cast<float>(request.pixelDy[a]);
     frame.viewDirection[a] = static_cast<float>(request.viewDirection[a]);
   }
-  const double length = std::sqrt(request.viewDirection[0] * request.viewDirection[0] +
-    request.viewDirection[1] * request.viewDirection[1] + request.viewDirection[2] * request.viewDirection[2]);
+  const double length = glm::length(glm::make_vec3(request.viewDirection));
   for (int a = 0; a < 3 && length > 0; ++a)
     frame.viewDirection[a] = static_cast<float>(request.viewDirection[a] / length);
   if (!state.boxKnown)

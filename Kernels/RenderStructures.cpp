@@ -1,6 +1,9 @@
 // The ray marcher's structures built once per scene: see RenderStructures.h.
 #include "Kernels/RenderStructures.h"
 
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
 #include "Kernels/ParallelRanges.h"
 
 #include <algorithm>
@@ -110,32 +113,21 @@ void buildTetRecords(Device& device, const SceneData& data, Scene::Impl::RenderS
     if (data.cellSize(c) != 4)
       continue;
     const std::uint32_t* ids = data.cellIndices.data() + data.cellFirst(c);
-    double v[4][3];
-    for (int k = 0; k < 4; ++k)
-      for (int a = 0; a < 3; ++a)
-        v[k][a] = data.vertex(ids[k])[a];
-    double e[3][3]; // columns: v1 - v0, v2 - v0, v3 - v0
-    for (int j = 0; j < 3; ++j)
-      for (int a = 0; a < 3; ++a)
-        e[a][j] = v[j + 1][a] - v[0][a];
-    const double det = e[0][0] * (e[1][1] * e[2][2] - e[1][2] * e[2][1]) -
-      e[0][1] * (e[1][0] * e[2][2] - e[1][2] * e[2][0]) + e[0][2] * (e[1][0] * e[2][1] - e[1][1] * e[2][0]);
+    const glm::dvec3 v0 = glm::make_vec3(data.vertex(ids[0]));
+    const glm::dmat3 edges(glm::dvec3(glm::make_vec3(data.vertex(ids[1]))) - v0,
+      glm::dvec3(glm::make_vec3(data.vertex(ids[2]))) - v0, glm::dvec3(glm::make_vec3(data.vertex(ids[3]))) - v0); // columns
+    const glm::dmat3 rows = glm::transpose(edges);
+    const double det = glm::dot(rows[0], glm::cross(rows[1], rows[2]));
     float* r = records.data() + 16 * c;
     if (det != 0 && std::isfinite(det))
     {
-      // The inverse by cofactors: row i, column j.
-      const double inv[3][3] = {
-        { (e[1][1] * e[2][2] - e[1][2] * e[2][1]) / det, (e[0][2] * e[2][1] - e[0][1] * e[2][2]) / det,
-          (e[0][1] * e[1][2] - e[0][2] * e[1][1]) / det },
-        { (e[1][2] * e[2][0] - e[1][0] * e[2][2]) / det, (e[0][0] * e[2][2] - e[0][2] * e[2][0]) / det,
-          (e[0][2] * e[1][0] - e[0][0] * e[1][2]) / det },
-        { (e[1][0] * e[2][1] - e[1][1] * e[2][0]) / det, (e[0][1] * e[2][0] - e[0][0] * e[2][1]) / det,
-          (e[0][0] * e[1][1] - e[0][1] * e[1][0]) / det } };
+      // The inverse's row i: the cross product of the other two columns over the determinant.
       for (int i = 0; i < 3; ++i)
       {
+        const glm::dvec3 row = glm::cross(edges[(i + 1) % 3], edges[(i + 2) % 3]) / det;
         for (int j = 0; j < 3; ++j)
-          r[4 * i + j] = static_cast<float>(inv[i][j]);
-        r[4 * i + 3] = static_cast<float>(v[0][i]);
+          r[4 * i + j] = static_cast<float>(row[j]);
+        r[4 * i + 3] = static_cast<float>(v0[i]);
       }
     }
     else
@@ -145,7 +137,7 @@ void buildTetRecords(Device& device, const SceneData& data, Scene::Impl::RenderS
       {
         for (int j = 0; j < 3; ++j)
           r[4 * i + j] = std::numeric_limits<float>::quiet_NaN();
-        r[4 * i + 3] = static_cast<float>(v[0][i]);
+        r[4 * i + 3] = static_cast<float>(v0[i]);
       }
     }
     for (int k = 0; k < 4; ++k)

@@ -1,5 +1,8 @@
 #include "Kernels/reference/CpuReference.h"
 
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
 #include "Kernels/ParallelRanges.h"
 
 #include <algorithm>
@@ -28,19 +31,17 @@ int vertexCount(CellType type) { return static_cast<int>(type); }
 
 const double* pointOf(const Mesh& mesh, std::int64_t id) { return mesh.points.data() + 3 * id; }
 
+// The determinant of the rows a, b, c: their triple product.
 double det3(const double a[3], const double b[3], const double c[3])
 {
-  return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-    a[2] * (b[0] * c[1] - b[1] * c[0]);
+  return glm::dot(glm::make_vec3(a), glm::cross(glm::make_vec3(b), glm::make_vec3(c)));
 }
 
 // Signed volume * 6 of the tet (a, b, c, d).
 double tetDet(const double a[3], const double b[3], const double c[3], const double d[3])
 {
-  const double u[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
-  const double v[3] = { c[0] - a[0], c[1] - a[1], c[2] - a[2] };
-  const double w[3] = { d[0] - a[0], d[1] - a[1], d[2] - a[2] };
-  return det3(u, v, w);
+  const glm::dvec3 origin = glm::make_vec3(a);
+  return glm::dot(glm::make_vec3(b) - origin, glm::cross(glm::make_vec3(c) - origin, glm::make_vec3(d) - origin));
 }
 
 double distance(const double a[3], const double b[3])
