@@ -623,7 +623,7 @@ const char* vtkRayQueryLocator::GetMemoryReport()
 {
   Internals& impl = *this->Impl;
   impl.MemoryText.clear();
-  if (!this->TryBuildLocator())
+  if (!impl.HasResolvedMethod) // a getter reports the last build and builds nothing
     return impl.MemoryText.c_str();
   if (impl.OnHost())
   {
@@ -665,7 +665,7 @@ const char* vtkRayQueryLocator::GetSpecialisation(int output)
 {
   Internals& impl = *this->Impl;
   impl.SpecialisationText.clear();
-  if (!this->TryBuildLocator())
+  if (!impl.HasResolvedMethod) // a getter reports the last build and builds nothing
     return impl.SpecialisationText.c_str();
   if (impl.OnHost())
   {

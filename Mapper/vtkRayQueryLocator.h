@@ -116,7 +116,10 @@ public:
   const char* GetLastError();
   /** Warnings of the last conversion (quadratic cells linearised, 2D cells ignored), one a line. */
   const char* GetWarnings();
-  /** Device memory the method reads and the peak while preparing it, with each buffer. */
+  /**
+   * Device memory the method reads and the peak while preparing it, with each buffer (empty before the
+   * locator is built: these getters report the last build and build nothing).
+   */
   const char* GetMemoryReport();
   vtkTypeUInt64 GetMemoryFinalBytes();
   vtkTypeUInt64 GetMemoryPeakBytes();

@@ -116,7 +116,12 @@ class InVtkFilters(unittest.TestCase):
                 loc = rqv.vtkRayQueryLocator()
                 loc.SetMethod(method)
                 loc.SetDataSet(grid)
+                # Getters report the last build and build nothing.
+                self.assertEqual(loc.GetMemoryReport(), "")
+                self.assertEqual(loc.GetSpecialisation(loc.CELL_ID), "")
+                self.assertEqual(loc.GetResolvedMethod(), "")
                 self.assertGreaterEqual(loc.FindCell(inside), 0)
+                self.assertNotEqual(loc.GetMemoryReport(), "")
                 self.assertAlmostEqual(sample(loc, inside), 1.3, places=5)
                 # The grid moved 10 along x (its points' array modified in place).
                 points = grid.GetPoints()
