@@ -69,18 +69,6 @@ namespace
 {
 
 
-// Runs `body` with vtkSMPTools threaded even where VTK's default backend is Sequential (as ParaView's VTK
-// on Debian is), unless the user chose a backend with VTK_SMP_BACKEND_IN_USE.
-template <typename F>
-void parallelScope(F&& body)
-{
-  const char* backend = vtkSMPTools::GetBackend();
-  if (!std::getenv("VTK_SMP_BACKEND_IN_USE") && backend && std::strcmp(backend, "Sequential") == 0)
-    vtkSMPTools::LocalScope(vtkSMPTools::Config(std::string("STDThread")), body);
-  else
-    body();
-}
-
 // The index of `array` in `dsa`, -1 if absent.
 int indexOf(vtkFieldData* dsa, vtkAbstractArray* array)
 {
@@ -372,11 +360,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       converted.resize(3 * static_cast<std::size_t>(n));
       double first[3];
       input->GetPoint(0, first); // vtkDataSet::GetPoint is thread safe after a first call
-      parallelScope([&]() {
-        vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
-          for (vtkIdType i = b; i < e; ++i)
-            input->GetPoint(i, converted.data() + 3 * i);
-        });
+      vtkSMPTools::For(0, n, [&](vtkIdType b, vtkIdType e) {
+        for (vtkIdType i = b; i < e; ++i)
+          input->GetPoint(i, converted.data() + 3 * i);
       });
       xyz = converted.data();
     }
@@ -409,11 +395,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         scale[a] = hi[a] > lo[a] ? 1.0 / (hi[a] - lo[a]) : 0.0;
       order.resize(static_cast<std::size_t>(n));
       sortedXyz.resize(3 * static_cast<std::size_t>(n));
-      parallelScope([&]() { // (inside it the SMP thread count is that of the threaded backend)
-        rqv::mortonBucketOrder(xyz, std::size_t(n), lo, scale, rqv::mortonBucketBits(std::size_t(n)), order.data(), sortedXyz.data(),
-          impl.Scratch.Buckets, impl.Scratch.BucketCounts,
-          static_cast<unsigned>(std::max(1, vtkSMPTools::GetEstimatedNumberOfThreads())));
-      });
+      rqv::mortonBucketOrder(xyz, std::size_t(n), lo, scale, rqv::mortonBucketBits(std::size_t(n)), order.data(), sortedXyz.data(),
+        impl.Scratch.Buckets, impl.Scratch.BucketCounts,
+        static_cast<unsigned>(std::max(1, vtkSMPTools::GetEstimatedNumberOfThreads())));
       queries = sortedXyz.data();
       sortedQueries = true;
     }
@@ -442,11 +426,9 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
           std::fill_n(pcoords.data() + 3 * first, 3 * count, 0.0);
         impl.KernelSeconds += internals.HostSeconds;
         if (!internals.IdentityCells)
-          parallelScope([&]() {
-            vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
-              for (vtkIdType i = b; i < e; ++i)
-                found[i] = internals.VTKCell(found[i]);
-            });
+          vtkSMPTools::For(0, count, [&](vtkIdType b, vtkIdType e) {
+            for (vtkIdType i = b; i < e; ++i)
+              found[i] = internals.VTKCell(found[i]);
           });
         continue;
       }
@@ -531,38 +513,36 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
   constexpr vtkIdType kAheadOffset = 16, kAheadCorners = 8; // 32/16 and 48/24 were level
   auto located = [&](vtkIdType k) { return k < n && cells[std::size_t(k)] >= 0 && cells[std::size_t(k)] < nCells; };
-  parallelScope([&]() {
-    vtkSMPTools::For(0, n, 4 * kBlock, [&](vtkIdType begin, vtkIdType end) {
-      Block b;
-      for (vtkIdType first = begin; first < end; first += kBlock)
+  vtkSMPTools::For(0, n, 4 * kBlock, [&](vtkIdType begin, vtkIdType end) {
+    Block b;
+    for (vtkIdType first = begin; first < end; first += kBlock)
+    {
+      b.Count = std::min(kBlock, end - first);
+      for (vtkIdType i = 0; i < b.Count; ++i)
       {
-        b.Count = std::min(kBlock, end - first);
-        for (vtkIdType i = 0; i < b.Count; ++i)
-        {
-          const vtkIdType k = first + i;
-          if (located(k + kAheadOffset))
-            access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
-          if (located(k + kAheadCorners))
-            access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
-          const vtkIdType p = sortedQueries ? vtkIdType(order[std::size_t(k)]) : k;
-          vtkIdType cell = vtkIdType(cells[std::size_t(k)]);
-          int corners = 0;
-          if (cell >= 0 && cell < nCells)
-            corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,
-              b.Weights + i * kMaxCorners);
-          if (corners == 0)
-            cell = -1;
-          b.To[i] = p;
-          b.Cell[i] = cell;
-          b.Corners[i] = corners;
-          mask[p] = corners > 0 ? 1 : 0;
-          if (cellIdOut)
-            cellIdOut[p] = cell;
-        }
-        for (auto& job : jobs)
-          job->Run(b);
+        const vtkIdType k = first + i;
+        if (located(k + kAheadOffset))
+          access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
+        if (located(k + kAheadCorners))
+          access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
+        const vtkIdType p = sortedQueries ? vtkIdType(order[std::size_t(k)]) : k;
+        vtkIdType cell = vtkIdType(cells[std::size_t(k)]);
+        int corners = 0;
+        if (cell >= 0 && cell < nCells)
+          corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,
+            b.Weights + i * kMaxCorners);
+        if (corners == 0)
+          cell = -1;
+        b.To[i] = p;
+        b.Cell[i] = cell;
+        b.Corners[i] = corners;
+        mask[p] = corners > 0 ? 1 : 0;
+        if (cellIdOut)
+          cellIdOut[p] = cell;
       }
-    });
+      for (auto& job : jobs)
+        job->Run(b);
+    }
   });
 
   // Arrays no typed job handles (bit, string and variant arrays, ...): vtkProbeFilter's own calls, in order.

@@ -20,9 +20,10 @@
  * the CPU "reference"). "auto" is "host" where the only Vulkan device is a CPU (lavapipe, whose ray
  * queries are slower than plain C++) or there is none, and the locator's own choice of ray-query method
  * on a GPU; GetResolvedMethod() says which ran. Then the host computes
- * the weights with VTK's linear shape functions and interpolates every array, typed and in parallel
- * (vtkSMPTools; where VTK's SMP backend is "Sequential", the filter uses "STDThread" for its own loops in
- * a vtkSMPTools::LocalScope, without changing the process's backend). The locator's preparation (faces,
+ * the weights with VTK's linear shape functions and interpolates every array, typed and in parallel by
+ * vtkSMPTools with the process's backend, as VTK's own filters (VTK_SMP_BACKEND_IN_USE=STDThread where the
+ * default is "Sequential", as in Debian's ParaView; the point location runs on the host's threads either
+ * way). The locator's preparation (faces,
  * BVHs, acceleration structures) is kept until the source grid changes.
  *
  * Memory: between runs the filter keeps its per-point scratch (about 64 bytes a point: cell ids, parametric

@@ -161,7 +161,9 @@ def main():
         run_peer(args.peer, args.points, args.repeat)
         return
 
-    import vtk  # noqa: F401  (after the peers' environment is settled: this process keeps VTK's default)
+    # This process (ours) with VTK's threads, as the threaded peer: the filter runs on the process's backend.
+    os.environ.setdefault("VTK_SMP_BACKEND_IN_USE", "STDThread")
+    import vtk  # noqa: F401  (after the environment is settled: the backend is chosen when vtk is imported)
 
     load = os.getloadavg()[0]
     methods = [m for m in args.methods.split(",") if m]
