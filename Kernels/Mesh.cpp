@@ -97,6 +97,21 @@ void Mesh::validate() const
   }
 }
 
+double binGrid(const Bounds& box, double bins, int resolution[3], double extent[3])
+{
+  double largest = 0;
+  for (int a = 0; a < 3; ++a)
+    largest = std::max(largest, box.extent(a));
+  if (!(largest > 0))
+    largest = 1; // every point coincides: one bin, of any size
+  for (int a = 0; a < 3; ++a)
+    extent[a] = std::max(box.extent(a), 1e-6 * largest);
+  const double edge = std::cbrt(extent[0] * extent[1] * extent[2] / bins);
+  for (int a = 0; a < 3; ++a)
+    resolution[a] = static_cast<int>(std::clamp(std::ceil(extent[a] / edge), 1.0, 1024.0));
+  return edge;
+}
+
 Bounds meshBounds(const Mesh& mesh)
 {
   Bounds b;

@@ -80,6 +80,11 @@ struct Bounds
 
 Bounds meshBounds(const Mesh& mesh);
 
+// A grid of about `bins` bins over the box, as near cubes as its shape allows, at most 1024 a side: each
+// axis's bin count and extent (a flat axis counts a millionth of the largest, so that a flat or point-like
+// box still has volume). Returns the bins' common edge.
+double binGrid(const Bounds& box, double bins, int resolution[3], double extent[3]);
+
 // Throws InvalidMesh where coordinates taken relative to the mesh's box centre, in a type of
 // `mantissaBits` bits (24: the device's float, 53: the host's double), cannot hold the mesh: a coordinate
 // beyond `largest` (where the type's products overflow), or so far out that its rounding there exceeds a

@@ -422,18 +422,11 @@ void HostLocator::buildSeeds()
   // but not on wedges, for twice the memory and more preparation.
   constexpr double kBinsPerCell = 4;
   const Bounds b = meshBounds(mesh_);
-  double extent[3], largest = 0;
-  for (int a = 0; a < 3; ++a)
-    largest = std::max(largest, b.extent(a));
-  if (!(largest > 0))
-    largest = 1; // every point coincides: one bin, of any size
-  for (int a = 0; a < 3; ++a)
-    extent[a] = std::max(b.extent(a), 1e-6 * largest);
-  seedEdge_ = std::cbrt(extent[0] * extent[1] * extent[2] / (kBinsPerCell * double(std::max<std::size_t>(1, mesh_.cellCount()))));
+  double extent[3];
+  seedEdge_ = binGrid(b, kBinsPerCell * double(std::max<std::size_t>(1, mesh_.cellCount())), seedResolution_, extent);
   std::size_t bins = 1;
   for (int a = 0; a < 3; ++a)
   {
-    seedResolution_[a] = static_cast<int>(std::clamp(std::ceil(extent[a] / seedEdge_), 1.0, 1024.0));
     seedLo_[a] = b.lo[a];
     seedScale_[a] = seedResolution_[a] / extent[a];
     bins *= std::size_t(seedResolution_[a]);

@@ -533,17 +533,10 @@ ReferenceLocator::ReferenceLocator(const Mesh& mesh, double cellsPerBin)
 
   // About cellsPerBin cells per bin, bins as close to cubes as the bounds allow.
   const double targetBins = std::max(1.0, static_cast<double>(cellCount) / std::max(cellsPerBin, 1e-3));
-  double extent[3], largest = 0;
-  for (int a = 0; a < 3; ++a)
-    largest = std::max(largest, bounds_.extent(a));
-  if (!(largest > 0))
-    largest = 1; // every point coincides: one bin, of any size
-  for (int a = 0; a < 3; ++a)
-    extent[a] = std::max(bounds_.extent(a), 1e-6 * largest);
-  const double binEdge = std::cbrt(extent[0] * extent[1] * extent[2] / targetBins);
+  double extent[3];
+  binGrid(bounds_, targetBins, resolution_, extent);
   for (int a = 0; a < 3; ++a)
   {
-    resolution_[a] = static_cast<int>(std::clamp(std::ceil(extent[a] / binEdge), 1.0, 1024.0));
     binSize_[a] = std::max(bounds_.extent(a), std::numeric_limits<double>::min()) / resolution_[a];
   }
 
