@@ -434,59 +434,48 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
 
 int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
 {
-  if (!(points && cellIds))
-    return 0;
-  if (!this->TryBuildLocator())
-  {
-    vtkErrorMacro(<< this->Impl->LastError);
-    return 0;
-  }
-  RQV_TRY({
-    const std::vector<double> xyz = pointsToDoubles(points);
-    const std::size_t n = xyz.size() / 3;
-    std::vector<std::int64_t> cells(n);
-    if (this->Impl->OnHost())
-      this->Impl->HostQuery(xyz.data(), n, cells.data(), nullptr, nullptr);
-    else
-    {
-      this->Impl->Scene->locate(this->Impl->ResolvedMethod, xyz.data(), n, cells.data());
-      this->Impl->CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), nullptr);
-    }
-    cellIds->SetNumberOfComponents(1);
-    cellIds->SetNumberOfTuples(vtkIdType(n));
-    for (std::size_t i = 0; i < n; ++i)
-      cellIds->SetValue(vtkIdType(i), this->Impl->VTKCell(cells[i]));
-  })
-  return 1;
+  return points && cellIds ? this->LocatePoints(points, cellIds, nullptr) : 0;
 }
 
 int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
   vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
 {
-  if (!(points && cellIds && pcoords))
-    return 0;
+  return points && cellIds && pcoords ? this->LocatePoints(points, cellIds, pcoords) : 0;
+}
+
+int vtkRayQueryLocator::LocatePoints(vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
+{
   if (!this->TryBuildLocator())
   {
     vtkErrorMacro(<< this->Impl->LastError);
     return 0;
   }
   RQV_TRY({
+    Internals& impl = *this->Impl;
     const std::vector<double> xyz = pointsToDoubles(points);
     const std::size_t n = xyz.size() / 3;
     std::vector<std::int64_t> cells(n);
-    pcoords->SetNumberOfComponents(3);
-    pcoords->SetNumberOfTuples(vtkIdType(n));
-    if (this->Impl->OnHost())
-      this->Impl->HostQuery(xyz.data(), n, cells.data(), pcoords->GetPointer(0), nullptr);
+    double* pc = nullptr;
+    if (pcoords)
+    {
+      pcoords->SetNumberOfComponents(3);
+      pcoords->SetNumberOfTuples(vtkIdType(n));
+      pc = pcoords->GetPointer(0);
+    }
+    if (impl.OnHost())
+      impl.HostQuery(xyz.data(), n, cells.data(), pc, nullptr);
     else
     {
-      this->Impl->Scene->locateParametric(this->Impl->ResolvedMethod, xyz.data(), n, cells.data(), pcoords->GetPointer(0));
-      this->Impl->CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), pcoords->GetPointer(0));
+      if (pc)
+        impl.Scene->locateParametric(impl.ResolvedMethod, xyz.data(), n, cells.data(), pc);
+      else
+        impl.Scene->locate(impl.ResolvedMethod, xyz.data(), n, cells.data());
+      impl.CorrectAnswers(this->Grid(), xyz.data(), n, cells.data(), pc);
     }
     cellIds->SetNumberOfComponents(1);
     cellIds->SetNumberOfTuples(vtkIdType(n));
     for (std::size_t i = 0; i < n; ++i)
-      cellIds->SetValue(vtkIdType(i), this->Impl->VTKCell(cells[i]));
+      cellIds->SetValue(vtkIdType(i), impl.VTKCell(cells[i]));
   })
   return 1;
 }

@@ -161,6 +161,9 @@ protected:
   vtkRayQueryLocator();
   ~vtkRayQueryLocator() override;
 
+  // FindCells and FindCellsAndParametricCoordinates (pcoords null: cell ids only).
+  int LocatePoints(vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords);
+
   // The data set as an unstructured grid: itself, or converted (kept until it changes); null for none.
   vtkUnstructuredGrid* Grid();
 

@@ -17,11 +17,10 @@ int repFaceCell(int triangle)
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
+  float tmax, backoff;
   vec3 centre;
-  const float tmax = rayLengthAt(p, centre);
-  if (tmax < 0.0)
+  if (!faceRayRange(p, tmax, centre, backoff))
     return -1;
-  const float backoff = rayBackoff(p);
   for (uint attempt = 0u; attempt < attemptsWithProbe(); ++attempt)
   {
     // The probe (faces.glsl) sees every cell's copy of the faces at p, culling none.

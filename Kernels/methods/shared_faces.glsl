@@ -62,12 +62,11 @@ int sharedFaceCell(FaceHit hit, vec3 p, vec3 direction, out int inside, out floa
 int locate(vec3 p, uint query, out vec3 pc)
 {
   pc = vec3(0.0);
+  float tmax, backoff;
   vec3 centre;
-  const float tmax = rayLengthAt(p, centre);
-  if (tmax < 0.0)
+  if (!faceRayRange(p, tmax, centre, backoff))
     return -1;
   // Rays start a float resolution behind p (faces.glsl); within twice that of a face counts as on it.
-  const float backoff = rayBackoff(p);
   int boundary = -1;
   float boundaryDistance = 3.0e38;
   for (uint attempt = 0u; attempt < attemptsWithProbe(); ++attempt)

@@ -110,6 +110,15 @@ float rayBackoff(vec3 p)
   return 4.0 * 1.1920929e-7 * max(max(max(abs(p.x), abs(p.y)), abs(p.z)), 1e-3 * size);
 }
 
+// A face method's rays for p: how far they reach and where the third one aims (rayLengthAt), and how far
+// behind p they start (rayBackoff). False where no cell lies near p: the answer is -1 without a ray.
+bool faceRayRange(vec3 p, out float tmax, out vec3 centre, out float backoff)
+{
+  tmax = rayLengthAt(p, centre);
+  backoff = rayBackoff(p);
+  return tmax >= 0.0;
+}
+
 uint rayAttempts()
 {
   return (params.flags & RQV_FLAG_RETRY) != 0u ? 5u : 1u;

@@ -22,29 +22,7 @@
 #include "buffers.glsl"
 #include "cells.glsl"
 
-#if defined(RQV_RAY_PIPELINE)
-#include "trace_pipeline.glsl"
-#elif defined(RQV_RAY_QUERY)
-#include "trace_query.glsl"
-#endif
-
-#define RQV_METHOD_BVH 1
-#define RQV_METHOD_RT_BVH 2
-#define RQV_METHOD_REP_FACES 3
-#define RQV_METHOD_SHARED_FACES 4
-#define RQV_METHOD_SHARED_BILINEAR_FACES 5
-
-#if RQV_METHOD == RQV_METHOD_BVH
-#include "../methods/bvh.glsl"
-#elif RQV_METHOD == RQV_METHOD_RT_BVH
-#include "../methods/rt_bvh.glsl"
-#elif RQV_METHOD == RQV_METHOD_REP_FACES
-#include "../methods/rep_faces.glsl"
-#elif RQV_METHOD == RQV_METHOD_SHARED_FACES
-#include "../methods/shared_faces.glsl"
-#elif RQV_METHOD == RQV_METHOD_SHARED_BILINEAR_FACES
-#include "../methods/shared_bilinear_faces.glsl"
-#endif
+#include "method.glsl"
 
 #if defined(RQV_RAY_PIPELINE)
 uint pixelIndex() { return gl_LaunchIDEXT.y * gl_LaunchSizeEXT.x + gl_LaunchIDEXT.x; }
