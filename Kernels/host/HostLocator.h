@@ -71,8 +71,6 @@ public:
   // short. One call at a time (it keeps the call's statistics).
   void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
 
-  // Counters of the last locate() (for benchmarks and tests).
-  const HostLocatorStatistics& lastStatistics() const { return statistics_; }
   unsigned threadCount() const { return threads_; }
   // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours (or tet step records),
   // per-cell flags, the seed grid and the fallback grid.
@@ -84,18 +82,20 @@ public:
   static constexpr double kFallbackCellsPerBin = 8;
   // Longest walk before the grid takes over.
   static constexpr int kMaxWalkSteps = 32;
+private:
+  // What tests and benchmarks read (HostLocatorInspection.h): the counters and the records.
+  friend struct HostLocatorInspection;
   // The neighbour across each face (VTK face order), -1 on the boundary or at a face of more than two cells.
   std::int64_t neighbour(std::size_t cell, int face) const;
   // The walk's proof that xyz is not in `cell` (a mesh id): beyond its record's limit on some face (false
-  // for a tet walked by its step record, which needs none). For tests: never true for a point in the cell.
+  // for a tet walked by its step record, which needs none). Never true for a point in the cell.
   bool outsideByPlanes(std::size_t cell, const double xyz[3]) const;
   // Tets walked by their step records: every tet that is not degenerate where the mesh is all or mostly
-  // tets, else none (for tests and benchmarks).
+  // tets, else none .
   std::size_t steppedTetCount() const;
   // Hexes and wedges whose map is affine to rounding, solved in their frame without Newton (isAffine).
   std::size_t affineCellCount() const;
 
-private:
   // Where the next walk starts: the last cell found and the point it was found for.
   struct WalkStart
   {

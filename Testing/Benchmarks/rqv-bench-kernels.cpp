@@ -8,6 +8,7 @@
 // Uniform queries: one per cell at its parametric centre, in cell order (the paper's "synthetic uniform").
 // Random: a random cell and a random point inside it ("synthetic random").
 #include "Kernels/host/HostLocator.h"
+#include "Kernels/host/HostLocatorInspection.h"
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Morton.h"
 #include "Kernels/Scene.h"
@@ -543,9 +544,9 @@ int main(int argc, char** argv)
           return runQueries ? double(n) / fastest : 0.0;
         };
         const double uniformIds = best(uniform, false);
-        const HostLocatorStatistics u = host.lastStatistics();
+        const HostLocatorStatistics u = HostLocatorInspection::lastStatistics(host);
         const double randomIds = best(random, false);
-        const HostLocatorStatistics r = host.lastStatistics();
+        const HostLocatorStatistics r = HostLocatorInspection::lastStatistics(host);
         const double randomParametric = best(random, true);
         // The same random points handed over in Morton order, as the probe filter hands them (the sort
         // untimed): what the walk itself achieves, without the locator's own sort and gather.

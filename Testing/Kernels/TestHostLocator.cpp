@@ -3,6 +3,7 @@
 #include "Data/Procedural/ProceduralMeshes.h"
 #include "Kernels/Morton.h"
 #include "Kernels/host/HostLocator.h"
+#include "Kernels/host/HostLocatorInspection.h"
 #include "Kernels/reference/CpuReference.h"
 
 #include <gtest/gtest.h>
@@ -79,10 +80,10 @@ void expectAgreesWithReference(const Mesh& mesh, const std::vector<double>& xyz,
   std::vector<double> pcoords(3 * n);
   host.locate(xyz.data(), n, cells.data(), pcoords.data());
   if (statistics)
-    *statistics = host.lastStatistics();
+    *statistics = HostLocatorInspection::lastStatistics(host);
   host.locate(xyz.data(), n, cellsAlone.data(), nullptr);
   if (idsOnly)
-    *idsOnly = host.lastStatistics();
+    *idsOnly = HostLocatorInspection::lastStatistics(host);
   std::size_t failures = 0;
   for (std::size_t i = 0; i < n && failures < 5; ++i)
   {
@@ -154,7 +155,7 @@ TEST(HostLocator, NeighboursAreTheSharedFaces)
     std::size_t linked = 0;
     for (std::size_t c = 0; c < mesh.cellCount(); ++c)
       for (int f = 0; f < faceTable(mesh.cellType(c)).faceCount; ++f)
-        if (const std::int64_t other = host.neighbour(c, f); other >= 0)
+        if (const std::int64_t other = HostLocatorInspection::neighbour(host, c, f); other >= 0)
         {
           ++linked;
           // The cell across face f holds every point of that face (not just some face of c: a permuted
@@ -167,7 +168,7 @@ TEST(HostLocator, NeighboursAreTheSharedFaces)
               << "cell " << c << " face " << f << ": its neighbour lacks the face's point " << i;
           bool back = false;
           for (int g = 0; g < faceTable(mesh.cellType(std::size_t(other))).faceCount; ++g)
-            back = back || host.neighbour(std::size_t(other), g) == std::int64_t(c);
+            back = back || HostLocatorInspection::neighbour(host, std::size_t(other), g) == std::int64_t(c);
           EXPECT_TRUE(back) << "cell " << c << " face " << f;
         }
     EXPECT_EQ(linked, 2 * stats.interior);
@@ -206,7 +207,7 @@ TEST(HostLocator, SeedsStartWalksNearPointsInAnyOrder)
   HostLocator host(mesh, 2);
   std::vector<std::int64_t> cells(xyz.size() / 3);
   host.locate(xyz.data(), cells.size(), cells.data(), nullptr, true);
-  const HostLocatorStatistics& s = host.lastStatistics();
+  const HostLocatorStatistics& s = HostLocatorInspection::lastStatistics(host);
   EXPECT_FALSE(s.sorted);
   EXPECT_GT(s.walked, 0.99 * double(s.points)) << s.gridLookups << " grid lookups";
   EXPECT_LT(double(s.walkSteps) / double(s.points), 3.0);
@@ -265,7 +266,7 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
   }
   {
     const HostLocator host(mesh, 1);
-    EXPECT_EQ(host.steppedTetCount(), gridCells + 2) << "every tet but the flat one walks by its record";
+    EXPECT_EQ(HostLocatorInspection::steppedTetCount(host), gridCells + 2) << "every tet but the flat one walks by its record";
   }
   std::vector<double> xyz = pointsInCells(mesh, 20000, 0.0, 11);
   std::mt19937 random(3);
@@ -292,7 +293,7 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
   Mesh far = tetGrid(8, 0.2);
   for (double& x : far.points)
     x += 1e6;
-  EXPECT_EQ(HostLocator(far, 1).steppedTetCount(), far.cellCount());
+  EXPECT_EQ(HostLocatorInspection::steppedTetCount(HostLocator(far, 1)), far.cellCount());
   expectAgreesWithReference(far, pointsInCells(far, 5000, 0.0, 12), "grid at 1e6");
   // A mesh of mostly tets walks by them through its tets (the other cells by their face planes); a mesh of
   // mostly other cells never does.
@@ -301,8 +302,8 @@ TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
   for (std::size_t c = 0; c < mixed.cellCount(); ++c)
     mixedTets += mixed.cellType(c) == CellType::Tetra ? 1 : 0;
   ASSERT_GT(2 * mixedTets, mixed.cellCount()) << "mixedMesh is mostly tets";
-  EXPECT_EQ(HostLocator(mixed, 1).steppedTetCount(), mixedTets);
-  EXPECT_EQ(HostLocator(hexGrid(4, 3, 5, 0.7), 1).steppedTetCount(), 0u);
+  EXPECT_EQ(HostLocatorInspection::steppedTetCount(HostLocator(mixed, 1)), mixedTets);
+  EXPECT_EQ(HostLocatorInspection::steppedTetCount(HostLocator(hexGrid(4, 3, 5, 0.7), 1)), 0u);
 }
 
 TEST(HostLocator, AffineHexesAndWedgesSkipNewtonWithTheReferencesAnswers)
@@ -337,7 +338,7 @@ TEST(HostLocator, AffineHexesAndWedgesSkipNewtonWithTheReferencesAnswers)
     { "sheared hexes near x = 1000", far, -1 } };
   for (const Case& c : cases)
   {
-    const std::size_t affine = HostLocator(c.mesh, 1).affineCellCount();
+    const std::size_t affine = HostLocatorInspection::affineCellCount(HostLocator(c.mesh, 1));
     if (c.affine >= 0)
       EXPECT_EQ(affine, c.affine ? c.mesh.cellCount() : 0u) << c.name;
     else
@@ -431,7 +432,7 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
       double x[3];
       reference::evaluateLocation(c.mesh, cell, pc, x, nullptr);
       ++asked;
-      if (locator.outsideByPlanes(cell, x))
+      if (HostLocatorInspection::outsideByPlanes(locator, cell, x))
       {
         ++ruledOut;
         ADD_FAILURE() << c.name << ": cell " << cell << " ruled out its own point at (" << pc[0] << ", " << pc[1] << ", "
@@ -446,7 +447,7 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
         continue; // beyond a wedge's or pyramid's slanted side, parametric 1.1 is not simply outside
       reference::evaluateLocation(c.mesh, cell, outside, y, nullptr);
       ++outsideAsked;
-      outsideRuledOut += locator.outsideByPlanes(cell, y) ? 1 : 0;
+      outsideRuledOut += HostLocatorInspection::outsideByPlanes(locator, cell, y) ? 1 : 0;
     }
     EXPECT_EQ(ruledOut, 0u) << c.name << " (" << asked << " points)";
     EXPECT_GT(outsideRuledOut, outsideAsked / 3) << c.name << ": points outside are often ruled out by the planes";
@@ -588,7 +589,7 @@ TEST(HostLocator, BadInput)
   three.addCell({ shared[0], shared[1], shared[3], extra }); // a third cell on face 0 of cell 0
   const HostLocator nonManifold(three, 1);
   for (int f = 0; f < 4; ++f)
-    if (nonManifold.neighbour(0, f) == std::int64_t(three.cellCount() - 1))
+    if (HostLocatorInspection::neighbour(nonManifold, 0, f) == std::int64_t(three.cellCount() - 1))
       ADD_FAILURE() << "a face of three cells is not a shared face";
   expectAgreesWithReference(
     three, mortonSorted(pointsInCells(three, 2000, 0.0, 10)), "a face of three cells", 0, nullptr, true);
