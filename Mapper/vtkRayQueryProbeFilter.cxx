@@ -334,8 +334,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   const double* xyz = nullptr; // the points as contiguous doubles: the input's own buffer, else converted
   std::vector<double> converted;
   // Queries go along the Morton curve, in buckets of about eight points (Kernels/Morton.h,
-  // mortonBucketOrder: one scatter where a full radix sort took two; 1 M points in 9 to 15 ms against
-  // 13 to 20 alone). Neighbouring invocations of a kernel (lanes of one SIMD group on lavapipe, of one
+  // mortonBucketOrder: one scatter where a full radix sort takes two). Neighbouring invocations of a kernel (lanes of one SIMD group on lavapipe, of one
   // warp on a GPU) then walk the same part of the BVH or meet the same faces, the host's walks start near
   // the last point's cell, and the interpolation reads the source's cells and points in a coherent order.
   // `cells` and `pcoords` are in query order; query k is input point order[k] (the identity when `order`

@@ -68,6 +68,7 @@ add_library(rqv_kernels SHARED
   Kernel.cpp
   QueryOrder.cpp
   Scene.cpp
+  SceneQuery.cpp
   Render.cpp
   RenderStructures.cpp
   FaceSharing.cpp
