@@ -72,3 +72,13 @@ set_tests_properties(bench.smoke_faces PROPERTIES LABELS "bench" TIMEOUT 120
   PASS_REGULAR_EXPRESSION "\"cells\": 90144, \"faces\": 191316, .*\"hash\": \"4444f80042c17846\"")
 add_executable(rqv-bench-render rqv-bench-render.cpp)
 target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
+
+# The GPU section's generator on the stored GPU runs (docs/benchmarks/gpu): it must still read them.
+if (Python3_EXECUTABLE)
+  add_test(NAME bench.gpu_report
+    COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gpu/report.py"
+            "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-24-h100-38ac726"
+            "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-24-h200-d1ec71a")
+  set_tests_properties(bench.gpu_report PROPERTIES LABELS "bench" TIMEOUT 30
+    PASS_REGULAR_EXPRESSION "Goals \\(the GPU issue\\): 100 M cells at 60 FPS kept busy: (not )?met \\(best [0-9]+ FPS")
+endif ()

@@ -13,6 +13,8 @@
 #   alternating (ab: bvh's queries and frames; compare: the 12.3 M tets and 10 M twisted hexes).
 # - `run.sh tests`: the kernel tests only (for a nearly spent device budget). No mode: the kernel tests,
 #   then the 12.3 M tets' queries and frames and the twisted hexes' queries, once each.
+# BENCHMARKS.md's GPU section: the results extracted into docs/benchmarks/gpu/<date>-<card>-<commit>/ with a
+# run.json (card, host, commit, date, the calls), then Testing/Benchmarks/gpu/report.py on those folders.
 # The modes of past investigations (clocks, query orders, leaves, tet corners, launches, waves, widths,
 # workgroups, pass marks) are in git's history with their results in BENCHMARKS.md's.
 for f in .gl/*.deb; do dpkg -x "$f" /; done; ldconfig
@@ -52,6 +54,7 @@ need_base() {
   echo "base $(cat .gpu/base/commit) new $(cat .gpu/bin/commit)" | tee -a "$R/gpu.txt"
 }
 nvidia-smi -L | tee "$R/gpu.txt"
+cp .gpu/bin/commit "$R/commit" 2>/dev/null
 if [ "$1" = types ]; then
   timeout 100 $B/rqv-bench-render --mesh tets --size 127 --image 1024 --frames 5 --no-plain --methods rep-faces,shared-faces > "$R/render_tets12M_faces.jsonl" 2>&1; echo "render faces rc=$?"; pack
   for m in "twisted 216" "mixed 116" "wedges 215"; do
