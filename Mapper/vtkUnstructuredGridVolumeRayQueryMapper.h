@@ -232,7 +232,6 @@ protected:
   int CroppingRegionFlags = 0x0002000; // VTK_CROP_SUBVOLUME
   int VectorComponent = 0;
   int JitterSeed = 0;
-  double TimeToDraw = 0.0;
 
 private:
   vtkUnstructuredGridVolumeRayQueryMapper(const vtkUnstructuredGridVolumeRayQueryMapper&) = delete;

@@ -214,6 +214,11 @@ class RenderBudget(unittest.TestCase):
         m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
         full, win = s.render(scene, m)
         self.assertEqual(m.GetImageSampleDistance(), 1.0, "a still render (the window's default rate)")
+        # VTK's time accounting: vtkAbstractMapper's TimeToDraw, which the volume adds to its estimate.
+        self.assertGreater(m.GetTimeToDraw(), 0.0)
+        self.assertEqual(m.GetTimeToDraw(), m.GetLastRenderTime())
+        volume = win.GetRenderers().GetFirstRenderer().GetVolumes().GetLastProp()
+        self.assertGreater(volume.GetEstimatedRenderTime(), 0.0)
         win.SetDesiredUpdateRate(5000.0)  # 0.2 ms: far less than a frame takes here
         for _ in range(3):
             win.Render()
