@@ -463,16 +463,31 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     request.gradientRange[1] = range[1];
     request.gradientLength = impl.MeanCellSize;
   }
-  if (this->Cropping)
+  if (this->Cropping && this->CroppingRegionFlags != 0x0002000)
+    return fail("cropping region flags " + std::to_string(this->CroppingRegionFlags) +
+      ": the mapper crops to the subvolume (VTK_CROP_SUBVOLUME) only");
+  if (this->Cropping || this->UseRegion)
   {
-    if (this->CroppingRegionFlags != 0x0002000)
-      return fail("cropping region flags " + std::to_string(this->CroppingRegionFlags) +
-        ": the mapper crops to the subvolume (VTK_CROP_SUBVOLUME) only");
-    // The subvolume: six half-spaces, after the clipping planes.
+    // The subvolume and the process's region, both boxes: their intersection, six half-spaces after the
+    // clipping planes.
+    double box[6] = { -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
     for (int a = 0; a < 3; ++a)
     {
-      std::array<double, 4> lo{ 0, 0, 0, -this->CroppingRegionPlanes[2 * a] };
-      std::array<double, 4> hi{ 0, 0, 0, this->CroppingRegionPlanes[2 * a + 1] };
+      if (this->Cropping)
+      {
+        box[2 * a] = std::max(box[2 * a], this->CroppingRegionPlanes[2 * a]);
+        box[2 * a + 1] = std::min(box[2 * a + 1], this->CroppingRegionPlanes[2 * a + 1]);
+      }
+      if (this->UseRegion)
+      {
+        box[2 * a] = std::max(box[2 * a], this->Region[2 * a]);
+        box[2 * a + 1] = std::min(box[2 * a + 1], this->Region[2 * a + 1]);
+      }
+    }
+    for (int a = 0; a < 3; ++a)
+    {
+      std::array<double, 4> lo{ 0, 0, 0, -box[2 * a] };
+      std::array<double, 4> hi{ 0, 0, 0, box[2 * a + 1] };
       lo[a] = 1;
       hi[a] = -1;
       request.clipPlanes.push_back(lo);

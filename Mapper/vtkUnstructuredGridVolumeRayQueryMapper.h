@@ -155,6 +155,20 @@ public:
   vtkGetMacro(CroppingRegionFlags, int);
   ///@}
 
+  ///@{
+  /**
+   * The region of space this process renders in parallel (xmin, xmax, ymin, ymax, zmin, zmax; off by
+   * default). ParaView's representation sets it to the rank's box of the view's ordered compositing, whose
+   * piece then holds every cell that meets the box (boundary cells duplicated): each rank draws exactly its
+   * box's stretch of every ray, so the images blended in the boxes' order are the serial image.
+   */
+  vtkSetMacro(UseRegion, vtkTypeBool);
+  vtkGetMacro(UseRegion, vtkTypeBool);
+  vtkBooleanMacro(UseRegion, vtkTypeBool);
+  vtkSetVector6Macro(Region, double);
+  vtkGetVectorMacro(Region, double, 6);
+  ///@}
+
   /** How a multi-component array is rendered (vtkSmartVolumeMapper's values). */
   enum VectorModeType
   {
@@ -228,6 +242,8 @@ protected:
   int VectorMode = DISABLED;
   double AverageIPScalarRange[2] = { VTK_DOUBLE_MIN, VTK_DOUBLE_MAX };
   vtkTypeBool Cropping = 0;
+  vtkTypeBool UseRegion = 0;
+  double Region[6] = { 0, 1, 0, 1, 0, 1 };
   double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
   int CroppingRegionFlags = 0x0002000; // VTK_CROP_SUBVOLUME
   int VectorComponent = 0;

@@ -317,6 +317,23 @@ RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, R
   return inner;
 }
 
+// The value at t of the stretch between the lattice sample `known` and the lattice point tOther on the other
+// side of a clipping plane at t: linear between the two samples, as the unclipped ray integrates that
+// stretch, so that renders clipped on either side of the plane (parallel ranks' regions) add up to the
+// unclipped one. Where tOther holds no cell, the value at t itself.
+vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, float t, uint salt)
+{
+  vec3 q;
+  const int c = cellNear(frame, known.cell, known.pc, origin + tOther * direction, salt, q);
+  const vec4 other = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
+  if (c < 0 || noValue(other))
+  {
+    const int here = cellNear(frame, known.cell, known.pc, origin + t * direction, salt + 16u, q);
+    return here >= 0 ? sampleValue(uint(here), q) : known.value;
+  }
+  return mix(known.value, other, clamp((t - known.t) / (tOther - known.t), 0.0, 1.0));
+}
+
 // The first face between `from` and `to` where the cell data changes from `from`'s value, by bisection to
 // a 64th of the stretch; returns the point just past it (its cell, coordinates and value: `to`'s where the
 // bisection found no cell in between) with t on the face.
@@ -425,7 +442,7 @@ void main()
     leave = min(leave, frame.f.maxDistance.v[index]);
   // The clipping planes cut the ray to one stretch (their half-spaces are convex); where that stretch
   // starts inside the mesh the first sample is located, not entered by the shell.
-  float enterAt = enter;
+  float enterAt = enter, planeLeave = 3.0e38;
   for (uint c = 0u; c < CLIP_PLANES; ++c)
   {
     const vec4 plane = frame.f.clipPlanes[c];
@@ -433,10 +450,12 @@ void main()
     if (rate > 0.0)
       enterAt = max(enterAt, -at / rate);
     else if (rate < 0.0)
-      leave = min(leave, -at / rate);
+      planeLeave = min(planeLeave, -at / rate);
     else if (at < 0.0)
-      leave = -1.0; // parallel to the plane, on its clipped side
+      planeLeave = -1.0; // parallel to the plane, on its clipped side
   }
+  const bool clippedExit = planeLeave < leave;
+  leave = min(leave, planeLeave);
   const bool clippedEntry = enterAt > enter;
 
   vec4 colour = vec4(0.0);
@@ -466,6 +485,37 @@ void main()
   bool findEntry = shell && !clippedEntry;
   int firstCell = -1; // where the ray first entered the mesh (RQV_RENDER_HITS)
   float firstT = 0.0;
+  if (clippedEntry && enterAt <= leave)
+  {
+    // A ray clipped where it may be inside the mesh starts there: the entry point is its first sample, as
+    // the shell's entry is, so that a stretch thinner than a step past the plane is not lost.
+    const vec3 p = origin + enterAt * direction;
+    vec3 q = vec3(0.0);
+    int c = -1, seed;
+    uint start;
+    if (mayHoldCell(frame, p, seed, start))
+    {
+      if (walking && seed >= 0)
+        c = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, q);
+#if RQV_METHOD == RQV_METHOD_BVH
+      if (c < 0)
+        c = locateBelow(p, start, q);
+#else
+      if (c < 0)
+        c = locate(p, index * 4096u + 4095u, q);
+#endif
+    }
+    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
+    if (c >= 0 && !noValue(v))
+    {
+      inside = true;
+      last = RayPoint(enterAt, c, q, v);
+      cell = c;
+      previousPc = q;
+      firstCell = c;
+      firstT = enterAt;
+    }
+  }
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
   while ((findEntry || first + k * step <= leave) && colour.a < 0.99)
   {
@@ -600,7 +650,13 @@ void main()
       const RayPoint here = RayPoint(t, found, pc, value);
       const uint salt = index * 4096u + uint(k);
       if (inside)
+      {
+        // The stretch from a clipped entry to the first sample: its value at the plane as the unclipped
+        // ray has it there (splitValue), so that a render clipped on the plane's other side adds up.
+        if (clippedEntry && k == 0.0 && last.t == enterAt && !CELL_SCALARS)
+          last.value = splitValue(frame, origin, direction, here, t - step, enterAt, salt + 96u);
         compositeBetween(frame, origin, direction, colour, last, here, salt);
+      }
       else
       {
         // Entering where the shell's ray gave no entry sample: from the boundary, found by bisection
@@ -663,7 +719,9 @@ void main()
     vec3 q;
     const int c = leave < boxLeave ? cellNear(frame, last.cell, last.pc, origin + leave * direction, salt, q) : -1;
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-    const RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
+    RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
+    if (clippedExit && c >= 0 && !noValue(v) && !CELL_SCALARS)
+      end.value = splitValue(frame, origin, direction, last, first + k * step, leave, salt + 96u);
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)

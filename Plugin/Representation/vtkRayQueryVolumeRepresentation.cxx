@@ -1,6 +1,7 @@
 #include "vtkRayQueryVolumeRepresentation.h"
 
 #include "vtkAlgorithmOutput.h"
+#include "vtkBoundingBox.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkCompositeDataSet.h"
 #include "vtkDataObject.h"
@@ -9,10 +10,12 @@
 #include "vtkInformationVector.h"
 #include "vtkMath.h"
 #include "vtkMergeBlocks.h"
+#include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPVRenderView.h"
+#include "vtkPVRenderViewDataDeliveryManager.h"
 #include "vtkScalarsToColors.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkUnstructuredGridVolumeRayQueryMapper.h"
@@ -220,8 +223,33 @@ int vtkRayQueryVolumeRepresentation::ProcessViewRequest(
   {
     return 0;
   }
+  if (request_type == vtkPVView::REQUEST_UPDATE() && this->UsingRayQueryMapper())
+  {
+    // In parallel, every rank gets each cell that meets its region of the view's kd-tree (cells across a
+    // cut go to both), and draws exactly its region's stretch of every ray (the mapper's Region, below):
+    // the ranks' images then blend in the regions' order into the serial image. (The superclass assigns
+    // each boundary cell to one rank, whose piece then steps across the cut.)
+    vtkPVRenderView::SetRedistributionModeToDuplicateBoundaryCells(inInfo, this);
+  }
   if (request_type == vtkPVView::REQUEST_RENDER() && this->UsingRayQueryMapper())
   {
+    auto* view = vtkPVRenderView::SafeDownCast(this->GetView());
+    auto* delivery = view ? vtkPVRenderViewDataDeliveryManager::SafeDownCast(view->GetDeliveryManager()) : nullptr;
+    auto* controller = vtkMultiProcessController::GetGlobalController();
+    bool region = false;
+    if (delivery && controller && controller->GetNumberOfProcesses() > 1 && view->GetUseOrderedCompositing())
+    {
+      const std::vector<vtkBoundingBox>& cuts = delivery->GetCuts();
+      const int rank = controller->GetLocalProcessId();
+      if (rank < static_cast<int>(cuts.size()) && cuts[static_cast<std::size_t>(rank)].IsValid())
+      {
+        double bounds[6];
+        cuts[static_cast<std::size_t>(rank)].GetBounds(bounds);
+        this->RayQueryMapper->SetRegion(bounds);
+        region = true;
+      }
+    }
+    this->RayQueryMapper->SetUseRegion(region);
     // A rank whose piece has no cells (in parallel, or an empty selection) draws nothing, rather than
     // asking the mapper, which reports an empty grid as an error.
     vtkAlgorithmOutput* producer = vtkPVRenderView::GetPieceProducer(inInfo, this);

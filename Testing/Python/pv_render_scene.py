@@ -51,6 +51,8 @@ def main():
             "rank0_cells": local.GetNumberOfCells() if local else 0,  # what rank 0's mapper rendered
             "error": mapper.GetLastError(),
             "rank0_cell_types": cell_types(local),
+            # rank 0's region of the view's ordered compositing, where the mapper limits its rays
+            "rank0_region": list(mapper.GetRegion()) if mapper.GetUseRegion() else None,
         }
         print("RQV-RESULT " + json.dumps(info), flush=True)
 

@@ -369,14 +369,17 @@ class Pieces(unittest.TestCase):
 
     SIZE = 200
 
-    def render(self, grid, method):
+    def render(self, grid, method, region=None, step=0.025):
         from vtkmodules.util.numpy_support import vtk_to_numpy
         m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
         m.SetMethod(method)
         m.SetInputData(grid)
         m.SetScalarModeToUsePointFieldData()
         m.SelectScalarArray("f")
-        m.SetSampleDistance(0.025)
+        m.SetSampleDistance(step)
+        if region:
+            m.SetRegion(*region)
+            m.UseRegionOn()
         otf = vtk.vtkPiecewiseFunction()
         otf.AddPoint(-1, 0.0)
         otf.AddPoint(2, 3.0)
@@ -412,7 +415,7 @@ class Pieces(unittest.TestCase):
         rgba = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
         return rgba.reshape(self.SIZE, self.SIZE, 4).astype(np.float64) / 255.0
 
-    def test_pieces_blended_in_order_give_the_whole(self):
+    def grid(self):
         image = vtk.vtkImageData()
         image.SetDimensions(21, 21, 21)
         image.SetSpacing(0.05, 0.05, 0.05)
@@ -426,6 +429,10 @@ class Pieces(unittest.TestCase):
             x, y, z = grid.GetPoint(i)
             f.InsertNextValue(np.sin(6 * x) * np.cos(5 * y) + z)
         grid.GetPointData().AddArray(f)
+        return grid
+
+    def test_pieces_blended_in_order_give_the_whole(self):
+        grid = self.grid()
         pieces = []
         for front in (True, False):
             ids = vtk.vtkIdList()
@@ -448,6 +455,25 @@ class Pieces(unittest.TestCase):
                 self.assertGreater(a[..., 3].max(), 0.3)
                 self.assertGreater(b[..., 3].max(), 0.3)
                 self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
+
+    def test_regions_blended_in_order_give_the_whole(self):
+        """What the ParaView representation does in parallel (the mapper's Region): the whole mesh rendered
+        once for each side of a plane, each render clipped to its side, blended in order, is the whole image.
+        At a coarse step (0.2: four cells a step) stretches thinner than a step lie past the plane: each
+        side's render starts at the plane itself, and values the split stretch as the unclipped ray has it."""
+        grid = self.grid()
+        for cut in (0.5, 0.53):  # on a plane of faces, and through cells
+            for method in ("bvh", "rt-bvh"):
+                with self.subTest(cut=cut, method=method):
+                    whole = self.render(grid, method, step=0.2)
+                    a = self.render(grid, method, (-1.0, cut, -1.0, 2.0, -1.0, 2.0), 0.2)
+                    b = self.render(grid, method, (cut, 2.0, -1.0, 2.0, -1.0, 2.0), 0.2)
+                    blended = a + (1 - a[..., 3:4]) * b
+                    worst = float(np.abs(blended - whole)[..., :3].max()) * 255
+                    self.assertGreater(a[..., 3].max(), 0.3)
+                    self.assertGreater(b[..., 3].max(), 0.3)
+                    print(f"\nregions at x = {cut}, {method}: {worst:.0f}/255", file=sys.stderr)
+                    self.assertLessEqual(worst, 4.0, "the regions' blend against the whole, in 1/255")
 
 
 class BadInput(unittest.TestCase):

@@ -56,14 +56,15 @@ def max_difference(png, other):
     return float(np.abs(s.rgb_array(s.read_png(png)) - s.rgb_array(s.read_png(other))).max()) * 255
 
 
-# Where the ranks' pieces meet, each rank's rays enter and leave its piece at the piece's boundary (the
-# boundary shell's entry, bisection at the exit): a mesh cut along a plane of faces, its pieces rendered
-# alone and blended in order, gives the whole mesh's image within 3/255 (test_images.Pieces). What is left
-# here (8/255 at most on 2 ranks, 17 pixels above 4, on 2026-12-24) lies along the view's cut: its
-# redistribution keeps cells whole (none are split), so a piece's boundary steps across the cut plane,
-# and a ray through a step meets the two ranks' cells in an order that the per-rank blend cannot follow.
-# SEAM_MAX guards what is reached (the issue's goal is ParaView's own 4/255).
-SEAM_MAX = 16.0
+# In parallel the representation has the view duplicate the cells across its cuts, so that each rank's piece
+# covers its region of the view's kd-tree, and the mapper draws exactly that region's stretch of every ray
+# (its Region): entering at the region's plane with a sample there and valuing the split stretch as the
+# whole ray does, so the ranks' images blend in the regions' order into the serial one (test_images
+# Pieces.test_regions_blended_in_order_give_the_whole: within 4/255 in one process). What is left here (8/255
+# at most on 2 and 4 ranks, on 2026-12-24, at a few pixels of a sub-pixel bright ring) is each rank's 8-bit
+# image and its own default step (half its piece's mean cell size, not the whole mesh's). SEAM_MAX guards what
+# is reached (the issue's goal is ParaView's own 4/255).
+SEAM_MAX = 10.0
 
 
 class ParallelMatchesSerial(unittest.TestCase):
@@ -103,7 +104,7 @@ class ParallelMatchesSerial(unittest.TestCase):
                     worst = max_difference(parallel_png, serial_png)
                     print(f"\n{ranks} ranks against serial: thresholded error {error:.3f}, RMSE {rmse:.4f}, "
                           f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
-                          f"{parallel['rank0_cell_types']}", file=sys.stderr)
+                          f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}", file=sys.stderr)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
                     self.assertLessEqual(worst, SEAM_MAX, f"{ranks} ranks: a seam where the pieces meet")
                     error, rmse = pv.compare(parallel_png, baseline)
