@@ -287,6 +287,28 @@ int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, 
 #endif
 }
 
+// The cell holding p where a ray enters the mesh (or its walk lost the way; -1: none): nothing where the
+// occupancy grid's voxel touches no cell, else a walk from the voxel's seed cell, then a point query.
+int enteredCell(RenderFrameBuffer frame, vec3 p, uint salt, out vec3 pc)
+{
+  pc = vec3(0.0);
+  int seed;
+  uint start;
+  if (!mayHoldCell(frame, p, seed, start))
+    return -1;
+  int found = -1;
+  if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u && seed >= 0)
+    found = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, pc);
+#if RQV_METHOD == RQV_METHOD_BVH
+  if (found < 0)
+    found = locateBelow(p, start, pc);
+#else
+  if (found < 0)
+    found = locate(p, salt, pc);
+#endif
+  return found;
+}
+
 // A point along the ray in a cell: where cell data is integrated between two samples.
 struct RayPoint
 {
@@ -490,21 +512,8 @@ void main()
     // A ray clipped where it may be inside the mesh starts there: the entry point is its first sample, as
     // the shell's entry is, so that a stretch thinner than a step past the plane is not lost.
     const vec3 p = origin + enterAt * direction;
-    vec3 q = vec3(0.0);
-    int c = -1, seed;
-    uint start;
-    if (mayHoldCell(frame, p, seed, start))
-    {
-      if (walking && seed >= 0)
-        c = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, q);
-#if RQV_METHOD == RQV_METHOD_BVH
-      if (c < 0)
-        c = locateBelow(p, start, q);
-#else
-      if (c < 0)
-        c = locate(p, index * 4096u + 4095u, q);
-#endif
-    }
+    vec3 q;
+    const int c = enteredCell(frame, p, index * 4096u + 4095u, q);
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
     if (c >= 0 && !noValue(v))
     {
@@ -615,21 +624,8 @@ void main()
     }
     if (found < 0 && walking)
       found = walk(frame, cell, previousPc, p, pc);
-    int seed;
-    uint start;
-    if (found < 0 && mayHoldCell(frame, p, seed, start))
-    {
-      // Entering the mesh (or lost by the walk): from the voxel's seed cell, then by a point query.
-      if (walking && seed >= 0)
-        found = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, pc);
-#if RQV_METHOD == RQV_METHOD_BVH
-      if (found < 0)
-        found = locateBelow(p, start, pc);
-#else
-      if (found < 0)
-        found = locate(p, index * 4096u + uint(k), pc);
-#endif
-    }
+    if (found < 0)
+      found = enteredCell(frame, p, index * 4096u + uint(k), pc); // entering the mesh, or lost by the walk
     bool transparentTet = false;
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
