@@ -4,6 +4,7 @@
 #define RQV_HOST_LOCATOR_MATH_H
 
 #include "Kernels/Mesh.h"
+#include "Kernels/reference/CpuReference.h"
 
 #include <glm/glm.hpp>
 
@@ -29,19 +30,8 @@ inline double det3(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c
   return glm::dot(a, glm::cross(b, c));
 }
 
-// p in the frame of vertex 0 and the edges to vertices axes[0..2] (Cramer's rule): a tet's exact
-// parametric coordinates, another cell's affine estimate of them. Non-finite where the frame is flat.
-template <class Vertices>
-void solveInFrame(const Vertices& vertex, const int axes[3], const double p[3], double pcoords[3])
-{
-  const glm::dvec3 origin = point(vertex(0));
-  const glm::dvec3 e0 = point(vertex(axes[0])) - origin, e1 = point(vertex(axes[1])) - origin,
-                   e2 = point(vertex(axes[2])) - origin, q = point(p) - origin;
-  const double det = det3(e0, e1, e2);
-  pcoords[0] = det3(q, e1, e2) / det;
-  pcoords[1] = det3(e0, q, e2) / det;
-  pcoords[2] = det3(e0, e1, q) / det;
-}
+// The reference's frame solve (reference::solveInFrame), for a cell's gathered corners or in the mesh.
+using reference::solveInFrame;
 
 inline void solveInFrame(const double pts[8][3], const int axes[3], const double p[3], double pcoords[3])
 {

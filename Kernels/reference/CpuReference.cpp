@@ -379,17 +379,8 @@ bool evaluateSoundPosition(CellType type, const double pts[8][3], std::size_t ce
   if (type == CellType::Tetra)
   {
     // Barycentric: p - p0 = r (p1 - p0) + s (p2 - p0) + t (p3 - p0); either orientation.
-    double e[3][3], q[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      for (int k = 0; k < 3; ++k)
-        e[k][a] = pts[k + 1][a] - pts[0][a];
-      q[a] = p[a] - pts[0][a];
-    }
-    const double det = det3(e[0], e[1], e[2]);
-    out.pcoords[0] = det3(q, e[1], e[2]) / det;
-    out.pcoords[1] = det3(e[0], q, e[2]) / det;
-    out.pcoords[2] = det3(e[0], e[1], q) / det;
+    static const int axes[3] = { 1, 2, 3 };
+    solveInFrame([&](int i) { return pts[i]; }, axes, p, out.pcoords);
     if (!std::isfinite(out.pcoords[0] + out.pcoords[1] + out.pcoords[2]))
     {
       out = CellLocation{};

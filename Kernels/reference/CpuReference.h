@@ -13,6 +13,8 @@
 // Jacobian's sign; cellVolume() and minCornerJacobian() use the face convention.
 #pragma once
 
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include "Kernels/CellTopology.h"
 #include "Kernels/Mesh.h"
 
@@ -63,6 +65,21 @@ struct CellLocation
   // parametricMargin(pcoords); -infinity when the parametric inversion failed.
   double margin = -std::numeric_limits<double>::infinity();
 };
+
+// p in the frame of vertex 0 and the edges to vertices axes[0..2] (Cramer's rule): a tet's exact
+// barycentric coordinates, another cell's affine estimate of its parametric ones. Non-finite where the
+// frame is flat. vertex(i) gives corner i's coordinates (three doubles).
+template <class Vertices>
+void solveInFrame(const Vertices& vertex, const int axes[3], const double p[3], double pcoords[3])
+{
+  const glm::dvec3 origin = glm::make_vec3(vertex(0));
+  const glm::dvec3 e0 = glm::make_vec3(vertex(axes[0])) - origin, e1 = glm::make_vec3(vertex(axes[1])) - origin,
+                   e2 = glm::make_vec3(vertex(axes[2])) - origin, q = glm::make_vec3(p) - origin;
+  const double det = glm::dot(e0, glm::cross(e1, e2));
+  pcoords[0] = glm::dot(q, glm::cross(e1, e2)) / det;
+  pcoords[1] = glm::dot(e0, glm::cross(q, e2)) / det;
+  pcoords[2] = glm::dot(e0, glm::cross(e1, q)) / det;
+}
 
 // One Newton–Raphson step for x(pcoords) = p in the cell of corners pts (VTK's order): the step to
 // subtract from pcoords, false where the Jacobian's determinant is at most `singular` in magnitude (or
