@@ -42,7 +42,6 @@
 #include <utility>
 #include <vector>
 
-
 vtkStandardNewMacro(vtkUnstructuredGridVolumeRayQueryMapper);
 
 struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
@@ -471,19 +470,17 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     // The subvolume and the process's region, both boxes: their intersection, six half-spaces after the
     // clipping planes.
     double box[6] = { -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, VTK_DOUBLE_MAX };
-    for (int a = 0; a < 3; ++a)
-    {
-      if (this->Cropping)
+    auto intersect = [&box](const double* other) {
+      for (int a = 0; a < 3; ++a)
       {
-        box[2 * a] = std::max(box[2 * a], this->CroppingRegionPlanes[2 * a]);
-        box[2 * a + 1] = std::min(box[2 * a + 1], this->CroppingRegionPlanes[2 * a + 1]);
+        box[2 * a] = std::max(box[2 * a], other[2 * a]);
+        box[2 * a + 1] = std::min(box[2 * a + 1], other[2 * a + 1]);
       }
-      if (this->UseRegion)
-      {
-        box[2 * a] = std::max(box[2 * a], this->Region[2 * a]);
-        box[2 * a + 1] = std::min(box[2 * a + 1], this->Region[2 * a + 1]);
-      }
-    }
+    };
+    if (this->Cropping)
+      intersect(this->CroppingRegionPlanes);
+    if (this->UseRegion)
+      intersect(this->Region);
     for (int a = 0; a < 3; ++a)
     {
       std::array<double, 4> lo{ 0, 0, 0, -box[2 * a] };

@@ -342,18 +342,14 @@ RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, R
 // The value at t of the stretch between the lattice sample `known` and the lattice point tOther on the other
 // side of a clipping plane at t: linear between the two samples, as the unclipped ray integrates that
 // stretch, so that renders clipped on either side of the plane (parallel ranks' regions) add up to the
-// unclipped one. Where tOther holds no cell, the value at t itself.
-vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, float t, uint salt)
+// unclipped one. Where tOther holds no cell, `atT`, the value found at t itself.
+vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, float t, vec4 atT,
+  uint salt)
 {
   vec3 q;
   const int c = cellNear(frame, known.cell, known.pc, origin + tOther * direction, salt, q);
   const vec4 other = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-  if (c < 0 || noValue(other))
-  {
-    const int here = cellNear(frame, known.cell, known.pc, origin + t * direction, salt + 16u, q);
-    return here >= 0 ? sampleValue(uint(here), q) : known.value;
-  }
-  return mix(known.value, other, clamp((t - known.t) / (tOther - known.t), 0.0, 1.0));
+  return c < 0 || noValue(other) ? atT : mix(known.value, other, clamp((t - known.t) / (tOther - known.t), 0.0, 1.0));
 }
 
 // The first face between `from` and `to` where the cell data changes from `from`'s value, by bisection to
@@ -463,7 +459,7 @@ void main()
   if ((frame.f.flags & RQV_RENDER_DEPTH) != 0u)
     leave = min(leave, frame.f.maxDistance.v[index]);
   // The clipping planes cut the ray to one stretch (their half-spaces are convex); where that stretch
-  // starts inside the mesh the first sample is located, not entered by the shell.
+  // starts inside the mesh its entry point is located as the first sample, not entered by the shell.
   float enterAt = enter, planeLeave = 3.0e38;
   for (uint c = 0u; c < CLIP_PLANES; ++c)
   {
@@ -650,7 +646,7 @@ void main()
         // The stretch from a clipped entry to the first sample: its value at the plane as the unclipped
         // ray has it there (splitValue), so that a render clipped on the plane's other side adds up.
         if (clippedEntry && k == 0.0 && last.t == enterAt && !CELL_SCALARS)
-          last.value = splitValue(frame, origin, direction, here, t - step, enterAt, salt + 96u);
+          last.value = splitValue(frame, origin, direction, here, t - step, enterAt, last.value, salt + 96u);
         compositeBetween(frame, origin, direction, colour, last, here, salt);
       }
       else
@@ -717,7 +713,7 @@ void main()
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
     RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
     if (clippedExit && c >= 0 && !noValue(v) && !CELL_SCALARS)
-      end.value = splitValue(frame, origin, direction, last, first + k * step, leave, salt + 96u);
+      end.value = splitValue(frame, origin, direction, last, first + k * step, leave, v, salt + 96u);
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)
