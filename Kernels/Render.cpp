@@ -516,6 +516,16 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   {
     frame.boxLo[a] = state.boxLo[a];
     frame.boxHi[a] = state.boxHi[a];
+    frame.latticeLo[a] = state.boxLo[a];
+    frame.latticeHi[a] = state.boxHi[a];
+    if (request.latticeBoxSet)
+    {
+      // Recentred and grown as the mesh's own box is, so that the whole mesh's box gives its lattice.
+      const double lo = request.latticeBox[2 * a] - data.origin[a], hi = request.latticeBox[2 * a + 1] - data.origin[a];
+      const double grow = 1e-4 * (hi - lo) + 1e-30;
+      frame.latticeLo[a] = static_cast<float>(lo - grow);
+      frame.latticeHi[a] = static_cast<float>(hi + grow);
+    }
     frame.occupancyDims[a] = state.occupancyGrid.resolution[a];
     frame.occupancyScale[a] = float(state.occupancyGrid.scale[a]);
   }

@@ -103,6 +103,11 @@ struct RenderRequest
   // depth buffer); null for none.
   const float* maxDistance = nullptr;
   double sampleDistance = 0; // world units, > 0
+  // The box whose entry anchors each ray's samples, in world coordinates (lo, hi per axis; unset: the
+  // mesh's own): a process rendering its piece of a larger mesh passes the whole mesh's, so that it
+  // samples where the whole mesh's render does and the processes' images blend into that image.
+  bool latticeBoxSet = false;
+  double latticeBox[6] = { 0, 0, 0, 0, 0, 0 };
   // RGBA per entry over [scalarMin, scalarMax], linearly interpolated, clamped beyond; alpha is the
   // attenuation per world unit (VTK's scalar opacity over its unit distance): a stretch of length L at
   // attenuation tau has opacity 1 - exp(-tau L). At least two entries. Scalars of several components

@@ -92,6 +92,24 @@ const char* vtkUnstructuredGridVolumeRayQueryMapper::GetResolvedMethod()
   return this->Impl->Locator->GetResolvedMethod();
 }
 
+double vtkUnstructuredGridVolumeRayQueryMapper::MeasureCellSizes(vtkDataSet* data, vtkIdType& counted)
+{
+  counted = 0;
+  if (!data)
+    return 0;
+  const vtkIdType n = data->GetNumberOfCells();
+  const vtkIdType stride = std::max<vtkIdType>(1, n / 100000);
+  double sum = 0;
+  for (vtkIdType c = 0; c < n; c += stride)
+  {
+    double b[6];
+    data->GetCellBounds(c, b);
+    sum += std::max(std::max(b[1] - b[0], b[3] - b[2]), b[5] - b[4]);
+    ++counted;
+  }
+  return sum;
+}
+
 double vtkUnstructuredGridVolumeRayQueryMapper::GetLastTracedFraction()
 {
   return this->Impl->TracedFraction;
@@ -315,21 +333,13 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   // Half the mean cell size by default: about two samples a cell.
   if (impl.CellSizeTime.GetMTime() < internals.MeshTime.GetMTime())
   {
-    const vtkIdType n = grid->GetNumberOfCells();
-    const vtkIdType stride = std::max<vtkIdType>(1, n / 100000);
-    double sum = 0;
     vtkIdType counted = 0;
-    for (vtkIdType c = 0; c < n; c += stride)
-    {
-      double b[6];
-      grid->GetCellBounds(c, b);
-      sum += std::max(std::max(b[1] - b[0], b[3] - b[2]), b[5] - b[4]);
-      ++counted;
-    }
+    const double sum = MeasureCellSizes(grid, counted);
     impl.MeanCellSize = counted ? sum / counted : 1.0;
     impl.CellSizeTime.Modified();
   }
-  this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * impl.MeanCellSize;
+  const double meanCellSize = this->WholeMeanCellSize > 0 ? this->WholeMeanCellSize : impl.MeanCellSize;
+  this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * meanCellSize;
 
   // VTK's budget rule (vtkUnstructuredGridVolumeRayCastMapper): the image sample distance from the last
   // render's time against the time the volume is allocated now.
@@ -377,6 +387,11 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   cam->GetPosition(request.eye);
   cam->GetDirectionOfProjection(request.viewDirection);
   request.sampleDistance = this->EffectiveSampleDistance;
+  if (this->UseWholeBounds)
+  {
+    request.latticeBoxSet = true;
+    std::copy(this->WholeBounds, this->WholeBounds + 6, request.latticeBox);
+  }
   request.coherent = this->Coherent != 0;
   request.seed = static_cast<std::uint32_t>(this->JitterSeed);
   request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
@@ -460,7 +475,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     go->GetTable(range[0], range[1], entries, request.gradientOpacity.data());
     request.gradientRange[0] = range[0];
     request.gradientRange[1] = range[1];
-    request.gradientLength = impl.MeanCellSize;
+    request.gradientLength = meanCellSize;
   }
   if (this->Cropping && this->CroppingRegionFlags != 0x0002000)
     return fail("cropping region flags " + std::to_string(this->CroppingRegionFlags) +
@@ -603,6 +618,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent i
   os << indent << "Coherent: " << (this->Coherent ? "On" : "Off") << "\n";
   os << indent << "IntermixIntersectingGeometry: " << (this->IntermixIntersectingGeometry ? "On" : "Off") << "\n";
   os << indent << "AverageIPScalarRange: " << this->AverageIPScalarRange[0] << ", " << this->AverageIPScalarRange[1] << "\n";
+  os << indent << "UseRegion: " << (this->UseRegion ? "On" : "Off") << "\n";
+  os << indent << "UseWholeBounds: " << (this->UseWholeBounds ? "On" : "Off") << ", WholeMeanCellSize: " << this->WholeMeanCellSize << "\n";
   os << indent << "VectorMode: " << this->VectorMode << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "JitterSeed: " << this->JitterSeed << "\n";

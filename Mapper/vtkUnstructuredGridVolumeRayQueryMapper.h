@@ -34,6 +34,7 @@
 
 #include <memory> // for std::unique_ptr
 
+class vtkDataSet;
 class vtkRayCastImageDisplayHelper;
 class vtkRayQueryLocator;
 class vtkRenderer;
@@ -169,6 +170,29 @@ public:
   vtkGetVectorMacro(Region, double, 6);
   ///@}
 
+  ///@{
+  /**
+   * The whole data set when the input is one process's piece of it: with UseWholeBounds on, each ray's
+   * samples are anchored where it enters WholeBounds (xmin, xmax, ymin, ymax, zmin, zmax) instead of the
+   * piece's bounds, and a WholeMeanCellSize above 0 replaces the piece's mean cell size (the default
+   * SampleDistance is half of it, and gradient opacity measures by it). The processes then sample where a
+   * render of the whole data set does, and their images blend into its image. ParaView's representation
+   * sets both in parallel (the sum and count of MeasureCellSizes over the ranks give the mean).
+   */
+  vtkSetMacro(UseWholeBounds, vtkTypeBool);
+  vtkGetMacro(UseWholeBounds, vtkTypeBool);
+  vtkBooleanMacro(UseWholeBounds, vtkTypeBool);
+  vtkSetVector6Macro(WholeBounds, double);
+  vtkGetVectorMacro(WholeBounds, double, 6);
+  vtkSetMacro(WholeMeanCellSize, double);
+  vtkGetMacro(WholeMeanCellSize, double);
+  ///@}
+  /**
+   * The cell sizes the default SampleDistance is measured by: the sum of the largest side of the cells'
+   * bounding boxes, over every cell or an even sample of about 100,000 (their number in `counted`).
+   */
+  static double MeasureCellSizes(vtkDataSet* data, vtkIdType& counted);
+
   /** How a multi-component array is rendered (vtkSmartVolumeMapper's values). */
   enum VectorModeType
   {
@@ -244,6 +268,9 @@ protected:
   vtkTypeBool Cropping = 0;
   vtkTypeBool UseRegion = 0;
   double Region[6] = { 0, 1, 0, 1, 0, 1 };
+  vtkTypeBool UseWholeBounds = 0;
+  double WholeBounds[6] = { 0, 1, 0, 1, 0, 1 };
+  double WholeMeanCellSize = 0;
   double CroppingRegionPlanes[6] = { 0, 1, 0, 1, 0, 1 };
   int CroppingRegionFlags = 0x0002000; // VTK_CROP_SUBVOLUME
   int VectorComponent = 0;

@@ -339,17 +339,25 @@ RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, R
   return inner;
 }
 
-// The value at t of the stretch between the lattice sample `known` and the lattice point tOther on the other
-// side of a clipping plane at t: linear between the two samples, as the unclipped ray integrates that
-// stretch, so that renders clipped on either side of the plane (parallel ranks' regions) add up to the
-// unclipped one. Where tOther holds no cell, `atT`, the value found at t itself.
-vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, float t, vec4 atT,
+// The value at the clipping plane (`plane`, a point found there) of the stretch the unclipped ray
+// integrates across it: from the lattice sample `known` on one side to the lattice point tOther on the
+// other, linear between the two; or, where the ray crosses the mesh's boundary before tOther, to that
+// boundary point (by bisection, as the unclipped ray finds an exit). Renders clipped on either side of the
+// plane (parallel ranks' regions) then add up to the unclipped one. Where neither applies (a boundary on
+// the plane's own side), the value found at the plane itself.
+vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, RayPoint plane,
   uint salt)
 {
   vec3 q;
   const int c = cellNear(frame, known.cell, known.pc, origin + tOther * direction, salt, q);
   const vec4 other = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-  return c < 0 || noValue(other) ? atT : mix(known.value, other, clamp((t - known.t) / (tOther - known.t), 0.0, 1.0));
+  if (c >= 0 && !noValue(other))
+    return mix(known.value, other, clamp((plane.t - known.t) / (tOther - known.t), 0.0, 1.0));
+  const RayPoint boundary = boundaryBetween(frame, origin, direction, known, tOther, salt + 1u);
+  const bool across = (boundary.t - plane.t) * (known.t - plane.t) < 0.0;
+  return across && !noValue(boundary.value)
+    ? mix(known.value, boundary.value, clamp((plane.t - known.t) / (boundary.t - known.t), 0.0, 1.0))
+    : plane.value;
 }
 
 // The first face between `from` and `to` where the cell data changes from `from`'s value, by bisection to
@@ -403,6 +411,13 @@ void shadeAt(RenderFrameBuffer frame, RayPoint a, vec3 direction)
     const uint i = min(uint(x), frame.f.gradientEntries - 2u);
     gradientFactor = max(mix(frame.f.gradientOpacity.v[i], frame.f.gradientOpacity.v[i + 1u], x - float(i)), 0.0);
   }
+}
+
+// Composites the ray from point a to point b in one cell (the scalar linear between them, or the cell's).
+void compositeWithin(RenderFrameBuffer frame, vec3 direction, inout vec4 colour, RayPoint a, RayPoint b)
+{
+  shadeAt(frame, a, direction);
+  compositeStretch(frame, colour, a.value, CELL_SCALARS ? a.value : b.value, b.t - a.t);
 }
 
 // Composites the ray from point a to point b: the scalar linear between them (point data), or each
@@ -478,16 +493,25 @@ void main()
 
   vec4 colour = vec4(0.0);
   const float step = frame.f.sampleDistance;
-  // Sample k sits at first + k * step, the same positions whichever path is taken. The box entry moves
-  // continuously from pixel to pixel, and so do the samples; a seed other than 0 jitters them per pixel.
+  // Sample k sits at first + k * step, the same positions whichever path is taken. The lattice box's
+  // entry moves continuously from pixel to pixel, and so do the samples; a seed other than 0 jitters them
+  // per pixel. Clipping planes and a piece's own box do not move them: a render clipped on either side of
+  // a plane, or of a piece of the mesh, samples where the whole render does.
   const float phase = frame.f.seed == 0u ? 0.5 : hashUnit(index * 747796405u + frame.f.seed);
-  const float first = enterAt + phase * step;
+  const vec3 l0 = (frame.f.latticeLo - origin) * inverse, l1 = (frame.f.latticeHi - origin) * inverse;
+  const vec3 lNear = min(l0, l1);
+  const float anchor = max(max(max(lNear.x, lNear.y), lNear.z), 0.0);
+  const float first = anchor + phase * step;
+  // The first sample at or past where the ray's stretch starts.
+  float kFirst = max(ceil((enterAt - first) / step), 0.0);
+  if (first + kFirst * step < enterAt) // rounding
+    kFirst += 1.0;
   int cell = -1;
   int tetraCell = -1; // the tet whose barycentric coordinates lambda hold, advancing by lambdaStep a sample
   vec4 lambda = vec4(0.0), lambdaStep = vec4(0.0);
   mat4 tetraScalars = mat4(0.0);
   vec3 previousPc = vec3(0.5);
-  float k = 0.0;
+  float k = kFirst;
   // The last sample inside the mesh (its distance, scalar, cell and coordinates), while the ray is inside;
   // the last point known to be outside (the box entry to begin with) or the shell's entry, otherwise.
   bool inside = false;
@@ -520,6 +544,8 @@ void main()
       firstCell = c;
       firstT = enterAt;
     }
+    else
+      findEntry = shell; // outside the mesh at the plane: the shell's ray finds where the ray enters it
   }
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
   while ((findEntry || first + k * step <= leave) && colour.a < 0.99)
@@ -596,7 +622,7 @@ void main()
             }
           const vec4 atExit = atLast + e * lambdaStep;
           const RayPoint exitPoint = RayPoint(last.t + e * step, tetraCell, atExit.yzw, tetValue(atExit, tetraScalars));
-          compositeBetween(frame, origin, direction, colour, last, exitPoint, index * 4096u + uint(k));
+          compositeWithin(frame, direction, colour, last, exitPoint);
           last = exitPoint;
           atFace = true;
         }
@@ -641,26 +667,29 @@ void main()
     {
       const RayPoint here = RayPoint(t, found, pc, value);
       const uint salt = index * 4096u + uint(k);
+      // (One compositing call for both cases: each call site is inlined, point queries and all.)
+      RayPoint from = last;
+      uint fromSalt = salt;
       if (inside)
       {
         // The stretch from a clipped entry to the first sample: its value at the plane as the unclipped
         // ray has it there (splitValue), so that a render clipped on the plane's other side adds up.
-        if (clippedEntry && k == 0.0 && last.t == enterAt && !CELL_SCALARS)
-          last.value = splitValue(frame, origin, direction, here, t - step, enterAt, last.value, salt + 96u);
-        compositeBetween(frame, origin, direction, colour, last, here, salt);
+        if (clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS)
+          from.value = splitValue(frame, origin, direction, here, t - step, last, salt + 96u);
       }
       else
       {
         // Entering where the shell's ray gave no entry sample: from the boundary, found by bisection
         // back towards the last point outside.
-        const RayPoint entry = boundaryBetween(frame, origin, direction, here, outsideT, salt);
-        compositeBetween(frame, origin, direction, colour, entry, here, salt + 64u);
+        from = boundaryBetween(frame, origin, direction, here, outsideT, salt);
+        fromSalt = salt + 64u;
         if (firstCell < 0)
         {
-          firstCell = entry.cell;
-          firstT = entry.t;
+          firstCell = from.cell;
+          firstT = from.t;
         }
       }
+      compositeBetween(frame, origin, direction, colour, from, here, fromSalt);
       inside = true;
       last = here;
     }
@@ -713,7 +742,7 @@ void main()
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
     RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
     if (clippedExit && c >= 0 && !noValue(v) && !CELL_SCALARS)
-      end.value = splitValue(frame, origin, direction, last, first + k * step, leave, v, salt + 96u);
+      end.value = splitValue(frame, origin, direction, last, first + k * step, end, salt + 96u);
     compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
   }
   if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)

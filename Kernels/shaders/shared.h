@@ -194,9 +194,15 @@ struct RenderFrame
   RQV_REF(FloatBuffer) gradientOpacity;
   float gradientMin, gradientScale, gradientLength;
   uint gradientEntries;
+  // The box whose entry along each ray anchors its samples (RenderRequest::latticeBox; boxLo to boxHi
+  // by default): sample k sits at that entry plus (k + phase) sample distances.
+  vec3 latticeLo;
+  uint unused5;
+  vec3 latticeHi;
+  uint unused6;
 };
 #ifdef __cplusplus
-static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 16 * RQV_MAX_CLIP_PLANES + 64 + 16,
+static_assert(sizeof(RenderFrame) == 40 + 7 * 16 + 32 + 32 + 24 + 32 + 8 + 24 + 16 * RQV_MAX_CLIP_PLANES + 64 + 16 + 32,
   "must match the GLSL layout");
 #endif
 

@@ -3,6 +3,7 @@
 #include "vtkAlgorithmOutput.h"
 #include "vtkBoundingBox.h"
 #include "vtkColorTransferFunction.h"
+#include "vtkCommunicator.h"
 #include "vtkCompositeDataSet.h"
 #include "vtkDataObject.h"
 #include "vtkExtractBlockUsingDataAssembly.h"
@@ -21,6 +22,8 @@
 #include "vtkUnstructuredGridVolumeRayQueryMapper.h"
 #include "vtkVolumeProperty.h"
 #include "vtkVolumeRepresentationPreprocessor.h"
+
+#include <algorithm>
 
 vtkStandardNewMacro(vtkRayQueryVolumeRepresentation);
 
@@ -186,34 +189,74 @@ int vtkRayQueryVolumeRepresentation::RequestData(
 
   vtkMath::UninitializeBounds(this->DataBounds);
   vtkNew<vtkUnstructuredGrid> grid;
+  bool prepared = true;
   if (inputVector[0]->GetNumberOfInformationObjects() == 1)
   {
-    if (!this->PrepareMixedGrid(vtkDataObject::GetData(inputVector[0], 0), grid))
-    {
-      return 0;
-    }
-    if (grid->GetNumberOfCells() > 0)
+    prepared = this->PrepareMixedGrid(vtkDataObject::GetData(inputVector[0], 0), grid);
+    if (prepared && grid->GetNumberOfCells() > 0)
     {
       grid->GetBounds(this->DataBounds);
     }
-    if (this->UseSeparateOpacityArray)
+    if (prepared && this->UseSeparateOpacityArray)
     {
       this->AppendOpacityComponent(grid);
     }
   }
+  // Every rank, even one that failed, takes part: the whole data set's bounds and cell sizes.
+  this->MeasureWhole(prepared ? grid.Get() : nullptr);
+  if (!prepared)
+  {
+    return 0;
+  }
 
   // The superclass's view requests read the prepared data from the preprocessor's output (SetPiece in
   // REQUEST_UPDATE): put the mixed grid there. The preprocessor itself does not run on this path.
-  vtkUnstructuredGrid* prepared = vtkUnstructuredGrid::SafeDownCast(this->Preprocessor->GetOutputDataObject(0));
-  if (!prepared)
+  vtkUnstructuredGrid* output = vtkUnstructuredGrid::SafeDownCast(this->Preprocessor->GetOutputDataObject(0));
+  if (!output)
   {
     vtkErrorMacro("the volume representation's preprocessor has no unstructured-grid output");
     return 0;
   }
-  prepared->ShallowCopy(grid);
+  output->ShallowCopy(grid);
 
   // Skip vtkUnstructuredGridVolumeRepresentation::RequestData (it would tetrahedralise).
   return this->vtkVolumeRepresentation::RequestData(request, inputVector, outputVector);
+}
+
+void vtkRayQueryVolumeRepresentation::MeasureWhole(vtkUnstructuredGrid* grid)
+{
+  // This rank's part: its bounds (the lows negated, so that one maximum reduces all six) and cell sizes.
+  double local[6] = { -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX, -VTK_DOUBLE_MAX,
+    -VTK_DOUBLE_MAX };
+  double sizes[2] = { 0, 0 };
+  if (grid && grid->GetNumberOfCells() > 0)
+  {
+    double b[6];
+    grid->GetBounds(b);
+    for (int a = 0; a < 3; ++a)
+    {
+      local[2 * a] = -b[2 * a];
+      local[2 * a + 1] = b[2 * a + 1];
+    }
+    vtkIdType counted = 0;
+    sizes[0] = vtkUnstructuredGridVolumeRayQueryMapper::MeasureCellSizes(grid, counted);
+    sizes[1] = static_cast<double>(counted);
+  }
+  double whole[6], wholeSizes[2];
+  std::copy(local, local + 6, whole);
+  std::copy(sizes, sizes + 2, wholeSizes);
+  auto* controller = vtkMultiProcessController::GetGlobalController();
+  if (controller && controller->GetNumberOfProcesses() > 1)
+  {
+    controller->AllReduce(local, whole, 6, vtkCommunicator::MAX_OP);
+    controller->AllReduce(sizes, wholeSizes, 2, vtkCommunicator::SUM_OP);
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    this->WholeBounds[2 * a] = -whole[2 * a];
+    this->WholeBounds[2 * a + 1] = whole[2 * a + 1];
+  }
+  this->WholeMeanCellSize = wholeSizes[1] > 0 ? wholeSizes[0] / wholeSizes[1] : 0;
 }
 
 int vtkRayQueryVolumeRepresentation::ProcessViewRequest(
@@ -250,6 +293,12 @@ int vtkRayQueryVolumeRepresentation::ProcessViewRequest(
       }
     }
     this->RayQueryMapper->SetUseRegion(region);
+    // ... and samples where the serial render does: along the lattice of the whole data set's box, at
+    // the whole data set's default step.
+    const bool whole = region && this->WholeBounds[0] <= this->WholeBounds[1];
+    this->RayQueryMapper->SetUseWholeBounds(whole);
+    this->RayQueryMapper->SetWholeBounds(this->WholeBounds);
+    this->RayQueryMapper->SetWholeMeanCellSize(whole ? this->WholeMeanCellSize : 0.0);
     // A rank whose piece has no cells (in parallel, or an empty selection) draws nothing, rather than
     // asking the mapper, which reports an empty grid as an error.
     vtkAlgorithmOutput* producer = vtkPVRenderView::GetPieceProducer(inInfo, this);

@@ -123,9 +123,15 @@ protected:
   bool UsingRayQueryMapper();
   /** The input as one unstructured grid with its cells as they are (empty when there is none). */
   bool PrepareMixedGrid(vtkDataObject* input, vtkUnstructuredGrid* output);
+  /** The whole data set's bounds and mean cell size, over the ranks (collective: every rank calls it). */
+  void MeasureWhole(vtkUnstructuredGrid* grid);
 
   vtkNew<vtkUnstructuredGridVolumeRayQueryMapper> RayQueryMapper;
   vtkNew<vtkExtractBlockUsingDataAssembly> BlockExtractor;
+  // The whole data set over the ranks (RequestData): its bounds and mean cell size, for the mapper's
+  // WholeBounds and WholeMeanCellSize in parallel.
+  double WholeBounds[6] = { 0, -1, 0, -1, 0, -1 };
+  double WholeMeanCellSize = 0;
 
 private:
   vtkRayQueryVolumeRepresentation(const vtkRayQueryVolumeRepresentation&) = delete;

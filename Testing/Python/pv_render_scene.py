@@ -53,6 +53,9 @@ def main():
             "rank0_cell_types": cell_types(local),
             # rank 0's region of the view's ordered compositing, where the mapper limits its rays
             "rank0_region": list(mapper.GetRegion()) if mapper.GetUseRegion() else None,
+            # the step and lattice rank 0 sampled along: the whole mesh's (WholeBounds) in parallel
+            "rank0_step": mapper.GetEffectiveSampleDistance(),
+            "rank0_whole_bounds": list(mapper.GetWholeBounds()) if mapper.GetUseWholeBounds() else None,
         }
         print("RQV-RESULT " + json.dumps(info), flush=True)
 

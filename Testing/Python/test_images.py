@@ -369,7 +369,8 @@ class Pieces(unittest.TestCase):
 
     SIZE = 200
 
-    def render(self, grid, method, region=None, step=0.025):
+    def render(self, grid, method, region=None, step=0.025, whole=None):
+        """`whole`: the whole mesh's bounds and mean cell size, where `grid` is a piece of it."""
         from vtkmodules.util.numpy_support import vtk_to_numpy
         m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
         m.SetMethod(method)
@@ -380,6 +381,10 @@ class Pieces(unittest.TestCase):
         if region:
             m.SetRegion(*region)
             m.UseRegionOn()
+        if whole:
+            m.SetWholeBounds(*whole[0])
+            m.UseWholeBoundsOn()
+            m.SetWholeMeanCellSize(whole[1])
         otf = vtk.vtkPiecewiseFunction()
         otf.AddPoint(-1, 0.0)
         otf.AddPoint(2, 3.0)
@@ -407,6 +412,7 @@ class Pieces(unittest.TestCase):
         ren.ResetCameraClippingRange()
         win.Render()
         self.assertEqual(m.GetLastError(), "")
+        self.last_step = m.GetEffectiveSampleDistance()
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(win)
         grab.SetInputBufferTypeToRGBA()
@@ -454,6 +460,57 @@ class Pieces(unittest.TestCase):
                 self.assertGreater(whole[..., 3].max(), 0.5, "the volume shows")
                 self.assertGreater(a[..., 3].max(), 0.3)
                 self.assertGreater(b[..., 3].max(), 0.3)
+                self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
+
+    def piece(self, grid, keep):
+        ids = vtk.vtkIdList()
+        for c in range(grid.GetNumberOfCells()):
+            if keep(grid.GetCell(c).GetBounds()):
+                ids.InsertNextId(c)
+        extract = vtk.vtkExtractCells()
+        extract.SetInputData(grid)
+        extract.SetCellList(ids)
+        extract.Update()
+        return extract.GetOutput()
+
+    def test_pieces_of_the_whole_in_their_regions_give_the_whole(self):
+        """What each rank renders in parallel ParaView: its piece (every cell meeting its region, boundary
+        cells on both sides) clipped to its region, at the whole mesh's default step and along the whole
+        mesh's sample lattice (the mapper's WholeBounds and WholeMeanCellSize, which the representation
+        reduces over the ranks from their disjoint pieces). Blended in order: the whole mesh's image. The
+        cells grow along x, so that each piece's own mean cell size is not the whole mesh's."""
+        grid = self.grid()
+        points = grid.GetPoints()
+        for i in range(grid.GetNumberOfPoints()):
+            x, y, z = points.GetPoint(i)
+            points.SetPoint(i, x * (0.4 + 1.2 * x), y, z)
+        grid.Modified()
+        cut = 0.53  # through cells
+        sizes = []
+        for front in (True, False):  # the disjoint pieces the ranks held before the view's redistribution
+            part = self.piece(grid, lambda b: ((b[0] + b[1]) / 2 < cut) == front)
+            counted = vtk.reference(0)
+            sizes.append((rqv.vtkUnstructuredGridVolumeRayQueryMapper.MeasureCellSizes(part, counted), int(counted)))
+        whole = (grid.GetBounds(), sum(a for a, _ in sizes) / sum(n for _, n in sizes))
+        front = self.piece(grid, lambda b: b[0] <= cut)
+        back = self.piece(grid, lambda b: b[1] >= cut)
+        self.assertLess(front.GetNumberOfCells() + back.GetNumberOfCells(), 2 * grid.GetNumberOfCells())
+        for method in ("bvh", "rt-bvh"):
+            with self.subTest(method=method):
+                full = self.render(grid, method, step=0)
+                whole_step = self.last_step
+                self.render(front, method, (-1.0, cut, -1.0, 2.0, -1.0, 2.0), 0)
+                self.assertLess(self.last_step, 0.9 * whole_step, "the front piece's own default step is finer")
+                a = self.render(front, method, (-1.0, cut, -1.0, 2.0, -1.0, 2.0), 0, whole)
+                self.assertAlmostEqual(self.last_step, whole_step, places=6)
+                b = self.render(back, method, (cut, 2.0, -1.0, 2.0, -1.0, 2.0), 0, whole)
+                self.assertAlmostEqual(self.last_step, whole_step, places=6)
+                blended = a + (1 - a[..., 3:4]) * b
+                worst = float(np.abs(blended - full)[..., :3].max()) * 255
+                self.assertGreater(a[..., 3].max(), 0.3)
+                self.assertGreater(b[..., 3].max(), 0.3)
+                print(f"\npieces in their regions, {method}: {worst:.0f}/255", file=sys.stderr)
+                # Each image is rounded to 8 bits twice (the marcher's, the window's).
                 self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
 
     def test_regions_blended_in_order_give_the_whole(self):

@@ -100,11 +100,18 @@ class ParallelMatchesSerial(unittest.TestCase):
                     self.assertEqual(parallel["cells"], CELLS, "cells lost on the way (redistribution)")
                     self.assertGreater(parallel["rank0_cells"], 0)
                     self.assertLess(parallel["rank0_cells"], CELLS, "rank 0 rendered the whole mesh: not distributed")
+                    keep = os.environ.get("RQV_KEEP_IMAGES")  # a folder to keep the pictures in, to look at
+                    if keep:
+                        import shutil
+                        os.makedirs(keep, exist_ok=True)
+                        shutil.copy(serial_png, keep)
+                        shutil.copy(parallel_png, keep)
                     error, rmse = pv.compare(parallel_png, serial_png)
                     worst = max_difference(parallel_png, serial_png)
                     print(f"\n{ranks} ranks against serial: thresholded error {error:.3f}, RMSE {rmse:.4f}, "
                           f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
-                          f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}", file=sys.stderr)
+                          f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}, step {parallel.get('rank0_step')} "
+                          f"(serial {serial.get('rank0_step')}), whole bounds {parallel.get('rank0_whole_bounds')}", file=sys.stderr)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
                     self.assertLessEqual(worst, SEAM_MAX, f"{ranks} ranks: a seam where the pieces meet")
                     error, rmse = pv.compare(parallel_png, baseline)

@@ -179,8 +179,9 @@ if [ "$1" = compare ]; then
   date -u
   exit 0
 fi
-# RQV_GPU_TESTS=0: no kernel tests first (a nearly spent device budget); RQV_GPU_TEST_S: each one's limit.
-for t in $([ "${RQV_GPU_TESTS:-1}" = 0 ] || echo TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator); do
+# RQV_GPU_TESTS=0: no kernel tests first (a nearly spent device budget); RQV_GPU_TEST_S: each one's limit;
+# RQV_GPU_TEST_LIST: which of them (default all six).
+for t in $([ "${RQV_GPU_TESTS:-1}" = 0 ] || echo ${RQV_GPU_TEST_LIST:-TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator}); do
   timeout ${RQV_GPU_TEST_S:-150} $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
 pack
