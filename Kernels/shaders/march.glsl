@@ -487,9 +487,9 @@ void main()
     else if (at < 0.0)
       planeLeave = -1.0; // parallel to the plane, on its clipped side
   }
-  const bool clippedExit = planeLeave < leave;
+  const bool clippedExit = CLIP_PLANES > 0u && planeLeave < leave; // (spelt so that no planes compile it away)
   leave = min(leave, planeLeave);
-  const bool clippedEntry = enterAt > enter;
+  const bool clippedEntry = CLIP_PLANES > 0u && enterAt > enter;
 
   vec4 colour = vec4(0.0);
   const float step = frame.f.sampleDistance;
