@@ -69,9 +69,10 @@ def load(folder):
         passed = re.search(r"\[  PASSED  \] (\d+) test", text)
         failed = re.search(r"\[  FAILED  \] (\d+) test", text)
         skipped = re.search(r"\[  SKIPPED \] (\d+) test", text)
-        run["tests"][os.path.basename(f)[:-4]] = (int(passed.group(1)) if passed else 0,
-                                                  int(failed.group(1)) if failed else 0,
-                                                  int(skipped.group(1)) if skipped else 0)
+        # No summary at all: the binary did not finish (its limit killed it).
+        run["tests"][os.path.basename(f)[:-4]] = None if not passed and not failed else (
+            int(passed.group(1)) if passed else 0, int(failed.group(1)) if failed else 0,
+            int(skipped.group(1)) if skipped else 0)
     # The clocks and memory samples, or (stored runs) their summaries in run.json.
     clocks = collections.Counter(run.get("clocks", {}))
     path = os.path.join(folder, "clocks_sampled.txt")
@@ -119,8 +120,10 @@ def section(runs):
     tests = current["tests"]
     if tests:
         out.append("Kernel tests on that GPU: " + ", ".join(
-            "%s %d passed%s%s" % (name, p, ", %d failed" % f if f else "", " (%d skipped)" % s if s else "")
-            for name, (p, f, s) in sorted(tests.items())) + ".")
+            "%s did not finish" % name if counts is None else "%s %d passed%s%s" % (
+                name, counts[0], ", %d failed" % counts[1] if counts[1] else "",
+                " (%d skipped)" % counts[2] if counts[2] else "")
+            for name, counts in sorted(tests.items())) + ".")
     if current["clocks"]:
         top = current["clocks"].most_common(3)
         out.append("SM clock samples (200 ms): " + ", ".join("%s in %d" % (c, n) for c, n in top) + ".")
