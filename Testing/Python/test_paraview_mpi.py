@@ -58,12 +58,13 @@ def max_difference(png, other):
 
 # In parallel the representation has the view duplicate the cells across its cuts, so that each rank's piece
 # covers its region of the view's kd-tree, and the mapper draws exactly that region's stretch of every ray
-# (its Region): entering at the region's plane with a sample there and valuing the split stretch as the
-# whole ray does, so the ranks' images blend in the regions' order into the serial one (test_images
-# Pieces.test_regions_blended_in_order_give_the_whole: within 4/255 in one process). What is left here (8/255
-# at most on 2 and 4 ranks, on 2026-12-24, at a few pixels of a sub-pixel bright ring) is each rank's 8-bit
-# image and its own default step (half its piece's mean cell size, not the whole mesh's). SEAM_MAX guards what
-# is reached (the issue's goal is ParaView's own 4/255).
+# (its Region), along the whole mesh's sample lattice at the whole mesh's default step (WholeBounds,
+# WholeMeanCellSize, reduced over the ranks): the ranks sample where the serial render does, and their
+# images blend in the regions' order into the serial one (test_images Pieces). What is left here (8/255 at
+# most on 2 and 4 ranks, at about 10 pixels along a sub-pixel bright ring) is not the step (it stays at a
+# step of 0.1), the depth buffer or the camera (the ranks' agree): the ranks' pieces, rendered and blended
+# in one process, match the serial image there. SEAM_MAX guards what is reached (the issue's goal is
+# ParaView's own 4/255).
 SEAM_MAX = 10.0
 
 
