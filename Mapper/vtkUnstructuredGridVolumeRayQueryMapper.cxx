@@ -340,6 +340,10 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   const double meanCellSize = this->WholeMeanCellSize > 0 ? this->WholeMeanCellSize : impl.MeanCellSize;
   this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * meanCellSize;
+  // VTK's GPU and fixed-point ray casters: an interactive render (allocated less than a second) samples at
+  // twice the distance along the ray when the budget adjusts the sample distances.
+  if (this->AutoAdjustSampleDistances && vol->GetAllocatedRenderTime() < 1.0)
+    this->EffectiveSampleDistance *= 2;
 
   // VTK's budget rule (vtkUnstructuredGridVolumeRayCastMapper): the image sample distance from the last
   // render's time against the time the volume is allocated now.

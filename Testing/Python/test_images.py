@@ -207,13 +207,15 @@ class ThinFeatures(unittest.TestCase):
 class RenderBudget(unittest.TestCase):
     """VTK's render-time budget (AutoAdjustSampleDistances, as vtkUnstructuredGridVolumeRayCastMapper):
     with the window asking for many frames a second, the renders that follow trace a coarser image (fewer
-    rays, not a timed bound); back at the window's still rate, the next render is the full-quality image."""
+    rays, not a timed bound) and sample at twice the step along them (VTK's GPU ray caster); back at the
+    window's still rate, the next render is the full-quality image."""
 
     def test_interactive_renders_are_coarser_and_a_still_render_is_full(self):
         scene = s.disk_hexes()
         m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
         full, win = s.render(scene, m)
         self.assertEqual(m.GetImageSampleDistance(), 1.0, "a still render (the window's default rate)")
+        still_step = m.GetEffectiveSampleDistance()
         # VTK's time accounting: vtkAbstractMapper's TimeToDraw, which the volume adds to its estimate.
         self.assertGreater(m.GetTimeToDraw(), 0.0)
         self.assertEqual(m.GetTimeToDraw(), m.GetLastRenderTime())
@@ -225,9 +227,11 @@ class RenderBudget(unittest.TestCase):
         coarse = m.GetImageSampleDistance()
         self.assertGreater(coarse, 2.0, "interactive renders trace fewer rays")
         self.assertLessEqual(coarse, m.GetMaximumImageSampleDistance())
+        self.assertAlmostEqual(m.GetEffectiveSampleDistance(), 2 * still_step, msg="and sample half as often")
         win.SetDesiredUpdateRate(0.0001)
         win.Render()
         self.assertEqual(m.GetImageSampleDistance(), 1.0)
+        self.assertEqual(m.GetEffectiveSampleDistance(), still_step)
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(win)
         grab.ReadFrontBufferOff()
@@ -241,6 +245,7 @@ class RenderBudget(unittest.TestCase):
         win.Render()
         win.Render()
         self.assertEqual(m.GetImageSampleDistance(), 1.0)
+        self.assertEqual(m.GetEffectiveSampleDistance(), still_step)
 
 
 class Display(unittest.TestCase):
