@@ -61,10 +61,12 @@ def max_difference(png, other):
 # (its Region), along the whole mesh's sample lattice at the whole mesh's default step (WholeBounds,
 # WholeMeanCellSize, reduced over the ranks): the ranks sample where the serial render does, and their
 # images blend in the regions' order into the serial one (test_images Pieces). What is left here (8/255 at
-# most on 2 and 4 ranks, at about 10 pixels along a sub-pixel bright ring) is not the step (it stays at a
-# step of 0.1), the depth buffer or the camera (the ranks' agree): the ranks' pieces, rendered and blended
-# in one process, match the serial image there. SEAM_MAX guards what is reached (the issue's goal is
-# ParaView's own 4/255).
+# most on 2 and 4 ranks, at about 10 pixels along a sub-pixel bright ring; 17/255 at 16 pixels with the
+# camera turned 180 degrees) is not the step (it stays at a step of 0.1), the depth buffer or the camera (the
+# ranks' agree): the ranks' pieces, rendered and blended in one process, match the serial image within
+# 2/255 there, and the other rank's own image equals its piece's render in one process. What differs is
+# rank 0's part of the composite (its own render, or IceT's blend onto it). SEAM_MAX guards what is reached
+# (the issue's goal is ParaView's own 4/255).
 SEAM_MAX = 10.0
 
 
