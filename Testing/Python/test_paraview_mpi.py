@@ -60,14 +60,17 @@ def max_difference(png, other):
 # covers its region of the view's kd-tree, and the mapper draws exactly that region's stretch of every ray
 # (its Region), along the whole mesh's sample lattice at the whole mesh's default step (WholeBounds,
 # WholeMeanCellSize, reduced over the ranks): the ranks sample where the serial render does, and their
-# images blend in the regions' order into the serial one (test_images Pieces). What is left here (8/255 at
-# most on 2 and 4 ranks, at about 10 pixels along a sub-pixel bright ring; 17/255 at 16 pixels with the
-# camera turned 180 degrees) is not the step (it stays at a step of 0.1), the depth buffer or the camera (the
-# ranks' agree): the ranks' pieces, rendered and blended in one process, match the serial image within
-# 2/255 there, and the other rank's own image equals its piece's render in one process. What differs is
-# rank 0's part of the composite (its own render, or IceT's blend onto it). SEAM_MAX guards what is reached
-# (the issue's goal is ParaView's own 4/255).
-SEAM_MAX = 10.0
+# images blend in the regions' order into the serial one (test_images Pieces). Each rank's marcher image is
+# bit for bit its piece's render in one process. The pictures are compared twice:
+# - with ParaView's FXAA off (its screen-space anti-aliasing, on by default in 5.11's pvbatch), the
+#   mapper's seam alone: 6/255 at most on 2 and 4 ranks, at one pixel (probably a ray whose gap between two
+#   parts of the mesh, thinner than a step, lies at the plane: the other rank's piece lacks the cells the
+#   whole ray samples there); SEAM_MAX guards it (the issue's goal is ParaView's own 4/255);
+# - with FXAA on, as a user sees it: FXAA treats the sub-pixel bright rings of the exact integration
+#   differently in parallel than in serial (8/255 at about 10 pixels on 2 ranks, 17/255 with the camera
+#   turned); SEAM_MAX_FXAA guards that.
+SEAM_MAX = 6.0
+SEAM_MAX_FXAA = 10.0
 
 
 class ParallelMatchesSerial(unittest.TestCase):
@@ -75,11 +78,18 @@ class ParallelMatchesSerial(unittest.TestCase):
         pvbatch = os.environ.get("RQV_PVBATCH", "/usr/bin/pvbatch")
         mpiexec = os.environ.get("RQV_MPIEXEC", "/usr/bin/mpirun")
         preload = os.environ.get("RQV_PARAVIEW_PRELOAD", "")
+        for fxaa in (False, True):
+            with self.subTest(fxaa=fxaa):
+                # With FXAA on, 2 ranks (what a user sees); off, the mapper's seam on 2 and 4 ranks.
+                self.compare_ranks(pvbatch, mpiexec, preload, [] if fxaa else ["--no-fxaa"],
+                                   (2,) if fxaa else (2, 4), SEAM_MAX_FXAA if fxaa else SEAM_MAX)
+
+    def compare_ranks(self, pvbatch, mpiexec, preload, options, rank_counts, seam_max):
         script = [os.path.join(HERE, "pv_render_scene.py"), SCENE]
         with tempfile.TemporaryDirectory(prefix="rqv-mpi-") as tmp:
             serial_png = os.path.join(tmp, "serial.png")
             serial_env = ["env", f"LD_PRELOAD={preload}"] if preload else []
-            serial = run(serial_env + [pvbatch, "--force-offscreen-rendering"] + script + [serial_png])
+            serial = run(serial_env + [pvbatch, "--force-offscreen-rendering"] + script + [serial_png] + options)
             self.assertEqual(serial["ranks"], 1)
             self.assertEqual(serial["error"], "")
             self.assertEqual(serial["rank0_cells"], CELLS)
@@ -93,11 +103,11 @@ class ParallelMatchesSerial(unittest.TestCase):
                     forward += ["-x", name]
             if preload:
                 forward += ["-x", f"LD_PRELOAD={preload}"]
-            for ranks in (2, 4):
+            for ranks in rank_counts:
                 with self.subTest(ranks=ranks):
                     parallel_png = os.path.join(tmp, f"parallel{ranks}.png")
                     parallel = run([mpiexec, "--oversubscribe", "-np", str(ranks)] + forward +
-                                   [pvbatch, "--force-offscreen-rendering"] + script + [parallel_png, "--redistribute"])
+                                   [pvbatch, "--force-offscreen-rendering"] + script + [parallel_png, "--redistribute"] + options)
                     self.assertEqual(parallel["ranks"], ranks)
                     self.assertEqual(parallel["error"], "")
                     self.assertEqual(parallel["cells"], CELLS, "cells lost on the way (redistribution)")
@@ -111,12 +121,12 @@ class ParallelMatchesSerial(unittest.TestCase):
                         shutil.copy(parallel_png, keep)
                     error, rmse = pv.compare(parallel_png, serial_png)
                     worst = max_difference(parallel_png, serial_png)
-                    print(f"\n{ranks} ranks against serial: thresholded error {error:.3f}, RMSE {rmse:.4f}, "
+                    print(f"\n{ranks} ranks against serial ({' '.join(options) or 'FXAA on'}): thresholded error {error:.3f}, RMSE {rmse:.4f}, "
                           f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
                           f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}, step {parallel.get('rank0_step')} "
                           f"(serial {serial.get('rank0_step')}), whole bounds {parallel.get('rank0_whole_bounds')}", file=sys.stderr)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
-                    self.assertLessEqual(worst, SEAM_MAX, f"{ranks} ranks: a seam where the pieces meet")
+                    self.assertLessEqual(worst, seam_max, f"{ranks} ranks: a seam where the pieces meet")
                     error, rmse = pv.compare(parallel_png, baseline)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks: thresholded error {error}")
                     self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{ranks} ranks: RMSE {rmse}")
