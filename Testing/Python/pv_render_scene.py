@@ -2,7 +2,7 @@
 several ranks, and prints what each part of the run saw as one JSON line. Used by test_paraview_mpi.py.
 
     [mpirun -np N] pvbatch --force-offscreen-rendering pv_render_scene.py SCENE OUT.png [--redistribute]
-        [--no-fxaa] [--sample-distance D]
+        [--no-fxaa] [--azimuth DEGREES] [--sample-distance D]
 
 With --redistribute the data is distributed over the ranks first (RedistributeDataSet: each rank then holds
 a spatial part of the mesh), so what reaches the representation is a distributed mesh; the render view then
@@ -43,6 +43,8 @@ def main():
         view, display = pv.show_scene(sc, source)
         if "--no-fxaa" in sys.argv:
             view.UseFXAA = 0  # ParaView's screen-space anti-aliasing (on by default in 5.11's pvbatch)
+        if "--azimuth" in sys.argv:  # the scene's camera turned about the view up
+            view.GetActiveCamera().Azimuth(float(sys.argv[sys.argv.index("--azimuth") + 1]))
         if "--sample-distance" in sys.argv:
             display.SampleDistance = float(sys.argv[sys.argv.index("--sample-distance") + 1])
         pv.save(view, sc, out)

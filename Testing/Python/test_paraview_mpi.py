@@ -12,7 +12,9 @@ renders the piece the view hands it; IceT blends the two ranks' images in visibi
   all) and rank 0 renders only part of them;
 - the two pictures agree: vtkImageDifference's thresholded error < 10 (VTK's regression threshold);
 - both agree with the reference-renderer baseline disk_hexes.png as test_images.py requires (thresholded
-  error < 10, RMSE < 0.03).
+  error < 10, RMSE < 0.03), in the scene's own view;
+- the largest difference stays under the SEAM_MAX bounds below (with and without ParaView's FXAA, and
+  from the other side).
 
 Environment (ctest sets it): RQV_PVBATCH, RQV_MPIEXEC, RQV_PARAVIEW_PLUGIN, and RQV_PARAVIEW_PRELOAD, the
 library of Plugin/rqv_expat_reparse_fix.c where the build made one: with Debian 12's patched expat, VTK 9.2
@@ -65,11 +67,13 @@ def max_difference(png, other):
 # - with ParaView's FXAA off (its screen-space anti-aliasing, on by default in 5.11's pvbatch), the
 #   mapper's seam alone: 6/255 at most on 2 and 4 ranks, at one pixel (probably a ray whose gap between two
 #   parts of the mesh, thinner than a step, lies at the plane: the other rank's piece lacks the cells the
-#   whole ray samples there); SEAM_MAX guards it (the issue's goal is ParaView's own 4/255);
+#   whole ray samples there); SEAM_MAX guards it (the issue's goal is ParaView's own 4/255). With the
+#   camera turned 180 degrees the seam is 3/255 (SEAM_MAX_TURNED, the goal); turned 90, 7/255 at 2 pixels;
 # - with FXAA on, as a user sees it: FXAA treats the sub-pixel bright rings of the exact integration
 #   differently in parallel than in serial (8/255 at about 10 pixels on 2 ranks, 17/255 with the camera
 #   turned); SEAM_MAX_FXAA guards that.
 SEAM_MAX = 6.0
+SEAM_MAX_TURNED = 4.0
 SEAM_MAX_FXAA = 10.0
 
 
@@ -78,11 +82,13 @@ class ParallelMatchesSerial(unittest.TestCase):
         pvbatch = os.environ.get("RQV_PVBATCH", "/usr/bin/pvbatch")
         mpiexec = os.environ.get("RQV_MPIEXEC", "/usr/bin/mpirun")
         preload = os.environ.get("RQV_PARAVIEW_PRELOAD", "")
-        for fxaa in (False, True):
-            with self.subTest(fxaa=fxaa):
-                # With FXAA on, 2 ranks (what a user sees); off, the mapper's seam on 2 and 4 ranks.
-                self.compare_ranks(pvbatch, mpiexec, preload, [] if fxaa else ["--no-fxaa"],
-                                   (2,) if fxaa else (2, 4), SEAM_MAX_FXAA if fxaa else SEAM_MAX)
+        # The mapper's seam (FXAA off) on 2 and 4 ranks, and from the other side on 2; what a user sees
+        # (FXAA on) on 2.
+        for options, rank_counts, seam_max in ((["--no-fxaa"], (2, 4), SEAM_MAX),
+                                               (["--no-fxaa", "--azimuth", "180"], (2,), SEAM_MAX_TURNED),
+                                               ([], (2,), SEAM_MAX_FXAA)):
+            with self.subTest(options=" ".join(options)):
+                self.compare_ranks(pvbatch, mpiexec, preload, options, rank_counts, seam_max)
 
     def compare_ranks(self, pvbatch, mpiexec, preload, options, rank_counts, seam_max):
         script = [os.path.join(HERE, "pv_render_scene.py"), SCENE]
@@ -93,10 +99,12 @@ class ParallelMatchesSerial(unittest.TestCase):
             self.assertEqual(serial["ranks"], 1)
             self.assertEqual(serial["error"], "")
             self.assertEqual(serial["rank0_cells"], CELLS)
-            baseline = os.path.join(pv.BASELINES, SCENE + ".png")
-            error, rmse = pv.compare(serial_png, baseline)
-            self.assertLess(error, pv.VTK_THRESHOLD, f"serial: thresholded error {error}")
-            self.assertLess(rmse, pv.RMSE_TOLERANCE, f"serial: RMSE {rmse}")
+            # The baseline is the scene's own view (not a turned camera).
+            baseline = None if "--azimuth" in options else os.path.join(pv.BASELINES, SCENE + ".png")
+            if baseline:
+                error, rmse = pv.compare(serial_png, baseline)
+                self.assertLess(error, pv.VTK_THRESHOLD, f"serial: thresholded error {error}")
+                self.assertLess(rmse, pv.RMSE_TOLERANCE, f"serial: RMSE {rmse}")
             forward = []
             for name in ("DISPLAY", "PYTHONPATH", "RQV_DATA_DIR", "RQV_PARAVIEW_PLUGIN", "XDG_RUNTIME_DIR"):
                 if name in os.environ:
@@ -127,9 +135,10 @@ class ParallelMatchesSerial(unittest.TestCase):
                           f"(serial {serial.get('rank0_step')}), whole bounds {parallel.get('rank0_whole_bounds')}", file=sys.stderr)
                     self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks against serial: thresholded error {error}")
                     self.assertLessEqual(worst, seam_max, f"{ranks} ranks: a seam where the pieces meet")
-                    error, rmse = pv.compare(parallel_png, baseline)
-                    self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks: thresholded error {error}")
-                    self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{ranks} ranks: RMSE {rmse}")
+                    if baseline:
+                        error, rmse = pv.compare(parallel_png, baseline)
+                        self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks: thresholded error {error}")
+                        self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{ranks} ranks: RMSE {rmse}")
 
 
 if __name__ == "__main__":
