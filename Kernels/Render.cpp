@@ -20,6 +20,14 @@ namespace rqv
 namespace
 {
 
+// A box side [lo, hi] grown slightly, so that float rounding clips no cell at the box.
+void growSide(float lo, float hi, float& grownLo, float& grownHi)
+{
+  const float grow = 1e-4f * (hi - lo) + 1e-30f;
+  grownLo = lo - grow;
+  grownHi = hi + grow;
+}
+
 const char* methodStem(Method m)
 {
   switch (m)
@@ -503,11 +511,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     // The mesh's box, recentred (slightly grown: float rounding must not clip cells at the box).
     const Box box = data.vertexBox();
     for (int a = 0; a < 3; ++a)
-    {
-      const float grow = 1e-4f * (box.hi[a] - box.lo[a]) + 1e-30f;
-      state.boxLo[a] = box.lo[a] - grow;
-      state.boxHi[a] = box.hi[a] + grow;
-    }
+      growSide(box.lo[a], box.hi[a], state.boxLo[a], state.boxHi[a]);
     stage("marcher: occupancy grid");
     buildOccupancy(device, data, state);
     state.boxKnown = true;
@@ -518,14 +522,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.boxHi[a] = state.boxHi[a];
     frame.latticeLo[a] = state.boxLo[a];
     frame.latticeHi[a] = state.boxHi[a];
-    if (request.latticeBoxSet)
-    {
-      // Recentred and grown as the mesh's own box is, so that the whole mesh's box gives its lattice.
-      const double lo = request.latticeBox[2 * a] - data.origin[a], hi = request.latticeBox[2 * a + 1] - data.origin[a];
-      const double grow = 1e-4 * (hi - lo) + 1e-30;
-      frame.latticeLo[a] = static_cast<float>(lo - grow);
-      frame.latticeHi[a] = static_cast<float>(hi + grow);
-    }
+    if (request.latticeBoxSet) // recentred and grown as the mesh's own box is: the whole mesh's gives its lattice
+      growSide(static_cast<float>(request.latticeBox[2 * a] - data.origin[a]),
+        static_cast<float>(request.latticeBox[2 * a + 1] - data.origin[a]), frame.latticeLo[a], frame.latticeHi[a]);
     frame.occupancyDims[a] = state.occupancyGrid.resolution[a];
     frame.occupancyScale[a] = float(state.occupancyGrid.scale[a]);
   }

@@ -309,6 +309,14 @@ int enteredCell(RenderFrameBuffer frame, vec3 p, uint salt, out vec3 pc)
   return found;
 }
 
+// Where the ray (origin, 1 / direction) enters a box (not before its origin) and where it leaves it.
+vec2 boxSpan(vec3 lo, vec3 hi, vec3 origin, vec3 inverse)
+{
+  const vec3 t0 = (lo - origin) * inverse, t1 = (hi - origin) * inverse;
+  const vec3 tNear = min(t0, t1), tFar = max(t0, t1);
+  return vec2(max(max(max(tNear.x, tNear.y), tNear.z), 0.0), min(min(tFar.x, tFar.y), tFar.z));
+}
+
 // A point along the ray in a cell: where cell data is integrated between two samples.
 struct RayPoint
 {
@@ -466,10 +474,8 @@ void main()
 
   // The ray's stretch inside the mesh's box, and before the opaque geometry.
   const vec3 inverse = 1.0 / direction;
-  const vec3 t0 = (frame.f.boxLo - origin) * inverse, t1 = (frame.f.boxHi - origin) * inverse;
-  const vec3 tNear = min(t0, t1), tFar = max(t0, t1);
-  const float enter = max(max(max(tNear.x, tNear.y), tNear.z), 0.0);
-  const float boxLeave = min(min(tFar.x, tFar.y), tFar.z);
+  const vec2 box = boxSpan(frame.f.boxLo, frame.f.boxHi, origin, inverse);
+  const float enter = box.x, boxLeave = box.y;
   float leave = boxLeave;
   if ((frame.f.flags & RQV_RENDER_DEPTH) != 0u)
     leave = min(leave, frame.f.maxDistance.v[index]);
@@ -498,10 +504,7 @@ void main()
   // per pixel. Clipping planes and a piece's own box do not move them: a render clipped on either side of
   // a plane, or of a piece of the mesh, samples where the whole render does.
   const float phase = frame.f.seed == 0u ? 0.5 : hashUnit(index * 747796405u + frame.f.seed);
-  const vec3 l0 = (frame.f.latticeLo - origin) * inverse, l1 = (frame.f.latticeHi - origin) * inverse;
-  const vec3 lNear = min(l0, l1);
-  const float anchor = max(max(max(lNear.x, lNear.y), lNear.z), 0.0);
-  const float first = anchor + phase * step;
+  const float first = boxSpan(frame.f.latticeLo, frame.f.latticeHi, origin, inverse).x + phase * step;
   // The first sample at or past where the ray's stretch starts.
   float kFirst = max(ceil((enterAt - first) / step), 0.0);
   if (first + kFirst * step < enterAt) // rounding

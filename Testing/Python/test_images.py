@@ -426,6 +426,13 @@ class Pieces(unittest.TestCase):
         rgba = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
         return rgba.reshape(self.SIZE, self.SIZE, 4).astype(np.float64) / 255.0
 
+    def blend_error(self, front, back, whole):
+        """The front image blended over the back one against the whole, in 1/255 (both must show)."""
+        self.assertGreater(front[..., 3].max(), 0.3)
+        self.assertGreater(back[..., 3].max(), 0.3)
+        blended = front + (1 - front[..., 3:4]) * back
+        return float(np.abs(blended - whole)[..., :3].max()) * 255
+
     def grid(self):
         image = vtk.vtkImageData()
         image.SetDimensions(21, 21, 21)
@@ -460,11 +467,8 @@ class Pieces(unittest.TestCase):
             with self.subTest(method=method):
                 whole = self.render(grid, method)
                 a, b = (self.render(p, method) for p in pieces)
-                blended = a + (1 - a[..., 3:4]) * b
-                worst = float(np.abs(blended - whole)[..., :3].max()) * 255
                 self.assertGreater(whole[..., 3].max(), 0.5, "the volume shows")
-                self.assertGreater(a[..., 3].max(), 0.3)
-                self.assertGreater(b[..., 3].max(), 0.3)
+                worst = self.blend_error(a, b, whole)
                 self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
 
     def piece(self, grid, keep):
@@ -510,10 +514,7 @@ class Pieces(unittest.TestCase):
                 self.assertAlmostEqual(self.last_step, whole_step, places=6)
                 b = self.render(back, method, (cut, 2.0, -1.0, 2.0, -1.0, 2.0), 0, whole)
                 self.assertAlmostEqual(self.last_step, whole_step, places=6)
-                blended = a + (1 - a[..., 3:4]) * b
-                worst = float(np.abs(blended - full)[..., :3].max()) * 255
-                self.assertGreater(a[..., 3].max(), 0.3)
-                self.assertGreater(b[..., 3].max(), 0.3)
+                worst = self.blend_error(a, b, full)
                 print(f"\npieces in their regions, {method}: {worst:.0f}/255", file=sys.stderr)
                 # Each image is rounded to 8 bits twice (the marcher's, the window's).
                 self.assertLessEqual(worst, 3.0, "the pieces' blend against the whole, in 1/255")
@@ -530,10 +531,7 @@ class Pieces(unittest.TestCase):
                     whole = self.render(grid, method, step=0.2)
                     a = self.render(grid, method, (-1.0, cut, -1.0, 2.0, -1.0, 2.0), 0.2)
                     b = self.render(grid, method, (cut, 2.0, -1.0, 2.0, -1.0, 2.0), 0.2)
-                    blended = a + (1 - a[..., 3:4]) * b
-                    worst = float(np.abs(blended - whole)[..., :3].max()) * 255
-                    self.assertGreater(a[..., 3].max(), 0.3)
-                    self.assertGreater(b[..., 3].max(), 0.3)
+                    worst = self.blend_error(a, b, whole)
                     print(f"\nregions at x = {cut}, {method}: {worst:.0f}/255", file=sys.stderr)
                     self.assertLessEqual(worst, 4.0, "the regions' blend against the whole, in 1/255")
 
