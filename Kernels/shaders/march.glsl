@@ -6,7 +6,8 @@
 // between them (the transfer function taken once per table entry the scalar crosses), and the stretches
 // where the ray enters and leaves the mesh run from the boundary itself (found by the shell's ray or by
 // bisection), so the image has no sampling noise and no wood grain at silhouettes: it does not depend on
-// where along the ray the samples fall. Compiled per method (RQV_METHOD) and dispatch path, like the
+// where along the ray the samples fall. A gap between two parts of the mesh is empty even where it is
+// thinner than a step (the shell's ray tells where the ray enters again). Compiled per method (RQV_METHOD) and dispatch path, like the
 // query kernel: a fresh point query is the method's locate().
 //
 // Coherence, beyond the paper (which locates every sample from scratch): the previous sample's cell is
@@ -528,6 +529,14 @@ void main()
   const bool shell = false;
 #endif
   bool findEntry = shell && !clippedEntry;
+  // Gaps: where the walk from the last point inside steps out of the mesh and yet the sample is inside,
+  // the shell's ray is asked (probing) whether the ray enters the mesh again before the sample; where it
+  // does (reentry), the ray left the mesh in between and the gap is empty, as in VTK's mappers, instead of
+  // being interpolated across. Gaps thinner than gapMin are not looked for (nor re-found at their own entry).
+  bool probing = false, probed = false;
+  float reentry = -1.0;
+  const float gapMin = step / 64.0;
+  bool ended = false; // the stretch's last point (at `leave`) is composited
   int firstCell = -1; // where the ray first entered the mesh (RQV_RENDER_HITS)
   float firstT = 0.0;
   if (clippedEntry && enterAt <= leave)
@@ -550,14 +559,25 @@ void main()
     else
       findEntry = shell; // outside the mesh at the plane: the shell's ray finds where the ray enters it
   }
-  // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample.)
-  while ((findEntry || first + k * step <= leave) && colour.a < 0.99)
+  // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample. While
+  // inside past the last sample, one more pass takes the point where the stretch stops as the last sample.)
+  while ((findEntry || first + k * step <= leave || (inside && !ended)) && colour.a < 0.99)
   {
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
     if (findEntry)
     {
-      // From the last point known to be outside: an entry before it was taken already.
-      const FaceHit entry = traceShell(origin, direction, outsideT, leave);
+      // From the last point known to be outside (an entry before it was taken already); or, probing, from
+      // just past the last point inside to the sample.
+      const FaceHit entry = traceShell(origin, direction, probing ? last.t + gapMin : outsideT,
+        probing ? min(first + k * step, leave) : leave);
+      findEntry = false;
+      if (probing)
+      {
+        probing = false;
+        probed = true;
+        reentry = entry.primitive >= 0 ? entry.t : -1.0;
+        continue; // the same sample again, with the answer
+      }
       if (entry.primitive < 0)
         break;
       // The first sample at or past the entry; the entered cell starts the walk.
@@ -565,7 +585,6 @@ void main()
       cell = frame.f.shellCells.v[entry.primitive];
       previousPc = parametricCentre(cellPointCount(uint(cell)));
       outsideT = entry.t;
-      findEntry = false;
       // The entry itself is the first sample, so that a stretch thinner than a step (a silhouette, a
       // thin shell) runs from where the ray enters to where it leaves instead of falling between samples.
       vec3 q;
@@ -587,11 +606,17 @@ void main()
       continue;
     }
 #endif
-    const float t = first + k * step;
+    // Past the last sample (inside): the point where the stretch stops, at a clipping plane, the opaque
+    // geometry or the box, is the last sample.
+    const bool atEnd = first + k * step > leave;
+    const float t = atEnd ? leave : first + k * step;
     const vec3 p = origin + t * direction;
     vec3 pc = vec3(0.0);
     int found = -1;
     bool cachedScalar = false;
+    bool leftMesh = false; // the walk from the last sample's cell stepped out through a boundary face
+    if (atEnd)
+      tetraCell = -1; // not a step along: the general walk locates it
     if (walking && HAS_TETRA && tetraCell >= 0 && tetraCell == cell)
     {
       // Still in the tet of the previous sample, or across its faces into neighbouring tets.
@@ -632,6 +657,7 @@ void main()
         const int next = frame.f.neighbours.v[uint(tetraCell) * frame.f.neighbourStride + face];
         if (next < 0 || hop == RQV_RENDER_MAX_WALK || cellPointCount(uint(next)) != 4)
         {
+          leftMesh = next < 0;
           cell = next; // a boundary, a far jump or another cell type: the general walk takes over
           tetraCell = -1;
           break;
@@ -648,7 +674,10 @@ void main()
       }
     }
     if (found < 0 && walking)
+    {
       found = walk(frame, cell, previousPc, p, pc);
+      leftMesh = leftMesh || (found == -1 && cell >= 0);
+    }
     if (found < 0)
       found = enteredCell(frame, p, index * 4096u + uint(k), pc); // entering the mesh, or lost by the walk
     bool transparentTet = false;
@@ -666,10 +695,21 @@ void main()
     }
     const vec4 value = found < 0 ? vec4(0.0)
       : cachedScalar ? tetValue(lambda, tetraScalars) : sampleValue(uint(found), pc);
-    if (found >= 0 && !noValue(value))
+    const bool sampled = found >= 0 && !noValue(value);
+    if (sampled && inside && leftMesh && shell && !probed && t > last.t + gapMin)
     {
-      const RayPoint here = RayPoint(t, found, pc, value);
+      probing = true; // is this a gap? the shell's ray answers, then this sample is taken again
+      findEntry = true;
+      continue;
+    }
+    const bool gap = sampled && inside && reentry >= 0.0; // out at a boundary face, in again at reentry
+    if (sampled && !gap)
+    {
+      RayPoint here = RayPoint(t, found, pc, value);
       const uint salt = index * 4096u + uint(k);
+      // The stretch's end at a clipping plane: its value there as the unclipped ray has it (splitValue).
+      if (atEnd && clippedExit && !CELL_SCALARS)
+        here.value = splitValue(frame, origin, direction, last, first + k * step, here, salt + 96u);
       // (One compositing call for both cases: each call site is inlined, point queries and all.)
       RayPoint from = last;
       uint fromSalt = salt;
@@ -677,7 +717,7 @@ void main()
       {
         // The stretch from a clipped entry to the first sample: its value at the plane as the unclipped
         // ray has it there (splitValue), so that a render clipped on the plane's other side adds up.
-        if (clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS)
+        if (clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS && !atEnd)
           from.value = splitValue(frame, origin, direction, here, t - step, last, salt + 96u);
       }
       else
@@ -695,21 +735,28 @@ void main()
       compositeBetween(frame, origin, direction, colour, from, here, fromSalt);
       inside = true;
       last = here;
+      ended = atEnd;
     }
     else
     {
       outsideT = t;
       if (inside)
       {
-        // Leaving: the stretch up to the boundary, found by bisection; the shell's next entry is looked for
-        // from there (a ray through a folded shell may enter again before this sample).
+        // Leaving: the stretch up to the boundary, found by bisection (before the gap's far side, where
+        // there is a gap); the shell's next entry is looked for from there (a ray through a folded shell
+        // may enter again before this sample).
         const uint salt = index * 4096u + uint(k);
-        const RayPoint exit = boundaryBetween(frame, origin, direction, last, t, salt);
+        const RayPoint exit = boundaryBetween(frame, origin, direction, last, gap ? reentry : t, salt);
         compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);
-        outsideT = exit.t;
+        outsideT = gap ? min(exit.t, reentry) : exit.t;
       }
       inside = false;
       findEntry = shell; // out of the mesh: one ray to where it enters again
+      if (gap)
+      {
+        found = -1;
+        k -= 1.0; // this sample again, from the gap's far side
+      }
     }
     if (transparentTet && found >= 0)
     {
@@ -734,19 +781,8 @@ void main()
     cell = found;
     previousPc = pc;
     k += 1.0;
-  }
-  if (inside && colour.a < 0.99)
-  {
-    // The ray stopped inside the mesh's box: the stretch from the last sample to where it stops, at the
-    // opaque geometry, or at the mesh's boundary before it.
-    const uint salt = index * 4096u + 4000u;
-    vec3 q;
-    const int c = leave < boxLeave ? cellNear(frame, last.cell, last.pc, origin + leave * direction, salt, q) : -1;
-    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-    RayPoint end = c >= 0 && !noValue(v) ? RayPoint(leave, c, q, v) : boundaryBetween(frame, origin, direction, last, leave, salt);
-    if (clippedExit && c >= 0 && !noValue(v) && !CELL_SCALARS)
-      end.value = splitValue(frame, origin, direction, last, first + k * step, end, salt + 96u);
-    compositeBetween(frame, origin, direction, colour, last, end, salt + 64u);
+    probed = false; // (a probe's answer is for its sample only)
+    reentry = -1.0;
   }
   if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)
   {

@@ -277,4 +277,54 @@ TEST(Render, SamplePhaseLeavesTheImageUnchanged)
     }
 }
 
+// A gap between two parts of a mesh thinner than a step is empty space, as in VTK's mappers, not
+// interpolated across: two slabs of hexes 0.06 apart along z, seen through the gap at a step of 0.1, render
+// as they do at a step of 0.004 (the gap then holds many samples), to the field's interpolation between
+// samples (a marcher that bridged the gap differed by 14/255). Every method that enters by the boundary
+// shell's ray (the gap's far side is where the shell's ray enters again).
+TEST(Render, AGapThinnerThanAStepIsEmpty)
+{
+  Mesh m = procedural::hexGrid(5, 5, 2);
+  const std::size_t half = m.pointCount();
+  Mesh upper = procedural::hexGrid(5, 5, 2);
+  for (std::size_t i = 0; i < half; ++i)
+    m.points[3 * i + 2] *= 0.45;
+  for (std::size_t i = 0; i < upper.pointCount(); ++i)
+    upper.points[3 * i + 2] = 0.51 + 0.45 * upper.points[3 * i + 2]; // the gap: z in (0.45, 0.51)
+  m.points.insert(m.points.end(), upper.points.begin(), upper.points.end());
+  const std::int64_t base = static_cast<std::int64_t>(m.connectivity.size());
+  for (std::size_t c = 1; c < upper.cellOffsets.size(); ++c)
+    m.cellOffsets.push_back(base + upper.cellOffsets[c]);
+  for (std::int64_t id : upper.connectivity)
+    m.connectivity.push_back(id + static_cast<std::int64_t>(half));
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  RenderRequest request = tiltedView(48);
+  request.coherent = true;
+  for (Method method : { Method::Bvh, Method::RtBvh })
+  {
+    if (method == Method::Bvh && testDevice()->rayPath() != RayPath::RayQuery)
+      continue; // bvh's compute kernel cannot trace the shell there
+    SCOPED_TRACE(methodName(method));
+    std::vector<std::uint32_t> coarse(48 * 48), fine(48 * 48);
+    request.sampleDistance = 0.1;
+    scene.render(method, request, coarse.data());
+    request.sampleDistance = 0.004;
+    scene.render(method, request, fine.data());
+    unsigned worst = 0;
+    std::size_t visible = 0, at = 0;
+    for (std::size_t i = 0; i < fine.size(); ++i)
+    {
+      visible += (fine[i] >> 24) > 8;
+      if (channelDistance(coarse[i], fine[i]) > worst)
+      {
+        worst = channelDistance(coarse[i], fine[i]);
+        at = i;
+      }
+    }
+    EXPECT_GT(visible, fine.size() / 4);
+    EXPECT_LE(worst, 4u) << "at pixel " << at % 48 << ", " << at / 48;
+  }
+}
+
 } // namespace

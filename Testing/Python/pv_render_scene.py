@@ -2,7 +2,10 @@
 several ranks, and prints what each part of the run saw as one JSON line. Used by test_paraview_mpi.py.
 
     [mpirun -np N] pvbatch --force-offscreen-rendering pv_render_scene.py SCENE OUT.png [--redistribute]
-        [--no-fxaa] [--azimuth DEGREES] [--sample-distance D]
+        [--no-fxaa] [--azimuth DEGREES] [--sample-distance D] [--paraview-volume]
+
+--paraview-volume shows the scene with ParaView's own "Volume" representation instead (its unstructured-grid
+mapper), to measure how far its parallel image is from its serial one.
 
 With --redistribute the data is distributed over the ranks first (RedistributeDataSet: each rank then holds
 a spatial part of the mesh), so what reaches the representation is a distributed mesh; the render view then
@@ -40,7 +43,8 @@ def main():
         source = pv.open_scene_data(sc, tmp)
         if redistribute:
             source = simple.RedistributeDataSet(Input=source)
-        view, display = pv.show_scene(sc, source)
+        own = "--paraview-volume" in sys.argv
+        view, display = pv.show_scene(sc, source, representation="Volume" if own else pv.REPRESENTATION)
         if "--no-fxaa" in sys.argv:
             view.UseFXAA = 0  # ParaView's screen-space anti-aliasing (on by default in 5.11's pvbatch)
         if "--azimuth" in sys.argv:  # the scene's camera turned about the view up
@@ -48,6 +52,9 @@ def main():
         if "--sample-distance" in sys.argv:
             display.SampleDistance = float(sys.argv[sys.argv.index("--sample-distance") + 1])
         pv.save(view, sc, out)
+        if own:
+            print("RQV-RESULT " + json.dumps({"ranks": ranks, "cells": source.GetDataInformation().GetNumberOfCells()}), flush=True)
+            return
         mapper = pv.mapper_of(display)
         local = mapper.GetInput()
         info = {

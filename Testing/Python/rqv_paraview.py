@@ -92,8 +92,9 @@ def _copy_transfer_functions(sc, display):
     display.ScalarOpacityUnitDistance = sc.prop.GetScalarOpacityUnitDistance()
 
 
-def show_scene(sc, source, method="auto"):
-    """Shows `source` with the Ray Query Volume representation as the scene; returns (view, display)."""
+def show_scene(sc, source, method="auto", representation=REPRESENTATION):
+    """Shows `source` with the Ray Query Volume representation (or another) as the scene; returns (view,
+    display)."""
     from paraview import simple
     import make_baselines
     view = simple.CreateView("RenderView")
@@ -102,9 +103,10 @@ def show_scene(sc, source, method="auto"):
     view.UseColorPaletteForBackground = 0
     view.Background = [0.0, 0.0, 0.0]
     display = simple.Show(source, view)
-    display.SetRepresentationType(REPRESENTATION)
+    display.SetRepresentationType(representation)
     simple.ColorBy(display, ("CELLS" if sc.cell_data else "POINTS", sc.array))
-    display.Method = method
+    if representation == REPRESENTATION:
+        display.Method = method
     _copy_transfer_functions(sc, display)
     cam = make_baselines.camera_of(sc)
     view.CameraPosition = cam.GetPosition()

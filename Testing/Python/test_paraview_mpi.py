@@ -13,8 +13,8 @@ renders the piece the view hands it; IceT blends the two ranks' images in visibi
 - the two pictures agree: vtkImageDifference's thresholded error < 10 (VTK's regression threshold);
 - both agree with the reference-renderer baseline disk_hexes.png as test_images.py requires (thresholded
   error < 10, RMSE < 0.03), in the scene's own view;
-- the largest difference stays under the SEAM_MAX bounds below (with and without ParaView's FXAA, and
-  from the other side).
+- the largest difference stays within SEAM_MAX (4/255) with ParaView's FXAA off, the camera turned three
+  ways; with FXAA on, within the seam of ParaView's own Volume representation in the same run.
 
 Environment (ctest sets it): RQV_PVBATCH, RQV_MPIEXEC, RQV_PARAVIEW_PLUGIN, and RQV_PARAVIEW_PRELOAD, the
 library of Plugin/rqv_expat_reparse_fix.c where the build made one: with Debian 12's patched expat, VTK 9.2
@@ -55,26 +55,21 @@ def max_difference(png, other):
     """The largest channel difference between two screenshots, in 1/255."""
     import numpy as np
     import rqv_scenes as s
-    return float(np.abs(s.rgb_array(s.read_png(png)) - s.rgb_array(s.read_png(other))).max()) * 255
+    return round(float(np.abs(s.rgb_array(s.read_png(png)) - s.rgb_array(s.read_png(other))).max()) * 255)
 
 
 # In parallel the representation has the view duplicate the cells across its cuts, so that each rank's piece
 # covers its region of the view's kd-tree, and the mapper draws exactly that region's stretch of every ray
 # (its Region), along the whole mesh's sample lattice at the whole mesh's default step (WholeBounds,
 # WholeMeanCellSize, reduced over the ranks): the ranks sample where the serial render does, and their
-# images blend in the regions' order into the serial one (test_images Pieces). Each rank's marcher image is
-# bit for bit its piece's render in one process. The pictures are compared twice:
+# images blend in the regions' order into the serial one (test_images Pieces). The pictures are compared:
 # - with ParaView's FXAA off (its screen-space anti-aliasing, on by default in 5.11's pvbatch), the
-#   mapper's seam alone: 6/255 at most on 2 and 4 ranks, at one pixel (probably a ray whose gap between two
-#   parts of the mesh, thinner than a step, lies at the plane: the other rank's piece lacks the cells the
-#   whole ray samples there); SEAM_MAX guards it (the issue's goal is ParaView's own 4/255). With the
-#   camera turned 180 degrees the seam is 3/255 (SEAM_MAX_TURNED, the goal); turned 90, 7/255 at 2 pixels;
-# - with FXAA on, as a user sees it: FXAA treats the sub-pixel bright rings of the exact integration
-#   differently in parallel than in serial (8/255 at about 10 pixels on 2 ranks, 17/255 with the camera
-#   turned); SEAM_MAX_FXAA guards that.
-SEAM_MAX = 6.0
-SEAM_MAX_TURNED = 4.0
-SEAM_MAX_FXAA = 10.0
+#   mapper's seam alone, within the issue's 4/255 (ParaView's own Volume: 2/255) on 2 and 4 ranks and from
+#   three sides (measured: 3 to 4/255);
+# - with FXAA on, as a user sees it: FXAA smooths the sub-pixel bright rings of the exact integration
+#   differently in parallel than in serial, and ParaView's own Volume too (9/255 on 2 ranks, measured in
+#   the same run): ours stays within ParaView's own (8/255).
+SEAM_MAX = 4.0
 
 
 class ParallelMatchesSerial(unittest.TestCase):
@@ -82,25 +77,33 @@ class ParallelMatchesSerial(unittest.TestCase):
         pvbatch = os.environ.get("RQV_PVBATCH", "/usr/bin/pvbatch")
         mpiexec = os.environ.get("RQV_MPIEXEC", "/usr/bin/mpirun")
         preload = os.environ.get("RQV_PARAVIEW_PRELOAD", "")
-        # The mapper's seam (FXAA off) on 2 and 4 ranks, and from the other side on 2; what a user sees
-        # (FXAA on) on 2.
-        for options, rank_counts, seam_max in ((["--no-fxaa"], (2, 4), SEAM_MAX),
-                                               (["--no-fxaa", "--azimuth", "180"], (2,), SEAM_MAX_TURNED),
-                                               ([], (2,), SEAM_MAX_FXAA)):
+        # The mapper's seam (FXAA off) on 2 and 4 ranks, and turned about the view up on 2.
+        for options, rank_counts in ((["--no-fxaa"], (2, 4)), (["--no-fxaa", "--azimuth", "90"], (2,)),
+                                     (["--no-fxaa", "--azimuth", "180"], (2,))):
             with self.subTest(options=" ".join(options)):
-                self.compare_ranks(pvbatch, mpiexec, preload, options, rank_counts, seam_max)
+                self.compare_ranks(pvbatch, mpiexec, preload, options, rank_counts, SEAM_MAX)
+        # What a user sees (FXAA on): no larger a seam than ParaView's own Volume shows.
+        own = self.compare_ranks(pvbatch, mpiexec, preload, ["--paraview-volume"], (2,), None)
+        print(f"\nParaView's own Volume, 2 ranks against serial (FXAA on): largest difference {own:.0f}/255", file=sys.stderr)
+        with self.subTest(options="FXAA on"):
+            self.compare_ranks(pvbatch, mpiexec, preload, [], (2,), max(own, SEAM_MAX))
 
     def compare_ranks(self, pvbatch, mpiexec, preload, options, rank_counts, seam_max):
+        """Renders serially and on each of rank_counts; asserts the seam is within seam_max (None: only
+        measured); returns the largest seam."""
+        own = "--paraview-volume" in options  # ParaView's own Volume: only its seam is measured
+        seams = []
         script = [os.path.join(HERE, "pv_render_scene.py"), SCENE]
         with tempfile.TemporaryDirectory(prefix="rqv-mpi-") as tmp:
             serial_png = os.path.join(tmp, "serial.png")
             serial_env = ["env", f"LD_PRELOAD={preload}"] if preload else []
             serial = run(serial_env + [pvbatch, "--force-offscreen-rendering"] + script + [serial_png] + options)
             self.assertEqual(serial["ranks"], 1)
-            self.assertEqual(serial["error"], "")
-            self.assertEqual(serial["rank0_cells"], CELLS)
-            # The baseline is the scene's own view (not a turned camera).
-            baseline = None if "--azimuth" in options else os.path.join(pv.BASELINES, SCENE + ".png")
+            if not own:
+                self.assertEqual(serial["error"], "")
+                self.assertEqual(serial["rank0_cells"], CELLS)
+            # The baseline is the scene's own view (not a turned camera), drawn by this mapper.
+            baseline = None if "--azimuth" in options or own else os.path.join(pv.BASELINES, SCENE + ".png")
             if baseline:
                 error, rmse = pv.compare(serial_png, baseline)
                 self.assertLess(error, pv.VTK_THRESHOLD, f"serial: thresholded error {error}")
@@ -117,8 +120,12 @@ class ParallelMatchesSerial(unittest.TestCase):
                     parallel = run([mpiexec, "--oversubscribe", "-np", str(ranks)] + forward +
                                    [pvbatch, "--force-offscreen-rendering"] + script + [parallel_png, "--redistribute"] + options)
                     self.assertEqual(parallel["ranks"], ranks)
-                    self.assertEqual(parallel["error"], "")
                     self.assertEqual(parallel["cells"], CELLS, "cells lost on the way (redistribution)")
+                    worst = max_difference(parallel_png, serial_png)
+                    seams.append(worst)
+                    if own:
+                        continue
+                    self.assertEqual(parallel["error"], "")
                     self.assertGreater(parallel["rank0_cells"], 0)
                     self.assertLess(parallel["rank0_cells"], CELLS, "rank 0 rendered the whole mesh: not distributed")
                     keep = os.environ.get("RQV_KEEP_IMAGES")  # a folder to keep the pictures in, to look at
@@ -128,7 +135,6 @@ class ParallelMatchesSerial(unittest.TestCase):
                         shutil.copy(serial_png, keep)
                         shutil.copy(parallel_png, keep)
                     error, rmse = pv.compare(parallel_png, serial_png)
-                    worst = max_difference(parallel_png, serial_png)
                     print(f"\n{ranks} ranks against serial ({' '.join(options) or 'FXAA on'}): thresholded error {error:.3f}, RMSE {rmse:.4f}, "
                           f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
                           f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}, step {parallel.get('rank0_step')} "
@@ -139,6 +145,7 @@ class ParallelMatchesSerial(unittest.TestCase):
                         error, rmse = pv.compare(parallel_png, baseline)
                         self.assertLess(error, pv.VTK_THRESHOLD, f"{ranks} ranks: thresholded error {error}")
                         self.assertLess(rmse, pv.RMSE_TOLERANCE, f"{ranks} ranks: RMSE {rmse}")
+        return max(seams)
 
 
 if __name__ == "__main__":
