@@ -560,8 +560,10 @@ void main()
       findEntry = shell; // outside the mesh at the plane: the shell's ray finds where the ray enters it
   }
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample. While
-  // inside past the last sample, one more pass takes the point where the stretch stops as the last sample.)
-  while ((findEntry || first + k * step <= leave || (inside && !ended)) && colour.a < 0.99)
+  // inside past the last sample where the ray stops inside the box, one more pass takes the point where it
+  // stops, at a clipping plane or the opaque geometry, as the last sample.)
+  const bool stopsInBox = leave < boxLeave;
+  while ((findEntry || first + k * step <= leave || (inside && !ended && stopsInBox)) && colour.a < 0.99)
   {
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
     if (findEntry)
@@ -606,8 +608,7 @@ void main()
       continue;
     }
 #endif
-    // Past the last sample (inside): the point where the stretch stops, at a clipping plane, the opaque
-    // geometry or the box, is the last sample.
+    // Past the last sample (inside): the point where the ray stops is the last sample.
     const bool atEnd = first + k * step > leave;
     const float t = atEnd ? leave : first + k * step;
     const vec3 p = origin + t * direction;
@@ -783,6 +784,14 @@ void main()
     k += 1.0;
     probed = false; // (a probe's answer is for its sample only)
     reentry = -1.0;
+  }
+  if (inside && !ended && colour.a < 0.99)
+  {
+    // Inside at the box's far side: the mesh's boundary before it, by bisection. (Outside the loop: one more
+    // pass of it for every such ray measured about 10 % slower on lavapipe.)
+    const uint salt = index * 4096u + 4000u;
+    const RayPoint exit = boundaryBetween(frame, origin, direction, last, leave, salt);
+    compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);
   }
   if (BLEND == RQV_BLEND_MAXIMUM || BLEND == RQV_BLEND_MINIMUM)
   {
