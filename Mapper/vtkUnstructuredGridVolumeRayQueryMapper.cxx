@@ -398,7 +398,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   request.coherent = this->Coherent != 0;
   request.seed = static_cast<std::uint32_t>(this->JitterSeed);
-  request.adaptiveBlock = static_cast<std::uint32_t>(this->AdaptiveBlockSize);
+  request.adaptiveBlock = this->UseRegion ? 1u : static_cast<std::uint32_t>(this->AdaptiveBlockSize);
   request.adaptiveTolerance = this->AdaptiveTolerance;
   vtkVolumeProperty* property = vol->GetProperty();
   if (this->BlendMode < COMPOSITE_BLEND || this->BlendMode > ADDITIVE_BLEND)

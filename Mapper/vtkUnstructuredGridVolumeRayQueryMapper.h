@@ -95,9 +95,12 @@ public:
    * Adaptive sampling, coarse to fine: rays through the corners of blocks of AdaptiveBlockSize pixels
    * (rounded down to a power of two, at most an eighth of the image's shorter side) first; a block whose four corner colours differ by at most
    * AdaptiveTolerance (any premultiplied RGBA channel, 0 to 1) is filled by bilinear interpolation, any
-   * other is split in four and its new corners traced, down to single pixels. Traced pixels are those of
-   * a full frame; detail smaller than a block between agreeing corners can be missed. 1 (the default):
-   * every pixel traced.
+   * other is split in four and its new corners traced, down to single pixels; a block is split too where
+   * its corners disagree in the cell they meet first or in depth, or the mesh may show between corners that
+   * miss it. Traced pixels are those of a full frame. The defaults, 16 and 0.1, are the fastest setting
+   * measured whose image error stays below projected tetrahedra's on every scene of BENCHMARKS.md's frames
+   * table (a tenth to a half of the rays); 1: every pixel traced, the full-quality image. A Region render
+   * (a piece of a parallel image) traces every pixel: interpolated per piece, the pieces would not add up.
    */
   vtkSetClampMacro(AdaptiveBlockSize, int, 1, 64);
   vtkGetMacro(AdaptiveBlockSize, int);
@@ -261,8 +264,8 @@ protected:
   double MinimumImageSampleDistance = 1.0;
   double MaximumImageSampleDistance = 10.0;
   vtkTypeBool AutoAdjustSampleDistances = 1;
-  int AdaptiveBlockSize = 1;
-  double AdaptiveTolerance = 0.02;
+  int AdaptiveBlockSize = 16;
+  double AdaptiveTolerance = 0.1;
   vtkTypeBool Coherent = 1;
   vtkTypeBool IntermixIntersectingGeometry = 1;
   int VectorMode = DISABLED;

@@ -131,20 +131,21 @@
       <IntVectorProperty name="AdaptiveBlockSize"
         command="SetAdaptiveBlockSize"
         number_of_elements="1"
-        default_values="1"
+        default_values="16"
         panel_visibility="advanced">
         <IntRangeDomain name="range" min="1" max="64" />
         <Documentation>
           Adaptive sampling, coarse to fine: rays through the corners of blocks of AdaptiveBlockSize pixels
           first; blocks whose corner colours agree to AdaptiveTolerance are interpolated, the others split
-          in four and refined, down to single pixels. 1: every pixel traced.
+          in four and refined, down to single pixels. 1: every pixel traced (the full-quality image; in
+          parallel every pixel is traced anyway).
         </Documentation>
       </IntVectorProperty>
 
       <DoubleVectorProperty name="AdaptiveTolerance"
         command="SetAdaptiveTolerance"
         number_of_elements="1"
-        default_values="0.02"
+        default_values="0.1"
         panel_visibility="advanced">
         <DoubleRangeDomain name="range" min="0" max="1" />
         <Documentation>

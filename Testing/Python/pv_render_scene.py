@@ -2,7 +2,7 @@
 several ranks, and prints what each part of the run saw as one JSON line. Used by test_paraview_mpi.py.
 
     [mpirun -np N] pvbatch --force-offscreen-rendering pv_render_scene.py SCENE OUT.png [--redistribute]
-        [--no-fxaa] [--azimuth DEGREES] [--sample-distance D] [--paraview-volume]
+        [--no-fxaa] [--azimuth DEGREES] [--sample-distance D] [--adaptive-block N] [--paraview-volume]
 
 --paraview-volume shows the scene with ParaView's own "Volume" representation instead (its unstructured-grid
 mapper), to measure how far its parallel image is from its serial one.
@@ -49,6 +49,8 @@ def main():
             view.UseFXAA = 0  # ParaView's screen-space anti-aliasing (on by default in 5.11's pvbatch)
         if "--azimuth" in sys.argv:  # the scene's camera turned about the view up
             view.GetActiveCamera().Azimuth(float(sys.argv[sys.argv.index("--azimuth") + 1]))
+        if "--adaptive-block" in sys.argv:  # 1: every pixel traced (as a parallel render is)
+            display.AdaptiveBlockSize = int(sys.argv[sys.argv.index("--adaptive-block") + 1])
         if "--sample-distance" in sys.argv:
             display.SampleDistance = float(sys.argv[sys.argv.index("--sample-distance") + 1])
         pv.save(view, sc, out)

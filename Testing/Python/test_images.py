@@ -248,6 +248,28 @@ class RenderBudget(unittest.TestCase):
         self.assertEqual(m.GetEffectiveSampleDistance(), still_step)
 
 
+class StillDefault(unittest.TestCase):
+    """The still render's default samples adaptively (16-pixel blocks, tolerance 0.1: the fastest setting
+    measured at no more image error than projected tetrahedra): it traces a fraction of the rays and gives
+    the full-quality image (every pixel traced) within the image tolerance, closer than the VTK threshold."""
+
+    def test_default_traces_fewer_rays_and_gives_the_full_image(self):
+        for make_scene in (s.disk_hexes, s.mixed_mesh, s.iron_protein):
+            with self.subTest(scene=make_scene.__name__):
+                m = mapper()
+                default = s.rgb_array(s.render(make_scene(), m)[0])
+                self.assertEqual((m.GetAdaptiveBlockSize(), m.GetAdaptiveTolerance()), (16, 0.1))
+                self.assertLess(m.GetLastTracedFraction(), 0.6, "adaptive: fewer rays than pixels")
+                full_mapper = mapper()
+                full_mapper.SetAdaptiveBlockSize(1)
+                full = s.rgb_array(s.render(make_scene(), full_mapper)[0])
+                self.assertEqual(full_mapper.GetLastTracedFraction(), 1.0)
+                rmse = float(np.sqrt(np.mean((default - full) ** 2)))
+                print("%s: the default against every pixel traced: RMSE %.4f, traced %.2f" %
+                      (make_scene.__name__, rmse, m.GetLastTracedFraction()), file=sys.stderr)
+                self.assertLess(rmse, 0.01)
+
+
 class Display(unittest.TestCase):
     """The image on screen: only the rectangle around the volume's pixels is drawn (vtkRayQueryImageDisplay),
     over whatever the renderer holds, and a smaller image (ImageSampleDistance) is magnified in place."""
@@ -292,22 +314,26 @@ class Display(unittest.TestCase):
 
 
 class NoiseFree(unittest.TestCase):
-    """The default image does not depend on where the samples fall: renders with the samples jittered by two
-    seeds and at the fixed phase (seed 0, the default) differ by at most 2/255 at every pixel (the stretches
-    between samples are integrated, entries and exits run from the boundary). And the default image is
-    closer to the reference than projected tetrahedra's on the same scene."""
+    """The image does not depend on where the samples fall: renders with the samples jittered by two seeds
+    and at the fixed phase (seed 0, the default) differ by at most 2/255 at every pixel where every pixel is
+    traced (the stretches between samples are integrated, entries and exits run from the boundary), and by
+    at most 4/255 with the default adaptive sampling (a corner a rounding step off may tip a block between
+    interpolated and refined). And the default image is closer to the reference than projected
+    tetrahedra's on the same scene."""
 
     def test_seeds_change_no_pixel_by_more_than_two(self):
         for make_scene in (s.mixed_mesh, s.fs8_wedges, s.angular_sector):
-            scene = make_scene()
-            images = []
-            for seed in (0, 1, 2):
-                m = mapper("bvh")
-                m.SetJitterSeed(seed)
-                images.append(s.rgb_array(s.render(scene, m)[0]))
-            for seed, image in zip((1, 2), images[1:]):
-                with self.subTest(scene=scene.name, seed=seed):
-                    self.assertLessEqual(float(np.abs(image - images[0]).max()) * 255, 2.0 + 1e-9)
+            for block, bound in ((1, 2.0), (16, 4.0)):
+                scene = make_scene()
+                images = []
+                for seed in (0, 1, 2):
+                    m = mapper("bvh")
+                    m.SetAdaptiveBlockSize(block)
+                    m.SetJitterSeed(seed)
+                    images.append(s.rgb_array(s.render(scene, m)[0]))
+                for seed, image in zip((1, 2), images[1:]):
+                    with self.subTest(scene=scene.name, seed=seed, block=block):
+                        self.assertLessEqual(round(float(np.abs(image - images[0]).max()) * 255), bound)
 
     def test_default_image_is_closer_to_the_reference_than_projected_tetrahedra(self):
         for make_scene in (s.mixed_mesh, s.disk_hexes):
@@ -386,6 +412,8 @@ class Pieces(unittest.TestCase):
         if region:
             m.SetRegion(*region)
             m.UseRegionOn()
+        else:
+            m.SetAdaptiveBlockSize(1)  # the whole, every pixel traced, as a region render is by itself
         if whole:
             m.SetWholeBounds(*whole[0])
             m.UseWholeBoundsOn()
@@ -417,6 +445,7 @@ class Pieces(unittest.TestCase):
         ren.ResetCameraClippingRange()
         win.Render()
         self.assertEqual(m.GetLastError(), "")
+        self.assertEqual(m.GetLastTracedFraction(), 1.0, "every pixel traced")
         self.last_step = m.GetEffectiveSampleDistance()
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(win)

@@ -92,6 +92,9 @@ class ParallelMatchesSerial(unittest.TestCase):
         """Renders serially and on each of rank_counts; asserts the seam is within seam_max (None: only
         measured); returns the largest seam."""
         own = "--paraview-volume" in options  # ParaView's own Volume: only its seam is measured
+        # Serial and parallel both trace every pixel: a parallel render always does (each rank's image is
+        # a piece of the whole), a serial one by default samples adaptively.
+        options = options + ([] if own else ["--adaptive-block", "1"])
         seams = []
         script = [os.path.join(HERE, "pv_render_scene.py"), SCENE]
         with tempfile.TemporaryDirectory(prefix="rqv-mpi-") as tmp:
@@ -135,7 +138,7 @@ class ParallelMatchesSerial(unittest.TestCase):
                         shutil.copy(serial_png, keep)
                         shutil.copy(parallel_png, keep)
                     error, rmse = pv.compare(parallel_png, serial_png)
-                    print(f"\n{ranks} ranks against serial ({' '.join(options) or 'FXAA on'}): thresholded error {error:.3f}, RMSE {rmse:.4f}, "
+                    print(f"\n{ranks} ranks against serial ({' '.join(options)}): thresholded error {error:.3f}, RMSE {rmse:.4f}, "
                           f"largest difference {worst:.0f}/255; rank 0 rendered {parallel['rank0_cells']} cells, by type "
                           f"{parallel['rank0_cell_types']}, region {parallel.get('rank0_region')}, step {parallel.get('rank0_step')} "
                           f"(serial {serial.get('rank0_step')}), whole bounds {parallel.get('rank0_whole_bounds')}", file=sys.stderr)

@@ -112,7 +112,13 @@ class Images(unittest.TestCase):
         self.assertEqual(mapper.GetResolvedMethod(), "bvh")
         self.assertAlmostEqual(mapper.GetEffectiveSampleDistance(), 0.05)
         self.assertEqual(mapper.GetLastError(), "")
-        self.assertEqual(mapper.GetLastTracedFraction(), 1.0)
+        # The representation's defaults are the mapper's: adaptive sampling, 16-pixel blocks, tolerance 0.1.
+        self.assertEqual(mapper.GetAdaptiveBlockSize(), 16)
+        self.assertAlmostEqual(mapper.GetAdaptiveTolerance(), 0.1)
+        self.assertLess(mapper.GetLastTracedFraction(), 0.5)
+        display.AdaptiveBlockSize = 1
+        simple.Render(view)
+        self.assertEqual(mapper.GetLastTracedFraction(), 1.0, "every pixel traced")
         display.AdaptiveBlockSize = 8
         display.AdaptiveTolerance = 1.0
         simple.Render(view)
