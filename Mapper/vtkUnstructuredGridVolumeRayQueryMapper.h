@@ -99,7 +99,7 @@ public:
    * its corners disagree in the cell they meet first or in depth, or the mesh may show between corners that
    * miss it. Traced pixels are those of a full frame. The defaults, 16 and 0.1, are the fastest setting
    * measured whose image error stays below projected tetrahedra's on every scene of BENCHMARKS.md's frames
-   * table (a tenth to a half of the rays); 1: every pixel traced, the full-quality image. A Region render
+   * table; 1: every pixel traced, the full-quality image. A Region render
    * (a piece of a parallel image) traces every pixel: interpolated per piece, the pieces would not add up.
    */
   vtkSetClampMacro(AdaptiveBlockSize, int, 1, 64);

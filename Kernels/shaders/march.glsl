@@ -7,8 +7,8 @@
 // where the ray enters and leaves the mesh run from the boundary itself (found by the shell's ray or by
 // bisection), so the image has no sampling noise and no wood grain at silhouettes: it does not depend on
 // where along the ray the samples fall. A gap between two parts of the mesh is empty even where it is
-// thinner than a step (the shell's ray tells where the ray enters again). Compiled per method (RQV_METHOD) and dispatch path, like the
-// query kernel: a fresh point query is the method's locate().
+// thinner than a step (the shell's ray tells where the ray enters again). Compiled per method
+// (RQV_METHOD) and dispatch path, like the query kernel: a fresh point query is the method's locate().
 //
 // Coherence, beyond the paper (which locates every sample from scratch): the previous sample's cell is
 // tested first, then the walk goes to the neighbour across the face the point lies beyond, and only when
@@ -787,8 +787,8 @@ void main()
   }
   if (inside && !ended && colour.a < 0.99)
   {
-    // Inside at the box's far side: the mesh's boundary before it, by bisection. (Outside the loop: one more
-    // pass of it for every such ray measured about 10 % slower on lavapipe.)
+    // Inside at the box's far side: the mesh's boundary before it, by bisection (outside the loop, since a
+    // further pass of the loop's body for every such ray measured slower).
     const uint salt = index * 4096u + 4000u;
     const RayPoint exit = boundaryBetween(frame, origin, direction, last, leave, salt);
     compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);

@@ -250,8 +250,8 @@ class RenderBudget(unittest.TestCase):
 
 class StillDefault(unittest.TestCase):
     """The still render's default samples adaptively (16-pixel blocks, tolerance 0.1: the fastest setting
-    measured at no more image error than projected tetrahedra): it traces a fraction of the rays and gives
-    the full-quality image (every pixel traced) within the image tolerance, closer than the VTK threshold."""
+    measured at no more image error than projected tetrahedra): it traces fewer rays than pixels and gives
+    the full-quality image (every pixel traced) to an RMSE below 0.01."""
 
     def test_default_traces_fewer_rays_and_gives_the_full_image(self):
         for make_scene in (s.disk_hexes, s.mixed_mesh, s.iron_protein):
