@@ -7,7 +7,8 @@ results.tgz), so that a GPU run regenerates it as ./rqv bench regenerates the re
 Each RUN folder holds one session's results, extracted: kernels_*.jsonl and render_*.jsonl (rqv-bench-kernels'
 and rqv-bench-render's lines, --progress marks included), Test*.log, clocks_sampled.txt, memory_sampled.txt, and
 run.json: {"card", "host", "commit", "date", "calls": [the device tool's commands], "label" (a row tag for an
-older run, e.g. "H200"), "note"; a stored run keeps "clocks" {MHz: samples} and "peak_mb" [host, GPU] there
+older run, e.g. "H200"), "min_cells" (an older run's rows kept: those of at least that many cells, e.g. its
+100 M-cell rows beside a newer run of the smaller meshes), "note"; a stored run keeps "clocks" {MHz: samples} and "peak_mb" [host, GPU] there
 instead of the sample files}. The first run is the current one; later runs add their rows, tagged. Without
 --markdown the section is printed; with it, it replaces the section between the file's gpu markers.
 """
@@ -63,6 +64,9 @@ def load(folder):
                 r["faces_s"] = marcher - faces if faces is not None and marcher is not None else None
                 r["marcher_s"] = r["first_frame_s"] - marcher if marcher is not None else None
             run["frames"].append(r)
+    least = run.get("min_cells", 0)
+    run["queries"] = [r for r in run["queries"] if r["cells"] >= least]
+    run["frames"] = [r for r in run["frames"] if r["cells"] >= least]
     run["tests"] = {}
     for f in sorted(glob.glob(os.path.join(folder, "Test*.log"))):
         text = open(f, encoding="utf-8", errors="replace").read()

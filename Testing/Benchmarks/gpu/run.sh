@@ -25,6 +25,9 @@ B=.gpu/bin R=/tmp/rqv-gpu-results
 size=${RQV_GPU_SIZE:-127}
 mkdir -p "$R"
 pack() { tar czf "$OUT/results.tgz" -C "$R" .; }
+# TestScene's limit: on a fresh machine the driver compiles every ray-tracing pipeline it meets (3 to 7 s
+# each, about 30 of them; cached on disk after that).
+scene_s=${RQV_GPU_SCENE_S:-300}
 # The SM clock, power and load every ${2:-200} ms into ${1:-clocks_sampled.txt}, while a mode's work runs.
 start_clock_sampler() {
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms "${2:-200}" > "$R/${1:-clocks_sampled.txt}" &
@@ -33,7 +36,7 @@ start_clock_sampler() {
 # A sampled mode's end: TestScene of .gpu/bin, the sampler stopped, the clocks it saw most often.
 finish_sampled() {
   date -u +"end %T" | tee -a "$R/rounds.txt"
-  timeout 60 $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  timeout $scene_s $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
   kill $sampler; pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
   date -u
@@ -96,10 +99,11 @@ if [ "$1" = busy ]; then
   # every frame one of RQV_GPU_FRAMES (200) back to back, so that the clock (sampled every 200 ms) is the
   # busy one. The 12.3 M tets with the four tet methods, then the other cell types at about 10 M cells with
   # bvh, rt-bvh and shared-bilinear-faces, each row counting its wrong ids; then frames. TestScene and
-  # TestGrazing first, and the results packed after each step: a call cut short still says what it measured.
+  # TestGrazing first (RQV_GPU_BUSY_TESTS; empty: none), and the results packed after each step: a call cut
+  # short still says what it measured.
   start_clock_sampler clocks_sampled.txt
-  for t in TestScene TestGrazing; do
-    timeout 90 $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -4
+  for t in ${RQV_GPU_BUSY_TESTS-TestScene TestGrazing}; do
+    timeout $([ $t = TestScene ] && echo $scene_s || echo 90) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -4
   done
   pack
   n=${RQV_GPU_LAUNCHES:-30} frames=${RQV_GPU_FRAMES:-200}
@@ -182,7 +186,7 @@ fi
 # RQV_GPU_TESTS=0: no kernel tests first (a nearly spent device budget); RQV_GPU_TEST_S: each one's limit;
 # RQV_GPU_TEST_LIST: which of them (default all six).
 for t in $([ "${RQV_GPU_TESTS:-1}" = 0 ] || echo ${RQV_GPU_TEST_LIST:-TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator}); do
-  timeout ${RQV_GPU_TEST_S:-150} $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
+  timeout $([ $t = TestScene ] && echo $scene_s || echo ${RQV_GPU_TEST_S:-150}) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
 pack
 [ "$1" = tests ] && exit 0
