@@ -93,6 +93,15 @@ if (TARGET RayQueryVolumePlugin)
       LABELS "python;paraview;rendering")
   endforeach ()
   set_tests_properties(paraview.probe PROPERTIES LABELS "python;paraview")
+  # The ParaView interaction benchmark (BENCHMARKS.md) on a toy mesh: it must still run and print its table.
+  add_test(NAME bench.smoke_paraview
+    COMMAND "${RQV_PVPYTHON}" --force-offscreen-rendering "${PROJECT_SOURCE_DIR}/Testing/Benchmarks/bench_paraview.py"
+            --mesh tet-grid:6 --size 96 --turns 3
+    WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_tests_properties(bench.smoke_paraview PROPERTIES
+    ENVIRONMENT "${_rqv_paraview_env};LD_PRELOAD=${_rqv_paraview_preload}"
+    LABELS "bench;paraview" TIMEOUT 120
+    PASS_REGULAR_EXPRESSION "\\| Ray Query Volume \\(`bvh`\\) \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ / [0-9.]+ \\| 1\\.0 \\|")
   # An install (cmake --install into <build>/install-test): stock pvpython loads the plugin from the prefix.
   add_test(NAME install.plugin
     COMMAND "${Python3_EXECUTABLE}" -m unittest -v test_install
