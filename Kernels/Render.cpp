@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <limits>
 #include <thread>
 #include <tuple>
@@ -402,20 +403,6 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const RayPath path = device.rayPath();
   const bool shellRays = path == RayPath::RayQuery || (path == RayPath::Pipeline && rayTraced);
   const bool useShell = shellRays && request.coherent;
-  if (useShell && !state.shellBuilt)
-  {
-    stage("marcher: boundary shell");
-    const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
-    impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
-    impl.data.statistics.boundaryShellNonManifoldFaces = shell.nonManifoldFaces;
-    stage("marcher: boundary shell's acceleration structure");
-    state.shell = AccelerationStructure::fromTriangles(
-      device, &state.memory, vertices, static_cast<std::uint32_t>(impl.data.pointCount()), shell.triangles, true,
-      SharedBuffers::kVertexStride);
-    uploadInto(device, state.shellCells, &state.memory, "shell cells", shell.cells.data(), shell.cells.size());
-    state.shellBuilt = true;
-  }
-
   // bvh has a kernel with the shell and one without; the ray-traced methods bind their own structure in
   // the shell's place when it is not built (bound, never traced).
   const bool bvhShell = !rayTraced && useShell;
@@ -430,10 +417,11 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const bool gradientOpacity = request.gradientOpacity.size() >= 2 && request.blendMode == RQV_BLEND_COMPOSITE;
   const auto key = std::make_tuple(method, bvhShell,
     request.blendMode | (shade ? 0x100u : 0u) | (gradientOpacity ? 0x200u : 0u), std::uint32_t(request.clipPlanes.size()));
-  auto found = state.kernels.find(key);
-  if (found == state.kernels.end())
+  // A new kernel compiles on a thread of its own while the marcher's structures below are built: the
+  // compiler (lavapipe's LLVM, a GPU driver's) runs on one core, the structures need none of it.
+  std::future<std::unique_ptr<Kernel>> compiling;
+  if (state.kernels.find(key) == state.kernels.end())
   {
-    stage("marcher: kernel");
     KernelShaders shaders;
     const std::string stem = methodStem(method);
     if (!rayTraced && !bvhShell)
@@ -453,14 +441,22 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_CLIP_PLANES] = static_cast<std::uint32_t>(request.clipPlanes.size());
     values[RQV_SC_SHADE] = shade ? 1u : 0u;
     values[RQV_SC_GRADIENT_OPACITY] = gradientOpacity ? 1u : 0u;
-    auto kernel = std::make_unique<Kernel>(device, shaders, values);
-    if (rayTraced || bvhShell)
-      kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
-    found = state.kernels.emplace(key, std::move(kernel)).first;
+    compiling = std::async(std::launch::async,
+      [&device, shaders, values] { return std::make_unique<Kernel>(device, shaders, values); });
   }
-  Kernel& kernel = *found->second;
-  if (rayTraced || bvhShell)
-    kernel.bindAccelerationStructure(1, state.shellBuilt ? state.shell.tlas() : methodImpl.accelerationStructure());
+  if (useShell && !state.shellBuilt)
+  {
+    stage("marcher: boundary shell");
+    const BoundaryShell shell = boundaryShell(impl.data, impl.faceSet());
+    impl.data.statistics.boundaryShellOpenEdges = shell.openEdges;
+    impl.data.statistics.boundaryShellNonManifoldFaces = shell.nonManifoldFaces;
+    stage("marcher: boundary shell's acceleration structure");
+    state.shell = AccelerationStructure::fromTriangles(
+      device, &state.memory, vertices, static_cast<std::uint32_t>(impl.data.pointCount()), shell.triangles, true,
+      SharedBuffers::kVertexStride);
+    uploadInto(device, state.shellCells, &state.memory, "shell cells", shell.cells.data(), shell.cells.size());
+    state.shellBuilt = true;
+  }
 
   // The frame.
   const std::size_t pixels = std::size_t(request.width) * request.height;
@@ -621,6 +617,19 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   impl.fillSharedAddresses(params, needs);
   methodImpl.fill(params);
   params.frame = state.frame.address();
+
+  auto found = state.kernels.find(key);
+  if (compiling.valid())
+  {
+    stage("marcher: kernel"); // what is left of its compile once the structures are built
+    std::unique_ptr<Kernel> kernel = compiling.get();
+    if (rayTraced || bvhShell)
+      kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
+    found = state.kernels.emplace(key, std::move(kernel)).first;
+  }
+  Kernel& kernel = *found->second;
+  if (rayTraced || bvhShell)
+    kernel.bindAccelerationStructure(1, state.shellBuilt ? state.shell.tlas() : methodImpl.accelerationStructure());
 
   if (pixels > kernel.maxLaunch())
     throw std::invalid_argument("render: images above " + std::to_string(kernel.maxLaunch()) + " pixels are not supported");
