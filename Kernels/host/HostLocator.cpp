@@ -69,19 +69,26 @@ int constraintFace(CellType type, int constraint)
   return -1;
 }
 
-// The tet step record's neighbour slot of each tet face: constraintFace's inverse, derived from it so
-// that the two cannot disagree.
-const std::array<int, 4> kTetFaceSlot = [] {
-  std::array<int, 4> slot{};
-  for (int k = 0; k < 4; ++k)
-    slot[std::size_t(constraintFace(CellType::Tetra, k))] = k;
+// A step record's neighbour slot of each face of its cell type (tet, wedge, hex; by CellType):
+// constraintFace's inverse, derived from it so that the two cannot disagree.
+const std::array<std::array<int, 6>, 9> kStepFaceSlot = [] {
+  std::array<std::array<int, 6>, 9> slot{};
+  for (CellType type : { CellType::Tetra, CellType::Wedge, CellType::Hexahedron })
+  {
+    const int constraints = type == CellType::Tetra ? 4 : type == CellType::Wedge ? 5 : 6;
+    for (int k = 0; k < constraints; ++k)
+      slot[std::size_t(type)][std::size_t(constraintFace(type, k))] = k;
+  }
   return slot;
 }();
 
 std::uint32_t HostLocator::neighbourOf(std::size_t localCell, int face) const
 {
   if (walkedAsTet(localCell))
-    return tetSteps_[localCell].tet.neighbour[kTetFaceSlot[std::size_t(face)]];
+  {
+    const TetStep& step = tetSteps_[localCell].tet;
+    return step.neighbour[kStepFaceSlot[step.type][std::size_t(face)]];
+  }
   return planesRecord(localCell).neighbour[face];
 }
 
@@ -205,13 +212,33 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
     double b[4];
     for (int k = 0; k < 3; ++k)
       b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
-    b[3] = 1.0 - b[0] - b[1] - b[2];
-    if (!(b[3] == b[3])) // a degenerate tet: no direction
-      return Step::Lost;
     int worst = 0;
-    for (int k = 1; k < 4; ++k)
-      if (b[k] < b[worst])
-        worst = k;
+    if (allTets_ || s.type == std::uint32_t(CellType::Tetra))
+    {
+      b[3] = 1.0 - b[0] - b[1] - b[2];
+      if (!(b[3] == b[3])) // a degenerate tet: no direction
+        return Step::Lost;
+      for (int k = 1; k < 4; ++k)
+        if (b[k] < b[worst])
+          worst = k;
+    }
+    else
+    {
+      // An affine hex or wedge: its constraints on the exact parametric coordinates.
+      double c[6];
+      const int n = parametricConstraints(CellType(s.type), b, c);
+      for (int k = 1; k < n; ++k)
+        if (c[k] < c[worst])
+          worst = k;
+      if (c[worst] >= -reference::kInsideTolerance)
+      {
+        for (int a = 0; a < 3; ++a)
+          where.pcoords[a] = b[a];
+        ++statistics.walked;
+        return Step::Found;
+      }
+      return stepTo(current, s.neighbour[worst]);
+    }
     if (b[worst] >= -reference::kInsideTolerance)
     {
       for (int a = 0; a < 3; ++a)

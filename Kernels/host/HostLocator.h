@@ -91,8 +91,11 @@ private:
   // for a tet walked by its step record, which needs none). Never true for a point in the cell.
   bool outsideByPlanes(std::size_t cell, const double xyz[3]) const;
   // Tets walked by their step records: every tet that is not degenerate where the mesh is all or mostly
-  // tets, else none .
+  // tets and affine cells, else none.
   std::size_t steppedTetCount() const;
+  // Cells of any type that walk by a step record (tets, and affine hexes and wedges, where those are most
+  // of the mesh).
+  std::size_t steppedCellCount() const;
   // Hexes and wedges whose map is affine to rounding, solved in their frame without Newton (isAffine).
   std::size_t affineCellCount() const;
 
@@ -141,19 +144,22 @@ private:
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell, kNone on the boundary: built first, then moved into the records (empty after)
-  // A mesh of all or mostly tets walks by these, one a cell: a tet's vertex 0, the inverse of its edge
+  // A mesh of all or mostly tets (and affine hexes and wedges) walks by these, one a cell: a tet's vertex 0, the inverse of its edge
   // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
   // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
   // decide inside and give the parametric coordinates. (A 64-byte float record, with the exact test reading
   // the tet's point ids and then its points, walked slower: its last step waited on three dependent reads.) Another cell's record (kTetStep unset in its flags) is its face planes
   // (FacePlanes, below, in the same 128 bytes: CellStep), and it takes the exact test where they cannot
   // tell.
+  // An affine hex or wedge (kAffine) walks by the same record: vertex 0 and the inverse of its frame (the
+  // edges to frameAxes' vertices), whose product with p - origin is its exact parametric coordinates, and
+  // its neighbours in its constraints' order (parametricConstraints).
   struct alignas(128) TetStep
   {
     double origin[3];
     double inverse[9]; // rows r, s, t
     std::uint32_t neighbour[6];
-    std::uint32_t unused;
+    std::uint32_t type;     // CellType: Tetra, or an affine Hexahedron or Wedge
     std::uint32_t meshCell; // the mesh's own id (as in FacePlanes): the answer, without another read
   };
   bool allTets_ = false; // every cell is a tet (so walks by its tet record: no flag to read)
@@ -209,7 +215,7 @@ private:
   {
     kDegenerate = 1, // the reference's zero-volume rule, judged once per cell
     kInverted = 2,   // negative volume: VTK's faces point inwards
-    kTetStep = 4,    // a tet that walks by its step record
+    kTetStep = 4,    // a tet (or an affine hex or wedge) that walks by its step record
     kAffine = 8      // a hex or wedge whose map is affine to rounding (a parallelepiped, a straight prism)
   };
   std::vector<std::uint8_t> flags_;

@@ -239,11 +239,14 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
   // The step a mesh walks by: all or mostly tets, the tet records, with the other cells' face planes in
   // the same 128 bytes; mostly other cells, the float face planes alone. Either beats the exact test in
   // every cell, which a step then takes only where the planes cannot tell.
-  std::size_t tets = 0;
+  std::size_t tets = 0, affine = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
+  {
     tets += mesh_.cellType(c) == CellType::Tetra ? 1 : 0;
+    affine += (flags_[c] & kAffine) ? 1 : 0;
+  }
   allTets_ = tets == cellCount;
-  if (2 * tets > cellCount)
+  if (2 * (tets + affine) > cellCount)
     buildTetSteps();
   else
     buildFacePlanes();
@@ -257,7 +260,8 @@ void HostLocator::buildTetSteps()
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
     for (std::size_t c = begin; c < end; ++c)
     {
-      if (mesh_.cellType(c) != CellType::Tetra)
+      const CellType type = mesh_.cellType(c);
+      if (type != CellType::Tetra && !(flags_[c] & kAffine))
       {
         // The cell's face planes and neighbours in face order; the exact test where the planes cannot tell.
         planesOf(c, tetSteps_[c].other);
@@ -270,8 +274,9 @@ void HostLocator::buildTetSteps()
       for (int a = 0; a < 3; ++a)
         step.origin[a] = origin[a];
       glm::dvec3 e[3];
+      const int* axes = frameAxes(type);
       for (int k = 0; k < 3; ++k)
-        e[k] = point(&mesh_.points[3 * ids[k + 1]]) - origin;
+        e[k] = point(&mesh_.points[3 * ids[axes[k]]]) - origin;
       // The inverse of the edge matrix: its rows are the other two edges' cross products over the volume.
       const double det = det3(e[0], e[1], e[2]);
       for (int row = 0; row < 3; ++row)
@@ -282,10 +287,10 @@ void HostLocator::buildTetSteps()
       }
       if (flags_[c] & kDegenerate) // no direction: the walk hands the point to the grid
         std::fill(step.inverse, step.inverse + 9, std::numeric_limits<double>::quiet_NaN());
-      for (int k = 0; k < 4; ++k)
-        step.neighbour[k] = neighbours_[kFaceSlots * c + constraintFace(CellType::Tetra, k)];
-      step.neighbour[4] = step.neighbour[5] = kNone;
-      step.unused = 0;
+      const int constraints = type == CellType::Tetra ? 4 : type == CellType::Wedge ? 5 : 6;
+      for (int k = 0; k < 6; ++k)
+        step.neighbour[k] = k < constraints ? neighbours_[kFaceSlots * c + constraintFace(type, k)] : kNone;
+      step.type = static_cast<std::uint32_t>(type);
       step.meshCell = originalCell_[c];
     }
   });
@@ -407,11 +412,18 @@ std::size_t HostLocator::affineCellCount() const
   return static_cast<std::size_t>(std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return (f & kAffine) != 0; }));
 }
 
+std::size_t HostLocator::steppedCellCount() const
+{
+  return tetSteps_.empty() ? 0 : static_cast<std::size_t>(std::count_if(flags_.begin(), flags_.end(),
+    [](std::uint8_t f) { return (f & kTetStep) != 0; }));
+}
+
 std::size_t HostLocator::steppedTetCount() const
 {
   std::size_t count = 0;
   for (std::size_t c = 0; c < tetSteps_.size(); ++c)
-    count += (flags_[c] & kTetStep) && tetSteps_[c].tet.inverse[0] == tetSteps_[c].tet.inverse[0] ? 1 : 0;
+    count += (flags_[c] & kTetStep) && mesh_.cellType(c) == CellType::Tetra &&
+        tetSteps_[c].tet.inverse[0] == tetSteps_[c].tet.inverse[0] ? 1 : 0;
   return count;
 }
 

@@ -15,6 +15,7 @@ struct HostLocatorInspection
   static bool outsideByPlanes(const HostLocator& h, std::size_t cell, const double xyz[3]) { return h.outsideByPlanes(cell, xyz); }
   static std::size_t steppedTetCount(const HostLocator& h) { return h.steppedTetCount(); }
   static std::size_t affineCellCount(const HostLocator& h) { return h.affineCellCount(); }
+  static std::size_t steppedCellCount(const HostLocator& h) { return h.steppedCellCount(); }
 };
 
 } // namespace rqv

@@ -111,6 +111,21 @@ void expectAgreesWithReference(const Mesh& mesh, const std::vector<double>& xyz,
   }
 }
 
+// The mesh with every point moved a little along a smooth, non-linear field (0.4 % of the unit box): no
+// hex or wedge stays affine, every cell keeps its orientation.
+Mesh warped(Mesh mesh)
+{
+  for (std::size_t i = 0; i < mesh.pointCount(); ++i)
+  {
+    double* x = &mesh.points[3 * i];
+    const double y = x[1], z = x[2];
+    x[0] += 0.004 * std::sin(7.0 * y + 3.0 * z);
+    x[1] += 0.004 * std::sin(5.0 * z + 2.0 * x[0]);
+    x[2] += 0.004 * std::sin(6.0 * x[0] + 4.0 * y);
+  }
+  return mesh;
+}
+
 TEST(HostLocator, EachConstraintNamesTheFaceItVanishesOn)
 {
   for (CellType type : kAllTypes)
@@ -338,9 +353,14 @@ TEST(HostLocator, AffineHexesAndWedgesSkipNewtonWithTheReferencesAnswers)
     { "sheared hexes near x = 1000", far, -1 } };
   for (const Case& c : cases)
   {
-    const std::size_t affine = HostLocatorInspection::affineCellCount(HostLocator(c.mesh, 1));
+    const HostLocator host(c.mesh, 1);
+    const std::size_t affine = HostLocatorInspection::affineCellCount(host);
     if (c.affine >= 0)
+    {
       EXPECT_EQ(affine, c.affine ? c.mesh.cellCount() : 0u) << c.name;
+      // A mesh of affine cells walks by their frames' step records, as tets do by theirs.
+      EXPECT_EQ(HostLocatorInspection::steppedCellCount(host), affine) << c.name;
+    }
     else
       EXPECT_LT(affine, c.mesh.cellCount()) << c.name;
     std::vector<double> xyz = pointsInCells(c.mesh, 5000, 0.0, 32);
@@ -380,8 +400,9 @@ TEST(HostLocator, CellIdsAloneSkipNewtonOnlyWhereTheCellHoldsThePointBeyondDoubt
     // (Half the points are within 0.03 of a face, where a strongly twisted hex must take Newton.)
     EXPECT_GT(alone.insideByPlanes, alone.points / 4) << c.name << ": cell ids alone often skip Newton";
   }
-  // In a mesh of mostly tets the other cells' planes sit in the tets' records: they skip Newton there too.
-  const Mesh mixed = mixedMesh(8);
+  // In a mesh of mostly tets the other cells' planes sit in the tets' records: they skip Newton there too
+  // (its hexes and wedges warped a little, so that none is affine: an affine one walks by its frame).
+  const Mesh mixed = warped(mixedMesh(8));
   HostLocatorStatistics alone;
   expectAgreesWithReference(mixed, mortonSorted(pointsInCells(mixed, 20000, 0.0, 23)), "mixed", 0, nullptr, false, &alone);
   EXPECT_GT(alone.insideByPlanes, alone.points / 20) << "mixed: its hexes and wedges skip Newton for cell ids";
@@ -402,7 +423,7 @@ TEST(HostLocator, FacePlanesRuleOutOnlyPointsOutsideTheCell)
     Mesh mesh;
   };
   const Case cases[] = { { "twisted hexes", hexGrid(8, 7, 9, 1.0, 0.2) }, { "mildly warped hexes", hexGrid(8, 7, 9, 0.05, 0.1) },
-    { "uneven wedges", wedgeLayers(8, 5, 1.0) }, { "a bar of 1600 jittered hexes", bar }, { "mixed", mixedMesh(8) } };
+    { "uneven wedges", wedgeLayers(8, 5, 1.0) }, { "a bar of 1600 jittered hexes", bar }, { "mixed", warped(mixedMesh(8)) } };
   for (const Case& c : cases)
   {
     const HostLocator locator(c.mesh, 1);
