@@ -120,8 +120,10 @@ struct vtkRayQueryLocator::Internals
 
   // A host method's answers in the same form as the kernels' (mesh cell ids; any output may be null), timed
   // into HostSeconds. spatialOrder: the points are already in Morton order (host does not sort them again).
+  // localCells (may be null; host only, else every entry kNoCell): the host locator's own cell of each
+  // answer (rqv::HostLocator::locate).
   void HostQuery(const double* xyz, std::size_t n, std::int64_t* cells, double* pcoords, float* values,
-    bool spatialOrder = false)
+    bool spatialOrder = false, std::uint32_t* localCells = nullptr)
   {
     const rqv::Stopwatch watch;
     if (this->UseHost)
@@ -132,7 +134,7 @@ struct vtkRayQueryLocator::Internals
       std::vector<double> parametric(pcoords || !interpolate ? 0 : 3 * n);
       std::int64_t* c = cells ? cells : found.data();
       double* pc = pcoords ? pcoords : interpolate ? parametric.data() : nullptr;
-      this->Host->locate(xyz, n, c, pc, spatialOrder);
+      this->Host->locate(xyz, n, c, pc, spatialOrder, localCells);
       for (std::size_t i = 0; values && i < n; ++i)
       {
         rqv::reference::CellLocation where;
@@ -145,6 +147,8 @@ struct vtkRayQueryLocator::Internals
     else
       for (std::size_t i = 0; i < n; ++i)
       {
+        if (localCells)
+          localCells[i] = rqv::HostLocator::kNoCell;
         const rqv::reference::CellLocation where = this->Reference->locate(&xyz[3 * i]);
         if (cells)
           cells[i] = where.cell;

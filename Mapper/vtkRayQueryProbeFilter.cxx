@@ -97,6 +97,7 @@ struct vtkRayQueryProbeFilter::Internals
     std::vector<std::uint32_t> Order, Buckets; // the queries' order (query k is point Order[k]); the sort's scratch
     std::vector<std::vector<std::uint32_t>> BucketCounts;
     std::vector<double> Pcoords, SortedXyz;
+    std::vector<std::uint32_t> Local; // host: each query's cell in the host locator's own mesh
   } Scratch;
   vtkRayQueryCompositeMerge Merge; // a composite source as one grid
   double ProgressBase = 0, ProgressScale = 0;
@@ -342,6 +343,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   std::vector<std::uint32_t>& order = impl.Scratch.Order;
   std::vector<double>& sortedXyz = impl.Scratch.SortedXyz;
   bool sortedQueries = false; // order and sortedXyz hold this run's sort (else stale scratch, unread)
+  bool hostLocal = false;     // Scratch.Local holds this run's host cells (else stale, unread)
   const double* queries = nullptr;
   if (n > 0 && sourceBox.Intersects(inputBox))
   {
@@ -404,6 +406,11 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
     // A source without point arrays is probed by cells alone: the host then needs no parametric
     // coordinates (and a hex or wedge mostly no Newton solve); the weights below stay unused.
     const bool interpolates = source->GetPointData()->GetNumberOfArrays() > 0;
+    if (impl.LocatorMethod == "host")
+    {
+      impl.Scratch.Local.resize(static_cast<std::size_t>(n));
+      hostLocal = true;
+    }
     for (vtkIdType first = 0; first < n; first += batch)
     {
       this->UpdateProgress(0.2 + 0.7 * double(first) / double(n));
@@ -420,7 +427,8 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         auto& internals = locator->GetInternals();
         std::int64_t* found = cells.data() + first;
         internals.HostQuery(queries + 3 * first, std::size_t(count), found,
-          interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, sortedQueries);
+          interpolates ? pcoords.data() + 3 * first : nullptr, nullptr, sortedQueries,
+          impl.Scratch.Local.data() + first);
         if (!interpolates) // no parametric coordinates asked for (nor used: no point arrays)
           std::fill_n(pcoords.data() + 3 * first, 3 * count, 0.0);
         impl.KernelSeconds += internals.HostSeconds;
@@ -512,6 +520,16 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
   constexpr vtkIdType kAheadOffset = 16, kAheadCorners = 8; // 32/16 and 48/24 were level
   auto located = [&](vtkIdType k) { return k < n && cells[std::size_t(k)] >= 0 && cells[std::size_t(k)] < nCells; };
+  // The host's answers read their corners from its own copy of the cells, in the queries' Morton order
+  // (the grid's connectivity, read in that order, stalled most of the interpolation). Not where blanked
+  // cells may have been swapped for visible ones (preferVisibleCells): the host's cell is then another.
+  const rqv::HostLocator* host = hostLocal && !access.Ghosts && locator->GetInternals().UseHost
+    ? locator->GetInternals().Host.get() : nullptr;
+  const std::uint32_t* local = host ? impl.Scratch.Local.data() : nullptr;
+  const rqv::Mesh* hostMesh = host ? &host->localMesh() : nullptr;
+  auto hostCell = [&](vtkIdType k) {
+    return local && k < n && cells[std::size_t(k)] >= 0 && local[k] != rqv::HostLocator::kNoCell;
+  };
   vtkSMPTools::For(0, n, 4 * kBlock, [&](vtkIdType begin, vtkIdType end) {
     Block b;
     for (vtkIdType first = begin; first < end; first += kBlock)
@@ -520,16 +538,32 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
       for (vtkIdType i = 0; i < b.Count; ++i)
       {
         const vtkIdType k = first + i;
-        if (located(k + kAheadOffset))
-          access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
-        if (located(k + kAheadCorners))
-          access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
+        if (local)
+        {
+          if (hostCell(k + kAheadOffset))
+            rqv::prefetchLine(&hostMesh->cellOffsets[local[k + kAheadOffset]]);
+          if (hostCell(k + kAheadCorners))
+            rqv::prefetchLine(hostMesh->cellPoints(local[k + kAheadCorners]));
+        }
+        else
+        {
+          if (located(k + kAheadOffset))
+            access.PrefetchOffset(cells[std::size_t(k + kAheadOffset)]);
+          if (located(k + kAheadCorners))
+            access.PrefetchCorners(cells[std::size_t(k + kAheadCorners)]);
+        }
         const vtkIdType p = sortedQueries ? vtkIdType(order[std::size_t(k)]) : k;
         vtkIdType cell = vtkIdType(cells[std::size_t(k)]);
         int corners = 0;
         if (cell >= 0 && cell < nCells)
-          corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,
-            b.Weights + i * kMaxCorners);
+        {
+          if (hostCell(k))
+            corners = access.LinearCorners(cell, hostMesh->cellPoints(local[k]), host->originalPoints(), pcoords.data() + 3 * k,
+              b.Ids + i * kMaxCorners, b.Weights + i * kMaxCorners);
+          if (corners == 0)
+            corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,
+              b.Weights + i * kMaxCorners);
+        }
         if (corners == 0)
           cell = -1;
         b.To[i] = p;

@@ -290,7 +290,7 @@ HostLocator::Step HostLocator::stepTo(std::int64_t& current, std::uint32_t next)
 }
 
 void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
-  HostLocatorStatistics& total, WalkStart& start) const
+  std::uint32_t* localCells, HostLocatorStatistics& total, WalkStart& start) const
 {
   // Counted here and added once: the threads' totals share a cache line, which every step's count would
   // otherwise pass between the cores.
@@ -338,6 +338,8 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
     if (found >= 0)
       std::memcpy(&meshCell, records + recordBytes * std::size_t(found) + offsetof(FacePlanes, meshCell), sizeof meshCell);
     cells[i] = found >= 0 ? std::int64_t(meshCell) : -1;
+    if (localCells)
+      localCells[i] = found >= 0 ? std::uint32_t(found) : kNoCell;
     if (pcoords)
       for (int a = 0; a < 3; ++a)
         pcoords[3 * i + a] = found >= 0 ? lane.where.pcoords[a] : 0.0;
@@ -454,7 +456,8 @@ void HostLocator::locateSequence(const double* xyz, std::size_t count, std::int6
   total.add(statistics);
 }
 
-void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder)
+void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder,
+  std::uint32_t* localCells)
 {
   const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(threads_, std::max<std::size_t>(1, count / kPointsPerThread)));
   // Buckets along the Morton curve over the grid's bounds (Kernels/Morton.h, mortonBucketOrder).
@@ -478,7 +481,8 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     WalkStart start;
     if (order.empty())
     {
-      locateSequence(xyz + 3 * begin, end - begin, cells + begin, pcoords ? pcoords + 3 * begin : nullptr, perThread[t], start);
+      locateSequence(xyz + 3 * begin, end - begin, cells + begin, pcoords ? pcoords + 3 * begin : nullptr,
+        localCells ? localCells + begin : nullptr, perThread[t], start);
       return;
     }
     // In sorted order through blocks small enough for L2: gathering the points first and scattering the
@@ -486,6 +490,7 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
     constexpr std::size_t kBlock = 2048;
     std::vector<double> blockPoints(3 * kBlock), blockPcoords(pcoords ? 3 * kBlock : 0);
     std::vector<std::int64_t> blockCells(kBlock);
+    std::vector<std::uint32_t> blockLocal(localCells ? kBlock : 0);
     for (std::size_t first = begin; first < end; first += kBlock)
     {
       const std::size_t n = std::min(kBlock, end - first);
@@ -499,13 +504,17 @@ void HostLocator::locate(const double* xyz, std::size_t count, std::int64_t* cel
         for (int a = 0; a < 3; ++a)
           blockPoints[3 * k + a] = xyz[3 * std::size_t(ids[k]) + a];
       }
-      locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr, perThread[t], start);
+      locateSequence(blockPoints.data(), n, blockCells.data(), pcoords ? blockPcoords.data() : nullptr,
+        localCells ? blockLocal.data() : nullptr, perThread[t], start);
       for (std::size_t k = 0; k < n; ++k)
       {
         if (k + kAhead < n)
           prefetchLine(cells + ids[k + kAhead]);
         cells[ids[k]] = blockCells[k];
       }
+      if (localCells)
+        for (std::size_t k = 0; k < n; ++k)
+          localCells[ids[k]] = blockLocal[k];
       if (pcoords)
         for (std::size_t k = 0; k < n; ++k)
         {

@@ -69,7 +69,17 @@ public:
   // (zeros outside). Points are visited in Morton
   // order (sorted here unless the caller says they already are: spatialOrder), so that each walk is
   // short. One call at a time (it keeps the call's statistics).
-  void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false);
+  // localCells (may be null): the locator's own index of each answer's cell in localMesh() (kNone
+  // outside), whose point ids are the mesh's: consecutive answers of points in Morton order are near each
+  // other there, where the mesh's own cells need not be (an interpolation reads their corners from it).
+  void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false,
+    std::uint32_t* localCells = nullptr);
+  // The mesh as the locator keeps it: cells renumbered along the Morton curve, points recentred and
+  // renumbered as those cells first use them (each cell keeps its points' order); originalPoints()[i] is
+  // the mesh's id of its point i.
+  const Mesh& localMesh() const { return mesh_; }
+  const std::uint32_t* originalPoints() const { return originalPoint_.data(); }
+  static constexpr std::uint32_t kNoCell = 0xffffffffu;
 
   unsigned threadCount() const { return threads_; }
   // Bytes the locator holds: its copy of the mesh, the id maps, the face neighbours (or tet step records),
@@ -108,7 +118,7 @@ private:
   // Points xyz[0..count), in that sequence, kLanes walks at a time; results into cells and pcoords at the
   // same index.
   void locateSequence(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords,
-    HostLocatorStatistics& statistics, WalkStart& start) const;
+    std::uint32_t* localCells, HostLocatorStatistics& statistics, WalkStart& start) const;
   // Walks interleaved a step at a time, so that their records' cache misses overlap (eight measured faster
   // than four; more gained nothing beyond the noise).
   static constexpr int kLanes = 8;
@@ -135,10 +145,12 @@ private:
   // A Newton start for p in a non-tet cell; false where the estimate is no better than the centre.
   static bool affineGuess(CellType type, const double pts[8][3], const double p[3], double pcoords[3]);
 
-  static Mesh reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell);
+  static Mesh reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell,
+    std::vector<std::uint32_t>& originalPoint);
 
   double origin_[3] = { 0, 0, 0 };
   std::vector<std::uint32_t> originalCell_; // the mesh's id of each local cell
+  std::vector<std::uint32_t> originalPoint_; // the mesh's id of each local point
   const Mesh mesh_;                         // recentred on origin_, cells in Morton order
   std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
   reference::ReferenceLocator grid_;

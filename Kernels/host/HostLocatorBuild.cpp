@@ -92,7 +92,8 @@ std::array<std::int64_t, 4> faceKey(const Mesh& mesh, std::size_t cell, int face
 
 } // namespace
 
-Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell)
+Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std::uint32_t>& originalCell,
+  std::vector<std::uint32_t>& originalPoint)
 {
   mesh.validate();
   const Bounds b = meshBounds(mesh);
@@ -131,12 +132,16 @@ Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std:
   copy.connectivity.resize(mesh.connectivity.size());
   copy.points.resize(mesh.points.size());
   const std::size_t pointCount = mesh.pointCount();
+  if (pointCount > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidMesh("HostLocator: too many points");
   std::vector<std::int64_t> localPoint(pointCount, -1);
+  originalPoint.resize(pointCount);
   std::int64_t nextPoint = 0, offset = 0;
   auto takePoint = [&](std::int64_t id) {
     if (localPoint[id] < 0)
     {
       localPoint[id] = nextPoint;
+      originalPoint[std::size_t(nextPoint)] = static_cast<std::uint32_t>(id);
       for (int a = 0; a < 3; ++a)
         copy.points[3 * nextPoint + a] = mesh.points[3 * id + a] - origin[a];
       ++nextPoint;
@@ -158,7 +163,7 @@ Mesh HostLocator::reordered(const Mesh& mesh, double origin[3], std::vector<std:
 }
 
 HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
-  : mesh_(reordered(mesh, origin_, originalCell_))
+  : mesh_(reordered(mesh, origin_, originalCell_, originalPoint_))
   , grid_(mesh_, kFallbackCellsPerBin)
 {
   localCell_.resize(originalCell_.size());
@@ -461,7 +466,7 @@ void HostLocator::buildSeeds()
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size() + originalCell_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + originalPoint_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
 }
 
 } // namespace rqv
