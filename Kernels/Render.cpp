@@ -387,14 +387,6 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     if (impl.progress)
       impl.progress(0.0, what);
   };
-  if (request.coherent && !state.neighbours)
-  {
-    impl.faceSet(); // (shared by the walk's neighbours and the shell: its own stage)
-    stage("marcher: cell neighbours");
-    const CellNeighbours n = cellNeighbours(impl.data, impl.faceSet());
-    state.neighbourStride = n.stride;
-    uploadInto(device, state.neighbours, &state.memory, "cell neighbours", n.cells.data(), n.cells.size());
-  }
   // Every method enters the mesh by the boundary shell's ray where the device traces rays, so that a
   // stretch thinner than a step is not missed between samples: the ray-traced methods on either path, bvh
   // where its compute kernel can trace (ray queries). Where only ray-tracing pipelines trace (NVIDIA's
@@ -417,8 +409,9 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   const bool gradientOpacity = request.gradientOpacity.size() >= 2 && request.blendMode == RQV_BLEND_COMPOSITE;
   const auto key = std::make_tuple(method, bvhShell,
     request.blendMode | (shade ? 0x100u : 0u) | (gradientOpacity ? 0x200u : 0u), std::uint32_t(request.clipPlanes.size()));
-  // A new kernel compiles on a thread of its own while the marcher's structures below are built: the
-  // compiler (lavapipe's LLVM, a GPU driver's) runs on one core, the structures need none of it.
+  // A new kernel compiles on a thread of its own while the marcher's structures below are built (the face
+  // sharing, the shell, the grids): the compiler (lavapipe's LLVM, a GPU driver's) runs on one core, and
+  // the structures need none of it.
   std::future<std::unique_ptr<Kernel>> compiling;
   if (state.kernels.find(key) == state.kernels.end())
   {
@@ -443,6 +436,14 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     values[RQV_SC_GRADIENT_OPACITY] = gradientOpacity ? 1u : 0u;
     compiling = std::async(std::launch::async,
       [&device, shaders, values] { return std::make_unique<Kernel>(device, shaders, values); });
+  }
+  if (request.coherent && !state.neighbours)
+  {
+    impl.faceSet(); // (shared by the walk's neighbours and the shell: its own stage)
+    stage("marcher: cell neighbours");
+    const CellNeighbours n = cellNeighbours(impl.data, impl.faceSet());
+    state.neighbourStride = n.stride;
+    uploadInto(device, state.neighbours, &state.memory, "cell neighbours", n.cells.data(), n.cells.size());
   }
   if (useShell && !state.shellBuilt)
   {

@@ -226,11 +226,16 @@ TEST(Render, TetRecordsGiveTheVertexPathsImageAndFollowTheScalars)
 // phases (seed 0 and two jitters) differ by at most 2/255 anywhere, for every method that enters by the
 // boundary shell's ray (coherent frames; every method on lavapipe, the ray-traced ones on a device with
 // ray-tracing pipelines only): without it a stretch thinner than a step can fall between two samples.
+// Where the device compiles a ray-tracing pipeline per method, mesh and data (seconds each, cold), each
+// method takes one of the four (mesh, data) pairs in turn, so that every method, mesh and data is seen.
 TEST(Render, SamplePhaseLeavesTheImageUnchanged)
 {
+  const bool pipelines = testDevice()->rayPath() == RayPath::Pipeline;
+  int pair = -1;
   for (const char* kind : { "tets", "hexes" })
     for (bool cellData : { false, true })
     {
+      ++pair;
       Mesh m = std::string(kind) == "tets" ? procedural::tetGrid(6) : procedural::hexGrid(6, 6, 6);
       for (std::size_t i = 0; i < m.pointCount(); ++i)
         m.points[3 * i + 2] *= 0.05; // a slab 0.05 thick; the step is 0.02 along the view
@@ -247,6 +252,8 @@ TEST(Render, SamplePhaseLeavesTheImageUnchanged)
         {
           if (method == Method::Bvh && testDevice()->rayPath() != RayPath::RayQuery)
             continue; // bvh's compute kernel cannot trace the shell there
+          if (pipelines && int(method) % 4 != pair)
+            continue;
           SCOPED_TRACE(std::string(kind) + (cellData ? " cell data " : " point data ") + methodName(method) +
             (coherent ? " coherent" : " plain"));
           request.coherent = coherent;
