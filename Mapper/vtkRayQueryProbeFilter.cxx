@@ -543,7 +543,12 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
           if (hostCell(k + kAheadOffset))
             rqv::prefetchLine(&hostMesh->cellOffsets[local[k + kAheadOffset]]);
           if (hostCell(k + kAheadCorners))
-            rqv::prefetchLine(hostMesh->cellPoints(local[k + kAheadCorners]));
+          {
+            // A cell's ids (up to 64 bytes) may straddle two lines: both.
+            const std::int64_t* ids = hostMesh->cellPoints(local[k + kAheadCorners]);
+            rqv::prefetchLine(ids);
+            rqv::prefetchLine(ids + 7);
+          }
         }
         else
         {
