@@ -206,40 +206,32 @@ HostLocator::Step HostLocator::walkStep(std::int64_t& current, const double p[3]
   ++statistics.walkSteps;
   if (walkedAsTet(std::size_t(current)))
   {
-    // The whole step from the tet's record, in double.
+    // The whole step from the cell's record, in double.
     const TetStep& s = tetSteps_[std::size_t(current)].tet;
     const double d[3] = { p[0] - s.origin[0], p[1] - s.origin[1], p[2] - s.origin[2] };
-    double b[4];
+    double b[4], constraints[6];
     for (int k = 0; k < 3; ++k)
       b[k] = s.inverse[3 * k] * d[0] + s.inverse[3 * k + 1] * d[1] + s.inverse[3 * k + 2] * d[2];
-    int worst = 0;
+    // A tet's constraints are its barycentrics; an affine hex's or wedge's, those of its exact parametric
+    // coordinates.
+    const double* c = b;
+    int n = 4;
     if (allTets_ || s.type == std::uint32_t(CellType::Tetra))
     {
       b[3] = 1.0 - b[0] - b[1] - b[2];
       if (!(b[3] == b[3])) // a degenerate tet: no direction
         return Step::Lost;
-      for (int k = 1; k < 4; ++k)
-        if (b[k] < b[worst])
-          worst = k;
     }
     else
     {
-      // An affine hex or wedge: its constraints on the exact parametric coordinates.
-      double c[6];
-      const int n = parametricConstraints(CellType(s.type), b, c);
-      for (int k = 1; k < n; ++k)
-        if (c[k] < c[worst])
-          worst = k;
-      if (c[worst] >= -reference::kInsideTolerance)
-      {
-        for (int a = 0; a < 3; ++a)
-          where.pcoords[a] = b[a];
-        ++statistics.walked;
-        return Step::Found;
-      }
-      return stepTo(current, s.neighbour[worst]);
+      n = parametricConstraints(CellType(s.type), b, constraints);
+      c = constraints;
     }
-    if (b[worst] >= -reference::kInsideTolerance)
+    int worst = 0;
+    for (int k = 1; k < n; ++k)
+      if (c[k] < c[worst])
+        worst = k;
+    if (c[worst] >= -reference::kInsideTolerance)
     {
       for (int a = 0; a < 3; ++a)
         where.pcoords[a] = b[a];
