@@ -545,9 +545,10 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
           if (hostCell(k + kAheadCorners))
           {
             // A cell's ids (up to 64 bytes) may straddle two lines: both.
-            const std::int64_t* ids = hostMesh->cellPoints(local[k + kAheadCorners]);
+            const std::uint32_t c = local[k + kAheadCorners];
+            const std::int64_t* ids = hostMesh->cellPoints(c);
             rqv::prefetchLine(ids);
-            rqv::prefetchLine(ids + 7);
+            rqv::prefetchLine(ids + hostMesh->cellSize(c) - 1);
           }
         }
         else
