@@ -241,8 +241,8 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
       }
     }
   });
-  // The step a mesh walks by: all or mostly tets, the tet records, with the other cells' face planes in
-  // the same 128 bytes; mostly other cells, the float face planes alone. Either beats the exact test in
+  // The step a mesh walks by: all or mostly tets and affine hexes and wedges, their step records, with the
+  // other cells' face planes in the same 128 bytes; mostly other cells, the float face planes alone. Either beats the exact test in
   // every cell, which a step then takes only where the planes cannot tell.
   std::size_t tets = 0, affine = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
