@@ -184,9 +184,10 @@ struct CellAccess
   }
 
   // Corner count and weights of `cell` at `pcoords`, its point ids read from `meshIds` (the same cell's
-  // ids in a copy of the grid's connectivity, the host locator's, numbered by `pointOf`'s map to the grid's:
-  // near the last cell's in Morton order, where the grid's own need not be); 0 where the cell is not a linear tet, pyramid, wedge or hexahedron
-  // (VTK's order is then not the copy's: Corners decides). Nothing to refine: the host's solve is double.
+  // ids in a copy of the grid's connectivity, the host locator's, numbered by `pointOf`'s map to the
+  // grid's: near the last cell's in Morton order, where the grid's own need not be); 0 where the cell is
+  // not a linear tet, pyramid, wedge or hexahedron (VTK's order is then not the copy's: Corners decides).
+  // Nothing to refine: the host's solve is double.
   int LinearCorners(vtkIdType cell, const std::int64_t* meshIds, const std::uint32_t* pointOf,
     const double pcoords[3], vtkIdType* ids, double* weights) const
   {

@@ -52,6 +52,13 @@ int parametricConstraints(CellType type, const double pc[3], double c[6])
   return 0;
 }
 
+int constraintCount(CellType type)
+{
+  const double centre[3] = { 0.25, 0.25, 0.25 };
+  double unused[6];
+  return parametricConstraints(type, centre, unused);
+}
+
 int constraintFace(CellType type, int constraint)
 {
   // Read off VTK's face lists (CellTopology.cpp) and parametric vertices; TestHostLocator checks them.
@@ -75,8 +82,7 @@ const std::array<std::array<int, 6>, 9> kStepFaceSlot = [] {
   std::array<std::array<int, 6>, 9> slot{};
   for (CellType type : { CellType::Tetra, CellType::Wedge, CellType::Hexahedron })
   {
-    const int constraints = type == CellType::Tetra ? 4 : type == CellType::Wedge ? 5 : 6;
-    for (int k = 0; k < constraints; ++k)
+    for (int k = 0; k < constraintCount(type); ++k)
       slot[std::size_t(type)][std::size_t(constraintFace(type, k))] = k;
   }
   return slot;

@@ -53,6 +53,8 @@ struct HostLocatorStatistics
 // each, the VTK face on which it is zero (-1 for the pyramid's t = 1, its apex).
 int parametricConstraints(CellType type, const double pcoords[3], double constraints[6]);
 int constraintFace(CellType type, int constraint);
+// How many constraints parametricConstraints gives the type.
+int constraintCount(CellType type);
 
 class HostLocator
 {
@@ -69,7 +71,7 @@ public:
   // (zeros outside). Points are visited in Morton
   // order (sorted here unless the caller says they already are: spatialOrder), so that each walk is
   // short. One call at a time (it keeps the call's statistics).
-  // localCells (may be null): the locator's own index of each answer's cell in localMesh() (kNone
+  // localCells (may be null): the locator's own index of each answer's cell in localMesh() (kNoCell
   // outside), whose point ids are the mesh's: consecutive answers of points in Morton order are near each
   // other there, where the mesh's own cells need not be (an interpolation reads their corners from it).
   void locate(const double* xyz, std::size_t count, std::int64_t* cells, double* pcoords, bool spatialOrder = false,
@@ -156,9 +158,9 @@ private:
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell, kNone on the boundary: built first, then moved into the records (empty after)
-  // A mesh of all or mostly tets (and affine hexes and wedges) walks by these, one a cell: a tet's vertex 0, the inverse of its edge
-  // matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s, t, 1-r-s-t), in two
-  // cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
+  // A mesh of all or mostly tets (and affine hexes and wedges) walks by these, one a cell: a tet's vertex 0,
+  // the inverse of its edge matrix (NaN in a degenerate tet) and its neighbours in constraint order (r, s,
+  // t, 1-r-s-t), in two cache lines. A step then reads 128 contiguous bytes and does nine multiply-adds in double, which both
   // decide inside and give the parametric coordinates. (A 64-byte float record, with the exact test reading
   // the tet's point ids and then its points, walked slower: its last step waited on three dependent reads.) Another cell's record (kTetStep unset in its flags) is its face planes
   // (FacePlanes, below, in the same 128 bytes: CellStep), and it takes the exact test where they cannot

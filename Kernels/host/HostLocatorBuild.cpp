@@ -186,9 +186,7 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
 
   // Face neighbours: every face filed under its smallest point id (found once for both filing passes,
   // 24 bytes a cell while it lasts), then matched within each point's (short) list. Linear in the mesh,
-  // where one global sort of all faces would not be.
-  if (pointCount > std::numeric_limits<std::uint32_t>::max())
-    throw InvalidMesh("HostLocator: too many points");
+  // where one global sort of all faces would not be. (reordered has refused more points than 32 bits hold.)
   std::vector<std::uint64_t> start(pointCount + 1, 0);
   std::vector<std::uint32_t> faceOwner(kFaceSlots * cellCount);
   parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
@@ -242,8 +240,8 @@ HostLocator::HostLocator(const Mesh& mesh, unsigned threadCount)
     }
   });
   // The step a mesh walks by: all or mostly tets and affine hexes and wedges, their step records, with the
-  // other cells' face planes in the same 128 bytes; mostly other cells, the float face planes alone. Either beats the exact test in
-  // every cell, which a step then takes only where the planes cannot tell.
+  // other cells' face planes in the same 128 bytes; mostly other cells, the float face planes alone. Either
+  // beats the exact test in every cell, which a step then takes only where the planes cannot tell.
   std::size_t tets = 0, affine = 0;
   for (std::size_t c = 0; c < cellCount; ++c)
   {
@@ -292,7 +290,7 @@ void HostLocator::buildTetSteps()
       }
       if (flags_[c] & kDegenerate) // no direction: the walk hands the point to the grid
         std::fill(step.inverse, step.inverse + 9, std::numeric_limits<double>::quiet_NaN());
-      const int constraints = type == CellType::Tetra ? 4 : type == CellType::Wedge ? 5 : 6;
+      const int constraints = constraintCount(type);
       for (int k = 0; k < 6; ++k)
         step.neighbour[k] = k < constraints ? neighbours_[kFaceSlots * c + constraintFace(type, k)] : kNone;
       step.type = static_cast<std::uint32_t>(type);

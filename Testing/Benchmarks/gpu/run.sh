@@ -25,9 +25,10 @@ B=.gpu/bin R=/tmp/rqv-gpu-results
 size=${RQV_GPU_SIZE:-127}
 mkdir -p "$R"
 pack() { tar czf "$OUT/results.tgz" -C "$R" .; }
-# TestScene's limit: on a fresh machine the driver compiles every ray-tracing pipeline it meets (3 to 7 s
-# each, about 30 of them; cached on disk after that).
+# A kernel test's limit ($2 by default): TestScene's is longer, since on a fresh machine the driver compiles
+# every ray-tracing pipeline it meets (seconds each; cached on disk after that; BENCHMARKS.md, "GPU").
 scene_s=${RQV_GPU_SCENE_S:-300}
+test_limit() { if [ "$1" = TestScene ]; then echo $scene_s; else echo $2; fi; }
 # The SM clock, power and load every ${2:-200} ms into ${1:-clocks_sampled.txt}, while a mode's work runs.
 start_clock_sampler() {
   nvidia-smi --query-gpu=timestamp,clocks.sm,power.draw,utilization.gpu --format=csv,noheader -lms "${2:-200}" > "$R/${1:-clocks_sampled.txt}" &
@@ -36,7 +37,7 @@ start_clock_sampler() {
 # A sampled mode's end: TestScene of .gpu/bin, the sampler stopped, the clocks it saw most often.
 finish_sampled() {
   date -u +"end %T" | tee -a "$R/rounds.txt"
-  timeout $scene_s $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
+  timeout $(test_limit TestScene) $B/TestScene > "$R/TestScene.log" 2>&1; echo "TestScene rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/TestScene.log" | head -8
   kill $sampler; pack
   awk -F', ' '{print $2}' "$R/clocks_sampled.txt" | sort | uniq -c | sort -rn | head -8
   date -u
@@ -103,7 +104,7 @@ if [ "$1" = busy ]; then
   # short still says what it measured.
   start_clock_sampler clocks_sampled.txt
   for t in ${RQV_GPU_BUSY_TESTS-TestScene TestGrazing}; do
-    timeout $([ $t = TestScene ] && echo $scene_s || echo 90) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -4
+    timeout $(test_limit $t 90) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED) " "$R/$t.log" | head -4
   done
   pack
   n=${RQV_GPU_LAUNCHES:-30} frames=${RQV_GPU_FRAMES:-200}
@@ -186,7 +187,7 @@ fi
 # RQV_GPU_TESTS=0: no kernel tests first (a nearly spent device budget); RQV_GPU_TEST_S: each one's limit;
 # RQV_GPU_TEST_LIST: which of them (default all six).
 for t in $([ "${RQV_GPU_TESTS:-1}" = 0 ] || echo ${RQV_GPU_TEST_LIST:-TestScene TestBilinear TestGrazing TestStability TestMethods TestHostLocator}); do
-  timeout $([ $t = TestScene ] && echo $scene_s || echo ${RQV_GPU_TEST_S:-150}) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
+  timeout $(test_limit $t ${RQV_GPU_TEST_S:-150}) $B/$t > "$R/$t.log" 2>&1; echo "$t rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) " "$R/$t.log" | head -8
 done
 pack
 [ "$1" = tests ] && exit 0
