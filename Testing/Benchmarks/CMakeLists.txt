@@ -77,6 +77,7 @@ target_link_libraries(rqv-bench-render PRIVATE rqv_kernels rqv_procedural)
 if (Python3_EXECUTABLE)
   add_test(NAME bench.gpu_report
     COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/gpu/report.py"
+            "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-25-h200-966304e"
             "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-25-h200-a42f0dc"
             "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-25-h100-65e87c3"
             "${PROJECT_SOURCE_DIR}/docs/benchmarks/gpu/2026-12-24-h100-38ac726"

@@ -832,6 +832,11 @@ int main(int argc, char** argv)
             callIds[0], callIds[1], hostSeconds[0], hostSeconds[1], uniformScalarError, randomScalarError);
           checkFields += text;
         }
+        // Where the final bytes go: each buffer the method's queries read, by name.
+        std::string buffers = ", \"buffers\": {";
+        for (const auto& [bufferName, bytes] : memory.buffers)
+          buffers += (buffers.back() == '{' ? "" : ", ") + jsonString(bufferName) + ": " + std::to_string(bytes);
+        checkFields += buffers + "}";
         std::printf("{\"mesh\": %s, \"cells\": %zu, \"points\": %zu, \"method\": %s, \"device\": %s, \"path\": %s,"
                     " \"presplit\": %s, \"bvh_leaf\": %u, \"bvh_width\": %u, \"bvh_start_grid\": %s, \"tet_corners\": %s, \"workgroup\": %u, \"same_point\": %s, \"query_order\": %s, \"uniform_ordered\": %s, \"random_ordered\": %s, \"generic\": %s, \"generate_s\": %.3f, \"scene_s\": %.3f, \"prepare_s\": %.3f,"
                     " \"final_bytes\": %llu, \"peak_bytes\": %llu, \"bytes_per_cell\": %.1f,"

@@ -64,6 +64,8 @@ def load(folder):
                 r["faces_s"] = marcher - faces if faces is not None and marcher is not None else None
                 r["marcher_s"] = r["first_frame_s"] - marcher if marcher is not None else None
             run["frames"].append(r)
+    # memory/: rows measured for their bytes by buffer (run.sh memory), not kept busy: not in the rate tables.
+    run["memory"] = [r for f in sorted(glob.glob(os.path.join(folder, "memory", "*.jsonl"))) for r in json_lines(f)]
     least = run.get("min_cells", 0)
     run["queries"] = [r for r in run["queries"] if r["cells"] >= least]
     run["frames"] = [r for r in run["frames"] if r["cells"] >= least]
@@ -155,6 +157,7 @@ def section(runs):
                 label, method, rate(r["uniform_gpu_ids_per_s"]), rate(r["random_gpu_ids_per_s"]),
                 rate(r["uniform_call_ids_per_s"]), rate(r["random_call_ids_per_s"]),
                 "**%d**" % wrong if wrong else "0", per_cell, r["prepare_s"], r["scene_s"]))
+    out += where_bytes_go(runs)
     peak = current["peak_mb"]
     out += ["", "1024² frames back to back, device time; *first frame* includes every stage after the scene, in "
             "seconds as `--progress` marks them: *tree* (bvh's tree or rt-bvh's structure), *faces* (the face "
@@ -179,9 +182,34 @@ def section(runs):
     return "\n".join(out) + "\n"
 
 
+def where_bytes_go(runs):
+    """The first run's memory rows: each method's bytes a cell by buffer, the largest first."""
+    run = next((run for run in runs if run["memory"]), None)
+    if not run:
+        return []
+    parts = []
+    for r in sorted(run["memory"], key=key):
+        if "buffers" not in r:
+            continue
+        cells = r["cells"]
+        items = sorted(r["buffers"].items(), key=lambda kv: -kv[1])
+        text = "%s %.1f = %s" % (r["method"], r["bytes_per_cell"],
+                                 " + ".join("%s %.1f" % (name, b / cells) for name, b in items if b / cells >= 0.05))
+        if r.get("faces"):
+            text += " (blas %.1f B a triangle, %.2f triangles a cell)" % (r["buffers"].get("blas", 0) / r["faces"],
+                                                                           r["faces"] / cells)
+        parts.append(text)
+    cells = run["memory"][0]["cells"]
+    return ["", "Where the bytes go, B/cell by buffer (%s, %s cells, commit %s, %s; `bash .gpu/run.sh memory`): %s." % (
+        MESHES.get(run["memory"][0]["mesh"], run["memory"][0]["mesh"]), "{:,}".format(cells), run["commit"],
+        run["card"], "; ".join(parts))]
+
+
 def goals(runs):
-    queries = [r for run in runs for r in run["queries"]]
-    frames = [r for run in runs for r in run["frames"]]
+    # Each row with its run's tag (empty for the current run), which a goal's best row names.
+    queries = [dict(r, tag=run.get("label", "")) for run in runs for r in run["queries"]]
+    frames = [dict(r, tag=run.get("label", "")) for run in runs for r in run["frames"]]
+    at = lambda r: ", " + r["tag"] if r["tag"] else ""
     big = [r for r in frames if r["cells"] >= 90_000_000]
     tets = [r for r in frames if r["mesh"] == "tets" and 10_000_000 < r["cells"] < 20_000_000]
     shared = [r for r in queries if r["method"] == "shared-faces" and r["mesh"] == "tets" and r["cells"] < 20_000_000]
@@ -190,22 +218,24 @@ def goals(runs):
     if big:
         best = max(big, key=lambda r: 1.0 / r["coherent_gpu_frame_s"])
         fps = 1.0 / best["coherent_gpu_frame_s"]
-        parts.append("100 M cells at 60 FPS kept busy: %s (best %.0f FPS, %s on the %s M-cell %s mesh)" % (
-            "met" if fps >= 60 else "not met", fps, best["method"], round(best["cells"] / 1e6, 1), best["mesh"]))
+        parts.append("100 M cells at 60 FPS kept busy: %s (best %.0f FPS, %s on the %s M-cell %s mesh%s)" % (
+            "met" if fps >= 60 else "not met", fps, best["method"], round(best["cells"] / 1e6, 1), best["mesh"],
+            at(best)))
     if tets:
         first = min(tets, key=lambda r: r["first_frame_s"])
-        parts.append("the first frame of the 12.3 M tets in 3 s: %s (%.1f s with %s)" % (
-            "met" if first["first_frame_s"] <= 3 else "not met", first["first_frame_s"], first["method"]))
+        parts.append("the first frame of the 12.3 M tets in 3 s: %s (%.1f s with %s%s)" % (
+            "met" if first["first_frame_s"] <= 3 else "not met", first["first_frame_s"], first["method"], at(first)))
     if shared:
         b = shared[0]["bytes_per_cell"]
-        parts.append("shared-faces at most 80 B/cell: %s (%.1f, %.1fx)" % ("met" if b <= 80 else "not met", b, b / 80))
+        parts.append("shared-faces at most 80 B/cell: %s (%.1f, %.1fx%s)" % ("met" if b <= 80 else "not met", b, b / 80,
+                                                                          at(shared[0])))
     if bvh:
         r = bvh[0]
         ok = r["random_call_ids_per_s"] >= 1e9 and r["uniform_call_ids_per_s"] >= 3e9
         parts.append("random 1 G/s and uniform 3 G/s as a caller sees them: %s (%.2f and %.2f G/s with bvh, "
-                     "against %.2f and %.2f on the device)" % (
+                     "against %.2f and %.2f on the device%s)" % (
                          "met" if ok else "not met", r["random_call_ids_per_s"] / 1e9, r["uniform_call_ids_per_s"] / 1e9,
-                         r["random_gpu_ids_per_s"] / 1e9, r["uniform_gpu_ids_per_s"] / 1e9))
+                         r["random_gpu_ids_per_s"] / 1e9, r["uniform_gpu_ids_per_s"] / 1e9, at(r)))
     return "**Goals (the GPU issue): " + "; ".join(parts) + ".**"
 
 

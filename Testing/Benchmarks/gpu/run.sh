@@ -9,6 +9,8 @@
 #   mixed mesh): 200 busy 1024² frames with each preparation stage, then queries with memory per cell, 550 s.
 # - `run.sh frames`: the kernel tests, then 200 busy 1024² frames of the 12.3 M tets and 10 M twisted hexes.
 # - `run.sh types`: the frames of the two face methods, then the other cell types at about 10 M cells.
+# - `run.sh memory`: each method's final bytes by buffer on the 12.3 M tets.
+# - `run.sh first`: the first frame of .gpu/base against .gpu/bin, alternating, each stage timed.
 # - `run.sh ab`, `run.sh compare`: the build in .gpu/base (bundle.sh's second argument) against .gpu/bin,
 #   alternating (ab: bvh's queries and frames; compare: the 12.3 M tets and 10 M twisted hexes).
 # - `run.sh tests`: the kernel tests only (for a nearly spent device budget). No mode: the kernel tests,
@@ -153,6 +155,26 @@ if [ "$1" = scale ]; then
   kill $memory
   echo "peak host_mb $(awk '{print $3}' "$R/memory_sampled.txt" | sort -n | tail -1) gpu_mb $(awk '{print $5}' "$R/memory_sampled.txt" | sort -n | tail -1)"
   stop_sampled
+  exit 0
+fi
+if [ "$1" = memory ]; then
+  # Where each method's bytes go on the 12.3 M tets: every row's final bytes by buffer (one repeat).
+  timeout 150 $B/rqv-bench-kernels --mesh tets --size $size --repeat 1 --methods ${RQV_GPU_MEMORY_METHODS:-shared-faces,rt-bvh,bvh} > "$R/kernels_tets_${size}_memory.jsonl" 2>&1
+  echo "kernels rc=$?"; grep -o '"method": "[a-z-]*"\|"bytes_per_cell": [0-9.]*\|"buffers": {[^}]*}\|"error": "[^"]*"' "$R/kernels_tets_${size}_memory.jsonl"; pack
+  date -u
+  exit 0
+fi
+if [ "$1" = first ]; then
+  # The first frame, each preparation stage timed (--progress), of .gpu/base and .gpu/bin alternating
+  # (bin base base bin: the first run meets the driver's shader cache cold) on the 12.3 M tets.
+  need_base first
+  round=0
+  for v in bin base base bin; do
+    f="$R/render_first_$((round += 1))_$v.jsonl"
+    LD_LIBRARY_PATH=$PWD/.gpu/$v timeout 100 .gpu/$v/rqv-bench-render --mesh tets --size $size --image 1024 --frames 3 --no-plain --progress --methods ${RQV_GPU_FIRST_METHODS:-rt-bvh,bvh} > "$f" 2>&1
+    echo "$v rc=$?"; grep -o '"method": "[a-z-]*"\|"first_frame_s": [0-9.e+]*' "$f" | tr '\n' ' '; echo; pack
+  done
+  date -u
   exit 0
 fi
 if [ "$1" = compare ]; then
