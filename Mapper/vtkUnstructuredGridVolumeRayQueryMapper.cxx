@@ -6,6 +6,7 @@
 #include "vtkRayQueryMeshConversion.h"
 #include "Kernels/Stopwatch.h"
 
+#include <vtkBoundingBox.h>
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellData.h>
@@ -55,6 +56,7 @@ struct vtkUnstructuredGridVolumeRayQueryMapper::Internals
   vtkTimeStamp CellSizeTime; // MeanCellSize measured, after the locator's mesh was built
   double MeanCellSize = 0;
   double TracedFraction = 0;
+  double WarnedSampleDistance = 0; // the SampleDistance last warned of as too fine (once per setting)
   vtkRayQueryCompositeMerge Merge; // a composite input as one grid
   // When the locator's mesh was found to have faces that cannot be shared: until the mesh is rebuilt it is
   // rendered by the plain marcher, without sharing them again every frame.
@@ -291,6 +293,24 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
         : std::string("no scalars to render (set them with SelectScalarArray and a ScalarMode)"));
   if (cellFlag == 2)
     return fail("field data cannot be volume rendered");
+  // The settings a render computes with: a NaN or an infinity among them would make garbage of the image
+  // (VTK's clamping setters let NaN through).
+  {
+    const std::pair<const char*, double> settings[] = { { "SampleDistance", this->SampleDistance },
+      { "ImageSampleDistance", this->ImageSampleDistance },
+      { "MinimumImageSampleDistance", this->MinimumImageSampleDistance },
+      { "MaximumImageSampleDistance", this->MaximumImageSampleDistance },
+      { "AdaptiveTolerance", this->AdaptiveTolerance }, { "WholeMeanCellSize", this->WholeMeanCellSize },
+      { "AverageIPScalarRange[0]", this->AverageIPScalarRange[0] },
+      { "AverageIPScalarRange[1]", this->AverageIPScalarRange[1] } };
+    for (const auto& [name, value] : settings)
+      if (!std::isfinite(value))
+        return fail(std::string(name) + " is " + std::to_string(value) + ": it must be a finite number");
+    for (int i = 0; this->UseWholeBounds && i < 6; ++i)
+      if (!std::isfinite(this->WholeBounds[i]))
+        return fail("WholeBounds[" + std::to_string(i) + "] is " + std::to_string(this->WholeBounds[i]) +
+          ": it must be a finite number");
+  }
   const std::string method = this->Method ? this->Method : "auto";
   if (!vtkRayQueryIsMethodName(method))
     return fail("unknown method '" + method +
@@ -340,6 +360,22 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   const double meanCellSize = this->WholeMeanCellSize > 0 ? this->WholeMeanCellSize : impl.MeanCellSize;
   this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * meanCellSize;
+  {
+    // A ray takes at most kSamplesPerDiagonal samples across the mesh's box: far finer steps would not
+    // show and would hold the render (and ParaView) for hours.
+    constexpr double kSamplesPerDiagonal = 10000;
+    const double finest =
+      vtkBoundingBox(this->UseWholeBounds ? this->WholeBounds : grid->GetBounds()).GetDiagonalLength() /
+      kSamplesPerDiagonal;
+    if (this->EffectiveSampleDistance < finest)
+    {
+      if (impl.WarnedSampleDistance != this->SampleDistance)
+        vtkWarningMacro(<< "SampleDistance " << this->SampleDistance << " is finer than 1/" << kSamplesPerDiagonal
+                        << " of the mesh's diagonal: rendered at " << finest);
+      impl.WarnedSampleDistance = this->SampleDistance;
+      this->EffectiveSampleDistance = finest;
+    }
+  }
   // VTK's GPU and fixed-point ray casters: an interactive render (allocated less than a second) samples at
   // twice the distance along the ray when the budget adjusts the sample distances.
   if (this->AutoAdjustSampleDistances && vol->GetAllocatedRenderTime() < 1.0)

@@ -202,9 +202,6 @@ class BadInput(unittest.TestCase):
             np.testing.assert_array_equal(t.find_cells(t.locator(grid, method), xyz), expected)
 
 
-if __name__ == "__main__":
-    unittest.main()
-
 
 class ErrorMessages(unittest.TestCase):
     """An unknown method's error lists every method the class takes; a missing array's names the array; a
@@ -244,3 +241,34 @@ class ErrorMessages(unittest.TestCase):
         p.SetSourceData(grid)
         p.Update()
         self.assertEqual(p.GetOutput().GetNumberOfPoints(), 0)
+
+    def test_non_finite_settings_fail_and_too_fine_steps_are_raised(self):
+        """A NaN or infinite render setting is an error that draws nothing (VTK's clamping setters let NaN
+        through); a SampleDistance finer than 1/10000 of the mesh's diagonal renders at that, with a warning,
+        instead of holding the render for hours."""
+        import rayqueryvolume as rqv
+        import rqv_scenes as s
+        scene = s.mixed_mesh()
+        scene.size = 32
+        for name in ("SampleDistance", "ImageSampleDistance", "MinimumImageSampleDistance", "AdaptiveTolerance"):
+            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+            m.GlobalWarningDisplayOff()
+            getattr(m, "Set" + name)(math.nan)
+            image, _ = s.render(scene, m)
+            self.assertEqual(m.GetLastError(), "%s is nan: it must be a finite number" % name)
+            self.assertEqual(image.GetPointData().GetScalars().GetRange(-1)[1], 0.0)  # nothing drawn
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        m.SetSampleDistance(1e-12)
+        warnings = []
+        vtk.vtkObject.GlobalWarningDisplayOn()  # (an observer sees warnings only then)
+        m.AddObserver("WarningEvent", lambda caller, event: warnings.append(event))
+        image, _ = s.render(scene, m)
+        self.assertEqual(m.GetLastError(), "")
+        diagonal = vtk.vtkBoundingBox(scene.grid.GetBounds()).GetDiagonalLength()
+        self.assertAlmostEqual(m.GetEffectiveSampleDistance(), diagonal / 10000, delta=1e-9 * diagonal)
+        self.assertEqual(len(warnings), 1)
+        self.assertGreater(image.GetPointData().GetScalars().GetRange(-1)[1], 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
