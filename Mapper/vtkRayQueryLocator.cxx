@@ -26,6 +26,16 @@
 
 vtkStandardNewMacro(vtkRayQueryLocator);
 
+vtkObjectBase* vtkRayQueryLocator::NewInstanceInternal() const
+{
+  vtkRayQueryLocator* other = vtkRayQueryLocator::New();
+  other->SetMethod(this->Method);
+  other->SetScalarArrayName(this->ScalarArrayName);
+  other->SetScalarAssociation(this->ScalarAssociation);
+  other->SetScalarComponent(this->ScalarComponent);
+  return other;
+}
+
 vtkRayQueryLocator::vtkRayQueryLocator()
   : ScalarAssociation(vtkDataObject::FIELD_ASSOCIATION_POINTS)
   , Impl(new Internals)
@@ -115,10 +125,26 @@ vtkIdType vtkRayQueryLocator::FindCell(
     vtkUnstructuredGrid* grid = this->Grid();
     if (!impl.CheckReference || !grid || impl.MeshStale(grid) || impl.CheckMeshTime.GetMTime() < impl.MeshTime.GetMTime())
     {
-      if (!this->TryBuildLocator())
+      // Said once per data set: a filter calls FindCell for every point.
+      if (grid && impl.FindCellFailed.GetMTime() > impl.DataSetTime.GetMTime() &&
+        impl.FindCellFailed.GetMTime() > grid->GetMTime())
         return -1;
-      impl.EnsureCheckMesh(this->Grid());
-      impl.CheckReference = std::make_unique<rqv::reference::ReferenceLocator>(impl.CheckMesh);
+      // FindCell answers on the host whatever the method: where the method's own structures fail (a
+      // kernel's float range, say) the converted mesh still answers.
+      this->TryBuildLocator();
+      try
+      {
+        if (!grid || impl.MeshStale(grid))
+          throw std::runtime_error(impl.LastError);
+        impl.EnsureCheckMesh(grid);
+        impl.CheckReference = std::make_unique<rqv::reference::ReferenceLocator>(impl.CheckMesh);
+      }
+      catch (const std::exception& e)
+      {
+        impl.FindCellFailed.Modified();
+        vtkErrorMacro(<< "FindCell: " << e.what());
+        return -1;
+      }
     }
   }
   const rqv::reference::CellLocation where = impl.CheckReference->locate(x);
@@ -432,15 +458,35 @@ void vtkRayQueryLocator::Internals::CorrectAnswers(vtkUnstructuredGrid* grid, co
     return 0;                                                                                                \
   }
 
+namespace
+{
+// The batch calls' arguments: the error that a missing one makes, or empty.
+std::string missingArgument(const void* points, const void* cellIds, bool pcoordsMissing)
+{
+  return !points ? "no points given" : !cellIds ? "no array for the cell ids given"
+    : pcoordsMissing ? "no array for the parametric coordinates given" : "";
+}
+} // namespace
+
 int vtkRayQueryLocator::FindCells(vtkPoints* points, vtkIdTypeArray* cellIds)
 {
-  return points && cellIds ? this->LocatePoints(points, cellIds, nullptr) : 0;
+  const std::string missing = missingArgument(points, cellIds, false);
+  if (missing.empty())
+    return this->LocatePoints(points, cellIds, nullptr);
+  this->Impl->LastError = "FindCells: " + missing;
+  vtkErrorMacro(<< this->Impl->LastError);
+  return 0;
 }
 
 int vtkRayQueryLocator::FindCellsAndParametricCoordinates(
   vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
 {
-  return points && cellIds && pcoords ? this->LocatePoints(points, cellIds, pcoords) : 0;
+  const std::string missing = missingArgument(points, cellIds, !pcoords);
+  if (missing.empty())
+    return this->LocatePoints(points, cellIds, pcoords);
+  this->Impl->LastError = "FindCellsAndParametricCoordinates: " + missing;
+  vtkErrorMacro(<< this->Impl->LastError);
+  return 0;
 }
 
 int vtkRayQueryLocator::LocatePoints(vtkPoints* points, vtkIdTypeArray* cellIds, vtkDoubleArray* pcoords)
@@ -545,7 +591,11 @@ int vtkRayQueryLocator::UpdateScalars(vtkDataArray* array, int requestedAssociat
 int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
 {
   if (!(points && values))
+  {
+    this->Impl->LastError = std::string("SampleScalars: ") + (points ? "no array for the values given" : "no points given");
+    vtkErrorMacro(<< this->Impl->LastError);
     return 0;
+  }
   if (!this->TryBuildLocator())
   {
     vtkErrorMacro(<< this->Impl->LastError);

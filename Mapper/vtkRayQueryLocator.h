@@ -52,14 +52,17 @@ class VTKRAYQUERYVOLUME_EXPORT vtkRayQueryLocator : public vtkAbstractCellLocato
 {
 public:
   static vtkRayQueryLocator* New();
-  vtkTypeMacro(vtkRayQueryLocator, vtkAbstractCellLocator);
+  vtkAbstractTypeMacro(vtkRayQueryLocator, vtkAbstractCellLocator);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
   /** The data set to locate in; another one makes the locator rebuild before its next query. */
   void SetDataSet(vtkDataSet* dataSet) override;
 
   ///@{
-  /** Method name, default "auto". */
+  /**
+   * Method name, default "auto". NewInstance() keeps it and the scalar array's settings, so that a
+   * prototype (vtkProbeFilter::SetCellLocatorPrototype, vtkFindCellStrategy) passes them on.
+   */
   vtkSetStringMacro(Method);
   vtkGetStringMacro(Method);
   ///@}
@@ -158,6 +161,7 @@ public:
   int UpdateScalars(vtkDataArray* array, int association);
 
 protected:
+  vtkObjectBase* NewInstanceInternal() const override;
   vtkRayQueryLocator();
   ~vtkRayQueryLocator() override;
 

@@ -63,6 +63,7 @@ struct vtkRayQueryLocator::Internals
   // Cached state by build time, as VTK's locators keep it: the mesh is stale once the locator names another
   // data set (SetDataSet) or the grid changes after the mesh was converted from it.
   vtkTimeStamp DataSetTime; // SetDataSet named another data set
+  vtkTimeStamp FindCellFailed; // FindCell could not prepare (said once, until the data set changes)
   vtkTimeStamp MeshTime;    // Mesh, VTKCellIds (and the scene or host structures) converted from the grid
   bool MeshStale(vtkUnstructuredGrid* grid) const
   {

@@ -196,22 +196,22 @@ namespace
 
 struct Projection
 {
-  vtkNew<vtkMatrix4x4> toWorld; // NDC (x, y, z in [-1, 1]) to world
+  vtkNew<vtkMatrix4x4> fromNdc; // NDC (x, y, z in [-1, 1]) to the data's coordinates
   void unproject(double x, double y, double z, double out[3]) const
   {
     const double in[4] = { x, y, z, 1.0 };
     double o[4];
-    toWorld->MultiplyPoint(in, o);
+    fromNdc->MultiplyPoint(in, o);
     for (int a = 0; a < 3; ++a)
       out[a] = o[a] / o[3];
   }
 };
 
 // Component c's transfer functions as one table over their joint range: colour, and the attenuation per
-// world unit, appended to the request's. As in VTK's unstructured-grid mappers (projected tetrahedra, the
+// data unit (worldPerData world units), appended to the request's. As in VTK's unstructured-grid mappers (projected tetrahedra, the
 // ray integrators), the scalar opacity is an attenuation per ScalarOpacityUnitDistance, so values above 1
 // mean something and are not clamped.
-void appendTransferTable(vtkVolumeProperty* property, int c, rqv::RenderRequest& request)
+void appendTransferTable(vtkVolumeProperty* property, int c, double worldPerData, rqv::RenderRequest& request)
 {
   vtkPiecewiseFunction* opacity = property->GetScalarOpacity(c);
   vtkColorTransferFunction* colour = property->GetColorChannels(c) == 3 ? property->GetRGBTransferFunction(c) : nullptr;
@@ -224,7 +224,9 @@ void appendTransferTable(vtkVolumeProperty* property, int c, rqv::RenderRequest&
   else if (gray)
     gray->GetRange(colourRange);
   const double lo = std::min(range[0], colourRange[0]), hi = std::max(range[1], colourRange[1]);
-  const double unit = property->GetScalarOpacityUnitDistance(c) > 0 ? property->GetScalarOpacityUnitDistance(c) : 1.0;
+  // (in data lengths: the unit distance is a world length)
+  const double unit =
+    (property->GetScalarOpacityUnitDistance(c) > 0 ? property->GetScalarOpacityUnitDistance(c) : 1.0) / worldPerData;
   const int entries = 1024;
   for (int i = 0; i < entries; ++i)
   {
@@ -350,6 +352,22 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   if (internals.OnHost()) // "auto" without a Vulkan device
     return fail("no usable Vulkan device (" + internals.DeviceError + "): the mapper renders with Vulkan only");
 
+  // The rays are cast in the data's coordinates: the volume's matrix (Position, Orientation, Scale,
+  // UserTransform) maps them to the world, so the unprojection goes through its inverse too.
+  vtkMatrix4x4* toWorld = vol->GetMatrix();
+  vtkNew<vtkMatrix4x4> toData;
+  vtkMatrix4x4::Invert(toWorld, toData);
+  const bool transformed = !toWorld->IsIdentity();
+  // World lengths per data length (the cube root of the volume's scaling): the opacity's unit distance
+  // and a SampleDistance the user sets are world lengths, the rays' steps data lengths.
+  double linear[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      linear[i][j] = toWorld->GetElement(i, j);
+  const double worldPerData = transformed ? std::cbrt(std::abs(vtkMath::Determinant3x3(linear))) : 1.0;
+  if (!(worldPerData > 0) || !std::isfinite(worldPerData))
+    return fail("the volume's matrix is singular or not finite: it has no inverse to cast rays through");
+
   // Half the mean cell size by default: about two samples a cell.
   if (impl.CellSizeTime.GetMTime() < internals.MeshTime.GetMTime())
   {
@@ -359,7 +377,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     impl.CellSizeTime.Modified();
   }
   const double meanCellSize = this->WholeMeanCellSize > 0 ? this->WholeMeanCellSize : impl.MeanCellSize;
-  this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance : 0.5 * meanCellSize;
+  this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance / worldPerData : 0.5 * meanCellSize;
   {
     // A ray takes at most kSamplesPerDiagonal samples across the mesh's box: far finer steps would not
     // show and would hold the render (and ParaView) for hours.
@@ -406,8 +424,17 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   const double* aspect = ren->GetAspect();
   vtkCamera* cam = ren->GetActiveCamera();
   Projection projection;
-  projection.toWorld->DeepCopy(cam->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], -1.0, 1.0));
-  projection.toWorld->Invert();
+  vtkMatrix4x4::Multiply4x4(
+    cam->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], -1.0, 1.0), toWorld, projection.fromNdc);
+  projection.fromNdc->Invert();
+  // A world direction in the data's coordinates (unit length).
+  auto directionToData = [&](double d[3]) {
+    const double in[4] = { d[0], d[1], d[2], 0.0 };
+    double out[4];
+    toData->MultiplyPoint(in, out);
+    std::copy_n(out, 3, d);
+    vtkMath::Normalize(d);
+  };
 
   rqv::RenderRequest request;
   request.width = static_cast<std::uint32_t>(width);
@@ -424,8 +451,15 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     request.pixelDy[a] = p01[a] - p00[a];
   }
   request.parallel = cam->GetParallelProjection() != 0;
-  cam->GetPosition(request.eye);
+  {
+    double eye[4] = { 0, 0, 0, 1 };
+    cam->GetPosition(eye);
+    toData->MultiplyPoint(eye, eye);
+    for (int a = 0; a < 3; ++a)
+      request.eye[a] = eye[a] / eye[3];
+  }
   cam->GetDirectionOfProjection(request.viewDirection);
+  directionToData(request.viewDirection);
   request.sampleDistance = this->EffectiveSampleDistance;
   if (this->UseWholeBounds)
   {
@@ -441,7 +475,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     return fail("blend mode " + std::to_string(this->BlendMode) +
       ": the mapper draws composite, maximum, minimum and average intensity, and additive");
   request.blendMode = static_cast<std::uint32_t>(this->BlendMode);
-  request.opacityUnitDistance = property->GetScalarOpacityUnitDistance(0);
+  request.opacityUnitDistance = property->GetScalarOpacityUnitDistance(0) / worldPerData;
   {
     // What average and additive normalise by: the range of the value rendered (component 0 of several).
     const int rangeComponent = renderedComponents > 1 ? 0
@@ -463,7 +497,14 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       plane->GetOrigin(o);
       if (!(vtkMath::Normalize(n) > 0))
         return fail("clipping plane " + std::to_string(i) + " has no normal");
-      request.clipPlanes.push_back({ n[0], n[1], n[2], -vtkMath::Dot(n, o) });
+      // A world plane (n, d) is the plane toWorld^T (n, d) in the data's coordinates.
+      const double world[4] = { n[0], n[1], n[2], -vtkMath::Dot(n, o) };
+      double data[4];
+      vtkNew<vtkMatrix4x4> transpose;
+      vtkMatrix4x4::Transpose(toWorld, transpose);
+      transpose->MultiplyPoint(world, data);
+      const double length = vtkMath::Norm(data);
+      request.clipPlanes.push_back({ data[0] / length, data[1] / length, data[2] / length, data[3] / length });
     }
   }
   if (property->GetShade() && this->BlendMode == COMPOSITE_BLEND)
@@ -490,7 +531,10 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       double direction[3];
       vtkMath::Subtract(position, focal, direction);
       if (vtkMath::Normalize(direction) > 0)
+      {
+        directionToData(direction);
         std::copy_n(direction, 3, request.lightDirection);
+      }
       const double* d = light->GetDiffuseColor();
       const double* sp = light->GetSpecularColor();
       for (int a = 0; a < 3; ++a)
@@ -549,11 +593,11 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   if (renderedComponents > 1 && !property->GetIndependentComponents())
   {
     request.dependent = true;
-    request.dependentUnitDistance = property->GetScalarOpacityUnitDistance();
+    request.dependentUnitDistance = property->GetScalarOpacityUnitDistance() / worldPerData;
   }
   else
     for (int c = 0; c < renderedComponents; ++c)
-      appendTransferTable(property, c, request);
+      appendTransferTable(property, c, worldPerData, request);
 
   // Opaque geometry already drawn: march each ray only up to the depth it left.
   if (this->IntermixIntersectingGeometry && ren->GetNumberOfPropsRendered() > 0)

@@ -21,6 +21,7 @@ rqv_add_python_test(test_vtk_baselines LABELS rendering)
 rqv_add_python_test(test_probe_filter)
 rqv_add_python_test(test_cell_locator)
 rqv_add_python_test(test_blend_clip)
+rqv_add_python_test(test_transform LABELS rendering)
 
 # No Vulkan driver at all: the tool says so and exits non-zero, it does not crash.
 add_test(NAME cli.no_vulkan_device

@@ -166,6 +166,44 @@ class InVtkFilters(unittest.TestCase):
                  for prototype in (None, rqv.vtkRayQueryLocator())]
         self.assertEqual(masks, [[0, 1], [1, 1]])
 
+    def test_a_prototype_passes_its_method_on(self):
+        # vtkProbeFilter makes its locator by the prototype's NewInstance().
+        prototype = rqv.vtkRayQueryLocator()
+        prototype.SetMethod("host")
+        prototype.SetScalarArrayName("Temp")
+        made = prototype.NewInstance()
+        self.assertEqual((made.GetMethod(), made.GetScalarArrayName()), ("host", "Temp"))
+
+    def test_find_cell_answers_where_the_method_cannot_hold_the_mesh(self):
+        # bvh's float coordinates overflow 1e20 from the centre; FindCell answers on the host in double.
+        image = vtk.vtkImageData()
+        image.SetDimensions(3, 3, 3)
+        image.SetSpacing(1e20, 1e20, 1e20)
+        hexes = vtk.vtkAppendFilter()
+        hexes.SetInputData(image)
+        hexes.Update()
+        loc = rqv.vtkRayQueryLocator()
+        loc.SetMethod("bvh")
+        loc.SetDataSet(hexes.GetOutput())
+        loc.GlobalWarningDisplayOff()
+        self.assertEqual(loc.TryBuildLocator(), 0)
+        self.assertIn("overflow", loc.GetLastError())
+        self.assertEqual(loc.FindCell([1.5e20, 0.5e20, 0.5e20]), 1)
+        # A mesh nobody can locate in: one error however many points are asked, -1 for each.
+        bad = vtk.vtkUnstructuredGrid()
+        bad.DeepCopy(hexes.GetOutput())
+        bad.GetPoints().SetPoint(0, float("nan"), 0, 0)
+        loc.SetDataSet(bad)
+        errors = []
+        vtk.vtkObject.GlobalWarningDisplayOn()  # (an observer sees errors only then)
+        loc.AddObserver("ErrorEvent", lambda caller, event: errors.append(event))
+        self.assertEqual([loc.FindCell([1.5e20, 0.5e20, 0.5e20]) for _ in range(3)], [-1, -1, -1])
+        self.assertEqual(len(errors), 1)
+        # The batch calls without their arguments: an error each, not a silent 0.
+        self.assertEqual(loc.FindCells(None, vtk.vtkIdTypeArray()), 0)
+        self.assertEqual(loc.GetLastError(), "FindCells: no points given")
+        self.assertEqual(len(errors), 2)
+
     def test_vtkResampleWithDataSet(self):
         grid = disk()
         image = vtk.vtkImageData()
