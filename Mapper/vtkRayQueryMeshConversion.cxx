@@ -3,6 +3,7 @@
 
 #include <vtkAppendFilter.h>
 #include <vtkCellType.h>
+#include <vtkCellTypes.h>
 #include <vtkCompositeDataIterator.h>
 #include <vtkCompositeDataSet.h>
 #include <vtkDataSet.h>
@@ -10,9 +11,9 @@
 #include <vtkIdList.h>
 #include <vtkMath.h>
 #include <vtkNew.h>
-#include <vtkCellTypes.h>
 #include <vtkDataArray.h>
 #include <vtkPoints.h>
+#include <vtkPolyData.h>
 #include <vtkUnstructuredGrid.h>
 
 #include <cmath>
@@ -194,10 +195,11 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
   }
   for (const auto& [type, count] : split)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) +
-      " cells are decomposed into tetrahedra (rendered linear in each)");
+      " cells are decomposed into tetrahedra (linear in each, for rendering and location alike)");
   for (const auto& [type, count] : linearised)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) +
-      " cells are rendered by their linear corners");
+      " cells are taken by their linear corners (their curved sides straightened, for rendering and "
+      "location alike)");
   for (const auto& [type, count] : ignored)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) + " cells (not 3D) are ignored");
   if (flat)
@@ -270,7 +272,7 @@ bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAs
   return true;
 }
 
-vtkUnstructuredGrid* vtkRayQueryCompositeMerge::Merge(vtkDataObject* object)
+vtkUnstructuredGrid* vtkRayQueryCompositeMerge::Merge(vtkDataObject* object, bool solidOnly)
 {
   auto* composite = vtkCompositeDataSet::SafeDownCast(object);
   if (!composite)
@@ -282,7 +284,17 @@ vtkUnstructuredGrid* vtkRayQueryCompositeMerge::Merge(vtkDataObject* object)
     if (auto* ds = vtkDataSet::SafeDownCast(it->GetCurrentDataObject()))
     {
       time = std::max(time, ds->GetMTime());
-      if (ds->GetNumberOfCells() > 0)
+      if (ds->GetNumberOfCells() == 0)
+        continue;
+      bool solid = !solidOnly;
+      if (solidOnly && !vtkPolyData::SafeDownCast(ds))
+      {
+        vtkNew<vtkCellTypes> types;
+        ds->GetCellTypes(types);
+        for (vtkIdType t = 0; t < types->GetNumberOfTypes() && !solid; ++t)
+          solid = vtkCellTypes::GetDimension(types->GetCellType(t)) == 3;
+      }
+      if (solid)
         leaves.push_back(ds);
     }
   if (this->Merged && this->MergedFrom == object && this->MergedTime == time)

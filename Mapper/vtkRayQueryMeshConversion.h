@@ -43,8 +43,9 @@ bool vtkRayQueryConvertScalars(vtkDataArray* array, int component, rqv::ScalarAs
 class vtkRayQueryCompositeMerge
 {
 public:
-  // Null where `object` is not composite or has no leaf with cells.
-  vtkUnstructuredGrid* Merge(vtkDataObject* object);
+  // Null where `object` is not composite or has no leaf with cells. solidOnly: only the leaves with 3D
+  // cells (the mapper's: it renders nothing else, and a surface block would take away the arrays it lacks).
+  vtkUnstructuredGrid* Merge(vtkDataObject* object, bool solidOnly = false);
 
 private:
   vtkSmartPointer<vtkUnstructuredGrid> Merged;

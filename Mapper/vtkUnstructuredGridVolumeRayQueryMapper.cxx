@@ -168,7 +168,7 @@ vtkUnstructuredGrid* vtkUnstructuredGridVolumeRayQueryMapper::InputGrid()
 {
   vtkDataObject* input = this->GetInputDataObject(0, 0);
   if (vtkCompositeDataSet::SafeDownCast(input))
-    return this->Impl->Merge.Merge(input);
+    return this->Impl->Merge.Merge(input, true);
   return vtkUnstructuredGrid::SafeDownCast(input);
 }
 
@@ -196,8 +196,18 @@ namespace
 
 struct Projection
 {
-  vtkNew<vtkMatrix4x4> fromNdc; // NDC (x, y, z in [-1, 1]) to the data's coordinates
+  // NDC (x, y, z in [-1, 1]) to the data's coordinates less `shift` (the data's centre): the matrix
+  // inverted maps points near the data, so that a mesh far from the origin (1e13 away) keeps its digits.
+  vtkNew<vtkMatrix4x4> fromNdc;
+  double shift[3] = { 0, 0, 0 };
+  double centreDepth = 0; // the NDC depth of the data's centre, clamped to [-1, 1]
   void unproject(double x, double y, double z, double out[3]) const
+  {
+    unprojectCentred(x, y, z, out);
+    for (int a = 0; a < 3; ++a)
+      out[a] += shift[a];
+  }
+  void unprojectCentred(double x, double y, double z, double out[3]) const
   {
     const double in[4] = { x, y, z, 1.0 };
     double o[4];
@@ -279,7 +289,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   vtkUnstructuredGrid* grid = this->InputGrid();
   if (!grid)
     return fail(vtkCompositeDataSet::SafeDownCast(this->GetInputDataObject(0, 0))
-        ? "the composite input has no block with cells"
+        ? "the composite input has no block with 3D cells"
         : "the input is not a vtkUnstructuredGrid or a composite dataset of them");
   if (grid->GetNumberOfCells() == 0)
     return fail("the unstructured grid is empty (no cells)");
@@ -291,7 +301,11 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   if (!scalars)
     return fail(this->ArrayAccessMode == VTK_GET_ARRAY_BY_NAME && this->ArrayName && *this->ArrayName
         ? std::string("no ") + (this->ScalarMode == VTK_SCALAR_MODE_USE_CELL_FIELD_DATA ? "cell" : "point") +
-          " array named " + this->ArrayName + " to render"
+          " array named " + this->ArrayName + " to render" +
+          (vtkCompositeDataSet::SafeDownCast(this->GetInputDataObject(0, 0))
+              ? " (a composite input is merged into one grid, which keeps the arrays that every block with 3D "
+                "cells has)"
+              : "")
         : std::string("no scalars to render (set them with SelectScalarArray and a ScalarMode)"));
   if (cellFlag == 2)
     return fail("field data cannot be volume rendered");
@@ -378,6 +392,9 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   const double meanCellSize = this->WholeMeanCellSize > 0 ? this->WholeMeanCellSize : impl.MeanCellSize;
   this->EffectiveSampleDistance = this->SampleDistance > 0 ? this->SampleDistance / worldPerData : 0.5 * meanCellSize;
+  if (!(this->EffectiveSampleDistance > 0))
+    return fail("the mesh's cells have no size (their points coincide, e.g. coordinates so large that their "
+                "differences round away): nothing to render");
   {
     // A ray takes at most kSamplesPerDiagonal samples across the mesh's box: far finer steps would not
     // show and would hold the render (and ParaView) for hours.
@@ -424,9 +441,40 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   const double* aspect = ren->GetAspect();
   vtkCamera* cam = ren->GetActiveCamera();
   Projection projection;
-  vtkMatrix4x4::Multiply4x4(
-    cam->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], -1.0, 1.0), toWorld, projection.fromNdc);
-  projection.fromNdc->Invert();
+  {
+    // The camera moved by the data's centre in the world (wc = toWorld c), so that the matrix inverted
+    // has no far translation: world = L (q + c) + t = L q + wc, for q the data's coordinates less c.
+    double bounds[6];
+    grid->GetBounds(bounds);
+    double c[4] = { 0, 0, 0, 1 }, wc[4];
+    for (int a = 0; a < 3; ++a)
+      c[a] = projection.shift[a] = 0.5 * (bounds[2 * a] + bounds[2 * a + 1]);
+    toWorld->MultiplyPoint(c, wc);
+    vtkNew<vtkCamera> shifted;
+    shifted->DeepCopy(cam);
+    double position[3], focal[3];
+    cam->GetPosition(position);
+    cam->GetFocalPoint(focal);
+    for (int a = 0; a < 3; ++a)
+    {
+      position[a] -= wc[a] / wc[3];
+      focal[a] -= wc[a] / wc[3];
+    }
+    shifted->SetPosition(position);
+    shifted->SetFocalPoint(focal);
+    shifted->SetViewUp(cam->GetViewUp());
+    vtkNew<vtkMatrix4x4> linearPart;
+    linearPart->DeepCopy(toWorld);
+    for (int a = 0; a < 3; ++a)
+      linearPart->SetElement(a, 3, 0.0);
+    vtkMatrix4x4::Multiply4x4(shifted->GetCompositeProjectionTransformMatrix(aspect[0] / aspect[1], -1.0, 1.0),
+      linearPart, projection.fromNdc);
+    const double centre[4] = { 0, 0, 0, 1 };
+    double ndc[4];
+    projection.fromNdc->MultiplyPoint(centre, ndc);
+    projection.centreDepth = ndc[3] > 0 ? std::clamp(ndc[2] / ndc[3], -1.0, 1.0) : 0.0;
+    projection.fromNdc->Invert();
+  }
   // A world direction in the data's coordinates (unit length).
   auto directionToData = [&](double d[3]) {
     const double in[4] = { d[0], d[1], d[2], 0.0 };
@@ -440,17 +488,21 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   request.width = static_cast<std::uint32_t>(width);
   request.height = static_cast<std::uint32_t>(height);
   const double x0 = 1.0 / width - 1.0, y0 = 1.0 / height - 1.0; // NDC of pixel (0, 0)'s centre
+  request.parallel = cam->GetParallelProjection() != 0;
+  // The pixels' plane: the near plane, where parallel rays start; in perspective (rays from the eye) the
+  // plane through the data's centre, so that a mesh far from the origin loses no direction to the
+  // rounding of pixel00 there. The steps between pixels are taken before the data's centre is added.
+  const double plane = request.parallel ? -1.0 : projection.centreDepth;
   double p00[3], p10[3], p01[3];
-  projection.unproject(x0, y0, -1.0, p00);
-  projection.unproject(x0 + 2.0 / width, y0, -1.0, p10);
-  projection.unproject(x0, y0 + 2.0 / height, -1.0, p01);
+  projection.unprojectCentred(x0, y0, plane, p00);
+  projection.unprojectCentred(x0 + 2.0 / width, y0, plane, p10);
+  projection.unprojectCentred(x0, y0 + 2.0 / height, plane, p01);
   for (int a = 0; a < 3; ++a)
   {
-    request.pixel00[a] = p00[a];
+    request.pixel00[a] = p00[a] + projection.shift[a];
     request.pixelDx[a] = p10[a] - p00[a];
     request.pixelDy[a] = p01[a] - p00[a];
   }
-  request.parallel = cam->GetParallelProjection() != 0;
   {
     double eye[4] = { 0, 0, 0, 1 };
     cam->GetPosition(eye);

@@ -269,6 +269,26 @@ class ErrorMessages(unittest.TestCase):
         self.assertEqual(len(warnings), 1)
         self.assertGreater(image.GetPointData().GetScalars().GetRange(-1)[1], 0.0)
 
+    def test_a_mesh_whose_points_coincide_says_so(self):
+        # 1e30 plus a unit grid: the differences round away in double, every cell has no size.
+        import rayqueryvolume as rqv
+        import rqv_scenes as s
+        scene = s.mixed_mesh()
+        scene.size = 32
+        image = vtk.vtkImageData()
+        image.SetDimensions(3, 3, 3)
+        image.SetOrigin(1e30, 1e30, 1e30)
+        hexes = vtk.vtkAppendFilter()
+        hexes.SetInputData(image)
+        hexes.Update()
+        grid = hexes.GetOutput()
+        t.add_point_field(grid, "field")
+        scene.grid = grid
+        m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+        m.GlobalWarningDisplayOff()
+        s.render(scene, m)
+        self.assertIn("the mesh's cells have no size", m.GetLastError())
+
 
 if __name__ == "__main__":
     unittest.main()

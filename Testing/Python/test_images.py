@@ -380,6 +380,23 @@ class CompositeInput(unittest.TestCase):
         parts = self.render_input(lambda m: m.SetInputDataObject(collection))
         self.assertLess(float(np.abs(parts - merged).max()), 2.0 / 255)
 
+    def test_a_surface_block_keeps_no_array_from_the_solid_ones(self):
+        # The merge keeps the arrays every block has: a surface block (the mapper renders only 3D cells)
+        # is left out of it, so the solid block's array still renders.
+        blocks = vtk.vtkMultiBlockDataSet()
+        blocks.SetBlock(0, s.mixed_mesh().grid)
+        surface = vtk.vtkPolyData()
+        surface.SetPoints(t.to_vtk_points(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])))
+        surface.Allocate(1)
+        surface.InsertNextCell(vtk.VTK_TRIANGLE, 3, [0, 1, 2])
+        blocks.SetBlock(1, surface)
+        m = mapper("bvh")
+        image = s.rgb_array(s.render(s.mixed_mesh(), m, connect=lambda mm: mm.SetInputDataObject(blocks))[0])
+        self.assertEqual(m.GetLastError(), "")
+        merged = s.rgb_array(s.render(s.mixed_mesh(), mapper("bvh"))[0])
+        self.assertGreater(merged.max(), 0.2)
+        self.assertLess(float(np.abs(image - merged).max()), 2.0 / 255)
+
     def test_blocks_without_cells_are_an_error(self):
         empty = vtk.vtkMultiBlockDataSet()
         empty.SetBlock(0, vtk.vtkUnstructuredGrid())
@@ -389,7 +406,7 @@ class CompositeInput(unittest.TestCase):
         # (Uninitialised bounds: VTK culls the volume before the mapper renders; a direct render says why.)
         ren = win.GetRenderers().GetFirstRenderer()
         m.Render(ren, ren.GetVolumes().GetItemAsObject(0))
-        self.assertIn("no block with cells", m.GetLastError())
+        self.assertIn("no block with 3D cells", m.GetLastError())
 
 
 class Pieces(unittest.TestCase):

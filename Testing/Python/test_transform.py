@@ -16,8 +16,9 @@ SAME = 0.01   # RMSE (0 to 1) within which two renders are the same image
 MOVED = 0.03  # RMSE by which a transform must change the image
 
 
-def render(grid, prop, matrix=None, plane=None):
-    """The grid rendered by our mapper in a fixed view of the box [-2, 3]^3; the volume's matrix set."""
+def render(grid, prop, matrix=None, plane=None, offset=0.0):
+    """The grid rendered by our mapper in a fixed view of the box [-2, 3]^3 (moved by offset on each
+    axis); the volume's matrix set."""
     mapper = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     mapper.SetInputData(grid)
     mapper.SetScalarModeToUsePointFieldData()
@@ -36,10 +37,10 @@ def render(grid, prop, matrix=None, plane=None):
     win.SetSize(SIZE, SIZE)
     win.AddRenderer(ren)
     cam = ren.GetActiveCamera()
-    cam.SetFocalPoint(0.5, 0.5, 0.5)
-    cam.SetPosition(6.0, 4.0, 7.0)
+    cam.SetFocalPoint(0.5 + offset, 0.5 + offset, 0.5 + offset)
+    cam.SetPosition(6.0 + offset, 4.0 + offset, 7.0 + offset)
     cam.SetViewUp(0, 1, 0)
-    ren.ResetCameraClippingRange(-2, 3, -2, 3, -2, 3)
+    ren.ResetCameraClippingRange(*[v + offset for v in (-2, 3, -2, 3, -2, 3)])
     image = s.grab_window(win)
     win.Finalize()
     assert mapper.GetLastError() == "", mapper.GetLastError()
@@ -50,6 +51,7 @@ def transformed(grid, matrix):
     transform = vtk.vtkTransform()
     transform.SetMatrix(matrix)
     f = vtk.vtkTransformFilter()
+    f.SetOutputPointsPrecision(vtk.vtkAlgorithm.DOUBLE_PRECISION)
     f.SetTransform(transform)
     f.SetInputData(grid)
     f.Update()
@@ -103,6 +105,15 @@ class VolumeMatrix(unittest.TestCase):
         plane.SetOrigin(0.5, 0.5, 0.5)
         plane.SetNormal(1, 0.3, 0)
         self.check(t, plane)
+
+    def test_far_from_the_origin(self):
+        # A mesh 1e14 from the origin (double points) in the same view moved as far: the same image. The
+        # rays' plane and the unprojection are taken near the data, not at the origin.
+        t = vtk.vtkTransform()
+        t.Translate(1e14, 1e14, 1e14)
+        far = render(transformed(self.grid, t.GetMatrix()), self.prop, offset=1e14)
+        print("far from the origin: RMSE %.4f" % rmse(far, self.plain), flush=True)
+        self.assertLess(rmse(far, self.plain), SAME)
 
 
 if __name__ == "__main__":
