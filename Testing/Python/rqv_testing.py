@@ -107,6 +107,20 @@ def procedural(shape, **kw):
     return src.GetOutput()
 
 
+def voxel_grid(dimensions, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)):
+    """An image's voxels as a vtkUnstructuredGrid (vtkAppendFilter: VTK_VOXEL cells, in the image's order)."""
+    image = vtk.vtkImageData()
+    image.SetDimensions(*dimensions)
+    image.SetSpacing(*spacing)
+    image.SetOrigin(*origin)
+    append = vtk.vtkAppendFilter()
+    append.SetInputData(image)
+    append.Update()
+    grid = vtk.vtkUnstructuredGrid()
+    grid.ShallowCopy(append.GetOutput())
+    return grid
+
+
 def add_point_field(grid, name="generated"):
     """A smooth field over the grid's bounds, for meshes that carry none."""
     pts = vtk_to_numpy(grid.GetPoints().GetData()).astype(float)

@@ -188,13 +188,7 @@ class BadInput(unittest.TestCase):
         self.assertIn("no scalar array named nope", loc.GetLastError())
 
     def test_voxels_are_hexahedra(self):
-        image = vtk.vtkImageData()
-        image.SetDimensions(3, 3, 3)
-        grid = vtk.vtkUnstructuredGrid()
-        append = vtk.vtkAppendFilter()
-        append.AddInputData(image)
-        append.Update()
-        grid.ShallowCopy(append.GetOutput())
+        grid = t.voxel_grid((3, 3, 3))
         self.assertEqual(grid.GetCellType(0), vtk.VTK_VOXEL)
         xyz = np.random.default_rng(1).uniform(0.01, 1.99, (500, 3))
         expected = (np.floor(xyz[:, 2]) * 4 + np.floor(xyz[:, 1]) * 2 + np.floor(xyz[:, 0])).astype(int)
@@ -275,13 +269,7 @@ class ErrorMessages(unittest.TestCase):
         import rqv_scenes as s
         scene = s.mixed_mesh()
         scene.size = 32
-        image = vtk.vtkImageData()
-        image.SetDimensions(3, 3, 3)
-        image.SetOrigin(1e30, 1e30, 1e30)
-        hexes = vtk.vtkAppendFilter()
-        hexes.SetInputData(image)
-        hexes.Update()
-        grid = hexes.GetOutput()
+        grid = t.voxel_grid((3, 3, 3), origin=(1e30, 1e30, 1e30))
         t.add_point_field(grid, "field")
         scene.grid = grid
         m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()

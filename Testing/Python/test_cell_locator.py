@@ -154,12 +154,7 @@ class InVtkFilters(unittest.TestCase):
     def test_the_prototype_is_the_one_that_answers(self):
         # 1e-10 beyond a face: inside by our rule (parametric margin >= -1e-9, STABILITY.md), outside by
         # the default locator's tolerance here; the mask tells which locator answered.
-        image = vtk.vtkImageData()
-        image.SetDimensions(3, 3, 3)
-        hexes = vtk.vtkAppendFilter()
-        hexes.SetInputData(image)
-        hexes.Update()
-        grid = hexes.GetOutput()
+        grid = t.voxel_grid((3, 3, 3))
         poly = vtk.vtkPolyData()
         poly.SetPoints(t.to_vtk_points(np.array([[2.0 + 1e-10, 1.0, 1.0], [1.5, 1.5, 1.5]])))
         masks = [list(arrays(probed(poly, grid, prototype), "vtkValidPointMask")[0])
@@ -176,22 +171,17 @@ class InVtkFilters(unittest.TestCase):
 
     def test_find_cell_answers_where_the_method_cannot_hold_the_mesh(self):
         # bvh's float coordinates overflow 1e20 from the centre; FindCell answers on the host in double.
-        image = vtk.vtkImageData()
-        image.SetDimensions(3, 3, 3)
-        image.SetSpacing(1e20, 1e20, 1e20)
-        hexes = vtk.vtkAppendFilter()
-        hexes.SetInputData(image)
-        hexes.Update()
+        hexes = t.voxel_grid((3, 3, 3), spacing=(1e20, 1e20, 1e20))
         loc = rqv.vtkRayQueryLocator()
         loc.SetMethod("bvh")
-        loc.SetDataSet(hexes.GetOutput())
+        loc.SetDataSet(hexes)
         loc.GlobalWarningDisplayOff()
         self.assertEqual(loc.TryBuildLocator(), 0)
         self.assertIn("overflow", loc.GetLastError())
         self.assertEqual(loc.FindCell([1.5e20, 0.5e20, 0.5e20]), 1)
         # A mesh nobody can locate in: one error however many points are asked, -1 for each.
         bad = vtk.vtkUnstructuredGrid()
-        bad.DeepCopy(hexes.GetOutput())
+        bad.DeepCopy(hexes)
         bad.GetPoints().SetPoint(0, float("nan"), 0, 0)
         loc.SetDataSet(bad)
         errors = []

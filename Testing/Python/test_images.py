@@ -480,13 +480,7 @@ class Pieces(unittest.TestCase):
         return float(np.abs(blended - whole)[..., :3].max()) * 255
 
     def grid(self):
-        image = vtk.vtkImageData()
-        image.SetDimensions(21, 21, 21)
-        image.SetSpacing(0.05, 0.05, 0.05)
-        hexes = vtk.vtkAppendFilter()
-        hexes.SetInputData(image)
-        hexes.Update()
-        grid = hexes.GetOutput()
+        grid = t.voxel_grid((21, 21, 21), spacing=(0.05, 0.05, 0.05))
         f = vtk.vtkDoubleArray()
         f.SetName("f")
         for i in range(grid.GetNumberOfPoints()):
