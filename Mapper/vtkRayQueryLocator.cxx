@@ -592,7 +592,8 @@ int vtkRayQueryLocator::SampleScalars(vtkPoints* points, vtkFloatArray* values)
 {
   if (!(points && values))
   {
-    this->Impl->LastError = std::string("SampleScalars: ") + (points ? "no array for the values given" : "no points given");
+    this->Impl->LastError =
+      std::string("SampleScalars: ") + (points ? "no array for the values given" : "no points given");
     vtkErrorMacro(<< this->Impl->LastError);
     return 0;
   }

@@ -218,9 +218,9 @@ struct Projection
 };
 
 // Component c's transfer functions as one table over their joint range: colour, and the attenuation per
-// data unit (worldPerData world units), appended to the request's. As in VTK's unstructured-grid mappers (projected tetrahedra, the
-// ray integrators), the scalar opacity is an attenuation per ScalarOpacityUnitDistance, so values above 1
-// mean something and are not clamped.
+// data unit (worldPerData world units), appended to the request's. As in VTK's unstructured-grid mappers
+// (projected tetrahedra, the ray integrators), the scalar opacity is an attenuation per
+// ScalarOpacityUnitDistance, so values above 1 mean something and are not clamped.
 void appendTransferTable(vtkVolumeProperty* property, int c, double worldPerData, rqv::RenderRequest& request)
 {
   vtkPiecewiseFunction* opacity = property->GetScalarOpacity(c);
