@@ -16,6 +16,7 @@
 #include <vtkPolyData.h>
 #include <vtkUnstructuredGrid.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -204,6 +205,28 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
     result.Warnings.push_back(std::to_string(count) + " " + typeName(type) + " cells (not 3D) are ignored");
   if (flat)
     result.Warnings.push_back(std::to_string(flat) + " tetrahedra of zero volume are ignored (they hold no point)");
+  {
+    // A point no cell uses may hold anything (some writers leave NaN there): a non-finite one is put on a
+    // used point, where it changes no bounds, and said; a used one stays the mesh's error (validate).
+    std::vector<char> used(std::size_t(nPoints), 0);
+    for (const std::int64_t id : mesh.connectivity)
+      if (id >= 0 && id < nPoints)
+        used[std::size_t(id)] = 1;
+    const auto firstUsed = std::find(used.begin(), used.end(), 1);
+    vtkIdType moved = 0;
+    for (vtkIdType i = 0; firstUsed != used.end() && i < nPoints; ++i)
+    {
+      double* p = mesh.points.data() + 3 * i;
+      if (used[std::size_t(i)] || (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])))
+        continue;
+      std::copy_n(mesh.points.data() + 3 * (firstUsed - used.begin()), 3, p);
+      ++moved;
+    }
+    if (moved)
+      result.Warnings.push_back(moved == 1
+          ? std::string("1 point that no cell uses has non-finite coordinates: it is ignored")
+          : std::to_string(moved) + " points that no cell uses have non-finite coordinates: they are ignored");
+  }
   if (mesh.cellCount() == 0)
     result.Error = flat ? "the unstructured grid has no 3D cells of positive volume (" + std::to_string(flat) +
         " tetrahedra of zero volume)"

@@ -170,6 +170,18 @@ class BadInput(unittest.TestCase):
         self.assertEqual(ok, 0)
         self.assertIn("non-finite", error)
 
+    def test_nan_coordinates_of_a_point_no_cell_uses_are_ignored(self):
+        # (some writers leave garbage in unused points; vtkProbeFilter never reads them either)
+        grid = t.procedural("hex-grid", Resolution=2)
+        unused = grid.GetPoints().InsertNextPoint(math.nan, 0, 0)
+        grid.GetPointData().GetArray("field").InsertNextValue(0.0)
+        self.assertEqual(unused, grid.GetNumberOfPoints() - 1)
+        xyz = first_point(grid)
+        for method in ("host", "bvh"):
+            loc = t.locator(grid, method)
+            self.assertEqual(t.find_cells(loc, xyz).tolist(), [0], method)
+            self.assertIn("1 point that no cell uses has non-finite coordinates", loc.GetWarnings())
+
     def test_nan_scalars_sample_as_nan(self):
         grid = t.procedural("tet-grid", Resolution=3)
         field = grid.GetPointData().GetArray("field")
