@@ -206,12 +206,19 @@ vtkRayQueryConvertedMesh vtkRayQueryConvertGrid(vtkUnstructuredGrid* grid)
   if (flat)
     result.Warnings.push_back(std::to_string(flat) + " tetrahedra of zero volume are ignored (they hold no point)");
   {
-    // A point no cell uses may hold anything (some writers leave NaN there): a non-finite one is put on a
-    // used point, where it changes no bounds, and said; a used one stays the mesh's error (validate).
+    // A point no cell of the grid uses may hold anything (some writers leave NaN there): a non-finite one
+    // is put on a used point, where it changes no bounds, and said; a used one stays the mesh's error
+    // (validate; the cells it makes flat or ignored count as using it).
     std::vector<char> used(std::size_t(nPoints), 0);
-    for (const std::int64_t id : mesh.connectivity)
-      if (id >= 0 && id < nPoints)
-        used[std::size_t(id)] = 1;
+    for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c)
+    {
+      vtkIdType count = 0;
+      const vtkIdType* cellIds = nullptr;
+      grid->GetCellPoints(c, count, cellIds);
+      for (vtkIdType k = 0; k < count; ++k)
+        if (cellIds[k] >= 0 && cellIds[k] < nPoints)
+          used[std::size_t(cellIds[k])] = 1;
+    }
     const auto firstUsed = std::find(used.begin(), used.end(), 1);
     vtkIdType moved = 0;
     for (vtkIdType i = 0; firstUsed != used.end() && i < nPoints; ++i)
