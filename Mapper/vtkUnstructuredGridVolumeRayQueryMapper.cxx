@@ -201,13 +201,8 @@ struct Projection
   vtkNew<vtkMatrix4x4> fromNdc;
   double shift[3] = { 0, 0, 0 };
   double centreDepth = 0; // the NDC depth of the data's centre, clamped to [-1, 1]
+  // An NDC point in the data's coordinates less `shift`.
   void unproject(double x, double y, double z, double out[3]) const
-  {
-    unprojectCentred(x, y, z, out);
-    for (int a = 0; a < 3; ++a)
-      out[a] += shift[a];
-  }
-  void unprojectCentred(double x, double y, double z, double out[3]) const
   {
     const double in[4] = { x, y, z, 1.0 };
     double o[4];
@@ -371,14 +366,13 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   vtkMatrix4x4* toWorld = vol->GetMatrix();
   vtkNew<vtkMatrix4x4> toData;
   vtkMatrix4x4::Invert(toWorld, toData);
-  const bool transformed = !toWorld->IsIdentity();
   // World lengths per data length (the cube root of the volume's scaling): the opacity's unit distance
   // and a SampleDistance the user sets are world lengths, the rays' steps data lengths.
   double linear[3][3];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       linear[i][j] = toWorld->GetElement(i, j);
-  const double worldPerData = transformed ? std::cbrt(std::abs(vtkMath::Determinant3x3(linear))) : 1.0;
+  const double worldPerData = std::cbrt(std::abs(vtkMath::Determinant3x3(linear)));
   if (!(worldPerData > 0) || !std::isfinite(worldPerData))
     return fail("the volume's matrix is singular or not finite: it has no inverse to cast rays through");
 
@@ -494,9 +488,9 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   // rounding of pixel00 there. The steps between pixels are taken before the data's centre is added.
   const double plane = request.parallel ? -1.0 : projection.centreDepth;
   double p00[3], p10[3], p01[3];
-  projection.unprojectCentred(x0, y0, plane, p00);
-  projection.unprojectCentred(x0 + 2.0 / width, y0, plane, p10);
-  projection.unprojectCentred(x0, y0 + 2.0 / height, plane, p01);
+  projection.unproject(x0, y0, plane, p00);
+  projection.unproject(x0 + 2.0 / width, y0, plane, p10);
+  projection.unproject(x0, y0 + 2.0 / height, plane, p01);
   for (int a = 0; a < 3; ++a)
   {
     request.pixel00[a] = p00[a] + projection.shift[a];
@@ -541,6 +535,9 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   {
     if (planes->GetNumberOfItems() > 6)
       return fail("at most 6 clipping planes, not " + std::to_string(planes->GetNumberOfItems()));
+    // A world plane (n, d) is the plane toWorld^T (n, d) in the data's coordinates.
+    vtkNew<vtkMatrix4x4> transpose;
+    vtkMatrix4x4::Transpose(toWorld, transpose);
     for (int i = 0; i < planes->GetNumberOfItems(); ++i)
     {
       vtkPlane* plane = planes->GetItem(i);
@@ -549,11 +546,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       plane->GetOrigin(o);
       if (!(vtkMath::Normalize(n) > 0))
         return fail("clipping plane " + std::to_string(i) + " has no normal");
-      // A world plane (n, d) is the plane toWorld^T (n, d) in the data's coordinates.
       const double world[4] = { n[0], n[1], n[2], -vtkMath::Dot(n, o) };
       double data[4];
-      vtkNew<vtkMatrix4x4> transpose;
-      vtkMatrix4x4::Transpose(toWorld, transpose);
       transpose->MultiplyPoint(world, data);
       const double length = vtkMath::Norm(data);
       request.clipPlanes.push_back({ data[0] / length, data[1] / length, data[2] / length, data[3] / length });
@@ -661,6 +655,8 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     float* z = ren->GetRenderWindow()->GetZbufferData(x1, y1, x1 + viewportWidth - 1, y1 + viewportHeight - 1);
     if (z)
     {
+      const double eyeCentred[3] = { request.eye[0] - projection.shift[0], request.eye[1] - projection.shift[1],
+        request.eye[2] - projection.shift[2] };
       impl.Depth.assign(std::size_t(width) * height, std::numeric_limits<float>::infinity());
       for (int j = 0; j < height; ++j)
         for (int i = 0; i < width; ++i)
@@ -671,19 +667,20 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
           if (depth >= 1.0)
             continue; // background
           const double ndcX = x0 + 2.0 * i / width, ndcY = y0 + 2.0 * j / height;
-          double world[3], near[3];
-          projection.unproject(ndcX, ndcY, 2.0 * depth - 1.0, world);
+          // (both ends less the data's centre, as the rays were made)
+          double hit[3], near[3];
+          projection.unproject(ndcX, ndcY, 2.0 * depth - 1.0, hit);
           double distance = 0;
           if (request.parallel)
           {
             projection.unproject(ndcX, ndcY, -1.0, near);
             for (int a = 0; a < 3; ++a)
-              distance += (world[a] - near[a]) * request.viewDirection[a];
+              distance += (hit[a] - near[a]) * request.viewDirection[a];
           }
           else
           {
             for (int a = 0; a < 3; ++a)
-              distance += (world[a] - request.eye[a]) * (world[a] - request.eye[a]);
+              distance += (hit[a] - eyeCentred[a]) * (hit[a] - eyeCentred[a]);
             distance = std::sqrt(distance);
           }
           impl.Depth[std::size_t(j) * width + i] = static_cast<float>(distance);
