@@ -9,7 +9,8 @@ and rqv-bench-render's lines, --progress marks included), Test*.log, clocks_samp
 run.json: {"card", "host", "commit", "date", "calls": [the device tool's commands], "label" (a row tag for an
 older run, e.g. "H200"), "min_cells" (an older run's rows kept: those of at least that many cells, e.g. its
 100 M-cell rows beside a newer run of the smaller meshes), "note"; a stored run keeps "clocks" {MHz: samples}
-and "peak_mb" [host, GPU] there instead of the sample files}. The first run is the current one; later runs add their rows, tagged. Without
+and "peak_mb" [host, GPU] there instead of the sample files}, and memory/*.jsonl (run.sh memory: each
+method's bytes by buffer). The first run is the current one; later runs add their rows, tagged. Without
 --markdown the section is printed; with it, it replaces the section between the file's gpu markers.
 """
 import argparse
