@@ -125,8 +125,9 @@ struct CellAccess
       rqv::prefetchLine(this->Offsets64 + cell);
     else
       rqv::prefetchLine(this->Offsets32 + cell);
-    rqv::prefetchLine(this->Types + cell);
+    this->PrefetchType(cell);
   }
+  void PrefetchType(vtkIdType cell) const { rqv::prefetchLine(this->Types + cell); }
   void PrefetchCorners(vtkIdType cell) const
   {
     if (this->Offsets64)

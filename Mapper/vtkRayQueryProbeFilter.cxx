@@ -541,7 +541,11 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         if (local)
         {
           if (hostCell(k + kAheadOffset))
+          {
+            // LinearCorners reads the grid's cell type by VTK id: at random in the grid's own order.
             rqv::prefetchLine(&hostMesh->cellOffsets[local[k + kAheadOffset]]);
+            access.PrefetchType(vtkIdType(cells[std::size_t(k + kAheadOffset)]));
+          }
           if (hostCell(k + kAheadCorners))
           {
             // A cell's ids (up to 64 bytes) may straddle two lines: both.
