@@ -411,14 +411,16 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
     this->EffectiveSampleDistance *= 2;
 
   // VTK's budget rule (vtkUnstructuredGridVolumeRayCastMapper): the image sample distance from the last
-  // render's time against the time the volume is allocated now.
+  // render's time against the time the volume is allocated now, aimed a fifth under that time (VTK's aims at
+  // it, so that every other frame runs over: frame times vary, and the window's own work comes on top).
+  constexpr double kBudgetShare = 0.8;
   const double oldImageSampleDistance = this->ImageSampleDistance;
   const auto timeKey = std::make_pair(ren, vol);
   if (this->AutoAdjustSampleDistances)
   {
     const auto last = impl.RenderTimes.find(timeKey);
     const double oldTime = last == impl.RenderTimes.end() ? 0.0 : last->second;
-    const double newTime = vol->GetAllocatedRenderTime();
+    const double newTime = kBudgetShare * vol->GetAllocatedRenderTime();
     if (newTime > 0)
       this->ImageSampleDistance *= std::sqrt(oldTime / newTime);
     this->ImageSampleDistance =

@@ -73,7 +73,7 @@ public:
    * ImageSampleDistance x ImageSampleDistance pixels (default 1); with AutoAdjustSampleDistances on (the
    * default) each render sets ImageSampleDistance from the last render's time and the volume's allocated
    * render time (vtkVolume::GetAllocatedRenderTime, which the render window's DesiredUpdateRate sets:
-   * ParaView raises it while the mouse moves), times sqrt(last / allocated), kept within
+   * ParaView raises it while the mouse moves), times sqrt(last / (0.8 allocated)), kept within
    * [MinimumImageSampleDistance, MaximumImageSampleDistance] (defaults 1 and 10); and, as VTK's GPU and
    * fixed-point ray casters do, a render allocated less than a second samples at twice the sample distance
    * along the ray. A still render (the window's default rate) so gets the full-quality image, an
