@@ -184,13 +184,13 @@ struct CellAccess
     }
   }
 
-  // Corner count and weights of `cell` at `pcoords`, its point ids read from `meshIds` (the same cell's
-  // ids in a copy of the grid's connectivity, the host locator's, numbered by `pointOf`'s map to the
-  // grid's: near the last cell's in Morton order, where the grid's own need not be); 0 where the cell is
-  // not a linear tet, pyramid, wedge or hexahedron (VTK's order is then not the copy's: Corners decides).
+  // Corner count and weights of `cell` at `pcoords`, its point ids read from `corners` (the same cell's
+  // grid point ids in the host locator's table, rqv::HostLocator::originalCorners: near the last cell's
+  // in Morton order, where the grid's own need not be); 0 where the cell is not a linear tet, pyramid,
+  // wedge or hexahedron (VTK's order is then not the table's: Corners decides).
   // Nothing to refine: the host's solve is double.
-  int LinearCorners(vtkIdType cell, const std::int64_t* meshIds, const std::uint32_t* pointOf,
-    const double pcoords[3], vtkIdType* ids, double* weights) const
+  int LinearCorners(vtkIdType cell, const std::uint32_t* corners, const double pcoords[3], vtkIdType* ids,
+    double* weights) const
   {
     const unsigned char type = this->Types[cell];
     if (type != VTK_TETRA && type != VTK_PYRAMID && type != VTK_WEDGE && type != VTK_HEXAHEDRON)
@@ -198,7 +198,7 @@ struct CellAccess
     const Linear linear = linearType(type);
     const int n = cornerCount(linear);
     for (int k = 0; k < n; ++k)
-      ids[k] = static_cast<vtkIdType>(pointOf[meshIds[k]]);
+      ids[k] = static_cast<vtkIdType>(corners[k]);
     shapeFunctions(linear, pcoords, weights);
     return n;
   }

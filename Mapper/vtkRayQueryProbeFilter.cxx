@@ -520,13 +520,14 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
   // Hints ahead of the reads at random: the offset first, then (once it has come) what it points to.
   constexpr vtkIdType kAheadOffset = 16, kAheadCorners = 8; // 32/16 and 48/24 were level
   auto located = [&](vtkIdType k) { return k < n && cells[std::size_t(k)] >= 0 && cells[std::size_t(k)] < nCells; };
-  // The host's answers read their corners from its own copy of the cells, in the queries' Morton order
+  // The host's answers read their corners from its own table of them, in the queries' Morton order
   // (the grid's connectivity, read in that order, stalled most of the interpolation). Not where blanked
   // cells may have been swapped for visible ones (preferVisibleCells): the host's cell is then another.
-  const rqv::HostLocator* host = hostLocal && !access.Ghosts && locator->GetInternals().UseHost
+  rqv::HostLocator* host = hostLocal && !access.Ghosts && locator->GetInternals().UseHost
     ? locator->GetInternals().Host.get() : nullptr;
   const std::uint32_t* local = host ? impl.Scratch.Local.data() : nullptr;
-  const rqv::Mesh* hostMesh = host ? &host->localMesh() : nullptr;
+  const std::uint32_t* hostCorners = host ? host->originalCorners() : nullptr;
+  constexpr std::size_t kSlots = rqv::HostLocator::kCornerSlots;
   auto hostCell = [&](vtkIdType k) {
     return local && k < n && cells[std::size_t(k)] >= 0 && local[k] != rqv::HostLocator::kNoCell;
   };
@@ -540,19 +541,13 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         const vtkIdType k = first + i;
         if (local)
         {
-          if (hostCell(k + kAheadOffset))
-          {
-            // LinearCorners reads the grid's cell type by VTK id: at random in the grid's own order.
-            rqv::prefetchLine(&hostMesh->cellOffsets[local[k + kAheadOffset]]);
+          if (hostCell(k + kAheadOffset)) // LinearCorners reads the grid's cell type by VTK id, at random
             access.PrefetchType(vtkIdType(cells[std::size_t(k + kAheadOffset)]));
-          }
-          if (hostCell(k + kAheadCorners))
+          if (hostCell(k + kAheadCorners)) // (a cell's 32 bytes may straddle two lines: both)
           {
-            // A cell's ids (up to 64 bytes) may straddle two lines: both.
-            const std::uint32_t c = local[k + kAheadCorners];
-            const std::int64_t* ids = hostMesh->cellPoints(c);
-            rqv::prefetchLine(ids);
-            rqv::prefetchLine(ids + hostMesh->cellSize(c) - 1);
+            const std::uint32_t* corners = hostCorners + kSlots * local[k + kAheadCorners];
+            rqv::prefetchLine(corners);
+            rqv::prefetchLine(corners + kSlots - 1);
           }
         }
         else
@@ -568,7 +563,7 @@ bool vtkRayQueryProbeFilter::ProbeWithRayQueries(vtkDataSet* input, vtkUnstructu
         if (cell >= 0 && cell < nCells)
         {
           if (hostCell(k))
-            corners = access.LinearCorners(cell, hostMesh->cellPoints(local[k]), host->originalPoints(), pcoords.data() + 3 * k,
+            corners = access.LinearCorners(cell, hostCorners + kSlots * local[k], pcoords.data() + 3 * k,
               b.Ids + i * kMaxCorners, b.Weights + i * kMaxCorners);
           if (corners == 0)
             corners = access.Corners(cell, queries + 3 * k, pcoords.data() + 3 * k, b.Ids + i * kMaxCorners,

@@ -81,6 +81,11 @@ public:
   // the mesh's id of its point i.
   const Mesh& localMesh() const { return mesh_; }
   const std::uint32_t* originalPoints() const { return originalPoint_.data(); }
+  // The mesh's point ids of each local cell's corners, kCornerSlots a cell (a tet's last four unused): an
+  // interpolation reads one line there where localMesh()'s ids and originalPoints() took two dependent
+  // reads. Made on the first call and kept (one call at a time, as locate).
+  static constexpr std::size_t kCornerSlots = 8;
+  const std::uint32_t* originalCorners();
   static constexpr std::uint32_t kNoCell = 0xffffffffu;
 
   unsigned threadCount() const { return threads_; }
@@ -155,6 +160,7 @@ private:
   std::vector<std::uint32_t> originalPoint_; // the mesh's id of each local point
   const Mesh mesh_;                         // recentred on origin_, cells in Morton order
   std::vector<std::uint32_t> localCell_;    // the inverse of originalCell_
+  std::vector<std::uint32_t> originalCorners_; // originalCorners(), empty until asked for
   reference::ReferenceLocator grid_;
   unsigned threads_ = 1;
   std::vector<std::uint32_t> neighbours_; // 6 per cell, kNone on the boundary: built first, then moved into the records (empty after)

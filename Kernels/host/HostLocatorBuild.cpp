@@ -461,10 +461,30 @@ void HostLocator::buildSeeds()
     seeds_[i] = cells[i] < 0 ? kNone : localCell_[cells[i]];
 }
 
+const std::uint32_t* HostLocator::originalCorners()
+{
+  const std::size_t cellCount = mesh_.cellCount();
+  if (originalCorners_.empty() && cellCount > 0)
+  {
+    originalCorners_.resize(kCornerSlots * cellCount);
+    parallelRanges(cellCount, threads_, [&](unsigned, std::size_t begin, std::size_t end) {
+      for (std::size_t c = begin; c < end; ++c)
+      {
+        const std::int64_t* ids = mesh_.cellPoints(c);
+        const std::int64_t size = mesh_.cellSize(c);
+        for (std::size_t k = 0; k < kCornerSlots; ++k)
+          originalCorners_[kCornerSlots * c + k] = std::int64_t(k) < size ? originalPoint_[std::size_t(ids[k])] : 0;
+      }
+    });
+  }
+  return originalCorners_.data();
+}
+
 std::size_t HostLocator::memoryBytes() const
 {
   return (mesh_.points.size() + mesh_.cellOffsets.size() + mesh_.connectivity.size()) * 8 +
-    (neighbours_.size() + seeds_.size() + originalCell_.size() + originalPoint_.size() + localCell_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
+    (neighbours_.size() + seeds_.size() + originalCell_.size() + originalPoint_.size() + localCell_.size() +
+      originalCorners_.size()) * sizeof(std::uint32_t) + flags_.size() + tetSteps_.size() * sizeof(CellStep) + facePlanes_.size() * sizeof(FacePlanes) + grid_.memoryBytes();
 }
 
 } // namespace rqv

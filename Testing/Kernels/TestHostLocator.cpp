@@ -258,6 +258,25 @@ TEST(HostLocator, AnswersInTheMeshsOwnIdsWhateverItsOrder)
   HostLocatorStatistics s;
   expectAgreesWithReference(shuffled, xyz, "shuffled mixed mesh", 2, &s);
   EXPECT_TRUE(s.sorted);
+
+  // Each answer's local cell names the mesh cell's own corners, in its order, in originalCorners().
+  HostLocator host(shuffled, 2);
+  std::vector<std::int64_t> cells(xyz.size() / 3);
+  std::vector<std::uint32_t> local(cells.size());
+  host.locate(xyz.data(), cells.size(), cells.data(), nullptr, false, local.data());
+  const std::uint32_t* corners = host.originalCorners();
+  std::size_t found = 0;
+  for (std::size_t i = 0; i < cells.size(); ++i)
+  {
+    ASSERT_EQ(cells[i] < 0, local[i] == HostLocator::kNoCell) << "point " << i;
+    if (cells[i] < 0)
+      continue;
+    ++found;
+    const std::int64_t* ids = shuffled.cellPoints(std::size_t(cells[i]));
+    for (std::int64_t k = 0; k < shuffled.cellSize(std::size_t(cells[i])); ++k)
+      ASSERT_EQ(corners[HostLocator::kCornerSlots * local[i] + k], std::uint32_t(ids[k])) << "point " << i << " corner " << k;
+  }
+  EXPECT_GT(found, cells.size() / 2);
 }
 
 TEST(HostLocator, TetStepsAreTheReferencesTestOnSliversTinyAndFlatTets)
