@@ -197,20 +197,21 @@ def markdown(results, points, command, load, device, date=None):
     """BENCHMARKS.md's probe-filter section body: provenance, the goal, one row per filter (the peers first).
     results: (mesh spec, cells, Sequential peer, STDThread peer, [(method, ours())]) per mesh."""
     head = ["mesh", "cells", "filter", "warm s", "probes/s", "× vtkProbeFilter Sequential / STDThread", "cold s",
-            "preparation s", "check s (corrected)"]
+            "preparation s", "check s (corrected)", "warm s without the check (× Sequential)"]
     rows, goal, valid = [], [], set()
     for spec, cells, sequential, threaded, ours_here in results:
         for p in (sequential, threaded):
             rows.append([spec, f"{cells:,}", "vtkProbeFilter (%s, %d thread%s)" % (
                 p["backend"], p["threads"], "s" if p["threads"] > 1 else ""), "%.2f" % p["warm"],
                 fmt_rate(rate(points, p["warm"])), "1" if p is sequential else "%.2f" % (sequential["warm"] / p["warm"]),
-                "%.2f" % p["cold"], "locator %.2f" % p["locator_build"], "–"])
+                "%.2f" % p["cold"], "locator %.2f" % p["locator_build"], "–", "–"])
             valid.add(p["valid"])
         for method, r in ours_here:
             rows.append([spec, f"{cells:,}", "vtkRayQueryProbeFilter %s" % method, "%.2f" % r["warm"],
                          fmt_rate(rate(points, r["warm"])),
                          "%.1f / %.1f" % (sequential["warm"] / r["warm"], threaded["warm"] / r["warm"]),
-                         "%.2f" % r["cold"], "%.2f" % r["preparation"], "%.2f (%d)" % (r["check"], r["corrected"])])
+                         "%.2f" % r["cold"], "%.2f" % r["preparation"], "%.2f (%d)" % (r["check"], r["corrected"]),
+                         "%.2f (%.1f)" % (r["warm"] - r["check"], sequential["warm"] / (r["warm"] - r["check"]))])
             valid.add(r["valid"])
         if ours_here:
             method, r = min(ours_here, key=lambda mr: mr[1]["warm"])
@@ -221,7 +222,9 @@ def markdown(results, points, command, load, device, date=None):
         f"{points:,} random points in the mesh's box; every point and cell array probed; *warm*: Update again on the "
         "same source (what a pipeline pays for new points), the fastest of the repeats; *cold*: the first Update (the "
         "peer builds its locator, ours converts and prepares). Every kernel answer is checked in double by the cell's own test and the "
-        "points that fail it located again by `host` (*check*). " +
+        "points that fail it located again by `host` (*check*); *without the check*: what the kernels' own answers "
+        "cost, the warm run less its check (a pass of its own over the answers; unchecked answers would have their "
+        "parametric coordinates refined in double instead, not counted here). " +
         (f"Every filter found the same {valid.pop():,} points." if len(valid) == 1 else
          "The filters found different numbers of points: " + ", ".join(map(str, sorted(valid))) + "."), "",
         "**Goal (issue 30): 100x vtkProbeFilter (Sequential) on each mesh: met on %d of %d** (the fastest filter: %s)."
