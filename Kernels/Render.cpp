@@ -361,6 +361,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   Device& device = *impl.device;
   impl.lastKernelSeconds = 0;
   impl.lastGpuSeconds = -1;
+  impl.render.lastCompiled = false;
   if (request.width == 0 || request.height == 0)
     return;
   if (!(request.sampleDistance > 0))
@@ -627,6 +628,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     if (rayTraced || bvhShell)
       kernel->bindAccelerationStructure(0, rayTraced ? methodImpl.accelerationStructure() : state.shell.tlas());
     found = state.kernels.emplace(key, std::move(kernel)).first;
+    state.lastCompiled = true;
   }
   Kernel& kernel = *found->second;
   if (rayTraced || bvhShell)
@@ -672,6 +674,11 @@ std::uint32_t adaptiveLatticeStep(const RenderRequest& request)
 std::size_t Scene::lastRenderRays() const
 {
   return impl_->render.lastRays;
+}
+
+bool Scene::lastRenderCompiled() const
+{
+  return impl_->render.lastCompiled;
 }
 
 MemoryReport Scene::renderMemory()

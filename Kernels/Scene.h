@@ -193,6 +193,9 @@ public:
   void render(Method method, const RenderRequest& request, std::uint32_t* rgba);
   // Rays the last frame traced: width * height, or fewer with adaptive sampling.
   std::size_t lastRenderRays() const;
+  // Whether the last frame made a new kernel: its launches then include the driver's compile where it
+  // compiles at the first dispatch (lavapipe), so its time is not a frame's.
+  bool lastRenderCompiled() const;
   // Device memory of the marcher's own structures (walk table, boundary shell, frame buffers).
   MemoryReport renderMemory();
 

@@ -64,6 +64,7 @@ struct Scene::Impl
     float boxLo[3] = { 0, 0, 0 }, boxHi[3] = { 0, 0, 0 };
     bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced
+    bool lastCompiled = false; // the last frame made a new kernel
     // (method, bvh with the shell, blend mode, clipping planes)
     std::map<std::tuple<Method, bool, std::uint32_t, std::uint32_t>, std::unique_ptr<Kernel>> kernels;
   } render;

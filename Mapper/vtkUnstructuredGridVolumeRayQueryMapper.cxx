@@ -695,8 +695,11 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   impl.Image.resize(std::size_t(width) * height);
   if (impl.PlainTime.GetMTime() > internals.MeshTime.GetMTime())
     request.coherent = false;
+  // The render calls' own time, for the budget below: their preparation and the marcher's launches.
+  double renderCalls = 0;
   try
   {
+    const rqv::Stopwatch rendering;
     try
     {
       internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
@@ -714,6 +717,7 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
       internals.Scene->render(internals.ResolvedMethod, request, impl.Image.data());
     }
     impl.TracedFraction = double(internals.Scene->lastRenderRays()) / double(impl.Image.size());
+    renderCalls = rendering.seconds();
   }
   catch (const std::exception& e)
   {
@@ -736,7 +740,14 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   }
   impl.Display.Draw(ren, impl.Image.data(), width, height, static_cast<float>(2.0 * depth - 1.0));
   this->TimeToDraw = impl.Timer.seconds();
-  impl.RenderTimes[timeKey] = marchTimer.seconds();
+  // The budget's time leaves out what the render call prepared (the marcher's structures: paid once), so
+  // that a slow first frame does not make the frames after it coarser; a frame that compiled a kernel (in
+  // its first launch, on lavapipe) tells nothing of a frame's cost, and the next starts from the finest.
+  const double prepared = std::max(0.0, renderCalls - internals.Scene->lastKernelSeconds());
+  if (internals.Scene->lastRenderCompiled())
+    impl.RenderTimes.erase(timeKey);
+  else
+    impl.RenderTimes[timeKey] = std::max(0.0, marchTimer.seconds() - prepared);
 }
 
 void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent indent)

@@ -248,6 +248,42 @@ class RenderBudget(unittest.TestCase):
         self.assertEqual(m.GetEffectiveSampleDistance(), still_step)
 
 
+    def test_a_first_render_that_compiles_does_not_make_the_next_one_coarser(self):
+        # The first render compiles the marcher's kernel (lavapipe: in its first launch; on a fresh machine,
+        # minutes on each of pvbatch's ranks), which the budget must not take for a frame's cost. Mesa's
+        # shader cache off: the compile is paid here whatever ran before.
+        script = textwrap.dedent("""
+            import vtk, rayqueryvolume as rqv, rqv_scenes as s
+            scene = s.disk_hexes()
+            m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
+            m.SetInputData(scene.grid)
+            m.SetScalarModeToUsePointFieldData()
+            m.SelectScalarArray(scene.array)
+            volume = vtk.vtkVolume()
+            volume.SetMapper(m)
+            volume.SetProperty(scene.prop)
+            ren = vtk.vtkRenderer()
+            ren.AddVolume(volume)
+            win = vtk.vtkRenderWindow()
+            win.SetOffScreenRendering(1)
+            win.SetSize(32, 32)
+            win.AddRenderer(ren)
+            ren.ResetCamera()
+            win.Render()
+            first = m.GetTimeToDraw()
+            win.SetDesiredUpdateRate(10.0 / first)  # a tenth of the first render: far more than a frame needs
+            win.Render()
+            print("times:", first, m.GetTimeToDraw())
+            print("image sample distance:", m.GetImageSampleDistance())
+            """)
+        p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+                           env=dict(os.environ, MESA_SHADER_CACHE_DISABLE="true"))
+        self.assertEqual(p.returncode, 0, p.stderr[-2000:])
+        first, second = (float(v) for v in p.stdout.split("times:")[1].split()[:2])
+        self.assertGreater(first, 10 * second, "the test needs a first render mostly compile")
+        self.assertIn("image sample distance: 1.0\n", p.stdout, "the budget took the compile for a frame's cost")
+
+
 class StillDefault(unittest.TestCase):
     """The still render's default samples adaptively (16-pixel blocks, tolerance 0.1: the fastest setting
     measured at no more image error than projected tetrahedra): it traces fewer rays than pixels and gives
