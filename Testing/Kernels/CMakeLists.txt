@@ -14,8 +14,11 @@ if (RQV_WITH_VULKAN)
   # The same tests with the query buffers staged as on a discrete GPU (RQV_STAGED_IO: the points through
   # a kept upload buffer, the answers through a kept readback buffer), on lavapipe.
   add_test(NAME TestScene.staged_io COMMAND TestScene)
+  # After TestScene, not beside it: on a fresh machine both would compile the same kernels at once (Mesa's
+  # shader cache keeps them for the second).
   set_tests_properties(TestScene.staged_io PROPERTIES
-    ENVIRONMENT "RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_STAGED_IO=1" LABELS "kernels")
+    ENVIRONMENT "RQV_DATA_DIR=${RQV_DATA_DIR};XDG_RUNTIME_DIR=/tmp;RQV_STAGED_IO=1" LABELS "kernels"
+    DEPENDS TestScene)
 endif ()
 if (RQV_WITH_VULKAN)
   rqv_add_gtest(TestBilinear TestBilinear.cpp LIBS rqv_kernel_test_support)
