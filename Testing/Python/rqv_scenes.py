@@ -271,6 +271,12 @@ ALL = [iron_protein, disk_hexes, fs8_wedges, angular_sector, can_cell_data, mixe
 def render(scene, mapper, offscreen=True, connect=None):
     """Renders the scene with `mapper` (a vtkUnstructuredGridVolumeMapper); returns (vtkImageData RGB, window).
     connect(mapper), where given, hands the mapper its input instead of the scene's grid."""
+    win = window(scene, mapper, offscreen, connect)
+    return grab_window(win), win
+
+
+def window(scene, mapper, offscreen=True, connect=None):
+    """The scene's window with `mapper` (as render), its camera set, not yet rendered."""
     if connect:
         connect(mapper)
     else:
@@ -295,7 +301,7 @@ def render(scene, mapper, offscreen=True, connect=None):
     ren.ResetCamera()
     scene.camera(ren.GetActiveCamera())
     ren.ResetCameraClippingRange()
-    return grab_window(win), win
+    return win
 
 
 def grab_window(win):

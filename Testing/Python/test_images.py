@@ -253,22 +253,11 @@ class RenderBudget(unittest.TestCase):
         # minutes on each of pvbatch's ranks), which the budget must not take for a frame's cost. Mesa's
         # shader cache off: the compile is paid here whatever ran before.
         script = textwrap.dedent("""
-            import vtk, rayqueryvolume as rqv, rqv_scenes as s
+            import rayqueryvolume as rqv, rqv_scenes as s
             scene = s.disk_hexes()
             m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
-            m.SetInputData(scene.grid)
-            m.SetScalarModeToUsePointFieldData()
-            m.SelectScalarArray(scene.array)
-            volume = vtk.vtkVolume()
-            volume.SetMapper(m)
-            volume.SetProperty(scene.prop)
-            ren = vtk.vtkRenderer()
-            ren.AddVolume(volume)
-            win = vtk.vtkRenderWindow()
-            win.SetOffScreenRendering(1)
+            win = s.window(scene, m)
             win.SetSize(32, 32)
-            win.AddRenderer(ren)
-            ren.ResetCamera()
             win.Render()
             first = m.GetTimeToDraw()
             win.SetDesiredUpdateRate(10.0 / first)  # a tenth of the first render: far more than a frame needs
