@@ -743,11 +743,13 @@ void vtkUnstructuredGridVolumeRayQueryMapper::Render(vtkRenderer* ren, vtkVolume
   // The budget's time leaves out what the render call prepared (the marcher's structures: paid once), so
   // that a slow first frame does not make the frames after it coarser; a frame that compiled a kernel (in
   // its first launch, on lavapipe) tells nothing of a frame's cost, and the next starts from the finest.
-  const double prepared = std::max(0.0, renderCalls - internals.Scene->lastKernelSeconds());
   if (internals.Scene->lastRenderCompiled())
     impl.RenderTimes.erase(timeKey);
   else
+  {
+    const double prepared = std::max(0.0, renderCalls - internals.Scene->lastKernelSeconds());
     impl.RenderTimes[timeKey] = std::max(0.0, marchTimer.seconds() - prepared);
+  }
 }
 
 void vtkUnstructuredGridVolumeRayQueryMapper::PrintSelf(ostream& os, vtkIndent indent)

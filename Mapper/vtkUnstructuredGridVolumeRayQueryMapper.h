@@ -71,7 +71,8 @@ public:
   /**
    * VTK's render-time budget, as vtkUnstructuredGridVolumeRayCastMapper defines it: one ray per
    * ImageSampleDistance x ImageSampleDistance pixels (default 1); with AutoAdjustSampleDistances on (the
-   * default) each render sets ImageSampleDistance from the last render's time and the volume's allocated
+   * default) each render sets ImageSampleDistance from the last render's time (its marching and drawing:
+   * neither a first render's preparation nor one that compiled a kernel counts) and the volume's allocated
    * render time (vtkVolume::GetAllocatedRenderTime, which the render window's DesiredUpdateRate sets:
    * ParaView raises it while the mouse moves), times sqrt(last / (0.8 allocated)), kept within
    * [MinimumImageSampleDistance, MaximumImageSampleDistance] (defaults 1 and 10); and, as VTK's GPU and
