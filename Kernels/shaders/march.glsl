@@ -265,22 +265,40 @@ float hashUnit(uint x)
   return float(x >> 8) * (1.0 / 16777216.0);
 }
 
-// The cell holding p (-1: none), for the bisection of a boundary crossing: a walk from a cell near p
-// (coherent frames), and a point query where the walk gives up (on flat cells, or cells much smaller
-// than the stretch, it may need more steps than it takes).
-int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, out vec3 pc)
+// The cell holding p (-1: none) and its coordinates: a walk from `near` (coherent frames; -1: none), then,
+// where it fails, nothing where the occupancy grid's voxel touches no cell, a walk from the voxel's seed
+// cell and a point query. Where the walk stepped out of the mesh, `trustExit` (a bisection towards the
+// boundary) takes that as the answer; a sample does not (a ray may enter the mesh again in a gap).
+// `walked`: the first walk's answer. Every location in the marcher goes through this one function, and
+// its walks through one call site: lavapipe inlines each call site, walk, Newton and traversal all, and its
+// compile of the marcher (the first frame's largest stage) grows with their number.
+int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, bool trustExit, uint salt, out vec3 pc,
+  out int walked)
 {
   pc = vec3(0.0);
-  if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u)
+  walked = -1;
+  const bool walks = (frame.f.flags & RQV_RENDER_COHERENT) != 0u;
+  int from = walks ? near : -1;
+  vec3 fromPc = nearPc;
+  int seed = -1;
+  uint start = 0u;
+  [[dont_unroll]] for (int round = 0; round < 2; ++round)
   {
-    const int walked = walk(frame, near, nearPc, p, pc);
-    if (walked != -2)
-      return walked;
+    if (from >= 0)
+    {
+      const int found = walk(frame, from, fromPc, p, pc);
+      if (round == 0)
+        walked = found;
+      if (found >= 0 || (round == 0 && trustExit && found == -1))
+        return found;
+    }
+    if (round == 1)
+      break;
+    if (!mayHoldCell(frame, p, seed, start))
+      return -1;
+    from = trustExit ? -1 : seed; // (seed is -1 unless the frame is coherent)
+    fromPc = from >= 0 ? parametricCentre(cellPointCount(uint(from))) : vec3(0.0);
   }
-  int seed;
-  uint start;
-  if (!mayHoldCell(frame, p, seed, start))
-    return -1;
 #if RQV_METHOD == RQV_METHOD_BVH
   return locateBelow(p, start, pc);
 #else
@@ -288,26 +306,10 @@ int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, 
 #endif
 }
 
-// The cell holding p where a ray enters the mesh (or its walk lost the way; -1: none): nothing where the
-// occupancy grid's voxel touches no cell, else a walk from the voxel's seed cell, then a point query.
-int enteredCell(RenderFrameBuffer frame, vec3 p, uint salt, out vec3 pc)
+int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, out vec3 pc)
 {
-  pc = vec3(0.0);
-  int seed;
-  uint start;
-  if (!mayHoldCell(frame, p, seed, start))
-    return -1;
-  int found = -1;
-  if ((frame.f.flags & RQV_RENDER_COHERENT) != 0u && seed >= 0)
-    found = walk(frame, seed, parametricCentre(cellPointCount(uint(seed))), p, pc);
-#if RQV_METHOD == RQV_METHOD_BVH
-  if (found < 0)
-    found = locateBelow(p, start, pc);
-#else
-  if (found < 0)
-    found = locate(p, salt, pc);
-#endif
-  return found;
+  int walked;
+  return cellAt(frame, near, nearPc, p, true, salt, pc, walked);
 }
 
 // Where the ray (origin, 1 / direction) enters a box (not before its origin) and where it leaves it.
@@ -545,7 +547,8 @@ void main()
     // the shell's entry is, so that a stretch thinner than a step past the plane is not lost.
     const vec3 p = origin + enterAt * direction;
     vec3 q;
-    const int c = enteredCell(frame, p, index * 4096u + 4095u, q);
+    int walked;
+    const int c = cellAt(frame, -1, vec3(0.0), p, false, index * 4096u + 4095u, q, walked);
     const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
     if (c >= 0 && !noValue(v))
     {
@@ -565,6 +568,18 @@ void main()
   const bool stopsInBox = leave < boxLeave;
   while ((findEntry || first + k * step <= leave || (inside && !ended && stopsInBox)) && colour.a < 0.99)
   {
+    // What the pass composites: the stretch from `from` to `to`, after the bisection for the boundary
+    // between `inner` (a point inside) and tOut where the ray enters the mesh (crossing 1: the boundary is
+    // `from`) or leaves it (2: `to`). One bisection call site for both (cellAt says why).
+    bool composite = false;
+    int crossing = 0;
+    RayPoint from = last, to = last, inner = last;
+    float tOut = leave;
+    uint salt = 0u;
+    float t = leave;
+    vec3 pc = vec3(0.0);
+    int found = -1;
+    bool transparentTet = false, gap = false;
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
     if (findEntry)
     {
@@ -610,10 +625,8 @@ void main()
 #endif
     // Past the last sample (inside): the point where the ray stops is the last sample.
     const bool atEnd = first + k * step > leave;
-    const float t = atEnd ? leave : first + k * step;
+    t = atEnd ? leave : first + k * step;
     const vec3 p = origin + t * direction;
-    vec3 pc = vec3(0.0);
-    int found = -1;
     bool cachedScalar = false;
     bool leftMesh = false; // the walk from the last sample's cell stepped out through a boundary face
     if (atEnd)
@@ -674,14 +687,13 @@ void main()
         }
       }
     }
-    if (found < 0 && walking)
-    {
-      found = walk(frame, cell, previousPc, p, pc);
-      leftMesh = leftMesh || (found == -1 && cell >= 0);
-    }
     if (found < 0)
-      found = enteredCell(frame, p, index * 4096u + uint(k), pc); // entering the mesh, or lost by the walk
-    bool transparentTet = false;
+    {
+      // On from the last sample's cell; or entering the mesh, or lost by the walk.
+      int walked;
+      found = cellAt(frame, cell, previousPc, p, false, index * 4096u + uint(k), pc, walked);
+      leftMesh = leftMesh || (walking && cell >= 0 && walked == -1);
+    }
     if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
       // A tet reached another way (or a new one of the hops above): its state and scalars.
@@ -703,37 +715,36 @@ void main()
       findEntry = true;
       continue;
     }
-    const bool gap = sampled && inside && reentry >= 0.0; // out at a boundary face, in again at reentry
+    gap = sampled && inside && reentry >= 0.0; // out at a boundary face, in again at reentry
     if (sampled && !gap)
     {
       RayPoint here = RayPoint(t, found, pc, value);
-      const uint salt = index * 4096u + uint(k);
-      // The stretch's end at a clipping plane: its value there as the unclipped ray has it (splitValue).
-      if (atEnd && clippedExit && !CELL_SCALARS)
-        here.value = splitValue(frame, origin, direction, last, first + k * step, here, salt + 96u);
-      // (One compositing call for both cases: each call site is inlined, point queries and all.)
-      RayPoint from = last;
-      uint fromSalt = salt;
-      if (inside)
+      salt = index * 4096u + uint(k);
+      // At a clipping plane, the value there as the unclipped ray has it (splitValue): the stretch's end
+      // where the plane stops the ray, or its start from a clipped entry to the first sample, so that a
+      // render clipped on the plane's other side adds up. (The two exclude each other: one call site.)
+      from = last;
+      const bool splitEnd = atEnd && clippedExit && !CELL_SCALARS;
+      const bool splitStart = inside && clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS && !atEnd;
+      if (splitEnd || splitStart)
       {
-        // The stretch from a clipped entry to the first sample: its value at the plane as the unclipped
-        // ray has it there (splitValue), so that a render clipped on the plane's other side adds up.
-        if (clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS && !atEnd)
-          from.value = splitValue(frame, origin, direction, here, t - step, last, salt + 96u);
+        const vec4 v = splitValue(frame, origin, direction, splitEnd ? last : here,
+          splitEnd ? first + k * step : t - step, splitEnd ? here : last, salt + 96u);
+        if (splitEnd)
+          here.value = v;
+        else
+          from.value = v;
       }
-      else
+      // Entering where the shell's ray gave no entry sample: from the boundary, found by bisection back
+      // towards the last point outside.
+      if (!inside)
       {
-        // Entering where the shell's ray gave no entry sample: from the boundary, found by bisection
-        // back towards the last point outside.
-        from = boundaryBetween(frame, origin, direction, here, outsideT, salt);
-        fromSalt = salt + 64u;
-        if (firstCell < 0)
-        {
-          firstCell = from.cell;
-          firstT = from.t;
-        }
+        crossing = 1;
+        inner = here;
+        tOut = outsideT;
       }
-      compositeBetween(frame, origin, direction, colour, from, here, fromSalt);
+      to = here;
+      composite = true;
       inside = true;
       last = here;
       ended = atEnd;
@@ -746,10 +757,11 @@ void main()
         // Leaving: the stretch up to the boundary, found by bisection (before the gap's far side, where
         // there is a gap); the shell's next entry is looked for from there (a ray through a folded shell
         // may enter again before this sample).
-        const uint salt = index * 4096u + uint(k);
-        const RayPoint exit = boundaryBetween(frame, origin, direction, last, gap ? reentry : t, salt);
-        compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);
-        outsideT = gap ? min(exit.t, reentry) : exit.t;
+        salt = index * 4096u + uint(k);
+        crossing = 2;
+        from = inner = last;
+        tOut = gap ? reentry : t;
+        composite = true;
       }
       inside = false;
       findEntry = shell; // out of the mesh: one ray to where it enters again
@@ -759,6 +771,26 @@ void main()
         k -= 1.0; // this sample again, from the gap's far side
       }
     }
+    if (crossing != 0)
+    {
+      const RayPoint boundary = boundaryBetween(frame, origin, direction, inner, tOut, salt);
+      if (crossing == 1)
+      {
+        from = boundary;
+        if (firstCell < 0)
+        {
+          firstCell = boundary.cell;
+          firstT = boundary.t;
+        }
+      }
+      else
+      {
+        to = boundary;
+        outsideT = gap ? min(boundary.t, reentry) : boundary.t;
+      }
+    }
+    if (composite)
+      compositeBetween(frame, origin, direction, colour, from, to, salt + (crossing != 0 ? 64u : 0u));
     if (transparentTet && found >= 0)
     {
       // Empty space: a tet whose values all map to zero opacity holds nothing to see; its later samples
@@ -787,8 +819,8 @@ void main()
   }
   if (inside && !ended && colour.a < 0.99)
   {
-    // Inside at the box's far side: the mesh's boundary before it, by bisection (outside the loop, since a
-    // further pass of the loop's body for every such ray measured slower).
+    // Inside at the box's far side: the mesh's boundary before it, by bisection (outside the loop: a pass of
+    // the loop for it, which would leave the bisection one call site, measured slower).
     const uint salt = index * 4096u + 4000u;
     const RayPoint exit = boundaryBetween(frame, origin, direction, last, leave, salt);
     compositeBetween(frame, origin, direction, colour, last, exit, salt + 64u);
