@@ -405,11 +405,12 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
   if (request.clipPlanes.size() > RQV_MAX_CLIP_PLANES)
     throw std::invalid_argument("render: at most " + std::to_string(RQV_MAX_CLIP_PLANES) + " clipping planes, not " +
       std::to_string(request.clipPlanes.size()));
-  // The blend mode and the planes' count specialise the kernel: a plain frame carries none of their code.
+  // The blend mode and whether there are clipping planes specialise the kernel: a plain frame carries none
+  // of their code (the planes' count does not, so that renders with different planes share one kernel).
   const bool shade = request.shade && request.blendMode == RQV_BLEND_COMPOSITE;
   const bool gradientOpacity = request.gradientOpacity.size() >= 2 && request.blendMode == RQV_BLEND_COMPOSITE;
   const auto key = std::make_tuple(method, bvhShell,
-    request.blendMode | (shade ? 0x100u : 0u) | (gradientOpacity ? 0x200u : 0u), std::uint32_t(request.clipPlanes.size()));
+    request.blendMode | (shade ? 0x100u : 0u) | (gradientOpacity ? 0x200u : 0u), request.clipPlanes.empty() ? 0u : 1u);
   // A new kernel compiles on a thread of its own while the marcher's structures below are built (the face
   // sharing, the shell, the grids): the compiler (lavapipe's LLVM, a GPU driver's) runs on one core, and
   // the structures need none of it.
@@ -432,7 +433,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     SpecialisationValues values =
       Scene::Impl::specialisationValues(device, impl.specialisation(method, Output::Scalar), 64);
     values[RQV_SC_BLEND] = request.blendMode;
-    values[RQV_SC_CLIP_PLANES] = static_cast<std::uint32_t>(request.clipPlanes.size());
+    values[RQV_SC_CLIPPING] = request.clipPlanes.empty() ? 0u : 1u;
     values[RQV_SC_SHADE] = shade ? 1u : 0u;
     values[RQV_SC_GRADIENT_OPACITY] = gradientOpacity ? 1u : 0u;
     compiling = std::async(std::launch::async,
@@ -602,6 +603,7 @@ void Scene::render(Method method, const RenderRequest& request, std::uint32_t* r
     frame.clipPlanes[c][3] = static_cast<float>(offset);
   }
   frame.entries = static_cast<std::uint32_t>(entries);
+  frame.clipPlaneCount = static_cast<std::uint32_t>(request.clipPlanes.size());
   frame.flags = (request.parallel ? RQV_RENDER_PARALLEL : 0u) | (request.coherent ? RQV_RENDER_COHERENT : 0u) |
     (request.maxDistance ? RQV_RENDER_DEPTH : 0u) | (state.shellBuilt && request.coherent ? RQV_RENDER_SHELL : 0u) |
     (impl.renderTuning.occupancy ? RQV_RENDER_OCCUPANCY : 0u) | (tetRecords ? RQV_RENDER_TET_RECORDS : 0u) | (bvhStarts ? RQV_RENDER_BVH_STARTS : 0u) |

@@ -20,7 +20,7 @@ layout(constant_id = RQV_SC_BVH_WIDTH) const uint BVH_WIDTH = 2;
 layout(constant_id = RQV_SC_TET_CORNERS) const bool TET_CORNERS = false;
 layout(constant_id = RQV_SC_COMPONENTS) const uint COMPONENTS = 1;
 layout(constant_id = RQV_SC_BLEND) const uint BLEND = RQV_BLEND_COMPOSITE;
-layout(constant_id = RQV_SC_CLIP_PLANES) const uint CLIP_PLANES = 0;
+layout(constant_id = RQV_SC_CLIPPING) const bool CLIPPING = false;
 layout(constant_id = RQV_SC_SHADE) const bool SHADE = false;
 layout(constant_id = RQV_SC_GRADIENT_OPACITY) const bool GRADIENT_OPACITY = false;
 

@@ -355,16 +355,29 @@ RayPoint boundaryBetween(RenderFrameBuffer frame, vec3 origin, vec3 direction, R
 // other, linear between the two; or, where the ray crosses the mesh's boundary before tOther, to that
 // boundary point (by bisection, as the unclipped ray finds an exit). Renders clipped on either side of the
 // plane (parallel ranks' regions) then add up to the unclipped one. Where neither applies (a boundary on
-// the plane's own side), the value found at the plane itself.
-vec4 splitValue(RenderFrameBuffer frame, vec3 origin, vec3 direction, RayPoint known, float tOther, RayPoint plane,
-  uint salt)
+// the plane's own side), the value found at the plane itself. In two halves, so that the marcher's loop
+// runs the bisection at its one call site: splitAtOther is false where the point at tOther is outside the
+// mesh, and splitAcross takes the boundary the bisection from `known` to tOther found.
+struct Split
+{
+  RayPoint known;
+  float tOther;
+  RayPoint plane;
+};
+
+bool splitAtOther(RenderFrameBuffer frame, vec3 origin, vec3 direction, Split split, uint salt, out vec4 value)
 {
   vec3 q;
-  const int c = cellNear(frame, known.cell, known.pc, origin + tOther * direction, salt, q);
+  const int c = cellNear(frame, split.known.cell, split.known.pc, origin + split.tOther * direction, salt, q);
   const vec4 other = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-  if (c >= 0 && !noValue(other))
-    return mix(known.value, other, clamp((plane.t - known.t) / (tOther - known.t), 0.0, 1.0));
-  const RayPoint boundary = boundaryBetween(frame, origin, direction, known, tOther, salt + 1u);
+  const float u = (split.plane.t - split.known.t) / (split.tOther - split.known.t);
+  value = mix(split.known.value, other, clamp(u, 0.0, 1.0));
+  return c >= 0 && !noValue(other);
+}
+
+vec4 splitAcross(Split split, RayPoint boundary)
+{
+  const RayPoint known = split.known, plane = split.plane;
   const bool across = (boundary.t - plane.t) * (known.t - plane.t) < 0.0;
   return across && !noValue(boundary.value)
     ? mix(known.value, boundary.value, clamp((plane.t - known.t) / (boundary.t - known.t), 0.0, 1.0))
@@ -485,7 +498,7 @@ void main()
   // The clipping planes cut the ray to one stretch (their half-spaces are convex); where that stretch
   // starts inside the mesh its entry point is located as the first sample, not entered by the shell.
   float enterAt = enter, planeLeave = 3.0e38;
-  for (uint c = 0u; c < CLIP_PLANES; ++c)
+  for (uint c = 0u; CLIPPING && c < frame.f.clipPlaneCount; ++c)
   {
     const vec4 plane = frame.f.clipPlanes[c];
     const float at = dot(plane.xyz, origin) + plane.w, rate = dot(plane.xyz, direction);
@@ -496,9 +509,9 @@ void main()
     else if (at < 0.0)
       planeLeave = -1.0; // parallel to the plane, on its clipped side
   }
-  const bool clippedExit = CLIP_PLANES > 0u && planeLeave < leave; // (spelt so that no planes compile it away)
+  const bool clippedExit = CLIPPING && planeLeave < leave; // (spelt so that no planes compile it away)
   leave = min(leave, planeLeave);
-  const bool clippedEntry = CLIP_PLANES > 0u && enterAt > enter;
+  const bool clippedEntry = CLIPPING && enterAt > enter;
 
   vec4 colour = vec4(0.0);
   const float step = frame.f.sampleDistance;
@@ -580,6 +593,9 @@ void main()
     vec3 pc = vec3(0.0);
     int found = -1;
     bool transparentTet = false, gap = false;
+    // A clipping plane's split (splitStart or splitEnd) that needs the bisection too, before the crossing's.
+    bool splitBisects = false, splitEnd = false;
+    Split split = Split(last, 0.0, last);
 #if defined(RQV_RAY_PIPELINE) || defined(RQV_RAY_QUERY)
     if (findEntry)
     {
@@ -724,12 +740,13 @@ void main()
       // where the plane stops the ray, or its start from a clipped entry to the first sample, so that a
       // render clipped on the plane's other side adds up. (The two exclude each other: one call site.)
       from = last;
-      const bool splitEnd = atEnd && clippedExit && !CELL_SCALARS;
+      splitEnd = atEnd && clippedExit && !CELL_SCALARS;
       const bool splitStart = inside && clippedEntry && k == kFirst && last.t == enterAt && !CELL_SCALARS && !atEnd;
       if (splitEnd || splitStart)
       {
-        const vec4 v = splitValue(frame, origin, direction, splitEnd ? last : here,
-          splitEnd ? first + k * step : t - step, splitEnd ? here : last, salt + 96u);
+        split = splitEnd ? Split(last, first + k * step, here) : Split(here, t - step, last);
+        vec4 v;
+        splitBisects = !splitAtOther(frame, origin, direction, split, salt + 96u, v);
         if (splitEnd)
           here.value = v;
         else
@@ -771,10 +788,22 @@ void main()
         k -= 1.0; // this sample again, from the gap's far side
       }
     }
-    if (crossing != 0)
+    // The split's bisection (round 0), then the crossing's (1), at one call site.
+    [[dont_unroll]] for (int round = splitBisects ? 0 : 1; round < (crossing != 0 ? 2 : 1); ++round)
     {
-      const RayPoint boundary = boundaryBetween(frame, origin, direction, inner, tOut, salt);
-      if (crossing == 1)
+      const bool splitting = round == 0;
+      const RayPoint boundary = boundaryBetween(frame, origin, direction, splitting ? split.known : inner,
+        splitting ? split.tOther : tOut, splitting ? salt + 97u : salt);
+      if (round == 0)
+      {
+        // The split's value (at the stretch's end: the sample just taken, which the crossing may start from).
+        const vec4 v = splitAcross(split, boundary);
+        if (splitEnd)
+          to.value = last.value = inner.value = v;
+        else
+          from.value = v;
+      }
+      else if (crossing == 1)
       {
         from = boundary;
         if (firstCell < 0)

@@ -42,7 +42,7 @@ using glm::vec4;
 #define RQV_SC_TET_CORNERS 12 // bvh, rt-bvh on tets only: their corners in cell order (BuildOptions::tetCorners), in the faceCells slot
 #define RQV_SC_COMPONENTS 13 // the marcher: components per scalar tuple (1 to 4), interleaved
 #define RQV_SC_BLEND 14      // the marcher: RQV_BLEND_* (vtkVolumeMapper's blend modes)
-#define RQV_SC_CLIP_PLANES 15 // the marcher: clipping planes (0 to RQV_MAX_CLIP_PLANES) in RenderFrame::clipPlanes
+#define RQV_SC_CLIPPING 15 // the marcher: whether clipping planes (RenderFrame::clipPlaneCount) cut the rays
 #define RQV_MAX_CLIP_PLANES 12 // the mapper's six and the cropping box's six
 #define RQV_SC_SHADE 16      // the marcher: shading by the field's gradient (RenderFrame::shade*)
 #define RQV_SC_GRADIENT_OPACITY 17 // the marcher: opacity scaled by a function of the gradient's magnitude
@@ -174,8 +174,8 @@ struct RenderFrame
   float opacityUnit;
   float normalMin, normalScale;
   float averageMin, averageMax;
-  uint unused3;
-  // Clipping planes (RQV_SC_CLIP_PLANES of them): a point p is kept where dot(xyz, p) + w >= 0.
+  uint clipPlaneCount; // (1 to RQV_MAX_CLIP_PLANES where RQV_SC_CLIPPING, read only then)
+  // Clipping planes: a point p is kept where dot(xyz, p) + w >= 0.
   vec4 clipPlanes[RQV_MAX_CLIP_PLANES];
   // Shading (RQV_SC_SHADE), VTK's headlight model: the light's direction (towards it) and colours, and
   // the volume property's ambient, diffuse and specular coefficients and specular power.
