@@ -89,8 +89,9 @@ float exitFace(uint n, vec3 pc, out uint face)
 
 // From the cell that held the previous sample to the one holding p, across faces; -1 where the walk
 // steps out of the mesh, -2 where it gives up (too many steps, Newton lost). Newton starts from the
-// previous sample's coordinates in its own cell, from the centre in a neighbour.
-int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
+// previous sample's coordinates in its own cell, from the centre in a neighbour. `onStart`: p lies on the
+// start cell (a shell entry's point on its face), whose coordinates are taken wherever Newton finds them.
+int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, bool onStart, out vec3 pc)
 {
   pc = vec3(0.0);
   int cell = start;
@@ -101,6 +102,11 @@ int walk(RenderFrameBuffer frame, int start, vec3 previous, vec3 p, out vec3 pc)
     // Newton may not converge for a point well outside a warped cell; its last iterate still points
     // towards the face the ray left through, which is all the walk needs from a cell that lost p.
     const bool solved = cellParametricFrom(uint(cell), p, guess, q);
+    if (onStart)
+    {
+      pc = q;
+      return solved ? cell : -2;
+    }
     if (!solved && !(all(lessThan(abs(q), vec3(1e6)))))
       return -2;
     uint face;
@@ -265,15 +271,20 @@ float hashUnit(uint x)
   return float(x >> 8) * (1.0 / 16777216.0);
 }
 
-// The cell holding p (-1: none) and its coordinates: a walk from `near` (coherent frames; -1: none), then,
-// where it fails, nothing where the occupancy grid's voxel touches no cell, a walk from the voxel's seed
-// cell and a point query. Where the walk stepped out of the mesh, `trustExit` (a bisection towards the
-// boundary) takes that as the answer; a sample does not (a ray may enter the mesh again in a gap).
-// `walked`: the first walk's answer. Every location in the marcher goes through this one function, and
+// What cellAt is asked: a sample's cell; a bisection's, towards the boundary, where a walk that steps out
+// of the mesh is the answer (a sample's is not: a ray may enter the mesh again in a gap); the cell a
+// shell entry's point lies on, known.
+#define RQV_LOCATE_SAMPLE 0
+#define RQV_LOCATE_BISECTION 1
+#define RQV_LOCATE_SHELL_ENTRY 2
+
+// The cell holding p (negative: none) and its coordinates: a walk from `near` (coherent frames; -1: none),
+// then, where it fails, nothing where the occupancy grid's voxel touches no cell, a walk from the voxel's
+// seed cell and a point query; for a shell entry the walk's first cell alone. `walked`: the first walk's
+// answer. Every location in the marcher goes through this one function, and
 // its walks through one call site: lavapipe inlines each call site, walk, Newton and traversal all, and its
 // compile of the marcher (the first frame's largest stage) grows with their number.
-int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, bool trustExit, uint salt, out vec3 pc,
-  out int walked)
+int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, int ask, uint salt, out vec3 pc, out int walked)
 {
   pc = vec3(0.0);
   walked = -1;
@@ -286,17 +297,17 @@ int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, bool trustExi
   {
     if (from >= 0)
     {
-      const int found = walk(frame, from, fromPc, p, pc);
+      const int found = walk(frame, from, fromPc, p, round == 0 && ask == RQV_LOCATE_SHELL_ENTRY, pc);
       if (round == 0)
         walked = found;
-      if (found >= 0 || (round == 0 && trustExit && found == -1))
+      if (found >= 0 || (round == 0 && ask == RQV_LOCATE_BISECTION && found == -1) || ask == RQV_LOCATE_SHELL_ENTRY)
         return found;
     }
     if (round == 1)
       break;
     if (!mayHoldCell(frame, p, seed, start))
       return -1;
-    from = trustExit ? -1 : seed; // (seed is -1 unless the frame is coherent)
+    from = ask == RQV_LOCATE_BISECTION ? -1 : seed; // (seed is -1 unless the frame is coherent)
     fromPc = from >= 0 ? parametricCentre(cellPointCount(uint(from))) : vec3(0.0);
   }
 #if RQV_METHOD == RQV_METHOD_BVH
@@ -309,7 +320,7 @@ int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, bool trustExi
 int cellNear(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, uint salt, out vec3 pc)
 {
   int walked;
-  return cellAt(frame, near, nearPc, p, true, salt, pc, walked);
+  return cellAt(frame, near, nearPc, p, RQV_LOCATE_BISECTION, salt, pc, walked);
 }
 
 // Where the ray (origin, 1 / direction) enters a box (not before its origin) and where it leaves it.
@@ -554,32 +565,19 @@ void main()
   bool ended = false; // the stretch's last point (at `leave`) is composited
   int firstCell = -1; // where the ray first entered the mesh (RQV_RENDER_HITS)
   float firstT = 0.0;
-  if (clippedEntry && enterAt <= leave)
-  {
-    // A ray clipped where it may be inside the mesh starts there: the entry point is its first sample, as
-    // the shell's entry is, so that a stretch thinner than a step past the plane is not lost.
-    const vec3 p = origin + enterAt * direction;
-    vec3 q;
-    int walked;
-    const int c = cellAt(frame, -1, vec3(0.0), p, false, index * 4096u + 4095u, q, walked);
-    const vec4 v = c >= 0 ? sampleValue(uint(c), q) : vec4(0.0);
-    if (c >= 0 && !noValue(v))
-    {
-      inside = true;
-      last = RayPoint(enterAt, c, q, v);
-      cell = c;
-      previousPc = q;
-      firstCell = c;
-      firstT = enterAt;
-    }
-    else
-      findEntry = shell; // outside the mesh at the plane: the shell's ray finds where the ray enters it
-  }
+  // An entry pass (entering, at entryT) takes the point where the ray enters the mesh as a sample of its own,
+  // located where the samples are (one call site): a shell entry's point on the entered cell, or, for a ray
+  // clipped where it may be inside the mesh, the point on the plane. A stretch thinner than a step past
+  // either (a silhouette, a thin shell) then runs from where the ray enters to where it leaves instead of
+  // falling between samples.
+  bool entering = clippedEntry && enterAt <= leave;
+  float entryT = enterAt;
+  int entryAsk = RQV_LOCATE_SAMPLE;
   // (The shell's entry comes first even where no sample falls before `leave`: the entry is a sample. While
   // inside past the last sample where the ray stops inside the box, one more pass takes the point where it
   // stops, at a clipping plane or the opaque geometry, as the last sample.)
   const bool stopsInBox = leave < boxLeave;
-  while ((findEntry || first + k * step <= leave || (inside && !ended && stopsInBox)) && colour.a < 0.99)
+  while ((entering || findEntry || first + k * step <= leave || (inside && !ended && stopsInBox)) && colour.a < 0.99)
   {
     // What the pass composites: the stretch from `from` to `to`, after the bisection for the boundary
     // between `inner` (a point inside) and tOut where the ray enters the mesh (crossing 1: the boundary is
@@ -618,36 +616,21 @@ void main()
       cell = frame.f.shellCells.v[entry.primitive];
       previousPc = parametricCentre(cellPointCount(uint(cell)));
       outsideT = entry.t;
-      // The entry itself is the first sample, so that a stretch thinner than a step (a silhouette, a
-      // thin shell) runs from where the ray enters to where it leaves instead of falling between samples.
-      vec3 q;
-      if (cellParametricFrom(uint(cell), origin + entry.t * direction, previousPc, q))
-      {
-        const vec4 v = sampleValue(uint(cell), q);
-        if (!noValue(v))
-        {
-          inside = true;
-          last = RayPoint(entry.t, cell, q, v);
-          previousPc = q;
-          if (firstCell < 0)
-          {
-            firstCell = cell;
-            firstT = entry.t;
-          }
-        }
-      }
+      entering = true; // the entry itself is the next sample
+      entryT = entry.t;
+      entryAsk = RQV_LOCATE_SHELL_ENTRY;
       continue;
     }
 #endif
     // Past the last sample (inside): the point where the ray stops is the last sample.
-    const bool atEnd = first + k * step > leave;
-    t = atEnd ? leave : first + k * step;
+    const bool atEnd = !entering && first + k * step > leave;
+    t = entering ? entryT : atEnd ? leave : first + k * step;
     const vec3 p = origin + t * direction;
     bool cachedScalar = false;
     bool leftMesh = false; // the walk from the last sample's cell stepped out through a boundary face
     if (atEnd)
       tetraCell = -1; // not a step along: the general walk locates it
-    if (walking && HAS_TETRA && tetraCell >= 0 && tetraCell == cell)
+    if (walking && HAS_TETRA && !entering && tetraCell >= 0 && tetraCell == cell)
     {
       // Still in the tet of the previous sample, or across its faces into neighbouring tets.
       lambda += lambdaStep;
@@ -707,10 +690,11 @@ void main()
     {
       // On from the last sample's cell; or entering the mesh, or lost by the walk.
       int walked;
-      found = cellAt(frame, cell, previousPc, p, false, index * 4096u + uint(k), pc, walked);
+      found = cellAt(frame, cell, previousPc, p, entering ? entryAsk : RQV_LOCATE_SAMPLE,
+        index * 4096u + (entering ? 4095u : uint(k)), pc, walked);
       leftMesh = leftMesh || (walking && cell >= 0 && walked == -1);
     }
-    if (walking && HAS_TETRA && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
+    if (walking && HAS_TETRA && !entering && found >= 0 && !cachedScalar && cellPointCount(uint(found)) == 4)
     {
       // A tet reached another way (or a new one of the hops above): its state and scalars.
       if (found != tetraCell)
@@ -725,6 +709,25 @@ void main()
     const vec4 value = found < 0 ? vec4(0.0)
       : cachedScalar ? tetValue(lambda, tetraScalars) : sampleValue(uint(found), pc);
     const bool sampled = found >= 0 && !noValue(value);
+    if (entering)
+    {
+      entering = false;
+      if (sampled)
+      {
+        inside = true;
+        last = RayPoint(t, found, pc, value);
+        cell = found;
+        previousPc = pc;
+        if (firstCell < 0)
+        {
+          firstCell = found;
+          firstT = t;
+        }
+      }
+      else if (entryAsk == RQV_LOCATE_SAMPLE)
+        findEntry = shell; // outside the mesh at the plane: the shell's ray finds where the ray enters it
+      continue;
+    }
     if (sampled && inside && leftMesh && shell && !probed && t > last.t + gapMin)
     {
       probing = true; // is this a gap? the shell's ray answers, then this sample is taken again
