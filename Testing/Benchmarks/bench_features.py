@@ -6,13 +6,19 @@ and three independent components, on a tet mesh and a mixed mesh, 512x512 on thi
   ./rqv python Testing/Benchmarks/bench_features.py [--size 512] [--frames 3] [--markdown FILE]
 
 Each row: the median of --frames renders after one warm-up (the kernel for that feature compiled there),
-the mapper's own render time (GetLastRenderTime), and that over the plain frame's."""
+the mapper's own render time (GetLastRenderTime), and that over the plain frame's; and the warm-up's wall
+time with Mesa's shader cache off, what the feature's first render costs on a fresh machine (lavapipe
+compiling its kernel is most of it)."""
 import argparse
 import datetime
 import os
 import platform
 import statistics
 import sys
+import time
+
+# Every warm-up compiles its kernel, as on a fresh machine (read when the Vulkan device is made).
+os.environ["MESA_SHADER_CACHE_DISABLE"] = "true"
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "Python"))
@@ -71,12 +77,14 @@ def measure(make_scene, feature, size, frames):
     scene.size = size
     m = rqv.vtkUnstructuredGridVolumeRayQueryMapper()
     feature(m, scene)
+    start = time.perf_counter()
     _, win = s.render(scene, m)  # warm-up: preparation and the feature's kernel
+    first = time.perf_counter() - start
     times = []
     for _ in range(frames):
         win.Render()
         times.append(m.GetLastRenderTime())
-    return statistics.median(times), m.GetLastError(), m.GetDeviceDescription()
+    return statistics.median(times), first, m.GetLastError(), m.GetDeviceDescription()
 
 
 def main():
@@ -88,8 +96,8 @@ def main():
     rows, device = [], ""
     for name, make in (("tets (ironProt, 66,960)", s.iron_protein), ("mixed (mixed_mesh)", s.mixed_mesh)):
         for label, feature in FEATURES:
-            seconds, error, device = measure(make, feature, args.size, args.frames)
-            rows.append((name, label, seconds, error))
+            seconds, first, error, device = measure(make, feature, args.size, args.frames)
+            rows.append((name, label, seconds, error, first))
             print(rows[-1], file=sys.stderr, flush=True)
     text = markdown(rows, "./rqv python Testing/Benchmarks/bench_features.py --size %d --frames %d" % (args.size, args.frames),
                     args.size, args.frames, device)
@@ -101,18 +109,23 @@ def main():
 
 def markdown(rows, command, size, frames, device, date=None):
     """BENCHMARKS.md's features section body: provenance, a line of legend, one row per feature with each mesh
-    beside: its frame seconds and that over the plain frame's. rows: (mesh, feature, seconds, error)."""
+    beside: its frame seconds and that over the plain frame's, and its first render's seconds (Mesa's cache
+    off). rows: (mesh, feature, seconds, error, first render seconds)."""
     meshes = list(dict.fromkeys(r[0] for r in rows))
     plain = {m: next(r[2] for r in rows if r[0] == m) for m in meshes}
-    cell = {(r[0], r[1]): "%.3f (%.2fx)%s" % (r[2], r[2] / plain[r[0]], " " + r[3] if r[3] else "") for r in rows}
+    cell = {(r[0], r[1]): "%.3f (%.2fx)%s | %.1f" % (r[2], r[2] / plain[r[0]], " " + r[3] if r[3] else "", r[4])
+            for r in rows}
     lines = ["*Measured* %s on %s, %d cores, %s: `%s`." % (date or datetime.date.today(), platform.machine(),
                                                        os.cpu_count(), device, command), "",
              "Seconds a %dx%d frame (the median of %d after a warm-up) and that over the plain composite frame's. "
-             "Each feature is a specialisation of the marcher: a plain frame carries none of its code." %
+             "Each feature is a specialisation of the marcher: a plain frame carries none of its code. *first*: "
+             "the warm-up's wall time with Mesa's shader cache off, as on a fresh machine: the preparation and "
+             "lavapipe compiling the feature's kernel (one core), most of it the compile." %
              (size, size, frames), "",
-             "| feature | " + " | ".join(meshes) + " |", "|---|" + "---|" * len(meshes)]
+             "| feature | " + " | ".join("%s | first s" % m for m in meshes) + " |",
+             "|---|" + "---|---|" * len(meshes)]
     for label in dict.fromkeys(r[1] for r in rows):
-        lines.append("| %s | " % label + " | ".join(cell.get((m, label), "–") for m in meshes) + " |")
+        lines.append("| %s | " % label + " | ".join(cell.get((m, label), "– | –") for m in meshes) + " |")
     return "\n".join(lines)
 
 
