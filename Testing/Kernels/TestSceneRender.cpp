@@ -335,3 +335,38 @@ TEST(Render, AGapThinnerThanAStepIsEmpty)
 }
 
 } // namespace
+
+namespace
+{
+
+// The clipping planes' count is read from the frame, not compiled into the kernel: a render with a second
+// plane that keeps everything is the one plane's image from the same kernel, and a second plane that cuts
+// does cut, again without a new kernel.
+TEST(Render, ClippingPlanesOfAnyCountShareOneKernel)
+{
+  Mesh m = procedural::hexGrid(6, 6, 6, 0.3);
+  procedural::addPointField(m, procedural::smoothField);
+  Scene scene(testDevice(), m);
+  RenderRequest request = tiltedView(40);
+  auto visible = [](const std::vector<std::uint32_t>& image) {
+    std::size_t n = 0;
+    for (std::uint32_t p : image)
+      n += (p >> 24) > 0;
+    return n;
+  };
+  std::vector<std::uint32_t> one(40 * 40), two(40 * 40), cut(40 * 40);
+  request.clipPlanes = { { 1.0, 0.0, 0.0, -0.4 } }; // x >= 0.4
+  scene.render(Method::Bvh, request, one.data());
+  EXPECT_TRUE(scene.lastRenderCompiled());
+  request.clipPlanes.push_back({ 0.0, 0.0, 1.0, 100.0 }); // z >= -100: all of the mesh
+  scene.render(Method::Bvh, request, two.data());
+  EXPECT_FALSE(scene.lastRenderCompiled());
+  EXPECT_EQ(one, two);
+  request.clipPlanes.back() = { 0.0, 1.0, 0.0, -0.5 }; // y >= 0.5 too
+  scene.render(Method::Bvh, request, cut.data());
+  EXPECT_FALSE(scene.lastRenderCompiled());
+  EXPECT_GT(visible(one), 40u * 40u / 5);
+  EXPECT_LT(visible(cut), visible(one) * 3 / 4);
+}
+
+} // namespace
