@@ -65,7 +65,7 @@ struct Scene::Impl
     bool boxKnown = false;
     std::size_t lastRays = 0; // rays the last frame traced
     bool lastCompiled = false; // the last frame made a new kernel
-    // (method, bvh with the shell, blend mode, clipping planes)
+    // (method, bvh with the shell, blend mode with shading and gradient opacity, clipping planes or none)
     std::map<std::tuple<Method, bool, std::uint32_t, std::uint32_t>, std::unique_ptr<Kernel>> kernels;
   } render;
 

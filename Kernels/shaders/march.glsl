@@ -281,9 +281,9 @@ float hashUnit(uint x)
 // The cell holding p (negative: none) and its coordinates: a walk from `near` (coherent frames; -1: none),
 // then, where it fails, nothing where the occupancy grid's voxel touches no cell, a walk from the voxel's
 // seed cell and a point query; for a shell entry the walk's first cell alone. `walked`: the first walk's
-// answer. Every location in the marcher goes through this one function, and
-// its walks through one call site: lavapipe inlines each call site, walk, Newton and traversal all, and its
-// compile of the marcher (the first frame's largest stage) grows with their number.
+// answer. Every location in the marcher goes through this one function, and its walks through one call
+// site: lavapipe inlines each call site, walk, Newton and traversal all, and its compile of the marcher
+// (the first frame's largest stage) grows with their number.
 int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, int ask, uint salt, out vec3 pc, out int walked)
 {
   pc = vec3(0.0);
@@ -297,7 +297,7 @@ int cellAt(RenderFrameBuffer frame, int near, vec3 nearPc, vec3 p, int ask, uint
   {
     if (from >= 0)
     {
-      const int found = walk(frame, from, fromPc, p, round == 0 && ask == RQV_LOCATE_SHELL_ENTRY, pc);
+      const int found = walk(frame, from, fromPc, p, ask == RQV_LOCATE_SHELL_ENTRY, pc);
       if (round == 0)
         walked = found;
       if (found >= 0 || (round == 0 && ask == RQV_LOCATE_BISECTION && found == -1) || ask == RQV_LOCATE_SHELL_ENTRY)
@@ -586,7 +586,6 @@ void main()
     int crossing = 0;
     RayPoint from = last, to = last, inner = last;
     float tOut = leave;
-    uint salt = 0u;
     float t = leave;
     vec3 pc = vec3(0.0);
     int found = -1;
@@ -735,10 +734,10 @@ void main()
       continue;
     }
     gap = sampled && inside && reentry >= 0.0; // out at a boundary face, in again at reentry
+    const uint salt = index * 4096u + uint(k);
     if (sampled && !gap)
     {
       RayPoint here = RayPoint(t, found, pc, value);
-      salt = index * 4096u + uint(k);
       // At a clipping plane, the value there as the unclipped ray has it (splitValue): the stretch's end
       // where the plane stops the ray, or its start from a clipped entry to the first sample, so that a
       // render clipped on the plane's other side adds up. (The two exclude each other: one call site.)
@@ -777,7 +776,6 @@ void main()
         // Leaving: the stretch up to the boundary, found by bisection (before the gap's far side, where
         // there is a gap); the shell's next entry is looked for from there (a ray through a folded shell
         // may enter again before this sample).
-        salt = index * 4096u + uint(k);
         crossing = 2;
         from = inner = last;
         tOut = gap ? reentry : t;

@@ -247,7 +247,6 @@ class RenderBudget(unittest.TestCase):
         self.assertEqual(m.GetImageSampleDistance(), 1.0)
         self.assertEqual(m.GetEffectiveSampleDistance(), still_step)
 
-
     def test_a_first_render_that_compiles_does_not_make_the_next_one_coarser(self):
         # The first render compiles the marcher's kernel (lavapipe: in its first launch; on a fresh machine,
         # minutes on each of pvbatch's ranks), which the budget must not take for a frame's cost. Mesa's
